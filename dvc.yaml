@@ -1,0 +1,114 @@
+# acquire → featurize → train → evaluate → report. Each stage is a thin command over the
+# library in pipeline/; its code, params and outputs are declared here, nothing hidden.
+# Stage names are <stage>@<key> for each key of the params section it iterates over, e.g.
+# acquire@points4, train@points4_points, evaluate@table1.
+
+stages:
+  acquire:
+    foreach: ${datasets}
+    do:
+      cmd: python -m pipeline acquire ${key}
+      deps:
+        - pipeline/stages/acquire.py
+        - pipeline/robots
+        - pipeline/scenes
+        - pipeline/render.py
+        - pipeline/camera.py
+        - pipeline/geometry.py
+        - pipeline/recording
+      params:
+        - camera
+        - sensor
+        - robot
+        - scenes.${item.scene}
+        - datasets.${key}
+      outs:
+        - recordings/acquire/${key}.mcap
+
+  featurize:
+    foreach: ${datasets}
+    do:
+      cmd: python -m pipeline featurize ${key}
+      deps:
+        - recordings/acquire/${key}.mcap
+        - pipeline/stages/featurize.py
+        - pipeline/descriptors
+        - pipeline/dataset.py
+        - pipeline/recording
+      params:
+        - camera.width_px
+        - camera.height_px
+        - descriptors
+        - datasets.${key}.descriptors
+      outs:
+        - data/features/${key}
+
+  train:
+    foreach: ${models}
+    do:
+      cmd: python -m pipeline train ${key}
+      deps:
+        - data/features/${item.dataset}
+        - pipeline/stages/train.py
+        - pipeline/training.py
+        - pipeline/model.py
+        - pipeline/dataset.py
+      params:
+        - models.${key}
+      outs:
+        - data/models/${key}.safetensors
+        - data/models/${key}.json
+      metrics:
+        - data/metrics/train/${key}.json
+      plots:
+        - data/plots/train/${key}.csv
+
+  evaluate:
+    foreach: ${experiments}
+    do:
+      cmd: python -m pipeline evaluate ${key}
+      deps:
+        - data/models/${item.model}.safetensors
+        - data/models/${item.model}.json
+        - pipeline/stages/evaluate.py
+        - pipeline/servo.py
+        - pipeline/metrics.py
+        - pipeline/viz.py
+        - pipeline/descriptors
+        - pipeline/robots
+        - pipeline/scenes
+        - pipeline/render.py
+        - pipeline/camera.py
+        - pipeline/geometry.py
+      params:
+        - camera
+        - sensor
+        - robot
+        - descriptors
+        - scenes.${item.scene}
+        - experiments.${key}
+      outs:
+        - data/trials/${key}.parquet
+        - data/timing/${key}.csv
+        - recordings/trials/${key}.rrd
+      metrics:
+        - data/metrics/evaluate/${key}.json
+
+  report:
+    cmd: python -m pipeline report
+    deps:
+      - data/metrics/evaluate
+      - data/timing
+      - pipeline/stages/report.py
+      - pipeline/paper.py
+    params:
+      - experiments
+    outs:
+      - data/tables
+
+plots:
+  - data/plots/train:
+      template: linear
+      x: epoch
+      y: [train_rms, validation_rms, test_rms]
+      title: "learning curves (RMS of the standardised outputs)"

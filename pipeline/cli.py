@@ -1,0 +1,103 @@
+"""Command line: ``python -m pipeline <stage> <name>`` (what ``dvc.yaml`` runs).
+
+Every stage reads ``params.yaml`` (or ``--params``) and writes the outputs DESIGN.md fixes.
+Errors caused by input print one line naming the file, key, topic or sample, and exit 2.
+"""
+
+from __future__ import annotations
+
+import sys
+from functools import wraps
+from pathlib import Path
+from typing import Callable
+
+import typer
+
+from pipeline.config import load_params
+from pipeline.errors import PipelineError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Neural visual robot positioning: acquire → featurize → train → evaluate → report.")
+
+ParamsOpt = typer.Option(Path("params.yaml"), "--params", "-p", help="params file")
+ProgressOpt = typer.Option(True, "--progress/--no-progress", help="show progress bars")
+
+
+def _user_errors(fn: Callable) -> Callable:
+    @wraps(fn)
+    def run(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except PipelineError as err:
+            typer.echo(f"error: {err}", err=True)
+            raise typer.Exit(2) from None
+
+    return run
+
+
+@app.command()
+@_user_errors
+def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
+    """Record the reference and the random train/test poses of DATASET to MCAP."""
+    from pipeline.stages.acquire import acquire as run
+
+    out = run(load_params(params), dataset, progress=progress)
+    typer.echo(f"wrote {out}")
+
+
+@app.command()
+@_user_errors
+def featurize(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
+    """Compute the descriptor tables of DATASET's recording."""
+    from pipeline.stages.featurize import featurize as run
+
+    for out in run(load_params(params), dataset, progress=progress):
+        typer.echo(f"wrote {out}")
+
+
+@app.command()
+@_user_errors
+def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
+    """Train the MLP MODEL."""
+    from pipeline.stages.train import train as run
+
+    m = run(load_params(params), model, progress=progress)
+    rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
+    typer.echo(f"{model}: test RMS {rms} (mm, deg); best epoch {m['best_epoch']}")
+
+
+@app.command()
+@_user_errors
+def evaluate(
+    experiment: str,
+    params: Path = ParamsOpt,
+    progress: bool = ProgressOpt,
+    live: bool = typer.Option(False, "--live", help="stream trials to a Rerun viewer instead of the .rrd"),
+) -> None:
+    """Run the servo trials of EXPERIMENT."""
+    from pipeline.stages.evaluate import evaluate as run
+
+    m = run(load_params(params), experiment, live=live, progress=progress)
+    for r, s in m["ratios"].items():
+        t, rot = s["translation_error_mm"]["mean"], s["rotation_error_deg"]["mean"]
+        typer.echo(f"{experiment} ratio {r}: converged {s['converged_fraction']:.0%}, "
+                   f"T {t if t is None else round(t, 3)} mm, R {rot if rot is None else round(rot, 3)}°, "
+                   f"moves {s['movements']['mean']}")
+
+
+@app.command()
+@_user_errors
+def report(params: Path = ParamsOpt) -> None:
+    """Write the paper tables with our figures beside them."""
+    from pipeline.stages.report import report as run
+
+    for out in run(load_params(params)):
+        typer.echo(f"wrote {out}")
+
+
+def main() -> None:  # pragma: no cover
+    app(prog_name="pipeline")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,288 @@
+"""Typed models of ``params.yaml``.
+
+Every knob of the pipeline lives in ``params.yaml`` and is validated here on load: an unknown
+key, a wrong type or an out-of-range value raises :class:`~pipeline.errors.ParamsError` with a
+message that names the file and the dotted key (``models.points4_points.hidden.0``).
+
+Units are in the key names: ``_mm`` millimetres, ``_deg`` degrees, ``_px`` pixels,
+``_grey`` 8-bit grey levels.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from pipeline.errors import ParamsError
+
+DEFAULT_PARAMS = Path("params.yaml")
+
+CameraName = Literal["left", "right"]
+
+
+class _Strict(BaseModel):
+    """Base for every params section: unknown keys are errors, values are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# --------------------------------------------------------------------------- sensor side
+
+
+class CameraConfig(_Strict):
+    """One pinhole camera model, used by both cameras of the parallel stereo rig."""
+
+    width_px: int = Field(128, ge=16, le=4096)
+    height_px: int = Field(128, ge=16, le=4096)
+    focal_length_px: float = Field(150.0, gt=0)
+    stereo_baseline_mm: float = Field(100.0, ge=0)
+
+
+class SensorConfig(_Strict):
+    """Simulated image sensor: what makes a rendered image look like a camera's."""
+
+    noise_std_grey: float = Field(2.0, ge=0, le=64)
+    gain_std: float = Field(0.02, ge=0, le=0.5)
+    offset_std_grey: float = Field(2.0, ge=0, le=64)
+
+
+class RobotConfig(_Strict):
+    """Robot backend and, for the simulator, its repeatability noise on every move."""
+
+    backend: str = Field("sim", min_length=1)
+    options: dict[str, Any] = Field(default_factory=dict)
+    repeatability_mm: float = Field(0.02, ge=0, le=10)
+    repeatability_deg: float = Field(0.005, ge=0, le=5)
+
+
+# --------------------------------------------------------------------------- scenes
+
+
+class Points4Scene(_Strict):
+    """The paper's section 2 scene: four bright dots, a square in front of the camera."""
+
+    kind: Literal["points4"]
+    distance_mm: float = Field(750.0, gt=0)
+    side_mm: float = Field(100.0, gt=0)
+    depth_offset_mm: float = Field(100.0, ge=0)
+    planar: bool = False
+    dot_radius_mm: float = Field(10.0, gt=0)
+    background_grey: float = Field(30.0, ge=0, le=255)
+    dot_grey: float = Field(220.0, ge=0, le=255)
+
+
+SceneConfig = Annotated[Union[Points4Scene], Field(discriminator="kind")]
+
+
+# --------------------------------------------------------------------------- data
+
+
+class DatasetConfig(_Strict):
+    """One acquisition: a scene, a pose range and sample counts (``acquire@<dataset>``)."""
+
+    scene: str
+    seed: int = Field(ge=0)
+    train: int = Field(ge=1, le=1_000_000)
+    test: int = Field(ge=1, le=1_000_000)
+    translation_mm: float = Field(gt=0, le=1000)
+    rotation_deg: float = Field(gt=0, le=45)
+    rotation_center_mm: float = Field(ge=0, le=10_000)
+    descriptors: list[str] = Field(min_length=1)
+
+
+class PointsDescriptorConfig(_Strict):
+    """Blob centroids matched to the reference points (section 2)."""
+
+    source: Literal["image", "projection"] = "image"
+    min_area_px: int = Field(2, ge=1)
+    window_px: int = Field(4, ge=1, le=32)
+
+
+class DescriptorsConfig(_Strict):
+    points: PointsDescriptorConfig = PointsDescriptorConfig()
+
+
+# --------------------------------------------------------------------------- learning
+
+
+class ModelConfig(_Strict):
+    """One MLP: its training data, architecture and optimiser (``train@<model>``)."""
+
+    dataset: str
+    descriptor: str
+    cameras: list[CameraName] = Field(default_factory=lambda: ["left"], min_length=1)
+    hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30])
+    activation: Literal["tanh", "relu", "sigmoid", "sine"] = "tanh"
+    optimizer: Literal["adam", "lbfgs", "sgd"] = "adam"
+    learning_rate: float = Field(3e-3, gt=0, le=10)
+    epochs: int = Field(2000, ge=1, le=1_000_000)
+    batch_size: int = Field(64, ge=1)
+    weight_decay: float = Field(0.0, ge=0)
+    validation_fraction: float = Field(0.1, ge=0, lt=1)
+    train_samples: int | None = Field(None, ge=1)
+    test_samples: int | None = Field(None, ge=1)
+    seed: int = Field(0, ge=0)
+
+    @model_validator(mode="after")
+    def _unique_cameras(self) -> "ModelConfig":
+        if len(set(self.cameras)) != len(self.cameras):
+            raise ValueError(f"cameras lists a camera twice: {self.cameras}")
+        return self
+
+
+class ServoConfig(_Strict):
+    """The look-and-move loop of section 2.3."""
+
+    gain: float = Field(1.0, gt=0, le=2)
+    max_moves: int = Field(50, ge=1, le=10_000)
+    stop_rule: Literal["mean_offset_change", "max_moves"] = "mean_offset_change"
+    stop_threshold: float = Field(0.001, gt=0)
+    # Under sensor noise the change of the mean offset never settles below the paper's
+    # 0.001 px; a trial also stops once that change has not decreased for stall_moves
+    # consecutive moves ("no further convergence could be observed", paper §3.4).
+    # 0 keeps the paper's rule alone.
+    stall_moves: int = Field(1, ge=0, le=100)
+    divergence_factor: float = Field(4.0, gt=1)
+    max_step_mm: float = Field(400.0, gt=0)
+    max_step_deg: float = Field(45.0, gt=0)
+
+
+class ExperimentConfig(_Strict):
+    """Servo trials of one model in one scene (``evaluate@<experiment>``)."""
+
+    model: str
+    scene: str
+    paper_table: Literal["table1", "table2", "table3", "table4"] | None = None
+    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(default_factory=lambda: [1.0])
+    trials: int = Field(100, ge=1, le=100_000)
+    seed: int = Field(0, ge=0)
+    servo: ServoConfig = ServoConfig()
+
+
+class Params(_Strict):
+    """The whole of ``params.yaml``."""
+
+    camera: CameraConfig = CameraConfig()
+    sensor: SensorConfig = SensorConfig()
+    robot: RobotConfig = RobotConfig()
+    scenes: dict[str, SceneConfig]
+    datasets: dict[str, DatasetConfig]
+    descriptors: DescriptorsConfig = DescriptorsConfig()
+    models: dict[str, ModelConfig]
+    experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _references_resolve(self) -> "Params":
+        from pipeline.descriptors import DESCRIPTOR_NAMES
+
+        problems: list[str] = []
+        for name, ds in self.datasets.items():
+            if ds.scene not in self.scenes:
+                problems.append(f"datasets.{name}.scene: unknown scene {ds.scene!r}")
+            for d in ds.descriptors:
+                if d not in DESCRIPTOR_NAMES:
+                    problems.append(
+                        f"datasets.{name}.descriptors: unknown descriptor {d!r} "
+                        f"(known: {', '.join(DESCRIPTOR_NAMES)})"
+                    )
+        for name, m in self.models.items():
+            ds = self.datasets.get(m.dataset)
+            if ds is None:
+                problems.append(f"models.{name}.dataset: unknown dataset {m.dataset!r}")
+            elif m.descriptor not in ds.descriptors:
+                problems.append(
+                    f"models.{name}.descriptor: {m.descriptor!r} is not featurized for dataset "
+                    f"{m.dataset!r} (datasets.{m.dataset}.descriptors: {ds.descriptors})"
+                )
+            if ds is not None and m.train_samples is not None and m.train_samples > ds.train:
+                problems.append(
+                    f"models.{name}.train_samples: {m.train_samples} > datasets.{m.dataset}.train"
+                    f" ({ds.train})"
+                )
+            if ds is not None and m.test_samples is not None and m.test_samples > ds.test:
+                problems.append(
+                    f"models.{name}.test_samples: {m.test_samples} > datasets.{m.dataset}.test"
+                    f" ({ds.test})"
+                )
+        for name, e in self.experiments.items():
+            if e.model not in self.models:
+                problems.append(f"experiments.{name}.model: unknown model {e.model!r}")
+            if e.scene not in self.scenes:
+                problems.append(f"experiments.{name}.scene: unknown scene {e.scene!r}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+    # Look-ups that name the key when it is missing.
+    def dataset(self, name: str) -> DatasetConfig:
+        return _lookup(self.datasets, name, "datasets")
+
+    def model(self, name: str) -> ModelConfig:
+        return _lookup(self.models, name, "models")
+
+    def experiment(self, name: str) -> ExperimentConfig:
+        return _lookup(self.experiments, name, "experiments")
+
+    def scene(self, name: str) -> Any:
+        return _lookup(self.scenes, name, "scenes")
+
+
+def _lookup(table: dict[str, Any], name: str, section: str) -> Any:
+    try:
+        return table[name]
+    except KeyError:
+        known = ", ".join(sorted(table)) or "none"
+        raise ParamsError(f"params: no {section}.{name} (known: {known})") from None
+
+
+def _format_validation_error(path: Path, err: ValidationError) -> str:
+    lines = []
+    for e in err.errors():
+        loc = [str(p) for p in e["loc"]]
+        # A tagged union inserts the tag (e.g. 'points4') into the location; drop it so the
+        # dotted path is the key the user wrote.
+        if len(loc) >= 3 and loc[0] == "scenes" and loc[2] in _scene_kinds():
+            del loc[2]
+        key = ".".join(loc) or "<top level>"
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif e["type"] == "missing":
+            msg = "required key is missing"
+        elif "input" in e and e["type"] != "value_error":
+            msg = f"{msg} (got {e['input']!r})"
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, "):]
+        lines.append(f"{path}: {key}: {msg}")
+    return "\n".join(lines)
+
+
+def _scene_kinds() -> set[str]:
+    return {"points4"}
+
+
+def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:
+    """Validate an already-parsed params mapping; errors name ``path`` and the key."""
+    if not isinstance(data, dict):
+        raise ParamsError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    try:
+        return Params.model_validate(data)
+    except ValidationError as err:
+        raise ParamsError(_format_validation_error(path, err)) from None
+
+
+def load_params(path: Path | str = DEFAULT_PARAMS) -> Params:
+    """Read and validate ``params.yaml``."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ParamsError(f"{path}: params file not found") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ParamsError(f"{path}: not valid YAML: {err}") from None
+    return parse_params(data, path)

@@ -1,0 +1,45 @@
+"""Global image descriptors, one module a descriptor, looked up by name.
+
+A descriptor turns one 8-bit grey image into a fixed-length float vector. Some need context
+from the reference image (which blob is which point, which windows to correlate): that
+context is the JSON-able *reference state* made once by :meth:`Descriptor.reference` and
+saved with the model, so a servo on a real robot computes exactly what training saw.
+
+The network's inputs are ``descriptor(current) - descriptor(reference)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import numpy as np
+
+from pipeline.config import Params
+
+DESCRIPTOR_NAMES = ("points",)
+
+
+class Descriptor(Protocol):
+    name: str
+    columns: tuple[str, ...]  # names of the vector's entries, e.g. ('u0', 'v0', ...)
+
+    def reference(self, image: np.ndarray) -> dict[str, Any]:
+        """JSON-able context taken from the reference image."""
+        ...
+
+    def compute(self, image: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
+        """Descriptor vector ``float64 (len(columns),)`` of ``image`` (uint8, (H, W))."""
+        ...
+
+    def image_error_px(self, values: np.ndarray, reference_values: np.ndarray) -> float:
+        """A 2-D image-space error (px) between two descriptor vectors of this kind."""
+        ...
+
+
+def build_descriptor(name: str, params: Params) -> Descriptor:
+    """The descriptor ``name`` configured by ``params.descriptors``."""
+    if name == "points":
+        from pipeline.descriptors.points import PointsDescriptor
+
+        return PointsDescriptor.from_config(params.descriptors.points)
+    raise ValueError(f"unknown descriptor {name!r} (known: {', '.join(DESCRIPTOR_NAMES)})")

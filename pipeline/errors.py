@@ -1,0 +1,32 @@
+"""The project's own exceptions.
+
+Every error a user can cause (a bad params value, a corrupt recording, an object that leaves
+the view) is a ``PipelineError`` whose message names the file, key, topic or sample at fault.
+The CLI prints the message and exits with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+
+class PipelineError(Exception):
+    """Base class: an error caused by input, reported to the user as one clear message."""
+
+
+class ParamsError(PipelineError):
+    """``params.yaml`` is missing, unreadable, or has an unknown key or a bad value."""
+
+
+class RecordingError(PipelineError):
+    """An MCAP recording is missing, truncated, corrupt, or lacks a topic or field."""
+
+
+class DescriptorError(PipelineError):
+    """A descriptor cannot be computed from an image (object lost, empty contour, ...)."""
+
+
+class ModelError(PipelineError):
+    """A model file is missing, malformed, or does not match the features it is given."""
+
+
+class RobotError(PipelineError):
+    """A robot backend cannot be loaded or refused a command."""

@@ -1,0 +1,55 @@
+"""Summaries of servo trials in the DESIGN.md metrics shape.
+
+Final-error statistics are over the *converged* trials (the stopping rule fired before the
+move limit and the trial did not diverge); ``converged_fraction`` says how many those are,
+and ``outcomes`` counts every trial by status so nothing is hidden.
+
+- ``final_error.<axis>``: true final pose minus the reference (mm, deg): signed mean, std
+  (the paper's Tables 2–4 use the std as the error) and mean absolute value;
+- ``translation_error_mm`` / ``rotation_error_deg``: per trial the mean over the three axes
+  of the absolute final error, then mean and std over trials (the paper's Table 1 figures);
+- ``image_error_px``: the descriptor's image error at the final image;
+- ``movements``: moves made.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import polars as pl
+
+from pipeline.geometry import AXES
+
+
+def _mean_std(x: np.ndarray) -> dict[str, float]:
+    x = np.asarray(x, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return {"mean": None, "std": None}  # type: ignore[dict-item]
+    return {"mean": round(float(x.mean()), 6), "std": round(float(x.std(ddof=1)) if x.size > 1 else 0.0, 6)}
+
+
+def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
+    """Metrics of one group of trials (one generalisation ratio): ``trials`` is the per-move table."""
+    final = trials.sort(["trial", "move"]).group_by("trial", maintain_order=True).last()
+    n = final.height
+    ok = final.filter(pl.col("status") == "converged")
+    err = ok.select([f"true_{a}" for a in AXES]).to_numpy()
+    out: dict[str, Any] = {
+        "trials": n,
+        "converged_fraction": round(ok.height / n, 6) if n else 0.0,
+        "outcomes": {s: int(final.filter(pl.col("status") == s).height)
+                     for s in ("converged", "max_moves", "diverged")},
+        "final_error": {},
+    }
+    for i, a in enumerate(AXES):
+        col = err[:, i] if len(err) else np.array([])
+        stats = _mean_std(col)
+        stats["abs_mean"] = round(float(np.abs(col).mean()), 6) if len(col) else None
+        out["final_error"][a] = stats
+    out["translation_error_mm"] = _mean_std(np.abs(err[:, :3]).mean(axis=1) if len(err) else np.array([]))
+    out["rotation_error_deg"] = _mean_std(np.abs(err[:, 3:]).mean(axis=1) if len(err) else np.array([]))
+    out["image_error_px"] = _mean_std(ok["image_error_px"].to_numpy() if ok.height else np.array([]))
+    out["movements"] = _mean_std(ok["move"].to_numpy() if ok.height else np.array([]))
+    return out

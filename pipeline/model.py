@@ -1,0 +1,142 @@
+"""The pose regressor: an MLP from descriptor offsets to the 6-dof displacement.
+
+A saved model is two files, neither of them a pickle:
+
+- ``<name>.safetensors``: the network weights, the input/output normalisation, and the
+  reference images (uint8) the model was trained against;
+- ``<name>.json``: the architecture, the exact input columns, the descriptor and its
+  reference state, the dataset's pose ranges and rotation centre, and training facts.
+
+So a model file is everything a servo needs on a live robot besides the descriptor code.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from safetensors.torch import load_file, save_file
+from torch import nn
+
+from pipeline.errors import ModelError
+from pipeline.io import atomic_path, write_json
+
+FORMAT = "pipeline-mlp/1"
+
+
+class Sine(nn.Module):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.sin(x)
+
+
+ACTIVATIONS: dict[str, type[nn.Module]] = {
+    "tanh": nn.Tanh,
+    "relu": nn.ReLU,
+    "sigmoid": nn.Sigmoid,
+    "sine": Sine,
+}
+
+
+def build_mlp(n_inputs: int, hidden: list[int], n_outputs: int, activation: str) -> nn.Sequential:
+    """``n_inputs → hidden… (activation) → n_outputs (linear)``, the paper's 3-layer network."""
+    layers: list[nn.Module] = []
+    width = n_inputs
+    for h in hidden:
+        layers += [nn.Linear(width, h), ACTIVATIONS[activation]()]
+        width = h
+    layers.append(nn.Linear(width, n_outputs))
+    return nn.Sequential(*layers)
+
+
+@dataclass
+class PoseRegressor:
+    """Network plus normalisation: ``predict(offsets (N, D)) → displacements (N, 6)``."""
+
+    network: nn.Sequential
+    input_mean: np.ndarray
+    input_std: np.ndarray
+    output_mean: np.ndarray
+    output_std: np.ndarray
+    input_columns: list[str]
+    info: dict[str, Any] = field(default_factory=dict)
+    reference_images: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.network.eval()
+        self._in_mean = torch.as_tensor(self.input_mean, dtype=torch.float32)
+        self._in_std = torch.as_tensor(self.input_std, dtype=torch.float32)
+        self._out_mean = torch.as_tensor(self.output_mean, dtype=torch.float32)
+        self._out_std = torch.as_tensor(self.output_std, dtype=torch.float32)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_columns)
+
+    def predict(self, offsets: np.ndarray) -> np.ndarray:
+        """Displacements ``(N, 6)`` (mm, deg) for descriptor offsets ``(N, D)`` or ``(D,)``."""
+        x = np.asarray(offsets, dtype=np.float32)
+        single = x.ndim == 1
+        x = np.atleast_2d(x)
+        if x.shape[1] != self.n_inputs:
+            raise ModelError(
+                f"model expects {self.n_inputs} inputs ({self.input_columns[:3]}…), got {x.shape[1]}"
+            )
+        with torch.inference_mode():
+            z = (torch.from_numpy(x) - self._in_mean) / self._in_std
+            y = self.network(z) * self._out_std + self._out_mean
+        out = y.numpy().astype(np.float64)
+        return out[0] if single else out
+
+    # -- files ---------------------------------------------------------------------------
+
+    def save(self, prefix: Path) -> None:
+        """Write ``prefix.safetensors`` and ``prefix.json`` atomically."""
+        tensors = {f"network.{k}": v.detach().contiguous() for k, v in self.network.state_dict().items()}
+        tensors["norm.input_mean"] = torch.as_tensor(self.input_mean, dtype=torch.float32)
+        tensors["norm.input_std"] = torch.as_tensor(self.input_std, dtype=torch.float32)
+        tensors["norm.output_mean"] = torch.as_tensor(self.output_mean, dtype=torch.float32)
+        tensors["norm.output_std"] = torch.as_tensor(self.output_std, dtype=torch.float32)
+        for cam, img in sorted(self.reference_images.items()):
+            tensors[f"reference_image.{cam}"] = torch.from_numpy(np.ascontiguousarray(img, dtype=np.uint8))
+        weights = prefix.with_suffix(".safetensors")
+        with atomic_path(weights) as tmp:
+            save_file(tensors, str(tmp), metadata={"format": FORMAT})
+        write_json(prefix.with_suffix(".json"), {"format": FORMAT, "input_columns": self.input_columns, **self.info})
+
+    @staticmethod
+    def load(prefix: Path) -> "PoseRegressor":
+        """Read a model written by :meth:`save` (never unpickles)."""
+        meta_path, weights_path = prefix.with_suffix(".json"), prefix.with_suffix(".safetensors")
+        for p in (meta_path, weights_path):
+            if not p.is_file():
+                raise ModelError(f"{p}: model file not found (run train first)")
+        try:
+            info = json.loads(meta_path.read_text())
+        except ValueError as err:
+            raise ModelError(f"{meta_path}: not valid JSON ({err})") from None
+        if info.get("format") != FORMAT:
+            raise ModelError(f"{meta_path}: format {info.get('format')!r}, expected {FORMAT!r}")
+        try:
+            tensors = load_file(str(weights_path))
+        except Exception as err:
+            raise ModelError(f"{weights_path}: not a readable safetensors file ({err})") from None
+        try:
+            columns = list(info.pop("input_columns"))
+            info.pop("format")
+            arch = info["architecture"]
+            net = build_mlp(len(columns), list(arch["hidden"]), 6, arch["activation"])
+            state = {k[len("network."):]: v for k, v in tensors.items() if k.startswith("network.")}
+            net.load_state_dict(state, strict=True)
+            norm = {k: tensors[f"norm.{k}"].numpy().astype(np.float64)
+                    for k in ("input_mean", "input_std", "output_mean", "output_std")}
+        except (KeyError, RuntimeError, TypeError) as err:
+            raise ModelError(f"{prefix}: model files do not match each other ({err})") from None
+        if norm["input_mean"].shape != (len(columns),):
+            raise ModelError(f"{prefix}: normalisation has {norm['input_mean'].shape[0]} inputs, "
+                             f"columns list {len(columns)}")
+        refs = {k.split(".", 1)[1]: v.numpy() for k, v in tensors.items() if k.startswith("reference_image.")}
+        return PoseRegressor(net, input_columns=columns, info=info, reference_images=refs, **norm)

@@ -1,0 +1,87 @@
+"""``sim``: the built-in simulated robot with a wrist-mounted stereo rig.
+
+It is a real backend, not a test double: moves are executed with the robot's repeatability
+noise, and captures render the scene through the pinhole rig and the sensor model.
+
+Like a real controller, it *reports* the commanded pose; the executed pose differs by a fresh
+repeatability error on every move (errors do not accumulate, since the controller moves to
+its commanded target each time). The executed pose is :attr:`SimRobot.true_pose`, the
+ground truth that the evaluation scores against.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from pipeline.camera import StereoRig, SensorModel
+from pipeline.geometry import Pose
+from pipeline.robots import StereoFrame
+from pipeline.scenes import Scene
+
+MOVE_DURATION_NS = 500_000_000  # simulated clock: a move takes 0.5 s
+FRAME_PERIOD_NS = 40_000_000  # and a capture 40 ms (the paper's digitiser rate)
+
+
+class SimRobot:
+    """Simulated robot; starts at the reference pose."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        rig: StereoRig,
+        sensor: SensorModel,
+        repeatability_mm: float,
+        repeatability_deg: float,
+        seed: int,
+        start_ns: int = 0,
+    ) -> None:
+        self.scene = scene
+        self.rig = rig
+        self.sensor = sensor
+        self.repeatability_mm = repeatability_mm
+        self.repeatability_deg = repeatability_deg
+        motion_seq, sensor_seq = np.random.SeedSequence(seed).spawn(2)
+        self._motion_rng = np.random.default_rng(motion_seq)
+        self._sensor_rng = np.random.default_rng(sensor_seq)
+        self._commanded = Pose.identity()
+        self._true = Pose.identity()
+        self._clock_ns = start_ns
+
+    # -- Robot protocol ------------------------------------------------------------------
+
+    def move_relative(self, motion: Pose) -> None:
+        self._commanded = self._commanded @ motion
+        self._true = self._commanded @ self._repeatability_error()
+        self._clock_ns += MOVE_DURATION_NS
+
+    def capture(self, cameras: Sequence[str] = ("left", "right")) -> StereoFrame:
+        lighting = self.sensor.draw_lighting(self._sensor_rng)
+        images: dict[str, np.ndarray] = {}
+        keypoints: dict[str, np.ndarray] = {}
+        pts = self.scene.keypoints_mm()
+        for name in cameras:
+            cam_pose = self._true @ self.rig.camera_in_rig(name)
+            radiance = self.scene.render(self.rig.camera, cam_pose)
+            images[name] = self.sensor.expose(radiance, lighting, self._sensor_rng)
+            if pts is not None:
+                keypoints[name] = self.rig.camera.project(cam_pose.inverse().apply(pts))
+        self._clock_ns += FRAME_PERIOD_NS
+        return StereoFrame(images=images, stamp_ns=self._clock_ns, keypoints_px=keypoints)
+
+    def pose(self) -> Pose:
+        return self._commanded
+
+    # -- simulator only ------------------------------------------------------------------
+
+    @property
+    def true_pose(self) -> Pose:
+        """The executed pose of the rig in the reference frame (ground truth)."""
+        return self._true
+
+    def _repeatability_error(self) -> Pose:
+        t = self._motion_rng.standard_normal(3) * self.repeatability_mm
+        r = self._motion_rng.standard_normal(3) * np.radians(self.repeatability_deg)
+        return Pose(Rotation.from_rotvec(r), t)

@@ -1,0 +1,48 @@
+"""``points4``: four bright dots on a dark background (paper section 2, Fig. 1).
+
+The dots mark the corners of a ``side_mm`` square centred on the optical axis
+``distance_mm`` in front of the reference pose. Unless ``planar``, dot 0 is moved
+``depth_offset_mm`` further back, the paper's fix for the Tx/Ry, Ty/Rx ambiguity of four
+coplanar points. Each dot is a disc of radius ``dot_radius_mm`` facing the camera.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.camera import PinholeCamera
+from pipeline.config import Points4Scene
+from pipeline.geometry import Pose
+from pipeline.render import draw_disc
+
+
+@dataclass(frozen=True)
+class Points4:
+    points_mm: np.ndarray  # (4, 3) in the reference frame
+    dot_radius_mm: float
+    background_grey: float
+    dot_grey: float
+
+    @staticmethod
+    def from_config(cfg: Points4Scene) -> "Points4":
+        h = cfg.side_mm / 2.0
+        z = cfg.distance_mm
+        pts = np.array([[-h, -h, z], [h, -h, z], [h, h, z], [-h, h, z]], dtype=np.float64)
+        if not cfg.planar:
+            pts[0, 2] += cfg.depth_offset_mm
+        return Points4(pts, cfg.dot_radius_mm, cfg.background_grey, cfg.dot_grey)
+
+    def keypoints_mm(self) -> np.ndarray:
+        return self.points_mm
+
+    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        img = np.full(camera.shape, self.background_grey, dtype=np.float32)
+        in_cam = camera_pose.inverse().apply(self.points_mm)
+        uv = camera.project(in_cam)
+        for (u, v), z in zip(uv, in_cam[:, 2]):
+            if z <= 0 or not np.isfinite(u):
+                continue
+            draw_disc(img, (u, v), camera.fx_px * self.dot_radius_mm / z, self.dot_grey)
+        return img

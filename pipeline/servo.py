@@ -1,0 +1,234 @@
+"""The static look-and-move servo of section 2.3.
+
+Each iteration: capture a stereo pair, compute the descriptors, feed their offsets from the
+reference to the network, and command the move that would bring the rig back to the
+reference if the network's estimate were exact (scaled by the gain). The paper's stopping
+rule ends a trial when the *mean* of the image offsets changes by less than a threshold
+between two iterations (0.001 px in the paper); a move limit bounds every trial.
+
+A trial *diverges*, and is recorded as such with its reason, when the object is lost (the
+descriptor cannot be computed), the network's output is not finite, a commanded step exceeds
+the safety limits, or the image error grows beyond ``divergence_factor`` times its initial
+value.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from pipeline.config import ServoConfig
+from pipeline.descriptors import Descriptor
+from pipeline.errors import DescriptorError
+from pipeline.geometry import AXES, Pose, displacement_to_pose, move_between, pose_to_displacement, servo_move
+from pipeline.model import PoseRegressor
+from pipeline.robots import Robot, StereoFrame
+
+
+@dataclass
+class Measurement:
+    """What the servo sees in one frame."""
+
+    values: dict[str, np.ndarray]  # descriptor vector per camera
+    offsets: np.ndarray  # network input: values − reference values, in model column order
+    image_error_px: float
+    mean_offset: float
+
+
+@dataclass
+class Positioner:
+    """A trained regressor with its descriptor and reference: frame → displacement estimate."""
+
+    regressor: PoseRegressor
+    descriptor: Descriptor
+    cameras: tuple[str, ...]
+    reference_states: dict[str, dict[str, Any]]
+    reference_values: dict[str, np.ndarray]
+    source: str = "image"  # or "projection": use the simulator's exact keypoint projections
+    stage: str = "coarse"
+
+    @staticmethod
+    def from_regressor(regressor: PoseRegressor, descriptor: Descriptor, stage: str = "coarse") -> "Positioner":
+        info = regressor.info
+        ref = info["reference"]
+        cams = tuple(info["cameras"])
+        return Positioner(
+            regressor=regressor,
+            descriptor=descriptor,
+            cameras=cams,
+            reference_states={c: ref[c]["state"] for c in cams},
+            reference_values={c: np.asarray(ref[c]["values"], dtype=np.float64) for c in cams},
+            source=info.get("source", "image"),
+            stage=stage,
+        )
+
+    def measure(self, frame: StereoFrame) -> Measurement:
+        values: dict[str, np.ndarray] = {}
+        errors = []
+        for cam in self.cameras:
+            if self.source == "projection":
+                if cam not in frame.keypoints_px:
+                    raise DescriptorError(f"camera {cam}: no exact projections in this frame")
+                v = self.descriptor.compute_from_points(frame.keypoints_px[cam], self.reference_states[cam])
+            else:
+                v = self.descriptor.compute(frame.images[cam], self.reference_states[cam])
+            values[cam] = v
+            errors.append(self.descriptor.image_error_px(v, self.reference_values[cam]))
+        offsets = np.concatenate([values[c] - self.reference_values[c] for c in self.cameras])
+        if not np.all(np.isfinite(offsets)):
+            raise DescriptorError("descriptor offsets are not finite")
+        return Measurement(values, offsets, float(np.mean(errors)), float(offsets.mean()))
+
+    def estimate(self, measurement: Measurement) -> np.ndarray:
+        return self.regressor.predict(measurement.offsets)
+
+
+@dataclass
+class Step:
+    """One iteration of a trial: the image after ``move`` moves, and what was done about it."""
+
+    move: int
+    stage: str
+    true_displacement: np.ndarray  # ground truth at this image (mm, deg)
+    estimate: np.ndarray | None  # network output (mm, deg)
+    commanded: np.ndarray | None  # the move sent, as a change of displacement (mm, deg)
+    image_error_px: float
+    mean_offset: float
+    mean_offset_change: float
+    compute_ms: float  # descriptor + network for this image
+    frame: StereoFrame | None = None
+    measurement: Measurement | None = None
+
+
+@dataclass
+class TrialResult:
+    steps: list[Step] = field(default_factory=list)
+    status: str = "max_moves"  # 'converged', 'max_moves' or 'diverged'
+    reason: str = ""
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    @property
+    def movements(self) -> int:
+        return self.steps[-1].move if self.steps else 0
+
+    @property
+    def final_error(self) -> np.ndarray:
+        return self.steps[-1].true_displacement
+
+
+def _truth(robot: Robot, center_mm: float) -> np.ndarray:
+    pose = getattr(robot, "true_pose", None)
+    if pose is None:
+        pose = robot.pose()
+    if pose is None:
+        return np.full(6, np.nan)
+    return pose_to_displacement(pose, center_mm)
+
+
+def place_robot(robot: Robot, displacement: np.ndarray, center_mm: float) -> None:
+    """Move the robot to an absolute displacement from the reference (it must report its pose)."""
+    current = robot.pose()
+    if current is None:
+        raise RuntimeError("the robot does not report its pose; cannot place it at a trial's start")
+    robot.move_relative(move_between(current, displacement_to_pose(displacement, center_mm)))
+
+
+def run_trial(
+    robot: Robot,
+    positioner: Positioner,
+    cfg: ServoConfig,
+    rotation_center_mm: float,
+    on_step: Callable[[Step], None] | None = None,
+    first_move: int = 0,
+) -> TrialResult:
+    """Servo from wherever the robot is until the stopping rule, the move limit or divergence."""
+    result = TrialResult()
+    prev_mean: float | None = None
+    last_change = float("inf")  # the change seen at the previous image
+    stalled = 0  # consecutive moves whose change of the mean offset did not decrease
+    initial_error: float | None = None
+    move = first_move
+    while True:
+        frame = robot.capture(positioner.cameras)
+        truth = _truth(robot, rotation_center_mm)
+        t0 = time.perf_counter()
+        try:
+            meas = positioner.measure(frame)
+            estimate = positioner.estimate(meas)
+        except DescriptorError as err:
+            step = Step(move, positioner.stage, truth, None, None, float("nan"), float("nan"),
+                        float("nan"), (time.perf_counter() - t0) * 1e3, frame, None)
+            result.steps.append(step)
+            if on_step:
+                on_step(step)
+            result.status, result.reason = "diverged", f"object lost: {err}"
+            return result
+        compute_ms = (time.perf_counter() - t0) * 1e3
+        change = abs(meas.mean_offset - prev_mean) if prev_mean is not None else float("nan")
+        if prev_mean is not None:
+            stalled = stalled + 1 if change >= last_change else 0
+            reason_change = f"{change:.2g} after {last_change:.2g}"
+            last_change = change
+        step = Step(move, positioner.stage, truth, estimate, None, meas.image_error_px,
+                    meas.mean_offset, change, compute_ms, frame, meas)
+        result.steps.append(step)
+        if initial_error is None:
+            initial_error = meas.image_error_px
+
+        status = reason = None
+        if not np.all(np.isfinite(estimate)):
+            status, reason = "diverged", "network output is not finite"
+        elif move - first_move >= 2 and meas.image_error_px > cfg.divergence_factor * max(initial_error, 1.0):
+            status, reason = "diverged", (
+                f"image error grew to {meas.image_error_px:.1f} px from {initial_error:.1f} px")
+        elif cfg.stop_rule == "mean_offset_change" and prev_mean is not None and change < cfg.stop_threshold:
+            status, reason = "converged", f"mean offset changed by {change:.2g} < {cfg.stop_threshold:g}"
+        elif cfg.stop_rule == "mean_offset_change" and cfg.stall_moves and stalled >= cfg.stall_moves:
+            status, reason = "converged", (
+                f"mean offset change stopped decreasing ({reason_change})")
+        elif move - first_move >= cfg.max_moves:
+            status, reason = "max_moves", f"stopped after {cfg.max_moves} moves"
+        if status is None:
+            commanded = -cfg.gain * estimate
+            if (np.abs(commanded[:3]).max() > cfg.max_step_mm
+                    or np.abs(commanded[3:]).max() > cfg.max_step_deg):
+                status, reason = "diverged", (
+                    f"commanded step {np.round(commanded, 1).tolist()} exceeds the safety limits")
+            else:
+                step.commanded = commanded
+        if on_step:
+            on_step(step)
+        if status is not None:
+            result.status, result.reason = status, reason
+            return result
+        robot.move_relative(servo_move(estimate, rotation_center_mm, cfg.gain))
+        prev_mean = meas.mean_offset
+        move += 1
+
+
+def step_row(step: Step) -> dict[str, Any]:
+    """A flat record of a step for the trials table."""
+    row: dict[str, Any] = {"move": step.move, "stage": step.stage}
+    for i, a in enumerate(AXES):
+        row[f"true_{a}"] = float(step.true_displacement[i])
+    for prefix, vec in (("estimate", step.estimate), ("commanded", step.commanded)):
+        for i, a in enumerate(AXES):
+            row[f"{prefix}_{a}"] = None if vec is None else float(vec[i])
+    row["image_error_px"] = _none_if_nan(step.image_error_px)
+    row["mean_offset"] = _none_if_nan(step.mean_offset)
+    row["mean_offset_change"] = _none_if_nan(step.mean_offset_change)
+    row["compute_ms"] = float(step.compute_ms)
+    return row
+
+
+def _none_if_nan(x: float) -> float | None:
+    return None if not np.isfinite(x) else float(x)
+
+
+__all__ = ["Measurement", "Positioner", "Step", "TrialResult", "place_robot", "run_trial", "step_row", "Pose"]

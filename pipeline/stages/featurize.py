@@ -1,0 +1,129 @@
+"""featurize: compute each descriptor of every recorded image into a parquet table.
+
+Reads ``recordings/acquire/<dataset>.mcap`` and writes, per descriptor listed in
+``datasets.<dataset>.descriptors``, ``data/features/<dataset>/<descriptor>.parquet`` (layout
+in :mod:`pipeline.dataset`) and ``<descriptor>.reference.json`` (the reference state per
+camera), plus the reference images as ``reference_<camera>.png``.
+
+A sample whose descriptor cannot be computed (object out of view, say) keeps its row with
+the reason in ``error``; train leaves it out. A failure on the reference frame is an error.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import polars as pl
+from tqdm import tqdm
+
+from pipeline.config import Params
+from pipeline.dataset import feature_columns, write_features
+from pipeline.descriptors import build_descriptor
+from pipeline.errors import DescriptorError, PipelineError, RecordingError
+from pipeline.geometry import AXES
+from pipeline.io import atomic_path, write_json
+from pipeline.recording import Recording, read_recording
+from pipeline.stages import paths
+
+
+def _check_images(rec: Recording, params: Params) -> None:
+    want = (params.camera.height_px, params.camera.width_px)
+    for s in rec.samples:
+        for cam, img in s.images.items():
+            if img.shape != want:
+                raise RecordingError(
+                    f"{rec.path}: sample {s.index}: /camera/{cam}/image_raw is "
+                    f"{img.shape[1]}×{img.shape[0]}, params camera is {want[1]}×{want[0]} "
+                    f"(camera.width_px, camera.height_px)"
+                )
+
+
+def descriptor_table(rec: Recording, name: str, params: Params, progress: bool = True) -> tuple[pl.DataFrame, dict[str, Any]]:
+    """The descriptor table of one recording, and the reference state per camera."""
+    desc = build_descriptor(name, params)
+    source = getattr(getattr(params.descriptors, name, None), "source", "image")
+    cams = rec.cameras
+    ref = rec.reference
+
+    def compute(sample, cam, state=None):
+        if source == "projection":
+            if cam not in sample.keypoints_px:
+                raise RecordingError(
+                    f"{rec.path}: sample {sample.index}: descriptors.{name}.source is 'projection' "
+                    f"but the recording has no /camera/{cam}/keypoints_gt"
+                )
+            pts = sample.keypoints_px[cam]
+            if state is None:
+                return desc.reference_from_points(pts)
+            return desc.compute_from_points(pts, state)
+        if state is None:
+            return desc.reference(sample.images[cam])
+        return desc.compute(sample.images[cam], state)
+
+    states: dict[str, Any] = {}
+    ref_values: dict[str, list[float]] = {}
+    for cam in cams:
+        try:
+            states[cam] = compute(ref, cam)
+            ref_values[cam] = compute(ref, cam, states[cam]).tolist()
+        except DescriptorError as err:
+            raise PipelineError(f"{rec.path}: reference sample, camera {cam}: {err}") from None
+
+    columns = feature_columns(desc.columns, cams)
+    values = np.full((len(rec.samples), len(columns)), np.nan)
+    errors: list[str | None] = []
+    for i, s in enumerate(tqdm(rec.samples, desc=f"featurize {name}", unit="sample",
+                               disable=not progress, mininterval=0.5)):
+        try:
+            values[i] = np.concatenate([compute(s, cam, states[cam]) for cam in cams])
+            errors.append(None)
+        except DescriptorError as err:
+            errors.append(str(err))
+    data: dict[str, Any] = {
+        "sample": pl.Series([s.index for s in rec.samples], dtype=pl.UInt32),
+        "split": [s.split for s in rec.samples],
+    }
+    disp = np.stack([s.displacement for s in rec.samples])
+    for j, a in enumerate(AXES):
+        data[a] = disp[:, j]
+    data["error"] = pl.Series(errors, dtype=pl.Utf8)
+    for j, c in enumerate(columns):
+        data[c] = pl.Series(values[:, j]).fill_nan(None)
+    reference = {
+        "descriptor": name,
+        "source": source,
+        "columns": list(desc.columns),
+        "cameras": {cam: {"state": states[cam], "values": ref_values[cam]} for cam in cams},
+        "rotation_center_mm": rec.rotation_center_mm,
+        "recording": str(rec.path),
+        "dataset": rec.metadata.get("params", {}).get("dataset", {}),
+        "scene": rec.metadata.get("scene"),
+    }
+    return pl.DataFrame(data), reference
+
+
+def featurize(params: Params, dataset: str, recording: Path | None = None, progress: bool = True) -> list[Path]:
+    ds = params.dataset(dataset)
+    rec = read_recording(recording or paths.recording(dataset))
+    _check_images(rec, params)
+    written = []
+    for cam in rec.cameras:
+        out = paths.features_dir(dataset) / f"reference_{cam}.png"
+        ok, png = cv2.imencode(".png", rec.reference.images[cam])
+        if not ok:
+            raise PipelineError(f"{out}: could not encode the reference image as PNG")
+        with atomic_path(out) as tmp:
+            tmp.write_bytes(png.tobytes())
+    for name in ds.descriptors:
+        table, reference = descriptor_table(rec, name, params, progress)
+        bad = table.filter(pl.col("error").is_not_null())
+        if bad.height:
+            print(f"featurize {dataset}/{name}: {bad.height} of {table.height} samples have no "
+                  f"descriptor (first: sample {bad['sample'][0]}: {bad['error'][0]})")
+        write_features(paths.features(dataset, name), table)
+        write_json(paths.feature_reference(dataset, name), reference)
+        written.append(paths.features(dataset, name))
+    return written

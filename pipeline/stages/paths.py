@@ -1,0 +1,53 @@
+"""Where each stage reads and writes (DESIGN.md, "Stage contracts"); relative to the project root."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def recording(dataset: str) -> Path:
+    return Path("recordings/acquire") / f"{dataset}.mcap"
+
+
+def features_dir(dataset: str) -> Path:
+    return Path("data/features") / dataset
+
+
+def features(dataset: str, descriptor: str) -> Path:
+    return features_dir(dataset) / f"{descriptor}.parquet"
+
+
+def feature_reference(dataset: str, descriptor: str) -> Path:
+    return features_dir(dataset) / f"{descriptor}.reference.json"
+
+
+def model_prefix(model: str) -> Path:
+    return Path("data/models") / model
+
+
+def train_metrics(model: str) -> Path:
+    return Path("data/metrics/train") / f"{model}.json"
+
+
+def learning_curve(model: str) -> Path:
+    return Path("data/plots/train") / f"{model}.csv"
+
+
+def trials(experiment: str) -> Path:
+    return Path("data/trials") / f"{experiment}.parquet"
+
+
+def timing(experiment: str) -> Path:
+    return Path("data/timing") / f"{experiment}.csv"
+
+
+def evaluate_metrics(experiment: str) -> Path:
+    return Path("data/metrics/evaluate") / f"{experiment}.json"
+
+
+def trials_rrd(experiment: str) -> Path:
+    return Path("recordings/trials") / f"{experiment}.rrd"
+
+
+def table(name: str) -> Path:
+    return Path("data/tables") / f"{name}.md"

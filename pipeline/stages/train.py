@@ -1,0 +1,82 @@
+"""train: fit one MLP from descriptor offsets to displacements (``models.<model>``).
+
+Writes ``data/models/<model>.{safetensors,json}``, the test RMS per axis to
+``data/metrics/train/<model>.json`` and the learning curve to ``data/plots/train/<model>.csv``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import polars as pl
+
+from pipeline.config import Params
+from pipeline.dataset import feature_columns, network_arrays, read_features
+from pipeline.descriptors import build_descriptor
+from pipeline.errors import PipelineError
+from pipeline.io import atomic_path, write_json
+from pipeline.stages import paths
+from pipeline.training import rms_per_axis, train_regressor
+
+
+def train(params: Params, model: str, progress: bool = True) -> dict:
+    cfg = params.model(model)
+    ds = params.dataset(cfg.dataset)
+    table_path = paths.features(cfg.dataset, cfg.descriptor)
+    table = read_features(table_path)
+    ref_path = paths.feature_reference(cfg.dataset, cfg.descriptor)
+    try:
+        reference = json.loads(ref_path.read_text())
+    except FileNotFoundError:
+        raise PipelineError(f"{ref_path}: reference state not found (run featurize first)") from None
+    missing = [c for c in cfg.cameras if c not in reference["cameras"]]
+    if missing:
+        raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
+    desc = build_descriptor(cfg.descriptor, params)
+    columns = feature_columns(desc.columns, cfg.cameras)
+    x_train, y_train, _ = network_arrays(table, columns, "train", cfg.train_samples, table_path)
+    x_test, y_test, _ = network_arrays(table, columns, "test", cfg.test_samples, table_path)
+    if len(x_train) < 10 or len(x_test) < 1:
+        raise PipelineError(f"{table_path}: too few usable samples ({len(x_train)} train, {len(x_test)} test)")
+
+    result = train_regressor(cfg, x_train, y_train, x_test, y_test, columns, progress=progress,
+                             label=f"train {model}")
+    reg = result.regressor
+    reg.info = {
+        "model": model,
+        "dataset": cfg.dataset,
+        "scene": ds.scene,
+        "descriptor": cfg.descriptor,
+        "source": reference["source"],
+        "cameras": list(cfg.cameras),
+        "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
+        "rotation_center_mm": reference["rotation_center_mm"],
+        "ranges": {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg},
+        "reference": {c: reference["cameras"][c] for c in cfg.cameras},
+        "best_epoch": result.best_epoch,
+    }
+    for cam in cfg.cameras:
+        png = paths.features_dir(cfg.dataset) / f"reference_{cam}.png"
+        img = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
+        if img is None:
+            raise PipelineError(f"{png}: reference image not found (run featurize first)")
+        reg.reference_images[cam] = img
+    reg.save(paths.model_prefix(model))
+
+    pred_test, pred_train = reg.predict(x_test), reg.predict(x_train)
+    n_val = int(round(cfg.validation_fraction * len(x_train)))
+    metrics = {
+        "model": model,
+        "test_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_test, y_test).items()},
+        "train_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_train, y_train).items()},
+        "test_rms_normalised": round(float(np.sqrt(np.mean(((pred_test - y_test) / reg.output_std) ** 2))), 6),
+        "best_epoch": result.best_epoch,
+        "samples": {"fit": len(x_train) - n_val, "validation": n_val, "test": len(x_test),
+                    "unusable": int(table.filter(pl.col("error").is_not_null()).height)},
+    }
+    write_json(paths.train_metrics(model), metrics)
+    with atomic_path(paths.learning_curve(model)) as tmp:
+        pl.DataFrame(result.curve).with_columns(pl.col("epoch").cast(pl.Int64)).write_csv(tmp, float_precision=6)
+    return metrics

@@ -1,0 +1,144 @@
+"""The training loop: seeded, deterministic, with model selection on a validation split.
+
+Inputs and outputs are standardised with the training part's mean and std; the loss is the
+mean squared error of the standardised outputs, so every axis counts alike. A
+``validation_fraction`` of the training split is held out; the weights of the epoch with the
+lowest validation RMS are kept (the paper stopped "when no further decrease in the RMS output
+error for the test set could be achieved"; we keep the test set for the final figure only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+from tqdm import tqdm
+
+from pipeline.config import ModelConfig
+from pipeline.geometry import AXES
+from pipeline.model import PoseRegressor, build_mlp
+
+
+@dataclass
+class TrainResult:
+    regressor: PoseRegressor
+    curve: list[dict[str, float]]  # one row per logged epoch
+    best_epoch: int
+
+
+def _std(a: np.ndarray) -> np.ndarray:
+    s = a.std(axis=0)
+    return np.where(s > 1e-12, s, 1.0)
+
+
+def rms_per_axis(pred: np.ndarray, target: np.ndarray) -> dict[str, float]:
+    """RMS error per axis (mm, deg) of displacement predictions (N, 6)."""
+    err = np.sqrt(np.mean((pred - target) ** 2, axis=0))
+    return {a: float(e) for a, e in zip(AXES, err)}
+
+
+def train_regressor(
+    cfg: ModelConfig,
+    x_train: np.ndarray,
+    y_train: np.ndarray,
+    x_test: np.ndarray,
+    y_test: np.ndarray,
+    input_columns: list[str],
+    progress: bool = True,
+    label: str = "train",
+) -> TrainResult:
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(1)  # bit-identical results whatever the machine's core count
+    torch.use_deterministic_algorithms(True)
+    rng = np.random.default_rng(cfg.seed)
+
+    n = len(x_train)
+    order = rng.permutation(n)
+    n_val = int(round(cfg.validation_fraction * n))
+    val_idx, fit_idx = order[:n_val], order[n_val:]
+    if len(fit_idx) < 2:
+        raise ValueError(f"{label}: too few training samples ({n})")
+    x_fit, y_fit = x_train[fit_idx], y_train[fit_idx]
+
+    in_mean, in_std = x_fit.mean(axis=0), _std(x_fit)
+    out_mean, out_std = y_fit.mean(axis=0), _std(y_fit)
+
+    def norm_x(x: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor((x - in_mean) / in_std, dtype=torch.float32)
+
+    def norm_y(y: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor((y - out_mean) / out_std, dtype=torch.float32)
+
+    xf, yf = norm_x(x_fit), norm_y(y_fit)
+    xv, yv = (norm_x(x_train[val_idx]), norm_y(y_train[val_idx])) if n_val else (xf, yf)
+    xt, yt = norm_x(x_test), norm_y(y_test)
+
+    net = build_mlp(x_train.shape[1], list(cfg.hidden), 6, cfg.activation)
+    loss_fn = nn.MSELoss()
+
+    def rms(x: torch.Tensor, y: torch.Tensor) -> float:
+        with torch.no_grad():
+            return float(torch.sqrt(loss_fn(net(x), y)))
+
+    if cfg.optimizer == "adam":
+        opt: torch.optim.Optimizer = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate,
+                                                      weight_decay=cfg.weight_decay)
+    elif cfg.optimizer == "sgd":
+        opt = torch.optim.SGD(net.parameters(), lr=cfg.learning_rate, momentum=0.9,
+                              weight_decay=cfg.weight_decay)
+    elif cfg.optimizer == "lbfgs":
+        opt = torch.optim.LBFGS(net.parameters(), lr=cfg.learning_rate, max_iter=20,
+                                history_size=50, line_search_fn="strong_wolfe")
+    else:  # pragma: no cover - config validation forbids it
+        raise ValueError(cfg.optimizer)
+    sched = None
+    if cfg.optimizer in ("adam", "sgd"):
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
+
+    gen = torch.Generator().manual_seed(cfg.seed)
+    batch = min(cfg.batch_size, len(xf))
+    best = (math.inf, 0, None)
+    curve: list[dict[str, float]] = []
+    log_every = max(1, cfg.epochs // 200)
+    bar = tqdm(range(1, cfg.epochs + 1), desc=label, unit="epoch", disable=not progress,
+               mininterval=0.5, leave=False)
+    for epoch in bar:
+        net.train()
+        if cfg.optimizer == "lbfgs":
+            def closure() -> torch.Tensor:
+                opt.zero_grad()
+                loss = loss_fn(net(xf), yf)
+                loss.backward()
+                return loss
+
+            opt.step(closure)
+        else:
+            perm = torch.randperm(len(xf), generator=gen)
+            for i in range(0, len(xf), batch):
+                idx = perm[i:i + batch]
+                opt.zero_grad()
+                loss = loss_fn(net(xf[idx]), yf[idx])
+                loss.backward()
+                opt.step()
+            assert sched is not None
+            sched.step()
+        net.eval()
+        val = rms(xv, yv)
+        if not math.isfinite(val):
+            raise FloatingPointError(f"{label}: training diverged at epoch {epoch} (validation RMS {val})")
+        if val < best[0]:
+            best = (val, epoch, {k: v.clone() for k, v in net.state_dict().items()})
+        if epoch % log_every == 0 or epoch == cfg.epochs:
+            row = {"epoch": epoch, "train_rms": rms(xf, yf), "validation_rms": val, "test_rms": rms(xt, yt)}
+            curve.append(row)
+            bar.set_postfix(val=f"{val:.4f}", best=f"{best[0]:.4f}@{best[1]}")
+    bar.close()
+    assert best[2] is not None
+    net.load_state_dict(best[2])
+    regressor = PoseRegressor(
+        net, in_mean, in_std, out_mean, out_std, input_columns=list(input_columns),
+    )
+    return TrainResult(regressor, curve, best[1])

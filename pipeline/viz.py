@@ -1,0 +1,200 @@
+"""Rerun logging of servo trials: every trial is one Rerun recording, replayable move by move.
+
+``recordings/trials/<experiment>.rrd`` holds one recording per trial (application id = the
+experiment, recording name ``table1 · ratio 2 · trial 017``), each with a ``move`` timeline:
+
+- ``world/rig/<camera>/image``: the current image, under a pinhole camera that moves with the
+  rig in the 3-D view (``world``, reference frame, OpenCV axes: x right, y down, z forward);
+- ``world/rig/<camera>/current`` and ``.../reference``: descriptor overlays drawn on the
+  image, e.g. current points as ``+`` and reference points as ``X`` (paper Fig. 8);
+- ``reference/<camera>``: the reference image with its overlay;
+- ``moves/translation`` (tx, ty, tz) and ``moves/rotation`` (rx, ry, rz): the commanded move
+  per axis (mm, deg; paper Figs. 6 and 9); ``error/...``: the true pose error per axis;
+  ``image_error_px``; ``world/trajectory``: the rig's path; ``status``: the outcome.
+
+Trials are written to one file per trial and merged with ``rerun rrd merge`` at the end, so
+a crash never leaves a half-written ``.rrd`` behind.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from pipeline.camera import StereoRig
+from pipeline.geometry import AXES, displacement_to_pose
+from pipeline.io import atomic_path
+from pipeline.servo import Step, TrialResult
+
+REFERENCE_COLOR = (255, 64, 64)
+CURRENT_COLOR = (64, 255, 64)
+
+
+def crosses(points_px: np.ndarray, size_px: float, diagonal: bool) -> list[np.ndarray]:
+    """Line strips drawing an ``X`` (diagonal) or ``+`` marker at each point (N, 2)."""
+    s = size_px
+    arms = ([(-s, -s), (s, s)], [(-s, s), (s, -s)]) if diagonal else ([(-s, 0), (s, 0)], [(0, -s), (0, s)])
+    return [np.asarray(p) + np.asarray(a, dtype=np.float64) for p in points_px for a in arms]
+
+
+def overlay(descriptor_name: str, values: np.ndarray, reference: bool) -> Any | None:
+    """A Rerun archetype drawing a descriptor vector on its image, or None if it has no drawing."""
+    if descriptor_name == "points":
+        pts = np.asarray(values, dtype=np.float64).reshape(-1, 2)
+        color = REFERENCE_COLOR if reference else CURRENT_COLOR
+        return rr.LineStrips2D(crosses(pts, 3.0, diagonal=reference), colors=color, radii=0.3)
+    return None
+
+
+def _png(image: np.ndarray) -> rr.EncodedImage:
+    ok, buf = cv2.imencode(".png", image)
+    assert ok
+    return rr.EncodedImage(contents=buf.tobytes(), media_type="image/png")
+
+
+def _blueprint(cameras: tuple[str, ...]) -> rrb.Blueprint:
+    images = [rrb.Spatial2DView(origin=f"world/rig/{c}", name=f"current {c}") for c in cameras]
+    refs = [rrb.Spatial2DView(origin=f"reference/{c}", name=f"reference {c}") for c in cameras]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(rrb.Horizontal(*images), rrb.Horizontal(*refs)),
+            rrb.Vertical(
+                rrb.Spatial3DView(origin="world", name="rig poses"),
+                rrb.TimeSeriesView(origin="moves/translation", name="moves T (mm)"),
+                rrb.TimeSeriesView(origin="moves/rotation", name="moves R (deg)"),
+                rrb.TimeSeriesView(origin="error", name="true error"),
+            ),
+        ),
+        collapse_panels=False,
+    )
+
+
+class TrialRecorder:
+    """Streams trials to Rerun: to ``out_path`` (merged at :meth:`close`) or live to a viewer."""
+
+    def __init__(self, out_path: Path | None, application_id: str, rig: StereoRig, live: bool = False) -> None:
+        self.out_path = out_path
+        self.application_id = application_id
+        self.rig = rig
+        self.live = live
+        self._tmp = Path(tempfile.mkdtemp(prefix="rrd-")) if out_path is not None and not live else None
+        self._files: list[Path] = []
+        self._rec: rr.RecordingStream | None = None
+        self._trajectory: list[np.ndarray] = []
+        self._descriptor = ""
+        self._cameras: tuple[str, ...] = ()
+        self._center_mm = 0.0
+        self._blueprint_sent = False
+
+    def start_trial(
+        self,
+        name: str,
+        recording_id: str,
+        descriptor_name: str,
+        cameras: tuple[str, ...],
+        reference_images: dict[str, np.ndarray],
+        reference_values: dict[str, np.ndarray],
+        rotation_center_mm: float,
+        scene_points_mm: np.ndarray | None = None,
+    ) -> None:
+        rec = rr.RecordingStream(self.application_id, recording_id=recording_id, send_properties=False)
+        # The layout belongs to the application: send it with the first trial only.
+        blueprint = _blueprint(cameras) if not self._blueprint_sent else None
+        self._blueprint_sent = True
+        if self.live:
+            rec.spawn(default_blueprint=blueprint)
+        else:
+            assert self._tmp is not None
+            path = self._tmp / f"{len(self._files):05d}.rrd"
+            rec.save(path, default_blueprint=blueprint)
+            self._files.append(path)
+        rec.send_recording_name(name)
+        self._rec, self._descriptor, self._cameras = rec, descriptor_name, cameras
+        self._center_mm = rotation_center_mm
+        self._trajectory = []
+        rec.log("world", rr.ViewCoordinates.RDF, static=True)
+        cam = self.rig.camera
+        for c in cameras:
+            rec.log(f"world/rig/{c}", rr.Transform3D(translation=self.rig.camera_in_rig(c).translation_mm), static=True)
+            rec.log(f"world/rig/{c}", rr.Pinhole(image_from_camera=cam.intrinsic_matrix(),
+                                                  resolution=[cam.width_px, cam.height_px],
+                                                  image_plane_distance=100.0), static=True)
+            if c in reference_images:
+                rec.log(f"reference/{c}/image", _png(reference_images[c]), static=True)
+            ref_overlay = overlay(descriptor_name, reference_values[c], reference=True)
+            if ref_overlay is not None:
+                rec.log(f"reference/{c}/overlay", ref_overlay, static=True)
+                rec.log(f"world/rig/{c}/reference", ref_overlay, static=True)
+        if scene_points_mm is not None:
+            rec.log("world/scene", rr.Points3D(scene_points_mm, radii=4.0, colors=(255, 255, 255)), static=True)
+        rec.log("world/reference_pose", rr.Boxes3D(half_sizes=[[self.rig.baseline_mm / 2 + 20, 15, 15]],
+                                                     colors=(255, 64, 64)), static=True)
+        for group, names in (("translation", AXES[:3]), ("rotation", AXES[3:])):
+            for kind in ("moves", "error"):
+                rec.log(f"{kind}/{group}", rr.SeriesLines(names=list(names)), static=True)
+
+    def log_step(self, step: Step) -> None:
+        rec = self._rec
+        assert rec is not None
+        rec.set_time("move", sequence=step.move)
+        if np.all(np.isfinite(step.true_displacement)):
+            true_pose_matrix = displacement_to_pose(step.true_displacement, self._center_mm).as_matrix()
+            rec.log("world/rig", rr.Transform3D(translation=true_pose_matrix[:3, 3], mat3x3=true_pose_matrix[:3, :3]))
+            self._trajectory.append(true_pose_matrix[:3, 3].copy())
+        if step.frame is not None:
+            for c in self._cameras:
+                if c in step.frame.images:
+                    rec.log(f"world/rig/{c}/image", _png(step.frame.images[c]))
+        if step.measurement is not None:
+            for c in self._cameras:
+                cur = overlay(self._descriptor, step.measurement.values[c], reference=False)
+                if cur is not None:
+                    rec.log(f"world/rig/{c}/current", cur)
+        for group, axes in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+            if step.commanded is not None:
+                rec.log(f"moves/{group}", rr.Scalars(step.commanded[axes]))
+            if np.all(np.isfinite(step.true_displacement)):
+                rec.log(f"error/{group}", rr.Scalars(step.true_displacement[axes]))
+        if np.isfinite(step.image_error_px):
+            rec.log("image_error_px", rr.Scalars(step.image_error_px))
+
+    def end_trial(self, result: TrialResult) -> None:
+        rec = self._rec
+        assert rec is not None
+        if self._trajectory:
+            rec.log("world/trajectory", rr.LineStrips3D([np.array(self._trajectory)], colors=(255, 200, 0)),
+                    static=True)
+        level = "INFO" if result.converged else "WARN"
+        rec.log("status", rr.TextLog(f"{result.status}: {result.reason}", level=level))
+        rec.flush()
+        rec.disconnect()
+        self._rec = None
+
+    def close(self) -> None:
+        """Merge the per-trial files into ``out_path`` (atomically) and clean up."""
+        if self._tmp is None:
+            return
+        try:
+            if self._files:
+                assert self.out_path is not None
+                with atomic_path(self.out_path) as tmp:
+                    _merge_rrd(self._files, tmp)
+        finally:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
+
+
+def _merge_rrd(files: list[Path], out: Path) -> None:
+    cmd = [sys.executable, "-m", "rerun", "rrd", "merge", "-o", str(out), *map(str, files)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"rerun rrd merge failed: {proc.stderr.strip()[-2000:]}")

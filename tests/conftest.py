@@ -1,0 +1,53 @@
+"""Shared test helpers: small params, and a small trained points4 model built once per session."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pipeline.config import Params, parse_params
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def default_params_dict() -> dict:
+    return yaml.safe_load((ROOT / "params.yaml").read_text())
+
+
+def tiny_params_dict() -> dict:
+    """The project's params with small counts, so a stage runs in seconds."""
+    d = copy.deepcopy(default_params_dict())
+    d["datasets"]["points4"].update(train=300, test=60)
+    d["models"]["points4_points"].update(epochs=300, batch_size=32)
+    d["experiments"]["table1"].update(trials=5, ratios=[1, 2])
+    return d
+
+
+@pytest.fixture
+def params() -> Params:
+    return parse_params(default_params_dict())
+
+
+@pytest.fixture(scope="session")
+def trained_points4(tmp_path_factory) -> Path:
+    """A project directory with points4 acquired, featurized and trained on tiny params."""
+    import os
+
+    from pipeline.stages.acquire import acquire
+    from pipeline.stages.featurize import featurize
+    from pipeline.stages.train import train
+
+    root = tmp_path_factory.mktemp("points4")
+    p = parse_params(tiny_params_dict())
+    cwd = os.getcwd()
+    os.chdir(root)
+    try:
+        acquire(p, "points4", progress=False)
+        featurize(p, "points4", progress=False)
+        train(p, "points4_points", progress=False)
+    finally:
+        os.chdir(cwd)
+    return root

@@ -1,0 +1,76 @@
+"""``dvc repro`` end to end on tiny params, in a temporary copy of the project."""
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from conftest import ROOT, tiny_params_dict
+
+pytestmark = pytest.mark.slow
+
+
+def run(cmd, cwd):
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    assert proc.returncode == 0, f"{' '.join(cmd)}\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    return proc.stdout + proc.stderr
+
+
+def ran_stages(output: str) -> set[str]:
+    return set(re.findall(r"Running stage '([^']+)'", output))
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    root = tmp_path_factory.mktemp("project")
+    shutil.copytree(ROOT / "pipeline", root / "pipeline", ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("dvc.yaml", ".gitignore"):
+        shutil.copy(ROOT / name, root / name)
+    (root / "params.yaml").write_text(yaml.safe_dump(tiny_params_dict(), sort_keys=False))
+    run(["git", "init", "-q"], root)
+    run(["dvc", "init", "-q"], root)
+    run(["dvc", "config", "core.analytics", "false"], root)
+    return root
+
+
+def test_dvc_repro_builds_everything_then_nothing(project):
+    out = run(["dvc", "repro"], project)
+    assert ran_stages(out) == {"acquire@points4", "featurize@points4", "train@points4_points",
+                               "evaluate@table1", "report"}
+    for path in ("recordings/acquire/points4.mcap", "data/features/points4/points.parquet",
+                 "data/models/points4_points.safetensors", "data/trials/table1.parquet",
+                 "recordings/trials/table1.rrd", "data/tables/table1.md"):
+        assert (project / path).is_file(), path
+    again = run(["dvc", "repro"], project)
+    assert ran_stages(again) == set() and "up to date" in again
+
+    shown = run(["dvc", "metrics", "show", "--json"], project)
+    metrics = json.loads(shown[shown.index("{"):])
+    files = next(iter(metrics.values()))["data"]
+    assert "data/metrics/evaluate/table1.json" in files
+    assert files["data/metrics/evaluate/table1.json"]["data"]["ratios"]["1"]["trials"] == 5
+
+
+def test_editing_a_model_param_reruns_only_what_depends_on_it(project):
+    params = yaml.safe_load((project / "params.yaml").read_text())
+    params["models"]["points4_points"]["hidden"] = [20]
+    (project / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    out = run(["dvc", "repro"], project)
+    assert ran_stages(out) == {"train@points4_points", "evaluate@table1", "report"}
+    meta = json.loads((project / "data/models/points4_points.json").read_text())
+    assert meta["architecture"]["hidden"] == [20]
+
+
+def test_cli_reports_bad_params_in_one_line(project):
+    bad = project / "bad.yaml"
+    params = yaml.safe_load((project / "params.yaml").read_text())
+    params["datasets"]["points4"]["train"] = -1
+    bad.write_text(yaml.safe_dump(params))
+    proc = subprocess.run([sys.executable, "-m", "pipeline", "acquire", "points4", "--params", str(bad)],
+                          cwd=project, capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "datasets.points4.train" in proc.stderr and "Traceback" not in proc.stderr

@@ -1,0 +1,64 @@
+import json
+import os
+
+import numpy as np
+import pytest
+
+from pipeline.config import ServoConfig, parse_params
+from pipeline.descriptors import build_descriptor
+from pipeline.model import PoseRegressor
+from pipeline.robots import robot_from_params
+from pipeline.servo import Positioner, place_robot, run_trial
+
+from conftest import tiny_params_dict
+
+
+@pytest.fixture(scope="module")
+def positioner(trained_points4):
+    params = parse_params(tiny_params_dict())
+    reg = PoseRegressor.load(trained_points4 / "data/models/points4_points")
+    return params, Positioner.from_regressor(reg, build_descriptor("points", params))
+
+
+def test_one_servo_trial_converges(positioner):
+    params, pos = positioner
+    robot = robot_from_params(params, "points4", seed=11)
+    start = np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5])
+    place_robot(robot, start, 750.0)
+    result = run_trial(robot, pos, ServoConfig(), 750.0)
+    assert result.status == "converged", result.reason
+    err = result.final_error
+    assert np.abs(err[:3]).max() < 3.0, err  # mm, from ~50 mm away
+    assert np.abs(err[3:]).max() < 0.3, err  # deg
+    assert result.steps[-1].image_error_px < 0.5
+    assert result.movements <= 10
+    # the image error shrinks by more than an order of magnitude on the first move
+    assert result.steps[1].image_error_px < 0.1 * result.steps[0].image_error_px
+
+
+def test_losing_the_object_is_a_divergence_not_a_crash(positioner):
+    params, pos = positioner
+    robot = robot_from_params(params, "points4", seed=12)
+    place_robot(robot, np.array([400.0, 0, 0, 0, 0, 0]), 750.0)  # all dots out of view
+    result = run_trial(robot, pos, ServoConfig(), 750.0)
+    assert result.status == "diverged" and "object lost" in result.reason
+    assert len(result.steps) == 1
+
+
+def test_move_limit_ends_a_trial(positioner):
+    params, pos = positioner
+    robot = robot_from_params(params, "points4", seed=13)
+    place_robot(robot, np.array([20.0, 10, -10, 1, 1, 1]), 750.0)
+    result = run_trial(robot, pos, ServoConfig(stop_rule="max_moves", max_moves=3), 750.0)
+    assert result.status == "max_moves" and result.movements == 3
+
+
+def test_model_files_hold_the_reference(trained_points4):
+    meta = json.loads((trained_points4 / "data/models/points4_points.json").read_text())
+    assert meta["input_columns"] == [f"left_{c}{i}" for i in range(4) for c in "uv"]
+    assert meta["architecture"] == {"hidden": [30], "activation": "tanh", "outputs": 6}
+    reg = PoseRegressor.load(trained_points4 / "data/models/points4_points")
+    assert reg.reference_images["left"].shape == (128, 128)
+    # the reference image's own offsets give an estimate near zero
+    est = reg.predict(np.zeros(8))
+    assert np.abs(est[:3]).max() < 2.0 and np.abs(est[3:]).max() < 0.2

@@ -1,0 +1,108 @@
+"""The stages' outputs on tiny params: contents, determinism, and clear errors."""
+
+import json
+import os
+
+import numpy as np
+import polars as pl
+import pytest
+
+from pipeline.config import parse_params
+from pipeline.errors import ModelError, PipelineError
+from pipeline.model import PoseRegressor
+from pipeline.stages.evaluate import evaluate
+from pipeline.stages.report import report
+
+from conftest import tiny_params_dict
+
+
+@pytest.fixture
+def in_project(trained_points4):
+    cwd = os.getcwd()
+    os.chdir(trained_points4)
+    yield trained_points4
+    os.chdir(cwd)
+
+
+def test_feature_table_layout(in_project):
+    t = pl.read_parquet("data/features/points4/points.parquet")
+    assert t.columns[:9] == ["sample", "split", "tx", "ty", "tz", "rx", "ry", "rz", "error"]
+    assert t.columns[9:] == [f"{cam}_{c}{i}" for cam in ("left", "right") for i in range(4) for c in "uv"]
+    assert t["split"].value_counts().sort("split").to_dicts() == [
+        {"split": "reference", "count": 1}, {"split": "test", "count": 60}, {"split": "train", "count": 300}]
+    ref = t.filter(pl.col("split") == "reference")
+    assert ref.select(["tx", "ty", "tz", "rx", "ry", "rz"]).to_numpy().tolist() == [[0.0] * 6]
+    assert t["error"].null_count() == t.height
+
+
+def test_measured_offsets_match_exact_projections(in_project):
+    """The image descriptor agrees with the exact projections to a few hundredths of a pixel."""
+    params = parse_params(tiny_params_dict())
+    from pipeline.recording import read_recording
+    from pipeline.stages.featurize import descriptor_table
+
+    rec = read_recording("recordings/acquire/points4.mcap")
+    measured, _ = descriptor_table(rec, "points", params, progress=False)
+    exact_params = tiny_params_dict()
+    exact_params["descriptors"]["points"]["source"] = "projection"
+    exact, ref = descriptor_table(rec, "points", parse_params(exact_params), progress=False)
+    assert ref["source"] == "projection"
+    cols = [c for c in measured.columns if c.startswith("left_")]
+    diff = measured.select(cols).to_numpy() - exact.select(cols).to_numpy()
+    assert np.abs(diff).max() < 0.1
+    assert np.sqrt(np.mean(diff ** 2)) < 0.03
+
+
+def test_train_metrics_and_curve(in_project):
+    m = json.loads(open("data/metrics/train/points4_points.json").read())
+    assert set(m["test_rms"]) == {"tx", "ty", "tz", "rx", "ry", "rz"}
+    assert m["test_rms"]["tx"] < 3.0 and m["test_rms"]["rx"] < 0.3  # of ±50 mm, ±3°
+    curve = pl.read_csv("data/plots/train/points4_points.csv")
+    assert curve.columns == ["epoch", "train_rms", "validation_rms", "test_rms"]
+    assert curve["validation_rms"][-1] < 0.5 * curve["validation_rms"][0]
+
+
+def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_project):
+    params = parse_params(tiny_params_dict())
+    m1 = evaluate(params, "table1", progress=False)
+    bytes1 = open("data/trials/table1.parquet", "rb").read(), open("data/metrics/evaluate/table1.json", "rb").read()
+    m2 = evaluate(params, "table1", progress=False)
+    bytes2 = open("data/trials/table1.parquet", "rb").read(), open("data/metrics/evaluate/table1.json", "rb").read()
+    assert bytes1 == bytes2 and m1 == m2
+    assert m1["experiment"] == "table1" and set(m1["ratios"]) == {"1", "2"}
+    r1 = m1["ratios"]["1"]
+    for key in ("trials", "converged_fraction", "final_error", "translation_error_mm", "rotation_error_deg",
+                "image_error_px", "movements"):
+        assert key in r1
+    assert set(r1["final_error"]["tx"]) == {"mean", "std", "abs_mean"}
+    assert r1["trials"] == 5
+    timing = pl.read_csv("data/timing/table1.csv")
+    assert timing.columns == ["ratio", "trial", "move", "compute_ms"] and (timing["compute_ms"] > 0).all()
+    trials = pl.read_parquet("data/trials/table1.parquet")
+    assert {"true_tx", "estimate_tx", "commanded_tx", "image_error_px", "status", "reason"} <= set(trials.columns)
+    report(params)
+    table = open("data/tables/table1.md").read()
+    assert "| 3D T error (mm) | 1.51 ± 0.55 |" in table
+
+
+def test_rrd_verifies(in_project):
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", "recordings/trials/table1.rrd"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    stats = subprocess.run([sys.executable, "-m", "rerun", "rrd", "print", "recordings/trials/table1.rrd"],
+                           capture_output=True, text=True).stdout
+    assert stats.count("StoreInfo") >= 10  # one recording per trial
+
+
+def test_model_with_mismatched_columns_is_refused(in_project):
+    reg = PoseRegressor.load(in_project / "data/models/points4_points")
+    with pytest.raises(ModelError, match="expects 8 inputs"):
+        reg.predict(np.zeros(16))
+
+
+def test_missing_model_is_a_clear_error(in_project, tmp_path):
+    with pytest.raises(ModelError, match="model file not found"):
+        PoseRegressor.load(tmp_path / "nothing")
