@@ -53,9 +53,9 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left]          # 8 inputs
     hidden: [30]
     activation: tanh
-    optimizer: adam
-    learning_rate: 0.003
-    epochs: 1500
+    optimizer: lbfgs         # full-batch L-BFGS; adam and sgd use batch_size
+    learning_rate: 1.0
+    epochs: 300              # L-BFGS: 20 iterations an epoch
     batch_size: 64
     validation_fraction: 0.1
     seed: 2

@@ -134,7 +134,7 @@ def train_regressor(
         if epoch % log_every == 0 or epoch == cfg.epochs:
             row = {"epoch": epoch, "train_rms": rms(xf, yf), "validation_rms": val, "test_rms": rms(xt, yt)}
             curve.append(row)
-            bar.set_postfix(val=f"{val:.4f}", best=f"{best[0]:.4f}@{best[1]}")
+            bar.set_postfix(val=f"{val:.4f}", best=f"{best[0]:.4f}@{best[1]}", refresh=False)
     bar.close()
     assert best[2] is not None
     net.load_state_dict(best[2])

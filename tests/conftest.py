@@ -21,7 +21,7 @@ def tiny_params_dict() -> dict:
     """The project's params with small counts, so a stage runs in seconds."""
     d = copy.deepcopy(default_params_dict())
     d["datasets"]["points4"].update(train=300, test=60)
-    d["models"]["points4_points"].update(epochs=300, batch_size=32)
+    d["models"]["points4_points"].update(epochs=60)
     d["experiments"]["table1"].update(trials=5, ratios=[1, 2])
     return d
 

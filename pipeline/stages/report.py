@@ -36,6 +36,15 @@ def _fmt(x: float | None, digits: int = 2) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
 
+def _stop_rule(servo: dict) -> str:
+    if servo["stop_rule"] == "max_moves":
+        return "none (every trial makes the maximum number of moves)"
+    rule = f"change of the mean image offset < {servo['stop_threshold']:g} (the paper's rule)"
+    if servo.get("stall_moves"):
+        rule += f", or not decreasing for {servo['stall_moves']} move(s)"
+    return rule
+
+
 def table1(experiment: str, metrics: dict) -> str:
     ratios = list(metrics["ratios"])
     head = "| Generalisation ratio | " + " | ".join(f"{r} paper | {r} ours" for r in ratios) + " |"
@@ -67,8 +76,7 @@ def table1(experiment: str, metrics: dict) -> str:
         "",
         *rows,
         "",
-        f"- Stopping rule: change of the mean image offset < {servo['stop_threshold']:g} px, "
-        f"at most {servo['max_moves']} moves, gain {servo['gain']:g}.",
+        f"- Stopping rule: {_stop_rule(servo)}; at most {servo['max_moves']} moves; gain {servo['gain']:g}.",
         f"- Sensor: read noise σ = {sensor['noise_std_grey']:g} grey levels, lighting gain σ = "
         f"{sensor['gain_std']:g}, offset σ = {sensor['offset_std_grey']:g} grey levels; robot "
         f"repeatability σ = {metrics['robot_repeatability']['mm']:g} mm, "
