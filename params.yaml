@@ -28,6 +28,46 @@ scenes:
     dot_radius_mm: 10.0
     background_grey: 30.0
     dot_grey: 220.0
+  valve:                     # sections 3–4: a dark water valve on a back-lit table
+    kind: valve
+    distance_mm: 550.0       # table surface; the reference pose is 550 mm above it
+    scale: 1.0               # one edit resizes the whole valve (all dimensions below)
+    yaw_deg: 0.0
+    body_diameter_mm: 70.0
+    pipe_diameter_mm: 36.0
+    pipe_length_mm: 230.0
+    pipe_height_mm: 40.0
+    nut_diameter_mm: 54.0
+    nut_length_mm: 22.0
+    stem_diameter_mm: 16.0
+    wheel_height_mm: 140.0
+    wheel_diameter_mm: 120.0
+    wheel_rim_mm: 10.0
+    spokes: 4
+    drain_plug: true
+    object_grey: 40.0
+    table_grey: 225.0
+    backlight_falloff: 0.12
+    table_seed: 0
+  cylinder_head:             # section 4: close-range, coarsely textured 3-D relief
+    kind: cylinder_head
+    distance_mm: 550.0       # deck face
+    yaw_deg: 0.0
+    length_mm: 900.0         # larger than the view at every pose: its outer edges stay out
+    width_mm: 760.0
+    chambers: 4
+    chamber_pitch_mm: 100.0
+    chamber_diameter_mm: 80.0
+    chamber_depth_mm: 22.0
+    valve_seat_diameter_mm: 28.0
+    bolt_hole_diameter_mm: 14.0
+    port_diameter_mm: 20.0
+    rib_heights_mm: [16.0, 28.0, 40.0]
+    surface_grey: 135.0
+    background_grey: 25.0
+    texture_seed: 7          # a new seed is a new part nobody tuned for
+    texture_contrast: 0.2    # relative std of the cast surface's albedo
+    texture_scale_mm: 25.0   # size of its coarse blobs
 
 datasets:                    # acquire@<dataset> → recordings/acquire/<dataset>.mcap
   points4:
@@ -39,12 +79,39 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 3.0        # ±3° about each axis
     rotation_center_mm: 750.0
     descriptors: [points]
+  valve:                     # sections 3.3 and 4.5: ±25 mm, ±15° about a point 550 mm ahead
+    scene: valve
+    seed: 4
+    train: 750               # table2 uses the first 500, table3 all 750
+    test: 500                # table2 tests on 500, table3 on the first 250
+    translation_mm: 25.0
+    rotation_deg: 15.0
+    rotation_center_mm: 550.0
+    descriptors: [fourier, moments, moments_hi, moments_raw]
+  cylinder_head:
+    scene: cylinder_head
+    seed: 5
+    train: 750
+    test: 250
+    translation_mm: 25.0
+    rotation_deg: 15.0
+    rotation_center_mm: 550.0
+    descriptors: [moments, moments_hi, moments_raw]
 
 descriptors:
   points:
     source: image            # image: blob centroids; projection: the exact projections
     min_area_px: 2
     window_px: 4
+  fourier:
+    harmonics: 16            # D-16 … D16: 66 reals a camera
+    samples: 512             # equidistant contour points
+    block_px: 63             # adaptive threshold neighbourhood
+    offset_grey: 10.0
+    min_area_px: 30
+    upsample: 2              # threshold a 2× enlargement: the contour to half a pixel
+  moments:                   # every moments variant
+    noise_floor: 3.0         # × median gradient subtracted first (0 = the paper, literally)
 
 models:                      # train@<model> → data/models/<model>.*
   points4_points:
@@ -59,6 +126,48 @@ models:                      # train@<model> → data/models/<model>.*
     batch_size: 64
     validation_fraction: 0.1
     seed: 2
+  valve_fourier:             # table2: 66 inputs, 30 hidden, 500 / 500 poses, mono
+    dataset: valve
+    descriptor: fourier
+    cameras: [left]
+    hidden: [30]
+    activation: tanh
+    optimizer: lbfgs
+    learning_rate: 1.0
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001     # L2 penalty: 66 or 20 inputs from 500–750 poses overfit
+    validation_fraction: 0.1
+    train_samples: 500
+    test_samples: 500
+    seed: 6
+  valve_moments:             # table3: 20 inputs (stereo), 30 hidden, 750 / 250 poses
+    dataset: valve
+    descriptor: moments
+    cameras: [left, right]
+    hidden: [30]
+    activation: tanh
+    optimizer: lbfgs
+    learning_rate: 1.0
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001     # L2 penalty: 66 or 20 inputs from 500–750 poses overfit
+    validation_fraction: 0.1
+    test_samples: 250
+    seed: 7
+  cylinder_head_moments:     # table3: 20 inputs (stereo), 50 hidden, 750 / 250 poses
+    dataset: cylinder_head
+    descriptor: moments
+    cameras: [left, right]
+    hidden: [50]
+    activation: tanh
+    optimizer: lbfgs
+    learning_rate: 1.0
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001     # L2 penalty: 66 or 20 inputs from 500–750 poses overfit
+    validation_fraction: 0.1
+    seed: 8
 
 experiments:                 # evaluate@<experiment> → data/trials, data/metrics/evaluate
   table1:
@@ -73,3 +182,48 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       max_moves: 50
       stop_rule: mean_offset_change
       stop_threshold: 0.001  # px: the paper's rule
+  table2:                    # valve, Fourier descriptors; 10 moves a trial as in section 3.4
+    model: valve_fourier
+    scene: valve
+    paper_table: table2
+    ratios: [1]
+    trials: 100
+    seed: 9
+    servo:
+      gain: 1.0
+      max_moves: 10
+      stop_rule: mean_offset_change
+      stop_threshold: 0.001
+      stall_moves: 1
+      run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
+      settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
+  table3_valve:              # valve, stereo geometric moments
+    model: valve_moments
+    scene: valve
+    paper_table: table3
+    ratios: [1]
+    trials: 100
+    seed: 10
+    servo:
+      gain: 1.0
+      max_moves: 10
+      stop_rule: mean_offset_change
+      stop_threshold: 0.001
+      stall_moves: 1
+      run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
+      settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
+  table3_cylinder_head:      # cylinder head, stereo geometric moments
+    model: cylinder_head_moments
+    scene: cylinder_head
+    paper_table: table3
+    ratios: [1]
+    trials: 100
+    seed: 11
+    servo:
+      gain: 1.0
+      max_moves: 10
+      stop_rule: mean_offset_change
+      stop_threshold: 0.001
+      stall_moves: 1
+      run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
+      settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates

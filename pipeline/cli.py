@@ -95,6 +95,17 @@ def report(params: Path = ParamsOpt) -> None:
         typer.echo(f"wrote {out}")
 
 
+@app.command()
+@_user_errors
+def figures(experiments: list[str] = typer.Argument(None, help="experiments (default: all)"),
+            params: Path = ParamsOpt) -> None:
+    """Write docs/images/<experiment>.png: reference, initial and final images of the first trial."""
+    from pipeline.figures import write_figures
+
+    for out in write_figures(load_params(params), experiments or None):
+        typer.echo(f"wrote {out}")
+
+
 def main() -> None:  # pragma: no cover
     app(prog_name="pipeline")
 

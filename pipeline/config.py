@@ -11,7 +11,7 @@ Units are in the key names: ``_mm`` millimetres, ``_deg`` degrees, ``_px`` pixel
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal, Union, get_args
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -74,7 +74,55 @@ class Points4Scene(_Strict):
     dot_grey: float = Field(220.0, ge=0, le=255)
 
 
-SceneConfig = Annotated[Union[Points4Scene], Field(discriminator="kind")]
+class ValveScene(_Strict):
+    """Sections 3–4: a dark water valve on a bright back-lit table (dimensions at scale 1)."""
+
+    kind: Literal["valve"]
+    distance_mm: float = Field(550.0, gt=0)  # table surface, from the reference pose
+    scale: float = Field(1.0, gt=0.1, le=5)  # resizes the whole valve
+    yaw_deg: float = Field(0.0, ge=-180, le=180)  # the valve's turn on the table
+    body_diameter_mm: float = Field(70.0, gt=0)
+    pipe_diameter_mm: float = Field(36.0, gt=0)
+    pipe_length_mm: float = Field(230.0, gt=0)  # tip to tip
+    pipe_height_mm: float = Field(40.0, gt=0)  # pipe axis above the table
+    nut_diameter_mm: float = Field(54.0, gt=0)  # hexagon across corners
+    nut_length_mm: float = Field(22.0, gt=0)
+    stem_diameter_mm: float = Field(16.0, gt=0)
+    wheel_height_mm: float = Field(140.0, gt=0)
+    wheel_diameter_mm: float = Field(120.0, gt=0)
+    wheel_rim_mm: float = Field(10.0, gt=0)
+    spokes: int = Field(4, ge=0, le=12)
+    drain_plug: bool = True
+    object_grey: float = Field(40.0, ge=0, le=255)
+    table_grey: float = Field(225.0, ge=0, le=255)
+    backlight_falloff: float = Field(0.12, ge=0, lt=1)  # relative drop at 300 mm from the centre
+    table_seed: int = Field(0, ge=0)
+
+
+class CylinderHeadScene(_Strict):
+    """Section 4: the deck face of a cylinder head seen from close range, coarsely textured."""
+
+    kind: Literal["cylinder_head"]
+    distance_mm: float = Field(550.0, gt=0)  # deck face, from the reference pose
+    yaw_deg: float = Field(0.0, ge=-180, le=180)
+    length_mm: float = Field(900.0, gt=0)
+    width_mm: float = Field(760.0, gt=0)
+    chambers: int = Field(4, ge=1, le=8)
+    chamber_pitch_mm: float = Field(100.0, gt=0)
+    chamber_diameter_mm: float = Field(80.0, gt=0)
+    chamber_depth_mm: float = Field(22.0, gt=0)
+    valve_seat_diameter_mm: float = Field(28.0, gt=0)
+    bolt_hole_diameter_mm: float = Field(14.0, gt=0)
+    port_diameter_mm: float = Field(20.0, gt=0)
+    rib_heights_mm: list[Annotated[float, Field(gt=0, le=200)]] = Field(default_factory=lambda: [16.0, 28.0, 40.0])
+    surface_grey: float = Field(135.0, ge=0, le=255)
+    background_grey: float = Field(25.0, ge=0, le=255)
+    texture_seed: int = Field(7, ge=0)
+    texture_contrast: float = Field(0.2, ge=0, le=1)  # relative std of the surface albedo
+    texture_scale_mm: float = Field(25.0, gt=0)  # size of the coarse texture blobs
+
+
+SceneConfig = Annotated[Union[Points4Scene, ValveScene, CylinderHeadScene], Field(discriminator="kind")]
 
 
 # --------------------------------------------------------------------------- data
@@ -101,8 +149,27 @@ class PointsDescriptorConfig(_Strict):
     window_px: int = Field(4, ge=1, le=32)
 
 
+class FourierDescriptorConfig(_Strict):
+    """Fourier descriptors of the outer contour (section 3.2)."""
+
+    harmonics: int = Field(16, ge=1, le=128)  # D_-16 … D_16
+    samples: int = Field(512, ge=16, le=8192)  # equidistant contour points
+    block_px: int = Field(63, ge=3, le=1023)  # adaptive-threshold neighbourhood (made odd)
+    offset_grey: float = Field(10.0, ge=0, le=255)  # how much darker than its surround
+    min_area_px: int = Field(30, ge=1)
+    upsample: int = Field(1, ge=1, le=8)  # threshold an enlarged image: sub-pixel contour
+
+
+class MomentsDescriptorConfig(_Strict):
+    """Geometric moments of the gradient image (sections 4.3–4.4), for every moments variant."""
+
+    noise_floor: float = Field(0.0, ge=0, le=20)  # × median gradient, subtracted; 0 = as the paper
+
+
 class DescriptorsConfig(_Strict):
     points: PointsDescriptorConfig = PointsDescriptorConfig()
+    fourier: FourierDescriptorConfig = FourierDescriptorConfig()
+    moments: MomentsDescriptorConfig = MomentsDescriptorConfig()
 
 
 # --------------------------------------------------------------------------- learning
@@ -145,6 +212,17 @@ class ServoConfig(_Strict):
     # consecutive moves ("no further convergence could be observed", paper §3.4).
     # 0 keeps the paper's rule alone.
     stall_moves: int = Field(1, ge=0, le=100)
+    # The paper's real-robot trials made a fixed number of moves (10) whatever the rule said;
+    # then the rule only marks when a trial settled, and the trial goes on to max_moves.
+    run_to_max_moves: bool = False
+    # Gain for the moves made after the rule fired (run_to_max_moves): below 1 the loop
+    # averages successive noisy estimates instead of chasing each one.
+    settle_gain: float = Field(1.0, gt=0, le=2)
+    # Subtract the network's output for the reference image itself (zero offsets), so that
+    # the loop's fixed point is where the descriptors equal the reference's, not wherever the
+    # network happens to output zero. False (default): the paper's servo. Measured: it does not
+    # help, because the reference descriptor carries its own one-off sensor noise.
+    subtract_reference_estimate: bool = False
     divergence_factor: float = Field(4.0, gt=1)
     max_step_mm: float = Field(400.0, gt=0)
     max_step_deg: float = Field(45.0, gt=0)
@@ -261,7 +339,7 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
 
 
 def _scene_kinds() -> set[str]:
-    return {"points4"}
+    return {get_args(m.model_fields["kind"].annotation)[0] for m in get_args(get_args(SceneConfig)[0])}
 
 
 def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:

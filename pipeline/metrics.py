@@ -9,7 +9,9 @@ and ``outcomes`` counts every trial by status so nothing is hidden.
 - ``translation_error_mm`` / ``rotation_error_deg``: per trial the mean over the three axes
   of the absolute final error, then mean and std over trials (the paper's Table 1 figures);
 - ``image_error_px``: the descriptor's image error at the final image;
-- ``movements``: moves made.
+- ``movements``: moves made; ``settled_move``: the move at which the stopping rule fired
+  (the same, unless the experiment runs every trial to ``max_moves`` as the paper's
+  real-robot trials did).
 """
 
 from __future__ import annotations
@@ -52,4 +54,6 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
     out["rotation_error_deg"] = _mean_std(np.abs(err[:, 3:]).mean(axis=1) if len(err) else np.array([]))
     out["image_error_px"] = _mean_std(ok["image_error_px"].to_numpy() if ok.height else np.array([]))
     out["movements"] = _mean_std(ok["move"].to_numpy() if ok.height else np.array([]))
+    # the move at which the stopping rule fired (equals movements unless trials ran on)
+    out["settled_move"] = _mean_std(ok["settled_move"].to_numpy().astype(float) if ok.height else np.array([]))
     return out

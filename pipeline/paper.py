@@ -22,3 +22,15 @@ TABLE3_CYLINDER_HEAD_MOMENTS = {"tx": (-1.9, 2.9), "ty": (-1.4, 3.1), "tz": (-1.
                                 "rx": (-0.5, 1.8), "ry": (-0.7, 1.7), "rz": (-0.3, 0.7)}
 TABLE4_CYLINDER_HEAD_CORRELATION = {"tx": (0.2, 1.9), "ty": (0.1, 2.2), "tz": (0.2, 0.1),
                                     "rx": (0.0, 0.1), "ry": (0.0, 0.1), "rz": (0.0, 0.1)}
+
+# Paper values by table and scene, for the per-axis tables (2, 3, 4).
+AXIS_TABLES = {
+    "table2": {"valve": TABLE2_VALVE_FOURIER},
+    "table3": {"valve": TABLE3_VALVE_MOMENTS, "cylinder_head": TABLE3_CYLINDER_HEAD_MOMENTS},
+    "table4": {"cylinder_head": TABLE4_CYLINDER_HEAD_CORRELATION},
+}
+AXIS_TABLE_TITLES = {
+    "table2": "Table 2 — final positioning error, Fourier descriptors (paper: 10 trials)",
+    "table3": "Table 3 — final positioning error, geometric moments in stereo (paper: 10 trials)",
+    "table4": "Table 4 — final positioning error after the fine correction (paper: 15 trials)",
+}

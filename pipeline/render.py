@@ -6,6 +6,7 @@ model); pixel ``(u, v)`` has its centre at integer coordinates (OpenCV conventio
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 
@@ -32,3 +33,171 @@ def draw_disc(image: np.ndarray, center_px: tuple[float, float], radius_px: floa
     cover = np.clip(np.float32(radius_px + 0.5) - dist, 0.0, 1.0)
     patch = image[v0:v1, u0:u1]
     patch += cover * (np.float32(value) - patch)
+
+
+# --------------------------------------------------------------------------- projection
+
+
+def projection_matrix(camera, camera_pose) -> np.ndarray:
+    """The 3 × 4 matrix ``K · [R | t]`` mapping reference-frame points to homogeneous pixels."""
+    inv = camera_pose.inverse()
+    return camera.intrinsic_matrix() @ np.hstack([inv.rotation.as_matrix(), inv.translation_mm[:, None]])
+
+
+def project(camera, camera_pose, points_mm: np.ndarray, P: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel positions (N, 2) and depths (N,) (mm) of reference-frame points (N, 3).
+
+    One matrix product for all points: scenes project everything they draw at once. ``P``
+    is :func:`projection_matrix` of the same camera and pose, if already at hand.
+    """
+    P = projection_matrix(camera, camera_pose) if P is None else P
+    uvw = np.asarray(points_mm, dtype=np.float64) @ P[:, :3].T + P[:, 3]
+    z = uvw[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = uvw[:, :2] / z[:, None]
+    uv[z <= 0] = np.nan
+    return uv, z
+
+
+def plane_homography(camera, camera_pose, origin_mm, u_axis, v_axis, mm_per_px: float,
+                     P: np.ndarray | None = None) -> np.ndarray:
+    """Homography (3, 3) from texture pixels ``(s, t)`` of a plane to image pixels.
+
+    The plane's texel ``(s, t)`` sits at ``origin_mm + mm_per_px · (s · u_axis + t · v_axis)``
+    in the reference frame (``u_axis``, ``v_axis``: orthonormal, in-plane), so with
+    ``P = K · [R | t]`` (:func:`projection_matrix`), ``H = [P₃·u·mm, P₃·v·mm, P₃·origin + p₄]``.
+    """
+    P = projection_matrix(camera, camera_pose) if P is None else P
+    M = P[:, :3]
+    return np.stack([M @ (np.asarray(u_axis, float) * mm_per_px), M @ (np.asarray(v_axis, float) * mm_per_px),
+                     M @ np.asarray(origin_mm, float) + P[:, 3]], axis=1)
+
+
+def warp_plane(texture: np.ndarray, homography: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Texture (h, w) float32 seen through ``homography`` in an image of ``shape``; 0 outside it.
+
+    Bilinear sampling: textures are stored at about the image's sampling rate, and pre-blurred,
+    so minification does not alias.
+    """
+    return cv2.warpPerspective(texture, homography, (shape[1], shape[0]), flags=cv2.INTER_LINEAR,
+                               borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+
+
+def composite_plane(image: np.ndarray, premultiplied: np.ndarray, alpha: np.ndarray, homography: np.ndarray,
+                    box: tuple[int, int, int, int] | None = None) -> None:
+    """Draw a textured plane with transparency over ``image`` in place (painter's algorithm).
+
+    ``premultiplied`` is value × alpha and ``alpha`` the coverage (0–1), both float32 textures
+    of the same size. ``box = (u0, v0, u1, v1)`` limits the work to where the plane can show.
+    """
+    h, w = image.shape
+    u0, v0, u1, v1 = (0, 0, w, h) if box is None else box
+    u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, w), min(v1, h)
+    if u0 >= u1 or v0 >= v1:
+        return
+    shift = np.array([[1.0, 0.0, -u0], [0.0, 1.0, -v0], [0.0, 0.0, 1.0]])
+    H = shift @ homography
+    size = (v1 - v0, u1 - u0)
+    a = warp_plane(alpha, H, size)
+    v = warp_plane(premultiplied, H, size)
+    roi = image[v0:v1, u0:u1]
+    roi *= 1.0 - a
+    roi += v
+
+
+def bounding_box(points_px: np.ndarray, margin: int = 2) -> tuple[int, int, int, int]:
+    """Integer box ``(u0, v0, u1, v1)`` around points (N, 2), widened by ``margin`` px."""
+    lo, hi = np.floor(points_px.min(axis=0)), np.ceil(points_px.max(axis=0))
+    return int(lo[0]) - margin, int(lo[1]) - margin, int(hi[0]) + margin + 1, int(hi[1]) + margin + 1
+
+
+SUPERSAMPLE = 4  # coverage grid of the polygon fills: exact to 1/16 of a pixel's area
+
+
+def fill_convex(image: np.ndarray, polygons_px: list[np.ndarray], value: float, convex: bool = False) -> None:
+    """Blend convex polygons (each (N, 2), px) of one grey ``value`` into ``image``, anti-aliased.
+
+    See :func:`fill_convex_fixed`. ``convex=True`` says the points are already an ordered
+    convex outline (e.g. a projected circle), which skips the hull.
+    """
+    polys = [np.asarray(p, dtype=np.float64) for p in polygons_px if len(p)]
+    if polys and all(np.all(np.isfinite(p)) for p in polys):
+        fill_convex_fixed(image, [np.round(p * 16.0).astype(np.int32) for p in polys], value, convex)
+
+
+def fill_convex_fixed(image: np.ndarray, polygons_fx: list[np.ndarray], value: float, convex: bool = False) -> None:
+    """:func:`fill_convex` for polygons in 1/16 px fixed point (int32, (N, 2)).
+
+    Each polygon's coverage is rasterised without anti-aliasing on a ``SUPERSAMPLE``× grid
+    over its bounding box and area-averaged down (``cv2.INTER_AREA``): exact pixel coverage,
+    where OpenCV's ``LINE_AA`` fill would grow every polygon by about half a pixel. Blending
+    polygons of one value one after the other is the same as blending their union.
+    """
+    h, w = image.shape
+    k = SUPERSAMPLE
+    v = np.float32(value)
+    for p in polygons_fx:
+        lo, hi = p.min(axis=0) >> 4, p.max(axis=0) >> 4
+        u0, v0 = max(int(lo[0]) - 1, 0), max(int(lo[1]) - 1, 0)
+        u1, v1 = min(int(hi[0]) + 3, w), min(int(hi[1]) + 3, h)
+        if u0 >= u1 or v0 >= v1:
+            continue
+        mask = np.zeros(((v1 - v0) * k, (u1 - u0) * k), np.uint8)
+        # Fine-grid pixel centres sit at (u + 0.5) · k - 0.5, in 1/16 px (16u + 8) · k - 8.
+        # OpenCV fills both end pixels of a span: a polygon grows by one fine pixel to the right
+        # and down, so we move it back by half of that (4) to keep its centroid exact.
+        pts = (p - np.array([u0 * 16, v0 * 16], np.int32)) * k + (8 * k - 12)
+        cv2.fillConvexPoly(mask, pts if convex else cv2.convexHull(pts), 255, shift=4)
+        cover = cv2.resize(mask, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA).astype(np.float32)
+        roi = image[v0:v1, u0:u1]
+        roi += (v - roi) * (cover * np.float32(1.0 / 255.0))
+
+
+def rasterize_convex_parts(
+    points_px: np.ndarray, spans: list[tuple[int, int]], shades: list[float], shape: tuple[int, int],
+    background_shade: float, supersample: int = 4,
+) -> tuple[np.ndarray, np.ndarray, tuple[slice, slice]] | None:
+    """Coverage and shade of convex parts, drawn in the order of ``spans`` (far first).
+
+    Part ``k`` is the convex hull of ``points_px[a:b]`` for ``(a, b) = spans[k]``. Coverage
+    is filled without anti-aliasing on a ``supersample``× grid and area-averaged down
+    (``cv2.INTER_AREA``): exact to 1/supersample² of a pixel, with no seams where parts
+    meet. Shades are drawn anti-aliased at image resolution over ``background_shade`` (a
+    typical part shade), so they are right wherever the coverage is not zero. Only the parts'
+    bounding box is rasterised: returns ``(coverage, shade, (rows, cols))`` for that box, or
+    None when nothing is in view.
+    """
+    h, w = shape
+    pts = np.asarray(points_px, dtype=np.float64)
+    if not np.all(np.isfinite(pts)):
+        return None
+    u0, v0 = max(int(np.floor(pts[:, 0].min())) - 1, 0), max(int(np.floor(pts[:, 1].min())) - 1, 0)
+    u1, v1 = min(int(np.ceil(pts[:, 0].max())) + 2, w), min(int(np.ceil(pts[:, 1].max())) + 2, h)
+    if u0 >= u1 or v0 >= v1:
+        return None
+    bw, bh = u1 - u0, v1 - v0
+    local = pts - [u0, v0]
+    # supersampled pixel centres sit at (u + 0.5) · s - 0.5; 4 fractional bits (shift=4); the
+    # 4/16 is fill_convex_fixed's centring of OpenCV's inclusive spans
+    fine = np.round(((local + 0.5) * supersample - 0.5) * 16.0 - 4.0).astype(np.int32)
+    coarse = np.round(local * 16.0).astype(np.int32)
+    mask = np.zeros((bh * supersample, bw * supersample), np.uint8)
+    shade = np.full((bh, bw), int(round(background_shade)), np.uint8)
+    for (a, b), s in zip(spans, shades):
+        cv2.fillConvexPoly(mask, cv2.convexHull(fine[a:b]), 255, shift=4)
+        cv2.fillConvexPoly(shade, cv2.convexHull(coarse[a:b]), int(round(s)), lineType=cv2.LINE_AA, shift=4)
+    cover = cv2.resize(mask, (bw, bh), interpolation=cv2.INTER_AREA).astype(np.float32) * np.float32(1 / 255)
+    return cover, shade.astype(np.float32), (slice(v0, v1), slice(u0, u1))
+
+
+# --------------------------------------------------------------------------- textures
+
+
+def smooth_noise(rng: np.random.Generator, shape: tuple[int, int], sigmas_px: tuple[float, ...],
+                 weights: tuple[float, ...]) -> np.ndarray:
+    """Zero-mean, unit-std random field (H, W): Gaussian-blurred white noise at several scales."""
+    field = np.zeros(shape, np.float32)
+    for sigma, weight in zip(sigmas_px, weights):
+        layer = cv2.GaussianBlur(rng.standard_normal(shape).astype(np.float32), (0, 0), sigma)
+        field += np.float32(weight) * layer / max(float(layer.std()), 1e-9)
+    return (field - field.mean()) / max(float(field.std()), 1e-9)

@@ -82,8 +82,17 @@ class Positioner:
             raise DescriptorError("descriptor offsets are not finite")
         return Measurement(values, offsets, float(np.mean(errors)), float(offsets.mean()))
 
-    def estimate(self, measurement: Measurement) -> np.ndarray:
-        return self.regressor.predict(measurement.offsets)
+    def estimate(self, measurement: Measurement, subtract_reference: bool = False) -> np.ndarray:
+        """The network's displacement estimate (mm, deg) for a measurement.
+
+        ``subtract_reference`` removes the network's output at zero offsets (the reference
+        image itself): the network's bias at the reference, which would otherwise be where
+        the loop settles.
+        """
+        estimate = self.regressor.predict(measurement.offsets)
+        if subtract_reference:
+            estimate = estimate - self.regressor.predict(np.zeros_like(measurement.offsets))
+        return estimate
 
 
 @dataclass
@@ -108,6 +117,7 @@ class TrialResult:
     steps: list[Step] = field(default_factory=list)
     status: str = "max_moves"  # 'converged', 'max_moves' or 'diverged'
     reason: str = ""
+    settled_move: int | None = None  # first move at which the stopping rule fired
 
     @property
     def converged(self) -> bool:
@@ -155,12 +165,12 @@ def run_trial(
     initial_error: float | None = None
     move = first_move
     while True:
-        frame = robot.capture(positioner.cameras)
+        frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
         truth = _truth(robot, rotation_center_mm)
         t0 = time.perf_counter()
         try:
             meas = positioner.measure(frame)
-            estimate = positioner.estimate(meas)
+            estimate = positioner.estimate(meas, cfg.subtract_reference_estimate)
         except DescriptorError as err:
             step = Step(move, positioner.stage, truth, None, None, float("nan"), float("nan"),
                         float("nan"), (time.perf_counter() - t0) * 1e3, frame, None)
@@ -182,20 +192,29 @@ def run_trial(
             initial_error = meas.image_error_px
 
         status = reason = None
+        settled = None
+        if cfg.stop_rule == "mean_offset_change" and prev_mean is not None and change < cfg.stop_threshold:
+            settled = f"mean offset changed by {change:.2g} < {cfg.stop_threshold:g}"
+        elif cfg.stop_rule == "mean_offset_change" and cfg.stall_moves and stalled >= cfg.stall_moves:
+            settled = f"mean offset change stopped decreasing ({reason_change})"
+        if settled and result.settled_move is None:
+            result.settled_move, result.reason = move, settled
         if not np.all(np.isfinite(estimate)):
             status, reason = "diverged", "network output is not finite"
         elif move - first_move >= 2 and meas.image_error_px > cfg.divergence_factor * max(initial_error, 1.0):
             status, reason = "diverged", (
                 f"image error grew to {meas.image_error_px:.1f} px from {initial_error:.1f} px")
-        elif cfg.stop_rule == "mean_offset_change" and prev_mean is not None and change < cfg.stop_threshold:
-            status, reason = "converged", f"mean offset changed by {change:.2g} < {cfg.stop_threshold:g}"
-        elif cfg.stop_rule == "mean_offset_change" and cfg.stall_moves and stalled >= cfg.stall_moves:
-            status, reason = "converged", (
-                f"mean offset change stopped decreasing ({reason_change})")
+        elif settled and not cfg.run_to_max_moves:
+            status, reason = "converged", settled
         elif move - first_move >= cfg.max_moves:
-            status, reason = "max_moves", f"stopped after {cfg.max_moves} moves"
+            if result.settled_move is not None:
+                status, reason = "converged", (
+                    f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves")
+            else:
+                status, reason = "max_moves", f"stopped after {cfg.max_moves} moves"
+        gain = cfg.settle_gain if result.settled_move is not None else cfg.gain
         if status is None:
-            commanded = -cfg.gain * estimate
+            commanded = -gain * estimate
             if (np.abs(commanded[:3]).max() > cfg.max_step_mm
                     or np.abs(commanded[3:]).max() > cfg.max_step_deg):
                 status, reason = "diverged", (
@@ -207,7 +226,7 @@ def run_trial(
         if status is not None:
             result.status, result.reason = status, reason
             return result
-        robot.move_relative(servo_move(estimate, rotation_center_mm, cfg.gain))
+        robot.move_relative(servo_move(estimate, rotation_center_mm, gain))
         prev_mean = meas.mean_offset
         move += 1
 

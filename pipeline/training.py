@@ -90,6 +90,7 @@ def train_regressor(
         opt = torch.optim.SGD(net.parameters(), lr=cfg.learning_rate, momentum=0.9,
                               weight_decay=cfg.weight_decay)
     elif cfg.optimizer == "lbfgs":
+        weights = [p for name, p in net.named_parameters() if name.endswith("weight")]
         opt = torch.optim.LBFGS(net.parameters(), lr=cfg.learning_rate, max_iter=20,
                                 history_size=50, line_search_fn="strong_wolfe")
     else:  # pragma: no cover - config validation forbids it
@@ -111,6 +112,8 @@ def train_regressor(
             def closure() -> torch.Tensor:
                 opt.zero_grad()
                 loss = loss_fn(net(xf), yf)
+                if cfg.weight_decay:  # L-BFGS has no weight decay of its own: an L2 penalty
+                    loss = loss + cfg.weight_decay * sum((w ** 2).sum() for w in weights)
                 loss.backward()
                 return loss
 

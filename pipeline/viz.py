@@ -5,8 +5,9 @@ experiment, recording name ``table1 · ratio 2 · trial 017``), each with a ``mo
 
 - ``world/rig/<camera>/image``: the current image, under a pinhole camera that moves with the
   rig in the 3-D view (``world``, reference frame, OpenCV axes: x right, y down, z forward);
-- ``world/rig/<camera>/current`` and ``.../reference``: descriptor overlays drawn on the
-  image, e.g. current points as ``+`` and reference points as ``X`` (paper Fig. 8);
+- ``world/rig/<camera>/current_*`` and ``.../reference_*``: descriptor overlays drawn on the
+  image (:func:`overlay`): points as ``+`` and ``X`` (Fig. 8), Fourier contours (Fig. 4),
+  inertia axes with the reference axes' end points as circles (Fig. 5);
 - ``reference/<camera>``: the reference image with its overlay;
 - ``moves/translation`` (tx, ty, tz) and ``moves/rotation`` (rx, ry, rz): the commanded move
   per axis (mm, deg; paper Figs. 6 and 9); ``error/...``: the true pose error per axis;
@@ -46,13 +47,33 @@ def crosses(points_px: np.ndarray, size_px: float, diagonal: bool) -> list[np.nd
     return [np.asarray(p) + np.asarray(a, dtype=np.float64) for p in points_px for a in arms]
 
 
-def overlay(descriptor_name: str, values: np.ndarray, reference: bool) -> Any | None:
-    """A Rerun archetype drawing a descriptor vector on its image, or None if it has no drawing."""
-    if descriptor_name == "points":
-        pts = np.asarray(values, dtype=np.float64).reshape(-1, 2)
-        color = REFERENCE_COLOR if reference else CURRENT_COLOR
-        return rr.LineStrips2D(crosses(pts, 3.0, diagonal=reference), colors=color, radii=0.3)
-    return None
+def overlay(descriptor: Any, values: np.ndarray, reference: bool) -> list[tuple[str, Any]]:
+    """Rerun archetypes that draw a descriptor vector on its image, as ``(name, archetype)``.
+
+    - points: ``+`` at the current points, ``X`` at the reference ones (paper Fig. 8);
+    - fourier: the closed curve the 33 coefficients describe (Fig. 4 d–g);
+    - moments: the major and minor inertia axes through the centroid, with the reference
+      axes' end points as circles (Fig. 5).
+    """
+    color = REFERENCE_COLOR if reference else CURRENT_COLOR
+    name = descriptor.name
+    v = np.asarray(values, dtype=np.float64)
+    if name == "points":
+        pts = v.reshape(-1, 2)
+        return [("points", rr.LineStrips2D(crosses(pts, 3.0, diagonal=reference), colors=color, radii=0.3))]
+    if name == "fourier":
+        curve = descriptor.contour_from_values(v)
+        return [("contour", rr.LineStrips2D([np.vstack([curve, curve[:1]])], colors=color, radii=0.4))]
+    if name.startswith("moments"):
+        out = [("centroid", rr.Points2D([v[:2]], colors=color, radii=1.0))]
+        ends = descriptor.inertia_axes_px(v)
+        if ends is not None:
+            if reference:
+                out.append(("axes", rr.Points2D(ends, colors=color, radii=2.0)))
+            else:
+                out.append(("axes", rr.LineStrips2D([ends[:2], ends[2:]], colors=color, radii=0.4)))
+        return out
+    return []
 
 
 def _png(image: np.ndarray) -> rr.EncodedImage:
@@ -62,7 +83,7 @@ def _png(image: np.ndarray) -> rr.EncodedImage:
 
 
 def _blueprint(cameras: tuple[str, ...]) -> rrb.Blueprint:
-    images = [rrb.Spatial2DView(origin=f"world/rig/{c}", name=f"current {c}") for c in cameras]
+    images = [rrb.Spatial2DView(origin=f"world/rig/{c}", name=f"current {c}") for c in ("left", "right")]
     refs = [rrb.Spatial2DView(origin=f"reference/{c}", name=f"reference {c}") for c in cameras]
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -90,7 +111,7 @@ class TrialRecorder:
         self._files: list[Path] = []
         self._rec: rr.RecordingStream | None = None
         self._trajectory: list[np.ndarray] = []
-        self._descriptor = ""
+        self._descriptor: Any = None
         self._cameras: tuple[str, ...] = ()
         self._center_mm = 0.0
         self._blueprint_sent = False
@@ -99,7 +120,7 @@ class TrialRecorder:
         self,
         name: str,
         recording_id: str,
-        descriptor_name: str,
+        descriptor: Any,
         cameras: tuple[str, ...],
         reference_images: dict[str, np.ndarray],
         reference_values: dict[str, np.ndarray],
@@ -118,22 +139,22 @@ class TrialRecorder:
             rec.save(path, default_blueprint=blueprint)
             self._files.append(path)
         rec.send_recording_name(name)
-        self._rec, self._descriptor, self._cameras = rec, descriptor_name, cameras
+        self._rec, self._descriptor, self._cameras = rec, descriptor, cameras
         self._center_mm = rotation_center_mm
         self._trajectory = []
         rec.log("world", rr.ViewCoordinates.RDF, static=True)
         cam = self.rig.camera
-        for c in cameras:
+        for c in ("left", "right"):
             rec.log(f"world/rig/{c}", rr.Transform3D(translation=self.rig.camera_in_rig(c).translation_mm), static=True)
             rec.log(f"world/rig/{c}", rr.Pinhole(image_from_camera=cam.intrinsic_matrix(),
                                                   resolution=[cam.width_px, cam.height_px],
                                                   image_plane_distance=100.0), static=True)
             if c in reference_images:
                 rec.log(f"reference/{c}/image", _png(reference_images[c]), static=True)
-            ref_overlay = overlay(descriptor_name, reference_values[c], reference=True)
-            if ref_overlay is not None:
-                rec.log(f"reference/{c}/overlay", ref_overlay, static=True)
-                rec.log(f"world/rig/{c}/reference", ref_overlay, static=True)
+        for c in cameras:
+            for name, archetype in overlay(descriptor, reference_values[c], reference=True):
+                rec.log(f"reference/{c}/reference_{name}", archetype, static=True)
+                rec.log(f"world/rig/{c}/reference_{name}", archetype, static=True)
         if scene_points_mm is not None:
             rec.log("world/scene", rr.Points3D(scene_points_mm, radii=4.0, colors=(255, 255, 255)), static=True)
         rec.log("world/reference_pose", rr.Boxes3D(half_sizes=[[self.rig.baseline_mm / 2 + 20, 15, 15]],
@@ -151,14 +172,12 @@ class TrialRecorder:
             rec.log("world/rig", rr.Transform3D(translation=true_pose_matrix[:3, 3], mat3x3=true_pose_matrix[:3, :3]))
             self._trajectory.append(true_pose_matrix[:3, 3].copy())
         if step.frame is not None:
-            for c in self._cameras:
-                if c in step.frame.images:
-                    rec.log(f"world/rig/{c}/image", _png(step.frame.images[c]))
+            for c, image in step.frame.images.items():
+                rec.log(f"world/rig/{c}/image", _png(image))
         if step.measurement is not None:
             for c in self._cameras:
-                cur = overlay(self._descriptor, step.measurement.values[c], reference=False)
-                if cur is not None:
-                    rec.log(f"world/rig/{c}/current", cur)
+                for name, archetype in overlay(self._descriptor, step.measurement.values[c], reference=False):
+                    rec.log(f"world/rig/{c}/current_{name}", archetype)
         for group, axes in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             if step.commanded is not None:
                 rec.log(f"moves/{group}", rr.Scalars(step.commanded[axes]))

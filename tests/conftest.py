@@ -20,8 +20,14 @@ def default_params_dict() -> dict:
 def tiny_params_dict() -> dict:
     """The project's params with small counts, so a stage runs in seconds."""
     d = copy.deepcopy(default_params_dict())
+    for ds in d["datasets"].values():
+        ds.update(train=120, test=40)
     d["datasets"]["points4"].update(train=300, test=60)
+    for m in d["models"].values():
+        m.update(epochs=40, train_samples=None, test_samples=None)
     d["models"]["points4_points"].update(epochs=60)
+    for e in d["experiments"].values():
+        e.update(trials=3)
     d["experiments"]["table1"].update(trials=5, ratios=[1, 2])
     return d
 

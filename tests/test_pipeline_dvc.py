@@ -39,11 +39,15 @@ def project(tmp_path_factory):
 
 def test_dvc_repro_builds_everything_then_nothing(project):
     out = run(["dvc", "repro"], project)
-    assert ran_stages(out) == {"acquire@points4", "featurize@points4", "train@points4_points",
-                               "evaluate@table1", "report"}
+    p = tiny_params_dict()
+    assert ran_stages(out) == {*(f"acquire@{d}" for d in p["datasets"]), *(f"featurize@{d}" for d in p["datasets"]),
+                               *(f"train@{m}" for m in p["models"]), *(f"evaluate@{e}" for e in p["experiments"]),
+                               "report"}
     for path in ("recordings/acquire/points4.mcap", "data/features/points4/points.parquet",
                  "data/models/points4_points.safetensors", "data/trials/table1.parquet",
-                 "recordings/trials/table1.rrd", "data/tables/table1.md"):
+                 "recordings/trials/table1.rrd", "data/tables/table1.md", "data/tables/table2.md",
+                 "data/tables/table3.md", "data/features/valve/fourier.parquet",
+                 "data/features/cylinder_head/moments.parquet"):
         assert (project / path).is_file(), path
     again = run(["dvc", "repro"], project)
     assert ran_stages(again) == set() and "up to date" in again

@@ -80,7 +80,9 @@ def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_projec
     assert timing.columns == ["ratio", "trial", "move", "compute_ms"] and (timing["compute_ms"] > 0).all()
     trials = pl.read_parquet("data/trials/table1.parquet")
     assert {"true_tx", "estimate_tx", "commanded_tx", "image_error_px", "status", "reason"} <= set(trials.columns)
-    report(params)
+    only_table1 = tiny_params_dict()
+    only_table1["experiments"] = {"table1": only_table1["experiments"]["table1"]}
+    report(parse_params(only_table1))
     table = open("data/tables/table1.md").read()
     assert "| 3D T error (mm) | 1.51 ± 0.55 |" in table
 
@@ -106,3 +108,16 @@ def test_model_with_mismatched_columns_is_refused(in_project):
 def test_missing_model_is_a_clear_error(in_project, tmp_path):
     with pytest.raises(ModelError, match="model file not found"):
         PoseRegressor.load(tmp_path / "nothing")
+
+
+def test_figures_show_reference_initial_and_final(in_project):
+    import cv2
+
+    from pipeline.figures import write_figures
+
+    params = parse_params(tiny_params_dict())
+    (out,) = write_figures(params, ["table1"])
+    img = cv2.imread(str(out))
+    assert img.shape == (256, 768, 3)  # one camera: reference, initial, final, 2× enlarged
+    # the overlays are drawn in colour on the grey images
+    assert (np.abs(img[..., 2].astype(int) - img[..., 1]) > 60).sum() > 20

@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.config import Params
 
-DESCRIPTOR_NAMES = ("points",)
+DESCRIPTOR_NAMES = ("points", "fourier", "moments", "moments_hi", "moments_raw")
 
 
 class Descriptor(Protocol):
@@ -42,4 +42,12 @@ def build_descriptor(name: str, params: Params) -> Descriptor:
         from pipeline.descriptors.points import PointsDescriptor
 
         return PointsDescriptor.from_config(params.descriptors.points)
+    if name == "fourier":
+        from pipeline.descriptors.fourier import FourierDescriptor
+
+        return FourierDescriptor.from_config(params.descriptors.fourier)
+    if name in ("moments", "moments_hi", "moments_raw"):
+        from pipeline.descriptors.moments import MomentsDescriptor
+
+        return MomentsDescriptor(name, noise_floor=params.descriptors.moments.noise_floor)
     raise ValueError(f"unknown descriptor {name!r} (known: {', '.join(DESCRIPTOR_NAMES)})")

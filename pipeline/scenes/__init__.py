@@ -35,4 +35,12 @@ def build_scene(cfg) -> Scene:
         from pipeline.scenes.points4 import Points4
 
         return Points4.from_config(cfg)
+    if kind == "valve":
+        from pipeline.scenes.valve import Valve
+
+        return Valve.from_config(cfg)
+    if kind == "cylinder_head":
+        from pipeline.scenes.cylinder_head import CylinderHead
+
+        return CylinderHead.from_config(cfg)
     raise ValueError(f"no scene of kind {kind!r}")

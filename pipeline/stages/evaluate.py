@@ -39,6 +39,15 @@ def ratio_key(ratio: float) -> str:
     return f"{ratio:g}"
 
 
+def initial_displacements(exp, reg: PoseRegressor) -> tuple[list[tuple[float, np.ndarray]], int]:
+    """The trials' start poses per ratio (uniform in ratio × the training ranges) and the robot seed."""
+    t_range, r_range = reg.info["ranges"]["translation_mm"], reg.info["ranges"]["rotation_deg"]
+    pose_seq, robot_seq = np.random.SeedSequence(exp.seed).spawn(2)
+    rng = np.random.default_rng(pose_seq)
+    starts = [(float(r), random_displacements(rng, exp.trials, r * t_range, r * r_range)) for r in exp.ratios]
+    return starts, int(robot_seq.generate_state(1)[0])
+
+
 def evaluate(params: Params, experiment: str, live: bool = False, progress: bool = True) -> dict:
     exp = params.experiment(experiment)
     reg = PoseRegressor.load(paths.model_prefix(exp.model))
@@ -47,13 +56,11 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
     descriptor = build_descriptor(reg.info["descriptor"], params)
     positioner = Positioner.from_regressor(reg, descriptor)
     center = float(reg.info["rotation_center_mm"])
-    t_range, r_range = reg.info["ranges"]["translation_mm"], reg.info["ranges"]["rotation_deg"]
     rig = StereoRig.from_config(params.camera)
     scene_points = build_scene(params.scene(exp.scene)).keypoints_mm()
 
-    pose_seq, robot_seq = np.random.SeedSequence(exp.seed).spawn(2)
-    rng = np.random.default_rng(pose_seq)
-    robot = robot_from_params(params, exp.scene, seed=int(robot_seq.generate_state(1)[0]))
+    all_starts, robot_seed = initial_displacements(exp, reg)
+    robot = robot_from_params(params, exp.scene, seed=robot_seed)
     recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), experiment, rig, live=live)
 
     rows: list[dict] = []
@@ -61,14 +68,13 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
     total = exp.trials * len(exp.ratios)
     bar = tqdm(total=total, desc=f"evaluate {experiment}", unit="trial", disable=not progress, mininterval=0.5)
     try:
-        for ratio in exp.ratios:
-            starts = random_displacements(rng, exp.trials, ratio * t_range, ratio * r_range)
+        for ratio, starts in all_starts:
             for trial, start in enumerate(starts):
                 place_robot(robot, start, center)
                 recorder.start_trial(
                     name=f"{experiment} · ratio {ratio_key(ratio)} · trial {trial:03d}",
                     recording_id=f"{experiment}-ratio{ratio_key(ratio)}-trial{trial:03d}",
-                    descriptor_name=descriptor.name,
+                    descriptor=descriptor,
                     cameras=positioner.cameras,
                     reference_images=reg.reference_images,
                     reference_values=positioner.reference_values,
@@ -79,7 +85,8 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
                 recorder.end_trial(result)
                 for step in result.steps:
                     row = {"experiment": experiment, "ratio": float(ratio), "trial": trial, **step_row(step),
-                           "status": result.status, "reason": result.reason}
+                           "status": result.status, "reason": result.reason,
+                           "settled_move": result.settled_move}
                     timing.append({"ratio": float(ratio), "trial": trial, "move": step.move,
                                    "compute_ms": round(row.pop("compute_ms"), 4)})
                     rows.append(row)

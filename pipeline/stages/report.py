@@ -86,6 +86,50 @@ def table1(experiment: str, metrics: dict) -> str:
     ])
 
 
+AXIS_LABELS = {"tx": "Tx (mm)", "ty": "Ty (mm)", "tz": "Tz (mm)", "rx": "Rx (deg)", "ry": "Ry (deg)", "rz": "Rz (deg)"}
+
+
+def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
+    """Tables 2–4: signed mean and std of the final error per axis, the paper's beside ours."""
+    paper_by_scene = paper.AXIS_TABLES[table]
+    head = "| Axis |"
+    sep = "|---|"
+    for name, m in runs:
+        scene = m["scene"]
+        head += f" {scene} paper mean | paper std | ours mean | ours std | ours \\|error\\| |"
+        sep += "---|---|---|---|---|"
+    rows = [head, sep]
+    for axis, label in AXIS_LABELS.items():
+        cells = []
+        for name, m in runs:
+            p = paper_by_scene.get(m["scene"], {}).get(axis)
+            e = m["ratios"]["1"]["final_error"][axis]
+            cells += [f"{p[0]:.1f}" if p else "–", f"{p[1]:.1f}" if p else "–",
+                      _fmt(e["mean"]), _fmt(e["std"]), _fmt(e["abs_mean"])]
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines = [f"# {paper.AXIS_TABLE_TITLES[table]}", "",
+             "Final pose minus the reference, per axis; the paper gives the signed mean and the std "
+             "over its trials and uses the std as the positioning error. We add the mean absolute "
+             "error and the fraction of trials that converged, which it could not measure.", "", *rows, ""]
+    for name, m in runs:
+        r = m["ratios"]["1"]
+        servo = m["servo"]
+        settled = r.get("settled_move", {}).get("mean")
+        lines.append(
+            f"- `{name}` ({m['scene']}, model `{m['model']}`): {r['trials']} trials, converged "
+            f"{r['converged_fraction']:.0%} ({r['outcomes']['converged']} converged, "
+            f"{r['outcomes']['max_moves']} not settled, {r['outcomes']['diverged']} diverged); "
+            f"{servo['max_moves']} moves a trial; stopping rule ({_stop_rule(servo)}) fired at move "
+            f"{_fmt(settled, 1)} on average; gain {servo['gain']:g}"
+            + (f", {servo['settle_gain']:g} once settled" if servo.get("settle_gain", 1.0) != 1.0 else "")
+            + f"; compute per move {_fmt(_median_ms(name), 2)} ms (median).")
+    sensor = runs[0][1]["sensor"]
+    lines += ["", f"Sensor: read noise σ = {sensor['noise_std_grey']:g} grey levels, lighting gain σ = "
+              f"{sensor['gain_std']:g}, offset σ = {sensor['offset_std_grey']:g}; robot repeatability σ = "
+              f"{runs[0][1]['robot_repeatability']['mm']:g} mm, {runs[0][1]['robot_repeatability']['deg']:g}°.", ""]
+    return "\n".join(lines)
+
+
 def generic_table(experiment: str, metrics: dict) -> str:
     lines = [f"# `{experiment}`", "", "| ratio | axis | mean | std | abs mean |", "|---|---|---|---|---|"]
     for r, m in metrics["ratios"].items():
@@ -94,15 +138,23 @@ def generic_table(experiment: str, metrics: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-RENDERERS = {"table1": table1}
-
-
 def report(params: Params) -> list[Path]:
-    written = []
+    """Write one markdown table per paper table (experiments grouped by ``paper_table``)."""
+    groups: dict[str, list[tuple[str, dict]]] = {}
     for name, exp in params.experiments.items():
         metrics = _load(paths.evaluate_metrics(name))
-        render = RENDERERS.get(exp.paper_table or "", generic_table)
-        out = paths.table(exp.paper_table if exp.paper_table in RENDERERS else name)
-        write_text(out, render(name, metrics))
+        groups.setdefault(exp.paper_table or f"experiment:{name}", []).append((name, metrics))
+    written = []
+    for table, runs in groups.items():
+        if table == "table1":
+            if len(runs) != 1:
+                raise PipelineError(f"params: experiments {[n for n, _ in runs]} all claim paper_table table1")
+            text, out = table1(*runs[0]), paths.table("table1")
+        elif table in paper.AXIS_TABLES:
+            text, out = axis_table(table, runs), paths.table(table)
+        else:
+            name, metrics = runs[0]
+            text, out = generic_table(name, metrics), paths.table(name)
+        write_text(out, text)
         written.append(out)
     return written

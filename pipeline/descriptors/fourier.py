@@ -1,0 +1,146 @@
+"""``fourier``: Fourier descriptors of the object's outer contour (paper section 3.2).
+
+Steps, as in the paper:
+
+1. binarise with an adaptive threshold (``cv2.adaptiveThreshold``, Gaussian-weighted local
+   mean over ``block_px``, minus ``offset_grey``; the object is darker than its surround) —
+   on a bilinear ``upsample``× enlargement of the image, so that the contour is placed to
+   ``1/upsample`` px (our addition; ``upsample: 1`` is the paper's whole-pixel contour);
+2. keep the largest connected component (``cv2.connectedComponentsWithStats``);
+3. take its outer contour (``cv2.findContours``, ``RETR_EXTERNAL``, every boundary pixel);
+4. sample ``n_samples`` = 512 points equidistant in arc length along the closed contour;
+5. ``D_n = 1/N Σ_m U_m e^{-j2πnm/N}`` for ``n = -16 … 16`` with ``U_m = x_m + j·y_m``
+   (eq. 1, one FFT);
+6. start-point normalisation ``D_n ← D_n · e^{-j·n·Φ₁}``, ``Φ₁`` the phase of ``D₁`` (eq. 5).
+
+The vector is ``(Re D₋₁₆, Im D₋₁₆, …, Re D₁₆, Im D₁₆)``: 66 reals, in pixels. Step 6 needs
+``D₁`` to be the dominant coefficient, so the contour is always traversed counter-clockwise
+on screen (``|D₁| > |D₋₁|``); then the phase of ``D₁`` is well defined and shifting the start
+point leaves the vector unchanged, while translation, rotation and scale still move it
+(variance preserved, as the servo needs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+
+from pipeline.config import FourierDescriptorConfig
+from pipeline.errors import DescriptorError
+
+
+@dataclass(frozen=True)
+class FourierDescriptor:
+    n_harmonics: int = 16
+    n_samples: int = 512
+    block_px: int = 63
+    offset_grey: float = 10.0
+    min_area_px: int = 30
+    upsample: int = 1
+    name: str = "fourier"
+
+    @staticmethod
+    def from_config(cfg: FourierDescriptorConfig) -> "FourierDescriptor":
+        return FourierDescriptor(cfg.harmonics, cfg.samples, cfg.block_px, cfg.offset_grey, cfg.min_area_px,
+                                 cfg.upsample)
+
+    @property
+    def orders(self) -> np.ndarray:
+        return np.arange(-self.n_harmonics, self.n_harmonics + 1)
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        cols = []
+        for n in self.orders:
+            tag = f"m{-n}" if n < 0 else f"{n}"
+            cols += [f"re_d{tag}", f"im_d{tag}"]
+        return tuple(cols)
+
+    def reference(self, image: np.ndarray) -> dict[str, Any]:
+        self.compute(image, {})  # the reference must have a contour; no other state needed
+        return {}
+
+    def compute(self, image: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
+        contour = outer_contour(image, self.block_px, self.offset_grey, self.min_area_px, self.upsample)
+        return self.from_contour(contour)
+
+    def from_contour(self, contour_px: np.ndarray) -> np.ndarray:
+        """The descriptor of a closed contour (K, 2) (px), in any start point and direction."""
+        d = normalised_coefficients(resample_closed(contour_px, self.n_samples), self.n_harmonics)
+        return np.stack([d.real, d.imag], axis=1).reshape(-1)
+
+    def image_error_px(self, values: np.ndarray, reference_values: np.ndarray) -> float:
+        """Distance (px) between the contours' centroids, D₀ of the two vectors."""
+        k = 2 * self.n_harmonics
+        dv = np.asarray(values)[k:k + 2] - np.asarray(reference_values)[k:k + 2]
+        return float(np.hypot(*dv))
+
+    def contour_from_values(self, values: np.ndarray, n_points: int = 128) -> np.ndarray:
+        """The closed curve (n_points, 2) that the vector's 33 coefficients describe (for drawing)."""
+        v = np.asarray(values, dtype=np.float64).reshape(-1, 2)
+        d = v[:, 0] + 1j * v[:, 1]
+        t = np.arange(n_points) / n_points
+        z = (d[None, :] * np.exp(2j * np.pi * self.orders[None, :] * t[:, None])).sum(axis=1)
+        return np.stack([z.real, z.imag], axis=1)
+
+
+def outer_contour(image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int,
+                  upsample: int = 1) -> np.ndarray:
+    """Outer contour (K, 2) (px) of the largest dark object of a uint8 grey image.
+
+    ``upsample > 1`` thresholds a bilinear ``upsample``× enlargement of the image, which
+    places the contour to ``1/upsample`` px instead of whole pixels; coordinates are returned
+    in the original image's pixels either way.
+    """
+    if image.ndim != 2 or image.dtype != np.uint8:
+        raise DescriptorError(f"fourier: expected a uint8 grey image (H, W), got {image.dtype} {image.shape}")
+    if upsample > 1:
+        image = cv2.resize(image, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_LINEAR)
+    block = (block_px * upsample) | 1  # odd, as OpenCV wants
+    binary = cv2.adaptiveThreshold(image, 255, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY_INV,
+                                   block, offset_grey)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
+    if count < 2:
+        raise DescriptorError("fourier: no object in the image (empty contour)")
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    if stats[largest, cv2.CC_STAT_AREA] < min_area_px * upsample**2:
+        raise DescriptorError(
+            f"fourier: the largest object has {stats[largest, cv2.CC_STAT_AREA]} px (< {min_area_px}); "
+            f"object lost")
+    mask = (labels == largest).astype(np.uint8)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    contour = max(contours, key=len).reshape(-1, 2).astype(np.float64)
+    if upsample > 1:  # enlarged pixel centres sit at (u + 0.5) · k - 0.5
+        contour = (contour + 0.5) / upsample - 0.5
+    if len(contour) < 8:
+        raise DescriptorError(f"fourier: contour of {len(contour)} points is too short (object lost)")
+    return contour
+
+
+def resample_closed(contour_px: np.ndarray, n: int) -> np.ndarray:
+    """``n`` points (n, 2) equidistant in arc length along a closed polyline (K, 2)."""
+    pts = np.asarray(contour_px, dtype=np.float64)
+    closed = np.vstack([pts, pts[:1]])
+    seg = np.hypot(*np.diff(closed, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    if arc[-1] <= 0:
+        raise DescriptorError("fourier: degenerate contour (zero length)")
+    s = np.arange(n) * (arc[-1] / n)
+    return np.stack([np.interp(s, arc, closed[:, 0]), np.interp(s, arc, closed[:, 1])], axis=1)
+
+
+def normalised_coefficients(samples_px: np.ndarray, n_harmonics: int) -> np.ndarray:
+    """``D_n``, ``n = -H … H``, of eq. 1 with the start-point normalisation of eq. 5 (complex)."""
+    u = samples_px[:, 0] + 1j * samples_px[:, 1]
+    N = len(u)
+    spectrum = np.fft.fft(u) / N  # spectrum[n] = 1/N Σ U_m e^{-j2πnm/N}; negative n wrap around
+    orders = np.arange(-n_harmonics, n_harmonics + 1)
+    d = spectrum[orders % N]
+    if abs(d[n_harmonics + 1]) < abs(d[n_harmonics - 1]):
+        # Clockwise on screen: reverse so that D₁ dominates and its phase is meaningful.
+        return normalised_coefficients(samples_px[::-1], n_harmonics)
+    phi1 = np.angle(d[n_harmonics + 1])
+    return d * np.exp(-1j * orders * phi1)

@@ -1,0 +1,170 @@
+"""Geometric-moment descriptors of the gradient image (paper sections 4.3, 4.4 and 4.8).
+
+Preprocessing (4.3): the Prewitt derivatives ``Gx``, ``Gy`` (``cv2.filter2D``) give the
+gradient magnitude ``G = sqrt(Gx² + Gy²)``, which is divided by its mean, so that a global
+change of lighting gain (and, through the derivative, of offset) leaves it unchanged:
+``f = G / mean(G)``.
+
+Moments (4.4), on ``f`` with pixel coordinates ``(x, y)``:
+
+- centroid ``x̄ = m10/m00``, ``ȳ = m01/m00`` (px, eqs. 7–8);
+- the eigenvector ``v = (v1, v2)`` of the largest eigenvalue ``λ1`` of
+  ``[[μ20, -μ11], [-μ11, μ02]]`` (eq. 9, central moments eq. 10), with its sign chosen to
+  point the way the reference image's axis points (an eigenvector has no sign of its own);
+- radii ``r1 = sqrt(λ1/m00)``, ``r2 = sqrt(λ2/m00)`` (px, eqs. 13–14);
+- the raw moments of order ``p + q = k``: ``m_pq = Σ x'^p y'^q f / m00``.
+
+**Scaling of the raw moments.** Raw moments about the image corner grow like ``W^k`` and are
+dominated by the centroid; the network would see inputs spanning many orders of magnitude.
+We take them about the image centre in units of half the image width,
+``x' = (x - cx) / (W/2)``, ``y' = (y - cy) / (W/2)`` (so ``|x'|, |y'| ≤ 1``), and divide by the
+mass ``m00``: every raw moment is then an average of ``x'^p y'^q`` over the gradient mass,
+bounded by 1 and of order 0.01–0.3 for the scenes here. The paper's eq. 9 uses ``-μ11``, i.e.
+a y axis pointing up; ``v`` follows it (see :func:`axis_in_image` to draw it).
+
+Variants:
+
+- ``moments``: x̄, ȳ, v1, v2, r1, r2, m30, m21, m12, m03 — 10 per camera;
+- ``moments_hi``: the same plus the 2nd, 4th and 5th orders — 24 per camera (4.8);
+- ``moments_raw``: x̄, ȳ and the raw orders 2 to 5 — 20 per camera (the 4.8 ablation without
+  the physically formulated descriptors).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+
+from pipeline.errors import DescriptorError
+
+PREWITT_X = np.array([[-1, 0, 1], [-1, 0, 1], [-1, 0, 1]], dtype=np.float32)
+PREWITT_Y = PREWITT_X.T.copy()
+MAX_ORDER = 5
+
+VARIANTS: dict[str, tuple[bool, tuple[int, ...]]] = {
+    # name: (with centroid axis radii, raw moment orders)
+    "moments": (True, (3,)),
+    "moments_hi": (True, (2, 3, 4, 5)),
+    "moments_raw": (False, (2, 3, 4, 5)),
+}
+
+
+def gradient_image(image: np.ndarray, noise_floor: float = 0.0) -> np.ndarray:
+    """Prewitt gradient magnitude divided by its mean, float32 (H, W); mean 1.
+
+    ``noise_floor > 0`` first subtracts ``noise_floor`` × the median gradient magnitude
+    (clipping at zero), so that flat regions, whose gradient is only sensor noise, weigh
+    nothing: "only the feature boundaries are visible" (section 4.3).
+    """
+    if image.ndim != 2:
+        raise DescriptorError(f"moments: expected a grey image (H, W), got shape {image.shape}")
+    img = image.astype(np.float32)
+    gx = cv2.filter2D(img, cv2.CV_32F, PREWITT_X, borderType=cv2.BORDER_REPLICATE)
+    gy = cv2.filter2D(img, cv2.CV_32F, PREWITT_Y, borderType=cv2.BORDER_REPLICATE)
+    g = cv2.magnitude(gx, gy)
+    if noise_floor > 0:
+        g = np.maximum(g - np.float32(noise_floor * float(np.median(g[::2, ::2]))), 0.0)
+    mean = float(g.mean())
+    if not np.isfinite(mean) or mean <= 1e-6:
+        raise DescriptorError("moments: the gradient image is empty (zero moment mass; object lost)")
+    return g / np.float32(mean)
+
+
+def raw_moments(f: np.ndarray, max_order: int = MAX_ORDER) -> tuple[np.ndarray, float]:
+    """``M[p, q] = Σ x'^p y'^q f / m00`` for ``p, q ≤ max_order`` (scaled coordinates), and ``m00``."""
+    h, w = f.shape
+    half = w / 2.0
+    xs = (np.arange(w, dtype=np.float64) - (w - 1) / 2.0) / half
+    ys = (np.arange(h, dtype=np.float64) - (h - 1) / 2.0) / half
+    px = np.vander(xs, max_order + 1, increasing=True)  # (W, k+1): x'^p
+    py = np.vander(ys, max_order + 1, increasing=True)  # (H, k+1): y'^q
+    m = py.T @ f.astype(np.float64) @ px  # m[q, p] = Σ_y Σ_x y'^q x'^p f
+    m00 = float(m[0, 0])
+    if m00 <= 0:
+        raise DescriptorError("moments: zero moment mass (object lost)")
+    return (m / m00).T, m00
+
+
+def axis_in_image(v: np.ndarray) -> np.ndarray:
+    """Direction on screen (x right, y down) of the paper's axis vector ``(v1, v2)`` (eq. 9)."""
+    return np.array([v[0], -v[1]])
+
+
+@dataclass(frozen=True)
+class MomentsDescriptor:
+    name: str = "moments"
+    noise_floor: float = 0.0
+
+    @property
+    def _variant(self) -> tuple[bool, tuple[int, ...]]:
+        return VARIANTS[self.name]
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        physical, orders = self._variant
+        cols = ["xc", "yc"] + (["v1", "v2", "r1", "r2"] if physical else [])
+        for k in orders:
+            cols += [f"m{p}{k - p}" for p in range(k, -1, -1)]
+        return tuple(cols)
+
+    def reference(self, image: np.ndarray) -> dict[str, Any]:
+        axis = shape_of(gradient_image(image, self.noise_floor))[2]
+        return {"axis": axis.tolist()}
+
+    def compute(self, image: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
+        f = gradient_image(image, self.noise_floor)
+        physical, orders = self._variant
+        centroid, radii, axis, m = shape_of(f, reference.get("axis"))
+        vals = [centroid[0], centroid[1]]
+        if physical:
+            vals += [axis[0], axis[1], radii[0], radii[1]]
+        for k in orders:
+            vals += [m[p, k - p] for p in range(k, -1, -1)]
+        out = np.asarray(vals, dtype=np.float64)
+        if not np.all(np.isfinite(out)):
+            raise DescriptorError("moments: non-finite descriptor values")
+        return out
+
+    def inertia_axes_px(self, values: np.ndarray) -> np.ndarray | None:
+        """End points (4, 2) (px) of the major and minor inertia axes, as drawn in Fig. 5.
+
+        Rows: major axis ``centroid ± r1·v``, then minor axis ``centroid ± r2·v⊥``, in image
+        coordinates; None for ``moments_raw``, which has no axes.
+        """
+        if not self._variant[0]:
+            return None
+        v = np.asarray(values, dtype=np.float64)
+        c, axis, (r1, r2) = v[:2], axis_in_image(v[2:4]), v[4:6]
+        normal = np.array([-axis[1], axis[0]])
+        return np.array([c + r1 * axis, c - r1 * axis, c + r2 * normal, c - r2 * normal])
+
+    def image_error_px(self, values: np.ndarray, reference_values: np.ndarray) -> float:
+        """Distance (px) between the two gradient centroids."""
+        d = np.asarray(values)[:2] - np.asarray(reference_values)[:2]
+        return float(np.hypot(*d))
+
+
+def shape_of(f: np.ndarray, reference_axis: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Centroid (px), radii (px), main axis (v1, v2) and the scaled raw moments of ``f``."""
+    m, m00 = raw_moments(f)
+    h, w = f.shape
+    half = w / 2.0
+    cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
+    # centroid and central second moments, from the scaled raw ones (back to pixels)
+    xm, ym = m[1, 0], m[0, 1]
+    centroid = np.array([cx + half * xm, cy + half * ym])
+    mu20 = (m[2, 0] - xm * xm) * half**2
+    mu02 = (m[0, 2] - ym * ym) * half**2
+    mu11 = (m[1, 1] - xm * ym) * half**2
+    # eq. 9 with the paper's sign; values are per unit mass, so λ/m00 of eqs. 13-14 is λ here
+    lam, vec = np.linalg.eigh(np.array([[mu20, -mu11], [-mu11, mu02]]))
+    lam = np.clip(lam, 0.0, None)
+    radii = np.sqrt(lam[::-1])  # r1 (major), r2 (minor)
+    axis = vec[:, 1]
+    ref = np.asarray(reference_axis if reference_axis is not None else [1.0, 0.0], dtype=np.float64)
+    if float(axis @ ref) < 0:
+        axis = -axis
+    return centroid, radii, axis, m

@@ -1,0 +1,274 @@
+"""``cylinder_head``: the deck face of an automobile cylinder head at close range (section 4).
+
+A coarsely textured 3-D relief that fills the view: the deck face (``distance_mm`` from the
+reference pose) with combustion chambers sunk ``chamber_depth_mm`` into it (valve seats and
+a spark-plug hole deeper still), bolt holes and water ports through it, and raised rails,
+ribs and bosses at the heights ``rib_heights_mm``. The layout is deliberately asymmetric
+about both axes, as a real part is.
+
+Rendering is exact painter's-algorithm compositing of planar layers, far to near:
+background → chamber walls → chamber floors → deck → for each rib height, the ribs' side
+walls (the convex hull of their projected bottom and top outlines) and then their tops.
+Narrow deep holes (valve seats, bolt holes, water ports) are dark down to their bottom, walls
+included, and only a few pixels wide, so they are painted dark into the surface they open in. Every planar surface is a texture warped by its own homography
+(:func:`pipeline.render.plane_homography`), so surfaces at different depths move against
+each other with true parallax and the nearer ones occlude the farther ones; holes and
+edges are anti-aliased through the layers' alpha masks and OpenCV's anti-aliased fills.
+
+The albedo is a coarse random field (blobs of ``texture_scale_mm``) drawn from
+``texture_seed``: a new seed is a new part for scenes nobody tuned for.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from pipeline.camera import PinholeCamera
+from pipeline.config import CylinderHeadScene
+from pipeline.geometry import Pose
+from pipeline.render import (
+    bounding_box, composite_plane, fill_convex_fixed, plane_homography, project, projection_matrix, smooth_noise,
+)
+
+MM_PER_PX = 2.0  # texture sampling: about half the image's 3.7 mm pixel at 550 mm
+MARGIN_PX = 8
+CIRCLE_POINTS = 24
+
+WALL_SHADE = 0.35  # side walls get much less of the ceiling light than faces turned up
+FLOOR_SHADE = 0.45  # recessed floors are in the shadow of their walls
+TOP_SHADE = 1.25  # raised, machined faces catch the most light
+DEEP_GREY = 16.0
+
+
+@dataclass(frozen=True)
+class Layer:
+    """A textured plane parallel to the deck at ``depth_mm`` (premultiplied value and alpha)."""
+
+    depth_mm: float
+    premult: np.ndarray
+    alpha: np.ndarray
+
+
+@dataclass(frozen=True)
+class Hole:
+    center_mm: tuple[float, float]
+    radius_mm: float
+    rim_depth_mm: float
+    grey: float
+
+
+@dataclass(frozen=True)
+class Rib:
+    outline_mm: np.ndarray  # (N, 2) convex outline in the object plane
+    height_mm: float
+    grey: float
+
+
+def _layout(cfg: CylinderHeadScene):
+    """Holes (with their fill) and raised ribs of the part, in object-plane mm (x, y)."""
+    d = cfg.distance_mm
+    half_l, half_w = cfg.length_mm / 2, cfg.width_mm / 2
+    n = cfg.chambers
+    xs = (np.arange(n) - (n - 1) / 2) * cfg.chamber_pitch_mm
+    rc = cfg.chamber_diameter_mm / 2
+    chambers = [(float(x), 0.0) for x in xs]
+    deep_floor = d + cfg.chamber_depth_mm
+    seats: list[Hole] = []
+    for x, y in chambers:
+        # two larger intake and two smaller exhaust seats, and the spark-plug hole
+        for sx, sy, r in ((-0.28, -0.27, 0.5), (0.28, -0.27, 0.5), (-0.3, 0.3, 0.42), (0.3, 0.3, 0.42)):
+            seats.append(Hole((x + sx * rc, y + sy * rc), r * cfg.valve_seat_diameter_mm, deep_floor, DEEP_GREY))
+        seats.append(Hole((x + 0.05 * rc, y + 0.02 * rc), 6.0, deep_floor, DEEP_GREY))
+    bolt_y = rc + 26.0
+    bolts = [Hole((float(x), s * bolt_y), cfg.bolt_hole_diameter_mm / 2, d, DEEP_GREY - 4)
+             for x in (np.arange(n + 1) - n / 2) * cfg.chamber_pitch_mm for s in (-1, 1)]
+    port_r = cfg.port_diameter_mm / 2
+    # Water ports and ribs sit around the chambers, inside the view of the reference pose
+    # (±235 mm at 550 mm), so that every depth of the relief is seen; positions in units of
+    # the chamber pitch p, asymmetric about both axes.
+    p = cfg.chamber_pitch_mm
+    port_xy = [(-2.9, -1.9), (-2.0, 1.95), (-1.05, -2.0), (0.1, 2.05), (0.95, -1.95), (1.9, 1.9),
+               (2.75, -1.8), (-0.45, -2.35)]
+    ports = [Hole((fx * p, fy * p), port_r * (1.0 + 0.15 * (i % 3)), d, 34.0) for i, (fx, fy) in enumerate(port_xy)]
+
+    def rect(x0, x1, y0, y1):
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
+
+    def disc(x, y, r):
+        a = np.linspace(0, 2 * np.pi, CIRCLE_POINTS, endpoint=False)
+        return np.stack([x + r * np.cos(a), y + r * np.sin(a)], axis=1)
+
+    h = list(cfg.rib_heights_mm) + [cfg.rib_heights_mm[-1]] * 3
+    g = cfg.surface_grey
+    ribs = [
+        # long ribs on both sides of the chamber row, one wider than the other
+        Rib(rect(-3.4 * p, 3.3 * p, 1.4 * p, 1.64 * p), h[0], g),
+        Rib(rect(-3.0 * p, 3.5 * p, -1.58 * p, -1.4 * p), h[0], g * 0.95),
+        # a cross rib past the last chamber, and a shorter one past the first
+        Rib(rect(2.05 * p, 2.25 * p, -1.25 * p, 1.2 * p), h[1], g * 1.05),
+        Rib(rect(-2.4 * p, -2.22 * p, -0.6 * p, 1.1 * p), h[1], g),
+        # bosses at three corners of the chamber block, and one on the rib line
+        Rib(disc(-2.1 * p, 1.05 * p, 19.0), h[2], g * 1.1),
+        Rib(disc(1.75 * p, -1.05 * p, 22.0), h[2], g),
+        Rib(disc(-2.2 * p, -1.05 * p, 16.0), h[1], g * 1.05),
+        Rib(disc(0.5 * p, 2.0 * p, 15.0), h[2], g * 0.95),
+    ]
+    return chambers, rc, seats, bolts, ports, ribs
+
+
+class CylinderHead:
+    def __init__(self, cfg: CylinderHeadScene) -> None:
+        self.cfg = cfg
+        d = cfg.distance_mm
+        chambers, rc, seats, bolts, ports, ribs = _layout(cfg)
+        self.rc = rc
+        self.chambers = chambers
+        self.seats, self.through = seats, bolts + ports
+        self.ribs = sorted(ribs, key=lambda r: r.height_mm)
+        yaw = np.radians(cfg.yaw_deg)
+        self.u_axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+        self.v_axis = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+
+        # One texture frame for every layer: the part's rectangle plus a margin.
+        w_px = int(np.ceil(cfg.length_mm / MM_PER_PX)) + 2 * MARGIN_PX
+        h_px = int(np.ceil(cfg.width_mm / MM_PER_PX)) + 2 * MARGIN_PX
+        self.origin_xy = np.array([-cfg.length_mm / 2, -cfg.width_mm / 2]) - MARGIN_PX * MM_PER_PX
+        self.shape_px = (h_px, w_px)
+        rng = np.random.default_rng(cfg.texture_seed)
+        sigma = cfg.texture_scale_mm / MM_PER_PX
+
+        def albedo(shade: float) -> np.ndarray:
+            field = smooth_noise(rng, self.shape_px, (0.6 * sigma, sigma, 3 * sigma), (0.5, 1.0, 0.7))
+            return np.clip(cfg.surface_grey * shade * (1.0 + cfg.texture_contrast * field), 0, 255)
+
+        def mask(draw) -> np.ndarray:
+            m = np.zeros(self.shape_px, np.uint8)
+            draw(m)
+            return m.astype(np.float32) / 255.0
+
+        def px(xy):
+            return np.round((np.asarray(xy, float) - self.origin_xy) / MM_PER_PX * 16).astype(np.int32)
+
+        def circle(m, center, r, value):
+            c = px(center)
+            cv2.circle(m, (int(c[0]), int(c[1])), int(round(r / MM_PER_PX * 16)), value, -1, cv2.LINE_AA, shift=4)
+
+        def chamber_floor(m):
+            for c in chambers:
+                circle(m, c, rc, 255)
+
+        def deck(m):
+            lo, hi = px([-cfg.length_mm / 2, -cfg.width_mm / 2]), px([cfg.length_mm / 2, cfg.width_mm / 2])
+            cv2.rectangle(m, (int(lo[0]), int(lo[1])), (int(hi[0]), int(hi[1])), 255, -1, cv2.LINE_AA, shift=4)
+            for c in chambers:
+                circle(m, c, rc, 0)
+
+        def holes(tex, group):
+            # Narrow deep holes are dark all the way down (walls included), so they are painted
+            # into their surface rather than drawn as separate depths: they are a few pixels wide.
+            for hole in group:
+                m = np.zeros(self.shape_px, np.uint8)
+                circle(m, hole.center_mm, hole.radius_mm, 255)
+                a = m.astype(np.float32) / 255.0
+                tex += a * (hole.grey - tex)
+            return tex
+
+        layers = [Layer(d + cfg.chamber_depth_mm, *self._premult(holes(albedo(FLOOR_SHADE), seats),
+                                                                 mask(chamber_floor))),
+                  Layer(d, *self._premult(holes(albedo(1.0), self.through), mask(deck)))]
+        self.below_deck, self.deck = layers
+        self.tops: list[tuple[float, list[Rib], Layer]] = []
+        for height in sorted({r.height_mm for r in self.ribs}):
+            group = [r for r in self.ribs if r.height_mm == height]
+
+            def tops(m, group=group):
+                for r in group:
+                    cv2.fillConvexPoly(m, px(r.outline_mm), 255, cv2.LINE_AA, shift=4)
+
+            tex = albedo(TOP_SHADE)
+            self.tops.append((height, group, Layer(d - height, *self._premult(tex, mask(tops)))))
+
+        self._build_draw_list()
+
+    @staticmethod
+    def _premult(albedo: np.ndarray, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (albedo * alpha).astype(np.float32), alpha.astype(np.float32)
+
+    @staticmethod
+    def from_config(cfg: CylinderHeadScene) -> "CylinderHead":
+        return CylinderHead(cfg)
+
+    def keypoints_mm(self) -> None:
+        return None
+
+    # -- rendering -----------------------------------------------------------------------
+
+    def _to_ref(self, xy: np.ndarray, depth_mm: float) -> np.ndarray:
+        """Object-plane points (N, 2) at a depth → reference-frame points (N, 3)."""
+        xy = np.atleast_2d(xy)
+        p = xy[:, :1] * self.u_axis + xy[:, 1:] * self.v_axis
+        p[:, 2] = depth_mm
+        return p
+
+    def _circle(self, center, r, depth) -> np.ndarray:
+        a = np.linspace(0, 2 * np.pi, CIRCLE_POINTS, endpoint=False)
+        return self._to_ref(np.stack([center[0] + r * np.cos(a), center[1] + r * np.sin(a)], axis=1), depth)
+
+    def _build_draw_list(self) -> None:
+        """The painter's sequence, far to near: fills of convex outlines and textured planes.
+
+        All outline points are kept in one array so that a render projects them at once.
+        """
+        cfg = self.cfg
+        d = cfg.distance_mm
+        points: list[np.ndarray] = []
+        ops: list[tuple] = []
+
+        def fill(outlines: list[np.ndarray], grey: float, convex: bool) -> None:
+            start = sum(len(p) for p in points)
+            spans = []
+            for o in outlines:
+                spans.append((start, start + len(o)))
+                start += len(o)
+                points.append(o)
+            ops.append(("fill", spans, grey, convex))
+
+        def span_of_last_fill() -> tuple[int, int]:
+            spans = ops[-1][1]
+            return spans[0][0], spans[-1][1]
+
+        # A plane is drawn only within the box of what bounds it on screen: the chamber floors
+        # show only through the openings, rib tops only within the ribs' outlines.
+        fill([self._circle(c, self.rc, d) for c in self.chambers], WALL_SHADE * cfg.surface_grey, True)
+        ops.append(("plane", self.below_deck, span_of_last_fill()))
+        ops.append(("plane", self.deck, None))
+        for height, group, layer in self.tops:
+            walls = [np.concatenate([self._to_ref(r.outline_mm, d), self._to_ref(r.outline_mm, d - height)])
+                     for r in group]
+            fill(walls, WALL_SHADE * float(np.mean([r.grey for r in group])), False)
+            ops.append(("plane", layer, span_of_last_fill()))
+        self._points = np.concatenate(points)
+        self._ops = ops
+
+    def _draw(self, img, camera, pose, layer: Layer, P: np.ndarray, box) -> None:
+        origin = self._to_ref(self.origin_xy, layer.depth_mm)[0]
+        H = plane_homography(camera, pose, origin, self.u_axis, self.v_axis, MM_PER_PX, P=P)
+        composite_plane(img, layer.premult, layer.alpha, H, box)
+
+    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        img = np.full(camera.shape, self.cfg.background_grey, np.float32)
+        P = projection_matrix(camera, camera_pose)
+        uv, _ = project(camera, camera_pose, self._points, P=P)
+        if not np.all(np.isfinite(uv)):
+            raise ValueError("cylinder_head: part of the scene is behind the camera")
+        fixed = np.round(uv * 16.0).astype(np.int32)  # 1/16 px, what OpenCV's shift=4 takes
+        for op in self._ops:
+            if op[0] == "fill":
+                fill_convex_fixed(img, [fixed[a:b] for a, b in op[1]], op[2], convex=op[3])
+            else:
+                box = None if op[2] is None else bounding_box(uv[op[2][0]:op[2][1]])
+                self._draw(img, camera, camera_pose, op[1], P, box)
+        return img

@@ -1,0 +1,153 @@
+"""``valve``: a dark water valve on a bright back-lit table (paper sections 3–4, Figs. 3–4).
+
+The valve is built from convex primitives — a globe body, two pipe stubs with hexagonal
+nuts, a bonnet and stem, and a hand wheel (hub, spokes and a rim made of short cylinder
+segments) — plus a drain plug that breaks the left/right symmetry. Each primitive is a 3-D
+point set; its image is the convex hull of its projected points, so the silhouette is the
+exact perspective projection of a 3-D object (the wheel, 140 mm above the table, moves
+against the pipes when the camera turns), not a flat cut-out. Parts are drawn far to near,
+each in its own dark shade, on a 4× supersampled grid (see
+:func:`pipeline.render.rasterize_convex_parts`).
+
+The table is a plane ``distance_mm`` in front of the reference pose, lit from below:
+``table_grey`` at its centre, falling off by ``backlight_falloff`` at 300 mm, with a faint
+diffuser grain. Dimensions are in the params; ``scale`` resizes the whole valve.
+
+Object frame: x along the pipes, y across, h up from the table toward the camera; the valve
+is turned by ``yaw_deg`` about the table normal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.camera import PinholeCamera
+from pipeline.config import ValveScene
+from pipeline.geometry import Pose
+from pipeline.render import plane_homography, project, rasterize_convex_parts, smooth_noise, warp_plane
+
+TABLE_HALF_MM = 700.0
+TABLE_MM_PER_PX = 3.0
+
+
+def _circle(n: int) -> np.ndarray:
+    a = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return np.stack([np.cos(a), np.sin(a)], axis=1)
+
+
+def cylinder(p0: np.ndarray, p1: np.ndarray, radius: float, n: int = 20) -> np.ndarray:
+    """Points (2n, 3) on the two end circles of a cylinder from ``p0`` to ``p1``."""
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    axis = (p1 - p0) / np.linalg.norm(p1 - p0)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = np.cross(axis, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    ring = radius * (_circle(n)[:, :1] * e1 + _circle(n)[:, 1:] * e2)
+    return np.concatenate([p0 + ring, p1 + ring])
+
+
+def sphere(center: np.ndarray, radius: float, n: int = 12) -> np.ndarray:
+    """Points on a sphere: ``n`` meridians × ``n // 2`` parallels."""
+    lat = np.linspace(-np.pi / 2, np.pi / 2, n // 2 + 1)
+    lon = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    la, lo = np.meshgrid(lat, lon)
+    pts = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], axis=-1).reshape(-1, 3)
+    return np.asarray(center, float) + radius * pts
+
+
+@dataclass(frozen=True)
+class Part:
+    points_mm: np.ndarray  # (N, 3) in the reference frame
+    shade_grey: float
+
+
+@dataclass(frozen=True)
+class Valve:
+    parts: tuple[Part, ...]
+    table: np.ndarray  # radiance texture of the table, TABLE_MM_PER_PX per texel
+    table_origin_mm: np.ndarray
+
+    def __post_init__(self) -> None:
+        # All parts' points in one array, so a render projects them with one product.
+        object.__setattr__(self, "points_mm", np.concatenate([p.points_mm for p in self.parts]))
+        ends = np.cumsum([len(p.points_mm) for p in self.parts])
+        object.__setattr__(self, "spans", list(zip(np.r_[0, ends[:-1]], ends)))
+        object.__setattr__(self, "shades", [p.shade_grey for p in self.parts])
+        object.__setattr__(self, "starts", np.r_[0, ends[:-1]])
+        object.__setattr__(self, "counts", np.diff(np.r_[0, ends]))
+
+    @staticmethod
+    def from_config(cfg: ValveScene) -> "Valve":
+        s = cfg.scale
+        body_r, pipe_r = s * cfg.body_diameter_mm / 2, s * cfg.pipe_diameter_mm / 2
+        pipe_h, half_len = s * cfg.pipe_height_mm, s * cfg.pipe_length_mm / 2
+        nut_r, nut_len = s * cfg.nut_diameter_mm / 2, s * cfg.nut_length_mm
+        stem_r, wheel_h = s * cfg.stem_diameter_mm / 2, s * cfg.wheel_height_mm
+        wheel_r, rim_r = s * cfg.wheel_diameter_mm / 2, s * cfg.wheel_rim_mm / 2
+        bonnet_r = 0.55 * body_r
+        bonnet_top = pipe_h + 1.6 * body_r
+
+        def p(x, y, h):  # object frame (x, y, height) → list for numpy
+            return np.array([x, y, h], float)
+
+        parts: list[tuple[np.ndarray, float]] = [
+            (sphere(p(0, 0, pipe_h), body_r), cfg.object_grey),
+            (cylinder(p(-half_len + nut_len, 0, pipe_h), p(half_len - nut_len, 0, pipe_h), pipe_r), cfg.object_grey + 8),
+            (cylinder(p(-half_len, 0, pipe_h), p(-half_len + nut_len, 0, pipe_h), nut_r, n=6), cfg.object_grey + 16),
+            (cylinder(p(half_len - nut_len, 0, pipe_h), p(half_len, 0, pipe_h), nut_r, n=6), cfg.object_grey + 16),
+            (cylinder(p(0, 0, pipe_h), p(0, 0, bonnet_top), bonnet_r), cfg.object_grey - 4),
+            (cylinder(p(0, 0, bonnet_top), p(0, 0, wheel_h + 6 * s), stem_r), cfg.object_grey + 20),
+            (cylinder(p(0, 0, wheel_h - 6 * s), p(0, 0, wheel_h + 6 * s), 2.0 * stem_r), cfg.object_grey + 24),
+        ]
+        if cfg.drain_plug:
+            parts.append((cylinder(p(0, 0, 0.6 * pipe_h), p(0, body_r + 18 * s, 0.6 * pipe_h), 9 * s, n=6),
+                          cfg.object_grey + 12))
+        for k in range(cfg.spokes):
+            a = 2 * np.pi * k / cfg.spokes + np.pi / 4
+            parts.append((cylinder(p(0, 0, wheel_h), p(wheel_r * np.cos(a), wheel_r * np.sin(a), wheel_h),
+                                   0.7 * rim_r, n=8), cfg.object_grey + 4))
+        segments = 18
+        rim = wheel_r * _circle(segments)
+        for k in range(segments):
+            a, b = rim[k], rim[(k + 1) % segments]
+            parts.append((cylinder(p(a[0], a[1], wheel_h), p(b[0], b[1], wheel_h), rim_r, n=8), cfg.object_grey - 8))
+
+        # Place on the table: turn by yaw, then height h above the table → depth distance - h.
+        c, s_ = np.cos(np.radians(cfg.yaw_deg)), np.sin(np.radians(cfg.yaw_deg))
+        yaw = np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]])
+
+        def place(pts: np.ndarray) -> np.ndarray:
+            q = pts @ yaw.T
+            return np.stack([q[:, 0], q[:, 1], cfg.distance_mm - q[:, 2]], axis=1)
+
+        placed = tuple(Part(place(pts), float(np.clip(shade, 0, 255))) for pts, shade in parts)
+
+        # The back-lit table: bright centre, smooth fall-off, faint diffuser grain.
+        n = int(2 * TABLE_HALF_MM / TABLE_MM_PER_PX)
+        xy = (np.arange(n) + 0.5) * TABLE_MM_PER_PX - TABLE_HALF_MM
+        r2 = (xy[None, :] ** 2 + xy[:, None] ** 2) / 300.0**2
+        grain = smooth_noise(np.random.default_rng(cfg.table_seed), (n, n), (1.5, 6.0), (0.5, 1.0))
+        table = cfg.table_grey * (1.0 - cfg.backlight_falloff * r2) * (1.0 + 0.01 * grain)
+        table = np.clip(table, 0, 255).astype(np.float32)
+        origin = np.array([-TABLE_HALF_MM, -TABLE_HALF_MM, cfg.distance_mm])
+        return Valve(placed, table, origin)
+
+    def keypoints_mm(self) -> None:
+        return None
+
+    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        H = plane_homography(camera, camera_pose, self.table_origin_mm, [1, 0, 0], [0, 1, 0], TABLE_MM_PER_PX)
+        img = warp_plane(self.table, H, camera.shape)  # the table fills the view
+        uv, z = project(camera, camera_pose, self.points_mm)  # every part at once
+        depths = np.add.reduceat(z, self.starts) / self.counts
+        order = np.argsort(-depths, kind="stable")  # far first
+        drawn = rasterize_convex_parts(uv, [self.spans[i] for i in order], [self.shades[i] for i in order],
+                                       camera.shape, background_shade=self.shades[0])
+        if drawn is not None:
+            cover, shade, box = drawn
+            roi = img[box]
+            roi += cover * (shade - roi)
+        return img
