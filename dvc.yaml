@@ -1,7 +1,9 @@
 # acquire → featurize → train → evaluate → report. Each stage is a thin command over the
 # library in pipeline/; its code, params and outputs are declared here, nothing hidden.
 # Stage names are <stage>@<key> for each key of the params section it iterates over, e.g.
-# acquire@points4, train@points4_points, evaluate@table1.
+# acquire@points4, train@points4_points, evaluate@table1. A recording made elsewhere
+# (params `imports`) has its own two stages, import@<name> and featurize_import@<name>, because
+# only they depend on the foreign file (DESIGN.md, Amendments); train and evaluate take both.
 
 stages:
   acquire:
@@ -40,6 +42,40 @@ stages:
         - camera.height_px
         - descriptors
         - datasets.${key}.descriptors
+      outs:
+        - data/features/${key}
+
+  import:
+    foreach: ${imports}
+    do:
+      cmd: python -m pipeline acquire ${key}
+      deps:
+        - ${item.path}
+        - pipeline/stages/acquire.py
+        - pipeline/recording
+        - pipeline/geometry.py
+        - pipeline/camera.py
+      params:
+        - camera
+        - imports.${key}
+      outs:
+        - recordings/acquire/${key}.mcap
+
+  featurize_import:
+    foreach: ${imports}
+    do:
+      cmd: python -m pipeline featurize ${key}
+      deps:
+        - recordings/acquire/${key}.mcap
+        - pipeline/stages/featurize.py
+        - pipeline/descriptors
+        - pipeline/dataset.py
+        - pipeline/recording
+      params:
+        - camera.width_px
+        - camera.height_px
+        - descriptors
+        - imports.${key}.descriptors
       outs:
         - data/features/${key}
 

@@ -40,6 +40,14 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_center_mm: 750.0
     descriptors: [points]
 
+imports: {}                  # import@<name>: a ROS 2 MCAP recorded elsewhere → recordings/acquire/<name>.mcap
+# e.g. (README, "Importing a ROS 2 recording"; every key in pipeline/config.py, ImportConfig):
+#  lab_points4:
+#    path: recordings/external/lab_points4      # an .mcap file or a rosbag2 directory
+#    topics: {left: /stereo/left/image_raw, right: /stereo/right/image_raw, pose: /tool_pose}
+#    rotation_center_mm: 750.0
+#    descriptors: [points]
+
 descriptors:
   points:
     source: image            # image: blob centroids; projection: the exact projections

@@ -93,6 +93,60 @@ class DatasetConfig(_Strict):
     descriptors: list[str] = Field(min_length=1)
 
 
+class ImportTopics(_Strict):
+    """Topic names of a foreign recording: images per camera and the tool pose."""
+
+    left: str = Field(min_length=1)
+    right: str | None = Field(None, min_length=1)  # None: a mono recording
+    pose: str = Field(min_length=1)
+
+
+class ReferenceSelector(_Strict):
+    """Which stereo pair is the reference: its ``index`` (in stamp order, after pairing), or
+    the pair nearest the stamp of the one message on ``topic`` (a marker published when the
+    robot was at the reference pose)."""
+
+    index: int | None = Field(None, ge=0)
+    topic: str | None = Field(None, min_length=1)
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> "ReferenceSelector":
+        if (self.index is None) == (self.topic is None):
+            raise ValueError("give exactly one of index or topic")
+        return self
+
+
+class RigInTool(_Strict):
+    """The rig frame (OpenCV axes, midway between the cameras) in the frame the pose topic
+    reports, as ``Trans(translation_mm) · R(rotation_deg)`` with the displacement's Euler order."""
+
+    translation_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotation_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+class ImportConfig(_Strict):
+    """A recording made elsewhere, e.g. by ``ros2 bag record -s mcap`` (``import@<name>``).
+
+    ``python -m pipeline acquire <name>`` converts it into the project's recording format,
+    ``recordings/acquire/<name>.mcap``; featurize and train then treat it like an acquisition.
+    """
+
+    path: str = Field(min_length=1)  # an .mcap file, or a rosbag2 directory (metadata.yaml)
+    topics: ImportTopics
+    pose_type: Literal["auto", "PoseStamped", "TransformStamped"] = "auto"
+    stamp: Literal["header", "log_time"] = "header"  # which time pairs the messages
+    reference: ReferenceSelector = ReferenceSelector(index=0)
+    pair_tolerance_ms: float = Field(5.0, ge=0, le=10_000)
+    unpaired: Literal["error", "drop"] = "error"  # an image without a partner or a pose
+    mono16_full_scale: int = Field(65535, ge=1, le=65535)  # mono16 value that maps to 255
+    rig_in_tool: RigInTool = RigInTool()
+    rotation_center_mm: float = Field(ge=0, le=10_000)
+    test_fraction: float = Field(0.2, gt=0, lt=1)
+    seed: int = Field(0, ge=0)  # of the random train/test split
+    scene: str | None = None  # what the camera looked at, if it is also a simulated scene
+    descriptors: list[str] = Field(min_length=1)
+
+
 class PointsDescriptorConfig(_Strict):
     """Blob centroids matched to the reference points (section 2)."""
 
@@ -170,6 +224,7 @@ class Params(_Strict):
     robot: RobotConfig = RobotConfig()
     scenes: dict[str, SceneConfig]
     datasets: dict[str, DatasetConfig]
+    imports: dict[str, ImportConfig] = Field(default_factory=dict)
     descriptors: DescriptorsConfig = DescriptorsConfig()
     models: dict[str, ModelConfig]
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
@@ -179,24 +234,32 @@ class Params(_Strict):
         from pipeline.descriptors import DESCRIPTOR_NAMES
 
         problems: list[str] = []
-        for name, ds in self.datasets.items():
-            if ds.scene not in self.scenes:
-                problems.append(f"datasets.{name}.scene: unknown scene {ds.scene!r}")
+        sources: dict[str, tuple[str, DatasetConfig | ImportConfig]] = {
+            **{n: ("datasets", d) for n, d in self.datasets.items()},
+            **{n: ("imports", d) for n, d in self.imports.items()},
+        }
+        for name in sorted(set(self.datasets) & set(self.imports)):
+            # Both would write recordings/acquire/<name>.mcap.
+            problems.append(f"imports.{name}: the name is also a dataset (datasets.{name})")
+        for name, (section, ds) in sources.items():
+            if ds.scene is not None and ds.scene not in self.scenes:
+                problems.append(f"{section}.{name}.scene: unknown scene {ds.scene!r}")
             for d in ds.descriptors:
                 if d not in DESCRIPTOR_NAMES:
                     problems.append(
-                        f"datasets.{name}.descriptors: unknown descriptor {d!r} "
+                        f"{section}.{name}.descriptors: unknown descriptor {d!r} "
                         f"(known: {', '.join(DESCRIPTOR_NAMES)})"
                     )
         for name, m in self.models.items():
-            ds = self.datasets.get(m.dataset)
-            if ds is None:
+            section, src = sources.get(m.dataset, ("datasets", None))
+            if src is None:
                 problems.append(f"models.{name}.dataset: unknown dataset {m.dataset!r}")
-            elif m.descriptor not in ds.descriptors:
+            elif m.descriptor not in src.descriptors:
                 problems.append(
                     f"models.{name}.descriptor: {m.descriptor!r} is not featurized for dataset "
-                    f"{m.dataset!r} (datasets.{m.dataset}.descriptors: {ds.descriptors})"
+                    f"{m.dataset!r} ({section}.{m.dataset}.descriptors: {src.descriptors})"
                 )
+            ds = self.datasets.get(m.dataset)
             if ds is not None and m.train_samples is not None and m.train_samples > ds.train:
                 problems.append(
                     f"models.{name}.train_samples: {m.train_samples} > datasets.{m.dataset}.train"
@@ -219,6 +282,15 @@ class Params(_Strict):
     # Look-ups that name the key when it is missing.
     def dataset(self, name: str) -> DatasetConfig:
         return _lookup(self.datasets, name, "datasets")
+
+    def source(self, name: str) -> DatasetConfig | ImportConfig:
+        """The dataset ``name``: an acquisition (``datasets``) or an import (``imports``)."""
+        if name in self.imports:
+            return self.imports[name]
+        if name in self.datasets:
+            return self.datasets[name]
+        known = ", ".join(sorted({*self.datasets, *self.imports})) or "none"
+        raise ParamsError(f"params: no datasets.{name} or imports.{name} (known: {known})")
 
     def model(self, name: str) -> ModelConfig:
         return _lookup(self.models, name, "models")
@@ -256,6 +328,10 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
             msg = f"{msg} (got {e['input']!r})"
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
+        if not loc and e["type"] == "value_error":
+            # Cross-reference problems name their own keys, one a line.
+            lines += [f"{path}: {problem}" for problem in msg.split("; ")]
+            continue
         lines.append(f"{path}: {key}: {msg}")
     return "\n".join(lines)
 

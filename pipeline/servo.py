@@ -6,8 +6,9 @@ reference if the network's estimate were exact (scaled by the gain). The paper's
 rule ends a trial when the *mean* of the image offsets changes by less than a threshold
 between two iterations (0.001 px in the paper); a move limit bounds every trial.
 
-A trial *diverges*, and is recorded as such with its reason, when the object is lost (the
-descriptor cannot be computed), the network's output is not finite, a commanded step exceeds
+A trial *diverges*, and is recorded as such with its reason, when the descriptor cannot be
+computed (the object left the view, or its values are not finite), the network's output is
+not finite, a commanded step exceeds
 the safety limits, or the image error grows beyond ``divergence_factor`` times its initial
 value.
 """
@@ -21,8 +22,8 @@ from typing import Any, Callable
 import numpy as np
 
 from pipeline.config import ServoConfig
-from pipeline.descriptors import Descriptor
-from pipeline.errors import DescriptorError
+from pipeline.descriptors import Descriptor, checked_values
+from pipeline.errors import DescriptorError, RobotError
 from pipeline.geometry import AXES, Pose, displacement_to_pose, move_between, pose_to_displacement, servo_move
 from pipeline.model import PoseRegressor
 from pipeline.robots import Robot, StereoFrame
@@ -75,7 +76,7 @@ class Positioner:
                 v = self.descriptor.compute_from_points(frame.keypoints_px[cam], self.reference_states[cam])
             else:
                 v = self.descriptor.compute(frame.images[cam], self.reference_states[cam])
-            values[cam] = v
+            values[cam] = v = checked_values(self.descriptor, v)
             errors.append(self.descriptor.image_error_px(v, self.reference_values[cam]))
         offsets = np.concatenate([values[c] - self.reference_values[c] for c in self.cameras])
         if not np.all(np.isfinite(offsets)):
@@ -135,7 +136,8 @@ def place_robot(robot: Robot, displacement: np.ndarray, center_mm: float) -> Non
     """Move the robot to an absolute displacement from the reference (it must report its pose)."""
     current = robot.pose()
     if current is None:
-        raise RuntimeError("the robot does not report its pose; cannot place it at a trial's start")
+        raise RobotError("the robot does not report its pose (pose() is None); evaluate needs it "
+                         "to place each trial at its initial displacement")
     robot.move_relative(move_between(current, displacement_to_pose(displacement, center_mm)))
 
 
@@ -167,7 +169,7 @@ def run_trial(
             result.steps.append(step)
             if on_step:
                 on_step(step)
-            result.status, result.reason = "diverged", f"object lost: {err}"
+            result.status, result.reason = "diverged", f"descriptor failed: {err}"
             return result
         compute_ms = (time.perf_counter() - t0) * 1e3
         change = abs(meas.mean_offset - prev_mean) if prev_mean is not None else float("nan")

@@ -179,6 +179,15 @@ class TrialRecorder:
         rec.disconnect()
         self._rec = None
 
+    def discard(self) -> None:
+        """Drop what was recorded (the stage failed): nothing is written to ``out_path``."""
+        if self._rec is not None:
+            self._rec.disconnect()
+            self._rec = None
+        if self._tmp is not None:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
+
     def close(self) -> None:
         """Merge the per-trial files into ``out_path`` (atomically) and clean up."""
         if self._tmp is None:

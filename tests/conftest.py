@@ -1,16 +1,34 @@
-"""Shared test helpers: small params, and a small trained points4 model built once per session."""
+"""Shared test helpers: small params, and a small trained points4 model built once per session.
+
+Fuzz tests (``-m fuzz``) run under a hypothesis profile picked by ``HYPOTHESIS_PROFILE``:
+``ci`` (the default: few examples, derandomised so CI is repeatable) or ``long`` (the
+README's longer run, random and many more examples).
+"""
 
 from __future__ import annotations
 
 import copy
+import os
 from pathlib import Path
 
 import pytest
 import yaml
+from hypothesis import HealthCheck, settings
 
 from pipeline.config import Params, parse_params
 
 ROOT = Path(__file__).resolve().parents[1]
+
+settings.register_profile("ci", max_examples=40, deadline=None, derandomize=True, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+settings.register_profile("long", max_examples=3000, deadline=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def files_under(root: Path) -> list[str]:
+    """Every file below ``root`` (relative paths, hidden temporaries included), sorted."""
+    return sorted(str(p.relative_to(root)) for p in Path(root).rglob("*") if p.is_file())
 
 
 def default_params_dict() -> dict:

@@ -74,3 +74,34 @@ def test_cli_reports_bad_params_in_one_line(project):
                           cwd=project, capture_output=True, text=True)
     assert proc.returncode == 2
     assert "datasets.points4.train" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_an_imported_ros2_bag_goes_through_featurize_and_train_with_a_params_edit(project):
+    """The README's import recipe: a bag under recordings/external/, two params entries, dvc repro."""
+    import numpy as np
+
+    import ros2_bags as rb
+    from pipeline.config import parse_params
+    from pipeline.geometry import random_displacements
+
+    params = yaml.safe_load((project / "params.yaml").read_text())
+    views = np.vstack([np.zeros(6), random_displacements(np.random.default_rng(8), 29, 50.0, 3.0)])
+    bag = project / "recordings" / "external" / "lab"
+    rb.write_bag_dir(bag, rb.simulated_session(parse_params(params), "points4", views, 750.0))
+    params["imports"] = {"lab": {"path": "recordings/external/lab", "topics": dict(rb.TOPICS),
+                                 "rig_in_tool": rb.RIG_IN_TOOL, "rotation_center_mm": 750.0,
+                                 "descriptors": ["points"]}}
+    params["models"]["lab_points"] = {**params["models"]["points4_points"], "dataset": "lab", "epochs": 30}
+    (project / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+
+    out = run(["dvc", "repro"], project)
+    assert ran_stages(out) == {"import@lab", "featurize_import@lab", "train@lab_points"}
+    assert (project / "data/models/lab_points.safetensors").is_file()
+    assert json.loads((project / "data/metrics/train/lab_points.json").read_text())["samples"]["test"] == 6
+
+    # A new take of the bag makes exactly the import stale (and what follows it).
+    shutil.rmtree(bag)
+    rb.write_bag_dir(bag, rb.simulated_session(parse_params(params), "points4", views, 750.0, seed=1))
+    status = run(["dvc", "status", "--json"], project)
+    stale = json.loads(status[status.index("{"):])
+    assert set(stale) == {"import@lab"}, stale

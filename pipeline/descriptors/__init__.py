@@ -43,3 +43,37 @@ def build_descriptor(name: str, params: Params) -> Descriptor:
 
         return PointsDescriptor.from_config(params.descriptors.points)
     raise ValueError(f"unknown descriptor {name!r} (known: {', '.join(DESCRIPTOR_NAMES)})")
+
+
+# Checks the pipeline applies to whatever a descriptor returns, whichever descriptor it is:
+# featurize and the servo call these, so a NaN or a wrong length from any descriptor becomes
+# a DescriptorError (a row's `error`, a trial's divergence), never a silent bad number.
+
+
+def checked_values(descriptor: Descriptor, values: Any) -> np.ndarray:
+    """``values`` as ``float64 (len(columns),)``; a DescriptorError if not finite or misshapen."""
+    from pipeline.errors import DescriptorError
+
+    v = np.asarray(values, dtype=np.float64)
+    n = len(descriptor.columns)
+    if v.shape != (n,):
+        raise DescriptorError(f"{descriptor.name}: gave {v.shape} values, expected ({n},)")
+    if not np.all(np.isfinite(v)):
+        bad = [c for c, x in zip(descriptor.columns, v) if not np.isfinite(x)]
+        raise DescriptorError(f"{descriptor.name}: non-finite values in {', '.join(bad[:8])}")
+    return v
+
+
+def checked_state(descriptor: Descriptor, state: Any) -> dict[str, Any]:
+    """A reference state that JSON can hold exactly (a dict, finite numbers), else DescriptorError."""
+    import json
+
+    from pipeline.errors import DescriptorError
+
+    if not isinstance(state, dict):
+        raise DescriptorError(f"{descriptor.name}: reference state is {type(state).__name__}, not a dict")
+    try:
+        json.dumps(state, allow_nan=False)
+    except (TypeError, ValueError) as err:
+        raise DescriptorError(f"{descriptor.name}: reference state is not finite JSON ({err})") from None
+    return state

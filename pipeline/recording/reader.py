@@ -54,6 +54,15 @@ class Recording:
 
 
 def _decode_image(path: Path, topic: str, msg: Any) -> np.ndarray:
+    try:
+        return _mono8(path, topic, msg)
+    except RecordingError:
+        raise
+    except (AttributeError, TypeError, ValueError) as err:  # not an Image, or nonsense fields
+        raise RecordingError(f"{path}: topic {topic}: not a readable image ({err})") from None
+
+
+def _mono8(path: Path, topic: str, msg: Any) -> np.ndarray:
     if msg.encoding != "mono8":
         raise RecordingError(
             f"{path}: topic {topic}: image encoding {msg.encoding!r} is not supported here "
@@ -103,7 +112,11 @@ def read_recording(path: Path | str) -> Recording:
                                 f"{channel.message_encoding!r}"
                             )
                         decoders[record.channel_id] = dec
-                    by_topic.setdefault(channel.topic, {})[record.log_time] = dec(record.data)
+                    messages = by_topic.setdefault(channel.topic, {})
+                    if record.log_time in messages:  # samples are keyed by stamp
+                        raise RecordingError(f"{path}: topic {channel.topic}: two messages at "
+                                             f"stamp {record.log_time} ns")
+                    messages[record.log_time] = dec(record.data)
                     n_messages += 1
     except RecordingError:
         raise
@@ -114,7 +127,8 @@ def read_recording(path: Path | str) -> Recording:
         ) from None
 
     if metadata is None:
-        raise RecordingError(f"{path}: no '{METADATA_NAME}' metadata record; not a pipeline recording")
+        raise RecordingError(f"{path}: no '{METADATA_NAME}' metadata record; not a pipeline recording "
+                             f"(a recording made elsewhere is read through imports.<name>)")
     samples_by_stamp = by_topic.get(TOPIC_SAMPLE)
     if not samples_by_stamp:
         raise RecordingError(f"{path}: missing topic {TOPIC_SAMPLE} (the sample labels)")
@@ -125,10 +139,18 @@ def read_recording(path: Path | str) -> Recording:
     samples = []
     centers = set()
     for stamp, s in sorted(samples_by_stamp.items()):
-        if s.split not in SPLITS:
+        try:
+            d = np.array([s.tx_mm, s.ty_mm, s.tz_mm, s.rx_deg, s.ry_deg, s.rz_deg], dtype=np.float64)
+            index, split, center = int(s.index), str(s.split), float(s.rotation_center_mm)
+        except (AttributeError, TypeError, ValueError) as err:
+            raise RecordingError(f"{path}: topic {TOPIC_SAMPLE} at stamp {stamp} ns: not a sample "
+                                 f"label ({err})") from None
+        if split not in SPLITS:
             raise RecordingError(
-                f"{path}: sample {s.index}: split {s.split!r} is not one of {SPLITS}"
+                f"{path}: sample {index}: split {split!r} is not one of {SPLITS}"
             )
+        if not (np.all(np.isfinite(d)) and np.isfinite(center)):
+            raise RecordingError(f"{path}: sample {index}: displacement {d.tolist()} is not finite")
         images = {}
         keypoints = {}
         for cam in cameras:
@@ -136,15 +158,17 @@ def read_recording(path: Path | str) -> Recording:
             msg = by_topic[topic].get(stamp)
             if msg is None:
                 raise RecordingError(
-                    f"{path}: sample {s.index}: no {topic} message at stamp {stamp} ns"
+                    f"{path}: sample {index}: no {topic} message at stamp {stamp} ns"
                 )
-            images[cam] = _decode_image(path, topic, msg)
+            images[cam] = _decode_image(path, f"{topic} (sample {index})", msg)
             kp = by_topic.get(TOPIC_KEYPOINTS.format(camera=cam), {}).get(stamp)
             if kp is not None:
-                keypoints[cam] = np.stack([np.asarray(kp.u), np.asarray(kp.v)], axis=1)
-        d = np.array([s.tx_mm, s.ty_mm, s.tz_mm, s.rx_deg, s.ry_deg, s.rz_deg], dtype=np.float64)
-        centers.add(float(s.rotation_center_mm))
-        samples.append(RecordedSample(int(s.index), s.split, d, int(stamp), images, keypoints))
+                u, v = np.asarray(kp.u, dtype=np.float64), np.asarray(kp.v, dtype=np.float64)
+                if u.shape != v.shape:
+                    raise RecordingError(f"{path}: sample {index}: keypoints u and v differ in length")
+                keypoints[cam] = np.stack([u, v], axis=1)
+        centers.add(center)
+        samples.append(RecordedSample(index, split, d, int(stamp), images, keypoints))
     if sum(s.split == "reference" for s in samples) != 1:
         raise RecordingError(f"{path}: expected exactly one reference sample")
     if len(centers) != 1:

@@ -3,7 +3,17 @@
 acquire and evaluate talk to a robot only through :class:`Robot`: a relative cartesian move
 of the tool, the capture of a stereo pair with its timestamp, and the tool pose if the robot
 knows it. ``sim`` (:mod:`pipeline.robots.sim`) is the built-in backend; other backends are
-separate packages that register a factory in the ``pipeline.robots`` entry-point group.
+separate packages that register a factory in the ``pipeline.robots`` entry-point group
+(``robot.backend: <name>`` in params; the factory is called with ``robot.options``). The
+README's "Using a real robot" and ``docs/examples/pipeline_robot_example`` show one.
+
+The *tool* is the stereo rig: its frame is midway between the cameras with OpenCV axes
+(x right, y down, z forward); a driver whose controller moves a flange applies its hand-eye
+transform itself. A stage creates the robot once, with the robot at the reference pose.
+
+Optional, beyond the protocol: ``true_pose`` (ground truth, the executed pose, which only a
+simulator knows; evaluate scores against it, else against ``pose()``) and ``close()``
+(called when the stage ends, to release the hardware).
 """
 
 from __future__ import annotations
@@ -46,7 +56,12 @@ class Robot(Protocol):
         ...
 
     def pose(self) -> Pose | None:
-        """The tool pose relative to the reference pose as the robot reports it, or None."""
+        """The tool pose relative to the reference pose (the pose when the backend was
+        created) as the robot reports it, or None if it cannot tell.
+
+        Without a pose, acquire labels each sample with the commanded displacement, and
+        evaluate cannot place its trials (a :class:`~pipeline.errors.RobotError`).
+        """
         ...
 
 
@@ -67,7 +82,13 @@ def load_robot(name: str, **kwargs: Any) -> Robot:
         factory = found[0].load()
     except Exception as err:  # a broken plugin must not look like our bug
         raise RobotError(f"robot.backend: loading backend {name!r} failed: {err}") from err
-    robot = factory(**kwargs)
+    try:
+        robot = factory(**kwargs)
+    except RobotError:
+        raise
+    except Exception as err:  # e.g. an option the factory does not take, a robot not reachable
+        raise RobotError(f"robot.options: backend {name!r} could not start with options "
+                         f"{sorted(kwargs)}: {type(err).__name__}: {err}") from err
     missing = [m for m in ("move_relative", "capture", "pose") if not callable(getattr(robot, m, None))]
     if missing:
         raise RobotError(f"robot.backend: backend {name!r} lacks {', '.join(missing)}")
@@ -75,7 +96,18 @@ def load_robot(name: str, **kwargs: Any) -> Robot:
 
 
 def robot_from_params(params: Any, scene_name: str, seed: int) -> Robot:
-    """The robot ``params.robot`` asks for; the simulator is set in ``scene_name``."""
+    """The robot ``params.robot`` asks for, behind :class:`~pipeline.robots.checked.CheckedRobot`.
+
+    The simulator is set in ``scene_name`` and seeded with ``seed``; a plugin backend gets
+    ``robot.options`` and nothing else.
+    """
+    from pipeline.robots.checked import CheckedRobot
+
+    shape = (params.camera.height_px, params.camera.width_px)
+    return CheckedRobot(_backend_from_params(params, scene_name, seed), params.robot.backend, shape)
+
+
+def _backend_from_params(params: Any, scene_name: str, seed: int) -> Robot:
     cfg = params.robot
     if cfg.backend == "sim":
         from pipeline.camera import SensorModel, StereoRig

@@ -1,12 +1,18 @@
-"""acquire: drive the robot to random poses around the reference and record each view.
+"""acquire: record a dataset to ``recordings/acquire/<name>.mcap``, from a robot or a file.
 
-Writes ``recordings/acquire/<dataset>.mcap``: the reference frame (sample 0), then
-``train`` and ``test`` samples at displacements uniform within ``±translation_mm`` and
-``±rotation_deg`` per axis (paper section 2.2: 1000 / 250 within ±50 mm, ±3°).
+- ``datasets.<name>``: drive the robot (``robot.backend``) to random poses around the
+  reference and record each view: the reference frame (sample 0), then ``train`` and
+  ``test`` samples at displacements uniform within ``±translation_mm`` and ``±rotation_deg``
+  per axis (paper section 2.2: 1000 / 250 within ±50 mm, ±3°). Each sample is labelled with
+  the pose the robot reports, or with the commanded displacement if it reports none.
+- ``imports.<name>``: convert a ROS 2 recording made elsewhere
+  (:mod:`pipeline.recording.importer`) into the same format, so featurize and train cannot
+  tell the two apart.
 """
 
 from __future__ import annotations
 
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -16,11 +22,14 @@ from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.geometry import displacement_to_pose, move_between, pose_to_displacement, random_displacements
 from pipeline.recording import RecordingWriter
-from pipeline.robots import robot_from_params
+from pipeline.recording.importer import read_foreign
+from pipeline.robots import StereoFrame, robot_from_params
 from pipeline.stages import paths
 
 
 def acquire(params: Params, dataset: str, out: Path | None = None, progress: bool = True) -> Path:
+    if dataset in params.imports:
+        return import_recording(params, dataset, out)
     ds = params.dataset(dataset)
     out = out or paths.recording(dataset)
     pose_seq, robot_seq = np.random.SeedSequence(ds.seed).spawn(2)
@@ -30,7 +39,6 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     plan = [("reference", np.zeros(6))] + [("train", d) for d in train] + [("test", d) for d in test]
 
     robot_seed = int(robot_seq.generate_state(1)[0])
-    robot = robot_from_params(params, ds.scene, seed=robot_seed)
     rig = StereoRig.from_config(params.camera)
     center = ds.rotation_center_mm
     metadata = {
@@ -45,18 +53,44 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         },
     }
     commanded = displacement_to_pose(np.zeros(6), center)
-    with RecordingWriter(out, rig, metadata) as writer:
+    with closing(robot_from_params(params, ds.scene, seed=robot_seed)) as robot, \
+            RecordingWriter(out, rig, metadata) as writer:
         for index, (split, d) in enumerate(tqdm(plan, desc=f"acquire {dataset}", unit="pose",
                                                 disable=not progress, mininterval=0.5)):
             target = displacement_to_pose(d, center)
             if index > 0:
-                current = robot.pose() or commanded
+                reported = robot.pose()
+                current = reported if reported is not None else commanded  # open loop without a pose
                 robot.move_relative(move_between(current, target))
                 commanded = target
-            frame = robot.capture()
+            frame = robot.capture()  # both cameras, checked against params camera
             reported = robot.pose()
             label = pose_to_displacement(reported, center) if reported is not None else d
             if split == "reference":
                 label = np.zeros(6)
             writer.write_sample(index, split, label, center, frame, reported)
+    return out
+
+
+def import_recording(params: Params, name: str, out: Path | None = None) -> Path:
+    """Convert ``imports.<name>`` into ``recordings/acquire/<name>.mcap``."""
+    cfg = params.imports[name]
+    out = out or paths.recording(name)
+    foreign = read_foreign(cfg, params.camera, name)
+    dropped = {k: v for k, v in foreign.dropped.items() if v}
+    if dropped:
+        print(f"acquire {name}: left out unpaired messages ({', '.join(f'{k} {v}' for k, v in dropped.items())})")
+    metadata = {
+        "dataset": name,
+        "scene": cfg.scene or "",
+        "params": {
+            "dataset": cfg.model_dump(mode="json"),
+            "camera": params.camera.model_dump(mode="json"),
+        },
+        "source": {"files": [str(f) for f in foreign.files], "dropped": foreign.dropped},
+    }
+    with RecordingWriter(out, StereoRig.from_config(params.camera), metadata) as writer:
+        for s in foreign.samples:
+            writer.write_sample(s.index, s.split, s.displacement, cfg.rotation_center_mm,
+                                StereoFrame(s.images, s.stamp_ns), s.rig_pose)
     return out

@@ -14,7 +14,7 @@ servo (:mod:`pipeline.servo`) runs. Writes
 
 from __future__ import annotations
 
-from pathlib import Path
+from contextlib import closing
 
 import numpy as np
 import polars as pl
@@ -22,8 +22,9 @@ from tqdm import tqdm
 
 from pipeline.camera import StereoRig
 from pipeline.config import Params
-from pipeline.descriptors import build_descriptor
-from pipeline.errors import PipelineError
+from pipeline.dataset import feature_columns
+from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor
+from pipeline.errors import ModelError, RobotError
 from pipeline.geometry import random_displacements
 from pipeline.io import atomic_path, write_json
 from pipeline.metrics import summarise_trials
@@ -39,67 +40,105 @@ def ratio_key(ratio: float) -> str:
     return f"{ratio:g}"
 
 
+def load_positioner(params: Params, model: str) -> tuple[PoseRegressor, Positioner]:
+    """The model ``data/models/<model>.*`` with its descriptor, checked against each other.
+
+    A model file whose input columns are not the descriptor's columns for its cameras (a
+    descriptor changed since training, a file edited by hand) is a ModelError naming the file.
+    """
+    prefix = paths.model_prefix(model)
+    meta = prefix.with_suffix(".json")
+    reg = PoseRegressor.load(prefix)
+    info = reg.info
+    if info.get("model") != model:
+        raise ModelError(f"{meta}: model file is for {info.get('model')!r}, not {model!r}")
+    try:
+        name = str(info["descriptor"])
+        cameras = [str(c) for c in info["cameras"]]
+        float(info["rotation_center_mm"]), float(info["ranges"]["translation_mm"])
+        float(info["ranges"]["rotation_deg"])
+        for c in cameras:
+            info["reference"][c]["state"], info["reference"][c]["values"]
+    except (KeyError, TypeError, ValueError) as err:
+        raise ModelError(f"{meta}: incomplete model file ({type(err).__name__}: {err})") from None
+    if name not in DESCRIPTOR_NAMES:
+        raise ModelError(f"{meta}: descriptor {name!r} is not one of {', '.join(DESCRIPTOR_NAMES)}")
+    descriptor = build_descriptor(name, params)
+    expected = feature_columns(descriptor.columns, cameras)
+    if reg.input_columns != expected:
+        raise ModelError(
+            f"{meta}: input columns {reg.input_columns} do not match the {name} features of "
+            f"cameras {cameras} ({expected}); retrain the model (dvc repro train@{model})")
+    for c in cameras:
+        if len(info["reference"][c]["values"]) != len(descriptor.columns):
+            raise ModelError(f"{meta}: reference values of camera {c} have "
+                             f"{len(info['reference'][c]['values'])} entries, the {name} "
+                             f"descriptor {len(descriptor.columns)}")
+    return reg, Positioner.from_regressor(reg, descriptor)
+
+
 def evaluate(params: Params, experiment: str, live: bool = False, progress: bool = True) -> dict:
     exp = params.experiment(experiment)
-    reg = PoseRegressor.load(paths.model_prefix(exp.model))
-    if reg.info.get("model") != exp.model:
-        raise PipelineError(f"{paths.model_prefix(exp.model)}: model file is for {reg.info.get('model')!r}")
-    descriptor = build_descriptor(reg.info["descriptor"], params)
-    positioner = Positioner.from_regressor(reg, descriptor)
+    reg, positioner = load_positioner(params, exp.model)
     center = float(reg.info["rotation_center_mm"])
-    t_range, r_range = reg.info["ranges"]["translation_mm"], reg.info["ranges"]["rotation_deg"]
+    ranges = reg.info["ranges"]
     rig = StereoRig.from_config(params.camera)
-    scene_points = build_scene(params.scene(exp.scene)).keypoints_mm()
+    # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
+    scene_points = build_scene(params.scene(exp.scene)).keypoints_mm() if params.robot.backend == "sim" else None
 
     pose_seq, robot_seq = np.random.SeedSequence(exp.seed).spawn(2)
     rng = np.random.default_rng(pose_seq)
-    robot = robot_from_params(params, exp.scene, seed=int(robot_seq.generate_state(1)[0]))
-    recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), experiment, rig, live=live)
-
-    rows: list[dict] = []
-    timing: list[dict] = []
-    total = exp.trials * len(exp.ratios)
-    bar = tqdm(total=total, desc=f"evaluate {experiment}", unit="trial", disable=not progress, mininterval=0.5)
-    try:
-        for ratio in exp.ratios:
-            starts = random_displacements(rng, exp.trials, ratio * t_range, ratio * r_range)
-            for trial, start in enumerate(starts):
-                place_robot(robot, start, center)
-                recorder.start_trial(
-                    name=f"{experiment} · ratio {ratio_key(ratio)} · trial {trial:03d}",
-                    recording_id=f"{experiment}-ratio{ratio_key(ratio)}-trial{trial:03d}",
-                    descriptor_name=descriptor.name,
-                    cameras=positioner.cameras,
-                    reference_images=reg.reference_images,
-                    reference_values=positioner.reference_values,
-                    rotation_center_mm=center,
-                    scene_points_mm=scene_points,
-                )
-                result = run_trial(robot, positioner, exp.servo, center, on_step=recorder.log_step)
-                recorder.end_trial(result)
-                for step in result.steps:
-                    row = {"experiment": experiment, "ratio": float(ratio), "trial": trial, **step_row(step),
-                           "status": result.status, "reason": result.reason}
-                    timing.append({"ratio": float(ratio), "trial": trial, "move": step.move,
-                                   "compute_ms": round(row.pop("compute_ms"), 4)})
-                    rows.append(row)
-                bar.update(1)
-        bar.close()
-        recorder.close()
-    except BaseException:
-        recorder.close()
-        raise
-
-    table = pl.DataFrame(rows, infer_schema_length=None)
-    metrics = {
-        "experiment": experiment,
-        "model": exp.model,
-        "scene": exp.scene,
-        "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios},
-        "servo": exp.servo.model_dump(mode="json"),
-        "sensor": params.sensor.model_dump(mode="json"),
-        "robot_repeatability": {"mm": params.robot.repeatability_mm, "deg": params.robot.repeatability_deg},
-    }
+    with closing(robot_from_params(params, exp.scene, seed=int(robot_seq.generate_state(1)[0]))) as robot:
+        if robot.pose() is None:
+            raise RobotError(f"robot backend {params.robot.backend!r} does not report its pose (pose() "
+                             f"is None); evaluate needs it to place the trials of experiments.{experiment}")
+        recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), experiment, rig, live=live)
+        try:
+            rows: list[dict] = []
+            bar = tqdm(total=exp.trials * len(exp.ratios), desc=f"evaluate {experiment}", unit="trial",
+                       disable=not progress, mininterval=0.5)
+            with bar:
+                for ratio in exp.ratios:
+                    starts = random_displacements(rng, exp.trials, ratio * ranges["translation_mm"],
+                                                  ratio * ranges["rotation_deg"])
+                    for trial, start in enumerate(starts):
+                        place_robot(robot, start, center)
+                        recorder.start_trial(
+                            name=f"{experiment} · ratio {ratio_key(ratio)} · trial {trial:03d}",
+                            recording_id=f"{experiment}-ratio{ratio_key(ratio)}-trial{trial:03d}",
+                            descriptor_name=positioner.descriptor.name,
+                            cameras=positioner.cameras,
+                            reference_images=reg.reference_images,
+                            reference_values=positioner.reference_values,
+                            rotation_center_mm=center,
+                            scene_points_mm=scene_points,
+                        )
+                        result = run_trial(robot, positioner, exp.servo, center, on_step=recorder.log_step)
+                        recorder.end_trial(result)
+                        rows += [{"experiment": experiment, "ratio": float(ratio), "trial": trial,
+                                  **step_row(step), "status": result.status, "reason": result.reason}
+                                 for step in result.steps]
+                        bar.update(1)
+            timing = [{"ratio": r["ratio"], "trial": r["trial"], "move": r["move"],
+                       "compute_ms": round(r.pop("compute_ms"), 4)} for r in rows]
+            table = pl.DataFrame(rows, infer_schema_length=None)
+            metrics = {
+                "experiment": experiment,
+                "model": exp.model,
+                "scene": exp.scene,
+                "robot": params.robot.backend,
+                "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r)))
+                           for r in exp.ratios},
+                "servo": exp.servo.model_dump(mode="json"),
+                "sensor": params.sensor.model_dump(mode="json"),
+                "robot_repeatability": {"mm": params.robot.repeatability_mm,
+                                        "deg": params.robot.repeatability_deg},
+            }
+        except BaseException:
+            recorder.discard()  # a failed stage leaves no partial .rrd
+            raise
+    # Everything is computed: only now is anything written.
+    recorder.close()
     with atomic_path(paths.trials(experiment)) as tmp:
         table.write_parquet(tmp, compression="zstd")
     with atomic_path(paths.timing(experiment)) as tmp:

@@ -5,8 +5,10 @@ Reads ``recordings/acquire/<dataset>.mcap`` and writes, per descriptor listed in
 in :mod:`pipeline.dataset`) and ``<descriptor>.reference.json`` (the reference state per
 camera), plus the reference images as ``reference_<camera>.png``.
 
-A sample whose descriptor cannot be computed (object out of view, say) keeps its row with
-the reason in ``error``; train leaves it out. A failure on the reference frame is an error.
+A sample whose descriptor cannot be computed (object out of view, say, or values that are
+not finite) keeps its row with the reason in ``error``; train leaves it out. A failure on the
+reference frame is an error. The output directory is replaced as a whole, only once every
+table is computed, so a failure leaves the previous one (or none) in place.
 """
 
 from __future__ import annotations
@@ -21,10 +23,10 @@ from tqdm import tqdm
 
 from pipeline.config import Params
 from pipeline.dataset import feature_columns, write_features
-from pipeline.descriptors import build_descriptor
+from pipeline.descriptors import build_descriptor, checked_state, checked_values
 from pipeline.errors import DescriptorError, PipelineError, RecordingError
 from pipeline.geometry import AXES
-from pipeline.io import atomic_path, write_json
+from pipeline.io import atomic_dir, write_json
 from pipeline.recording import Recording, read_recording
 from pipeline.stages import paths
 
@@ -57,11 +59,11 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
                 )
             pts = sample.keypoints_px[cam]
             if state is None:
-                return desc.reference_from_points(pts)
-            return desc.compute_from_points(pts, state)
+                return checked_state(desc, desc.reference_from_points(pts))
+            return checked_values(desc, desc.compute_from_points(pts, state))
         if state is None:
-            return desc.reference(sample.images[cam])
-        return desc.compute(sample.images[cam], state)
+            return checked_state(desc, desc.reference(sample.images[cam]))
+        return checked_values(desc, desc.compute(sample.images[cam], state))
 
     states: dict[str, Any] = {}
     ref_values: dict[str, list[float]] = {}
@@ -70,7 +72,7 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
             states[cam] = compute(ref, cam)
             ref_values[cam] = compute(ref, cam, states[cam]).tolist()
         except DescriptorError as err:
-            raise PipelineError(f"{rec.path}: reference sample, camera {cam}: {err}") from None
+            raise PipelineError(f"{rec.path}: reference sample {ref.index}, camera {cam}: {err}") from None
 
     columns = feature_columns(desc.columns, cams)
     values = np.full((len(rec.samples), len(columns)), np.nan)
@@ -99,31 +101,36 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
         "cameras": {cam: {"state": states[cam], "values": ref_values[cam]} for cam in cams},
         "rotation_center_mm": rec.rotation_center_mm,
         "recording": str(rec.path),
-        "dataset": rec.metadata.get("params", {}).get("dataset", {}),
+        "dataset": (rec.metadata.get("params") or {}).get("dataset", {})
+        if isinstance(rec.metadata.get("params"), dict) else {},
         "scene": rec.metadata.get("scene"),
     }
     return pl.DataFrame(data), reference
 
 
 def featurize(params: Params, dataset: str, recording: Path | None = None, progress: bool = True) -> list[Path]:
-    ds = params.dataset(dataset)
+    ds = params.source(dataset)
     rec = read_recording(recording or paths.recording(dataset))
     _check_images(rec, params)
-    written = []
+    pngs: dict[str, bytes] = {}
     for cam in rec.cameras:
-        out = paths.features_dir(dataset) / f"reference_{cam}.png"
         ok, png = cv2.imencode(".png", rec.reference.images[cam])
         if not ok:
-            raise PipelineError(f"{out}: could not encode the reference image as PNG")
-        with atomic_path(out) as tmp:
-            tmp.write_bytes(png.tobytes())
+            raise PipelineError(f"{rec.path}: could not encode the reference image of {cam} as PNG")
+        pngs[cam] = png.tobytes()
+    tables = {}
     for name in ds.descriptors:
         table, reference = descriptor_table(rec, name, params, progress)
         bad = table.filter(pl.col("error").is_not_null())
         if bad.height:
             print(f"featurize {dataset}/{name}: {bad.height} of {table.height} samples have no "
                   f"descriptor (first: sample {bad['sample'][0]}: {bad['error'][0]})")
-        write_features(paths.features(dataset, name), table)
-        write_json(paths.feature_reference(dataset, name), reference)
-        written.append(paths.features(dataset, name))
-    return written
+        tables[name] = (table, reference)
+    out_dir = paths.features_dir(dataset)
+    with atomic_dir(out_dir) as tmp:
+        for cam, png in pngs.items():
+            (tmp / f"reference_{cam}.png").write_bytes(png)
+        for name, (table, reference) in tables.items():
+            write_features(tmp / paths.features(dataset, name).name, table)
+            write_json(tmp / paths.feature_reference(dataset, name).name, reference)
+    return [paths.features(dataset, name) for name in tables]

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import polars as pl
 
-from pipeline.config import Params
+from pipeline.config import ImportConfig, Params
 from pipeline.dataset import feature_columns, network_arrays, read_features
 from pipeline.descriptors import build_descriptor
 from pipeline.errors import PipelineError
@@ -23,7 +23,7 @@ from pipeline.training import rms_per_axis, train_regressor
 
 def train(params: Params, model: str, progress: bool = True) -> dict:
     cfg = params.model(model)
-    ds = params.dataset(cfg.dataset)
+    ds = params.source(cfg.dataset)
     table_path = paths.features(cfg.dataset, cfg.descriptor)
     table = read_features(table_path)
     ref_path = paths.feature_reference(cfg.dataset, cfg.descriptor)
@@ -31,6 +31,8 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
         reference = json.loads(ref_path.read_text())
     except FileNotFoundError:
         raise PipelineError(f"{ref_path}: reference state not found (run featurize first)") from None
+    except ValueError as err:
+        raise PipelineError(f"{ref_path}: not valid JSON ({err})") from None
     missing = [c for c in cfg.cameras if c not in reference["cameras"]]
     if missing:
         raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
@@ -40,6 +42,14 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
     x_test, y_test, _ = network_arrays(table, columns, "test", cfg.test_samples, table_path)
     if len(x_train) < 10 or len(x_test) < 1:
         raise PipelineError(f"{table_path}: too few usable samples ({len(x_train)} train, {len(x_test)} test)")
+
+    if isinstance(ds, ImportConfig):
+        # An imported dataset's pose range is what the recording covers (evaluate draws its
+        # initial poses within ratio × this range).
+        ranges = {"translation_mm": round(float(np.abs(y_train[:, :3]).max()), 6),
+                  "rotation_deg": round(float(np.abs(y_train[:, 3:]).max()), 6)}
+    else:
+        ranges = {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg}
 
     result = train_regressor(cfg, x_train, y_train, x_test, y_test, columns, progress=progress,
                              label=f"train {model}")
@@ -53,7 +63,7 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
         "cameras": list(cfg.cameras),
         "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
         "rotation_center_mm": reference["rotation_center_mm"],
-        "ranges": {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg},
+        "ranges": ranges,
         "reference": {c: reference["cameras"][c] for c in cfg.cameras},
         "best_epoch": result.best_epoch,
     }
@@ -63,7 +73,6 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
         if img is None:
             raise PipelineError(f"{png}: reference image not found (run featurize first)")
         reg.reference_images[cam] = img
-    reg.save(paths.model_prefix(model))
 
     pred_test, pred_train = reg.predict(x_test), reg.predict(x_train)
     n_val = int(round(cfg.validation_fraction * len(x_train)))
@@ -76,6 +85,8 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
         "samples": {"fit": len(x_train) - n_val, "validation": n_val, "test": len(x_test),
                     "unusable": int(table.filter(pl.col("error").is_not_null()).height)},
     }
+    # Everything is computed: only now is anything written.
+    reg.save(paths.model_prefix(model))
     write_json(paths.train_metrics(model), metrics)
     with atomic_path(paths.learning_curve(model)) as tmp:
         pl.DataFrame(result.curve).with_columns(pl.col("epoch").cast(pl.Int64)).write_csv(tmp, float_precision=6)
