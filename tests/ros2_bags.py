@@ -13,9 +13,13 @@ the robot's base frame on a faster topic, the camera mounted off the flange).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+if __name__ == "__main__":  # run as a script: this checkout's pipeline, not an installed one
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import cv2
 import numpy as np
@@ -174,3 +178,32 @@ def simulated_session(
             make = transform_stamped if pose_type == TRANSFORM_STAMPED else pose_stamped
             out.append(Out(TOPICS["pose"], pose_type, make(base_tool, pt), pt))
     return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python tests/ros2_bags.py OUT_DIR``: a demo bag of a simulated lab session.
+
+    For trying the import without a robot (README, "Importing a ROS 2 recording"): a rosbag2
+    directory with ``--views`` stereo views of points4 within ±50 mm, ±3°, published as
+    ``simulated_session`` describes.
+    """
+    import argparse
+
+    root = Path(__file__).resolve().parents[1]
+    from pipeline.config import load_params
+    from pipeline.geometry import random_displacements
+
+    ap = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
+    ap.add_argument("out", type=Path, help="the rosbag2 directory to write (must not exist)")
+    ap.add_argument("--views", type=int, default=300)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--params", type=Path, default=root / "params.yaml")
+    args = ap.parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    views = np.vstack([np.zeros(6), random_displacements(rng, args.views - 1, 50.0, 3.0)])
+    write_bag_dir(args.out, simulated_session(load_params(args.params), "points4", views, 750.0, seed=args.seed))
+    print(f"wrote {args.out} ({args.views} stereo views; topics {', '.join(TOPICS.values())})")
+
+
+if __name__ == "__main__":
+    main()
