@@ -38,7 +38,7 @@ def _user_errors(fn: Callable) -> Callable:
 @app.command()
 @_user_errors
 def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
-    """Record the reference and the random train/test poses of DATASET to MCAP."""
+    """Record DATASET to MCAP: drive the robot (datasets.DATASET) or convert a ROS 2 recording (imports.DATASET)."""
     from pipeline.stages.acquire import acquire as run
 
     out = run(load_params(params), dataset, progress=progress)

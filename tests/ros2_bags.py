@@ -101,11 +101,11 @@ def serialize(msg: Any, msgtype: str) -> bytes:
 
 
 def write_mcap(path: Path, messages: list[Out], compression: CompressionType = CompressionType.ZSTD,
-               chunk_size: int = 1 << 20) -> Path:
+               chunk_size: int = 1 << 20, enable_crcs: bool = True) -> Path:
     """One MCAP file with ROS 2 profile, ros2msg schemas and CDR messages, in log-time order."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as f:
-        w = McapWriter(f, compression=compression, chunk_size=chunk_size)
+        w = McapWriter(f, compression=compression, chunk_size=chunk_size, enable_crcs=enable_crcs)
         w.start(profile="ros2", library="tests/ros2_bags.py")
         schemas: dict[str, int] = {}
         channels: dict[str, int] = {}

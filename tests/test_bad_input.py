@@ -22,15 +22,13 @@ from typer.testing import CliRunner
 import ros2_bags as rb
 from pipeline.camera import StereoRig
 from pipeline.cli import app
-from pipeline.config import parse_params
+from pipeline.config import ServoConfig, parse_params
 from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor
 from pipeline.errors import DescriptorError, ModelError
-from pipeline.geometry import displacement_to_pose, random_displacements
 from pipeline.model import PoseRegressor
 from pipeline.recording import RecordingWriter
-from pipeline.robots import StereoFrame, robot_from_params
+from pipeline.robots import robot_from_params
 from pipeline.servo import Positioner, place_robot, run_trial
-from pipeline.config import ServoConfig
 
 from conftest import default_params_dict, files_under, tiny_params_dict
 from test_importer import displacements, lab_params
@@ -162,6 +160,17 @@ def test_a_pose_that_is_not_a_rotation(root, session):
     assert "topic /arm/tool_pose: message 0 (stamp 1699999999.990400 s): orientation is not a unit quaternion (norm 0" in err
 
 
+def test_a_schema_without_the_fields_of_its_type(root, session, tmp_path_factory):
+    """Found by the fuzzer: an 'Image' schema whose 'step' field is called something else."""
+    from mcap.writer import CompressionType
+
+    path = tmp_path_factory.mktemp("schema") / "x.mcap"
+    data = rb.write_mcap(path, session, compression=CompressionType.NONE, enable_crcs=False).read_bytes()
+    err = import_fails(root, data.replace(b"uint32 step\n", b"uint32 stop\n"))
+    assert ("topic /stereo/left/image_raw: message 0 (stamp 1700000000.000000 s): not a usable "
+            "sensor_msgs/msg/Image message (AttributeError: 'Image' object has no attribute 'step')") in err
+
+
 def test_a_topic_of_the_wrong_type(root, session):
     err = import_fails(root, session, topics={**rb.TOPICS, "pose": rb.TOPICS["right"], "right": None})
     assert ("topic /stereo/right/image_raw: message 0: type sensor_msgs/msg/Image, but "
@@ -289,6 +298,39 @@ def test_every_descriptor_refuses_an_image_without_an_object(name, grey):
     blank = np.full((params.camera.height_px, params.camera.width_px), grey, np.uint8)
     with pytest.raises(DescriptorError, match=name):
         desc.reference(blank)
+
+
+def points_leaving_the_view(shape):
+    """Four dots; then the pattern shifted so that two of them are off the image."""
+    from pipeline.render import draw_disc
+
+    def draw(shift):
+        img = np.full(shape, 30.0, np.float32)
+        for c in np.array([[40.0, 30.0], [90.0, 35.0], [85.0, 95.0], [35.0, 88.0]]) + shift:
+            draw_disc(img, tuple(c), 2.5, 220.0)
+        return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+    return draw([0.0, 0.0]), draw([-60.0, 0.0]), r"points: found 2 of 4 dots in the image \(object lost\)"
+
+
+# Per descriptor: (reference image, image with the object partly out of view, expected error).
+# A descriptor's own way of losing the object belongs here: an empty contour (fourier), zero
+# moment mass (moments), a correlation window off the image (correlation).
+LEAVES_THE_VIEW = {"points": points_leaving_the_view}
+
+
+def test_every_descriptor_has_a_leaves_the_view_case():
+    assert set(LEAVES_THE_VIEW) == set(DESCRIPTOR_NAMES), "add the new descriptor to LEAVES_THE_VIEW"
+
+
+@pytest.mark.parametrize("name", sorted(LEAVES_THE_VIEW))
+def test_an_object_leaving_the_view_is_a_descriptor_error(name):
+    params = parse_params(default_params_dict())
+    desc = build_descriptor(name, params)
+    reference, current, message = LEAVES_THE_VIEW[name]((params.camera.height_px, params.camera.width_px))
+    state = desc.reference(reference)
+    with pytest.raises(DescriptorError, match=message):
+        desc.compute(current, state)
 
 
 # --------------------------------------------------------------------------- non-finite values

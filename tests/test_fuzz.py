@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, strategies as st
+from hypothesis import given, strategies as st
 from hypothesis.extra.numpy import arrays
 from mcap.writer import CompressionType
 
@@ -84,26 +84,13 @@ def work(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def seeds(work) -> dict[str, bytes]:
+def seeds(work) -> "Seeds":
     """Valid files to mutate: foreign ones with and without chunk CRCs (so mutations reach the
     CDR decoder instead of stopping at the checksum), and one of the project's own."""
     msgs = valid_messages()
     crc = rb.write_mcap(work / "crc.mcap", msgs).read_bytes()
-    # Again without CRCs: the mcap writer leaves them 0 ("not computed") when disabled.
-    from mcap.writer import Writer
-
-    with open(work / "nocrc.mcap", "wb") as f:
-        w = Writer(f, compression=CompressionType.NONE, enable_crcs=False)
-        w.start(profile="ros2", library="fuzz")
-        ids, chans = {}, {}
-        for seq, m in enumerate(msgs):
-            if m.msgtype not in ids:
-                text, _ = rb.STORE.generate_msgdef(m.msgtype, ros_version=2)
-                ids[m.msgtype] = w.register_schema(m.msgtype, "ros2msg", text.encode())
-            if m.topic not in chans:
-                chans[m.topic] = w.register_channel(m.topic, "cdr", ids[m.msgtype])
-            w.add_message(chans[m.topic], m.log_time_ns, rb.serialize(m.msg, m.msgtype), m.log_time_ns, seq)
-        w.finish()
+    # Again without CRCs (and uncompressed), so that mutations reach the decoders.
+    rb.write_mcap(work / "nocrc.mcap", msgs, compression=CompressionType.NONE, enable_crcs=False)
     for seed in ("crc", "nocrc"):
         assert import_only_our_errors(work / f"{seed}.mcap") is not None  # the seeds themselves import
     rig = StereoRig.from_config(parse_params(small_params()).camera)
@@ -114,8 +101,14 @@ def seeds(work) -> dict[str, bytes]:
             d = np.zeros(6) if i == 0 else rng.uniform(-5, 5, 6)
             writer.write_sample(i, ("reference", "train", "test")[i], d, 750.0,
                                 StereoFrame(imgs, STAMP0 + i), displacement_to_pose(d, 750.0))
-    return {"crc": crc, "nocrc": (work / "nocrc.mcap").read_bytes(),
-            "own": (work / "own.mcap").read_bytes()}
+    return Seeds(crc=crc, nocrc=(work / "nocrc.mcap").read_bytes(), own=(work / "own.mcap").read_bytes())
+
+
+class Seeds(dict):
+    """The seed files by name (a short repr: hypothesis prints its arguments on failure)."""
+
+    def __repr__(self) -> str:
+        return f"Seeds({', '.join(f'{k}: {len(v)} bytes' for k, v in self.items())})"
 
 
 @st.composite

@@ -15,8 +15,13 @@ topic                                 type                               content
 ====================================  =================================  ==========================
 
 All messages of one sample carry the capture's stamp in their header and as log time. The
-reference frame is the sample with ``split == "reference"`` (index 0). An MCAP metadata record
-named ``pipeline`` holds the dataset, scene, software version and the params it was made with.
+reference frame is the sample with ``split == "reference"`` (index 0 in an acquisition). An
+MCAP metadata record named ``pipeline`` holds the dataset, scene, software version and the
+params it was made with.
+
+A recording made elsewhere (any ROS 2 MCAP) is converted into this layout by
+:mod:`pipeline.recording.importer` (``imports.<name>``): its samples keep the order of its
+stereo pairs, its camera_info is the params camera's, and it has no keypoints.
 """
 
 from pipeline.recording.reader import RecordedSample, Recording, read_recording

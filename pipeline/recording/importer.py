@@ -228,10 +228,9 @@ def _records(file: Path) -> Iterator[Any]:
     except RecordingError:
         raise
     except Exception as err:  # bad magic, truncation, CRC mismatch, bad compression, ...
-        raise RecordingError(
-            f"{file}: not a complete, readable MCAP file (read {count} records before: "
-            f"{type(err).__name__}: {err})"
-        ) from None
+        reason = f"{type(err).__name__}: {err}" if str(err) else type(err).__name__
+        raise RecordingError(f"{file}: not a complete, readable MCAP file (read {count} "
+                             f"record{'' if count == 1 else 's'}, then {reason})") from None
 
 
 @dataclass(frozen=True)
@@ -336,6 +335,9 @@ def read_foreign(cfg: ImportConfig, camera: CameraConfig, name: str) -> Imported
                         value = None
                 except _Bad as err:
                     raise RecordingError(f"{where}: {err}") from None
+                except (AttributeError, TypeError, ValueError) as err:  # a schema without the fields
+                    raise RecordingError(f"{where}: not a usable {type_name} message "
+                                         f"({type(err).__name__}: {err})") from None
                 timed[role].append(_Timed(file, index, stamp, value))
 
     for role, topic in roles.items():

@@ -163,8 +163,11 @@ def read_recording(path: Path | str) -> Recording:
             images[cam] = _decode_image(path, f"{topic} (sample {index})", msg)
             kp = by_topic.get(TOPIC_KEYPOINTS.format(camera=cam), {}).get(stamp)
             if kp is not None:
-                u, v = np.asarray(kp.u, dtype=np.float64), np.asarray(kp.v, dtype=np.float64)
-                if u.shape != v.shape:
+                try:
+                    u, v = np.asarray(kp.u, dtype=np.float64), np.asarray(kp.v, dtype=np.float64)
+                except (AttributeError, TypeError, ValueError) as err:
+                    raise RecordingError(f"{path}: sample {index}: not a keypoints message ({err})") from None
+                if u.shape != v.shape or u.ndim != 1:
                     raise RecordingError(f"{path}: sample {index}: keypoints u and v differ in length")
                 keypoints[cam] = np.stack([u, v], axis=1)
         centers.add(center)

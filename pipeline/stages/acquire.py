@@ -30,7 +30,7 @@ from pipeline.stages import paths
 def acquire(params: Params, dataset: str, out: Path | None = None, progress: bool = True) -> Path:
     if dataset in params.imports:
         return import_recording(params, dataset, out)
-    ds = params.dataset(dataset)
+    ds = params.source(dataset)  # names both sections when the name is in neither
     out = out or paths.recording(dataset)
     pose_seq, robot_seq = np.random.SeedSequence(ds.seed).spawn(2)
     rng = np.random.default_rng(pose_seq)
