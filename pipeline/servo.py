@@ -8,9 +8,8 @@ between two iterations (0.001 px in the paper); a move limit bounds every trial.
 
 A trial *diverges*, and is recorded as such with its reason, when the descriptor cannot be
 computed (the object left the view, or its values are not finite), the network's output is
-not finite, a commanded step exceeds
-the safety limits, or the image error grows beyond ``divergence_factor`` times its initial
-value.
+not finite, a commanded step exceeds the safety limits, or the image error grows beyond
+``divergence_factor`` times its initial value.
 """
 
 from __future__ import annotations

@@ -164,9 +164,8 @@ class _Timed:
 
 @dataclass
 class _TopicInfo:
-    types: set[str] = field(default_factory=set)
-    encodings: set[str] = field(default_factory=set)
-    count: int = 0
+    types: set[str] = field(default_factory=set)  # schema names its channels declare
+    count: int = 0  # messages seen so far
 
 
 def _seconds(ns: int) -> str:
@@ -269,77 +268,11 @@ def read_foreign(cfg: ImportConfig, camera: CameraConfig, name: str) -> Imported
         roles["reference"] = cfg.reference.topic
     if len(set(roles.values())) != len(roles):
         raise RecordingError(f"{key}.topics: two roles map to the same topic ({roles})")
-    role_of = {t: r for r, t in roles.items()}
 
     topics: dict[str, _TopicInfo] = {}
     timed: dict[str, list[_Timed]] = {r: [] for r in roles}
-    want = (camera.height_px, camera.width_px)
     for file in files:
-        schemas: dict[int, Schema] = {}
-        channels: dict[int, Channel] = {}
-        decoders: dict[int, Any] = {}
-        factory = DecoderFactory()  # schema ids are per file
-        for record in _records(file):
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                channels[record.id] = record
-                schema = schemas.get(record.schema_id)
-                info = topics.setdefault(record.topic, _TopicInfo())
-                info.types.add(schema.name if schema is not None else "?")
-                info.encodings.add(record.message_encoding)
-            elif isinstance(record, Message):
-                channel = channels.get(record.channel_id)
-                if channel is None:
-                    raise RecordingError(f"{file}: message on channel {record.channel_id}, "
-                                         f"which no channel record declares")
-                role = role_of.get(channel.topic)
-                info = topics[channel.topic]
-                index = info.count
-                info.count += 1
-                if role is None:
-                    continue  # a topic we do not need: not even decoded
-                schema = schemas.get(channel.schema_id)
-                type_name = schema.name if schema is not None else "?"
-                where = f"{file}: topic {channel.topic}: message {index}"
-                _check_type(where, role, type_name, cfg, key)
-                decoder = decoders.get(channel.id)
-                if decoder is None:
-                    try:
-                        decoder = factory.decoder_for(channel.message_encoding, schema)
-                    except Exception as err:
-                        raise RecordingError(f"{where}: cannot parse the {type_name} schema "
-                                             f"({type(err).__name__}: {err})") from None
-                    if decoder is None:
-                        raise RecordingError(
-                            f"{where}: message encoding {channel.message_encoding!r} with schema "
-                            f"encoding {schema.encoding if schema else None!r}; expected ROS 2 "
-                            f"'cdr' with 'ros2msg' schemas")
-                    decoders[channel.id] = decoder
-                try:
-                    msg = decoder(record.data)
-                    stamp = _stamp_ns(msg, record.log_time, cfg.stamp, marker=role == "reference")
-                except Exception as err:  # truncated CDR, wrong layout for the schema
-                    raise RecordingError(f"{where}: cannot decode the {type_name} message "
-                                         f"({type(err).__name__}: {err})") from None
-                where = f"{where} (stamp {_seconds(stamp)})"
-                try:
-                    if role in ("left", "right"):
-                        value = image_to_grey(msg, cfg.mono16_full_scale)
-                        if value.shape != want:
-                            raise _Bad(f"image is {value.shape[1]}×{value.shape[0]}, params camera is "
-                                       f"{want[1]}×{want[0]} (camera.width_px, camera.height_px)")
-                    elif role == "pose":
-                        value = pose_of_message(msg, _canonical(type_name))
-                    else:
-                        value = None
-                except _Bad as err:
-                    raise RecordingError(f"{where}: {err}") from None
-                except (AttributeError, TypeError, ValueError) as err:  # a schema without the fields
-                    raise RecordingError(f"{where}: not a usable {type_name} message "
-                                         f"({type(err).__name__}: {err})") from None
-                timed[role].append(_Timed(file, index, stamp, value))
-
+        _read_file(file, roles, cfg, key, (camera.height_px, camera.width_px), topics, timed)
     for role, topic in roles.items():
         if topic not in topics:
             present = ", ".join(f"{t} ({'/'.join(sorted(i.types))})" for t, i in sorted(topics.items()))
@@ -349,6 +282,84 @@ def read_foreign(cfg: ImportConfig, camera: CameraConfig, name: str) -> Imported
         if not timed[role]:
             raise RecordingError(f"{path}: topic {topic} has no messages")
     return _pair_and_label(cfg, key, path, files, roles, timed)
+
+
+def _read_file(
+    file: Path, roles: dict[str, str], cfg: ImportConfig, key: str, shape: tuple[int, int],
+    topics: dict[str, _TopicInfo], timed: dict[str, list[_Timed]],
+) -> None:
+    """One streaming pass over ``file``: note every topic, convert the mapped ones into ``timed``."""
+    role_of = {t: r for r, t in roles.items()}
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    decoders: dict[int, Any] = {}
+    factory = DecoderFactory()  # schema ids are per file
+    for record in _records(file):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+            schema = schemas.get(record.schema_id)
+            topics.setdefault(record.topic, _TopicInfo()).types.add(schema.name if schema else "?")
+        elif isinstance(record, Message):
+            channel = channels.get(record.channel_id)
+            if channel is None:
+                raise RecordingError(f"{file}: message on channel {record.channel_id}, "
+                                     f"which no channel record declares")
+            info = topics[channel.topic]
+            index, info.count = info.count, info.count + 1
+            role = role_of.get(channel.topic)
+            if role is None:
+                continue  # a topic we do not need: not even decoded
+            schema = schemas.get(channel.schema_id)
+            type_name = schema.name if schema is not None else "?"
+            where = f"{file}: topic {channel.topic}: message {index}"
+            _check_type(where, role, type_name, cfg, key)
+            decoder = decoders.get(channel.id)
+            if decoder is None:
+                decoder = decoders[channel.id] = _decoder(where, factory, channel, schema, type_name)
+            try:
+                msg = decoder(record.data)
+                stamp = _stamp_ns(msg, record.log_time, cfg.stamp, marker=role == "reference")
+            except Exception as err:  # truncated CDR, wrong layout for the schema
+                raise RecordingError(f"{where}: cannot decode the {type_name} message "
+                                     f"({type(err).__name__}: {err})") from None
+            where = f"{where} (stamp {_seconds(stamp)})"
+            try:
+                value = _convert(role, msg, type_name, cfg, shape)
+            except _Bad as err:
+                raise RecordingError(f"{where}: {err}") from None
+            except (AttributeError, TypeError, ValueError) as err:  # a schema without the fields
+                raise RecordingError(f"{where}: not a usable {type_name} message "
+                                     f"({type(err).__name__}: {err})") from None
+            timed[role].append(_Timed(file, index, stamp, value))
+
+
+def _decoder(where: str, factory: DecoderFactory, channel: Channel, schema: Schema | None,
+             type_name: str) -> Any:
+    try:
+        decoder = factory.decoder_for(channel.message_encoding, schema)
+    except Exception as err:
+        raise RecordingError(f"{where}: cannot parse the {type_name} schema "
+                             f"({type(err).__name__}: {err})") from None
+    if decoder is None:
+        raise RecordingError(f"{where}: message encoding {channel.message_encoding!r} with schema "
+                             f"encoding {schema.encoding if schema else None!r}; expected ROS 2 "
+                             f"'cdr' with 'ros2msg' schemas")
+    return decoder
+
+
+def _convert(role: str, msg: Any, type_name: str, cfg: ImportConfig, shape: tuple[int, int]) -> Any:
+    """A grey image of the params ``shape`` (H, W), a tool Pose, or None for the marker."""
+    if role in ("left", "right"):
+        grey = image_to_grey(msg, cfg.mono16_full_scale)
+        if grey.shape != shape:
+            raise _Bad(f"image is {grey.shape[1]}×{grey.shape[0]}, params camera is "
+                       f"{shape[1]}×{shape[0]} (camera.width_px, camera.height_px)")
+        return grey
+    if role == "pose":
+        return pose_of_message(msg, _canonical(type_name))
+    return None
 
 
 def _canonical(type_name: str) -> str:

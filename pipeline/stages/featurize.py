@@ -94,6 +94,7 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
     data["error"] = pl.Series(errors, dtype=pl.Utf8)
     for j, c in enumerate(columns):
         data[c] = pl.Series(values[:, j]).fill_nan(None)
+    made_with = rec.metadata.get("params")  # the params the recording was made with
     reference = {
         "descriptor": name,
         "source": source,
@@ -101,8 +102,7 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
         "cameras": {cam: {"state": states[cam], "values": ref_values[cam]} for cam in cams},
         "rotation_center_mm": rec.rotation_center_mm,
         "recording": str(rec.path),
-        "dataset": (rec.metadata.get("params") or {}).get("dataset", {})
-        if isinstance(rec.metadata.get("params"), dict) else {},
+        "dataset": made_with.get("dataset", {}) if isinstance(made_with, dict) else {},
         "scene": rec.metadata.get("scene"),
     }
     return pl.DataFrame(data), reference
