@@ -85,7 +85,22 @@ def test_every_fixture_is_pinned(fixture_params):
         for descriptor in fixture_params.source(name).descriptors:
             assert (name, descriptor) in PINNED, f"{name} · {descriptor}: not pinned in PINNED"
     assert set(PINNED_LABELS) == set(fixture_params.imports)
-    assert {s.kind for s in fixture_params.scenes.values()} >= {"points4"}
+
+
+def test_every_scene_has_a_stereo_fixture(fixture_params):
+    """Each scene kind of the project's params is covered by a committed stereo recording.
+
+    The hook for a new scene: add its dataset (e.g. ``valve_fixture``) to the fixture params,
+    run ``python tests/make_fixtures.py`` and pin what it prints in ``PINNED``.
+    """
+    project = load_params(ROOT / "params.yaml")
+    covered = set()
+    for name, ds in fixture_params.datasets.items():
+        rec = read_recording(FIXTURES / f"{name}.mcap")
+        assert rec.cameras == ("left", "right"), f"{name}: not a stereo recording"
+        covered.add(fixture_params.scenes[ds.scene].kind)
+    missing = {s.kind for s in project.scenes.values()} - covered
+    assert not missing, f"scenes without a fixture in recordings/fixtures/: {sorted(missing)}"
 
 
 @pytest.mark.parametrize("dataset", sorted(PINNED_LABELS))
