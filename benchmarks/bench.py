@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+import cv2
 import numpy as np
 import torch
 
@@ -48,6 +49,7 @@ def main() -> None:
     ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
     args = ap.parse_args()
     torch.set_num_threads(1)
+    cv2.setNumThreads(1)  # "one core": OpenCV would otherwise spread a warp over both
     params = load_params(args.params)
     rig = StereoRig.from_config(params.camera)
     pose = displacement_to_pose([12, -7, 20, 1.0, -1.5, 2.0], 750.0)

@@ -91,7 +91,7 @@ def test_rendered_disc_gives_its_centre_and_radius():
     fill_convex(img, [circle(70.3, 58.6, 20.0, n=200)], 40.0, convex=True)
     for up in (1, 2):
         d = coefficients(FourierDescriptor(upsample=up).compute(img.astype(np.uint8), {}))
-        assert d[16] == pytest.approx(70.3 + 58.6j, abs=0.15)
+        assert d[16] == pytest.approx(70.3 + 58.6j, abs=0.2 / up)  # whole- or half-pixel contour
         # the adaptive threshold follows the local mean, mostly background: the contour sits
         # a fraction of a pixel outside the rim, the same at every pose
         assert abs(d[17]) == pytest.approx(20.0, abs=0.8)

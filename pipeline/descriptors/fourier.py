@@ -2,8 +2,8 @@
 
 Steps, as in the paper:
 
-1. binarise with an adaptive threshold (``cv2.adaptiveThreshold``, Gaussian-weighted local
-   mean over ``block_px``, minus ``offset_grey``; the object is darker than its surround) —
+1. binarise with an adaptive threshold (``cv2.adaptiveThreshold``: the mean over a
+   ``block_px`` square, minus ``offset_grey``; the object is darker than its surround) —
    on a bilinear ``upsample``× enlargement of the image, so that the contour is placed to
    ``1/upsample`` px (our addition; ``upsample: 1`` is the paper's whole-pixel contour);
 2. keep the largest connected component (``cv2.connectedComponentsWithStats``);
@@ -100,7 +100,7 @@ def outer_contour(image: np.ndarray, block_px: int, offset_grey: float, min_area
     if upsample > 1:
         image = cv2.resize(image, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_LINEAR)
     block = (block_px * upsample) | 1  # odd, as OpenCV wants
-    binary = cv2.adaptiveThreshold(image, 255, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY_INV,
+    binary = cv2.adaptiveThreshold(image, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
                                    block, offset_grey)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
     if count < 2:

@@ -111,11 +111,17 @@ class MomentsDescriptor:
         return tuple(cols)
 
     def reference(self, image: np.ndarray) -> dict[str, Any]:
-        axis = shape_of(gradient_image(image, self.noise_floor))[2]
+        axis = shape_of(self._gradient(image))[2]
         return {"axis": axis.tolist()}
 
+    def _gradient(self, image: np.ndarray) -> np.ndarray:
+        try:
+            return gradient_image(image, self.noise_floor)
+        except DescriptorError as err:  # name the variant the user configured
+            raise DescriptorError(str(err).replace("moments:", f"{self.name}:", 1)) from None
+
     def compute(self, image: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
-        f = gradient_image(image, self.noise_floor)
+        f = self._gradient(image)
         physical, orders = self._variant
         centroid, radii, axis, m = shape_of(f, reference.get("axis"))
         vals = [centroid[0], centroid[1]]
@@ -125,7 +131,7 @@ class MomentsDescriptor:
             vals += [m[p, k - p] for p in range(k, -1, -1)]
         out = np.asarray(vals, dtype=np.float64)
         if not np.all(np.isfinite(out)):
-            raise DescriptorError("moments: non-finite descriptor values")
+            raise DescriptorError(f"{self.name}: non-finite descriptor values")
         return out
 
     def inertia_axes_px(self, values: np.ndarray) -> np.ndarray | None:

@@ -50,6 +50,7 @@ class Layer:
     depth_mm: float
     premult: np.ndarray
     alpha: np.ndarray
+    origin_mm: np.ndarray | None = None  # reference-frame position of texel (0, 0)
 
 
 @dataclass(frozen=True)
@@ -251,11 +252,14 @@ class CylinderHead:
             fill(walls, WALL_SHADE * float(np.mean([r.grey for r in group])), False)
             ops.append(("plane", layer, span_of_last_fill()))
         self._points = np.concatenate(points)
-        self._ops = ops
+        # texel (0, 0) of every layer, in the reference frame, once
+        self._ops = [op if op[0] == "fill" else
+                     ("plane", Layer(op[1].depth_mm, op[1].premult, op[1].alpha,
+                                     self._to_ref(self.origin_xy, op[1].depth_mm)[0]), op[2])
+                     for op in ops]
 
     def _draw(self, img, camera, pose, layer: Layer, P: np.ndarray, box) -> None:
-        origin = self._to_ref(self.origin_xy, layer.depth_mm)[0]
-        H = plane_homography(camera, pose, origin, self.u_axis, self.v_axis, MM_PER_PX, P=P)
+        H = plane_homography(camera, pose, layer.origin_mm, self.u_axis, self.v_axis, MM_PER_PX, P=P)
         composite_plane(img, layer.premult, layer.alpha, H, box)
 
     def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
