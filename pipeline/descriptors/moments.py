@@ -64,7 +64,7 @@ def gradient_image(image: np.ndarray, noise_floor: float = 0.0) -> np.ndarray:
     img = image.astype(np.float32)
     gx = cv2.filter2D(img, cv2.CV_32F, PREWITT_X, borderType=cv2.BORDER_REPLICATE)
     gy = cv2.filter2D(img, cv2.CV_32F, PREWITT_Y, borderType=cv2.BORDER_REPLICATE)
-    g = cv2.magnitude(gx, gy)
+    g = np.sqrt(gx * gx + gy * gy)  # not cv2.magnitude: its SIMD path is alignment-dependent
     if noise_floor > 0:
         g = np.maximum(g - np.float32(noise_floor * float(np.median(g[::2, ::2]))), 0.0)
     mean = float(g.mean())
