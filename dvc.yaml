@@ -130,6 +130,39 @@ stages:
       metrics:
         - data/metrics/evaluate/${key}.json
 
+  evaluate_two_stage:
+    foreach: ${two_stage_experiments}
+    do:
+      cmd: python -m pipeline evaluate ${key}
+      deps:
+        - data/models/${item.model}.safetensors
+        - data/models/${item.model}.json
+        - data/models/${item.fine_model}.safetensors
+        - data/models/${item.fine_model}.json
+        - pipeline/stages/evaluate.py
+        - pipeline/servo.py
+        - pipeline/metrics.py
+        - pipeline/viz.py
+        - pipeline/descriptors
+        - pipeline/robots
+        - pipeline/scenes
+        - pipeline/render.py
+        - pipeline/camera.py
+        - pipeline/geometry.py
+      params:
+        - camera
+        - sensor
+        - robot
+        - descriptors
+        - scenes.${item.scene}
+        - two_stage_experiments.${key}
+      outs:
+        - data/trials/${key}.parquet
+        - data/timing/${key}.csv
+        - recordings/trials/${key}.rrd
+      metrics:
+        - data/metrics/evaluate/${key}.json
+
   report:
     cmd: python -m pipeline report
     deps:
@@ -139,6 +172,7 @@ stages:
       - pipeline/paper.py
     params:
       - experiments
+      - two_stage_experiments
     outs:
       - data/tables
 

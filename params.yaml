@@ -97,6 +97,15 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 15.0
     rotation_center_mm: 550.0
     descriptors: [moments, moments_hi, moments_raw]
+  cylinder_head_fine:        # section 5.1: the fine network's data, 20 % of the moments' range
+    scene: cylinder_head
+    seed: 13
+    train: 750
+    test: 250
+    translation_mm: 5.0
+    rotation_deg: 3.0
+    rotation_center_mm: 550.0
+    descriptors: [correlation]
 
 imports: {}                  # import@<name>: a ROS 2 MCAP recorded elsewhere → recordings/acquire/<name>.mcap
 # e.g. (README, "Importing a ROS 2 recording"; every key in pipeline/config.py, ImportConfig):
@@ -120,6 +129,12 @@ descriptors:
     upsample: 2              # threshold a 2× enlargement: the contour to half a pixel
   moments:                   # every moments variant
     noise_floor: 3.0         # × median gradient subtracted first (0 = the paper, literally)
+  correlation:               # section 5: four windows found again by normalised correlation
+    window_px: 16            # reference windows, 16 × 16 as in the paper
+    search_px: 32            # searched in 32 × 32 areas
+    grid_step_px: 4          # candidate windows every 4 px
+    min_texture_grey: 4.0    # a window's grey-level std, at least
+    min_correlation: 0.5     # a weaker best match is a lost window
 
 models:                      # train@<model> → data/models/<model>.*
   points4_points:
@@ -176,6 +191,19 @@ models:                      # train@<model> → data/models/<model>.*
     weight_decay: 0.0001     # L2 penalty: 66 or 20 inputs from 500–750 poses overfit
     validation_fraction: 0.1
     seed: 8
+  cylinder_head_correlation: # section 5: 4 correlation points a camera, stereo (16 inputs)
+    dataset: cylinder_head_fine
+    descriptor: correlation
+    cameras: [left, right]
+    hidden: [30]
+    activation: tanh
+    optimizer: lbfgs
+    learning_rate: 1.0
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001
+    validation_fraction: 0.1
+    seed: 14
 
 experiments:                 # evaluate@<experiment> → data/trials, data/metrics/evaluate
   table1:
@@ -235,3 +263,28 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       stall_moves: 1
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
+
+two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, then fine (section 5)
+  table4:
+    model: cylinder_head_moments       # coarse stage, from the table3 ranges
+    fine_model: cylinder_head_correlation
+    scene: cylinder_head
+    paper_table: table4
+    ratios: [1]
+    trials: 100
+    seed: 12
+    servo:                   # coarse: until its moves settle, at most 10
+      gain: 1.0
+      max_moves: 10
+      stop_rule: mean_offset_change
+      stop_threshold: 0.001
+      stall_moves: 1
+      run_to_max_moves: false
+    fine_servo:              # fine: the paper's fine trials took 5.9 ± 6.7 moves
+      gain: 1.0
+      max_moves: 10
+      stop_rule: mean_offset_change
+      stop_threshold: 0.001
+      stall_moves: 1
+      run_to_max_moves: true
+      settle_gain: 0.5

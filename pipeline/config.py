@@ -220,10 +220,27 @@ class MomentsDescriptorConfig(_Strict):
     noise_floor: float = Field(0.0, ge=0, le=20)  # × median gradient, subtracted; 0 = as the paper
 
 
+class CorrelationDescriptorConfig(_Strict):
+    """Four reference windows found again by normalised correlation (section 5)."""
+
+    window_px: int = Field(16, ge=4, le=64)
+    search_px: int = Field(32, ge=6, le=128)
+    grid_step_px: int = Field(4, ge=1, le=32)  # where candidate windows are tried
+    min_texture_grey: float = Field(4.0, ge=0)  # a window's grey-level std, at least
+    min_correlation: float = Field(0.5, ge=-1, le=1)  # below this a match is lost
+
+    @model_validator(mode="after")
+    def _search_holds_window(self) -> "CorrelationDescriptorConfig":
+        if self.search_px < self.window_px + 4:
+            raise ValueError(f"search_px ({self.search_px}) must exceed window_px ({self.window_px}) by 4 or more")
+        return self
+
+
 class DescriptorsConfig(_Strict):
     points: PointsDescriptorConfig = PointsDescriptorConfig()
     fourier: FourierDescriptorConfig = FourierDescriptorConfig()
     moments: MomentsDescriptorConfig = MomentsDescriptorConfig()
+    correlation: CorrelationDescriptorConfig = CorrelationDescriptorConfig()
 
 
 # --------------------------------------------------------------------------- learning
@@ -297,6 +314,24 @@ class ExperimentConfig(_Strict):
     servo: ServoConfig = ServoConfig()
 
 
+class TwoStageExperimentConfig(ExperimentConfig):
+    """Section 5: the coarse network (``model``) until its moves settle, then the fine one.
+
+    ``evaluate_two_stage@<experiment>``. The trials start within ``ratios`` × the coarse
+    model's ranges; the coarse stage follows ``servo`` (it hands over when its stopping rule
+    fires, or at its ``max_moves``), the fine stage ``fine_servo``.
+    """
+
+    fine_model: str
+    fine_servo: ServoConfig = ServoConfig()
+
+    @model_validator(mode="after")
+    def _coarse_hands_over(self) -> "TwoStageExperimentConfig":
+        if self.servo.run_to_max_moves:
+            raise ValueError("servo.run_to_max_moves: the coarse stage hands over when it settles; set it false")
+        return self
+
+
 class Params(_Strict):
     """The whole of ``params.yaml``."""
 
@@ -309,6 +344,7 @@ class Params(_Strict):
     descriptors: DescriptorsConfig = DescriptorsConfig()
     models: dict[str, ModelConfig]
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
+    two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _references_resolve(self) -> "Params":
@@ -351,11 +387,17 @@ class Params(_Strict):
                     f"models.{name}.test_samples: {m.test_samples} > datasets.{m.dataset}.test"
                     f" ({ds.test})"
                 )
-        for name, e in self.experiments.items():
-            if e.model not in self.models:
-                problems.append(f"experiments.{name}.model: unknown model {e.model!r}")
-            if e.scene not in self.scenes:
-                problems.append(f"experiments.{name}.scene: unknown scene {e.scene!r}")
+        for section, table in (("experiments", self.experiments), ("two_stage_experiments", self.two_stage_experiments)):
+            for name, e in table.items():
+                if e.model not in self.models:
+                    problems.append(f"{section}.{name}.model: unknown model {e.model!r}")
+                if e.scene not in self.scenes:
+                    problems.append(f"{section}.{name}.scene: unknown scene {e.scene!r}")
+                fine = getattr(e, "fine_model", None)
+                if fine is not None and fine not in self.models:
+                    problems.append(f"{section}.{name}.fine_model: unknown model {fine!r}")
+        for name in set(self.experiments) & set(self.two_stage_experiments):
+            problems.append(f"two_stage_experiments.{name}: also an experiments entry (names must differ)")
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -377,7 +419,13 @@ class Params(_Strict):
         return _lookup(self.models, name, "models")
 
     def experiment(self, name: str) -> ExperimentConfig:
+        if name in self.two_stage_experiments:
+            return self.two_stage_experiments[name]
         return _lookup(self.experiments, name, "experiments")
+
+    def all_experiments(self) -> dict[str, ExperimentConfig]:
+        """Single- and two-stage experiments together, in params order."""
+        return {**self.experiments, **self.two_stage_experiments}
 
     def scene(self, name: str) -> Any:
         return _lookup(self.scenes, name, "scenes")

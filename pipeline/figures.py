@@ -21,7 +21,7 @@ from pipeline.descriptors import build_descriptor
 from pipeline.io import atomic_path
 from pipeline.model import PoseRegressor
 from pipeline.robots import robot_from_params
-from pipeline.servo import Positioner, place_robot, run_trial
+from pipeline.servo import Positioner, place_robot, run_trial, run_two_stage
 from pipeline.stages import paths
 
 OUT_DIR = Path("docs/images")
@@ -35,7 +35,7 @@ def _draw(img: np.ndarray, descriptor, values: np.ndarray, color, reference: boo
         return (int(round((p[0] + 0.5) * SCALE * 16 - 8)), int(round((p[1] + 0.5) * SCALE * 16 - 8)))
 
     v = np.asarray(values, dtype=np.float64)
-    if descriptor.name == "points":
+    if descriptor.name in ("points", "correlation"):
         for p in v.reshape(-1, 2):
             s = 4 * 16
             c = pt(p)
@@ -70,20 +70,31 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
 
     exp = params.experiment(experiment)
     reg = PoseRegressor.load(paths.model_prefix(exp.model))
-    descriptor = build_descriptor(reg.info["descriptor"], params)
-    pos = Positioner.from_regressor(reg, descriptor)
+    pos = Positioner.from_regressor(reg, build_descriptor(reg.info["descriptor"], params))
     starts, robot_seed = initial_displacements(exp, reg)
     center = float(reg.info["rotation_center_mm"])
     robot = robot_from_params(params, exp.scene, seed=robot_seed)
     place_robot(robot, starts[0][1][0], center)
-    result = run_trial(robot, pos, exp.servo, center)
-    first, last = result.steps[0], result.steps[-1]
+    fine_model = getattr(exp, "fine_model", None)
+    if fine_model is not None:  # show the fine stage: its points, from hand-over to the end
+        fine_reg = PoseRegressor.load(paths.model_prefix(fine_model))
+        fine = Positioner.from_regressor(fine_reg, build_descriptor(fine_reg.info["descriptor"], params), "fine")
+        result = run_two_stage(robot, pos, fine, exp.servo, exp.fine_servo, center)
+        pos = fine
+        steps = [s for s in result.steps if s.stage == "fine"]
+        first, last = steps[0], steps[-1]
+    else:
+        result = run_trial(robot, pos, exp.servo, center)
+        first, last = result.steps[0], result.steps[-1]
+    descriptor = pos.descriptor
+    reference_images = reg.reference_images if fine_model is None else fine_reg.reference_images
     rows = []
     for cam in pos.cameras:
-        ref = _panel(reg.reference_images[cam], f"reference ({cam})")
+        ref = _panel(reference_images[cam], f"reference ({cam})")
         _draw(ref, descriptor, pos.reference_values[cam], RED, True)
         panels = [ref]
-        for step, label in ((first, "initial"), (last, f"after {last.move} moves")):
+        start_label = "initial" if fine_model is None else f"fine stage, move {first.move}"
+        for step, label in ((first, start_label), (last, f"after {last.move} moves")):
             p = _panel(step.frame.images[cam], label)
             _draw(p, descriptor, pos.reference_values[cam], RED, True)
             if step.measurement is not None:
@@ -95,7 +106,7 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
 
 def write_figures(params: Params, experiments: list[str] | None = None) -> list[Path]:
     written = []
-    for name in experiments or list(params.experiments):
+    for name in experiments or list(params.all_experiments()):
         img = trial_figure(params, name)
         ok, png = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
         out = OUT_DIR / f"{name}.png"

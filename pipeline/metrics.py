@@ -32,9 +32,25 @@ def _mean_std(x: np.ndarray) -> dict[str, float]:
     return {"mean": round(float(x.mean()), 6), "std": round(float(x.std(ddof=1)) if x.size > 1 else 0.0, 6)}
 
 
+def _axis_stats(err: np.ndarray) -> dict[str, Any]:
+    out = {}
+    for i, a in enumerate(AXES):
+        col = err[:, i] if len(err) else np.array([])
+        stats = _mean_std(col)
+        stats["abs_mean"] = round(float(np.abs(col).mean()), 6) if len(col) else None
+        out[a] = stats
+    return out
+
+
 def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
-    """Metrics of one group of trials (one generalisation ratio): ``trials`` is the per-move table."""
-    final = trials.sort(["trial", "move"]).group_by("trial", maintain_order=True).last()
+    """Metrics of one group of trials (one generalisation ratio): ``trials`` is the per-move table.
+
+    Two-stage trials (a ``stage`` column with coarse and fine rows) also get
+    ``coarse_final_error``: the error where the coarse stage handed over, per axis.
+    """
+    ordered = trials.with_columns((pl.col("stage") == "fine").cast(pl.Int8).alias("_fine")) \
+        .sort(["trial", "move", "_fine"])
+    final = ordered.group_by("trial", maintain_order=True).last()
     n = final.height
     ok = final.filter(pl.col("status") == "converged")
     err = ok.select([f"true_{a}" for a in AXES]).to_numpy()
@@ -43,13 +59,14 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
         "converged_fraction": round(ok.height / n, 6) if n else 0.0,
         "outcomes": {s: int(final.filter(pl.col("status") == s).height)
                      for s in ("converged", "max_moves", "diverged")},
-        "final_error": {},
     }
-    for i, a in enumerate(AXES):
-        col = err[:, i] if len(err) else np.array([])
-        stats = _mean_std(col)
-        stats["abs_mean"] = round(float(np.abs(col).mean()), 6) if len(col) else None
-        out["final_error"][a] = stats
+    out["final_error"] = _axis_stats(err)
+    if ordered.filter(pl.col("stage") == "fine").height:
+        ok_trials = ok["trial"].to_list()
+        handover = ordered.filter((pl.col("stage") == "coarse") & pl.col("trial").is_in(ok_trials)) \
+            .group_by("trial", maintain_order=True).last()
+        out["coarse_final_error"] = _axis_stats(handover.select([f"true_{a}" for a in AXES]).to_numpy())
+        out["switch_move"] = _mean_std(ok["switch_move"].to_numpy().astype(float) if ok.height else np.array([]))
     out["translation_error_mm"] = _mean_std(np.abs(err[:, :3]).mean(axis=1) if len(err) else np.array([]))
     out["rotation_error_deg"] = _mean_std(np.abs(err[:, 3:]).mean(axis=1) if len(err) else np.array([]))
     out["image_error_px"] = _mean_std(ok["image_error_px"].to_numpy() if ok.height else np.array([]))

@@ -118,6 +118,7 @@ class TrialResult:
     status: str = "max_moves"  # 'converged', 'max_moves' or 'diverged'
     reason: str = ""
     settled_move: int | None = None  # first move at which the stopping rule fired
+    switch_move: int | None = None  # two-stage trials: the move at which the fine stage took over
 
     @property
     def converged(self) -> bool:
@@ -233,6 +234,34 @@ def run_trial(
         robot.move_relative(servo_move(estimate, rotation_center_mm, gain))
         prev_mean = meas.mean_offset
         move += 1
+
+
+def run_two_stage(
+    robot: Robot,
+    coarse: Positioner,
+    fine: Positioner,
+    coarse_cfg: ServoConfig,
+    fine_cfg: ServoConfig,
+    rotation_center_mm: float,
+    on_step: Callable[[Step], None] | None = None,
+) -> TrialResult:
+    """Section 5: the coarse positioner until its moves settle (or its move limit), then the fine.
+
+    Each step carries its stage; the result's status and settled move are the fine stage's,
+    and ``switch_move`` is the move at which the fine stage took over.
+    """
+    first = run_trial(robot, coarse, coarse_cfg, rotation_center_mm, on_step)
+    result = TrialResult(steps=list(first.steps))
+    result.switch_move = first.movements
+    if first.status == "diverged":
+        result.status, result.reason = "diverged", f"coarse stage: {first.reason}"
+        return result
+    second = run_trial(robot, fine, fine_cfg, rotation_center_mm, on_step, first_move=first.movements)
+    result.steps += second.steps
+    result.status, result.settled_move = second.status, second.settled_move
+    handed = "settled" if first.status == "converged" else f"reached its {coarse_cfg.max_moves} moves"
+    result.reason = f"coarse stage {handed} at move {first.movements}; fine stage: {second.reason}"
+    return result
 
 
 def step_row(step: Step) -> dict[str, Any]:

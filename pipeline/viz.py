@@ -34,7 +34,7 @@ import rerun.blueprint as rrb
 from pipeline.camera import StereoRig
 from pipeline.geometry import AXES, displacement_to_pose
 from pipeline.io import atomic_path
-from pipeline.servo import Step, TrialResult
+from pipeline.servo import Positioner, Step, TrialResult
 
 REFERENCE_COLOR = (255, 64, 64)
 CURRENT_COLOR = (64, 255, 64)
@@ -50,7 +50,7 @@ def crosses(points_px: np.ndarray, size_px: float, diagonal: bool) -> list[np.nd
 def overlay(descriptor: Any, values: np.ndarray, reference: bool) -> list[tuple[str, Any]]:
     """Rerun archetypes that draw a descriptor vector on its image, as ``(name, archetype)``.
 
-    - points: ``+`` at the current points, ``X`` at the reference ones (paper Fig. 8);
+    - points and correlation: ``+`` at the current points, ``X`` at the reference ones (Fig. 8);
     - fourier: the closed curve the 33 coefficients describe (Fig. 4 d–g);
     - moments: the major and minor inertia axes through the centroid, with the reference
       axes' end points as circles (Fig. 5).
@@ -58,7 +58,7 @@ def overlay(descriptor: Any, values: np.ndarray, reference: bool) -> list[tuple[
     color = REFERENCE_COLOR if reference else CURRENT_COLOR
     name = descriptor.name
     v = np.asarray(values, dtype=np.float64)
-    if name == "points":
+    if name in ("points", "correlation"):  # the four points, or the four correlation windows' centres
         pts = v.reshape(-1, 2)
         return [("points", rr.LineStrips2D(crosses(pts, 3.0, diagonal=reference), colors=color, radii=0.3))]
     if name == "fourier":
@@ -111,8 +111,8 @@ class TrialRecorder:
         self._files: list[Path] = []
         self._rec: rr.RecordingStream | None = None
         self._trajectory: list[np.ndarray] = []
-        self._descriptor: Any = None
-        self._cameras: tuple[str, ...] = ()
+        self._stages: dict[str, Positioner] = {}
+        self._last_stage: str | None = None
         self._center_mm = 0.0
         self._blueprint_sent = False
 
@@ -120,13 +120,13 @@ class TrialRecorder:
         self,
         name: str,
         recording_id: str,
-        descriptor: Any,
-        cameras: tuple[str, ...],
+        positioners: list[Positioner],
         reference_images: dict[str, np.ndarray],
-        reference_values: dict[str, np.ndarray],
         rotation_center_mm: float,
         scene_points_mm: np.ndarray | None = None,
     ) -> None:
+        """Open the recording of one trial; ``positioners``: one per servo stage (coarse, fine)."""
+        cameras = tuple(dict.fromkeys(c for p in positioners for c in p.cameras))
         rec = rr.RecordingStream(self.application_id, recording_id=recording_id, send_properties=False)
         # The layout belongs to the application: send it with the first trial only.
         blueprint = _blueprint(cameras) if not self._blueprint_sent else None
@@ -139,7 +139,9 @@ class TrialRecorder:
             rec.save(path, default_blueprint=blueprint)
             self._files.append(path)
         rec.send_recording_name(name)
-        self._rec, self._descriptor, self._cameras = rec, descriptor, cameras
+        self._rec = rec
+        self._stages = {p.stage: p for p in positioners}
+        self._last_stage: str | None = None
         self._center_mm = rotation_center_mm
         self._trajectory = []
         rec.log("world", rr.ViewCoordinates.RDF, static=True)
@@ -151,10 +153,11 @@ class TrialRecorder:
                                                   image_plane_distance=100.0), static=True)
             if c in reference_images:
                 rec.log(f"reference/{c}/image", _png(reference_images[c]), static=True)
-        for c in cameras:
-            for name, archetype in overlay(descriptor, reference_values[c], reference=True):
-                rec.log(f"reference/{c}/reference_{name}", archetype, static=True)
-                rec.log(f"world/rig/{c}/reference_{name}", archetype, static=True)
+        for p in positioners:
+            for c in p.cameras:
+                for part, archetype in overlay(p.descriptor, p.reference_values[c], reference=True):
+                    rec.log(f"reference/{c}/reference_{p.stage}_{part}", archetype, static=True)
+                    rec.log(f"world/rig/{c}/reference_{p.stage}_{part}", archetype, static=True)
         if scene_points_mm is not None:
             rec.log("world/scene", rr.Points3D(scene_points_mm, radii=4.0, colors=(255, 255, 255)), static=True)
         rec.log("world/reference_pose", rr.Boxes3D(half_sizes=[[self.rig.baseline_mm / 2 + 20, 15, 15]],
@@ -174,10 +177,19 @@ class TrialRecorder:
         if step.frame is not None:
             for c, image in step.frame.images.items():
                 rec.log(f"world/rig/{c}/image", _png(image))
-        if step.measurement is not None:
-            for c in self._cameras:
-                for name, archetype in overlay(self._descriptor, step.measurement.values[c], reference=False):
-                    rec.log(f"world/rig/{c}/current_{name}", archetype)
+        positioner = self._stages.get(step.stage)
+        if self._last_stage is not None and self._last_stage != step.stage:
+            # The previous stage's overlay would stay on screen (latest-at): clear it.
+            previous = self._stages[self._last_stage]
+            for c in previous.cameras:
+                for part, _ in overlay(previous.descriptor, previous.reference_values[c], reference=False):
+                    rec.log(f"world/rig/{c}/current_{previous.stage}_{part}", rr.Clear(recursive=False))
+            rec.log("status", rr.TextLog(f"move {step.move}: {self._last_stage} stage → {step.stage} stage"))
+        self._last_stage = step.stage
+        if step.measurement is not None and positioner is not None:
+            for c in positioner.cameras:
+                for part, archetype in overlay(positioner.descriptor, step.measurement.values[c], reference=False):
+                    rec.log(f"world/rig/{c}/current_{step.stage}_{part}", archetype)
         for group, axes in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             if step.commanded is not None:
                 rec.log(f"moves/{group}", rr.Scalars(step.commanded[axes]))

@@ -44,7 +44,7 @@ def tiny_params_dict() -> dict:
     for m in d["models"].values():
         m.update(epochs=40, train_samples=None, test_samples=None)
     d["models"]["points4_points"].update(epochs=60)
-    for e in d["experiments"].values():
+    for e in [*d["experiments"].values(), *d.get("two_stage_experiments", {}).values()]:
         e.update(trials=3)
     d["experiments"]["table1"].update(trials=5, ratios=[1, 2])
     return d

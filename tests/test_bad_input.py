@@ -329,8 +329,18 @@ def disc_leaving_the_view(shape, message):
     return draw(0.0), draw(300.0), message
 
 
+def texture_leaving_the_view(shape):
+    """A textured scene; then a view that moved so far that the windows' matches left their areas."""
+    from pipeline.render import smooth_noise
+
+    field = smooth_noise(np.random.default_rng(5), (shape[0], shape[1] + 64), (1.5, 4.0), (1.0, 0.6))
+    img = np.clip(128 + 40 * field, 0, 255).astype(np.uint8)
+    return img[:, :shape[1]].copy(), img[:, 12:12 + shape[1]].copy(), r"correlation: window \d: "
+
+
 LEAVES_THE_VIEW = {
     "points": points_leaving_the_view,
+    "correlation": texture_leaving_the_view,
     "fourier": lambda shape: disc_leaving_the_view(shape, r"fourier: no object in the image \(empty contour\)"),
     **{name: (lambda shape, name=name: disc_leaving_the_view(
         shape, rf"{name}: the gradient image is empty \(zero moment mass; object lost\)"))

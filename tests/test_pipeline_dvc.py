@@ -42,13 +42,23 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     p = tiny_params_dict()
     assert ran_stages(out) == {*(f"acquire@{d}" for d in p["datasets"]), *(f"featurize@{d}" for d in p["datasets"]),
                                *(f"train@{m}" for m in p["models"]), *(f"evaluate@{e}" for e in p["experiments"]),
+                               *(f"evaluate_two_stage@{e}" for e in p["two_stage_experiments"]),
                                "report"}
     for path in ("recordings/acquire/points4.mcap", "data/features/points4/points.parquet",
                  "data/models/points4_points.safetensors", "data/trials/table1.parquet",
                  "recordings/trials/table1.rrd", "data/tables/table1.md", "data/tables/table2.md",
-                 "data/tables/table3.md", "data/features/valve/fourier.parquet",
+                 "data/tables/table3.md", "data/tables/table4.md", "data/features/valve/fourier.parquet",
+                 "data/features/cylinder_head_fine/correlation.parquet", "recordings/trials/table4.rrd",
                  "data/features/cylinder_head/moments.parquet"):
         assert (project / path).is_file(), path
+    # the two-stage experiment: every trial has coarse moves, then fine ones
+    import polars as pl
+
+    t4 = pl.read_parquet(project / "data/trials/table4.parquet")
+    assert set(t4["stage"].unique()) == {"coarse", "fine"}
+    assert 2 in t4.group_by("trial").agg(pl.col("stage").n_unique())["stage"].to_list()
+    m4 = json.loads((project / "data/metrics/evaluate/table4.json").read_text())
+    assert set(m4["ratios"]["1"]["coarse_final_error"]) == {"tx", "ty", "tz", "rx", "ry", "rz"}
     again = run(["dvc", "repro"], project)
     assert ran_stages(again) == set() and "up to date" in again
 

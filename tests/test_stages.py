@@ -77,11 +77,12 @@ def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_projec
     assert set(r1["final_error"]["tx"]) == {"mean", "std", "abs_mean"}
     assert r1["trials"] == 5
     timing = pl.read_csv("data/timing/table1.csv")
-    assert timing.columns == ["ratio", "trial", "move", "compute_ms"] and (timing["compute_ms"] > 0).all()
+    assert timing.columns == ["ratio", "trial", "move", "stage", "compute_ms"] and (timing["compute_ms"] > 0).all()
     trials = pl.read_parquet("data/trials/table1.parquet")
     assert {"true_tx", "estimate_tx", "commanded_tx", "image_error_px", "status", "reason"} <= set(trials.columns)
     only_table1 = tiny_params_dict()
     only_table1["experiments"] = {"table1": only_table1["experiments"]["table1"]}
+    only_table1["two_stage_experiments"] = {}
     report(parse_params(only_table1))
     table = open("data/tables/table1.md").read()
     assert "| 3D T error (mm) | 1.51 ± 0.55 |" in table

@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.config import Params
 
-DESCRIPTOR_NAMES = ("points", "fourier", "moments", "moments_hi", "moments_raw")
+DESCRIPTOR_NAMES = ("points", "fourier", "moments", "moments_hi", "moments_raw", "correlation")
 
 
 class Descriptor(Protocol):
@@ -50,6 +50,10 @@ def build_descriptor(name: str, params: Params) -> Descriptor:
         from pipeline.descriptors.moments import MomentsDescriptor
 
         return MomentsDescriptor(name, noise_floor=params.descriptors.moments.noise_floor)
+    if name == "correlation":
+        from pipeline.descriptors.correlation import CorrelationDescriptor
+
+        return CorrelationDescriptor.from_config(params.descriptors.correlation)
     raise ValueError(f"unknown descriptor {name!r} (known: {', '.join(DESCRIPTOR_NAMES)})")
 
 

@@ -31,7 +31,7 @@ from pipeline.metrics import summarise_trials
 from pipeline.model import PoseRegressor
 from pipeline.robots import robot_from_params
 from pipeline.scenes import build_scene
-from pipeline.servo import Positioner, place_robot, run_trial, step_row
+from pipeline.servo import Positioner, place_robot, run_trial, run_two_stage, step_row
 from pipeline.stages import paths
 from pipeline.viz import TrialRecorder
 
@@ -89,6 +89,16 @@ def load_positioner(params: Params, model: str) -> tuple[PoseRegressor, Position
 def evaluate(params: Params, experiment: str, live: bool = False, progress: bool = True) -> dict:
     exp = params.experiment(experiment)
     reg, positioner = load_positioner(params, exp.model)
+    stages = [positioner]
+    fine_model = getattr(exp, "fine_model", None)
+    if fine_model is not None:  # a two-stage experiment (section 5)
+        fine_reg, fine = load_positioner(params, fine_model)
+        fine.stage = "fine"
+        if float(fine_reg.info["rotation_center_mm"]) != float(reg.info["rotation_center_mm"]):
+            raise ModelError(f"two_stage_experiments.{experiment}: the coarse and fine models turn about "
+                             f"different centres ({reg.info['rotation_center_mm']} and "
+                             f"{fine_reg.info['rotation_center_mm']} mm)")
+        stages.append(fine)
     center = float(reg.info["rotation_center_mm"])
     rig = StereoRig.from_config(params.camera)
     # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
@@ -111,21 +121,23 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
                         recorder.start_trial(
                             name=f"{experiment} · ratio {ratio_key(ratio)} · trial {trial:03d}",
                             recording_id=f"{experiment}-ratio{ratio_key(ratio)}-trial{trial:03d}",
-                            descriptor=positioner.descriptor,
-                            cameras=positioner.cameras,
+                            positioners=stages,
                             reference_images=reg.reference_images,
-                            reference_values=positioner.reference_values,
                             rotation_center_mm=center,
                             scene_points_mm=scene_points,
                         )
-                        result = run_trial(robot, positioner, exp.servo, center, on_step=recorder.log_step)
+                        if len(stages) == 2:
+                            result = run_two_stage(robot, stages[0], stages[1], exp.servo, exp.fine_servo, center,
+                                                   on_step=recorder.log_step)
+                        else:
+                            result = run_trial(robot, positioner, exp.servo, center, on_step=recorder.log_step)
                         recorder.end_trial(result)
                         rows += [{"experiment": experiment, "ratio": float(ratio), "trial": trial,
                                   **step_row(step), "status": result.status, "reason": result.reason,
-                                  "settled_move": result.settled_move}
+                                  "settled_move": result.settled_move, "switch_move": result.switch_move}
                                  for step in result.steps]
                         bar.update(1)
-            timing = [{"ratio": r["ratio"], "trial": r["trial"], "move": r["move"],
+            timing = [{"ratio": r["ratio"], "trial": r["trial"], "move": r["move"], "stage": r["stage"],
                        "compute_ms": round(r.pop("compute_ms"), 4)} for r in rows]
             table = pl.DataFrame(rows, infer_schema_length=None)
             metrics = {
@@ -136,6 +148,8 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
                 "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r)))
                            for r in exp.ratios},
                 "servo": exp.servo.model_dump(mode="json"),
+                **({"fine_model": fine_model, "fine_servo": exp.fine_servo.model_dump(mode="json")}
+                   if fine_model is not None else {}),
                 "sensor": params.sensor.model_dump(mode="json"),
                 "robot_repeatability": {"mm": params.robot.repeatability_mm,
                                         "deg": params.robot.repeatability_deg},

@@ -98,6 +98,9 @@ def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
         scene = m["scene"]
         head += f" {scene} paper mean | paper std | ours mean | ours std | ours \\|error\\| |"
         sep += "---|---|---|---|---|"
+        if "coarse_final_error" in m["ratios"]["1"]:
+            head += " ours after the coarse stage: mean | std |"
+            sep += "---|---|"
     rows = [head, sep]
     for axis, label in AXIS_LABELS.items():
         cells = []
@@ -106,6 +109,9 @@ def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
             e = m["ratios"]["1"]["final_error"][axis]
             cells += [f"{p[0]:.1f}" if p else "–", f"{p[1]:.1f}" if p else "–",
                       _fmt(e["mean"]), _fmt(e["std"]), _fmt(e["abs_mean"])]
+            coarse = m["ratios"]["1"].get("coarse_final_error")
+            if coarse is not None:
+                cells += [_fmt(coarse[axis]["mean"]), _fmt(coarse[axis]["std"])]
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
     lines = [f"# {paper.AXIS_TABLE_TITLES[table]}", "",
              "Final pose minus the reference, per axis; the paper gives the signed mean and the std "
@@ -114,15 +120,26 @@ def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
     for name, m in runs:
         r = m["ratios"]["1"]
         servo = m["servo"]
+        outcome = (f"{r['trials']} trials, converged {r['converged_fraction']:.0%} ({r['outcomes']['converged']} "
+                   f"converged, {r['outcomes']['max_moves']} not settled, {r['outcomes']['diverged']} diverged)")
+        compute = f"compute per move {_fmt(_median_ms(name), 2)} ms (median)"
+        if "fine_model" in m:
+            fine = m["fine_servo"]
+            lines.append(
+                f"- `{name}` ({m['scene']}): {outcome}. Coarse stage `{m['model']}` until its moves settle "
+                f"(at most {servo['max_moves']}; it handed over at move {_fmt(r.get('switch_move', {}).get('mean'), 1)} "
+                f"on average), then fine stage `{m['fine_model']}` for {fine['max_moves']} moves, its rule "
+                f"({_stop_rule(fine)}) firing at move {_fmt(r.get('settled_move', {}).get('mean'), 1)} on average; "
+                f"gain {fine['gain']:g}" + (f", {fine['settle_gain']:g} once settled"
+                                              if fine.get("settle_gain", 1.0) != 1.0 else "") + f"; {compute}.")
+            continue
         settled = r.get("settled_move", {}).get("mean")
         lines.append(
-            f"- `{name}` ({m['scene']}, model `{m['model']}`): {r['trials']} trials, converged "
-            f"{r['converged_fraction']:.0%} ({r['outcomes']['converged']} converged, "
-            f"{r['outcomes']['max_moves']} not settled, {r['outcomes']['diverged']} diverged); "
+            f"- `{name}` ({m['scene']}, model `{m['model']}`): {outcome}; "
             f"{servo['max_moves']} moves a trial; stopping rule ({_stop_rule(servo)}) fired at move "
             f"{_fmt(settled, 1)} on average; gain {servo['gain']:g}"
             + (f", {servo['settle_gain']:g} once settled" if servo.get("settle_gain", 1.0) != 1.0 else "")
-            + f"; compute per move {_fmt(_median_ms(name), 2)} ms (median).")
+            + f"; {compute}.")
     sensor = runs[0][1]["sensor"]
     lines += ["", f"Sensor: read noise σ = {sensor['noise_std_grey']:g} grey levels, lighting gain σ = "
               f"{sensor['gain_std']:g}, offset σ = {sensor['offset_std_grey']:g}; robot repeatability σ = "
@@ -141,7 +158,7 @@ def generic_table(experiment: str, metrics: dict) -> str:
 def report(params: Params) -> list[Path]:
     """Write one markdown table per paper table (experiments grouped by ``paper_table``)."""
     groups: dict[str, list[tuple[str, dict]]] = {}
-    for name, exp in params.experiments.items():
+    for name, exp in params.all_experiments().items():
         metrics = _load(paths.evaluate_metrics(name))
         groups.setdefault(exp.paper_table or f"experiment:{name}", []).append((name, metrics))
     written = []
