@@ -72,12 +72,15 @@ def evaluate(
     experiment: str,
     params: Path = ParamsOpt,
     progress: bool = ProgressOpt,
-    live: bool = typer.Option(False, "--live", help="stream trials to a Rerun viewer instead of the .rrd"),
+    live: bool = typer.Option(False, "--live", help="stream trials to a spawned Rerun viewer instead of the .rrd"),
+    connect: str = typer.Option(None, "--connect", metavar="URL",
+                                help="stream trials to a running Rerun viewer or server, e.g. "
+                                     "rerun+http://127.0.0.1:9876/proxy (implies --live)"),
 ) -> None:
     """Run the servo trials of EXPERIMENT."""
     from pipeline.stages.evaluate import evaluate as run
 
-    m = run(load_params(params), experiment, live=live, progress=progress)
+    m = run(load_params(params), experiment, live=live, progress=progress, connect_url=connect)
     for r, s in m["ratios"].items():
         t, rot = s["translation_error_mm"]["mean"], s["rotation_error_deg"]["mean"]
         typer.echo(f"{experiment} ratio {r}: converged {s['converged_fraction']:.0%}, "

@@ -4,7 +4,12 @@ Each iteration: capture a stereo pair, compute the descriptors, feed their offse
 reference to the network, and command the move that would bring the rig back to the
 reference if the network's estimate were exact (scaled by the gain). The paper's stopping
 rule ends a trial when the *mean* of the image offsets changes by less than a threshold
-between two iterations (0.001 px in the paper); a move limit bounds every trial.
+between two iterations (0.001 px in the paper); since sensor noise keeps that change above
+such a threshold, a trial also stops once the change has stopped decreasing for
+``stall_moves`` moves (the paper's "no further convergence could be observed", §3.4). A move
+limit bounds every trial; ``run_to_max_moves`` makes every trial use it (the paper's 10-move
+trials of tables 2–4), with ``settle_gain`` for the moves after the rule fired.
+:func:`run_two_stage` chains a coarse and a fine positioner (section 5).
 
 A trial *diverges*, and is recorded as such with its reason, when the descriptor cannot be
 computed (the object left the view, or its values are not finite), the network's output is

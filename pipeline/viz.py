@@ -32,6 +32,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from pipeline.camera import StereoRig
+from pipeline.errors import PipelineError
 from pipeline.geometry import AXES, displacement_to_pose
 from pipeline.io import atomic_path
 from pipeline.servo import Positioner, Step, TrialResult
@@ -102,12 +103,14 @@ def _blueprint(cameras: tuple[str, ...]) -> rrb.Blueprint:
 class TrialRecorder:
     """Streams trials to Rerun: to ``out_path`` (merged at :meth:`close`) or live to a viewer."""
 
-    def __init__(self, out_path: Path | None, application_id: str, rig: StereoRig, live: bool = False) -> None:
+    def __init__(self, out_path: Path | None, application_id: str, rig: StereoRig, live: bool = False,
+                 connect_url: str | None = None) -> None:
         self.out_path = out_path
         self.application_id = application_id
         self.rig = rig
-        self.live = live
-        self._tmp = Path(tempfile.mkdtemp(prefix="rrd-")) if out_path is not None and not live else None
+        self.live = live or connect_url is not None
+        self.connect_url = connect_url  # stream to this viewer or server; None: spawn a local viewer
+        self._tmp = Path(tempfile.mkdtemp(prefix="rrd-")) if out_path is not None and not self.live else None
         self._files: list[Path] = []
         self._rec: rr.RecordingStream | None = None
         self._trajectory: list[np.ndarray] = []
@@ -131,7 +134,9 @@ class TrialRecorder:
         # The layout belongs to the application: send it with the first trial only.
         blueprint = _blueprint(cameras) if not self._blueprint_sent else None
         self._blueprint_sent = True
-        if self.live:
+        if self.live and self.connect_url is not None:
+            rec.connect_grpc(self.connect_url, default_blueprint=blueprint)
+        elif self.live:
             rec.spawn(default_blueprint=blueprint)
         else:
             assert self._tmp is not None
@@ -206,9 +211,17 @@ class TrialRecorder:
                     static=True)
         level = "INFO" if result.converged else "WARN"
         rec.log("status", rr.TextLog(f"{result.status}: {result.reason}", level=level))
-        rec.flush()
-        rec.disconnect()
-        self._rec = None
+        try:
+            rec.flush()
+        except RuntimeError as err:  # live streaming with no viewer to take it
+            target = self.connect_url or "a spawned local viewer"
+            raise PipelineError(
+                f"could not stream the trial to {target} ({err}); a spawned viewer needs a display — "
+                f"on a headless machine run `rerun --serve-grpc` (or `rerun --serve-web`) and pass "
+                f"--connect rerun+http://127.0.0.1:9876/proxy, or leave out --live to write the .rrd") from None
+        finally:
+            rec.disconnect()
+            self._rec = None
 
     def discard(self) -> None:
         """Drop what was recorded (the stage failed): nothing is written to ``out_path``."""

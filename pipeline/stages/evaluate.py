@@ -86,7 +86,8 @@ def load_positioner(params: Params, model: str) -> tuple[PoseRegressor, Position
     return reg, Positioner.from_regressor(reg, descriptor)
 
 
-def evaluate(params: Params, experiment: str, live: bool = False, progress: bool = True) -> dict:
+def evaluate(params: Params, experiment: str, live: bool = False, progress: bool = True,
+             connect_url: str | None = None) -> dict:
     exp = params.experiment(experiment)
     reg, positioner = load_positioner(params, exp.model)
     stages = [positioner]
@@ -109,7 +110,9 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
         if robot.pose() is None:
             raise RobotError(f"robot backend {params.robot.backend!r} does not report its pose (pose() "
                              f"is None); evaluate needs it to place the trials of experiments.{experiment}")
-        recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), experiment, rig, live=live)
+        live = live or connect_url is not None
+        recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), experiment, rig, live=live,
+                                 connect_url=connect_url)
         try:
             rows: list[dict] = []
             bar = tqdm(total=exp.trials * len(exp.ratios), desc=f"evaluate {experiment}", unit="trial",
