@@ -140,7 +140,10 @@ stages:
     params:
       - experiments
     outs:
-      - data/tables
+      # persist: DVC does not empty data/tables before the stage runs, so that
+      # data/tables/ablations.md (python -m pipeline ablations; in .dvcignore) survives it.
+      - data/tables:
+          persist: true
 
 plots:
   - data/plots/train:

@@ -106,6 +106,40 @@ def figures(experiments: list[str] = typer.Argument(None, help="experiments (def
         typer.echo(f"wrote {out}")
 
 
+ablations_app = typer.Typer(no_args_is_help=True,
+                            help="The paper's ablations as DVC experiments (ablations.yaml → data/tables/ablations.md).")
+app.add_typer(ablations_app, name="ablations")
+DefinitionsOpt = typer.Option(Path("ablations.yaml"), "--definitions", "-d", help="ablation definitions")
+OnlyOpt = typer.Option(None, "--only", help="run only this ablation (repeatable)")
+
+
+@ablations_app.command("run")
+@_user_errors
+def ablations_run(
+    jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="experiments run in parallel (dvc queue start -j)"),
+    rerun: bool = typer.Option(False, "--rerun", help="run every variant again, even one already stored for HEAD"),
+    only: list[str] = OnlyOpt,
+    dry_run: bool = typer.Option(False, "--dry-run", help="print the dvc exp run commands, run nothing"),
+    definitions: Path = DefinitionsOpt,
+) -> None:
+    """dvc repro, queue every ablation variant (dvc exp run --queue -S …), run the queue, write the report."""
+    from pipeline.ablations import command
+
+    if dry_run:
+        command.dry_run(definitions, only, echo=typer.echo)
+    else:
+        command.run(definitions, jobs=jobs, rerun=rerun, only=only, echo=typer.echo)
+
+
+@ablations_app.command("report")
+@_user_errors
+def ablations_report(definitions: Path = DefinitionsOpt) -> None:
+    """Write data/tables/ablations.md and docs/images/ablations_*.png from the stored experiments."""
+    from pipeline.ablations import command
+
+    command.report(definitions, echo=typer.echo)
+
+
 def main() -> None:  # pragma: no cover
     app(prog_name="pipeline")
 

@@ -237,8 +237,11 @@ class ModelConfig(_Strict):
     cameras: list[CameraName] = Field(default_factory=lambda: ["left"], min_length=1)
     hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30])
     activation: Literal["tanh", "relu", "sigmoid", "sine"] = "tanh"
-    optimizer: Literal["adam", "lbfgs", "sgd"] = "adam"
+    # quickprop: the paper's optimiser (section 4.6; pipeline/optim.py), full batch like lbfgs;
+    # learning_rate is its gradient-descent ε, max_growth_factor its μ.
+    optimizer: Literal["adam", "lbfgs", "sgd", "quickprop"] = "adam"
     learning_rate: float = Field(3e-3, gt=0, le=10)
+    max_growth_factor: float = Field(1.75, gt=1, le=10)  # Quickprop's μ (Fahlman 1988); others ignore it
     epochs: int = Field(2000, ge=1, le=1_000_000)
     batch_size: int = Field(64, ge=1)
     weight_decay: float = Field(0.0, ge=0)

@@ -16,6 +16,10 @@ class ParamsError(PipelineError):
     """``params.yaml`` is missing, unreadable, or has an unknown key or a bad value."""
 
 
+class AblationError(PipelineError):
+    """``ablations.yaml`` is invalid, or an ablation run (``dvc exp``, ``dvc queue``) failed."""
+
+
 class RecordingError(PipelineError):
     """An MCAP recording is missing, truncated, corrupt, or lacks a topic or field."""
 

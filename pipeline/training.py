@@ -20,6 +20,7 @@ from tqdm import tqdm
 from pipeline.config import ModelConfig
 from pipeline.geometry import AXES
 from pipeline.model import PoseRegressor, build_mlp
+from pipeline.optim import Quickprop
 
 
 @dataclass
@@ -83,6 +84,9 @@ def train_regressor(
         with torch.no_grad():
             return float(torch.sqrt(loss_fn(net(x), y)))
 
+    weights = [p for name, p in net.named_parameters() if name.endswith("weight")]
+    biases = [p for name, p in net.named_parameters() if not name.endswith("weight")]
+    full_batch = cfg.optimizer in ("lbfgs", "quickprop")  # one step a pass over the training set
     if cfg.optimizer == "adam":
         opt: torch.optim.Optimizer = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate,
                                                       weight_decay=cfg.weight_decay)
@@ -90,9 +94,13 @@ def train_regressor(
         opt = torch.optim.SGD(net.parameters(), lr=cfg.learning_rate, momentum=0.9,
                               weight_decay=cfg.weight_decay)
     elif cfg.optimizer == "lbfgs":
-        weights = [p for name, p in net.named_parameters() if name.endswith("weight")]
         opt = torch.optim.LBFGS(net.parameters(), lr=cfg.learning_rate, max_iter=20,
                                 history_size=50, line_search_fn="strong_wolfe")
+    elif cfg.optimizer == "quickprop":
+        # Weight decay on the weights only, as the L-BFGS penalty: biases are not shrunk.
+        opt = Quickprop([{"params": weights, "weight_decay": cfg.weight_decay},
+                         {"params": biases, "weight_decay": 0.0}],
+                        lr=cfg.learning_rate, max_growth=cfg.max_growth_factor)
     else:  # pragma: no cover - config validation forbids it
         raise ValueError(cfg.optimizer)
     sched = None
@@ -108,11 +116,11 @@ def train_regressor(
                mininterval=0.5, leave=False)
     for epoch in bar:
         net.train()
-        if cfg.optimizer == "lbfgs":
+        if full_batch:
             def closure() -> torch.Tensor:
                 opt.zero_grad()
                 loss = loss_fn(net(xf), yf)
-                if cfg.weight_decay:  # L-BFGS has no weight decay of its own: an L2 penalty
+                if cfg.weight_decay and cfg.optimizer == "lbfgs":  # L-BFGS has no weight decay: an L2 penalty
                     loss = loss + cfg.weight_decay * sum((w ** 2).sum() for w in weights)
                 loss.backward()
                 return loss

@@ -1,0 +1,411 @@
+# The paper's ablations (issue 4, item 4), each a params edit run as a DVC experiment:
+#
+#   python -m pipeline ablations run --jobs 2    # dvc repro, queue, run, data/tables/ablations.md
+#   python -m pipeline ablations report          # rewrite the table and plots from stored experiments
+#
+# Validated on load by pipeline/ablations/definitions.py (unknown key → an error naming it).
+# Per ablation:
+#   section, claim   the paper's section and its words (shortened with […])
+#   experiment       the params experiment compared: every variant reproduces evaluate@<experiment>
+#                    (and the stages it depends on that the overrides touch), nothing else
+#   variants         name → `dvc exp run -S` overrides (key=value changes an existing key of
+#                    params.yaml, +key=value adds one); DVC experiment <ablation>-<variant>
+#   agree_if         conditions that must all hold for "agree"; each compares a figure of `of`
+#                    with the one of `over` (a ratio; per-axis figures axis by axis, reduced by
+#                    `axes`: mean, min or max) or, without `over`, takes the figure itself;
+#                    bounds at_least / at_most; at_ratio picks a generalisation ratio ("1").
+#                    `baseline` is HEAD's own metrics.
+#   also_show        figures shown beside the verdict but not judged
+#   why              how the rule reads the claim
+# Figures (pipeline/ablations/rules.py): axis_std (final error std per axis), paper_ratio (max
+# over axes of std / the paper's std), translation_mm, rotation_deg, image_px (table 1's mean
+# errors), converged (fraction), moves, test_rms (the network's standardised test RMS).
+#
+# Scope: the table-3 ablations run on one model at a time, in both table-3 scenes; each variant
+# trains one network and runs 100 servo trials (measured wall time in the README, "Ablations").
+
+ablations:
+  planar_points:
+    section: "2.3"
+    claim: >-
+      With four coplanar points the servo "often converged to positions in which the observed
+      image very closely resembled the reference image (2D error < 0.5 pixel), but which were
+      somewhat displaced from the reference position (3D translation error < 12 mm, rotation
+      error < 1.5 degrees)"; moving one point 100 mm back off the plane solved it.
+    experiment: table1
+    variants:
+      planar: [scenes.points4.planar=true]
+    agree_if:
+      - {metric: translation_mm, of: planar, over: baseline, at_least: 2.0}
+      - {metric: rotation_deg, of: planar, over: baseline, at_least: 2.0}
+      - {metric: image_px, of: planar, at_most: 0.5}
+    also_show:
+      - {metric: test_rms, of: planar, over: baseline}
+    why: >-
+      "Significant" 3D errors with a matching image: at least twice the non-planar errors while
+      the 2D error stays below 0.5 px (the paper's numbers are 8–14× table 1's).
+
+  hidden_valve:
+    section: "4.6"
+    claim: >-
+      "Hidden layers of 10, 20, 30, 40, 50 and 60 nodes were tested. A minimum of 30 hidden nodes
+      were found necessary for the valve data […] reducing the number of nodes by 10 increased the
+      final error for the test set by 2-3% and steadily increased with fewer nodes. Adding more
+      nodes […] produced a negligible reduction in the final error."
+    experiment: table3_valve
+    variants:
+      h10: ["models.valve_moments.hidden=[10]"]
+      h20: ["models.valve_moments.hidden=[20]"]
+      h40: ["models.valve_moments.hidden=[40]"]
+      h50: ["models.valve_moments.hidden=[50]"]
+      h60: ["models.valve_moments.hidden=[60]"]
+    agree_if:
+      - {metric: test_rms, of: h20, over: baseline, at_least: 1.0}
+      - {metric: test_rms, of: h10, over: h20, at_least: 1.0}
+      - {metric: test_rms, of: [h40, h50, h60], over: baseline, at_least: 0.95}
+    also_show:
+      - {metric: axis_std, of: [h10, h20, h40, h50, h60], over: baseline}
+    why: >-
+      The claim is about the test-set error: it rises below the minimum (30 here) and with
+      every further 10 removed, and more nodes lower it by less than 5 %.
+
+  hidden_cylinder_head:
+    section: "4.6"
+    claim: >-
+      "A minimum of 30 hidden nodes were found necessary for the valve data, and 50 for the
+      cylinder head. In both cases, reducing the number of nodes by 10 increased the final error
+      for the test set by 2-3% and steadily increased with fewer nodes. Adding more nodes […]
+      produced a negligible reduction in the final error."
+    experiment: table3_cylinder_head
+    variants:
+      h10: ["models.cylinder_head_moments.hidden=[10]"]
+      h20: ["models.cylinder_head_moments.hidden=[20]"]
+      h30: ["models.cylinder_head_moments.hidden=[30]"]
+      h40: ["models.cylinder_head_moments.hidden=[40]"]
+      h60: ["models.cylinder_head_moments.hidden=[60]"]
+    agree_if:
+      - {metric: test_rms, of: h40, over: baseline, at_least: 1.0}
+      - {metric: test_rms, of: h30, over: h40, at_least: 1.0}
+      - {metric: test_rms, of: h20, over: h30, at_least: 1.0}
+      - {metric: test_rms, of: h10, over: h20, at_least: 1.0}
+      - {metric: test_rms, of: h60, over: baseline, at_least: 0.95}
+    also_show:
+      - {metric: axis_std, of: [h10, h20, h30, h40, h60], over: baseline}
+    why: >-
+      As for the valve, with the cylinder head's minimum of 50.
+
+  training_set_valve:
+    section: "4.6"
+    claim: >-
+      "The minimum training set was determined by comparing training results using 500, 750,
+      1000, 3000 and 10,000 examples. Training times were unacceptably slow for more than 1000
+      examples, with no significant improvement in performance for more than 750. The final
+      training error was only slightly higher with 500 examples."
+    experiment: table3_valve
+    variants:  # one 10 000-pose acquisition (test set: the same 500 poses) for every size
+      n500: [datasets.valve.train=10000, +models.valve_moments.train_samples=500]
+      n750: [datasets.valve.train=10000, +models.valve_moments.train_samples=750]
+      n1000: [datasets.valve.train=10000, +models.valve_moments.train_samples=1000]
+      n3000: [datasets.valve.train=10000, +models.valve_moments.train_samples=3000]
+      n10000: [datasets.valve.train=10000]
+    agree_if:
+      - {metric: axis_std, of: [n1000, n3000, n10000], over: n750, at_least: 0.85}
+      - {metric: test_rms, of: n500, over: n750, at_least: 1.0, at_most: 1.25}
+    also_show:
+      - {metric: test_rms, of: [n1000, n3000, n10000], over: n750}
+    why: >-
+      "No significant improvement": more data lowers the positioning std by less than 15 %;
+      "only slightly higher": 500 samples raise the test error by 0–25 %.
+
+  training_set_cylinder_head:
+    section: "4.6"
+    claim: >-
+      "[…] comparing training results using 500, 750, 1000, 3000 and 10,000 examples […] no
+      significant improvement in performance for more than 750. The final training error was
+      only slightly higher with 500 examples."
+    experiment: table3_cylinder_head
+    variants:  # one 10 000-pose acquisition (test set: the same 250 poses) for every size
+      n500: [datasets.cylinder_head.train=10000, +models.cylinder_head_moments.train_samples=500]
+      n750: [datasets.cylinder_head.train=10000, +models.cylinder_head_moments.train_samples=750]
+      n1000: [datasets.cylinder_head.train=10000, +models.cylinder_head_moments.train_samples=1000]
+      n3000: [datasets.cylinder_head.train=10000, +models.cylinder_head_moments.train_samples=3000]
+      n10000: [datasets.cylinder_head.train=10000]
+    agree_if:
+      - {metric: axis_std, of: [n1000, n3000, n10000], over: n750, at_least: 0.85}
+      - {metric: test_rms, of: n500, over: n750, at_least: 1.0, at_most: 1.25}
+    also_show:
+      - {metric: test_rms, of: [n1000, n3000, n10000], over: n750}
+    why: As for the valve.
+
+  stereo_valve:
+    section: "4.2"
+    claim: >-
+      Two cameras about 10 cm apart: "This was found to improve positioning performance by up
+      to 15% on some coordinate axes and to help prevent divergence when positioning is begun
+      from poses relatively far from the reference pose."
+    experiment: table3_valve
+    variants:
+      mono: ["models.valve_moments.cameras=[left]"]
+      mono_far: ["models.valve_moments.cameras=[left]", "experiments.table3_valve.ratios=[2,3]"]
+      stereo_far: ["experiments.table3_valve.ratios=[2,3]"]
+    agree_if:
+      - {metric: axis_std, of: baseline, over: mono, axes: min, at_most: 0.95}
+      - {metric: axis_std, of: baseline, over: mono, at_most: 1.0}
+      - {metric: converged, of: stereo_far, over: mono_far, at_ratio: 3, at_least: 1.05}
+    also_show:
+      - {metric: converged, of: [stereo_far, mono_far], at_ratio: 2}
+      - {metric: converged, of: [stereo_far, mono_far], at_ratio: 3}
+    why: >-
+      Stereo (the baseline) beats mono by at least 5 % on some axis and is not worse on average,
+      and from 3 × the training range converges at least 5 % more often.
+
+  stereo_cylinder_head:
+    section: "4.2"
+    claim: >-
+      Two cameras about 10 cm apart "improve positioning performance by up to 15% on some
+      coordinate axes and […] help prevent divergence when positioning is begun from poses
+      relatively far from the reference pose."
+    experiment: table3_cylinder_head
+    variants:
+      mono: ["models.cylinder_head_moments.cameras=[left]"]
+      mono_far: ["models.cylinder_head_moments.cameras=[left]", "experiments.table3_cylinder_head.ratios=[2,3]"]
+      stereo_far: ["experiments.table3_cylinder_head.ratios=[2,3]"]
+    agree_if:
+      - {metric: axis_std, of: baseline, over: mono, axes: min, at_most: 0.95}
+      - {metric: axis_std, of: baseline, over: mono, at_most: 1.0}
+      - {metric: converged, of: stereo_far, over: mono_far, at_ratio: 3, at_least: 1.05}
+    also_show:
+      - {metric: converged, of: [stereo_far, mono_far], at_ratio: 2}
+      - {metric: converged, of: [stereo_far, mono_far], at_ratio: 3}
+    why: As for the valve.
+
+  stereo_baseline_valve:
+    section: "4.8"
+    claim: '"Increasing the stereo basis from 10 to 20 cm was found to have little effect on results."'
+    experiment: table3_valve
+    variants:
+      b200: [camera.stereo_baseline_mm=200.0]
+    agree_if:
+      - {metric: axis_std, of: b200, over: baseline, at_least: 0.85, at_most: 1.15}
+    why: '"Little effect": the positioning std changes by less than 15 % (every stage reruns).'
+
+  stereo_baseline_cylinder_head:
+    section: "4.8"
+    claim: '"Increasing the stereo basis from 10 to 20 cm was found to have little effect on results."'
+    experiment: table3_cylinder_head
+    variants:
+      b200: [camera.stereo_baseline_mm=200.0]
+    agree_if:
+      - {metric: axis_std, of: b200, over: baseline, at_least: 0.85, at_most: 1.15}
+    why: As for the valve.
+
+  moments_hi_valve:
+    section: "4.8"
+    claim: >-
+      "the 2nd, 4th and 5th-order moments were added to the image feature vector (14 additional
+      descriptors). This resulted in a 4% training improvement, but little noticeable
+      improvement in positioning performance."
+    experiment: table3_valve
+    variants:
+      hi: [models.valve_moments.descriptor=moments_hi]
+    agree_if:
+      - {metric: test_rms, of: hi, over: baseline, at_most: 1.0}
+      - {metric: axis_std, of: hi, over: baseline, at_least: 0.85}
+    why: The test error improves (any amount) and the positioning std by less than 15 %.
+
+  moments_hi_cylinder_head:
+    section: "4.8"
+    claim: >-
+      "the 2nd, 4th and 5th-order moments were added […] (14 additional descriptors). This
+      resulted in a 4% training improvement, but little noticeable improvement in positioning
+      performance."
+    experiment: table3_cylinder_head
+    variants:
+      hi: [models.cylinder_head_moments.descriptor=moments_hi]
+    agree_if:
+      - {metric: test_rms, of: hi, over: baseline, at_most: 1.0}
+      - {metric: axis_std, of: hi, over: baseline, at_least: 0.85}
+    why: As for the valve.
+
+  moments_raw_valve:
+    section: "4.8"
+    claim: >-
+      With "only the two coordinates of the centroid and the moments of orders 2 through 5" as
+      inputs, instead of the descriptors related to physical quantities, "the precision is from
+      6–12% better when these specially formulated descriptors are included."
+    experiment: table3_valve
+    variants:
+      raw: [models.valve_moments.descriptor=moments_raw]
+    agree_if:
+      - {metric: axis_std, of: raw, over: baseline, at_least: 1.05}
+    also_show:
+      - {metric: test_rms, of: raw, over: baseline}
+    why: The raw moments' positioning std is at least 5 % above the formulated descriptors'.
+
+  moments_raw_cylinder_head:
+    section: "4.8"
+    claim: >-
+      With the centroid and the raw moments of orders 2 to 5 as inputs, "the precision is from
+      6–12% better when these specially formulated descriptors are included."
+    experiment: table3_cylinder_head
+    variants:
+      raw: [models.cylinder_head_moments.descriptor=moments_raw]
+    agree_if:
+      - {metric: axis_std, of: raw, over: baseline, at_least: 1.05}
+    also_show:
+      - {metric: test_rms, of: raw, over: baseline}
+    why: As for the valve.
+
+  optimiser_valve:
+    section: "4.6"
+    claim: >-
+      "The 'Quickprop' variant of the backpropagation learning rule was used, which provides
+      automatic adjustment of the learning rate. Training convergence was achieved after 10,200
+      passes through the training set" — for the networks of table 3.
+    experiment: table3_valve
+    variants:  # Quickprop: ε 0.03, μ 1.75 (models.<m>.max_growth_factor, its default), 10 200 passes
+      quickprop: [models.valve_moments.optimizer=quickprop, models.valve_moments.learning_rate=0.03,
+                  models.valve_moments.epochs=10200]
+      adam: [models.valve_moments.optimizer=adam, models.valve_moments.learning_rate=0.003,
+             models.valve_moments.epochs=2000]
+    agree_if:
+      - {metric: paper_ratio, of: quickprop, at_most: 1.0}
+    also_show:
+      - {metric: axis_std, of: [quickprop, adam], over: baseline}
+      - {metric: test_rms, of: [quickprop, adam], over: baseline}
+    why: >-
+      Quickprop in 10 200 passes trains a network that positions within the paper's table-3 std
+      on every axis; beside it, how it compares with L-BFGS (the baseline) and Adam.
+
+  optimiser_cylinder_head:
+    section: "4.6"
+    claim: >-
+      "The 'Quickprop' variant of the backpropagation learning rule was used […]. Training
+      convergence was achieved after 10,200 passes through the training set."
+    experiment: table3_cylinder_head
+    variants:
+      quickprop: [models.cylinder_head_moments.optimizer=quickprop,
+                  models.cylinder_head_moments.learning_rate=0.03, models.cylinder_head_moments.epochs=10200]
+      adam: [models.cylinder_head_moments.optimizer=adam, models.cylinder_head_moments.learning_rate=0.003,
+             models.cylinder_head_moments.epochs=2000]
+    agree_if:
+      - {metric: paper_ratio, of: quickprop, at_most: 1.0}
+    also_show:
+      - {metric: axis_std, of: [quickprop, adam], over: baseline}
+      - {metric: test_rms, of: [quickprop, adam], over: baseline}
+    why: As for the valve.
+
+  servo_gain_points:
+    section: "2.3"
+    claim: >-
+      "The camera is then 'moved' toward the reference position in the negative direction of
+      these coordinates" — the whole estimate, gain 1 — converging "after an average of eight
+      movement iterations".
+    experiment: table1
+    variants:
+      g05: [experiments.table1.servo.gain=0.5]
+      g15: [experiments.table1.servo.gain=1.5]
+    agree_if:
+      - {metric: translation_mm, of: baseline, over: [g05, g15], at_most: 1.15}
+      - {metric: rotation_deg, of: baseline, over: [g05, g15], at_most: 1.15}
+    also_show:
+      - {metric: moves, of: [baseline, g05, g15]}
+    why: The full step (the baseline) is within 15 % of a shorter or a longer one, or better.
+
+  servo_gain_cylinder_head:
+    section: "2.3, 4.7"
+    claim: >-
+      The robot moves by the whole estimate (gain 1), "in the negative direction of these
+      coordinates", and reaches "a stable pose […] after an average of 5–7 movements".
+    experiment: table3_cylinder_head
+    variants:
+      g05: [experiments.table3_cylinder_head.servo.gain=0.5]
+      g15: [experiments.table3_cylinder_head.servo.gain=1.5]
+    agree_if:
+      - {metric: axis_std, of: baseline, over: [g05, g15], at_most: 1.15}
+    why: As for the points; the trials make 10 moves, at gain 0.5 once settled (params).
+
+  noise_valve:
+    section: "6"
+    claim: >-
+      "In subsequent tests [43], both the geometric-moment and fine-correction steps of the
+      positioning method have shown to be very robust with respect to different perturbations
+      such as lighting variations, […] image noise and object defects."
+    experiment: table3_valve
+    variants:
+      noise0: [sensor.noise_std_grey=0.0]
+      noise4: [sensor.noise_std_grey=4.0]
+      noise8: [sensor.noise_std_grey=8.0]
+    agree_if:
+      - {metric: converged, of: noise8, at_least: 0.95}
+      - {metric: paper_ratio, of: noise8, at_most: 1.0}
+    also_show:
+      - {metric: axis_std, of: [noise0, noise4, noise8], over: baseline}
+    why: >-
+      "Very robust": at 4 × our default read noise (σ 8 grey levels) 95 % of the trials still
+      converge and every axis stays within the paper's table-3 std.
+
+  noise_cylinder_head:
+    section: "6"
+    claim: >-
+      The geometric-moment step was "very robust with respect to different perturbations such
+      as lighting variations, […] image noise" (tests of ref. [43]).
+    experiment: table3_cylinder_head
+    variants:
+      noise0: [sensor.noise_std_grey=0.0]
+      noise4: [sensor.noise_std_grey=4.0]
+      noise8: [sensor.noise_std_grey=8.0]
+    agree_if:
+      - {metric: converged, of: noise8, at_least: 0.95}
+      - {metric: paper_ratio, of: noise8, at_most: 1.0}
+    also_show:
+      - {metric: axis_std, of: [noise0, noise4, noise8], over: baseline}
+    why: As for the valve.
+
+  lighting_valve:
+    section: "4.2"
+    claim: >-
+      "Due to the sensitivity of geometric moments to variations in pixel grey levels, a
+      controlled lighting arrangement was used […]. This ensured contrast and relatively uniform
+      illumination."
+    experiment: table3_valve
+    variants:
+      gain10: [sensor.gain_std=0.1]
+      offset10: [sensor.offset_std_grey=10.0]
+    agree_if:
+      - {metric: axis_std, of: gain10, over: baseline, at_least: 1.15}
+    also_show:
+      - {metric: axis_std, of: offset10, over: baseline}
+    why: >-
+      "Sensitive": a 10 % per-capture lighting change (5 × our default) raises the positioning
+      std by at least 15 %.
+
+  lighting_cylinder_head:
+    section: "4.2"
+    claim: >-
+      "Due to the sensitivity of geometric moments to variations in pixel grey levels, a
+      controlled lighting arrangement was used."
+    experiment: table3_cylinder_head
+    variants:
+      gain10: [sensor.gain_std=0.1]
+      offset10: [sensor.offset_std_grey=10.0]
+    agree_if:
+      - {metric: axis_std, of: gain10, over: baseline, at_least: 1.15}
+    also_show:
+      - {metric: axis_std, of: offset10, over: baseline}
+    why: As for the valve.
+
+plots:
+  training_set:
+    title: Final error against training-set size (one 10 000-pose acquisition per scene)
+    x_label: training-set size (poses)
+    log_x: true
+    series:
+      training_set_valve: {n500: 500, n750: 750, n1000: 1000, n3000: 3000, n10000: 10000}
+      training_set_cylinder_head: {n500: 500, n750: 750, n1000: 1000, n3000: 3000, n10000: 10000}
+  hidden_units:
+    title: Final error against hidden units
+    x_label: hidden units
+    series:
+      hidden_valve: {h10: 10, h20: 20, baseline: 30, h40: 40, h50: 50, h60: 60}
+      hidden_cylinder_head: {h10: 10, h20: 20, h30: 30, h40: 40, baseline: 50, h60: 60}

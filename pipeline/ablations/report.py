@@ -1,0 +1,227 @@
+"""``data/tables/ablations.md`` and the README plots, from the measurements (no DVC here).
+
+The summary gives per ablation the paper's claim, our figures (each judged condition with its
+bound and ✓/✗) and the verdict; the details give every variant's final error per axis.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pipeline.ablations.definitions import BASELINE, Ablation, Condition, Plan, Plot
+from pipeline.ablations.rules import ConditionResult, Measurement, Verdict, figure
+from pipeline.geometry import AXES
+from pipeline.io import atomic_path, write_text
+
+IMAGES_DIR = Path("docs/images")
+LABELS = {"axis_std": "std", "paper_ratio": "max std / paper's std", "translation_mm": "T error",
+          "rotation_deg": "R error", "image_px": "2D error", "converged": "converged",
+          "moves": "moves", "test_rms": "test RMS"}
+UNITS = {"translation_mm": " mm", "rotation_deg": "°", "image_px": " px"}
+
+
+def _num(x: float | None, digits: int = 2) -> str:
+    return "–" if x is None else f"{x:.{digits}f}"
+
+
+def _value(metric: str, v: float, ratio: bool) -> str:
+    if ratio:
+        return f"{v:.2f}"
+    if metric == "converged":
+        return f"{v:.0%}"
+    digits = 3 if metric in ("image_px", "rotation_deg", "test_rms", "paper_ratio") else 2
+    return f"{v:.{digits}f}{UNITS.get(metric, '')}"
+
+
+def _bound(c: Condition) -> str:
+    parts = []
+    if c.at_least is not None:
+        parts.append(f"≥ {c.at_least:g}")
+    if c.at_most is not None:
+        parts.append(f"≤ {c.at_most:g}")
+    return " and ".join(parts)
+
+
+def describe(c: Condition) -> str:
+    """A condition in words, e.g. ``test RMS h20 / baseline ≥ 1``."""
+    subject = f"{LABELS[c.metric]} {'|'.join(c.of)}"
+    if c.over:
+        subject += f" / {'|'.join(c.over)}"
+        if c.metric == "axis_std":
+            subject += {"mean": " (mean over axes)", "min": " (best axis)", "max": " (worst axis)"}[c.axes]
+    if c.at_ratio != "1":
+        subject += f", start range ×{c.at_ratio}"
+    return subject + (f" {_bound(c)}" if c.bounded else "")
+
+
+def _result_text(r: ConditionResult) -> str:
+    c = r.condition
+    items = []
+    for p in r.pairs:
+        name = LABELS[c.metric] + " " + (f"{p.of} / {p.over}" if p.over else p.of)
+        if c.metric == "axis_std" and c.axes != "mean":
+            name += " (best axis)" if c.axes == "min" else " (worst axis)"
+        if c.at_ratio != "1":
+            name += f" at ×{c.at_ratio}"
+        if p.value is None:
+            items.append(f"{name}: not measured")
+            continue
+        text = f"{name}: {_value(c.metric, p.value, p.over is not None)}"
+        if c.bounded:
+            text += f" ({_bound(c)} {'✓' if p.holds else '✗'})"
+        items.append(text)
+    return "; ".join(items)
+
+
+def _cell(text: str) -> str:
+    return " ".join(text.split()).replace("|", "\\|")
+
+
+def _display_ratio(m: Measurement | None) -> str | None:
+    if m is None or m.evaluate is None:
+        return None
+    ratios = m.evaluate.get("ratios", {})
+    return "1" if "1" in ratios else next(iter(ratios), None)
+
+
+def _variant_row(name: str, overrides: str, m: Measurement | None, base: Measurement | None) -> str:
+    at = _display_ratio(m)
+    label = f"`{name}`" + (f" (start range ×{at})" if at not in (None, "1") else "")
+    if at is None:
+        return f"| {label} | {overrides} | " + " | ".join(["not measured"] + ["–"] * 11) + " |"
+    stds = figure("axis_std", m, at)
+    base_stds = figure("axis_std", base, at) if _display_ratio(base) == at else None
+    cells = [_num(stds[a]) if stds else "–" for a in AXES[:3]] + [_num(stds[a], 3) if stds else "–" for a in AXES[3:]]
+    rel = "–"
+    if isinstance(stds, dict) and isinstance(base_stds, dict) and name != BASELINE:
+        rel = f"{sum(stds[a] / base_stds[a] if base_stds[a] else 1.0 for a in AXES) / 6:.2f}"
+    conv = figure("converged", m, at)
+    cells += [rel, _num(figure("translation_mm", m, at)), _num(figure("rotation_deg", m, at), 3),
+              _num(figure("test_rms", m, at), 4), "–" if conv is None else f"{conv:.0%}",
+              _num(figure("moves", m, at), 1)]
+    return f"| {label} | {overrides} | " + " | ".join(cells) + " |"
+
+
+def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]],
+                    verdicts: dict[str, Verdict], head: str, scenes: dict[str, str]) -> str:
+    """The whole ``ablations.md``; ``scenes`` maps each ablation's experiment to its scene."""
+    defs = plan.definitions
+    counts = {k: sum(v.verdict == k for v in verdicts.values()) for k in ("agree", "disagree", "not measured")}
+    lines = [
+        "# Ablations",
+        "",
+        f"Measured by `python -m pipeline ablations run` at commit `{head[:7]}` from `ablations.yaml`: "
+        "each variant is a DVC experiment named `<ablation>-<variant>` (`dvc exp show`), the default "
+        "params with the overrides shown, reproduced up to `evaluate@<experiment>`; `baseline` is "
+        "HEAD's own metrics. *std* is the std over the converged trials of the final pose error per "
+        "axis (mm, degrees; the paper's measure in tables 2–4); *T / R error* the mean absolute final "
+        "error over the three axes (table 1's measure); *test RMS* the network's test-set RMS of the "
+        "standardised outputs (the paper's training figures); a ratio of stds is taken axis by axis "
+        "and averaged over the six axes unless it says otherwise. The verdict is computed from the "
+        "figures by the rule in `ablations.yaml`: *agree* when every condition holds.",
+        "",
+        f"{counts['agree']} agree, {counts['disagree']} disagree"
+        + (f", {counts['not measured']} not measured" if counts["not measured"] else "") + ".",
+        "",
+        "| ablation | § | the paper's claim | our figure | verdict |",
+        "|---|---|---|---|---|",
+    ]
+    for a_name, ab in defs.ablations.items():
+        v = verdicts[a_name]
+        figs = "; ".join(_result_text(r) for r in [*v.judged, *v.shown])
+        verdict = v.verdict if v.verdict == "not measured" else f"**{v.verdict}**"
+        lines.append(f"| `{a_name}` ({scenes[ab.experiment]}, `{ab.experiment}`) | {ab.section} | "
+                     f"{_cell(ab.claim)} | {_cell(figs)} | {verdict} |")
+    lines += ["", "## Per variant", ""]
+    for a_name, ab in defs.ablations.items():
+        lines += _details(a_name, ab, plan, results[a_name], verdicts[a_name])
+    return "\n".join(lines) + "\n"
+
+
+def _details(a_name: str, ab: Ablation, plan: Plan, res: dict[str, Measurement | None], v: Verdict) -> list[str]:
+    rule = " and ".join(describe(c) for c in ab.agree_if if c.bounded)
+    out = [f"### `{a_name}` — §{ab.section}, `{ab.experiment}`: {v.verdict}", "",
+           f"> {' '.join(ab.claim.split())}", "", f"Agree if {rule}."]
+    if ab.why:
+        out[-1] += f" {' '.join(ab.why.split())}"
+    out += ["",
+            "| variant | overrides | std Tx (mm) | Ty | Tz | std Rx (deg) | Ry | Rz | std / baseline | "
+            "T error (mm) | R error (deg) | test RMS | converged | moves |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    base = res.get(BASELINE)
+    out.append(_variant_row(BASELINE, "(params.yaml)", base, base))
+    for var in plan.of(a_name):
+        ov = "<br>".join(f"`{_cell(o.arg)}`" for o in var.overrides)
+        out.append(_variant_row(var.name, ov, res.get(var.name), base))
+    return out + [""]
+
+
+# ------------------------------------------------------------------------------------------ plots
+
+
+def _series_points(xs: dict[str, float], res: dict[str, Measurement | None]) -> list[tuple[float, float, float, float | None]]:
+    """(x, mean translation std, mean rotation std, test RMS) of each measured variant, by x."""
+    pts = []
+    for name, x in xs.items():
+        stds = figure("axis_std", res.get(name))
+        if not isinstance(stds, dict):
+            continue
+        t = sum(stds[a] for a in AXES[:3]) / 3
+        r = sum(stds[a] for a in AXES[3:]) / 3
+        pts.append((float(x), t, r, figure("test_rms", res.get(name))))  # type: ignore[arg-type]
+    return sorted(pts)
+
+
+def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement | None]], scenes: dict[str, str]):
+    """A matplotlib figure: mean translation std, mean rotation std, test RMS against x."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), constrained_layout=True)
+    panels = [("final error std, mean of Tx Ty Tz (mm)", 1), ("final error std, mean of Rx Ry Rz (deg)", 2),
+              ("network test RMS (standardised)", 3)]
+    for a_name, xs in plot.series.items():
+        ab = plan.definitions.ablations[a_name]
+        pts = _series_points(xs, results.get(a_name, {}))
+        label = f"{scenes[ab.experiment]} ({ab.experiment})"
+        for ax, (_title, i) in zip(axes, panels):
+            p = [(pt[0], pt[i]) for pt in pts if pt[i] is not None]
+            if p:
+                ax.plot([q[0] for q in p], [q[1] for q in p], marker="o", label=label)
+            if BASELINE in xs:  # the default params: an open circle around their point
+                b = [pt for pt in pts if pt[0] == float(xs[BASELINE]) and pt[i] is not None]
+                if b:
+                    ax.plot([b[0][0]], [b[0][i]], marker="o", markersize=12, fillstyle="none", color="k")
+    for ax, (title, _i) in zip(axes, panels):
+        ax.set_xlabel(plot.x_label)
+        ax.set_title(title, fontsize=10)
+        ax.set_ylim(bottom=0)
+        ax.grid(True, alpha=0.3)
+        if plot.log_x:
+            ax.set_xscale("log")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values()) else ""),
+                 fontsize=11)
+    return fig
+
+
+def write_plots(plan: Plan, results: dict[str, dict[str, Measurement | None]], scenes: dict[str, str],
+                out_dir: Path = IMAGES_DIR) -> list[Path]:
+    import matplotlib.pyplot as plt
+
+    written = []
+    for p_name, plot in plan.definitions.plots.items():
+        fig = plot_figure(plot, plan, results, scenes)
+        out = Path(out_dir) / f"ablations_{p_name}.png"
+        with atomic_path(out) as tmp:
+            fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
+        plt.close(fig)
+        written.append(out)
+    return written
+
+
+def write_markdown(path: Path, text: str) -> Path:
+    write_text(path, text)
+    return path
