@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import re
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -190,7 +191,14 @@ class Dvc:
         _run([*args, v.target])
 
     def start(self, jobs: int) -> None:
-        _run(["dvc", "queue", "start", "-j", str(jobs)])
+        # The workers it spawns inherit its stdout and stderr: captured through pipes, they would
+        # hold them open and the call would return only once the whole queue has run.
+        args = ["dvc", "queue", "start", "-j", str(jobs)]
+        with tempfile.TemporaryFile("w+") as out:
+            code = subprocess.run(args, stdin=subprocess.DEVNULL, stdout=out, stderr=out).returncode
+            if code != 0:
+                out.seek(0)
+                raise AblationError(f"`{' '.join(args)}` failed (exit {code}):\n{out.read().strip()}")
 
     def status(self) -> tuple[list[tuple[str, str, str]], int]:
         return parse_queue_status(_run(["dvc", "queue", "status"]))

@@ -201,7 +201,8 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
         ax.grid(True, alpha=0.3)
         if plot.log_x:
             ax.set_xscale("log")
-    axes[0].legend(fontsize=8)
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=8)
     fig.suptitle(plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values()) else ""),
                  fontsize=11)
     return fig
