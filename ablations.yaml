@@ -17,6 +17,7 @@
 #                    `baseline` is HEAD's own metrics.
 #   also_show        figures shown beside the verdict but not judged
 #   why              how the rule reads the claim
+# An ablation without a claim is a reference: figures shown (also_show, why), no verdict.
 # Figures (pipeline/ablations/rules.py): axis_std (final error std per axis), paper_ratio (max
 # over axes of std / the paper's std), translation_mm, rotation_deg, image_px (table 1's mean
 # errors), converged (fraction), moves, test_rms (the network's standardised test RMS).
@@ -393,6 +394,38 @@ ablations:
       - {metric: axis_std, of: gain10, over: baseline, at_least: 1.15}
     also_show:
       - {metric: axis_std, of: offset10, over: baseline}
+    why: As for the valve.
+
+  # References (no claim, no verdict): how far our figures move with nothing but another
+  # random draw. A ratio inside this spread cannot tell a variant from the baseline.
+  spread_valve:
+    section: "–"
+    experiment: table3_valve
+    variants:
+      train_seed1: [models.valve_moments.seed=101]
+      train_seed2: [models.valve_moments.seed=102]
+      train_seed3: [models.valve_moments.seed=103]
+      trial_seed1: [experiments.table3_valve.seed=201]
+      trial_seed2: [experiments.table3_valve.seed=202]
+    also_show:
+      - {metric: axis_std, of: [train_seed1, train_seed2, train_seed3, trial_seed1, trial_seed2], over: baseline}
+      - {metric: test_rms, of: [train_seed1, train_seed2, train_seed3], over: baseline}
+    why: >-
+      The same network retrained from other initial weights (train_seed, params otherwise the
+      default), and the default network on other random start poses and sensor noise (trial_seed).
+
+  spread_cylinder_head:
+    section: "–"
+    experiment: table3_cylinder_head
+    variants:
+      train_seed1: [models.cylinder_head_moments.seed=101]
+      train_seed2: [models.cylinder_head_moments.seed=102]
+      train_seed3: [models.cylinder_head_moments.seed=103]
+      trial_seed1: [experiments.table3_cylinder_head.seed=201]
+      trial_seed2: [experiments.table3_cylinder_head.seed=202]
+    also_show:
+      - {metric: axis_std, of: [train_seed1, train_seed2, train_seed3, trial_seed1, trial_seed2], over: baseline}
+      - {metric: test_rms, of: [train_seed1, train_seed2, train_seed3], over: baseline}
     why: As for the valve.
 
 plots:

@@ -133,11 +133,14 @@ def ablations_run(
 
 @ablations_app.command("report")
 @_user_errors
-def ablations_report(definitions: Path = DefinitionsOpt) -> None:
+def ablations_report(
+    definitions: Path = DefinitionsOpt,
+    rev: str = typer.Option(None, "--rev", help="baseline commit the experiments ran from (default: HEAD)"),
+) -> None:
     """Write data/tables/ablations.md and docs/images/ablations_*.png from the stored experiments."""
     from pipeline.ablations import command
 
-    command.report(definitions, echo=typer.echo)
+    command.report(definitions, echo=typer.echo, rev=rev)
 
 
 def main() -> None:  # pragma: no cover

@@ -109,6 +109,24 @@ def test_plan_errors_name_ablation_variant_and_key(ablation, message):
         _plan({"a": ablation})
 
 
+def test_a_reference_has_figures_and_no_verdict():
+    ref = {"section": "–", "experiment": "table3_valve", "why": "retrained",
+           "variants": {"s1": ["models.valve_moments.seed=101"]},
+           "also_show": [{"metric": "test_rms", "of": "s1", "over": "baseline"}]}
+    plan = _plan({"r": ref})
+    ab = plan.definitions.ablations["r"]
+    assert ab.is_reference
+    v = judge(ab, {BASELINE: _m(test_rms=0.1), "s1": _m(test_rms=0.12)})
+    assert v.verdict == "reference" and v.shown[0].pairs[0].value == pytest.approx(1.2)
+    md = render_markdown(plan, {"r": {BASELINE: _m(), "s1": _m()}}, {"r": v}, HEAD, {"table3_valve": "valve"})
+    assert "0 agree, 0 disagree; `r` test no claim" in md
+    assert next(s for s in md.splitlines() if s.startswith("| `r`")).endswith("| – |")
+    with pytest.raises(AblationError, match="a reference \\(no claim\\) has no verdict"):
+        _plan({"r": {**ref, "agree_if": [{"metric": "test_rms", "of": "s1", "at_most": 1}]}})
+    with pytest.raises(AblationError, match="needs also_show and why"):
+        _plan({"r": {**ref, "why": None}})
+
+
 def test_plot_must_name_variants():
     with pytest.raises(AblationError, match="plots.p.series.a.h99: not a variant of a"):
         _plan({"a": _ablation()}, {"p": {"title": "t", "x_label": "x", "series": {"a": {"h99": 1}}}})
@@ -231,7 +249,7 @@ class FakeDvc(Dvc):
         self.queued: list[str] = []
         self.polls = 0
 
-    def head(self):
+    def head(self, rev="HEAD"):
         return HEAD
 
     def dirty(self, sources=()):
@@ -240,7 +258,7 @@ class FakeDvc(Dvc):
     def repro(self):
         self.calls.append(("repro",))
 
-    def exp_show(self):
+    def exp_show(self, rev=None):
         return _exp_show(self.stored, _metrics(_m(test_rms=0.1)))
 
     def remove(self, names):

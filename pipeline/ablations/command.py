@@ -47,8 +47,9 @@ def run(definitions: Path = DEFAULT_DEFINITIONS, jobs: int = 1, rerun: bool = Fa
 
 def report(definitions: Path = DEFAULT_DEFINITIONS, echo: Echo = print, dvc: Dvc | None = None,
            expected: set[str] | None = None, plan_params: tuple[Plan, Params] | None = None,
-           images_dir: Path = IMAGES_DIR) -> list[Path]:
-    """Write ``data/tables/ablations.md`` and the plots from the experiments stored for HEAD.
+           images_dir: Path = IMAGES_DIR, rev: str | None = None) -> list[Path]:
+    """Write ``data/tables/ablations.md`` and the plots from the experiments stored for HEAD
+    (or for the baseline commit ``rev``: experiments belong to the commit they ran from).
 
     Variants without a successful experiment are "not measured"; if any of the ``expected``
     ablations (default: all) has one, the command fails after writing, naming them with the end
@@ -56,14 +57,14 @@ def report(definitions: Path = DEFAULT_DEFINITIONS, echo: Echo = print, dvc: Dvc
     """
     plan, params = plan_params or load_plan(definitions, PARAMS)
     dvc = dvc or Dvc()
-    head = dvc.head()
-    shown = parse_exp_show(dvc.exp_show(), head)
+    head = dvc.head(rev or "HEAD")
+    shown = parse_exp_show(dvc.exp_show(head if rev else None), head)
     results, failed = collect(plan, shown)
     missing_base = sorted({ab.experiment for a, ab in plan.definitions.ablations.items()
                            if (m := results[a][BASELINE]) is None or m.evaluate is None})
     if missing_base:
-        raise AblationError(f"HEAD ({head[:7]}) has no readable metrics for {', '.join(missing_base)}: "
-                            "run `dvc repro` first (or `python -m pipeline ablations run`)")
+        raise AblationError(f"commit {head[:7]} has no readable metrics for {', '.join(missing_base)} in "
+                            "the cache: run `dvc repro` first (or `python -m pipeline ablations run`)")
     verdicts = {a: judge(ab, results[a], paper_axis_std(params, ab.experiment))
                 for a, ab in plan.definitions.ablations.items()}
     scenes = {e: params.experiment(e).scene for e in {ab.experiment for ab in plan.definitions.ablations.values()}}

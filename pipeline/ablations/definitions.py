@@ -90,19 +90,31 @@ class Condition(_Strict):
 
 
 class Ablation(_Strict):
+    """One ablation; without a claim, a *reference*: figures shown to calibrate the others
+    (e.g. how much retraining with another seed moves them), with no verdict."""
+
     section: str = Field(min_length=1)  # of the paper
-    claim: str = Field(min_length=1)  # the paper's words, briefly
+    claim: str | None = Field(None, min_length=1)  # the paper's words, briefly
     experiment: str = Field(min_length=1)  # params experiments.<name>: what is compared
     variants: dict[str, list[str]] = Field(min_length=1)  # name -> `-S` overrides
-    agree_if: list[Condition] = Field(min_length=1)  # every bounded one must hold
+    agree_if: list[Condition] = Field(default_factory=list)  # every bounded one must hold
     also_show: list[Condition] = Field(default_factory=list)  # figures shown, not judged
-    why: str | None = None  # how the rule reads the claim
+    why: str | None = None  # how the rule reads the claim (a reference: what it measures)
 
     @model_validator(mode="after")
     def _judged(self) -> "Ablation":
-        if not any(c.bounded for c in self.agree_if):
+        if self.claim is None:
+            if self.agree_if:
+                raise ValueError("agree_if: a reference (no claim) has no verdict to judge")
+            if not self.also_show or not self.why:
+                raise ValueError("a reference (no claim) needs also_show and why")
+        elif not any(c.bounded for c in self.agree_if):
             raise ValueError("agree_if: needs at least one condition with at_least or at_most")
         return self
+
+    @property
+    def is_reference(self) -> bool:
+        return self.claim is None
 
 
 class Plot(_Strict):

@@ -163,8 +163,11 @@ def round_robin(variants: list[Variant]) -> list[Variant]:
 class Dvc:
     """The few git and DVC commands the ablations need (a class so tests can fake it)."""
 
-    def head(self) -> str:
-        return _run(["git", "rev-parse", "HEAD"]).strip()
+    def head(self, rev: str = "HEAD") -> str:
+        try:
+            return _run(["git", "rev-parse", "--verify", f"{rev}^{{commit}}"]).strip()
+        except AblationError:
+            raise AblationError(f"no commit {rev!r} in this repository") from None
 
     def dirty(self, sources: tuple[str, ...] = SOURCES) -> list[str]:
         out = _run(["git", "status", "--porcelain", "--", *sources])
@@ -173,8 +176,8 @@ class Dvc:
     def repro(self) -> None:
         _run(["dvc", "repro"], capture=False)
 
-    def exp_show(self) -> list[dict]:
-        text = _run(["dvc", "exp", "show", "--json"])
+    def exp_show(self, rev: str | None = None) -> list[dict]:
+        text = _run(["dvc", "exp", "show", "--json", *(["--rev", rev] if rev else [])])
         try:
             return json.loads(text)
         except ValueError as err:

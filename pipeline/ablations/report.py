@@ -107,6 +107,7 @@ def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]
     """The whole ``ablations.md``; ``scenes`` maps each ablation's experiment to its scene."""
     defs = plan.definitions
     counts = {k: sum(v.verdict == k for v in verdicts.values()) for k in ("agree", "disagree", "not measured")}
+    refs = [a for a, ab in defs.ablations.items() if ab.is_reference]
     lines = [
         "# Ablations",
         "",
@@ -121,7 +122,9 @@ def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]
         "figures by the rule in `ablations.yaml`: *agree* when every condition holds.",
         "",
         f"{counts['agree']} agree, {counts['disagree']} disagree"
-        + (f", {counts['not measured']} not measured" if counts["not measured"] else "") + ".",
+        + (f", {counts['not measured']} not measured" if counts["not measured"] else "")
+        + (f"; {', '.join(f'`{a}`' for a in refs)} test no claim: they show how far retraining or new "
+           "trial draws alone move our figures" if refs else "") + ".",
         "",
         "| ablation | § | the paper's claim | our figure | verdict |",
         "|---|---|---|---|---|",
@@ -129,9 +132,10 @@ def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]
     for a_name, ab in defs.ablations.items():
         v = verdicts[a_name]
         figs = "; ".join(_result_text(r) for r in [*v.judged, *v.shown])
-        verdict = v.verdict if v.verdict == "not measured" else f"**{v.verdict}**"
+        verdict = {"not measured": "not measured", "reference": "–"}.get(v.verdict, f"**{v.verdict}**")
+        claim = ab.claim if ab.claim is not None else f"*(reference, no claim)* {ab.why}"
         lines.append(f"| `{a_name}` ({scenes[ab.experiment]}, `{ab.experiment}`) | {ab.section} | "
-                     f"{_cell(ab.claim)} | {_cell(figs)} | {verdict} |")
+                     f"{_cell(claim)} | {_cell(figs)} | {verdict} |")
     lines += ["", "## Per variant", ""]
     for a_name, ab in defs.ablations.items():
         lines += _details(a_name, ab, plan, results[a_name], verdicts[a_name])
@@ -139,11 +143,14 @@ def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]
 
 
 def _details(a_name: str, ab: Ablation, plan: Plan, res: dict[str, Measurement | None], v: Verdict) -> list[str]:
-    rule = " and ".join(describe(c) for c in ab.agree_if if c.bounded)
-    out = [f"### `{a_name}` — §{ab.section}, `{ab.experiment}`: {v.verdict}", "",
-           f"> {' '.join(ab.claim.split())}", "", f"Agree if {rule}."]
-    if ab.why:
-        out[-1] += f" {' '.join(ab.why.split())}"
+    if ab.is_reference:
+        out = [f"### `{a_name}` — `{ab.experiment}`: reference (no claim)", "", " ".join((ab.why or "").split())]
+    else:
+        rule = " and ".join(describe(c) for c in ab.agree_if if c.bounded)
+        out = [f"### `{a_name}` — §{ab.section}, `{ab.experiment}`: {v.verdict}", "",
+               f"> {' '.join((ab.claim or '').split())}", "", f"Agree if {rule}."]
+        if ab.why:
+            out[-1] += f" {' '.join(ab.why.split())}"
     out += ["",
             "| variant | overrides | std Tx (mm) | Ty | Tz | std Rx (deg) | Ry | Rz | std / baseline | "
             "T error (mm) | R error (deg) | test RMS | converged | moves |",
@@ -201,6 +208,9 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
         ax.grid(True, alpha=0.3)
         if plot.log_x:
             ax.set_xscale("log")
+        xs = sorted({float(x) for s in plot.series.values() for x in s.values()})
+        ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=8)
+        ax.minorticks_off()
     if axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(fontsize=8)
     fig.suptitle(plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values()) else ""),

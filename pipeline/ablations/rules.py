@@ -3,7 +3,8 @@
 A variant's measurement is the evaluate metrics of the ablation's experiment (DESIGN.md shape)
 and the train metrics of its model. A condition compares figures; the verdict is ``agree``
 when every bounded condition holds, ``disagree`` when one fails, and ``not measured`` when a
-figure is missing (a failed experiment, or no converged trial to take a std over).
+figure is missing (a failed experiment, or no converged trial to take a std over). An ablation
+without a claim is a ``reference``: its figures calibrate the others, it has no verdict.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pipeline.ablations.definitions import PER_AXIS, Ablation, Condition
 from pipeline.geometry import AXES
 
 Figure = float | dict[str, float]
-VerdictName = Literal["agree", "disagree", "not measured"]
+VerdictName = Literal["agree", "disagree", "not measured", "reference"]
 
 
 @dataclass(frozen=True)
@@ -147,8 +148,10 @@ def judge(ablation: Ablation, results: dict[str, Measurement | None],
     shown = [evaluate_condition(c, results, paper_std) for c in
              [*(c for c in ablation.agree_if if not c.bounded), *ablation.also_show]]
     states = [r.holds for r in judged]
-    if any(s is False for s in states):
-        verdict: VerdictName = "disagree"
+    if ablation.is_reference:
+        verdict: VerdictName = "reference"
+    elif any(s is False for s in states):
+        verdict = "disagree"
     elif any(s is None for s in states):
         verdict = "not measured"
     else:
