@@ -119,7 +119,7 @@ def test_a_reference_has_figures_and_no_verdict():
     v = judge(ab, {BASELINE: _m(test_rms=0.1), "s1": _m(test_rms=0.12)})
     assert v.verdict == "reference" and v.shown[0].pairs[0].value == pytest.approx(1.2)
     md = render_markdown(plan, {"r": {BASELINE: _m(), "s1": _m()}}, {"r": v}, HEAD, {"table3_valve": "valve"})
-    assert "0 agree, 0 disagree; `r` test no claim" in md
+    assert "0 agree, 0 disagree; `r` are references, not claims" in md
     assert next(s for s in md.splitlines() if s.startswith("| `r`")).endswith("| – |")
     with pytest.raises(AblationError, match="a reference \\(no claim\\) has no verdict"):
         _plan({"r": {**ref, "agree_if": [{"metric": "test_rms", "of": "s1", "at_most": 1}]}})
