@@ -396,6 +396,89 @@ ablations:
       - {metric: axis_std, of: offset10, over: baseline}
     why: As for the valve.
 
+  # Unseen scenes: a valve and a cylinder head nobody tuned for, each one params edit. Not a
+  # claim of the paper's side sections but of its method (tables 2 and 3 on one valve and one
+  # cylinder head); the bound is the project's acceptance (1.5 × the paper's std).
+  unseen_valve_fourier:
+    section: "3.4"
+    claim: >-
+      Fourier descriptors of the outer contour position the robot relative to "a water valve"
+      (table 2): the method, not one object.
+    experiment: table2
+    variants:
+      scale080: [scenes.valve.scale=0.8]
+      scale125: [scenes.valve.scale=1.25]
+    agree_if:
+      - {metric: converged, of: [scale080, scale125], at_least: 0.95}
+      - {metric: paper_ratio, of: [scale080, scale125], at_most: 1.5}
+    also_show:
+      - {metric: axis_std, of: [scale080, scale125], over: baseline}
+    why: >-
+      A valve 0.8 × and 1.25 × the default (every dimension) converges in 95 % of the trials
+      and stays within 1.5 × the paper's table-2 std on every axis.
+
+  unseen_valve_moments:
+    section: "4.7"
+    claim: >-
+      Geometric moments of the gradient image position the robot relative to the valve
+      (table 3): the method, not one object.
+    experiment: table3_valve
+    variants:
+      scale080: [scenes.valve.scale=0.8]
+      scale125: [scenes.valve.scale=1.25]
+    agree_if:
+      - {metric: converged, of: [scale080, scale125], at_least: 0.95}
+      - {metric: paper_ratio, of: [scale080, scale125], at_most: 1.5}
+    also_show:
+      - {metric: axis_std, of: [scale080, scale125], over: baseline}
+    why: As for the Fourier descriptors, against the paper's table-3 valve std.
+
+  unseen_cylinder_head:
+    section: "4.7"
+    claim: >-
+      Geometric moments position the robot relative to "an automobile engine cylinder head"
+      (table 3), a textured relief: the method, not one casting.
+    experiment: table3_cylinder_head
+    variants:
+      texture123: [scenes.cylinder_head.texture_seed=123]
+      texture2024: [scenes.cylinder_head.texture_seed=2024]
+    agree_if:
+      - {metric: converged, of: [texture123, texture2024], at_least: 0.95}
+      - {metric: paper_ratio, of: [texture123, texture2024], at_most: 1.5}
+    also_show:
+      - {metric: axis_std, of: [texture123, texture2024], over: baseline}
+    why: >-
+      Castings with two other texture seeds converge in 95 % of the trials and stay within
+      1.5 × the paper's table-3 cylinder-head std on every axis.
+
+  # Our departures from the paper's literal method (README, "What limits us"): references,
+  # the paper's way as the variant, so that the README's "effect" column is measured here.
+  choices_table2:
+    section: "3.3"
+    experiment: table2
+    variants:
+      upsample1: [descriptors.fourier.upsample=1]
+      settle_gain1: [experiments.table2.servo.settle_gain=1.0]
+    also_show:
+      - {metric: axis_std, of: [upsample1, settle_gain1], over: baseline}
+      - {metric: paper_ratio, of: [upsample1, settle_gain1]}
+    why: >-
+      The Fourier contour traced on the image itself (upsample 1) instead of a 2× enlargement,
+      and full steps after the stopping rule fired (settle_gain 1) instead of half steps.
+
+  choices_table3_valve:
+    section: "4.3"
+    experiment: table3_valve
+    variants:
+      noise_floor0: [descriptors.moments.noise_floor=0.0]
+      settle_gain1: [experiments.table3_valve.servo.settle_gain=1.0]
+    also_show:
+      - {metric: axis_std, of: [noise_floor0, settle_gain1], over: baseline}
+      - {metric: paper_ratio, of: [noise_floor0, settle_gain1]}
+    why: >-
+      The raw Prewitt image (noise_floor 0, the paper literally) instead of one with 3 × its
+      median gradient subtracted, and full steps after the stopping rule fired.
+
   # References (no claim, no verdict): how far our figures move with nothing but another
   # random draw. A ratio inside this spread cannot tell a variant from the baseline.
   spread_valve:
