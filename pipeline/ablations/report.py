@@ -123,8 +123,8 @@ def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]
         "",
         f"{counts['agree']} agree, {counts['disagree']} disagree"
         + (f", {counts['not measured']} not measured" if counts["not measured"] else "")
-        + (f"; {' and '.join(f'`{a}`' for a in refs)} are references, not claims: how far retraining "
-           "or new trial draws alone move our figures" if refs else "") + ".",
+        + (f"; {', '.join(f'`{a}`' for a in refs)} are references, not claims: figures "
+           "without a verdict, each described in its row" if refs else "") + ".",
         "",
         "| ablation | § | the paper's claim | our figure | verdict |",
         "|---|---|---|---|---|",
