@@ -189,3 +189,12 @@ def test_topics_mapped_twice_are_refused(tmp_path, session):
     path = rb.write_mcap(tmp_path / "lab.mcap", session[0])
     with pytest.raises(RecordingError, match="imports.lab.topics: two roles map to the same topic"):
         read(path, topics={**rb.TOPICS, "right": rb.TOPICS["left"]})
+
+
+@pytest.mark.parametrize("compression", ["LZ4", "NONE"])
+def test_lz4_and_uncompressed_chunks_read_as_zstd_does(tmp_path, session, compression):
+    """MCAP writers other than rosbag2's default compress chunks with lz4, or not at all."""
+    from mcap.writer import CompressionType
+    msgs, disp = session
+    rec = read(rb.write_mcap(tmp_path / "lab.mcap", msgs, compression=CompressionType[compression]))
+    np.testing.assert_allclose(np.stack([s.displacement for s in rec.samples]), disp, atol=1e-9)
