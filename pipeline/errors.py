@@ -34,3 +34,9 @@ class ModelError(PipelineError):
 
 class RobotError(PipelineError):
     """A robot backend cannot be loaded or refused a command."""
+
+
+class NoViewError(RobotError):
+    """The robot is where no usable image can be taken (the simulator: part of the scene is
+    behind the camera; a real backend may raise it for a pose it cannot image). The servo
+    ends that trial as diverged and goes on; any other ``RobotError`` stops the stage."""

@@ -11,7 +11,9 @@ limit bounds every trial; ``run_to_max_moves`` makes every trial use it (the pap
 trials of tables 2–4), with ``settle_gain`` for the moves after the rule fired.
 :func:`run_two_stage` chains a coarse and a fine positioner (section 5).
 
-A trial *diverges*, and is recorded as such with its reason, when the descriptor cannot be
+A trial *diverges*, and is recorded as such with its reason, when the robot has no view
+(:class:`~pipeline.errors.NoViewError`: the simulator with part of the scene behind the
+camera), the descriptor cannot be
 computed (the object left the view, or its values are not finite), the network's output is
 not finite, a commanded step exceeds the safety limits, or the image error grows beyond
 ``divergence_factor`` times its initial value.
@@ -27,7 +29,7 @@ import numpy as np
 
 from pipeline.config import ServoConfig
 from pipeline.descriptors import Descriptor, checked_values
-from pipeline.errors import DescriptorError, RobotError
+from pipeline.errors import DescriptorError, NoViewError, RobotError
 from pipeline.geometry import AXES, Pose, displacement_to_pose, move_between, pose_to_displacement, servo_move
 from pipeline.model import PoseRegressor
 from pipeline.robots import Robot, StereoFrame
@@ -172,8 +174,17 @@ def run_trial(
     initial_error: float | None = None
     move = first_move
     while True:
-        frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
         truth = _truth(robot, rotation_center_mm)
+        try:
+            frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
+        except NoViewError as err:  # e.g. the last move put part of the scene behind the camera
+            step = Step(move, positioner.stage, truth, None, None, float("nan"), float("nan"),
+                        float("nan"), 0.0, None, None)
+            result.steps.append(step)
+            if on_step:
+                on_step(step)
+            result.status, result.reason = "diverged", f"no view: {err}"
+            return result
         t0 = time.perf_counter()
         try:
             meas = positioner.measure(frame)

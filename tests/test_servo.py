@@ -45,6 +45,34 @@ def test_losing_the_object_is_a_divergence_not_a_crash(positioner):
     assert len(result.steps) == 1
 
 
+def test_no_view_is_a_divergence_not_a_crash(positioner):
+    """A pose with part of the scene behind the camera ends the trial, not the experiment."""
+    params, pos = positioner
+    robot = robot_from_params(params, "valve", seed=14)
+    place_robot(robot, np.array([0.0, 0, 600, 0, 0, 0]), 750.0)  # through the table
+    result = run_trial(robot, pos, ServoConfig(), 750.0)
+    assert result.status == "diverged" and result.reason.startswith("no view: valve:"), result.reason
+    assert len(result.steps) == 1 and result.steps[0].estimate is None
+    np.testing.assert_allclose(result.final_error[:3], [0, 0, 600], atol=0.5)
+
+
+@pytest.mark.parametrize("scene, displacement", [
+    ("valve", [0.0, 0, 600, 0, 0, 0]),          # the camera under the table
+    ("valve", [0.0, 0, 450, 0, 0, 0]),          # the camera inside the valve's hand wheel
+    ("cylinder_head", [0.0, 0, 540, 0, 0, 0]),  # ribs behind the camera
+])
+def test_scenes_refuse_a_view_they_cannot_render(scene, displacement):
+    from pipeline.camera import StereoRig
+    from pipeline.errors import NoViewError
+    from pipeline.geometry import displacement_to_pose
+    from pipeline.scenes import build_scene
+    params = parse_params(tiny_params_dict())
+    rig = StereoRig.from_config(params.camera)
+    pose = displacement_to_pose(np.array(displacement), 550.0) @ rig.camera_in_rig("left")
+    with pytest.raises(NoViewError, match=f"^{scene}: "):
+        build_scene(params.scene(scene)).render(rig.camera, pose)
+
+
 def test_move_limit_ends_a_trial(positioner):
     params, pos = positioner
     robot = robot_from_params(params, "points4", seed=13)

@@ -28,6 +28,7 @@ import numpy as np
 
 from pipeline.camera import PinholeCamera
 from pipeline.config import CylinderHeadScene
+from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
 from pipeline.render import (
     bounding_box, composite_plane, fill_convex_fixed, plane_homography, project, projection_matrix, smooth_noise,
@@ -267,7 +268,7 @@ class CylinderHead:
         P = projection_matrix(camera, camera_pose)
         uv, _ = project(camera, camera_pose, self._points, P=P)
         if not np.all(np.isfinite(uv)):
-            raise ValueError("cylinder_head: part of the scene is behind the camera")
+            raise NoViewError("cylinder_head: part of the scene is behind the camera")
         fixed = np.round(uv * 16.0).astype(np.int32)  # 1/16 px, what OpenCV's shift=4 takes
         for op in self._ops:
             if op[0] == "fill":

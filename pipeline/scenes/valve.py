@@ -25,6 +25,7 @@ import numpy as np
 
 from pipeline.camera import PinholeCamera
 from pipeline.config import ValveScene
+from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
 from pipeline.render import plane_homography, project, rasterize_convex_parts, smooth_noise, warp_plane
 
@@ -139,9 +140,13 @@ class Valve:
         return None
 
     def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        if camera_pose.translation_mm[2] >= self.table_origin_mm[2]:
+            raise NoViewError("valve: the camera is at or below the table surface")
         H = plane_homography(camera, camera_pose, self.table_origin_mm, [1, 0, 0], [0, 1, 0], TABLE_MM_PER_PX)
         img = warp_plane(self.table, H, camera.shape)  # the table fills the view
         uv, z = project(camera, camera_pose, self.points_mm)  # every part at once
+        if not np.all(np.isfinite(uv)):
+            raise NoViewError("valve: part of the valve is behind the camera")
         depths = np.add.reduceat(z, self.starts) / self.counts
         order = np.argsort(-depths, kind="stable")  # far first
         drawn = rasterize_convex_parts(uv, [self.spans[i] for i in order], [self.shades[i] for i in order],
