@@ -218,6 +218,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       max_moves: 50
       stop_rule: mean_offset_change
       stop_threshold: 0.001  # px: the paper's rule
+      max_input_distance_q99: 1.0  # "converged" only on the training data, else "extrapolated"
   table2:                    # valve, Fourier descriptors; 10 moves a trial as in section 3.4
     model: valve_fourier
     scene: valve
@@ -230,6 +231,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       max_moves: 10
       stop_rule: mean_offset_change
       stop_threshold: 0.001
+      max_input_distance_q99: 1.0
       stall_moves: 1
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
@@ -245,6 +247,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       max_moves: 10
       stop_rule: mean_offset_change
       stop_threshold: 0.001
+      max_input_distance_q99: 1.0
       stall_moves: 1
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
@@ -260,6 +263,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       max_moves: 10
       stop_rule: mean_offset_change
       stop_threshold: 0.001
+      max_input_distance_q99: 1.0
       stall_moves: 1
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
@@ -278,6 +282,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       max_moves: 10
       stop_rule: mean_offset_change
       stop_threshold: 0.001
+      max_input_distance_q99: 1.0
       stall_moves: 1
       run_to_max_moves: false
     fine_servo:              # fine: the paper's fine trials took 5.9 ± 6.7 moves
@@ -285,6 +290,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       max_moves: 10
       stop_rule: mean_offset_change
       stop_threshold: 0.001
+      max_input_distance_q99: 1.0
       stall_moves: 1
       run_to_max_moves: true
       settle_gain: 0.5

@@ -301,6 +301,12 @@ class ServoConfig(_Strict):
     # help, because the reference descriptor carries its own one-off sensor noise.
     subtract_reference_estimate: bool = False
     divergence_factor: float = Field(4.0, gt=1)
+    # A settled trial is only "converged" if the network's final input lies among the inputs
+    # it was trained on: its distance to the nearest training input (standardised inputs), in
+    # units of the 99th percentile of that distance over the test split, is at most this.
+    # Beyond, the network extrapolates and the loop has stalled at a false fixed point: the
+    # trial ends as "extrapolated". None: no check (the paper's servo).
+    max_input_distance_q99: float | None = Field(1.0, gt=0)
     max_step_mm: float = Field(400.0, gt=0)
     max_step_deg: float = Field(45.0, gt=0)
 

@@ -58,7 +58,7 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
         "trials": n,
         "converged_fraction": round(ok.height / n, 6) if n else 0.0,
         "outcomes": {s: int(final.filter(pl.col("status") == s).height)
-                     for s in ("converged", "max_moves", "diverged")},
+                     for s in ("converged", "extrapolated", "max_moves", "diverged")},
     }
     out["final_error"] = _axis_stats(err)
     if ordered.filter(pl.col("stage") == "fine").height:

@@ -64,6 +64,8 @@ class PoseRegressor:
     input_columns: list[str]
     info: dict[str, Any] = field(default_factory=dict)
     reference_images: dict[str, np.ndarray] = field(default_factory=dict)
+    # The standardised training inputs (N, D), float32: the domain the network was fitted on.
+    domain_inputs: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.network.eval()
@@ -91,6 +93,24 @@ class PoseRegressor:
         out = y.numpy().astype(np.float64)
         return out[0] if single else out
 
+    def standardise(self, offsets: np.ndarray) -> np.ndarray:
+        """Network inputs ``(N, D)`` or ``(D,)`` as the network sees them (zero mean, unit std)."""
+        return (np.asarray(offsets, dtype=np.float64) - self.input_mean) / self.input_std
+
+    def input_distance_q99(self, offsets: np.ndarray) -> float | None:
+        """How far ``offsets (D,)`` lie from the training inputs, relative to the test split.
+
+        The Euclidean distance of the standardised input to the nearest standardised training
+        input, divided by ``info["domain"]["nearest_distance_q99"]`` (the 99th percentile of that
+        distance over the test split). Above 1 the input is farther from the training data
+        than 99 % of the test inputs: the network extrapolates. None for a model without a
+        domain.
+        """
+        q99 = (self.info.get("domain") or {}).get("nearest_distance_q99")
+        if self.domain_inputs is None or not q99:
+            return None
+        return float(nearest_distances(self.standardise(offsets)[None, :], self.domain_inputs)[0] / q99)
+
     # -- files ---------------------------------------------------------------------------
 
     def save(self, prefix: Path) -> None:
@@ -100,6 +120,8 @@ class PoseRegressor:
         tensors["norm.input_std"] = torch.as_tensor(self.input_std, dtype=torch.float32)
         tensors["norm.output_mean"] = torch.as_tensor(self.output_mean, dtype=torch.float32)
         tensors["norm.output_std"] = torch.as_tensor(self.output_std, dtype=torch.float32)
+        if self.domain_inputs is not None:
+            tensors["domain.train_inputs"] = torch.from_numpy(np.ascontiguousarray(self.domain_inputs, dtype=np.float32))
         for cam, img in sorted(self.reference_images.items()):
             tensors[f"reference_image.{cam}"] = torch.from_numpy(np.ascontiguousarray(img, dtype=np.uint8))
         weights = prefix.with_suffix(".safetensors")
@@ -139,4 +161,25 @@ class PoseRegressor:
             raise ModelError(f"{prefix}: normalisation has {norm['input_mean'].shape[0]} inputs, "
                              f"columns list {len(columns)}")
         refs = {k.split(".", 1)[1]: v.numpy() for k, v in tensors.items() if k.startswith("reference_image.")}
-        return PoseRegressor(net, input_columns=columns, info=info, reference_images=refs, **norm)
+        domain = tensors.get("domain.train_inputs")
+        if domain is not None and (domain.ndim != 2 or domain.shape[1] != len(columns)):
+            raise ModelError(f"{weights_path}: domain.train_inputs has shape {tuple(domain.shape)}, "
+                             f"expected (N, {len(columns)})")
+        return PoseRegressor(net, input_columns=columns, info=info, reference_images=refs,
+                             domain_inputs=None if domain is None else domain.numpy(), **norm)
+
+
+def nearest_distances(queries: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Euclidean distance ``(M,)`` from each of ``queries (M, D)`` to its nearest of ``points (N, D)``.
+
+    Brute force in float64, in chunks of queries of about 2·10⁶ differences: exact and
+    deterministic, and for the servo's one query against 10⁴ training inputs under a millisecond.
+    """
+    q = np.asarray(queries, dtype=np.float64)
+    p = np.asarray(points, dtype=np.float64)
+    chunk = max(1, 2_000_000 // max(1, p.size))
+    out = np.empty(len(q))
+    for i in range(0, len(q), chunk):
+        d2 = ((q[i:i + chunk, None, :] - p[None, :, :]) ** 2).sum(axis=2)
+        out[i:i + chunk] = np.sqrt(d2.min(axis=1))
+    return out

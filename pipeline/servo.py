@@ -16,7 +16,9 @@ A trial *diverges*, and is recorded as such with its reason, when the robot has 
 camera), the descriptor cannot be
 computed (the object left the view, or its values are not finite), the network's output is
 not finite, a commanded step exceeds the safety limits, or the image error grows beyond
-``divergence_factor`` times its initial value.
+``divergence_factor`` times its initial value. A trial whose rule fired but whose final
+network input lies off the training data (``max_input_distance_q99``) is *extrapolated*:
+the loop stalled at a false fixed point of the network, not at the reference.
 """
 
 from __future__ import annotations
@@ -122,7 +124,7 @@ class Step:
 @dataclass
 class TrialResult:
     steps: list[Step] = field(default_factory=list)
-    status: str = "max_moves"  # 'converged', 'max_moves' or 'diverged'
+    status: str = "max_moves"  # 'converged', 'extrapolated', 'max_moves' or 'diverged'
     reason: str = ""
     settled_move: int | None = None  # first move at which the stopping rule fired
     switch_move: int | None = None  # two-stage trials: the move at which the fine stage took over
@@ -223,11 +225,11 @@ def run_trial(
             status, reason = "diverged", (
                 f"image error grew to {meas.image_error_px:.1f} px from {initial_error:.1f} px")
         elif settled and not cfg.run_to_max_moves:
-            status, reason = "converged", settled
+            status, reason = _converged_or_extrapolated(positioner, meas, cfg, settled)
         elif move - first_move >= cfg.max_moves:
             if result.settled_move is not None:
-                status, reason = "converged", (
-                    f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves")
+                status, reason = _converged_or_extrapolated(positioner, meas, cfg, (
+                    f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves"))
             else:
                 status, reason = "max_moves", f"stopped after {cfg.max_moves} moves"
         gain = cfg.gain
@@ -252,6 +254,18 @@ def run_trial(
         move += 1
 
 
+def _converged_or_extrapolated(positioner: Positioner, meas: Measurement, cfg: ServoConfig,
+                               settled: str) -> tuple[str, str]:
+    """A settled trial's outcome: converged, unless the network's input is off its training data."""
+    limit = cfg.max_input_distance_q99
+    ratio = None if limit is None else positioner.regressor.input_distance_q99(meas.offsets)
+    if ratio is not None and ratio > limit:
+        return "extrapolated", (f"settled where the network extrapolates: its input is {ratio:.2f} × the "
+                                f"test split's 99th-percentile distance from the training inputs "
+                                f"(limit {limit:g}); {settled}")
+    return "converged", settled
+
+
 def run_two_stage(
     robot: Robot,
     coarse: Positioner,
@@ -269,8 +283,8 @@ def run_two_stage(
     first = run_trial(robot, coarse, coarse_cfg, rotation_center_mm, on_step)
     result = TrialResult(steps=list(first.steps))
     result.switch_move = first.movements
-    if first.status == "diverged":
-        result.status, result.reason = "diverged", f"coarse stage: {first.reason}"
+    if first.status in ("diverged", "extrapolated"):
+        result.status, result.reason = first.status, f"coarse stage: {first.reason}"
         return result
     second = run_trial(robot, fine, fine_cfg, rotation_center_mm, on_step, first_move=first.movements)
     result.steps += second.steps

@@ -43,7 +43,7 @@ def _eval(stds: dict[str, float] | float = 1.0, converged: float = 1.0, t: float
           ratios: tuple[str, ...] = ("1",)) -> dict:
     stds = stds if isinstance(stds, dict) else {a: stds for a in AXES}
     block = {"converged_fraction": converged, "trials": 100,
-             "outcomes": {"converged": int(100 * converged), "max_moves": 0, "diverged": 100 - int(100 * converged)},
+             "outcomes": {"converged": int(100 * converged), "extrapolated": 0, "max_moves": 0, "diverged": 100 - int(100 * converged)},
              "final_error": {a: {"mean": 0.0, "std": stds[a], "abs_mean": stds[a]} for a in AXES},
              "translation_error_mm": {"mean": t, "std": 0.1}, "rotation_error_deg": {"mean": t / 10, "std": 0.01},
              "image_error_px": {"mean": 0.05, "std": 0.01}, "movements": {"mean": 4.0, "std": 1.0}}

@@ -90,3 +90,40 @@ def test_model_files_hold_the_reference(trained_points4):
     # the reference image's own offsets give an estimate near zero
     est = reg.predict(np.zeros(8))
     assert np.abs(est[:3]).max() < 2.0 and np.abs(est[3:]).max() < 0.2
+
+
+def test_model_files_hold_their_training_domain(trained_points4):
+    """The standardised training inputs travel with the model; their own distance is zero."""
+    from pipeline.dataset import network_arrays, read_features
+    from pipeline.model import nearest_distances
+
+    reg = PoseRegressor.load(trained_points4 / "data/models/points4_points")
+    table = read_features(trained_points4 / "data/features/points4/points.parquet")
+    x_train, _, _ = network_arrays(table, reg.input_columns, "train")
+    x_test, _, _ = network_arrays(table, reg.input_columns, "test")
+    assert reg.domain_inputs.shape == (len(x_train), 8) and reg.info["domain"]["train_inputs"] == len(x_train)
+    assert reg.input_distance_q99(x_train[3]) == pytest.approx(0.0, abs=1e-5)
+    # by construction 99 % of the test inputs are within 1 (the quantile), the reference well within
+    ratios = np.array([reg.input_distance_q99(x) for x in x_test])
+    assert np.sum(ratios > 1.0 + 1e-6) <= int(np.ceil(0.01 * len(ratios))) and ratios.max() > 0.5
+    assert reg.input_distance_q99(np.zeros(8)) < 1.0
+    # an image far outside the training range: offsets 10 × the largest seen
+    assert reg.input_distance_q99(10 * np.abs(x_train).max(axis=0)) > 5.0
+    d = nearest_distances(reg.standardise(x_test[:5]), reg.domain_inputs)
+    brute = [min(np.linalg.norm(reg.standardise(x) - p) for p in reg.domain_inputs.astype(float)) for x in x_test[:5]]
+    np.testing.assert_allclose(d, brute, rtol=1e-12)
+
+
+def test_a_trial_settled_off_the_training_data_is_extrapolated(positioner):
+    """The same trial, converged with the default limit, is extrapolated when the limit is tiny."""
+    params, pos = positioner
+    start = np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5])
+    results = {}
+    for limit in (1.0, 1e-6, None):
+        robot = robot_from_params(params, "points4", seed=11)
+        place_robot(robot, start, 750.0)
+        results[limit] = run_trial(robot, pos, ServoConfig(max_input_distance_q99=limit), 750.0)
+    assert results[1.0].status == "converged" and results[None].status == "converged"
+    bad = results[1e-6]
+    assert bad.status == "extrapolated" and "the network extrapolates" in bad.reason, bad.reason
+    np.testing.assert_array_equal(bad.final_error, results[1.0].final_error)  # same moves, other verdict

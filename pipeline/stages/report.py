@@ -121,7 +121,8 @@ def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
         r = m["ratios"]["1"]
         servo = m["servo"]
         outcome = (f"{r['trials']} trials, converged {r['converged_fraction']:.0%} ({r['outcomes']['converged']} "
-                   f"converged, {r['outcomes']['max_moves']} not settled, {r['outcomes']['diverged']} diverged)")
+                   f"converged, {r['outcomes'].get('extrapolated', 0)} extrapolated, {r['outcomes']['max_moves']} not settled, "
+                   f"{r['outcomes']['diverged']} diverged)")
         compute = f"compute per move {_fmt(_median_ms(name), 2)} ms (median)"
         if "fine_model" in m:
             fine = m["fine_servo"]

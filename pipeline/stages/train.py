@@ -17,6 +17,7 @@ from pipeline.dataset import feature_columns, network_arrays, read_features
 from pipeline.descriptors import build_descriptor
 from pipeline.errors import PipelineError
 from pipeline.io import atomic_path, write_json
+from pipeline.model import nearest_distances
 from pipeline.stages import paths
 from pipeline.training import rms_per_axis, train_regressor
 
@@ -74,6 +75,12 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
             raise PipelineError(f"{png}: reference image not found (run featurize first)")
         reg.reference_images[cam] = img
 
+    # The domain the network was fitted on, for the servo's check that a settled trial is not
+    # a false fixed point of the network's extrapolation (servo.max_input_distance_q99).
+    reg.domain_inputs = reg.standardise(x_train).astype(np.float32)
+    test_distances = nearest_distances(reg.standardise(x_test), reg.domain_inputs)
+    reg.info["domain"] = {"train_inputs": len(x_train),
+                          "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6)}
     pred_test, pred_train = reg.predict(x_test), reg.predict(x_train)
     n_val = int(round(cfg.validation_fraction * len(x_train)))
     metrics = {
