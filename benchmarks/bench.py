@@ -26,7 +26,7 @@ from pipeline.camera import StereoRig  # noqa: E402
 from pipeline.config import load_params  # noqa: E402
 from pipeline.descriptors import build_descriptor  # noqa: E402
 from pipeline.geometry import displacement_to_pose, servo_move  # noqa: E402
-from pipeline.model import PoseRegressor, build_mlp  # noqa: E402
+from pipeline.model import nearest_distances, PoseRegressor, build_mlp  # noqa: E402
 from pipeline.robots import robot_from_params  # noqa: E402
 from pipeline.scenes import build_scene  # noqa: E402
 
@@ -81,6 +81,12 @@ def main() -> None:
         x = np.random.default_rng(0).normal(size=n_in)
         rows.append((f"network {model} ({n_in}-{'-'.join(map(str, cfg.hidden))}-6), one estimate",
                      *timeit(lambda: reg.predict(x), args.repeat)))
+    # The extrapolation check, once per settled trial: nearest of N standardised training inputs.
+    for n_train, n_in in ((750, 20), (10_000, 20)):
+        pts = np.random.default_rng(1).normal(size=(n_train, n_in)).astype(np.float32)
+        q = np.random.default_rng(2).normal(size=(1, n_in))
+        rows.append((f"extrapolation check, nearest of {n_train} training inputs ({n_in} wide)",
+                     *timeit(lambda: nearest_distances(q, pts), args.repeat)))
     rows.append(("servo move command (pose algebra)",
                  *timeit(lambda: servo_move(np.array([1.0, 2, 3, 0.1, 0.2, 0.3]), 750.0), args.repeat)))
 
