@@ -180,25 +180,16 @@ def run_trial(
         try:
             frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
         except NoViewError as err:  # e.g. the last move put part of the scene behind the camera
-            step = Step(move, positioner.stage, truth, None, None, float("nan"), float("nan"),
-                        float("nan"), 0.0, None, None)
-            result.steps.append(step)
-            if on_step:
-                on_step(step)
-            result.status, result.reason = "diverged", f"no view: {err}"
-            return result
+            return _diverged_without_estimate(result, Step(move, positioner.stage, truth, None, None, float("nan"),
+                                                           float("nan"), float("nan"), 0.0), f"no view: {err}", on_step)
         t0 = time.perf_counter()
         try:
             meas = positioner.measure(frame)
             estimate = positioner.estimate(meas, cfg.subtract_reference_estimate)
         except DescriptorError as err:
             step = Step(move, positioner.stage, truth, None, None, float("nan"), float("nan"),
-                        float("nan"), (time.perf_counter() - t0) * 1e3, frame, None)
-            result.steps.append(step)
-            if on_step:
-                on_step(step)
-            result.status, result.reason = "diverged", f"descriptor failed: {err}"
-            return result
+                        float("nan"), (time.perf_counter() - t0) * 1e3, frame)
+            return _diverged_without_estimate(result, step, f"descriptor failed: {err}", on_step)
         compute_ms = (time.perf_counter() - t0) * 1e3
         change = abs(meas.mean_offset - prev_mean) if prev_mean is not None else float("nan")
         if prev_mean is not None:
@@ -252,6 +243,16 @@ def run_trial(
         robot.move_relative(servo_move(estimate, rotation_center_mm, gain))
         prev_mean = meas.mean_offset
         move += 1
+
+
+def _diverged_without_estimate(result: TrialResult, step: Step, reason: str,
+                               on_step: Callable[[Step], None] | None) -> TrialResult:
+    """End a trial at an image that gave no estimate (no view, or no descriptor)."""
+    result.steps.append(step)
+    if on_step:
+        on_step(step)
+    result.status, result.reason = "diverged", reason
+    return result
 
 
 def _converged_or_extrapolated(positioner: Positioner, meas: Measurement, cfg: ServoConfig,
