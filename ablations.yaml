@@ -304,8 +304,8 @@ ablations:
       movement iterations".
     experiment: table1
     variants:
-      g05: [experiments.table1.servo.gain=0.5]
-      g15: [experiments.table1.servo.gain=1.5]
+      g05: [+experiments.table1.servo.gain=0.5]
+      g15: [+experiments.table1.servo.gain=1.5]
     agree_if:
       - {metric: translation_mm, of: baseline, over: [g05, g15], at_most: 1.15}
       - {metric: rotation_deg, of: baseline, over: [g05, g15], at_most: 1.15}
@@ -320,8 +320,8 @@ ablations:
       coordinates", and reaches "a stable pose […] after an average of 5–7 movements".
     experiment: table3_cylinder_head
     variants:
-      g05: [experiments.table3_cylinder_head.servo.gain=0.5]
-      g15: [experiments.table3_cylinder_head.servo.gain=1.5]
+      g05: [+experiments.table3_cylinder_head.servo.gain=0.5]
+      g15: [+experiments.table3_cylinder_head.servo.gain=1.5]
     agree_if:
       - {metric: axis_std, of: baseline, over: [g05, g15], at_most: 1.15}
     why: As for the points; the trials make 10 moves, at gain 0.5 once settled (params).

@@ -3,21 +3,23 @@
 # Stage names are <stage>@<key> for each key of the params section it iterates over, e.g.
 # acquire@points4, train@points4_points, evaluate@table1. A recording made elsewhere
 # (params `imports`) has its own two stages, import@<name> and featurize_import@<name>, because
-# only they depend on the foreign file (DESIGN.md, Amendments); train and evaluate take both.
+# only they depend on the foreign file (DESIGN.md). train and evaluate take both.
+#
+# deps list every module the stage's command imports (the import closure of its entry point,
+# checked by tests/test_dvc_deps.py). Every stage reads params.yaml through pipeline/config.py,
+# which imports each section's module (camera, robots, scenes, descriptors, servo settings):
+# those are the first two lines of every stage's deps.
 
 stages:
   acquire:
     foreach: ${datasets}
     do:
       cmd: python -m pipeline acquire ${key}
-      deps:
-        - pipeline/stages/acquire.py
-        - pipeline/robots
-        - pipeline/scenes
-        - pipeline/render.py
-        - pipeline/camera.py
-        - pipeline/geometry.py
-        - pipeline/recording
+      deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/recording]
       params:
         - camera
         - sensor
@@ -31,12 +33,12 @@ stages:
     foreach: ${datasets}
     do:
       cmd: python -m pipeline featurize ${key}
-      deps:
-        - recordings/acquire/${key}.mcap
-        - pipeline/stages/featurize.py
-        - pipeline/descriptors
-        - pipeline/dataset.py
-        - pipeline/recording
+      deps: ["recordings/acquire/${key}.mcap",
+             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/featurize.py, pipeline/dataset.py, pipeline/recording]
       params:
         - camera.width_px
         - camera.height_px
@@ -49,12 +51,12 @@ stages:
     foreach: ${imports}
     do:
       cmd: python -m pipeline acquire ${key}
-      deps:
-        - ${item.path}
-        - pipeline/stages/acquire.py
-        - pipeline/recording
-        - pipeline/geometry.py
-        - pipeline/camera.py
+      deps: ["${item.path}",
+             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/recording]
       params:
         - camera
         - imports.${key}
@@ -65,12 +67,12 @@ stages:
     foreach: ${imports}
     do:
       cmd: python -m pipeline featurize ${key}
-      deps:
-        - recordings/acquire/${key}.mcap
-        - pipeline/stages/featurize.py
-        - pipeline/descriptors
-        - pipeline/dataset.py
-        - pipeline/recording
+      deps: ["recordings/acquire/${key}.mcap",
+             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/featurize.py, pipeline/dataset.py, pipeline/recording]
       params:
         - camera.width_px
         - camera.height_px
@@ -83,13 +85,15 @@ stages:
     foreach: ${models}
     do:
       cmd: python -m pipeline train ${key}
-      deps:
-        - data/features/${item.dataset}
-        - pipeline/stages/train.py
-        - pipeline/training.py
-        - pipeline/model.py
-        - pipeline/dataset.py
+      deps: ["data/features/${item.dataset}",
+             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/train.py, pipeline/dataset.py, pipeline/training.py,
+             pipeline/optim.py, pipeline/model.py, pipeline/provenance.py]
       params:
+        - descriptors
         - models.${key}
       outs:
         - data/models/${key}.safetensors
@@ -103,29 +107,23 @@ stages:
     foreach: ${experiments}
     do:
       cmd: python -m pipeline evaluate ${key}
-      deps:
-        - data/models/${item.model}.safetensors
-        - data/models/${item.model}.json
-        - pipeline/stages/evaluate.py
-        - pipeline/servo.py
-        - pipeline/metrics.py
-        - pipeline/viz.py
-        - pipeline/descriptors
-        - pipeline/robots
-        - pipeline/scenes
-        - pipeline/render.py
-        - pipeline/camera.py
-        - pipeline/geometry.py
+      deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json",
+             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+             pipeline/robots, pipeline/servo, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
+             pipeline/controllers, pipeline/dataset.py, pipeline/model.py, pipeline/provenance.py,
+             pipeline/metrics.py, pipeline/trials.py, pipeline/viz.py]
       params:
         - camera
         - sensor
         - robot
         - descriptors
+        - servo
         - scenes.${item.scene}
         - experiments.${key}
       outs:
         - data/trials/${key}.parquet
-        - data/timing/${key}.csv
         - recordings/trials/${key}.rrd
       metrics:
         - data/metrics/evaluate/${key}.json
@@ -134,43 +132,40 @@ stages:
     foreach: ${two_stage_experiments}
     do:
       cmd: python -m pipeline evaluate ${key}
-      deps:
-        - data/models/${item.model}.safetensors
-        - data/models/${item.model}.json
-        - data/models/${item.fine_model}.safetensors
-        - data/models/${item.fine_model}.json
-        - pipeline/stages/evaluate.py
-        - pipeline/servo.py
-        - pipeline/metrics.py
-        - pipeline/viz.py
-        - pipeline/descriptors
-        - pipeline/robots
-        - pipeline/scenes
-        - pipeline/render.py
-        - pipeline/camera.py
-        - pipeline/geometry.py
+      deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json",
+             "data/models/${item.fine_model}.safetensors", "data/models/${item.fine_model}.json",
+             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+             pipeline/robots, pipeline/servo, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
+             pipeline/controllers, pipeline/dataset.py, pipeline/model.py, pipeline/provenance.py,
+             pipeline/metrics.py, pipeline/trials.py, pipeline/viz.py]
       params:
         - camera
         - sensor
         - robot
         - descriptors
+        - servo
         - scenes.${item.scene}
         - two_stage_experiments.${key}
       outs:
         - data/trials/${key}.parquet
-        - data/timing/${key}.csv
         - recordings/trials/${key}.rrd
       metrics:
         - data/metrics/evaluate/${key}.json
 
   report:
     cmd: python -m pipeline report
-    deps:
-      - data/metrics/evaluate
-      - data/timing
-      - pipeline/stages/report.py
-      - pipeline/paper.py
+    deps: [data/metrics/evaluate,
+           pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+           pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+           pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+           pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+           pipeline/stages/__init__.py, pipeline/stages/report.py, pipeline/paper.py]
     params:
+      - sensor
+      - robot
+      - servo
       - experiments
       - two_stage_experiments
     outs:

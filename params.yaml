@@ -147,7 +147,10 @@ models:                      # train@<model> → data/models/<model>.*
     learning_rate: 1.0
     epochs: 300              # L-BFGS: 20 iterations an epoch
     batch_size: 64
+    weight_decay: 0.0
     validation_fraction: 0.1
+    train_samples: null      # all of the dataset's
+    test_samples: null
     seed: 2
   valve_fourier:             # table2: 66 inputs, 30 hidden, 500 / 500 poses, mono
     dataset: valve
@@ -205,6 +208,21 @@ models:                      # train@<model> → data/models/<model>.*
     validation_fraction: 0.1
     seed: 14
 
+servo:                       # every experiment's servo defaults; an experiment's own servo overrides keys
+  gain: 1.0                  # the move corrects this fraction of the estimate (the paper: 1)
+  max_moves: 50
+  stop_rule: mean_offset_change  # or max_moves: no rule, every trial makes max_moves
+  stop_threshold: 0.001      # px: the paper's rule on the change of the mean image offset
+  stall_moves: 1             # also settled once that change stops decreasing (0: the paper's rule alone)
+  run_to_max_moves: false    # true: the rule only marks when a trial settled; it goes on to max_moves
+  settle_gain: 1.0           # the gain of the moves after the rule fired (run_to_max_moves)
+  settle_schedule: constant  # or harmonic: settle_gain / (j + 1), a running average
+  subtract_reference_estimate: false  # subtract the estimate at the reference itself
+  divergence_factor: 4.0     # image error growth past this × the initial one is divergence
+  max_input_distance_q99: 1.0  # "converged" only on the training data, else "extrapolated" (null: no check)
+  max_step_mm: 400.0         # safety limits of one commanded step
+  max_step_deg: 45.0
+
 experiments:                 # evaluate@<experiment> → data/trials, data/metrics/evaluate
   table1:
     model: points4_points
@@ -213,12 +231,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1, 2, 3]        # initial poses within 1, 2, 3 × the training ranges
     trials: 100
     seed: 3
-    servo:
-      gain: 1.0
-      max_moves: 50
-      stop_rule: mean_offset_change
-      stop_threshold: 0.001  # px: the paper's rule
-      max_input_distance_q99: 1.0  # "converged" only on the training data, else "extrapolated"
+    servo: {}                # the defaults above
   table2:                    # valve, Fourier descriptors; 10 moves a trial as in section 3.4
     model: valve_fourier
     scene: valve
@@ -227,12 +240,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 9
     servo:
-      gain: 1.0
       max_moves: 10
-      stop_rule: mean_offset_change
-      stop_threshold: 0.001
-      max_input_distance_q99: 1.0
-      stall_moves: 1
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
   table3_valve:              # valve, stereo geometric moments
@@ -243,12 +251,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     servo:
-      gain: 1.0
       max_moves: 10
-      stop_rule: mean_offset_change
-      stop_threshold: 0.001
-      max_input_distance_q99: 1.0
-      stall_moves: 1
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
   table3_cylinder_head:      # cylinder head, stereo geometric moments
@@ -259,12 +262,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     servo:
-      gain: 1.0
       max_moves: 10
-      stop_rule: mean_offset_change
-      stop_threshold: 0.001
-      max_input_distance_q99: 1.0
-      stall_moves: 1
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
 
@@ -278,19 +276,8 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     trials: 100
     seed: 12
     servo:                   # coarse: until its moves settle, at most 10
-      gain: 1.0
       max_moves: 10
-      stop_rule: mean_offset_change
-      stop_threshold: 0.001
-      max_input_distance_q99: 1.0
-      stall_moves: 1
-      run_to_max_moves: false
     fine_servo:              # fine: the paper's fine trials took 5.9 ± 6.7 moves
-      gain: 1.0
       max_moves: 10
-      stop_rule: mean_offset_change
-      stop_threshold: 0.001
-      max_input_distance_q99: 1.0
-      stall_moves: 1
       run_to_max_moves: true
       settle_gain: 0.5

@@ -12,11 +12,29 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+from pydantic import Field
 
-from pipeline.config import CameraConfig, SensorConfig
 from pipeline.geometry import Pose
+from pipeline.settings import Section
 
 CAMERA_NAMES = ("left", "right")
+
+
+class CameraConfig(Section):
+    """One pinhole camera model, used by both cameras of the parallel stereo rig."""
+
+    width_px: int = Field(128, ge=16, le=4096)
+    height_px: int = Field(128, ge=16, le=4096)
+    focal_length_px: float = Field(150.0, gt=0)
+    stereo_baseline_mm: float = Field(100.0, ge=0)
+
+
+class SensorConfig(Section):
+    """Simulated image sensor: what makes a rendered image look like a camera's."""
+
+    noise_std_grey: float = Field(2.0, ge=0, le=64)
+    gain_std: float = Field(0.02, ge=0, le=0.5)
+    offset_std_grey: float = Field(2.0, ge=0, le=64)
 
 
 @dataclass(frozen=True)

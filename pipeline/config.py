@@ -1,8 +1,19 @@
-"""Typed models of ``params.yaml``.
+"""``params.yaml``, typed: :class:`Params` assembles the sections and checks that they refer to
+each other correctly.
 
-Every knob of the pipeline lives in ``params.yaml`` and is validated here on load: an unknown
-key, a wrong type or an out-of-range value raises :class:`~pipeline.errors.ParamsError` with a
+Every knob of the pipeline lives in ``params.yaml``. A section is defined beside the code it
+configures (``camera``/``sensor`` in :mod:`pipeline.camera`, ``robot`` in :mod:`pipeline.robots`,
+``scenes.<name>`` in its scene module, ``descriptors.<key>`` in its descriptor module, ``servo``
+in :mod:`pipeline.servo.settings`); datasets, imports, models and experiments are here. Every
+section is read strictly (:class:`pipeline.settings.Section`): an unknown key, a wrong type, a
+non-finite number or an out-of-range value raises :class:`~pipeline.errors.ParamsError` with a
 message that names the file and the dotted key (``models.points4_points.hidden.0``).
+
+The file itself is read with the YAML parser DVC uses (ruamel.yaml, YAML 1.2), refusing
+duplicate keys, so DVC and the pipeline always read the same values.
+
+The top-level ``servo`` section holds the defaults of every experiment's ``servo`` (and a
+two-stage experiment's ``fine_servo``); an experiment's own ``servo`` overrides single keys.
 
 Units are in the key names: ``_mm`` millimetres, ``_deg`` degrees, ``_px`` pixels,
 ``_grey`` 8-bit grey levels.
@@ -11,124 +22,43 @@ Units are in the key names: ``_mm`` millimetres, ``_deg`` degrees, ``_px`` pixel
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union, get_args
+from typing import Annotated, Any, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, create_model, model_validator
 
+from pipeline.camera import CameraConfig, SensorConfig
+from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor, settings_key
 from pipeline.errors import ParamsError
+from pipeline.robots import RobotConfig
+from pipeline.scenes import SCENES, settings_union
+from pipeline.servo.settings import ServoConfig
+from pipeline.settings import Section
 
 DEFAULT_PARAMS = Path("params.yaml")
 
 CameraName = Literal["left", "right"]
 
-
-class _Strict(BaseModel):
-    """Base for every params section: unknown keys are errors, values are immutable."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
+SceneConfig = settings_union()
 
 
-# --------------------------------------------------------------------------- sensor side
+def _descriptors_section() -> type[Section]:
+    """``descriptors``: one settings section per key that a registered descriptor reads."""
+    fields: dict[str, Any] = {}
+    for entry in DESCRIPTORS.entries():
+        key = entry.meta.get("settings_key", entry.name)
+        cls = entry.meta["settings"]
+        fields.setdefault(key, (cls, Field(default_factory=cls)))
+    return create_model("DescriptorsConfig", __base__=Section, __doc__="``descriptors``: every descriptor's settings.",
+                        **fields)
 
 
-class CameraConfig(_Strict):
-    """One pinhole camera model, used by both cameras of the parallel stereo rig."""
-
-    width_px: int = Field(128, ge=16, le=4096)
-    height_px: int = Field(128, ge=16, le=4096)
-    focal_length_px: float = Field(150.0, gt=0)
-    stereo_baseline_mm: float = Field(100.0, ge=0)
-
-
-class SensorConfig(_Strict):
-    """Simulated image sensor: what makes a rendered image look like a camera's."""
-
-    noise_std_grey: float = Field(2.0, ge=0, le=64)
-    gain_std: float = Field(0.02, ge=0, le=0.5)
-    offset_std_grey: float = Field(2.0, ge=0, le=64)
-
-
-class RobotConfig(_Strict):
-    """Robot backend and, for the simulator, its repeatability noise on every move."""
-
-    backend: str = Field("sim", min_length=1)
-    options: dict[str, Any] = Field(default_factory=dict)
-    repeatability_mm: float = Field(0.02, ge=0, le=10)
-    repeatability_deg: float = Field(0.005, ge=0, le=5)
-
-
-# --------------------------------------------------------------------------- scenes
-
-
-class Points4Scene(_Strict):
-    """The paper's section 2 scene: four bright dots, a square in front of the camera."""
-
-    kind: Literal["points4"]
-    distance_mm: float = Field(750.0, gt=0)
-    side_mm: float = Field(100.0, gt=0)
-    depth_offset_mm: float = Field(100.0, ge=0)
-    planar: bool = False
-    dot_radius_mm: float = Field(10.0, gt=0)
-    background_grey: float = Field(30.0, ge=0, le=255)
-    dot_grey: float = Field(220.0, ge=0, le=255)
-
-
-class ValveScene(_Strict):
-    """Sections 3–4: a dark water valve on a bright back-lit table (dimensions at scale 1)."""
-
-    kind: Literal["valve"]
-    distance_mm: float = Field(550.0, gt=0)  # table surface, from the reference pose
-    scale: float = Field(1.0, gt=0.1, le=5)  # resizes the whole valve
-    yaw_deg: float = Field(0.0, ge=-180, le=180)  # the valve's turn on the table
-    body_diameter_mm: float = Field(70.0, gt=0)
-    pipe_diameter_mm: float = Field(36.0, gt=0)
-    pipe_length_mm: float = Field(230.0, gt=0)  # tip to tip
-    pipe_height_mm: float = Field(40.0, gt=0)  # pipe axis above the table
-    nut_diameter_mm: float = Field(54.0, gt=0)  # hexagon across corners
-    nut_length_mm: float = Field(22.0, gt=0)
-    stem_diameter_mm: float = Field(16.0, gt=0)
-    wheel_height_mm: float = Field(140.0, gt=0)
-    wheel_diameter_mm: float = Field(120.0, gt=0)
-    wheel_rim_mm: float = Field(10.0, gt=0)
-    spokes: int = Field(4, ge=0, le=12)
-    drain_plug: bool = True
-    object_grey: float = Field(40.0, ge=0, le=255)
-    table_grey: float = Field(225.0, ge=0, le=255)
-    backlight_falloff: float = Field(0.12, ge=0, lt=1)  # relative drop at 300 mm from the centre
-    table_seed: int = Field(0, ge=0)
-
-
-class CylinderHeadScene(_Strict):
-    """Section 4: the deck face of a cylinder head seen from close range, coarsely textured."""
-
-    kind: Literal["cylinder_head"]
-    distance_mm: float = Field(550.0, gt=0)  # deck face, from the reference pose
-    yaw_deg: float = Field(0.0, ge=-180, le=180)
-    length_mm: float = Field(900.0, gt=0)
-    width_mm: float = Field(760.0, gt=0)
-    chambers: int = Field(4, ge=1, le=8)
-    chamber_pitch_mm: float = Field(100.0, gt=0)
-    chamber_diameter_mm: float = Field(80.0, gt=0)
-    chamber_depth_mm: float = Field(22.0, gt=0)
-    valve_seat_diameter_mm: float = Field(28.0, gt=0)
-    bolt_hole_diameter_mm: float = Field(14.0, gt=0)
-    port_diameter_mm: float = Field(20.0, gt=0)
-    rib_heights_mm: list[Annotated[float, Field(gt=0, le=200)]] = Field(default_factory=lambda: [16.0, 28.0, 40.0])
-    surface_grey: float = Field(135.0, ge=0, le=255)
-    background_grey: float = Field(25.0, ge=0, le=255)
-    texture_seed: int = Field(7, ge=0)
-    texture_contrast: float = Field(0.2, ge=0, le=1)  # relative std of the surface albedo
-    texture_scale_mm: float = Field(25.0, gt=0)  # size of the coarse texture blobs
-
-
-SceneConfig = Annotated[Union[Points4Scene, ValveScene, CylinderHeadScene], Field(discriminator="kind")]
+DescriptorsConfig = _descriptors_section()
 
 
 # --------------------------------------------------------------------------- data
 
 
-class DatasetConfig(_Strict):
+class DatasetConfig(Section):
     """One acquisition: a scene, a pose range and sample counts (``acquire@<dataset>``)."""
 
     scene: str
@@ -141,7 +71,7 @@ class DatasetConfig(_Strict):
     descriptors: list[str] = Field(min_length=1)
 
 
-class ImportTopics(_Strict):
+class ImportTopics(Section):
     """Topic names of a foreign recording: images per camera and the tool pose."""
 
     left: str = Field(min_length=1)
@@ -149,7 +79,7 @@ class ImportTopics(_Strict):
     pose: str = Field(min_length=1)
 
 
-class ReferenceSelector(_Strict):
+class ReferenceSelector(Section):
     """Which stereo pair is the reference: its ``index`` (in stamp order, after pairing), or
     the pair nearest the stamp of the one message on ``topic`` (a marker published when the
     robot was at the reference pose)."""
@@ -164,15 +94,15 @@ class ReferenceSelector(_Strict):
         return self
 
 
-class RigInTool(_Strict):
+class RigInTool(Section):
     """The rig frame (OpenCV axes, midway between the cameras) in the frame the pose topic
     reports, as ``Trans(translation_mm) · R(rotation_deg)`` with the displacement's Euler order."""
 
-    translation_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    rotation_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    translation_mm: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    rotation_deg: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
 
 
-class ImportConfig(_Strict):
+class ImportConfig(Section):
     """A recording made elsewhere, e.g. by ``ros2 bag record -s mcap`` (``import@<name>``).
 
     ``python -m pipeline acquire <name>`` converts it into the project's recording format,
@@ -195,58 +125,10 @@ class ImportConfig(_Strict):
     descriptors: list[str] = Field(min_length=1)
 
 
-class PointsDescriptorConfig(_Strict):
-    """Blob centroids matched to the reference points (section 2)."""
-
-    source: Literal["image", "projection"] = "image"
-    min_area_px: int = Field(2, ge=1)
-    window_px: int = Field(4, ge=1, le=32)
-
-
-class FourierDescriptorConfig(_Strict):
-    """Fourier descriptors of the outer contour (section 3.2)."""
-
-    harmonics: int = Field(16, ge=1, le=128)  # D_-16 … D_16
-    samples: int = Field(512, ge=16, le=8192)  # equidistant contour points
-    block_px: int = Field(63, ge=3, le=1023)  # adaptive-threshold neighbourhood (made odd)
-    offset_grey: float = Field(10.0, ge=0, le=255)  # how much darker than its surround
-    min_area_px: int = Field(30, ge=1)
-    upsample: int = Field(1, ge=1, le=8)  # threshold an enlarged image: sub-pixel contour
-
-
-class MomentsDescriptorConfig(_Strict):
-    """Geometric moments of the gradient image (sections 4.3–4.4), for every moments variant."""
-
-    noise_floor: float = Field(0.0, ge=0, le=20)  # × median gradient, subtracted; 0 = as the paper
-
-
-class CorrelationDescriptorConfig(_Strict):
-    """Four reference windows found again by normalised correlation (section 5)."""
-
-    window_px: int = Field(16, ge=4, le=64)
-    search_px: int = Field(32, ge=6, le=128)
-    grid_step_px: int = Field(4, ge=1, le=32)  # where candidate windows are tried
-    min_texture_grey: float = Field(4.0, ge=0)  # a window's grey-level std, at least
-    min_correlation: float = Field(0.5, ge=-1, le=1)  # below this a match is lost
-
-    @model_validator(mode="after")
-    def _search_holds_window(self) -> "CorrelationDescriptorConfig":
-        if self.search_px < self.window_px + 4:
-            raise ValueError(f"search_px ({self.search_px}) must exceed window_px ({self.window_px}) by 4 or more")
-        return self
-
-
-class DescriptorsConfig(_Strict):
-    points: PointsDescriptorConfig = PointsDescriptorConfig()
-    fourier: FourierDescriptorConfig = FourierDescriptorConfig()
-    moments: MomentsDescriptorConfig = MomentsDescriptorConfig()
-    correlation: CorrelationDescriptorConfig = CorrelationDescriptorConfig()
-
-
 # --------------------------------------------------------------------------- learning
 
 
-class ModelConfig(_Strict):
+class ModelConfig(Section):
     """One MLP: its training data, architecture and optimiser (``train@<model>``)."""
 
     dataset: str
@@ -274,44 +156,10 @@ class ModelConfig(_Strict):
         return self
 
 
-class ServoConfig(_Strict):
-    """The look-and-move loop of section 2.3."""
-
-    gain: float = Field(1.0, gt=0, le=2)
-    max_moves: int = Field(50, ge=1, le=10_000)
-    stop_rule: Literal["mean_offset_change", "max_moves"] = "mean_offset_change"
-    stop_threshold: float = Field(0.001, gt=0)
-    # Under sensor noise the change of the mean offset never settles below the paper's
-    # 0.001 px; a trial also stops once that change has not decreased for stall_moves
-    # consecutive moves ("no further convergence could be observed", paper §3.4).
-    # 0 keeps the paper's rule alone.
-    stall_moves: int = Field(1, ge=0, le=100)
-    # The paper's real-robot trials made a fixed number of moves (10) whatever the rule said;
-    # then the rule only marks when a trial settled, and the trial goes on to max_moves.
-    run_to_max_moves: bool = False
-    # Gain for the moves made after the rule fired (run_to_max_moves): below 1 the loop
-    # averages successive noisy estimates instead of chasing each one.
-    settle_gain: float = Field(1.0, gt=0, le=2)
-    # "harmonic": the j-th move after settling uses settle_gain / (j + 1), so the final pose is
-    # the running average of the estimates (a Robbins–Monro schedule); "constant": settle_gain.
-    settle_schedule: Literal["constant", "harmonic"] = "constant"
-    # Subtract the network's output for the reference image itself (zero offsets), so that
-    # the loop's fixed point is where the descriptors equal the reference's, not wherever the
-    # network happens to output zero. False (default): the paper's servo. Measured: it does not
-    # help, because the reference descriptor carries its own one-off sensor noise.
-    subtract_reference_estimate: bool = False
-    divergence_factor: float = Field(4.0, gt=1)
-    # A settled trial is only "converged" if the network's final input lies among the inputs
-    # it was trained on: its distance to the nearest training input (standardised inputs), in
-    # units of the 99th percentile of that distance over the test split, is at most this.
-    # Beyond, the network extrapolates and the loop has stalled at a false fixed point: the
-    # trial ends as "extrapolated". None: no check (the paper's servo).
-    max_input_distance_q99: float | None = Field(1.0, gt=0)
-    max_step_mm: float = Field(400.0, gt=0)
-    max_step_deg: float = Field(45.0, gt=0)
+# --------------------------------------------------------------------------- servo trials
 
 
-class ExperimentConfig(_Strict):
+class ExperimentConfig(Section):
     """Servo trials of one model in one scene (``evaluate@<experiment>``)."""
 
     model: str
@@ -320,7 +168,7 @@ class ExperimentConfig(_Strict):
     ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(default_factory=lambda: [1.0])
     trials: int = Field(100, ge=1, le=100_000)
     seed: int = Field(0, ge=0)
-    servo: ServoConfig = ServoConfig()
+    servo: ServoConfig = ServoConfig()  # the top-level servo section, with this experiment's overrides
 
 
 class TwoStageExperimentConfig(ExperimentConfig):
@@ -341,12 +189,13 @@ class TwoStageExperimentConfig(ExperimentConfig):
         return self
 
 
-class Params(_Strict):
+class Params(Section):
     """The whole of ``params.yaml``."""
 
     camera: CameraConfig = CameraConfig()
     sensor: SensorConfig = SensorConfig()
     robot: RobotConfig = RobotConfig()
+    servo: ServoConfig = ServoConfig()  # every experiment's defaults
     scenes: dict[str, SceneConfig]
     datasets: dict[str, DatasetConfig]
     imports: dict[str, ImportConfig] = Field(default_factory=dict)
@@ -355,10 +204,31 @@ class Params(_Strict):
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
     two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _servo_defaults(cls, data: Any) -> Any:
+        """Every experiment's servo (and fine_servo) starts from the top-level servo section."""
+        if not isinstance(data, dict) or not isinstance(data.get("servo", {}), dict):
+            return data
+        base = data.get("servo", {})
+        out = dict(data)
+        for section in ("experiments", "two_stage_experiments"):
+            table = data.get(section)
+            if not isinstance(table, dict):
+                continue
+            merged = {}
+            for name, e in table.items():
+                if isinstance(e, dict):
+                    e = dict(e)
+                    for key in ("servo", "fine_servo") if section == "two_stage_experiments" else ("servo",):
+                        own = e.get(key, {})
+                        e[key] = {**base, **own} if isinstance(own, dict) else own
+                merged[name] = e
+            out[section] = merged
+        return out
+
     @model_validator(mode="after")
     def _references_resolve(self) -> "Params":
-        from pipeline.descriptors import DESCRIPTOR_NAMES
-
         problems: list[str] = []
         sources: dict[str, tuple[str, DatasetConfig | ImportConfig]] = {
             **{n: ("datasets", d) for n, d in self.datasets.items()},
@@ -439,6 +309,10 @@ class Params(_Strict):
     def scene(self, name: str) -> Any:
         return _lookup(self.scenes, name, "scenes")
 
+    def descriptor(self, name: str) -> Any:
+        """The descriptor ``name`` with its settings from ``descriptors.<key>``."""
+        return build_descriptor(name, getattr(self.descriptors, settings_key(name)))
+
 
 def _lookup(table: dict[str, Any], name: str, section: str) -> Any:
     try:
@@ -471,11 +345,14 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
             lines += [f"{path}: {problem}" for problem in msg.split("; ")]
             continue
         lines.append(f"{path}: {key}: {msg}")
-    return "\n".join(lines)
+    # One line: the first problem, then the keys of the others.
+    if len(lines) > 1:
+        return f"{lines[0]} (and {len(lines) - 1} more: " + "; ".join(lines[1:]) + ")"
+    return lines[0] if lines else f"{path}: invalid params"
 
 
 def _scene_kinds() -> set[str]:
-    return {get_args(m.model_fields["kind"].annotation)[0] for m in get_args(get_args(SceneConfig)[0])}
+    return set(SCENES.names())
 
 
 def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:
@@ -488,15 +365,25 @@ def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:
         raise ParamsError(_format_validation_error(path, err)) from None
 
 
+def read_yaml(path: Path, what: str = "params file") -> Any:
+    """A YAML file as plain data, read as DVC reads params (ruamel.yaml, YAML 1.2, no duplicate keys)."""
+    from ruamel.yaml import YAML
+    from ruamel.yaml.error import YAMLError
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ParamsError(f"{path}: {what} not found") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ParamsError(f"{path}: cannot be read ({type(err).__name__}: {err})") from None
+    try:
+        return YAML(typ="safe", pure=True).load(text)
+    except YAMLError as err:
+        problem = " ".join(str(err).split())  # one line
+        raise ParamsError(f"{path}: not valid YAML: {problem}") from None
+
+
 def load_params(path: Path | str = DEFAULT_PARAMS) -> Params:
     """Read and validate ``params.yaml``."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ParamsError(f"{path}: params file not found") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise ParamsError(f"{path}: not valid YAML: {err}") from None
-    return parse_params(data, path)
+    return parse_params(read_yaml(path), path)

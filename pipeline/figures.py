@@ -17,12 +17,12 @@ import cv2
 import numpy as np
 
 from pipeline.config import Params
-from pipeline.descriptors import build_descriptor
+from pipeline.controllers import load_positioner
 from pipeline.io import atomic_path
-from pipeline.model import PoseRegressor
+from pipeline.marks import Circles, Crosses, Dots, Polyline
 from pipeline.robots import robot_from_params
-from pipeline.servo import Positioner, place_robot, run_trial, run_two_stage
-from pipeline.stages import paths
+from pipeline.servo.loop import place_robot, run_stages
+from pipeline.trials import start_displacements
 
 OUT_DIR = Path("docs/images")
 SCALE = 2
@@ -30,31 +30,27 @@ RED, GREEN = (60, 60, 255), (60, 220, 60)  # BGR
 
 
 def _draw(img: np.ndarray, descriptor, values: np.ndarray, color, reference: bool) -> None:
-    """Draw a descriptor vector on a BGR image enlarged by SCALE (OpenCV, anti-aliased)."""
-    def pt(p):
+    """Draw a descriptor's marks (:mod:`pipeline.marks`) on a BGR image enlarged by SCALE."""
+    def pt(p):  # 4 fractional bits: OpenCV's sub-pixel drawing
         return (int(round((p[0] + 0.5) * SCALE * 16 - 8)), int(round((p[1] + 0.5) * SCALE * 16 - 8)))
 
-    v = np.asarray(values, dtype=np.float64)
-    if descriptor.name in ("points", "correlation"):
-        for p in v.reshape(-1, 2):
-            s = 4 * 16
-            c = pt(p)
-            arms = (((-s, -s), (s, s)), ((-s, s), (s, -s))) if reference else (((-s, 0), (s, 0)), ((0, -s), (0, s)))
-            for (a, b) in arms:
-                cv2.line(img, (c[0] + a[0], c[1] + a[1]), (c[0] + b[0], c[1] + b[1]), color, 1, cv2.LINE_AA, 4)
-    elif descriptor.name == "fourier":
-        curve = np.array([pt(p) for p in descriptor.contour_from_values(v)], np.int32)
-        cv2.polylines(img, [curve], True, color, 1, cv2.LINE_AA, 4)
-    elif descriptor.name.startswith("moments"):
-        ends = descriptor.inertia_axes_px(v)
-        if ends is not None:
-            if reference:
-                for p in ends:
-                    cv2.circle(img, pt(p), 4 * 16, color, 1, cv2.LINE_AA, 4)
-            else:
-                cv2.line(img, pt(ends[0]), pt(ends[1]), color, 1, cv2.LINE_AA, 4)
-                cv2.line(img, pt(ends[2]), pt(ends[3]), color, 1, cv2.LINE_AA, 4)
-        cv2.circle(img, pt(v[:2]), 2 * 16, color, -1, cv2.LINE_AA, 4)
+    for _, mark in descriptor.marks(values, reference):
+        if isinstance(mark, Crosses):
+            s = int(round(mark.size_px * SCALE * 16 * 4 / 6))
+            arms = (((-s, -s), (s, s)), ((-s, s), (s, -s))) if mark.diagonal else (((-s, 0), (s, 0)), ((0, -s), (0, s)))
+            for p in mark.points_px:
+                c = pt(p)
+                for a, b in arms:
+                    cv2.line(img, (c[0] + a[0], c[1] + a[1]), (c[0] + b[0], c[1] + b[1]), color, 1, cv2.LINE_AA, 4)
+        elif isinstance(mark, Polyline):
+            curve = np.array([pt(p) for p in mark.points_px], np.int32)
+            cv2.polylines(img, [curve], mark.closed, color, 1, cv2.LINE_AA, 4)
+        elif isinstance(mark, Circles):
+            for p in mark.centers_px:
+                cv2.circle(img, pt(p), int(round(mark.radius_px * SCALE * 16)), color, 1, cv2.LINE_AA, 4)
+        elif isinstance(mark, Dots):
+            for p in mark.centers_px:
+                cv2.circle(img, pt(p), int(round(mark.radius_px * SCALE * 16)), color, -1, cv2.LINE_AA, 4)
 
 
 def _panel(gray: np.ndarray, label: str) -> np.ndarray:
@@ -66,28 +62,23 @@ def _panel(gray: np.ndarray, label: str) -> np.ndarray:
 
 def trial_figure(params: Params, experiment: str) -> np.ndarray:
     """Reference / initial / final images (rows: cameras) of the experiment's first trial, BGR."""
-    from pipeline.stages.evaluate import initial_displacements
-
     exp = params.experiment(experiment)
-    reg = PoseRegressor.load(paths.model_prefix(exp.model))
-    pos = Positioner.from_regressor(reg, build_descriptor(reg.info["descriptor"], params))
-    starts, robot_seed = initial_displacements(exp, reg)
-    center = float(reg.info["rotation_center_mm"])
+    fine_model = getattr(exp, "fine_model", None)
+    configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
+    positioners = [load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
+                   for m, s, c in zip([exp.model, fine_model], ["coarse", "fine"], configs) if m]
+    info = positioners[0].regressor.info
+    center = float(info["rotation_center_mm"])
+    starts, robot_seed = start_displacements(exp.seed, exp.trials, exp.ratios, info["ranges"]["translation_mm"],
+                                             info["ranges"]["rotation_deg"])
     robot = robot_from_params(params, exp.scene, seed=robot_seed)
     place_robot(robot, starts[0][1][0], center)
-    fine_model = getattr(exp, "fine_model", None)
-    if fine_model is not None:  # show the fine stage: its points, from hand-over to the end
-        fine_reg = PoseRegressor.load(paths.model_prefix(fine_model))
-        fine = Positioner.from_regressor(fine_reg, build_descriptor(fine_reg.info["descriptor"], params), "fine")
-        result = run_two_stage(robot, pos, fine, exp.servo, exp.fine_servo, center)
-        pos = fine
-        steps = [s for s in result.steps if s.stage == "fine"]
-        first, last = steps[0], steps[-1]
-    else:
-        result = run_trial(robot, pos, exp.servo, center)
-        first, last = result.steps[0], result.steps[-1]
+    result = run_stages(robot, positioners, configs, center)
+    pos = positioners[-1]  # a two-stage trial shows its fine stage, from hand-over to the end
+    steps = [s for s in result.steps if s.stage == pos.stage]
+    first, last = steps[0], steps[-1]
     descriptor = pos.descriptor
-    reference_images = reg.reference_images if fine_model is None else fine_reg.reference_images
+    reference_images = pos.regressor.reference_images
     rows = []
     for cam in pos.cameras:
         ref = _panel(reference_images[cam], f"reference ({cam})")

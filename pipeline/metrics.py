@@ -5,9 +5,14 @@ move limit and the trial did not diverge); ``converged_fraction`` says how many 
 and ``outcomes`` counts every trial by status so nothing is hidden.
 
 - ``final_error.<axis>``: true final pose minus the reference (mm, deg): signed mean, std
-  (the paper's Tables 2–4 use the std as the error) and mean absolute value;
+  (the paper's Tables 2–4 use the std as the error), mean absolute value, and
+  ``rms = sqrt(mean² + std²)`` — what a user's robot sees: the offset that is the same in
+  every trial counts as much as the spread;
 - ``translation_error_mm`` / ``rotation_error_deg``: per trial the mean over the three axes
-  of the absolute final error, then mean and std over trials (the paper's Table 1 figures);
+  of the absolute final error, then mean and std over trials (our reading of the paper's
+  Table 1 "averages for the three coordinate axes");
+- ``translation_norm_mm`` / ``rotation_angle_deg``: per trial the length of the final
+  translation error and the angle of the final rotation error, then mean and std;
 - ``image_error_px``: the descriptor's image error at the final image;
 - ``movements``: moves made; ``settled_move``: the move at which the stopping rule fired
   (the same, unless the experiment runs every trial to ``max_moves`` as the paper's
@@ -20,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import polars as pl
+from scipy.spatial.transform import Rotation
 
 from pipeline.geometry import AXES
 
@@ -38,8 +44,19 @@ def _axis_stats(err: np.ndarray) -> dict[str, Any]:
         col = err[:, i] if len(err) else np.array([])
         stats = _mean_std(col)
         stats["abs_mean"] = round(float(np.abs(col).mean()), 6) if len(col) else None
+        stats["rms"] = (round(float(np.hypot(stats["mean"], stats["std"])), 6) if stats["mean"] is not None
+                        else None)
         out[a] = stats
     return out
+
+
+def rotation_angles_deg(rotations_deg: np.ndarray) -> np.ndarray:
+    """The angle (deg) of each rotation ``(rx, ry, rz)`` (N, 3) of the displacement convention."""
+    from pipeline.geometry import EULER_SEQUENCE
+
+    if not len(rotations_deg):
+        return np.array([])
+    return np.degrees(Rotation.from_euler(EULER_SEQUENCE, rotations_deg, degrees=True).magnitude())
 
 
 def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
@@ -69,6 +86,8 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
         out["switch_move"] = _mean_std(ok["switch_move"].to_numpy().astype(float) if ok.height else np.array([]))
     out["translation_error_mm"] = _mean_std(np.abs(err[:, :3]).mean(axis=1) if len(err) else np.array([]))
     out["rotation_error_deg"] = _mean_std(np.abs(err[:, 3:]).mean(axis=1) if len(err) else np.array([]))
+    out["translation_norm_mm"] = _mean_std(np.linalg.norm(err[:, :3], axis=1) if len(err) else np.array([]))
+    out["rotation_angle_deg"] = _mean_std(rotation_angles_deg(err[:, 3:]))
     out["image_error_px"] = _mean_std(ok["image_error_px"].to_numpy() if ok.height else np.array([]))
     out["movements"] = _mean_std(ok["move"].to_numpy() if ok.height else np.array([]))
     # the move at which the stopping rule fired (equals movements unless trials ran on)

@@ -35,7 +35,8 @@ from pipeline.camera import StereoRig
 from pipeline.errors import PipelineError
 from pipeline.geometry import AXES, displacement_to_pose
 from pipeline.io import atomic_path
-from pipeline.servo import Positioner, Step, TrialResult
+from pipeline.marks import Circles, Crosses, Dots, Mark, Polyline
+from pipeline.servo.loop import Step, TrialResult
 
 REFERENCE_COLOR = (255, 64, 64)
 CURRENT_COLOR = (64, 255, 64)
@@ -48,33 +49,25 @@ def crosses(points_px: np.ndarray, size_px: float, diagonal: bool) -> list[np.nd
     return [np.asarray(p) + np.asarray(a, dtype=np.float64) for p in points_px for a in arms]
 
 
-def overlay(descriptor: Any, values: np.ndarray, reference: bool) -> list[tuple[str, Any]]:
-    """Rerun archetypes that draw a descriptor vector on its image, as ``(name, archetype)``.
+def archetype(mark: Mark, color: tuple[int, int, int]) -> Any:
+    """The Rerun archetype that draws one descriptor mark (:mod:`pipeline.marks`)."""
+    if isinstance(mark, Crosses):
+        return rr.LineStrips2D(crosses(mark.points_px, mark.size_px, mark.diagonal), colors=color, radii=0.3)
+    if isinstance(mark, Polyline):
+        pts = np.vstack([mark.points_px, mark.points_px[:1]]) if mark.closed else mark.points_px
+        return rr.LineStrips2D([pts], colors=color, radii=0.4)
+    if isinstance(mark, Circles):
+        return rr.Points2D(mark.centers_px, colors=color, radii=mark.radius_px)
+    if isinstance(mark, Dots):
+        return rr.Points2D(mark.centers_px, colors=color, radii=mark.radius_px)
+    raise TypeError(f"no Rerun drawing for {type(mark).__name__}")
 
-    - points and correlation: ``+`` at the current points, ``X`` at the reference ones (Fig. 8);
-    - fourier: the closed curve the 33 coefficients describe (Fig. 4 d–g);
-    - moments: the major and minor inertia axes through the centroid, with the reference
-      axes' end points as circles (Fig. 5).
-    """
+
+def overlay(descriptor: Any, values: np.ndarray, reference: bool) -> list[tuple[str, Any]]:
+    """Rerun archetypes that draw a descriptor vector on its image, as ``(name, archetype)``:
+    the descriptor's own marks, red for the reference, green for the current image."""
     color = REFERENCE_COLOR if reference else CURRENT_COLOR
-    name = descriptor.name
-    v = np.asarray(values, dtype=np.float64)
-    if name in ("points", "correlation"):  # the four points, or the four correlation windows' centres
-        pts = v.reshape(-1, 2)
-        return [("points", rr.LineStrips2D(crosses(pts, 3.0, diagonal=reference), colors=color, radii=0.3))]
-    if name == "fourier":
-        curve = descriptor.contour_from_values(v)
-        return [("contour", rr.LineStrips2D([np.vstack([curve, curve[:1]])], colors=color, radii=0.4))]
-    if name.startswith("moments"):
-        out = [("centroid", rr.Points2D([v[:2]], colors=color, radii=1.0))]
-        ends = descriptor.inertia_axes_px(v)
-        if ends is not None:
-            if reference:
-                out.append(("axes", rr.Points2D(ends, colors=color, radii=2.0)))
-            else:
-                out.append(("axes", rr.LineStrips2D([ends[:2], ends[2:]], colors=color, radii=0.4)))
-        return out
-    return []
+    return [(name, archetype(mark, color)) for name, mark in descriptor.marks(values, reference)]
 
 
 def _png(image: np.ndarray) -> rr.EncodedImage:
@@ -114,7 +107,7 @@ class TrialRecorder:
         self._files: list[Path] = []
         self._rec: rr.RecordingStream | None = None
         self._trajectory: list[np.ndarray] = []
-        self._stages: dict[str, Positioner] = {}
+        self._stages: dict[str, Any] = {}
         self._last_stage: str | None = None
         self._center_mm = 0.0
         self._blueprint_sent = False
@@ -123,7 +116,7 @@ class TrialRecorder:
         self,
         name: str,
         recording_id: str,
-        positioners: list[Positioner],
+        positioners: list[Any],
         reference_images: dict[str, np.ndarray],
         rotation_center_mm: float,
         scene_points_mm: np.ndarray | None = None,
@@ -160,9 +153,9 @@ class TrialRecorder:
                 rec.log(f"reference/{c}/image", _png(reference_images[c]), static=True)
         for p in positioners:
             for c in p.cameras:
-                for part, archetype in overlay(p.descriptor, p.reference_values[c], reference=True):
-                    rec.log(f"reference/{c}/reference_{p.stage}_{part}", archetype, static=True)
-                    rec.log(f"world/rig/{c}/reference_{p.stage}_{part}", archetype, static=True)
+                for part, drawing in overlay(p.descriptor, p.reference_values[c], reference=True):
+                    rec.log(f"reference/{c}/reference_{p.stage}_{part}", drawing, static=True)
+                    rec.log(f"world/rig/{c}/reference_{p.stage}_{part}", drawing, static=True)
         if scene_points_mm is not None:
             rec.log("world/scene", rr.Points3D(scene_points_mm, radii=4.0, colors=(255, 255, 255)), static=True)
         rec.log("world/reference_pose", rr.Boxes3D(half_sizes=[[self.rig.baseline_mm / 2 + 20, 15, 15]],
@@ -193,8 +186,8 @@ class TrialRecorder:
         self._last_stage = step.stage
         if step.measurement is not None and positioner is not None:
             for c in positioner.cameras:
-                for part, archetype in overlay(positioner.descriptor, step.measurement.values[c], reference=False):
-                    rec.log(f"world/rig/{c}/current_{step.stage}_{part}", archetype)
+                for part, drawing in overlay(positioner.descriptor, step.measurement.values[c], reference=False):
+                    rec.log(f"world/rig/{c}/current_{step.stage}_{part}", drawing)
         for group, axes in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             if step.commanded is not None:
                 rec.log(f"moves/{group}", rr.Scalars(step.commanded[axes]))

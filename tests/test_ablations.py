@@ -93,7 +93,7 @@ def test_schema_errors_name_the_key(ablation, message):
     (_ablation(variants={"h10": ["models.valve_moments.hiddn=[10]"]}),
      r"ablations.a.variants.h10: models.valve_moments.hiddn=\[10\]: params.yaml has no models.valve_moments.hiddn"),
     (_ablation(variants={"n5": ["+models.valve_moments.hidden=[10]"]}), "already has models.valve_moments.hidden"),
-    (_ablation(variants={"g": ["experiments.table3_valve.servo.gain=5"]}),
+    (_ablation(variants={"g": ["+experiments.table3_valve.servo.gain=5"]}),
      r"variants.g: with its overrides, params.yaml: experiments.table3_valve.servo.gain: Input should be less"),
     (_ablation(variants={"d": ["models.valve_moments.descriptor=moments_hi"] * 2}), "sets models.valve_moments.descriptor twice"),
     (_ablation(variants={"same": ["models.valve_moments.hidden=[30]"]}), "leave params.yaml unchanged"),

@@ -22,13 +22,15 @@ from typer.testing import CliRunner
 import ros2_bags as rb
 from pipeline.camera import StereoRig
 from pipeline.cli import app
-from pipeline.config import ServoConfig, parse_params
-from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor
+from pipeline.config import Params, parse_params
+from pipeline.servo.settings import ServoConfig
+from pipeline.descriptors import DESCRIPTOR_NAMES
 from pipeline.errors import DescriptorError, ModelError
 from pipeline.model import PoseRegressor
 from pipeline.recording import RecordingWriter
 from pipeline.robots import robot_from_params
-from pipeline.servo import Positioner, place_robot, run_trial
+from pipeline.controllers import NeuralPositioner
+from pipeline.servo.loop import place_robot, run_trial
 
 from conftest import default_params_dict, files_under, tiny_params_dict
 from test_importer import displacements, lab_params
@@ -294,7 +296,7 @@ def test_the_object_out_of_view_at_the_reference_is_an_error_and_keeps_the_old_o
 def test_every_descriptor_refuses_an_image_without_an_object(name, grey):
     """A uniform image has no object: empty contour, zero moment mass, nothing to correlate."""
     params = parse_params(default_params_dict())
-    desc = build_descriptor(name, params)
+    desc = params.descriptor(name)
     blank = np.full((params.camera.height_px, params.camera.width_px), grey, np.uint8)
     with pytest.raises(DescriptorError, match=name):
         desc.reference(blank)
@@ -355,7 +357,7 @@ def test_every_descriptor_has_a_leaves_the_view_case():
 @pytest.mark.parametrize("name", sorted(LEAVES_THE_VIEW))
 def test_an_object_leaving_the_view_is_a_descriptor_error(name):
     params = parse_params(default_params_dict())
-    desc = build_descriptor(name, params)
+    desc = params.descriptor(name)
     reference, current, message = LEAVES_THE_VIEW[name]((params.camera.height_px, params.camera.width_px))
     state = desc.reference(reference)
     with pytest.raises(DescriptorError, match=message):
@@ -370,7 +372,7 @@ class NaNEvery:
 
     def __init__(self, inner, period: int, value: float = np.nan):
         self.inner, self.period, self.value, self.calls = inner, period, value, 0
-        self.name, self.columns = inner.name, inner.columns
+        self.name, self.columns, self.settings = inner.name, inner.columns, inner.settings
 
     def reference(self, image):
         return self.inner.reference(image)
@@ -387,11 +389,9 @@ class NaNEvery:
 
 
 def test_non_finite_descriptor_values_become_row_errors(root, recording_bytes, monkeypatch):
-    import pipeline.stages.featurize as featurize_stage
-
     place_recording(root, recording_bytes)
-    real = featurize_stage.build_descriptor
-    monkeypatch.setattr(featurize_stage, "build_descriptor", lambda n, p: NaNEvery(real(n, p), 6, np.inf))
+    real = Params.descriptor
+    monkeypatch.setattr(Params, "descriptor", lambda self, n: NaNEvery(real(self, n), 6, np.inf))
     result = CliRunner().invoke(app, ["featurize", "points4", "--params", "params.yaml", "--no-progress"])
     assert result.exit_code == 0, result.output
     t = pl.read_parquet("data/features/points4/points.parquet")
@@ -403,11 +403,9 @@ def test_non_finite_descriptor_values_become_row_errors(root, recording_bytes, m
 
 
 def test_non_finite_values_at_the_reference_are_an_error(root, recording_bytes, monkeypatch):
-    import pipeline.stages.featurize as featurize_stage
-
     place_recording(root, recording_bytes)
-    real = featurize_stage.build_descriptor
-    monkeypatch.setattr(featurize_stage, "build_descriptor", lambda n, p: NaNEvery(real(n, p), 1))
+    real = Params.descriptor
+    monkeypatch.setattr(Params, "descriptor", lambda self, n: NaNEvery(real(self, n), 1))
     err = featurize_fails(root)
     assert "points4.mcap: reference sample 0, camera left: points: non-finite values in v0" in err
 
@@ -450,14 +448,14 @@ def test_diverging_trials_are_recorded_and_the_experiment_goes_on(project_with_m
     lost = final.filter(pl.col("status") == "diverged")
     assert all(r.startswith("descriptor failed: points: ") and r.endswith("(object lost)") for r in lost["reason"])
     assert lost["len"].to_list() == [1, 1]  # one row each: the first image had no object
-    for out in ("data/timing/table1.csv", "recordings/trials/table1.rrd"):
+    for out in ("data/trials/table1.parquet", "recordings/trials/table1.rrd"):
         assert (root / out).is_file()
 
 
 def test_a_non_finite_descriptor_diverges_the_trial(trained_points4):
     params = parse_params(tiny_params_dict())
     reg = PoseRegressor.load(trained_points4 / "data/models/points4_points")
-    pos = Positioner.from_regressor(reg, NaNEvery(build_descriptor("points", params), 2))
+    pos = NeuralPositioner.from_regressor(reg, NaNEvery(params.descriptor("points"), 2))
     robot = robot_from_params(params, "points4", seed=4)
     place_robot(robot, np.array([10.0, 5, -5, 1, 0, 0]), CENTER)
     result = run_trial(robot, pos, ServoConfig(), CENTER)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from pipeline.camera import PinholeCamera, SensorModel, StereoRig
-from pipeline.config import CameraConfig
+from pipeline.camera import CameraConfig
 
 
 def test_projection_against_hand_computed_values():

@@ -28,7 +28,7 @@ def test_one_textured_unique_window_per_quadrant():
     corners = np.array(state["windows_px"]) + 8
     quadrants = {(int(u >= 64), int(v >= 64)) for u, v in corners}
     assert quadrants == {(0, 0), (1, 0), (0, 1), (1, 1)}
-    assert all(np.asarray(t).std() >= CD.min_texture_grey for t in state["templates"])
+    assert all(np.asarray(t).std() >= CD.settings.min_texture_grey for t in state["templates"])
     assert min(state["uniqueness"]) > 0.2  # the best match elsewhere is clearly weaker
 
 

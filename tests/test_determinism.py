@@ -10,7 +10,7 @@ import pytest
 
 from pipeline.camera import StereoRig
 from pipeline.config import parse_params
-from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor
+from pipeline.descriptors import DESCRIPTOR_NAMES
 from pipeline.geometry import displacement_to_pose
 from pipeline.recording import read_recording
 from pipeline.scenes import build_scene
@@ -38,7 +38,7 @@ def scene_image(name: str) -> np.ndarray:
 @pytest.mark.parametrize("name", DESCRIPTOR_NAMES)
 def test_descriptors_are_bitwise_stable_across_alignments(name):
     params = parse_params(default_params_dict())
-    desc = build_descriptor(name, params)
+    desc = params.descriptor(name)
     scene = {"points": "points4", "fourier": "valve"}.get(name, "cylinder_head")
     image = scene_image(scene)
     state = desc.reference(image)
@@ -62,10 +62,10 @@ sys.path.insert(0, {tests!r})
 from test_determinism import scene_image
 from conftest import default_params_dict
 from pipeline.config import parse_params
-from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor
+from pipeline.descriptors import DESCRIPTOR_NAMES
 params = parse_params(default_params_dict())
 for name in DESCRIPTOR_NAMES:
-    desc = build_descriptor(name, params)
+    desc = params.descriptor(name)
     for scene in ("points4", "valve", "cylinder_head"):
         image = scene_image(scene)
         try:

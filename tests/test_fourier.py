@@ -5,11 +5,11 @@ import pytest
 from scipy.special import ellipeinc
 from scipy.optimize import brentq
 
-from pipeline.descriptors.fourier import FourierDescriptor, normalised_coefficients, resample_closed
+from pipeline.descriptors.fourier import FourierDescriptor, FourierDescriptorConfig, normalised_coefficients, resample_closed
 from pipeline.errors import DescriptorError
 from pipeline.render import fill_convex
 
-FD = FourierDescriptor()
+FD = FourierDescriptor(FourierDescriptorConfig(upsample=1))
 
 
 def circle(cx, cy, r, n=2000, start=0.0):
@@ -90,7 +90,7 @@ def test_rendered_disc_gives_its_centre_and_radius():
     img = np.full((128, 128), 220.0, np.float32)
     fill_convex(img, [circle(70.3, 58.6, 20.0, n=200)], 40.0, convex=True)
     for up in (1, 2):
-        d = coefficients(FourierDescriptor(upsample=up).compute(img.astype(np.uint8), {}))
+        d = coefficients(FourierDescriptor(FourierDescriptorConfig(upsample=up)).compute(img.astype(np.uint8), {}))
         assert d[16] == pytest.approx(70.3 + 58.6j, abs=0.2 / up)  # whole- or half-pixel contour
         # the adaptive threshold follows the local mean, mostly background: the contour sits
         # a fraction of a pixel outside the rim, the same at every pose

@@ -23,7 +23,7 @@ from mcap.writer import CompressionType
 
 import ros2_bags as rb
 from pipeline.config import parse_params
-from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor, checked_state, checked_values
+from pipeline.descriptors import DESCRIPTOR_NAMES, checked_state, checked_values
 from pipeline.errors import PipelineError
 from pipeline.geometry import displacement_to_pose
 from pipeline.recording import RecordingWriter, read_recording
@@ -250,7 +250,7 @@ def test_descriptors_on_random_images(name, data):
     shape = data.draw(st.sampled_from([(16, 16), (48, 64), (128, 128)]), label="shape")
     d = copy.deepcopy(default_params_dict())
     d["camera"].update(height_px=shape[0], width_px=shape[1])
-    desc = build_descriptor(name, parse_params(d))
+    desc = parse_params(d).descriptor(name)
     reference, current = data.draw(images(shape), label="reference"), data.draw(images(shape), label="current")
     try:
         state = checked_state(desc, desc.reference(reference))

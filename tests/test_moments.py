@@ -4,11 +4,12 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.descriptors.moments import MomentsDescriptor, axis_in_image, gradient_image, raw_moments
+from pipeline.descriptors.moments import MomentsDescriptor, MomentsDescriptorConfig, axis_in_image, gradient_image, raw_moments
 from pipeline.errors import DescriptorError
 from pipeline.render import fill_convex
 
-MD = MomentsDescriptor("moments")
+RAW = MomentsDescriptorConfig(noise_floor=0.0)  # the raw Prewitt image, for analytic checks
+MD = MomentsDescriptor(RAW, "moments")
 
 
 def ellipse_image(center, axes, angle_deg, inside=40.0, outside=210.0, size=128) -> np.ndarray:
@@ -56,7 +57,7 @@ def test_axis_sign_follows_the_reference():
 def test_a_global_gain_leaves_the_normalised_moments_unchanged(name):
     rng = np.random.default_rng(0)
     base = cv2.GaussianBlur(rng.uniform(0, 150, (128, 128)).astype(np.float32), (0, 0), 3)
-    d = MomentsDescriptor(name)
+    d = MomentsDescriptor(RAW, name)
     vals = [d.compute(np.clip(np.rint(base * g + off), 0, 255).astype(np.uint8), {})
             for g, off in ((1.0, 0.0), (1.6, 0.0), (1.6, 25.0))]
     np.testing.assert_allclose(vals[1], vals[0], rtol=2e-3, atol=2e-3)
@@ -65,9 +66,9 @@ def test_a_global_gain_leaves_the_normalised_moments_unchanged(name):
 
 def test_variant_lengths_and_raw_moment_scaling():
     img = ellipse_image((50.0, 70.0), (25.0, 15.0), 10.0)
-    assert len(MomentsDescriptor("moments").compute(img, {})) == 10
-    assert len(MomentsDescriptor("moments_hi").compute(img, {})) == 24
-    assert len(MomentsDescriptor("moments_raw").compute(img, {})) == 20
+    assert len(MomentsDescriptor(RAW, "moments").compute(img, {})) == 10
+    assert len(MomentsDescriptor(RAW, "moments_hi").compute(img, {})) == 24
+    assert len(MomentsDescriptor(RAW, "moments_raw").compute(img, {})) == 20
     m, m00 = raw_moments(gradient_image(img))
     assert m[0, 0] == pytest.approx(1.0) and m00 == pytest.approx(128 * 128, rel=1e-6)
     assert np.abs(m).max() <= 1.0  # scaled coordinates are within ±1
@@ -79,7 +80,7 @@ def test_noise_floor_removes_flat_region_noise():
     rng = np.random.default_rng(1)
     img = ellipse_image((80.0, 50.0), (20.0, 10.0), 0.0).astype(np.float32)
     noisy = np.clip(img + rng.normal(0, 2, img.shape), 0, 255).astype(np.uint8)
-    plain, floored = MomentsDescriptor("moments"), MomentsDescriptor("moments", noise_floor=3.0)
+    plain, floored = MomentsDescriptor(RAW, "moments"), MomentsDescriptor(MomentsDescriptorConfig(noise_floor=3.0), "moments")
     # flat-region noise pulls the centroid toward the image centre unless it is removed
     assert abs(plain.compute(noisy, {})[0] - 80.0) > 1.0
     assert floored.compute(noisy, {})[0] == pytest.approx(80.0, abs=0.2)

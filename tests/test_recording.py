@@ -6,7 +6,7 @@ import pytest
 from mcap.reader import make_reader
 
 from pipeline.camera import StereoRig
-from pipeline.config import CameraConfig
+from pipeline.camera import CameraConfig
 from pipeline.errors import RecordingError
 from pipeline.geometry import displacement_to_pose
 from pipeline.recording import RecordingWriter, read_recording

@@ -135,10 +135,15 @@ def test_acquire_without_a_pose_labels_with_the_commanded_displacement(example_b
         np.testing.assert_allclose(a.displacement, b.displacement, atol=1e-9)
 
 
-def test_servo_trials_run_through_the_plugin(example_backend, project):
+def test_servo_trials_run_through_the_plugin(example_backend, project, monkeypatch):
+    import pipeline.stages.evaluate as evaluate_stage
+
     root, d = project
-    m = evaluate(parse_params(d), "table1", progress=False)
-    assert m["robot"] == "example"
+    made = []
+    real = evaluate_stage.robot_from_params
+    monkeypatch.setattr(evaluate_stage, "robot_from_params", lambda *a, **k: made.append(real(*a, **k)) or made[-1])
+    evaluate(parse_params(d), "table1", progress=False)
+    assert [r.backend for r in made] == ["example"]
     trials = pl.read_parquet(root / "data/trials/table1.parquet")
     final = trials.group_by("trial").agg(pl.col("status").last(), pl.col("image_error_px").last())
     assert final["status"].to_list() == ["converged", "converged"], trials["reason"].to_list()

@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 from pipeline.camera import StereoRig
-from pipeline.config import CameraConfig, CylinderHeadScene, ValveScene
+from pipeline.camera import CameraConfig
+from pipeline.scenes.cylinder_head import CylinderHeadScene
+from pipeline.scenes.valve import ValveScene
 from pipeline.descriptors.fourier import FourierDescriptor
 from pipeline.descriptors.moments import MomentsDescriptor
 from pipeline.geometry import displacement_to_pose
@@ -85,7 +87,7 @@ def test_texture_seed_makes_a_new_part():
 def test_camera_translation_moves_the_centroid_the_other_way(axis, sign):
     """Moving the camera +x (right) moves the scene left in the image, by f·t/Z."""
     valve = Valve.from_config(ValveScene(kind="valve"))
-    fd, md = FourierDescriptor(upsample=2), MomentsDescriptor("moments", noise_floor=3.0)
+    fd, md = FourierDescriptor(), MomentsDescriptor()  # upsample 2, noise floor 3: the defaults
     ref, _ = view(valve, np.zeros(6))
     d = np.zeros(6)
     d[axis] = 10.0 * sign

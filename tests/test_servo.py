@@ -4,11 +4,12 @@ import os
 import numpy as np
 import pytest
 
-from pipeline.config import ServoConfig, parse_params
-from pipeline.descriptors import build_descriptor
+from pipeline.config import parse_params
+from pipeline.controllers import NeuralPositioner
 from pipeline.model import PoseRegressor
 from pipeline.robots import robot_from_params
-from pipeline.servo import Positioner, place_robot, run_trial
+from pipeline.servo.loop import place_robot, run_trial
+from pipeline.servo.settings import ServoConfig
 
 from conftest import tiny_params_dict
 
@@ -17,7 +18,7 @@ from conftest import tiny_params_dict
 def positioner(trained_points4):
     params = parse_params(tiny_params_dict())
     reg = PoseRegressor.load(trained_points4 / "data/models/points4_points")
-    return params, Positioner.from_regressor(reg, build_descriptor("points", params))
+    return params, NeuralPositioner.from_regressor(reg, params.descriptor("points"))
 
 
 def test_one_servo_trial_converges(positioner):

@@ -74,10 +74,11 @@ def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_projec
     for key in ("trials", "converged_fraction", "final_error", "translation_error_mm", "rotation_error_deg",
                 "image_error_px", "movements"):
         assert key in r1
-    assert set(r1["final_error"]["tx"]) == {"mean", "std", "abs_mean"}
+    assert set(r1["final_error"]["tx"]) == {"mean", "std", "abs_mean", "rms"}
+    tx = r1["final_error"]["tx"]
+    assert tx["rms"] == pytest.approx((tx["mean"] ** 2 + tx["std"] ** 2) ** 0.5, abs=2e-6)
+    assert {"translation_norm_mm", "rotation_angle_deg"} <= set(r1)
     assert r1["trials"] == 5
-    timing = pl.read_csv("data/timing/table1.csv")
-    assert timing.columns == ["ratio", "trial", "move", "stage", "compute_ms"] and (timing["compute_ms"] > 0).all()
     trials = pl.read_parquet("data/trials/table1.parquet")
     assert {"true_tx", "estimate_tx", "commanded_tx", "image_error_px", "status", "reason"} <= set(trials.columns)
     only_table1 = tiny_params_dict()

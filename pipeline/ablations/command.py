@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pipeline.ablations.definitions import DEFAULT_DEFINITIONS, BASELINE, Plan, load_plan, paper_axis_std
+from pipeline import paths
+from pipeline.ablations.definitions import BASELINE, DEFAULT_DEFINITIONS, Plan, load_plan, paper_axis_std
 from pipeline.ablations.exps import Dvc, Echo, collect, failure_report, parse_exp_show, run_queue
 from pipeline.ablations.report import IMAGES_DIR, render_markdown, write_markdown, write_plots
 from pipeline.ablations.rules import judge
 from pipeline.config import Params
 from pipeline.errors import AblationError
-from pipeline.stages import paths
 
 PARAMS = Path("params.yaml")  # DVC's params file: the experiments can only edit this one
 

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from pipeline import paths
 from pipeline.ablations.definitions import BASELINE, Plan, Variant
 from pipeline.ablations.rules import Measurement
 from pipeline.errors import AblationError
-from pipeline.stages import paths
 
 Echo = Callable[[str], None]
 POLL_S = 10.0

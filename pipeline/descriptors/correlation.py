@@ -28,27 +28,46 @@ from typing import Any
 
 import cv2
 import numpy as np
+from pydantic import Field, model_validator
 
-from pipeline.config import CorrelationDescriptorConfig
+from pipeline.descriptors.base import DESCRIPTORS
 from pipeline.errors import DescriptorError
+from pipeline.marks import Crosses, Mark
+from pipeline.settings import Section
 
 N_WINDOWS = 4
 EXCLUSION_PX = 3  # around a window's own peak, when looking for its second-best match
 
 
+class CorrelationDescriptorConfig(Section):
+    """``descriptors.correlation``: four reference windows found again by normalised correlation (section 5)."""
+
+    window_px: int = Field(16, ge=4, le=64)  # reference windows, 16 × 16 in the paper
+    search_px: int = Field(32, ge=6, le=128)  # searched in 32 × 32 areas
+    grid_step_px: int = Field(4, ge=1, le=32)  # where candidate windows are tried
+    min_texture_grey: float = Field(4.0, ge=0)  # a window's grey-level std, at least
+    min_correlation: float = Field(0.5, ge=-1, le=1)  # below this a match is lost
+
+    @model_validator(mode="after")
+    def _search_holds_window(self) -> "CorrelationDescriptorConfig":
+        if self.search_px < self.window_px + 4:
+            raise ValueError(f"search_px ({self.search_px}) must exceed window_px ({self.window_px}) by 4 or more")
+        return self
+
+
+@DESCRIPTORS.register("correlation", settings=CorrelationDescriptorConfig)
 @dataclass(frozen=True)
 class CorrelationDescriptor:
-    window_px: int = 16
-    search_px: int = 32
-    grid_step_px: int = 4
-    min_texture_grey: float = 4.0
-    min_correlation: float = 0.5
+    settings: CorrelationDescriptorConfig = CorrelationDescriptorConfig()
     name: str = "correlation"
 
-    @staticmethod
-    def from_config(cfg: CorrelationDescriptorConfig) -> "CorrelationDescriptor":
-        return CorrelationDescriptor(cfg.window_px, cfg.search_px, cfg.grid_step_px, cfg.min_texture_grey,
-                                     cfg.min_correlation)
+    @property
+    def window_px(self) -> int:
+        return self.settings.window_px
+
+    @property
+    def search_px(self) -> int:
+        return self.settings.search_px
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -65,8 +84,8 @@ class CorrelationDescriptor:
         img = _grey(image)
         h, w = img.shape
         m, s = self._margin, self.window_px
-        xs = np.arange(m, w - s - m + 1, self.grid_step_px)
-        ys = np.arange(m, h - s - m + 1, self.grid_step_px)
+        xs = np.arange(m, w - s - m + 1, self.settings.grid_step_px)
+        ys = np.arange(m, h - s - m + 1, self.settings.grid_step_px)
         if not len(xs) or not len(ys):
             raise DescriptorError(f"correlation: a {w}×{h} image has no room for {s}px windows "
                                   f"in {self.search_px}px search areas")
@@ -74,7 +93,7 @@ class CorrelationDescriptor:
         for y in ys:
             for x in xs:
                 window = img[y:y + s, x:x + s]
-                if float(window.std()) < self.min_texture_grey:
+                if float(window.std()) < self.settings.min_texture_grey:
                     continue
                 area = img[y - m:y + s + m, x - m:x + s + m]
                 r = cv2.matchTemplate(area, window, cv2.TM_CCOEFF_NORMED)
@@ -87,7 +106,7 @@ class CorrelationDescriptor:
         if len(best) < N_WINDOWS:
             raise DescriptorError(
                 f"correlation: found textured windows in {len(best)} of 4 image quadrants "
-                f"(std < {self.min_texture_grey:g} grey levels elsewhere; object lost or featureless)")
+                f"(std < {self.settings.min_texture_grey:g} grey levels elsewhere; object lost or featureless)")
         corners = [best[q][1:] for q in range(N_WINDOWS)]
         return {
             "windows_px": [list(c) for c in corners],  # top-left (x, y) of each window
@@ -114,9 +133,9 @@ class CorrelationDescriptor:
                 raise DescriptorError(f"correlation: window {k}: the search area is flat (object lost)")
             i, j = np.unravel_index(int(np.argmax(r)), r.shape)
             peak = float(r[i, j])
-            if peak < self.min_correlation:
+            if peak < self.settings.min_correlation:
                 raise DescriptorError(f"correlation: window {k}: best match {peak:.2f} < "
-                                      f"{self.min_correlation:g} (object lost)")
+                                      f"{self.settings.min_correlation:g} (object lost)")
             if i in (0, r.shape[0] - 1) or j in (0, r.shape[1] - 1):
                 raise DescriptorError(f"correlation: window {k}: best match at the edge of its search area "
                                       f"(moved more than {m} px; lost)")
@@ -130,6 +149,10 @@ class CorrelationDescriptor:
         """Mean distance (px) between the matched and the reference window centres."""
         d = (np.asarray(values) - np.asarray(reference_values)).reshape(-1, 2)
         return float(np.linalg.norm(d, axis=1).mean())
+
+    def marks(self, values: np.ndarray, reference: bool) -> list[tuple[str, Mark]]:
+        """The windows' centres: ``X`` at the reference ones, ``+`` at the matched ones (Fig. 8)."""
+        return [("points", Crosses(np.asarray(values, dtype=np.float64).reshape(-1, 2), diagonal=reference))]
 
 
 def _grey(image: np.ndarray) -> np.ndarray:

@@ -27,25 +27,34 @@ from typing import Any
 
 import cv2
 import numpy as np
+from pydantic import Field
 
-from pipeline.config import FourierDescriptorConfig
+from pipeline.descriptors.base import DESCRIPTORS
 from pipeline.errors import DescriptorError
+from pipeline.marks import Mark, Polyline
+from pipeline.settings import Section
 
 
+class FourierDescriptorConfig(Section):
+    """``descriptors.fourier``: Fourier descriptors of the outer contour (section 3.2)."""
+
+    harmonics: int = Field(16, ge=1, le=128)  # D_-16 … D_16: 66 reals a camera
+    samples: int = Field(512, ge=16, le=8192)  # equidistant contour points
+    block_px: int = Field(63, ge=3, le=1023)  # adaptive-threshold neighbourhood (made odd)
+    offset_grey: float = Field(10.0, ge=0, le=255)  # how much darker than its surround
+    min_area_px: int = Field(30, ge=1)
+    upsample: int = Field(2, ge=1, le=8)  # threshold a k× enlargement: the contour to 1/k px (1: the paper)
+
+
+@DESCRIPTORS.register("fourier", settings=FourierDescriptorConfig)
 @dataclass(frozen=True)
 class FourierDescriptor:
-    n_harmonics: int = 16
-    n_samples: int = 512
-    block_px: int = 63
-    offset_grey: float = 10.0
-    min_area_px: int = 30
-    upsample: int = 1
+    settings: FourierDescriptorConfig = FourierDescriptorConfig()
     name: str = "fourier"
 
-    @staticmethod
-    def from_config(cfg: FourierDescriptorConfig) -> "FourierDescriptor":
-        return FourierDescriptor(cfg.harmonics, cfg.samples, cfg.block_px, cfg.offset_grey, cfg.min_area_px,
-                                 cfg.upsample)
+    @property
+    def n_harmonics(self) -> int:
+        return self.settings.harmonics
 
     @property
     def orders(self) -> np.ndarray:
@@ -64,12 +73,13 @@ class FourierDescriptor:
         return {}
 
     def compute(self, image: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
-        contour = outer_contour(image, self.block_px, self.offset_grey, self.min_area_px, self.upsample)
+        cfg = self.settings
+        contour = outer_contour(image, cfg.block_px, cfg.offset_grey, cfg.min_area_px, cfg.upsample)
         return self.from_contour(contour)
 
     def from_contour(self, contour_px: np.ndarray) -> np.ndarray:
         """The descriptor of a closed contour (K, 2) (px), in any start point and direction."""
-        d = normalised_coefficients(resample_closed(contour_px, self.n_samples), self.n_harmonics)
+        d = normalised_coefficients(resample_closed(contour_px, self.settings.samples), self.n_harmonics)
         return np.stack([d.real, d.imag], axis=1).reshape(-1)
 
     def image_error_px(self, values: np.ndarray, reference_values: np.ndarray) -> float:
@@ -85,6 +95,10 @@ class FourierDescriptor:
         t = np.arange(n_points) / n_points
         z = (d[None, :] * np.exp(2j * np.pi * self.orders[None, :] * t[:, None])).sum(axis=1)
         return np.stack([z.real, z.imag], axis=1)
+
+    def marks(self, values: np.ndarray, reference: bool) -> list[tuple[str, Mark]]:
+        """The closed curve the coefficients describe (Fig. 4 d–g)."""
+        return [("contour", Polyline(self.contour_from_values(values), closed=True))]
 
 
 def outer_contour(image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int,

@@ -37,8 +37,12 @@ from typing import Any
 
 import cv2
 import numpy as np
+from pydantic import Field
 
+from pipeline.descriptors.base import DESCRIPTORS
 from pipeline.errors import DescriptorError
+from pipeline.marks import Circles, Dots, Mark, Polyline
+from pipeline.settings import Section
 
 PREWITT_X = np.array([[-1, 0, 1], [-1, 0, 1], [-1, 0, 1]], dtype=np.float32)
 PREWITT_Y = PREWITT_X.T.copy()
@@ -93,10 +97,25 @@ def axis_in_image(v: np.ndarray) -> np.ndarray:
     return np.array([v[0], -v[1]])
 
 
+class MomentsDescriptorConfig(Section):
+    """``descriptors.moments``: geometric moments of the gradient image (sections 4.3–4.4), every variant."""
+
+    # × the median gradient, subtracted before normalising so that flat regions weigh
+    # nothing; 0 is the raw Prewitt image, the paper literally
+    noise_floor: float = Field(3.0, ge=0, le=20)
+
+
+@DESCRIPTORS.register("moments_raw", settings=MomentsDescriptorConfig, settings_key="moments")
+@DESCRIPTORS.register("moments_hi", settings=MomentsDescriptorConfig, settings_key="moments")
+@DESCRIPTORS.register("moments", settings=MomentsDescriptorConfig)
 @dataclass(frozen=True)
 class MomentsDescriptor:
+    settings: MomentsDescriptorConfig = MomentsDescriptorConfig()
     name: str = "moments"
-    noise_floor: float = 0.0
+
+    @property
+    def noise_floor(self) -> float:
+        return self.settings.noise_floor
 
     @property
     def _variant(self) -> tuple[bool, tuple[int, ...]]:
@@ -146,6 +165,18 @@ class MomentsDescriptor:
         c, axis, (r1, r2) = v[:2], axis_in_image(v[2:4]), v[4:6]
         normal = np.array([-axis[1], axis[0]])
         return np.array([c + r1 * axis, c - r1 * axis, c + r2 * normal, c - r2 * normal])
+
+    def marks(self, values: np.ndarray, reference: bool) -> list[tuple[str, Mark]]:
+        """The centroid, and the major and minor inertia axes through it (Fig. 5): as lines in the
+        current image, as circles at the reference axes' end points."""
+        v = np.asarray(values, dtype=np.float64)
+        out: list[tuple[str, Mark]] = [("centroid", Dots(v[None, :2], radius_px=1.0))]
+        ends = self.inertia_axes_px(v)
+        if ends is not None and reference:
+            out.append(("axis_ends", Circles(ends, radius_px=2.0)))
+        elif ends is not None:
+            out += [("major_axis", Polyline(ends[:2])), ("minor_axis", Polyline(ends[2:]))]
+        return out
 
     def image_error_px(self, values: np.ndarray, reference_values: np.ndarray) -> float:
         """Distance (px) between the two gradient centroids."""

@@ -15,37 +15,50 @@ mean shift, so a translation of the whole pattern cannot swap two points.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import cv2
 import numpy as np
+from pydantic import Field
 from scipy.optimize import linear_sum_assignment
 
-from pipeline.config import PointsDescriptorConfig
+from pipeline.descriptors.base import DESCRIPTORS
 from pipeline.errors import DescriptorError
+from pipeline.marks import Crosses, Mark
+from pipeline.settings import Section
 
 N_POINTS = 4
 
 
+class PointsDescriptorConfig(Section):
+    """``descriptors.points``: blob centroids matched to the reference points (section 2)."""
+
+    # image: blob centroids; projection: the simulator's exact projections (recorded as
+    # /camera/*/keypoints_gt), the paper's noise-free section-2 simulator
+    source: Literal["image", "projection"] = "image"
+    min_area_px: int = Field(2, ge=1)  # smaller blobs are noise
+    window_px: int = Field(4, ge=1, le=32)  # margin around a blob for its centroid
+
+
+@DESCRIPTORS.register("points", settings=PointsDescriptorConfig)
 @dataclass(frozen=True)
 class PointsDescriptor:
-    min_area_px: int = 2
-    window_px: int = 4
-    n_points: int = N_POINTS
+    settings: PointsDescriptorConfig = PointsDescriptorConfig()
     name: str = "points"
-
-    @staticmethod
-    def from_config(cfg: PointsDescriptorConfig) -> "PointsDescriptor":
-        return PointsDescriptor(min_area_px=cfg.min_area_px, window_px=cfg.window_px)
+    n_points: int = N_POINTS
 
     @property
     def columns(self) -> tuple[str, ...]:
         return tuple(f"{c}{i}" for i in range(self.n_points) for c in ("u", "v"))
 
+    @property
+    def source(self) -> str:
+        return self.settings.source
+
     # -- reference -----------------------------------------------------------------------
 
     def reference(self, image: np.ndarray) -> dict[str, Any]:
-        return self.reference_from_points(detect_dots(image, self.n_points, self.min_area_px, self.window_px))
+        return self.reference_from_points(self.detect(image))
 
     def reference_from_points(self, points_px: np.ndarray) -> dict[str, Any]:
         """Number reference points counter-clockwise in the image, starting from the left."""
@@ -57,8 +70,11 @@ class PointsDescriptor:
     # -- descriptor ----------------------------------------------------------------------
 
     def compute(self, image: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
-        found = detect_dots(image, self.n_points, self.min_area_px, self.window_px)
-        return self.compute_from_points(found, reference)
+        return self.compute_from_points(self.detect(image), reference)
+
+    def detect(self, image: np.ndarray) -> np.ndarray:
+        """The dots' sub-pixel centres (n_points, 2), unnumbered."""
+        return detect_dots(image, self.n_points, self.settings.min_area_px, self.settings.window_px)
 
     def compute_from_points(self, points_px: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
         """Match already-located points (e.g. exact projections) to the reference numbering."""
@@ -76,6 +92,10 @@ class PointsDescriptor:
         """Mean Euclidean distance (px) between matched current and reference points."""
         d = (np.asarray(values) - np.asarray(reference_values)).reshape(-1, 2)
         return float(np.linalg.norm(d, axis=1).mean())
+
+    def marks(self, values: np.ndarray, reference: bool) -> list[tuple[str, Mark]]:
+        """The four points: ``X`` at the reference ones, ``+`` at the current ones (Fig. 8)."""
+        return [("points", Crosses(np.asarray(values, dtype=np.float64).reshape(-1, 2), diagonal=reference))]
 
 
 def _check_points(pts: np.ndarray, n: int, what: str) -> np.ndarray:

@@ -19,7 +19,11 @@ from mcap_ros2.decoder import DecoderFactory
 
 from pipeline.errors import RecordingError
 from pipeline.recording.topics import (
-    METADATA_NAME, SPLITS, TOPIC_IMAGE, TOPIC_KEYPOINTS, TOPIC_SAMPLE,
+    METADATA_NAME,
+    SPLITS,
+    TOPIC_IMAGE,
+    TOPIC_KEYPOINTS,
+    TOPIC_SAMPLE,
 )
 
 CAMERAS = ("left", "right")

@@ -17,7 +17,12 @@ from pipeline.geometry import Pose
 from pipeline.io import atomic_path
 from pipeline.recording import ros2_msgs
 from pipeline.recording.topics import (
-    METADATA_NAME, TOPIC_CAMERA_INFO, TOPIC_IMAGE, TOPIC_KEYPOINTS, TOPIC_POSE, TOPIC_SAMPLE,
+    METADATA_NAME,
+    TOPIC_CAMERA_INFO,
+    TOPIC_IMAGE,
+    TOPIC_KEYPOINTS,
+    TOPIC_POSE,
+    TOPIC_SAMPLE,
 )
 from pipeline.robots import StereoFrame
 

@@ -18,51 +18,27 @@ simulator knows; evaluate scores against it, else against ``pose()``) and ``clos
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from importlib.metadata import entry_points
-from typing import Any, Protocol, Sequence, runtime_checkable
+from typing import Any
 
-import numpy as np
+from pydantic import Field
 
 from pipeline.errors import RobotError
-from pipeline.geometry import Pose
+from pipeline.robots.base import Robot, StereoFrame
+from pipeline.settings import Section
+
+__all__ = ["ENTRY_POINT_GROUP", "Robot", "RobotConfig", "StereoFrame", "load_robot", "robot_from_params"]
 
 ENTRY_POINT_GROUP = "pipeline.robots"
 
 
-@dataclass(frozen=True)
-class StereoFrame:
-    """One capture: 8-bit grey images by camera name, and when they were taken.
+class RobotConfig(Section):
+    """``robot``: the backend, and for the simulator its repeatability noise on every move."""
 
-    ``keypoints_px`` holds, for simulated scenes with identifiable points, the exact
-    projections ``(N, 2)`` of those points per camera (ground truth; never used by the servo).
-    """
-
-    images: dict[str, np.ndarray]
-    stamp_ns: int
-    keypoints_px: dict[str, np.ndarray] = field(default_factory=dict)
-
-
-@runtime_checkable
-class Robot(Protocol):
-    """What the pipeline needs of a robot with a wrist-mounted stereo rig."""
-
-    def move_relative(self, motion: Pose) -> None:
-        """Execute a relative cartesian motion of the tool, expressed in the current tool frame."""
-        ...
-
-    def capture(self, cameras: Sequence[str] = ("left", "right")) -> StereoFrame:
-        """Capture images from the named cameras, with one timestamp."""
-        ...
-
-    def pose(self) -> Pose | None:
-        """The tool pose relative to the reference pose (the pose when the backend was
-        created) as the robot reports it, or None if it cannot tell.
-
-        Without a pose, acquire labels each sample with the commanded displacement, and
-        evaluate cannot place its trials (a :class:`~pipeline.errors.RobotError`).
-        """
-        ...
+    backend: str = Field("sim", min_length=1)
+    options: dict[str, Any] = Field(default_factory=dict)
+    repeatability_mm: float = Field(0.02, ge=0, le=10)
+    repeatability_deg: float = Field(0.005, ge=0, le=5)
 
 
 def load_robot(name: str, **kwargs: Any) -> Robot:

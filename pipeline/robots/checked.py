@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.errors import PipelineError, RobotError
 from pipeline.geometry import Pose
-from pipeline.robots import StereoFrame
+from pipeline.robots.base import StereoFrame
 
 T = TypeVar("T")
 

@@ -16,9 +16,9 @@ from typing import Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from pipeline.camera import StereoRig, SensorModel
+from pipeline.camera import SensorModel, StereoRig
 from pipeline.geometry import Pose
-from pipeline.robots import StereoFrame
+from pipeline.robots.base import StereoFrame
 from pipeline.scenes import Scene
 
 MOVE_DURATION_NS = 500_000_000  # simulated clock: a move takes 0.5 s

@@ -22,17 +22,26 @@ The albedo is a coarse random field (blobs of ``texture_scale_mm``) drawn from
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import cv2
 import numpy as np
+from pydantic import Field
 
 from pipeline.camera import PinholeCamera
-from pipeline.config import CylinderHeadScene
 from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
 from pipeline.render import (
-    bounding_box, composite_plane, fill_convex_fixed, plane_homography, project, projection_matrix, smooth_noise,
+    bounding_box,
+    composite_plane,
+    fill_convex_fixed,
+    plane_homography,
+    project,
+    projection_matrix,
+    smooth_noise,
 )
+from pipeline.scenes.base import SCENES
+from pipeline.settings import Section
 
 MM_PER_PX = 2.0  # texture sampling: about half the image's 3.7 mm pixel at 550 mm
 MARGIN_PX = 8
@@ -72,7 +81,7 @@ class Rib:
 def _layout(cfg: CylinderHeadScene):
     """Holes (with their fill) and raised ribs of the part, in object-plane mm (x, y)."""
     d = cfg.distance_mm
-    half_l, half_w = cfg.length_mm / 2, cfg.width_mm / 2
+    _half_l, _half_w = cfg.length_mm / 2, cfg.width_mm / 2
     n = cfg.chambers
     xs = (np.arange(n) - (n - 1) / 2) * cfg.chamber_pitch_mm
     rc = cfg.chamber_diameter_mm / 2
@@ -121,6 +130,30 @@ def _layout(cfg: CylinderHeadScene):
     return chambers, rc, seats, bolts, ports, ribs
 
 
+class CylinderHeadScene(Section):
+    """Section 4: the deck face of a cylinder head seen from close range, coarsely textured."""
+
+    kind: Literal["cylinder_head"]
+    distance_mm: float = Field(550.0, gt=0)  # deck face, from the reference pose
+    yaw_deg: float = Field(0.0, ge=-180, le=180)
+    length_mm: float = Field(900.0, gt=0)
+    width_mm: float = Field(760.0, gt=0)
+    chambers: int = Field(4, ge=1, le=8)
+    chamber_pitch_mm: float = Field(100.0, gt=0)
+    chamber_diameter_mm: float = Field(80.0, gt=0)
+    chamber_depth_mm: float = Field(22.0, gt=0)
+    valve_seat_diameter_mm: float = Field(28.0, gt=0)
+    bolt_hole_diameter_mm: float = Field(14.0, gt=0)
+    port_diameter_mm: float = Field(20.0, gt=0)
+    rib_heights_mm: list[Annotated[float, Field(gt=0, le=200)]] = Field(default_factory=lambda: [16.0, 28.0, 40.0])
+    surface_grey: float = Field(135.0, ge=0, le=255)
+    background_grey: float = Field(25.0, ge=0, le=255)
+    texture_seed: int = Field(7, ge=0)
+    texture_contrast: float = Field(0.2, ge=0, le=1)  # relative std of the surface albedo
+    texture_scale_mm: float = Field(25.0, gt=0)  # size of the coarse texture blobs
+
+
+@SCENES.register("cylinder_head", settings=CylinderHeadScene)
 class CylinderHead:
     def __init__(self, cfg: CylinderHeadScene) -> None:
         self.cfg = cfg

@@ -9,15 +9,32 @@ coplanar points. Each dot is a disc of radius ``dot_radius_mm`` facing the camer
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
 from pipeline.camera import PinholeCamera
-from pipeline.config import Points4Scene
 from pipeline.geometry import Pose
 from pipeline.render import draw_disc
+from pipeline.scenes.base import SCENES
+from pipeline.settings import Section
 
 
+class Points4Scene(Section):
+    """The paper's section 2 scene: four bright dots, a square in front of the camera."""
+
+    kind: Literal["points4"]
+    distance_mm: float = Field(750.0, gt=0)
+    side_mm: float = Field(100.0, gt=0)
+    depth_offset_mm: float = Field(100.0, ge=0)
+    planar: bool = False
+    dot_radius_mm: float = Field(10.0, gt=0)
+    background_grey: float = Field(30.0, ge=0, le=255)
+    dot_grey: float = Field(220.0, ge=0, le=255)
+
+
+@SCENES.register("points4", settings=Points4Scene)
 @dataclass(frozen=True)
 class Points4:
     points_mm: np.ndarray  # (4, 3) in the reference frame

@@ -20,14 +20,17 @@ is turned by ``yaw_deg`` about the table normal.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
 from pipeline.camera import PinholeCamera
-from pipeline.config import ValveScene
 from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
 from pipeline.render import plane_homography, project, rasterize_convex_parts, smooth_noise, warp_plane
+from pipeline.scenes.base import SCENES
+from pipeline.settings import Section
 
 TABLE_HALF_MM = 700.0
 TABLE_MM_PER_PX = 3.0
@@ -65,6 +68,32 @@ class Part:
     shade_grey: float
 
 
+class ValveScene(Section):
+    """Sections 3–4: a dark water valve on a bright back-lit table (dimensions at scale 1)."""
+
+    kind: Literal["valve"]
+    distance_mm: float = Field(550.0, gt=0)  # table surface, from the reference pose
+    scale: float = Field(1.0, gt=0.1, le=5)  # resizes the whole valve
+    yaw_deg: float = Field(0.0, ge=-180, le=180)  # the valve's turn on the table
+    body_diameter_mm: float = Field(70.0, gt=0)
+    pipe_diameter_mm: float = Field(36.0, gt=0)
+    pipe_length_mm: float = Field(230.0, gt=0)  # tip to tip
+    pipe_height_mm: float = Field(40.0, gt=0)  # pipe axis above the table
+    nut_diameter_mm: float = Field(54.0, gt=0)  # hexagon across corners
+    nut_length_mm: float = Field(22.0, gt=0)
+    stem_diameter_mm: float = Field(16.0, gt=0)
+    wheel_height_mm: float = Field(140.0, gt=0)
+    wheel_diameter_mm: float = Field(120.0, gt=0)
+    wheel_rim_mm: float = Field(10.0, gt=0)
+    spokes: int = Field(4, ge=0, le=12)
+    drain_plug: bool = True
+    object_grey: float = Field(40.0, ge=0, le=255)
+    table_grey: float = Field(225.0, ge=0, le=255)
+    backlight_falloff: float = Field(0.12, ge=0, lt=1)  # relative drop at 300 mm from the centre
+    table_seed: int = Field(0, ge=0)
+
+
+@SCENES.register("valve", settings=ValveScene)
 @dataclass(frozen=True)
 class Valve:
     parts: tuple[Part, ...]

@@ -18,13 +18,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from pipeline import paths
 from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.geometry import displacement_to_pose, move_between, pose_to_displacement, random_displacements
 from pipeline.recording import RecordingWriter
 from pipeline.recording.importer import read_foreign
 from pipeline.robots import StereoFrame, robot_from_params
-from pipeline.stages import paths
 
 
 def acquire(params: Params, dataset: str, out: Path | None = None, progress: bool = True) -> Path:

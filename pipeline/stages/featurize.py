@@ -21,14 +21,14 @@ import numpy as np
 import polars as pl
 from tqdm import tqdm
 
+from pipeline import paths
 from pipeline.config import Params
 from pipeline.dataset import feature_columns, write_features
-from pipeline.descriptors import build_descriptor, checked_state, checked_values
+from pipeline.descriptors import checked_state, checked_values, settings_key
 from pipeline.errors import DescriptorError, PipelineError, RecordingError
 from pipeline.geometry import AXES
 from pipeline.io import atomic_dir, write_json
 from pipeline.recording import Recording, read_recording
-from pipeline.stages import paths
 
 
 def _check_images(rec: Recording, params: Params) -> None:
@@ -45,8 +45,8 @@ def _check_images(rec: Recording, params: Params) -> None:
 
 def descriptor_table(rec: Recording, name: str, params: Params, progress: bool = True) -> tuple[pl.DataFrame, dict[str, Any]]:
     """The descriptor table of one recording, and the reference state per camera."""
-    desc = build_descriptor(name, params)
-    source = getattr(getattr(params.descriptors, name, None), "source", "image")
+    desc = params.descriptor(name)
+    source = getattr(desc, "source", "image")
     cams = rec.cameras
     ref = rec.reference
 
@@ -103,7 +103,11 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
         "rotation_center_mm": rec.rotation_center_mm,
         "recording": str(rec.path),
         "dataset": made_with.get("dataset", {}) if isinstance(made_with, dict) else {},
-        "scene": rec.metadata.get("scene"),
+        "scene": rec.metadata.get("scene") or None,
+        # what the recording was made with, for the model file (evaluate checks it against params)
+        "scene_settings": made_with.get("scene") if isinstance(made_with, dict) else None,
+        "camera": made_with.get("camera") if isinstance(made_with, dict) else None,
+        "descriptor_settings": {"key": settings_key(name), "values": desc.settings.model_dump(mode="json")},
     }
     return pl.DataFrame(data), reference
 

@@ -9,13 +9,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import polars as pl
-
-from pipeline import paper
+from pipeline import paper, paths
 from pipeline.config import Params
 from pipeline.errors import PipelineError
 from pipeline.io import write_text
-from pipeline.stages import paths
 
 
 def _load(path: Path) -> dict:
@@ -23,13 +20,6 @@ def _load(path: Path) -> dict:
         return json.loads(path.read_text())
     except FileNotFoundError:
         raise PipelineError(f"{path}: metrics not found (run evaluate first)") from None
-
-
-def _median_ms(experiment: str) -> float | None:
-    p = paths.timing(experiment)
-    if not p.is_file():
-        return None
-    return float(pl.read_csv(p)["compute_ms"].median())
 
 
 def _fmt(x: float | None, digits: int = 2) -> str:
@@ -43,6 +33,17 @@ def _stop_rule(servo: dict) -> str:
     if servo.get("stall_moves"):
         rule += f", or not decreasing for {servo['stall_moves']} move(s)"
     return rule
+
+
+def _settings(params: Params, experiment: str) -> dict:
+    """What the report says about how an experiment ran, from params (metrics hold only metrics)."""
+    exp = params.experiment(experiment)
+    out = {"scene": exp.scene, "model": exp.model, "servo": exp.servo.model_dump(mode="json"),
+           "sensor": params.sensor.model_dump(mode="json"),
+           "robot_repeatability": {"mm": params.robot.repeatability_mm, "deg": params.robot.repeatability_deg}}
+    if getattr(exp, "fine_model", None):
+        out.update(fine_model=exp.fine_model, fine_servo=exp.fine_servo.model_dump(mode="json"))
+    return out
 
 
 def table1(experiment: str, metrics: dict) -> str:
@@ -65,7 +66,6 @@ def table1(experiment: str, metrics: dict) -> str:
         m = metrics["ratios"][r]
         cells += ["–", f"{m['converged_fraction']:.0%} ({m['outcomes']['converged']}/{m['trials']})"]
     rows.append("| Converged | " + " | ".join(cells) + " |")
-    ms = _median_ms(experiment)
     servo = metrics["servo"]
     sensor = metrics["sensor"]
     return "\n".join([
@@ -81,7 +81,6 @@ def table1(experiment: str, metrics: dict) -> str:
         f"{sensor['gain_std']:g}, offset σ = {sensor['offset_std_grey']:g} grey levels; robot "
         f"repeatability σ = {metrics['robot_repeatability']['mm']:g} mm, "
         f"{metrics['robot_repeatability']['deg']:g}°.",
-        f"- Compute per move (descriptor + network), median: {_fmt(ms, 3)} ms.",
         "",
     ])
 
@@ -123,7 +122,6 @@ def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
         outcome = (f"{r['trials']} trials, converged {r['converged_fraction']:.0%} ({r['outcomes']['converged']} "
                    f"converged, {r['outcomes'].get('extrapolated', 0)} extrapolated, {r['outcomes']['max_moves']} not settled, "
                    f"{r['outcomes']['diverged']} diverged)")
-        compute = f"compute per move {_fmt(_median_ms(name), 2)} ms (median)"
         if "fine_model" in m:
             fine = m["fine_servo"]
             lines.append(
@@ -132,7 +130,7 @@ def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
                 f"on average), then fine stage `{m['fine_model']}` for {fine['max_moves']} moves, its rule "
                 f"({_stop_rule(fine)}) firing at move {_fmt(r.get('settled_move', {}).get('mean'), 1)} on average; "
                 f"gain {fine['gain']:g}" + (f", {fine['settle_gain']:g} once settled"
-                                              if fine.get("settle_gain", 1.0) != 1.0 else "") + f"; {compute}.")
+                                              if fine.get("settle_gain", 1.0) != 1.0 else "") + ".")
             continue
         settled = r.get("settled_move", {}).get("mean")
         lines.append(
@@ -140,7 +138,7 @@ def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
             f"{servo['max_moves']} moves a trial; stopping rule ({_stop_rule(servo)}) fired at move "
             f"{_fmt(settled, 1)} on average; gain {servo['gain']:g}"
             + (f", {servo['settle_gain']:g} once settled" if servo.get("settle_gain", 1.0) != 1.0 else "")
-            + f"; {compute}.")
+            + ".")
     sensor = runs[0][1]["sensor"]
     lines += ["", f"Sensor: read noise σ = {sensor['noise_std_grey']:g} grey levels, lighting gain σ = "
               f"{sensor['gain_std']:g}, offset σ = {sensor['offset_std_grey']:g}; robot repeatability σ = "
@@ -160,7 +158,7 @@ def report(params: Params) -> list[Path]:
     """Write one markdown table per paper table (experiments grouped by ``paper_table``)."""
     groups: dict[str, list[tuple[str, dict]]] = {}
     for name, exp in params.all_experiments().items():
-        metrics = _load(paths.evaluate_metrics(name))
+        metrics = {**_load(paths.evaluate_metrics(name)), **_settings(params, name)}
         groups.setdefault(exp.paper_table or f"experiment:{name}", []).append((name, metrics))
     written = []
     for table, runs in groups.items():

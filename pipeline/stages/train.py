@@ -12,13 +12,14 @@ import cv2
 import numpy as np
 import polars as pl
 
+from pipeline import paths
 from pipeline.config import ImportConfig, Params
 from pipeline.dataset import feature_columns, network_arrays, read_features
-from pipeline.descriptors import build_descriptor
+from pipeline.descriptors import settings_key
 from pipeline.errors import PipelineError
 from pipeline.io import atomic_path, write_json
 from pipeline.model import nearest_distances
-from pipeline.stages import paths
+from pipeline.provenance import differences
 from pipeline.training import rms_per_axis, train_regressor
 
 
@@ -37,7 +38,14 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
     missing = [c for c in cfg.cameras if c not in reference["cameras"]]
     if missing:
         raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
-    desc = build_descriptor(cfg.descriptor, params)
+    key = settings_key(cfg.descriptor)
+    desc = params.descriptor(cfg.descriptor)
+    stale = differences(reference.get("descriptor_settings", {}).get("values"), desc.settings.model_dump(mode="json"),
+                        f"descriptors.{key}")
+    if stale:
+        raise PipelineError(f"{ref_path}: the features were computed with other settings: "
+                            f"{stale[0].replace('in the model', 'in the features')}; run featurize "
+                            f"(dvc repro featurize@{cfg.dataset})")
     columns = feature_columns(desc.columns, cfg.cameras)
     x_train, y_train, _ = network_arrays(table, columns, "train", cfg.train_samples, table_path)
     x_test, y_test, _ = network_arrays(table, columns, "test", cfg.test_samples, table_path)
@@ -60,7 +68,10 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
         "dataset": cfg.dataset,
         "scene": ds.scene,
         "descriptor": cfg.descriptor,
+        "descriptor_settings": reference["descriptor_settings"],
         "source": reference["source"],
+        "scene_settings": reference.get("scene_settings"),
+        "camera": reference["camera"],
         "cameras": list(cfg.cameras),
         "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
         "rotation_center_mm": reference["rotation_center_mm"],

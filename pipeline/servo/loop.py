@@ -1,0 +1,232 @@
+"""The static look-and-move loop of section 2.3; the caller owns the loop over trials.
+
+Each iteration: capture a frame, let the positioner measure it and command a move, feed the
+mean offset to the stopping rule (:mod:`.stopping`), decide the outcome (:mod:`.outcome`),
+scale the command by the gain schedule (:mod:`.gains`), check the safety limits
+(:mod:`.safety`), and move. :func:`run_stages` chains positioners (section 5: a coarse
+network until its moves settle, then the fine one).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from pipeline.controllers.base import DISPLACEMENT, Command, Measurement, Positioner, velocity_move
+from pipeline.errors import DescriptorError, NoViewError, RobotError
+from pipeline.geometry import AXES, Pose, displacement_to_pose, move_between, pose_to_displacement, servo_move
+from pipeline.robots import Robot, StereoFrame
+from pipeline.servo import outcome  # noqa: I001
+from pipeline.servo.gains import gain_at
+from pipeline.servo.safety import step_limit_reason
+from pipeline.servo.settings import ServoConfig
+from pipeline.servo.stopping import StoppingRule
+
+
+@dataclass
+class Step:
+    """One iteration of a trial: the image after ``move`` moves, and what was done about it."""
+
+    move: int
+    stage: str
+    true_displacement: np.ndarray  # ground truth at this image (mm, deg)
+    estimate: np.ndarray | None  # the command's value: p̂ (mm, deg) or a velocity screw
+    commanded: np.ndarray | None  # the move sent: −gain·p̂ as a change of displacement, or gain·screw
+    image_error_px: float
+    mean_offset: float
+    mean_offset_change: float
+    compute_ms: float  # measure + command for this image (wall clock; not written to the tables)
+    frame: StereoFrame | None = None
+    measurement: Measurement | None = None
+    spread: np.ndarray | None = None  # the positioner's own uncertainty per axis, if it has one
+
+
+@dataclass
+class TrialResult:
+    steps: list[Step] = field(default_factory=list)
+    status: str = outcome.MAX_MOVES
+    reason: str = ""
+    settled_move: int | None = None  # first move at which the stopping rule fired
+    switch_move: int | None = None  # multi-stage trials: the move at which the last stage took over
+
+    @property
+    def converged(self) -> bool:
+        return self.status == outcome.CONVERGED
+
+    @property
+    def movements(self) -> int:
+        return self.steps[-1].move if self.steps else 0
+
+    @property
+    def final_error(self) -> np.ndarray:
+        return self.steps[-1].true_displacement
+
+
+def true_displacement(robot: Robot, center_mm: float) -> np.ndarray:
+    """Ground truth if the robot has it (a simulator), else its reported pose, else NaN."""
+    pose = getattr(robot, "true_pose", None)
+    if pose is None:
+        pose = robot.pose()
+    if pose is None:
+        return np.full(6, np.nan)
+    return pose_to_displacement(pose, center_mm)
+
+
+def place_robot(robot: Robot, displacement: np.ndarray, center_mm: float) -> None:
+    """Move the robot to an absolute displacement from the reference (it must report its pose)."""
+    current = robot.pose()
+    if current is None:
+        raise RobotError("the robot does not report its pose (pose() is None); evaluate needs it "
+                         "to place each trial at its initial displacement")
+    robot.move_relative(move_between(current, displacement_to_pose(displacement, center_mm)))
+
+
+def command_move(command: Command, gain: float, center_mm: float) -> tuple[Pose, np.ndarray]:
+    """The relative move for a command at ``gain``, and the commanded vector the tables record."""
+    if command.kind == DISPLACEMENT:
+        return servo_move(command.value, center_mm, gain), -gain * command.value
+    scaled = gain * command.value
+    return velocity_move(scaled), scaled
+
+
+def run_trial(
+    robot: Robot,
+    positioner: Positioner,
+    cfg: ServoConfig,
+    rotation_center_mm: float,
+    on_step: Callable[[Step], None] | None = None,
+    first_move: int = 0,
+) -> TrialResult:
+    """Servo from wherever the robot is until the stopping rule, the move limit or divergence."""
+    result = TrialResult()
+    rule = StoppingRule(cfg)
+    initial_error: float | None = None
+    move = first_move
+    while True:
+        truth = true_displacement(robot, rotation_center_mm)
+        try:
+            frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
+        except NoViewError as err:  # e.g. the last move put part of the scene behind the camera
+            return _ended_without_command(result, Step(move, positioner.stage, truth, None, None, np.nan, np.nan,
+                                                       np.nan, 0.0), f"no view: {err}", on_step)
+        t0 = time.perf_counter()
+        try:
+            meas = positioner.measure(frame)
+            command = positioner.command(meas)
+        except DescriptorError as err:
+            step = Step(move, positioner.stage, truth, None, None, np.nan, np.nan, np.nan,
+                        (time.perf_counter() - t0) * 1e3, frame)
+            return _ended_without_command(result, step, f"descriptor failed: {err}", on_step)
+        compute_ms = (time.perf_counter() - t0) * 1e3
+        change = rule.change(meas.mean_offset)
+        settled = rule.update(meas.mean_offset)
+        step = Step(move, positioner.stage, truth, command.value, None, meas.image_error_px, meas.mean_offset,
+                    change, compute_ms, frame, meas, command.spread)
+        result.steps.append(step)
+        if initial_error is None:
+            initial_error = meas.image_error_px
+        if settled and result.settled_move is None:
+            result.settled_move, result.reason = move, settled
+
+        status, reason = _decide(positioner, meas, command, cfg, move - first_move, initial_error, settled, result)
+        gain = gain_at(cfg, move, result.settled_move)
+        if status is None:
+            motion, commanded = command_move(command, gain, rotation_center_mm)
+            limit = step_limit_reason(cfg, commanded)
+            if limit is not None:
+                status, reason = outcome.DIVERGED, limit
+            else:
+                step.commanded = commanded
+        if on_step:
+            on_step(step)
+        if status is not None:
+            result.status, result.reason = status, reason
+            return result
+        robot.move_relative(motion)
+        move += 1
+
+
+def _decide(positioner: Positioner, meas: Measurement, command: Command, cfg: ServoConfig, moves_made: int,
+            initial_error: float, settled: str | None, result: TrialResult) -> tuple[str | None, str | None]:
+    """The outcome at this image, or (None, None) to make another move."""
+    if not np.all(np.isfinite(command.value)):
+        return outcome.DIVERGED, "the positioner's command is not finite"
+    grown = outcome.growth_reason(cfg, moves_made, meas.image_error_px, initial_error)
+    if grown:
+        return outcome.DIVERGED, grown
+    if settled and not cfg.run_to_max_moves:
+        return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas), settled)
+    if moves_made >= cfg.max_moves:
+        if result.settled_move is not None:
+            return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas),
+                                           f"{result.reason} at move {result.settled_move}; "
+                                           f"ran on to {cfg.max_moves} moves")
+        return outcome.MAX_MOVES, f"stopped after {cfg.max_moves} moves"
+    return None, None
+
+
+def _ended_without_command(result: TrialResult, step: Step, reason: str,
+                           on_step: Callable[[Step], None] | None) -> TrialResult:
+    """End a trial at an image that gave no command (no view, or no descriptor)."""
+    result.steps.append(step)
+    if on_step:
+        on_step(step)
+    result.status, result.reason = outcome.DIVERGED, reason
+    return result
+
+
+def run_stages(
+    robot: Robot,
+    positioners: Sequence[Positioner],
+    configs: Sequence[ServoConfig],
+    rotation_center_mm: float,
+    on_step: Callable[[Step], None] | None = None,
+) -> TrialResult:
+    """Positioners in turn (section 5: coarse, then fine), each until its moves settle or its limit.
+
+    A stage hands over when it converged or reached its move limit; a stage that diverged or
+    extrapolated ends the trial. Each step carries its stage; the result's status and settled
+    move are the last stage's, and ``switch_move`` is the move at which it took over.
+    """
+    if len(positioners) == 1:
+        return run_trial(robot, positioners[0], configs[0], rotation_center_mm, on_step)
+    result = TrialResult()
+    first = 0
+    for i, (positioner, cfg) in enumerate(zip(positioners, configs)):
+        part = run_trial(robot, positioner, cfg, rotation_center_mm, on_step, first_move=first)
+        result.steps += part.steps
+        last = i == len(positioners) - 1
+        if last:
+            result.status, result.settled_move = part.status, part.settled_move
+            result.switch_move = first
+            result.reason += f"{positioner.stage} stage: {part.reason}"
+            return result
+        if part.status in (outcome.DIVERGED, outcome.EXTRAPOLATED):
+            result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
+            result.switch_move = part.movements
+            return result
+        handed = "settled" if part.status == outcome.CONVERGED else f"reached its {cfg.max_moves} moves"
+        result.reason += f"{positioner.stage} stage {handed} at move {part.movements}; "
+        first = part.movements
+    raise AssertionError("unreachable")
+
+
+def step_row(step: Step) -> dict[str, Any]:
+    """A flat record of a step for the trials table (no wall-clock time: the table is byte-stable)."""
+    row: dict[str, Any] = {"move": step.move, "stage": step.stage}
+    for i, a in enumerate(AXES):
+        row[f"true_{a}"] = float(step.true_displacement[i])
+    for prefix, vec in (("estimate", step.estimate), ("commanded", step.commanded), ("spread", step.spread)):
+        for i, a in enumerate(AXES):
+            row[f"{prefix}_{a}"] = None if vec is None else float(vec[i])
+    row["image_error_px"] = _none_if_nan(step.image_error_px)
+    row["mean_offset"] = _none_if_nan(step.mean_offset)
+    row["mean_offset_change"] = _none_if_nan(step.mean_offset_change)
+    return row
+
+
+def _none_if_nan(x: float) -> float | None:
+    return None if not np.isfinite(x) else float(x)

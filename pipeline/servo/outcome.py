@@ -1,0 +1,45 @@
+"""How a trial ends: the outcome vocabulary and the decisions that pick one.
+
+- ``converged``: the stopping rule fired (before the move limit, or earlier in a trial that
+  runs on to it) and the positioner's final input lies on its training data;
+- ``extrapolated``: the rule fired, but the network's input is off its training data: the loop
+  stalled at a false fixed point of the network's extrapolation, not at the reference;
+- ``max_moves``: the rule never fired;
+- ``diverged``: the object was lost, the estimate was not finite, a step exceeded the safety
+  limits, the image error grew past ``divergence_factor`` × its initial value, or the robot
+  had no view after a move.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pipeline.servo.settings import ServoConfig
+
+CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED = "converged", "extrapolated", "max_moves", "diverged"
+OUTCOMES = (CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED)
+
+
+def growth_reason(cfg: ServoConfig, moves_made: int, image_error_px: float, initial_error_px: float) -> str | None:
+    """Why the trial diverged by image-error growth, or None (checked from the second move on)."""
+    if moves_made >= 2 and image_error_px > cfg.divergence_factor * max(initial_error_px, 1.0):
+        return f"image error grew to {image_error_px:.1f} px from {initial_error_px:.1f} px"
+    return None
+
+
+def settled_outcome(cfg: ServoConfig, input_distance_q99: float | None, settled: str) -> tuple[str, str]:
+    """A settled trial's outcome: converged, unless the network's input is off its training data.
+
+    ``input_distance_q99`` is the positioner's distance from its training inputs in units of
+    the test split's 99th percentile (None: a positioner without a training domain).
+    """
+    limit = cfg.max_input_distance_q99
+    if limit is not None and input_distance_q99 is not None and input_distance_q99 > limit:
+        return EXTRAPOLATED, (f"settled where the network extrapolates: its input is {input_distance_q99:.2f} × "
+                              f"the test split's 99th-percentile distance from the training inputs "
+                              f"(limit {limit:g}); {settled}")
+    return CONVERGED, settled
+
+
+def finite(values) -> bool:
+    return all(math.isfinite(float(v)) for v in values)

@@ -1,0 +1,46 @@
+"""``servo``: the settings of the look-and-move loop (the top-level ``servo`` section of
+params.yaml holds every default; an experiment's ``servo`` overrides some of them)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from pipeline.settings import Section
+
+
+class ServoConfig(Section):
+    """The look-and-move loop of section 2.3: gains, stopping rule, outcome checks, safety limits."""
+
+    gain: float = Field(1.0, gt=0, le=2)
+    max_moves: int = Field(50, ge=1, le=10_000)
+    stop_rule: Literal["mean_offset_change", "max_moves"] = "mean_offset_change"
+    stop_threshold: float = Field(0.001, gt=0)  # the paper's 0.001 px
+    # Under sensor noise the change of the mean offset never settles below the paper's
+    # 0.001 px; a trial also stops once that change has not decreased for stall_moves
+    # consecutive moves ("no further convergence could be observed", paper §3.4).
+    # 0 keeps the paper's rule alone.
+    stall_moves: int = Field(1, ge=0, le=100)
+    # The paper's real-robot trials made a fixed number of moves (10) whatever the rule said;
+    # then the rule only marks when a trial settled, and the trial goes on to max_moves.
+    run_to_max_moves: bool = False
+    # Gain for the moves made after the rule fired (run_to_max_moves): below 1 the loop
+    # averages successive noisy estimates instead of chasing each one.
+    settle_gain: float = Field(1.0, gt=0, le=2)
+    # "harmonic": the j-th move after settling uses settle_gain / (j + 1), so the final pose is
+    # the running average of the estimates (a Robbins–Monro schedule); "constant": settle_gain.
+    settle_schedule: Literal["constant", "harmonic"] = "constant"
+    # Subtract the positioner's estimate at the reference itself, so that the loop's fixed
+    # point is where the descriptors equal the reference's, not wherever the network happens
+    # to output zero (false: the paper's servo).
+    subtract_reference_estimate: bool = False
+    divergence_factor: float = Field(4.0, gt=1)  # image error growth that counts as divergence
+    # A settled trial is only "converged" if the network's final input lies among the inputs
+    # it was trained on: its distance to the nearest training input (standardised inputs), in
+    # units of the 99th percentile of that distance over the test split, is at most this.
+    # Beyond, the network extrapolates and the loop has stalled at a false fixed point: the
+    # trial ends as "extrapolated". null: no check (the paper's servo).
+    max_input_distance_q99: float | None = Field(1.0, gt=0)
+    max_step_mm: float = Field(400.0, gt=0)  # a commanded step beyond these is refused
+    max_step_deg: float = Field(45.0, gt=0)

@@ -1,0 +1,47 @@
+"""Every module a stage's command imports is one of its deps in dvc.yaml, and there are no
+import cycles in ``pipeline/``: so ``dvc repro`` can never call stale results up to date."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+import yaml
+
+from imports import ROOT, closure, cycles, module_file
+
+DVC = yaml.safe_load((ROOT / "dvc.yaml").read_text())
+STAGES = sorted(DVC["stages"])
+
+
+def _entry_modules(cmd: str) -> set[str]:
+    """``python -m pipeline <command> …`` runs the CLI and the command's stage module."""
+    m = re.match(r"python -m pipeline (\w+)", cmd)
+    assert m, f"a stage command that is not `python -m pipeline <command>`: {cmd}"
+    return {"pipeline.__main__", "pipeline.cli", f"pipeline.stages.{m.group(1)}"}
+
+
+def _covered(path: str, deps: list[str]) -> bool:
+    return any(path == d or path.startswith(d.rstrip("/") + "/") for d in deps)
+
+
+@pytest.mark.parametrize("stage", STAGES)
+def test_stage_deps_cover_the_import_closure_of_its_command(stage):
+    spec = DVC["stages"][stage].get("do", DVC["stages"][stage])
+    deps = [str(d) for d in spec["deps"]]
+    needed = closure(_entry_modules(spec["cmd"]), shallow=frozenset({"pipeline.cli"}))
+    files = sorted(str(module_file(m).relative_to(ROOT)) for m in needed)
+    missing = [f for f in files if not _covered(f, deps)]
+    assert not missing, f"dvc.yaml stage {stage!r} imports {missing} but does not list them in deps"
+
+
+def test_the_cli_imports_each_stage_inside_its_command_only():
+    # The closure above counts only the CLI's module-level imports: a stage module imported
+    # at module level would be a dependency of every stage.
+    from imports import direct_imports
+
+    assert not {m for m in direct_imports("pipeline.cli", top_level_only=True) if m.startswith("pipeline.stages")}
+
+
+def test_no_import_cycles_in_pipeline():
+    assert cycles() == []
