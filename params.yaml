@@ -145,6 +145,7 @@ models:                      # train@<model> → data/models/<model>.*
     activation: tanh
     optimizer: lbfgs         # full-batch L-BFGS; adam and sgd use batch_size
     learning_rate: 1.0
+    max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300              # L-BFGS: 20 iterations an epoch
     batch_size: 64
     weight_decay: 0.0
@@ -160,6 +161,7 @@ models:                      # train@<model> → data/models/<model>.*
     activation: tanh
     optimizer: lbfgs
     learning_rate: 1.0
+    max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300
     batch_size: 64
     weight_decay: 0.0001     # L2 penalty: 66 or 20 inputs from 500–750 poses overfit
@@ -175,11 +177,13 @@ models:                      # train@<model> → data/models/<model>.*
     activation: tanh
     optimizer: lbfgs
     learning_rate: 1.0
+    max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300
     batch_size: 64
     weight_decay: 0.0001     # L2 penalty: 66 or 20 inputs from 500–750 poses overfit
     validation_fraction: 0.1
     test_samples: 250
+    train_samples: null      # all of the dataset's
     seed: 7
   cylinder_head_moments:     # table3: 20 inputs (stereo), 50 hidden, 750 / 250 poses
     dataset: cylinder_head
@@ -189,10 +193,13 @@ models:                      # train@<model> → data/models/<model>.*
     activation: tanh
     optimizer: lbfgs
     learning_rate: 1.0
+    max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300
     batch_size: 64
     weight_decay: 0.0001     # L2 penalty: 66 or 20 inputs from 500–750 poses overfit
     validation_fraction: 0.1
+    train_samples: null      # all of the dataset's
+    test_samples: null
     seed: 8
   cylinder_head_correlation: # section 5: 4 correlation points a camera, stereo (16 inputs)
     dataset: cylinder_head_fine
@@ -202,10 +209,13 @@ models:                      # train@<model> → data/models/<model>.*
     activation: tanh
     optimizer: lbfgs
     learning_rate: 1.0
+    max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300
     batch_size: 64
     weight_decay: 0.0001
     validation_fraction: 0.1
+    train_samples: null      # all of the dataset's
+    test_samples: null
     seed: 14
 
 servo:                       # every experiment's servo defaults; an experiment's own servo overrides keys

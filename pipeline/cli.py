@@ -6,6 +6,7 @@ Errors caused by input print one line naming the file, key, topic or sample, and
 
 from __future__ import annotations
 
+import signal
 import sys
 from functools import wraps
 from pathlib import Path
@@ -23,13 +24,24 @@ ParamsOpt = typer.Option(Path("params.yaml"), "--params", "-p", help="params fil
 ProgressOpt = typer.Option(True, "--progress/--no-progress", help="show progress bars")
 
 
+def _terminate(signum: int, frame: object) -> None:
+    # SIGTERM (dvc, a timeout, kill) unwinds like Ctrl-C, so every output in progress is
+    # discarded and its temporary files removed.
+    raise SystemExit(128 + signum)
+
+
 def _user_errors(fn: Callable) -> Callable:
     @wraps(fn)
     def run(*args, **kwargs):
+        signal.signal(signal.SIGTERM, _terminate)
         try:
             return fn(*args, **kwargs)
         except PipelineError as err:
-            typer.echo(f"error: {err}", err=True)
+            typer.echo(f"error: {' '.join(str(err).split()) if chr(10) in str(err) else err}", err=True)
+            raise typer.Exit(2) from None
+        except OSError as err:  # an input that cannot be read: name it
+            where = err.filename or "input/output"
+            typer.echo(f"error: {where}: {err.strerror or type(err).__name__}", err=True)
             raise typer.Exit(2) from None
 
     return run

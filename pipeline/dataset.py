@@ -24,7 +24,6 @@ import polars as pl
 
 from pipeline.errors import ModelError, PipelineError
 from pipeline.geometry import AXES
-from pipeline.io import atomic_path
 
 LABEL_COLUMNS = ("sample", "split", *AXES, "error")
 
@@ -38,10 +37,6 @@ def features_path(dataset: str, descriptor: str, root: Path = Path("data/feature
     return root / dataset / f"{descriptor}.parquet"
 
 
-def write_features(path: Path, table: pl.DataFrame) -> None:
-    """Write a descriptor table atomically (same table, same bytes)."""
-    with atomic_path(path) as tmp:
-        table.write_parquet(tmp, compression="zstd", statistics=True)
 
 
 def read_features(path: Path) -> pl.DataFrame:

@@ -40,3 +40,7 @@ class NoViewError(RobotError):
     """The robot is where no usable image can be taken (the simulator: part of the scene is
     behind the camera; a real backend may raise it for a pose it cannot image). The servo
     ends that trial as diverged and goes on; any other ``RobotError`` stops the stage."""
+
+
+class OutputError(PipelineError):
+    """An output cannot be written (a full disk, a file where a directory should be, …)."""

@@ -19,11 +19,11 @@ from typing import Any
 
 import numpy as np
 import torch
-from safetensors.torch import load_file, save_file
+from safetensors.torch import load_file, save
 from torch import nn
 
 from pipeline.errors import ModelError
-from pipeline.io import atomic_path, write_json
+from pipeline.io import Outputs
 
 FORMAT = "pipeline-mlp/1"
 
@@ -113,8 +113,8 @@ class PoseRegressor:
 
     # -- files ---------------------------------------------------------------------------
 
-    def save(self, prefix: Path) -> None:
-        """Write ``prefix.safetensors`` and ``prefix.json`` atomically."""
+    def save(self, prefix: Path, out: Outputs) -> None:
+        """Stage ``prefix.safetensors`` and ``prefix.json`` in the output transaction ``out``."""
         tensors = {f"network.{k}": v.detach().contiguous() for k, v in self.network.state_dict().items()}
         tensors["norm.input_mean"] = torch.as_tensor(self.input_mean, dtype=torch.float32)
         tensors["norm.input_std"] = torch.as_tensor(self.input_std, dtype=torch.float32)
@@ -124,10 +124,8 @@ class PoseRegressor:
             tensors["domain.train_inputs"] = torch.from_numpy(np.ascontiguousarray(self.domain_inputs, dtype=np.float32))
         for cam, img in sorted(self.reference_images.items()):
             tensors[f"reference_image.{cam}"] = torch.from_numpy(np.ascontiguousarray(img, dtype=np.uint8))
-        weights = prefix.with_suffix(".safetensors")
-        with atomic_path(weights) as tmp:
-            save_file(tensors, str(tmp), metadata={"format": FORMAT})
-        write_json(prefix.with_suffix(".json"), {"format": FORMAT, "input_columns": self.input_columns, **self.info})
+        out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": FORMAT}))
+        out.write_json(prefix.with_suffix(".json"), {"format": FORMAT, "input_columns": self.input_columns, **self.info})
 
     @staticmethod
     def load(prefix: Path) -> "PoseRegressor":

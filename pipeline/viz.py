@@ -22,7 +22,6 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -32,9 +31,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from pipeline.camera import StereoRig
-from pipeline.errors import PipelineError
+from pipeline.errors import OutputError, PipelineError
 from pipeline.geometry import AXES, displacement_to_pose
-from pipeline.io import atomic_path
+from pipeline.io import temporary_beside
 from pipeline.marks import Circles, Crosses, Dots, Mark, Polyline
 from pipeline.servo.loop import Step, TrialResult
 
@@ -103,7 +102,9 @@ class TrialRecorder:
         self.rig = rig
         self.live = live or connect_url is not None
         self.connect_url = connect_url  # stream to this viewer or server; None: spawn a local viewer
-        self._tmp = Path(tempfile.mkdtemp(prefix="rrd-")) if out_path is not None and not self.live else None
+        # per-trial files in a directory beside the output (swept by the next run if this one is killed)
+        self._tmp = (temporary_beside(out_path, suffix=".parts", directory=True)
+                     if out_path is not None and not self.live else None)
         self._files: list[Path] = []
         self._rec: rr.RecordingStream | None = None
         self._trajectory: list[np.ndarray] = []
@@ -225,22 +226,20 @@ class TrialRecorder:
             shutil.rmtree(self._tmp, ignore_errors=True)
             self._tmp = None
 
-    def close(self) -> None:
-        """Merge the per-trial files into ``out_path`` (atomically) and clean up."""
+    def close(self, target: Path) -> None:
+        """Merge the per-trial files into ``target`` (a staged output path) and clean up."""
         if self._tmp is None:
             return
         try:
-            if self._files:
-                assert self.out_path is not None
-                with atomic_path(self.out_path) as tmp:
-                    _merge_rrd(self._files, tmp)
+            _merge_rrd(self._files, target, self.out_path or target)
         finally:
             shutil.rmtree(self._tmp, ignore_errors=True)
             self._tmp = None
 
 
-def _merge_rrd(files: list[Path], out: Path) -> None:
+def _merge_rrd(files: list[Path], out: Path, name: Path) -> None:
     cmd = [sys.executable, "-m", "rerun", "rrd", "merge", "-o", str(out), *map(str, files)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"rerun rrd merge failed: {proc.stderr.strip()[-2000:]}")
+    if proc.returncode != 0:  # e.g. a full disk: name the output, one line
+        last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+        raise OutputError(f"{name}: rerun rrd merge failed ({last[-300:]})")

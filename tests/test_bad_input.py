@@ -476,6 +476,52 @@ def test_a_model_whose_columns_do_not_match_the_features(project_with_model):
     assert files_under(root) == before
 
 
+def evaluate_refuses(root) -> str:
+    before = files_under(root)
+    code, err = cli("evaluate", "table1", "--no-progress")
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert files_under(root) == before
+    return err
+
+
+def test_a_model_trained_with_other_descriptor_settings_is_refused(project_with_model):
+    root, d = project_with_model
+    d["descriptors"]["points"]["window_px"] = 6
+    write_params(d)
+    err = evaluate_refuses(root)
+    assert err == ("error: data/models/points4_points.json: descriptors.points.window_px is 4 in the model, 6 in "
+                   "params; retrain the model (dvc repro train@points4_points)")
+
+
+def test_a_model_of_another_scene_state_is_refused(project_with_model):
+    root, d = project_with_model
+    d["scenes"]["points4"]["side_mm"] = 120.0
+    write_params(d)
+    err = evaluate_refuses(root)
+    assert "scenes.points4.side_mm is 100.0 in the model, 120.0 in params; retrain" in err
+
+
+def test_a_model_of_another_scene_renamed_by_hand_is_refused(project_with_model):
+    """A valve model whose name field says points4_points: its scene, descriptor and columns disagree."""
+    root, d = project_with_model
+    meta = root / "data/models/points4_points.json"
+    info = json.loads(meta.read_text())
+    info.update(scene="valve", scene_settings=d["scenes"]["valve"])
+    meta.write_text(json.dumps(info))
+    err = evaluate_refuses(root)
+    assert "the scene is 'valve' in the model, 'points4' in the experiment" in err
+
+
+def test_a_model_that_does_not_say_how_it_was_made_is_refused(project_with_model):
+    root, d = project_with_model
+    meta = root / "data/models/points4_points.json"
+    info = json.loads(meta.read_text())
+    del info["descriptor_settings"]
+    meta.write_text(json.dumps(info))
+    err = evaluate_refuses(root)
+    assert "incomplete model file (KeyError: 'descriptor_settings'); retrain the model" in err
+
+
 def test_a_model_file_is_never_unpickled(project_with_model, monkeypatch):
     root, d = project_with_model
     weights = root / "data/models/points4_points.safetensors"

@@ -73,10 +73,14 @@ class RecordingWriter:
             if exc_type is None:
                 assert self._writer is not None
                 self._writer.finish()
-        finally:
             if self._file is not None:
                 self._file.close()
-            self._atomic.__exit__(exc_type, exc, tb)
+        except BaseException as err:  # finishing failed (a full disk): the file must not be renamed
+            if self._file is not None:
+                self._file.close()
+            self._atomic.__exit__(type(err), err, err.__traceback__)
+            raise
+        self._atomic.__exit__(exc_type, exc, tb)
 
     def _write(self, topic: str, schema: str, msg: dict[str, Any], stamp_ns: int) -> None:
         assert self._writer is not None

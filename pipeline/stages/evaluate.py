@@ -23,7 +23,7 @@ from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.controllers import load_positioner
 from pipeline.errors import ModelError, RobotError
-from pipeline.io import atomic_path, write_json
+from pipeline.io import outputs, parquet_bytes
 from pipeline.metrics import summarise_trials
 from pipeline.robots import robot_from_params
 from pipeline.scenes import build_scene
@@ -92,9 +92,10 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
         except BaseException:
             recorder.discard()  # a failed stage leaves no partial .rrd
             raise
-    # Everything is computed: only now is anything written.
-    recorder.close()
-    with atomic_path(paths.trials(experiment)) as tmp:
-        table.write_parquet(tmp, compression="zstd")
-    write_json(paths.evaluate_metrics(experiment), metrics)
+    # Everything is computed: only now is anything written, all of it or nothing.
+    with outputs() as out:
+        if not live:
+            recorder.close(out.path(paths.trials_rrd(experiment)))
+        out.write_bytes(paths.trials(experiment), parquet_bytes(table))
+        out.write_json(paths.evaluate_metrics(experiment), metrics)
     return metrics

@@ -23,11 +23,11 @@ from tqdm import tqdm
 
 from pipeline import paths
 from pipeline.config import Params
-from pipeline.dataset import feature_columns, write_features
+from pipeline.dataset import feature_columns
 from pipeline.descriptors import checked_state, checked_values, settings_key
 from pipeline.errors import DescriptorError, PipelineError, RecordingError
 from pipeline.geometry import AXES
-from pipeline.io import atomic_dir, write_json
+from pipeline.io import atomic_dir, json_bytes, parquet_bytes
 from pipeline.recording import Recording, read_recording
 
 
@@ -135,6 +135,6 @@ def featurize(params: Params, dataset: str, recording: Path | None = None, progr
         for cam, png in pngs.items():
             (tmp / f"reference_{cam}.png").write_bytes(png)
         for name, (table, reference) in tables.items():
-            write_features(tmp / paths.features(dataset, name).name, table)
-            write_json(tmp / paths.feature_reference(dataset, name).name, reference)
+            (tmp / paths.features(dataset, name).name).write_bytes(parquet_bytes(table))
+            (tmp / paths.feature_reference(dataset, name).name).write_bytes(json_bytes(reference))
     return [paths.features(dataset, name) for name in tables]

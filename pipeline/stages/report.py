@@ -12,7 +12,7 @@ from pathlib import Path
 from pipeline import paper, paths
 from pipeline.config import Params
 from pipeline.errors import PipelineError
-from pipeline.io import write_text
+from pipeline.io import outputs
 
 
 def _load(path: Path) -> dict:
@@ -160,17 +160,18 @@ def report(params: Params) -> list[Path]:
     for name, exp in params.all_experiments().items():
         metrics = {**_load(paths.evaluate_metrics(name)), **_settings(params, name)}
         groups.setdefault(exp.paper_table or f"experiment:{name}", []).append((name, metrics))
-    written = []
+    texts: dict[Path, str] = {}
     for table, runs in groups.items():
         if table == "table1":
             if len(runs) != 1:
                 raise PipelineError(f"params: experiments {[n for n, _ in runs]} all claim paper_table table1")
-            text, out = table1(*runs[0]), paths.table("table1")
+            texts[paths.table("table1")] = table1(*runs[0])
         elif table in paper.AXIS_TABLES:
-            text, out = axis_table(table, runs), paths.table(table)
+            texts[paths.table(table)] = axis_table(table, runs)
         else:
             name, metrics = runs[0]
-            text, out = generic_table(name, metrics), paths.table(name)
-        write_text(out, text)
-        written.append(out)
-    return written
+            texts[paths.table(name)] = generic_table(name, metrics)
+    with outputs() as out:
+        for path, text in texts.items():
+            out.write_text(path, text)
+    return list(texts)

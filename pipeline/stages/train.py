@@ -17,7 +17,7 @@ from pipeline.config import ImportConfig, Params
 from pipeline.dataset import feature_columns, network_arrays, read_features
 from pipeline.descriptors import settings_key
 from pipeline.errors import PipelineError
-from pipeline.io import atomic_path, write_json
+from pipeline.io import outputs
 from pipeline.model import nearest_distances
 from pipeline.provenance import differences
 from pipeline.training import rms_per_axis, train_regressor
@@ -104,8 +104,9 @@ def train(params: Params, model: str, progress: bool = True) -> dict:
                     "unusable": int(table.filter(pl.col("error").is_not_null()).height)},
     }
     # Everything is computed: only now is anything written.
-    reg.save(paths.model_prefix(model))
-    write_json(paths.train_metrics(model), metrics)
-    with atomic_path(paths.learning_curve(model)) as tmp:
-        pl.DataFrame(result.curve).with_columns(pl.col("epoch").cast(pl.Int64)).write_csv(tmp, float_precision=6)
+    curve = pl.DataFrame(result.curve).with_columns(pl.col("epoch").cast(pl.Int64)).write_csv(float_precision=6)
+    with outputs() as out:
+        reg.save(paths.model_prefix(model), out)
+        out.write_json(paths.train_metrics(model), metrics)
+        out.write_text(paths.learning_curve(model), curve)
     return metrics

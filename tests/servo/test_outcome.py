@@ -1,0 +1,35 @@
+"""The outcome decisions alone, and the safety limits."""
+
+import numpy as np
+
+from pipeline.servo import outcome
+from pipeline.servo.safety import step_limit_reason
+from pipeline.servo.settings import ServoConfig
+
+
+def test_growth_counts_from_the_second_move():
+    cfg = ServoConfig(divergence_factor=4.0)
+    assert outcome.growth_reason(cfg, 1, 100.0, 2.0) is None  # the first move may overshoot
+    assert outcome.growth_reason(cfg, 2, 7.9, 2.0) is None
+    assert outcome.growth_reason(cfg, 2, 8.1, 2.0) == "image error grew to 8.1 px from 2.0 px"
+    # an initial error under 1 px counts as 1 px, so noise at the reference is not divergence
+    assert outcome.growth_reason(cfg, 3, 3.9, 0.01) is None
+
+
+def test_a_settled_trial_off_the_training_data_is_extrapolated():
+    cfg = ServoConfig(max_input_distance_q99=1.0)
+    assert outcome.settled_outcome(cfg, 0.9, "r") == (outcome.CONVERGED, "r")
+    status, reason = outcome.settled_outcome(cfg, 1.5, "r")
+    assert status == outcome.EXTRAPOLATED and "1.50 ×" in reason and reason.endswith("; r")
+
+
+def test_no_check_without_a_limit_or_a_domain():
+    assert outcome.settled_outcome(ServoConfig(max_input_distance_q99=None), 50.0, "r")[0] == outcome.CONVERGED
+    assert outcome.settled_outcome(ServoConfig(), None, "r")[0] == outcome.CONVERGED
+
+
+def test_the_safety_limits_refuse_a_large_step():
+    cfg = ServoConfig(max_step_mm=100.0, max_step_deg=10.0)
+    assert step_limit_reason(cfg, np.array([99.0, -99, 0, 9.9, 0, -9.9])) is None
+    assert "exceeds the safety limits" in step_limit_reason(cfg, np.array([0, -101.0, 0, 0, 0, 0]))
+    assert "exceeds the safety limits" in step_limit_reason(cfg, np.array([0, 0, 0, 0, 10.5, 0]))
