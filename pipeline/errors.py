@@ -28,6 +28,11 @@ class DescriptorError(PipelineError):
     """A descriptor cannot be computed from an image (object lost, empty contour, ...)."""
 
 
+class ControllerError(PipelineError):
+    """A visual servoing controller was given inconsistent inputs (image shapes, camera names,
+    depth maps, 3-D points) or cannot form its command (a singular interaction matrix)."""
+
+
 class ModelError(PipelineError):
     """A model file is missing, malformed, or does not match the features it is given."""
 

@@ -1,0 +1,150 @@
+"""``ibvs``: classic image-based visual servoing on four points (Chaumette & Hutchinson 2006).
+
+Feature ``s``: the normalised image coordinates ``(x, y)`` of the points in each camera used
+(pixel positions from the points descriptor, through K⁻¹). Law, at λ = 1:
+
+    v_rig = −L̂⁺ (s − s*),   L̂ = [L_left · ᶜVᵣ(left); L_right · ᶜVᵣ(right)]
+
+each camera's point interaction matrices (:mod:`pipeline.controllers.interaction`) mapped to
+the rig frame by the twist transformation of the rig in that camera (the rig's screw seen
+from the camera), ``L̂⁺`` the Moore–Penrose pseudo-inverse. ``L̂`` is taken
+
+- ``"desired"`` (default): at the reference features ``s*`` and the desired depths ``Z*``
+  (the known 3-D layout at the reference pose); constant, so its pseudo-inverse is computed
+  once;
+- ``"current"``: at the current features and current depths;
+- ``"mean"``: the mean of the two (Chaumette & Hutchinson 2006, section IV-A.2).
+
+Current depths come from the current image points: ``"pnp"`` (the rig pose from PnP on the
+known layout, mono or joint stereo, :mod:`pipeline.controllers.pnp`, then each point's depth
+in each camera) or ``"triangulation"`` (``cv2.triangulatePoints`` of the left and right
+points; needs both cameras' images even for a mono law).
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Mapping
+
+import cv2
+import numpy as np
+
+from pipeline.camera import StereoRig
+from pipeline.controllers.interaction import normalised_coordinates, point_interaction_matrix
+from pipeline.controllers.interface import Command, Measurement, checked_cameras, checked_image
+from pipeline.controllers.pnp import rig_pose_from_points
+from pipeline.controllers.point_features import PointTracker
+from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
+from pipeline.descriptors.points import PointsDescriptor
+from pipeline.errors import ControllerError, DescriptorError
+from pipeline.robots import StereoFrame
+
+InteractionAt = Literal["desired", "current", "mean"]
+DepthSource = Literal["pnp", "triangulation"]
+MIN_SINGULAR_RATIO = 1e-9  # σ_min / σ_max below which L̂ is treated as rank-deficient
+
+
+class PointIBVS:
+    """Point IBVS; ``command`` gives a ``"velocity"`` command (rig-frame screw at λ = 1).
+
+    ``reference_images``: the reference frame's 8-bit images by camera name; ``points_mm``:
+    the scene's 3-D points (N, 3) in the reference rig frame; ``cameras``: ``("left",)`` for
+    mono, ``("left", "right")`` for stereo.
+    """
+
+    kind = "velocity"
+
+    def __init__(
+        self,
+        reference_images: Mapping[str, np.ndarray],
+        rig: StereoRig,
+        points_mm: np.ndarray,
+        cameras: tuple[str, ...] = ("left",),
+        interaction: InteractionAt = "desired",
+        current_depth: DepthSource = "pnp",
+        descriptor: PointsDescriptor | None = None,
+    ) -> None:
+        self.cameras = checked_cameras(cameras, "ibvs")
+        if interaction not in ("desired", "current", "mean"):
+            raise ControllerError(f"ibvs: interaction must be 'desired', 'current' or 'mean', got {interaction!r}")
+        if current_depth not in ("pnp", "triangulation"):
+            raise ControllerError(f"ibvs: current_depth must be 'pnp' or 'triangulation', got {current_depth!r}")
+        self.rig = rig
+        self.interaction = interaction
+        self.current_depth = current_depth
+        self.points_mm = np.asarray(points_mm, dtype=np.float64)
+        self._k = rig.camera.intrinsic_matrix()
+        tracked = self.cameras
+        if interaction != "desired" and current_depth == "triangulation":
+            tracked = tuple(dict.fromkeys(("left", "right") + self.cameras))
+        self._trackers = {c: PointTracker(c, checked_image(reference_images, c, rig, "ibvs reference"), rig,
+                                          self.points_mm, descriptor) for c in tracked}
+        self._cam_rig = {c: rig.camera_in_rig(c).inverse() for c in tracked}  # T_cam_rig
+        self._twist = {c: velocity_twist_matrix(self._cam_rig[c]) for c in self.cameras}
+        self._desired_xy = {c: normalised_coordinates(self._trackers[c].reference_px, self._k) for c in tracked}
+        # At the reference the rig frame is the layout's frame: Z* is each point's depth there.
+        desired_depths = {c: self._cam_rig[c].apply(self.points_mm)[:, 2] for c in self.cameras}
+        self._desired_l = self._stacked({c: (self._desired_xy[c], desired_depths[c]) for c in self.cameras})
+        self._desired_pinv = _checked_pinv(self._desired_l, "at the desired features")
+
+    def _stacked(self, xy_depth: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+        """``L̂`` (2N·cameras, 6) in the rig frame from each camera's features and depths."""
+        return np.vstack([point_interaction_matrix(*xy_depth[c]) @ self._twist[c] for c in self.cameras])
+
+    def measure(self, frame: StereoFrame) -> Measurement:
+        points = {c: t.detect(checked_image(frame.images, c, self.rig, "ibvs frame"))
+                  for c, t in self._trackers.items()}
+        xy = {c: normalised_coordinates(points[c], self._k) for c in points}
+        error = np.concatenate([(xy[c] - self._desired_xy[c]).ravel() for c in self.cameras])
+        offsets_px = np.concatenate([points[c] - self._trackers[c].reference_px for c in self.cameras])
+        details = {"xy": {c: xy[c] for c in self.cameras}}
+        if self.interaction != "desired":
+            details["depths_mm"] = self._current_depths(points)
+        return Measurement(
+            feature_error=error,
+            image_error=float(np.linalg.norm(offsets_px, axis=1).mean()),
+            image_error_unit="px",
+            mean_offset=float(offsets_px.mean()),
+            points_px={c: points[c] for c in self.cameras},
+            details=details,
+        )
+
+    def _current_depths(self, points: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        if self.current_depth == "pnp":
+            obj_rig = rig_pose_from_points(self.points_mm, {c: points[c] for c in self.cameras}, self._k,
+                                           {c: self.rig.camera_in_rig(c) for c in self.cameras})
+            in_rig = obj_rig.inverse().apply(self.points_mm)
+        else:
+            proj = {c: self._k @ self._cam_rig[c].as_matrix()[:3] for c in ("left", "right")}
+            hom = cv2.triangulatePoints(proj["left"], proj["right"], points["left"].T.copy(), points["right"].T.copy())
+            in_rig = (hom[:3] / hom[3]).T
+        depths = {c: self._cam_rig[c].apply(in_rig)[:, 2] for c in self.cameras}
+        for c, z in depths.items():
+            if not (np.all(np.isfinite(z)) and np.all(z > 0)):
+                raise DescriptorError(f"ibvs: camera {c!r}: current depths {np.round(z, 1).tolist()} mm "
+                                      f"({self.current_depth}) are not all in front of the camera")
+        return depths
+
+    def command(self, measurement: Measurement) -> Command:
+        e = np.asarray(measurement.feature_error, dtype=np.float64)
+        if e.shape != (self._desired_l.shape[0],):
+            raise ControllerError(f"ibvs: the feature error has {e.size} entries, the law "
+                                  f"{self._desired_l.shape[0]} ({len(self.cameras)} camera(s))")
+        if self.interaction == "desired":
+            pinv = self._desired_pinv
+        else:
+            xy, depths = measurement.details["xy"], measurement.details["depths_mm"]
+            current = self._stacked({c: (xy[c], depths[c]) for c in self.cameras})
+            l_hat = current if self.interaction == "current" else 0.5 * (current + self._desired_l)
+            try:
+                pinv = _checked_pinv(l_hat, f"at the {self.interaction} features")
+            except ControllerError as err:  # degenerate current points: the trial diverges
+                raise DescriptorError(str(err)) from None
+        return Command("velocity", screw_rad_to_deg(-pinv @ e))
+
+
+def _checked_pinv(l_hat: np.ndarray, where: str) -> np.ndarray:
+    s = np.linalg.svd(l_hat, compute_uv=False)
+    if s.size < 6 or s[-1] <= MIN_SINGULAR_RATIO * s[0]:
+        raise ControllerError(f"ibvs: the interaction matrix {where} has rank < 6 "
+                              f"(singular values {np.array2string(s, precision=3)})")
+    return np.linalg.pinv(l_hat)

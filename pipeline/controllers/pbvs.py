@@ -1,0 +1,92 @@
+"""``pbvs``: position-based visual servoing from PnP on the four points (Chaumette & Hutchinson 2006).
+
+The rig pose is estimated from the detected points and their known 3-D layout
+(:mod:`pipeline.controllers.pnp`: ``cv2.solvePnP`` refined by Levenberg–Marquardt on the
+left camera, or a joint fit over both cameras). The command is the pose of the current
+estimate relative to the *reference image's* estimate,
+
+    p̂ = pose_to_displacement(T̂_ref⁻¹ · T̂_cur, rotation_center_mm)
+
+so that the systematic part of the PnP error (dot centroids are not the projections of the
+disc centres, calibration) is the same in both and cancels; ``p̂`` is the rig's displacement
+from the reference in the project's convention (mm, deg, about ``rotation_center_mm``), and
+the loop moves to ``(1 − gain) · p̂``.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from pipeline.camera import StereoRig
+from pipeline.controllers.interface import Command, Measurement, checked_cameras, checked_image
+from pipeline.controllers.pnp import rig_pose_from_points
+from pipeline.controllers.point_features import PointTracker
+from pipeline.descriptors.points import PointsDescriptor
+from pipeline.errors import ControllerError
+from pipeline.geometry import Pose, pose_to_displacement
+from pipeline.robots import StereoFrame
+
+
+class PointPBVS:
+    """PnP-based PBVS; ``command`` gives a ``"displacement"`` command (the estimate ``p̂``).
+
+    ``reference_images``: the reference frame's 8-bit images by camera name; ``points_mm``:
+    the scene's 3-D points (N, 3) in the reference rig frame; ``cameras``: ``("left",)``
+    (mono) or ``("left", "right")`` (joint stereo fit).
+    """
+
+    kind = "displacement"
+
+    def __init__(
+        self,
+        reference_images: Mapping[str, np.ndarray],
+        rig: StereoRig,
+        points_mm: np.ndarray,
+        rotation_center_mm: float,
+        cameras: tuple[str, ...] = ("left",),
+        descriptor: PointsDescriptor | None = None,
+    ) -> None:
+        self.cameras = checked_cameras(cameras, "pbvs")
+        if not np.isfinite(rotation_center_mm):
+            raise ControllerError(f"pbvs: rotation_center_mm must be finite, got {rotation_center_mm}")
+        self.rig = rig
+        self.rotation_center_mm = float(rotation_center_mm)
+        self.points_mm = np.asarray(points_mm, dtype=np.float64)
+        self._k = rig.camera.intrinsic_matrix()
+        self._trackers = {c: PointTracker(c, checked_image(reference_images, c, rig, "pbvs reference"), rig,
+                                          self.points_mm, descriptor) for c in self.cameras}
+        self._cameras_in_rig = {c: rig.camera_in_rig(c) for c in self.cameras}
+        self.reference_pose = self._rig_pose({c: t.reference_px for c, t in self._trackers.items()})
+
+    def _rig_pose(self, points_px: Mapping[str, np.ndarray]) -> Pose:
+        return rig_pose_from_points(self.points_mm, points_px, self._k, self._cameras_in_rig)
+
+    def displacement_from_points(self, points_px: Mapping[str, np.ndarray]) -> tuple[np.ndarray, Pose]:
+        """``(p̂, T̂_obj_rig)`` from numbered image points (N, 2) per camera of this law.
+
+        ``p̂`` (mm, deg) is the estimated pose relative to the reference image's estimate.
+        """
+        missing = [c for c in self.cameras if c not in points_px]
+        if missing:
+            raise ControllerError(f"pbvs: no image points for camera(s) {missing}")
+        current = self._rig_pose({c: points_px[c] for c in self.cameras})
+        return pose_to_displacement(self.reference_pose.inverse() @ current, self.rotation_center_mm), current
+
+    def measure(self, frame: StereoFrame) -> Measurement:
+        points = {c: t.detect(checked_image(frame.images, c, self.rig, "pbvs frame"))
+                  for c, t in self._trackers.items()}
+        estimate, current = self.displacement_from_points(points)
+        offsets_px = np.concatenate([points[c] - self._trackers[c].reference_px for c in self.cameras])
+        return Measurement(
+            feature_error=estimate,
+            image_error=float(np.linalg.norm(offsets_px, axis=1).mean()),
+            image_error_unit="px",
+            mean_offset=float(offsets_px.mean()),
+            points_px=points,
+            details={"rig_pose": current},
+        )
+
+    def command(self, measurement: Measurement) -> Command:
+        return Command("displacement", measurement.feature_error)

@@ -1,0 +1,179 @@
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from pipeline.camera import PinholeCamera, SensorModel, StereoRig
+from pipeline.controllers import PhotometricServo
+from pipeline.controllers.photometric import image_gradient, luminance_interaction_matrix
+from pipeline.errors import ControllerError
+from pipeline.geometry import Pose, pose_to_displacement
+from pipeline.robots import StereoFrame
+from pipeline.robots.sim import SimRobot
+
+from controllers_helpers import place, rig
+
+PLANE_MM = 500.0  # a fronto-parallel textured plane at this depth in the reference frame
+
+
+@dataclass(frozen=True)
+class TexturedPlane:
+    """A smooth albedo on the plane z = PLANE_MM, rendered by ray casting (a Scene for SimRobot)."""
+
+    def albedo(self, x_mm: np.ndarray, y_mm: np.ndarray) -> np.ndarray:
+        return (120.0 + 45.0 * np.sin(2 * np.pi * x_mm / 70.0 + 0.4) * np.cos(2 * np.pi * y_mm / 55.0)
+                + 30.0 * np.sin(2 * np.pi * (0.6 * x_mm - 0.8 * y_mm) / 90.0)
+                + 25.0 * np.cos(2 * np.pi * (0.9 * x_mm + 0.44 * y_mm) / 40.0))
+
+    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        v, u = np.mgrid[0:camera.height_px, 0:camera.width_px].astype(np.float64)
+        rays = np.stack([(u - camera.cx_px) / camera.fx_px, (v - camera.cy_px) / camera.fy_px,
+                         np.ones_like(u)], axis=-1).reshape(-1, 3)
+        d = camera_pose.rotation.apply(rays)
+        o = camera_pose.translation_mm
+        s = (PLANE_MM - o[2]) / d[:, 2]
+        hit = o + s[:, None] * d
+        return self.albedo(hit[:, 0], hit[:, 1]).reshape(camera.shape).astype(np.float32)
+
+    def keypoints_mm(self):
+        return None
+
+
+def plane_robot(the_rig: StereoRig) -> SimRobot:
+    return SimRobot(TexturedPlane(), the_rig, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=0)
+
+
+def depth_maps(the_rig: StereoRig) -> dict[str, np.ndarray]:
+    return {c: np.full(the_rig.camera.shape, PLANE_MM) for c in ("left", "right")}
+
+
+@pytest.fixture(scope="module")
+def reference():
+    the_rig = rig()
+    return the_rig, plane_robot(the_rig).capture().images
+
+
+@pytest.mark.parametrize("d, mu", [
+    ([0.0, 0.0, 4.0, 0.0, 0.0, 0.0], 0.01), ([0.0, 0.0, 0.0, 0.0, 0.0, 0.3], 0.01),
+    # a sideways shift of a fronto-parallel plane is nearly a turn (the Tx/Ry, Ty/Rx ambiguity:
+    # only the (1 + x²) factor of the rotation's flow tells them apart), so the damping of
+    # μ = 0.01 shortens that step; ViSP's late μ = 1e-4 is close to Gauss–Newton
+    ([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-4), ([0.0, -1.0, 0.0, 0.0, 0.0, 0.0], 1e-4),
+])
+def test_one_step_on_a_shifted_textured_plane(reference, d, mu):
+    the_rig, images = reference
+    robot = plane_robot(the_rig)
+    d = np.asarray(d)
+    robot.move_relative(Pose(Rotation.from_euler("xyz", d[3:], degrees=True), d[:3]))  # about the rig origin
+    servo = PhotometricServo(images, the_rig, depth_maps(the_rig), mu=mu)
+    m = servo.measure(robot.capture())
+    assert m.image_error_name == "image_error_rms_grey" and m.image_error > 1.0
+    command = servo.command(m)
+    assert command.kind == "velocity"
+    assert_about(command.vector, -d, rel=0.2)  # the screw of the move back (mm, deg)
+
+
+def test_damping_shortens_the_ambiguous_step_but_keeps_its_direction(reference):
+    the_rig, images = reference
+    robot = plane_robot(the_rig)
+    robot.move_relative(Pose.from_translation([1.0, 0.0, 0.0]))
+    servo = PhotometricServo(images, the_rig, depth_maps(the_rig))  # μ = 0.01
+    v = servo.command(servo.measure(robot.capture())).vector
+    assert -1.0 < v[0] < -0.4, v  # mm: back towards the reference, but short
+    # the rest of the image shift is taken up by a turn the same way: ẋ = -vx/Z - ωy
+    shift = -v[0] / PLANE_MM - np.radians(v[4])
+    assert shift == pytest.approx(1.0 / PLANE_MM, rel=0.1), v
+
+
+def assert_about(v: np.ndarray, expected: np.ndarray, rel: float) -> None:
+    """``v`` points the way of ``expected`` (cosine > 0.95) with its length within ``rel``."""
+    scale = np.r_[np.ones(3), np.full(3, 10.0)]  # weigh 1 mm like 0.1°
+    a, b = v * scale, expected * scale
+    assert a @ b / (np.linalg.norm(a) * np.linalg.norm(b)) > 0.95, v
+    assert np.linalg.norm(a) == pytest.approx(np.linalg.norm(b), rel=rel), v
+
+
+def test_photometric_servo_converges_on_the_plane(reference):
+    the_rig, images = reference
+    robot = plane_robot(the_rig)
+    place(robot, [3.0, -2.0, 5.0, 0.3, -0.2, 0.4])  # about a centre 750 mm ahead
+    servo = PhotometricServo(images, the_rig, depth_maps(the_rig), cameras=("left", "right"), mu=1e-4)
+    errors = []
+    for _ in range(8):
+        m = servo.measure(robot.capture())
+        errors.append(m.image_error)
+        robot.move_relative(servo.command(m).move(1.0, 750.0))
+    final = pose_to_displacement(robot.true_pose, 750.0)
+    assert errors[-1] < 0.01 * errors[0], errors
+    assert np.abs(final[:3]).max() < 0.05 and np.abs(final[3:]).max() < 0.005, final
+
+
+def test_stereo_stacking_equals_mono_at_zero_baseline():
+    the_rig = rig(baseline_mm=0.0)
+    robot = plane_robot(the_rig)
+    images = robot.capture().images
+    robot.move_relative(Pose.from_translation([0.8, -0.5, 2.0]))
+    frame = robot.capture()
+    mono = PhotometricServo(images, the_rig, depth_maps(the_rig), cameras=("left",))
+    stereo = PhotometricServo(images, the_rig, depth_maps(the_rig), cameras=("left", "right"))
+    np.testing.assert_allclose(stereo.command(stereo.measure(frame)).vector,
+                               mono.command(mono.measure(frame)).vector, rtol=1e-9, atol=1e-12)
+
+
+def test_gradient_is_visps_derivative_filter():
+    ramp = np.add.outer(3.0 * np.arange(20), 2.0 * np.arange(30))  # I = 2 u + 3 v
+    gu, gv = image_gradient(ramp)
+    np.testing.assert_allclose(gu[3:-3, 3:-3], 2.0)
+    np.testing.assert_allclose(gv[3:-3, 3:-3], 3.0)
+    img = np.random.default_rng(0).uniform(0, 255, (12, 12))
+    r, c = 6, 5
+    visp = (2047 * (img[r, c + 1] - img[r, c - 1]) + 913 * (img[r, c + 2] - img[r, c - 2])
+            + 112 * (img[r, c + 3] - img[r, c - 3])) / 8418
+    assert image_gradient(img)[0][r, c] == pytest.approx(visp)
+
+
+def test_mu_damps_the_step(reference):
+    the_rig, images = reference
+    robot = plane_robot(the_rig)
+    robot.move_relative(Pose.from_translation([1.0, 0.0, 0.0]))
+    frame = robot.capture()
+    steps = [np.linalg.norm(s.command(s.measure(frame)).vector[:3])
+             for s in (PhotometricServo(images, the_rig, depth_maps(the_rig), mu=mu) for mu in (0.0, 0.01, 1.0))]
+    assert steps[0] > steps[1] > steps[2] > 0  # μ → ∞ shrinks towards a small gradient step
+
+
+def test_bad_inputs_are_clear_errors(reference):
+    the_rig, images = reference
+    depths = depth_maps(the_rig)
+    with pytest.raises(ControllerError, match="depth map has shape"):
+        PhotometricServo(images, the_rig, {"left": depths["left"][:, :50]})
+    with pytest.raises(ControllerError, match="no depth map for camera 'right'"):
+        PhotometricServo(images, the_rig, {"left": depths["left"]}, cameras=("left", "right"))
+    bad = depths["left"].copy()
+    bad[40, 40] = np.nan
+    with pytest.raises(ControllerError, match="NaN or non-positive"):
+        PhotometricServo(images, the_rig, {"left": bad})
+    with pytest.raises(ControllerError, match="border_px"):
+        PhotometricServo(images, the_rig, depths, border_px=1)
+    with pytest.raises(ControllerError, match="mu"):
+        PhotometricServo(images, the_rig, depths, mu=-1.0)
+    with pytest.raises(ControllerError, match="textured"):
+        PhotometricServo({"left": np.full_like(images["left"], 100)}, the_rig, depths)
+    servo = PhotometricServo(images, the_rig, depths)
+    with pytest.raises(ControllerError, match="shape"):
+        servo.measure(StereoFrame(images={"left": images["left"][1:]}, stamp_ns=0))
+    stereo = PhotometricServo(images, the_rig, depths, cameras=("left", "right"))
+    with pytest.raises(ControllerError, match="pixels"):
+        stereo.command(servo.measure(StereoFrame(images=images, stamp_ns=0)))
+
+
+def test_pixels_at_infinity_see_only_rotations(reference):
+    the_rig, images = reference
+    gu, gv = image_gradient(images["left"])
+    x = np.linspace(-0.3, 0.3, gu.size)
+    l_far = luminance_interaction_matrix(gu.ravel(), gv.ravel(), x, -x, np.zeros(gu.size), 150.0, 150.0)
+    assert np.all(l_far[:, :3] == 0.0) and np.abs(l_far[:, 3:]).max() > 0
+    # a reference wholly at infinity cannot fix the translation: a clear error, not a guess
+    with pytest.raises(ControllerError, match="do not constrain all six axes"):
+        PhotometricServo(images, the_rig, {"left": np.full(the_rig.camera.shape, np.inf)})
