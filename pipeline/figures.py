@@ -29,12 +29,12 @@ SCALE = 2
 RED, GREEN = (60, 60, 255), (60, 220, 60)  # BGR
 
 
-def _draw(img: np.ndarray, descriptor, values: np.ndarray, color, reference: bool) -> None:
-    """Draw a descriptor's marks (:mod:`pipeline.marks`) on a BGR image enlarged by SCALE."""
+def _draw(img: np.ndarray, marks, color) -> None:
+    """Draw a controller's marks (:mod:`pipeline.marks`) on a BGR image enlarged by SCALE."""
     def pt(p):  # 4 fractional bits: OpenCV's sub-pixel drawing
         return (int(round((p[0] + 0.5) * SCALE * 16 - 8)), int(round((p[1] + 0.5) * SCALE * 16 - 8)))
 
-    for _, mark in descriptor.marks(values, reference):
+    for _, mark in marks:
         if isinstance(mark, Crosses):
             s = int(round(mark.size_px * SCALE * 16 * 4 / 6))
             arms = (((-s, -s), (s, s)), ((-s, s), (s, -s))) if mark.diagonal else (((-s, 0), (s, 0)), ((0, -s), (0, s)))
@@ -77,19 +77,18 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
     pos = positioners[-1]  # a two-stage trial shows its fine stage, from hand-over to the end
     steps = [s for s in result.steps if s.stage == pos.stage]
     first, last = steps[0], steps[-1]
-    descriptor = pos.descriptor
     reference_images = pos.regressor.reference_images
     rows = []
     for cam in pos.cameras:
         ref = _panel(reference_images[cam], f"reference ({cam})")
-        _draw(ref, descriptor, pos.reference_values[cam], RED, True)
+        _draw(ref, pos.reference_marks(cam), RED)
         panels = [ref]
         start_label = "initial" if fine_model is None else f"fine stage, move {first.move}"
         for step, label in ((first, start_label), (last, f"after {last.move} moves")):
             p = _panel(step.frame.images[cam], label)
-            _draw(p, descriptor, pos.reference_values[cam], RED, True)
+            _draw(p, pos.reference_marks(cam), RED)
             if step.measurement is not None:
-                _draw(p, descriptor, step.measurement.values[cam], GREEN, False)
+                _draw(p, pos.marks(step.measurement, cam), GREEN)
             panels.append(p)
         rows.append(np.hstack(panels))
     return np.vstack(rows)

@@ -13,7 +13,8 @@ and ``outcomes`` counts every trial by status so nothing is hidden.
   Table 1 "averages for the three coordinate axes");
 - ``translation_norm_mm`` / ``rotation_angle_deg``: per trial the length of the final
   translation error and the angle of the final rotation error, then mean and std;
-- ``image_error_px``: the descriptor's image error at the final image;
+- ``image_error_px`` (``image_error_rms_grey`` for photometric servoing): the image error at
+  the final image;
 - ``movements``: moves made; ``settled_move``: the move at which the stopping rule fired
   (the same, unless the experiment runs every trial to ``max_moves`` as the paper's
   real-robot trials did).
@@ -88,7 +89,9 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
     out["rotation_error_deg"] = _mean_std(np.abs(err[:, 3:]).mean(axis=1) if len(err) else np.array([]))
     out["translation_norm_mm"] = _mean_std(np.linalg.norm(err[:, :3], axis=1) if len(err) else np.array([]))
     out["rotation_angle_deg"] = _mean_std(rotation_angles_deg(err[:, 3:]))
-    out["image_error_px"] = _mean_std(ok["image_error_px"].to_numpy() if ok.height else np.array([]))
+    for name in ("image_error_px", "image_error_rms_grey"):  # points and descriptors, or photometric
+        if name in ok.columns:
+            out[name] = _mean_std(ok[name].to_numpy() if ok.height else np.array([]))
     out["movements"] = _mean_std(ok["move"].to_numpy() if ok.height else np.array([]))
     # the move at which the stopping rule fired (equals movements unless trials ran on)
     out["settled_move"] = _mean_std(ok["settled_move"].to_numpy().astype(float) if ok.height else np.array([]))

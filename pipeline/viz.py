@@ -62,11 +62,11 @@ def archetype(mark: Mark, color: tuple[int, int, int]) -> Any:
     raise TypeError(f"no Rerun drawing for {type(mark).__name__}")
 
 
-def overlay(descriptor: Any, values: np.ndarray, reference: bool) -> list[tuple[str, Any]]:
-    """Rerun archetypes that draw a descriptor vector on its image, as ``(name, archetype)``:
-    the descriptor's own marks, red for the reference, green for the current image."""
+def overlay(marks: list[tuple[str, Mark]], reference: bool) -> list[tuple[str, Any]]:
+    """Rerun archetypes that draw a controller's marks on its image, as ``(name, archetype)``:
+    red for the reference, green for the current image."""
     color = REFERENCE_COLOR if reference else CURRENT_COLOR
-    return [(name, archetype(mark, color)) for name, mark in descriptor.marks(values, reference)]
+    return [(name, archetype(mark, color)) for name, mark in marks]
 
 
 def _png(image: np.ndarray) -> rr.EncodedImage:
@@ -110,6 +110,7 @@ class TrialRecorder:
         self._trajectory: list[np.ndarray] = []
         self._stages: dict[str, Any] = {}
         self._last_stage: str | None = None
+        self._current_parts: dict[str, list[str]] = {}
         self._center_mm = 0.0
         self._blueprint_sent = False
 
@@ -141,6 +142,7 @@ class TrialRecorder:
         self._rec = rec
         self._stages = {p.stage: p for p in positioners}
         self._last_stage: str | None = None
+        self._current_parts: dict[str, list[str]] = {}  # what the current overlay drew, per camera
         self._center_mm = rotation_center_mm
         self._trajectory = []
         rec.log("world", rr.ViewCoordinates.RDF, static=True)
@@ -154,7 +156,7 @@ class TrialRecorder:
                 rec.log(f"reference/{c}/image", _png(reference_images[c]), static=True)
         for p in positioners:
             for c in p.cameras:
-                for part, drawing in overlay(p.descriptor, p.reference_values[c], reference=True):
+                for part, drawing in overlay(p.reference_marks(c), reference=True):
                     rec.log(f"reference/{c}/reference_{p.stage}_{part}", drawing, static=True)
                     rec.log(f"world/rig/{c}/reference_{p.stage}_{part}", drawing, static=True)
         if scene_points_mm is not None:
@@ -181,21 +183,23 @@ class TrialRecorder:
             # The previous stage's overlay would stay on screen (latest-at): clear it.
             previous = self._stages[self._last_stage]
             for c in previous.cameras:
-                for part, _ in overlay(previous.descriptor, previous.reference_values[c], reference=False):
+                for part in self._current_parts.pop(c, []):
                     rec.log(f"world/rig/{c}/current_{previous.stage}_{part}", rr.Clear(recursive=False))
             rec.log("status", rr.TextLog(f"move {step.move}: {self._last_stage} stage → {step.stage} stage"))
         self._last_stage = step.stage
         if step.measurement is not None and positioner is not None:
             for c in positioner.cameras:
-                for part, drawing in overlay(positioner.descriptor, step.measurement.values[c], reference=False):
+                drawn = overlay(positioner.marks(step.measurement, c), reference=False)
+                for part, drawing in drawn:
                     rec.log(f"world/rig/{c}/current_{step.stage}_{part}", drawing)
+                self._current_parts[c] = [part for part, _ in drawn]
         for group, axes in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
             if step.commanded is not None:
                 rec.log(f"moves/{group}", rr.Scalars(step.commanded[axes]))
             if np.all(np.isfinite(step.true_displacement)):
                 rec.log(f"error/{group}", rr.Scalars(step.true_displacement[axes]))
-        if np.isfinite(step.image_error_px):
-            rec.log("image_error_px", rr.Scalars(step.image_error_px))
+        if np.isfinite(step.image_error):
+            rec.log(step.image_error_name, rr.Scalars(step.image_error))
 
     def end_trial(self, result: TrialResult) -> None:
         rec = self._rec

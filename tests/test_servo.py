@@ -31,10 +31,10 @@ def test_one_servo_trial_converges(positioner):
     err = result.final_error
     assert np.abs(err[:3]).max() < 3.0, err  # mm, from ~50 mm away
     assert np.abs(err[3:]).max() < 0.3, err  # deg
-    assert result.steps[-1].image_error_px < 0.5
+    assert result.steps[-1].image_error < 0.5
     assert result.movements <= 10
     # the image error shrinks by more than an order of magnitude on the first move
-    assert result.steps[1].image_error_px < 0.1 * result.steps[0].image_error_px
+    assert result.steps[1].image_error < 0.1 * result.steps[0].image_error
 
 
 def test_losing_the_object_is_a_divergence_not_a_crash(positioner):

@@ -1,6 +1,15 @@
-"""Positioners the servo loop drives, one module a controller: ``neural`` (the paper's trained
-network), and the analytic peers it is compared with. :func:`load_positioner` builds one from
-its model file and checks the file against params.
+"""Positioners the servo loop drives, one module a controller, all behind one interface
+(:mod:`.interface`: ``measure(frame)`` then ``command(measurement)``):
+
+- :mod:`.neural`: the paper's trained network on descriptor offsets (a displacement command);
+- :mod:`.ibvs`: point IBVS, ``v = −L̂⁺ (s − s*)`` (a velocity command);
+- :mod:`.pbvs`: PnP pose relative to the reference image's (a displacement command);
+- :mod:`.photometric`: Collewet & Marchand's photometric law (a velocity command).
+
+Shared pieces: :mod:`.interaction` (the point interaction matrix), :mod:`.twist` (twist
+transformation, screw → move), :mod:`.pnp` (pose from points), :mod:`.point_features` (dots
+numbered as the 3-D points). :func:`load_positioner` builds a positioner from its model file
+and checks the file against params.
 """
 
 from __future__ import annotations
@@ -9,17 +18,19 @@ from pathlib import Path
 from typing import Any
 
 from pipeline import paths
-from pipeline.controllers.base import Command, Measurement, Positioner
+from pipeline.controllers.ibvs import PointIBVS
+from pipeline.controllers.interface import Command, Controller, Measurement
 from pipeline.controllers.neural import NeuralPositioner
+from pipeline.controllers.pbvs import PointPBVS
+from pipeline.controllers.photometric import PhotometricServo
 from pipeline.dataset import feature_columns
 from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor, settings_class, settings_key
 from pipeline.errors import ModelError
 from pipeline.model import PoseRegressor
 from pipeline.provenance import differences
 
-__all__ = ["Command", "Measurement", "Positioner", "NeuralPositioner", "load_positioner"]
-
-
+__all__ = ["Command", "Controller", "Measurement", "NeuralPositioner", "PhotometricServo", "PointIBVS", "PointPBVS",
+           "load_positioner"]
 def load_positioner(params: Any, model: str, scene: str, stage: str = "coarse",
                     subtract_reference: bool = False) -> NeuralPositioner:
     """The model ``data/models/<model>.*`` as a positioner for trials in ``scene``.

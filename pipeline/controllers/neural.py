@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.controllers.base import DISPLACEMENT, Command, Measurement
+from pipeline.controllers.interface import Command, Measurement
 from pipeline.descriptors import Descriptor, checked_values
 from pipeline.errors import DescriptorError
+from pipeline.marks import Mark
 from pipeline.model import PoseRegressor
 from pipeline.robots import StereoFrame
 
@@ -33,6 +34,7 @@ class NeuralPositioner:
     source: str = "image"  # or "projection": the simulator's exact keypoint projections
     stage: str = "coarse"
     subtract_reference: bool = False
+    image_error_name: str = "image_error_px"
     _zero_estimate: np.ndarray | None = field(default=None, repr=False)
 
     @staticmethod
@@ -67,7 +69,8 @@ class NeuralPositioner:
         offsets = np.concatenate([values[c] - self.reference_values[c] for c in self.cameras])
         if not np.all(np.isfinite(offsets)):
             raise DescriptorError("descriptor offsets are not finite")
-        return Measurement(values, offsets, float(np.mean(errors)), float(offsets.mean()))
+        return Measurement(feature_error=offsets, image_error=float(np.mean(errors)), image_error_unit="px",
+                           mean_offset=float(offsets.mean()), details={"values": values})
 
     def estimate(self, offsets: np.ndarray) -> np.ndarray:
         """The displacement estimate (mm, deg) for network inputs ``offsets (D,)``."""
@@ -79,7 +82,13 @@ class NeuralPositioner:
         return estimate
 
     def command(self, measurement: Measurement) -> Command:
-        return Command(DISPLACEMENT, self.estimate(measurement.offsets))
+        return Command("displacement", self.estimate(measurement.feature_error))
 
     def input_distance_q99(self, measurement: Measurement) -> float | None:
-        return self.regressor.input_distance_q99(measurement.offsets)
+        return self.regressor.input_distance_q99(measurement.feature_error)
+
+    def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
+        return self.descriptor.marks(self.reference_values[camera], reference=True)
+
+    def marks(self, measurement: Measurement, camera: str) -> list[tuple[str, Mark]]:
+        return self.descriptor.marks(measurement.details["values"][camera], reference=False)

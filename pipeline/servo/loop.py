@@ -15,9 +15,9 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from pipeline.controllers.base import DISPLACEMENT, Command, Measurement, Positioner, velocity_move
+from pipeline.controllers.interface import Command, Controller, Measurement
 from pipeline.errors import DescriptorError, NoViewError, RobotError
-from pipeline.geometry import AXES, Pose, displacement_to_pose, move_between, pose_to_displacement, servo_move
+from pipeline.geometry import AXES, displacement_to_pose, move_between, pose_to_displacement
 from pipeline.robots import Robot, StereoFrame
 from pipeline.servo import outcome  # noqa: I001
 from pipeline.servo.gains import gain_at
@@ -35,13 +35,14 @@ class Step:
     true_displacement: np.ndarray  # ground truth at this image (mm, deg)
     estimate: np.ndarray | None  # the command's value: p̂ (mm, deg) or a velocity screw
     commanded: np.ndarray | None  # the move sent: −gain·p̂ as a change of displacement, or gain·screw
-    image_error_px: float
+    image_error: float  # in the controller's unit: px (points, descriptors) or grey levels (photometric)
     mean_offset: float
     mean_offset_change: float
     compute_ms: float  # measure + command for this image (wall clock; not written to the tables)
     frame: StereoFrame | None = None
     measurement: Measurement | None = None
     spread: np.ndarray | None = None  # the positioner's own uncertainty per axis, if it has one
+    image_error_name: str = "image_error_px"  # the trials table's column for image_error
 
 
 @dataclass
@@ -84,17 +85,9 @@ def place_robot(robot: Robot, displacement: np.ndarray, center_mm: float) -> Non
     robot.move_relative(move_between(current, displacement_to_pose(displacement, center_mm)))
 
 
-def command_move(command: Command, gain: float, center_mm: float) -> tuple[Pose, np.ndarray]:
-    """The relative move for a command at ``gain``, and the commanded vector the tables record."""
-    if command.kind == DISPLACEMENT:
-        return servo_move(command.value, center_mm, gain), -gain * command.value
-    scaled = gain * command.value
-    return velocity_move(scaled), scaled
-
-
 def run_trial(
     robot: Robot,
-    positioner: Positioner,
+    positioner: Controller,
     cfg: ServoConfig,
     rotation_center_mm: float,
     on_step: Callable[[Step], None] | None = None,
@@ -103,6 +96,7 @@ def run_trial(
     """Servo from wherever the robot is until the stopping rule, the move limit or divergence."""
     result = TrialResult()
     rule = StoppingRule(cfg)
+    error_name = positioner.image_error_name
     initial_error: float | None = None
     move = first_move
     while True:
@@ -111,30 +105,31 @@ def run_trial(
             frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
         except NoViewError as err:  # e.g. the last move put part of the scene behind the camera
             return _ended_without_command(result, Step(move, positioner.stage, truth, None, None, np.nan, np.nan,
-                                                       np.nan, 0.0), f"no view: {err}", on_step)
+                                                       np.nan, 0.0, image_error_name=error_name),
+                                          f"no view: {err}", on_step)
         t0 = time.perf_counter()
         try:
             meas = positioner.measure(frame)
             command = positioner.command(meas)
         except DescriptorError as err:
             step = Step(move, positioner.stage, truth, None, None, np.nan, np.nan, np.nan,
-                        (time.perf_counter() - t0) * 1e3, frame)
+                        (time.perf_counter() - t0) * 1e3, frame, image_error_name=error_name)
             return _ended_without_command(result, step, f"descriptor failed: {err}", on_step)
         compute_ms = (time.perf_counter() - t0) * 1e3
         change = rule.change(meas.mean_offset)
         settled = rule.update(meas.mean_offset)
-        step = Step(move, positioner.stage, truth, command.value, None, meas.image_error_px, meas.mean_offset,
-                    change, compute_ms, frame, meas, command.spread)
+        step = Step(move, positioner.stage, truth, command.vector, None, meas.image_error, meas.mean_offset,
+                    change, compute_ms, frame, meas, command.spread, error_name)
         result.steps.append(step)
         if initial_error is None:
-            initial_error = meas.image_error_px
+            initial_error = meas.image_error
         if settled and result.settled_move is None:
             result.settled_move, result.reason = move, settled
 
         status, reason = _decide(positioner, meas, command, cfg, move - first_move, initial_error, settled, result)
         gain = gain_at(cfg, move, result.settled_move)
         if status is None:
-            motion, commanded = command_move(command, gain, rotation_center_mm)
+            commanded = command.commanded(gain)
             limit = step_limit_reason(cfg, commanded)
             if limit is not None:
                 status, reason = outcome.DIVERGED, limit
@@ -145,16 +140,16 @@ def run_trial(
         if status is not None:
             result.status, result.reason = status, reason
             return result
-        robot.move_relative(motion)
+        robot.move_relative(command.move(gain, rotation_center_mm))
         move += 1
 
 
-def _decide(positioner: Positioner, meas: Measurement, command: Command, cfg: ServoConfig, moves_made: int,
+def _decide(positioner: Controller, meas: Measurement, command: Command, cfg: ServoConfig, moves_made: int,
             initial_error: float, settled: str | None, result: TrialResult) -> tuple[str | None, str | None]:
     """The outcome at this image, or (None, None) to make another move."""
-    if not np.all(np.isfinite(command.value)):
+    if not np.all(np.isfinite(command.vector)):
         return outcome.DIVERGED, "the positioner's command is not finite"
-    grown = outcome.growth_reason(cfg, moves_made, meas.image_error_px, initial_error)
+    grown = outcome.growth_reason(cfg, moves_made, meas.image_error, initial_error, meas.image_error_unit)
     if grown:
         return outcome.DIVERGED, grown
     if settled and not cfg.run_to_max_moves:
@@ -180,12 +175,12 @@ def _ended_without_command(result: TrialResult, step: Step, reason: str,
 
 def run_stages(
     robot: Robot,
-    positioners: Sequence[Positioner],
+    positioners: Sequence[Controller],
     configs: Sequence[ServoConfig],
     rotation_center_mm: float,
     on_step: Callable[[Step], None] | None = None,
 ) -> TrialResult:
-    """Positioners in turn (section 5: coarse, then fine), each until its moves settle or its limit.
+    """Controllers in turn (section 5: coarse, then fine), each until its moves settle or its limit.
 
     A stage hands over when it converged or reached its move limit; a stage that diverged or
     extrapolated ends the trial. Each step carries its stage; the result's status and settled
@@ -222,7 +217,7 @@ def step_row(step: Step) -> dict[str, Any]:
     for prefix, vec in (("estimate", step.estimate), ("commanded", step.commanded), ("spread", step.spread)):
         for i, a in enumerate(AXES):
             row[f"{prefix}_{a}"] = None if vec is None else float(vec[i])
-    row["image_error_px"] = _none_if_nan(step.image_error_px)
+    row[step.image_error_name] = _none_if_nan(step.image_error)
     row["mean_offset"] = _none_if_nan(step.mean_offset)
     row["mean_offset_change"] = _none_if_nan(step.mean_offset_change)
     return row

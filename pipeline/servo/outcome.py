@@ -20,10 +20,14 @@ CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED = "converged", "extrapolated", "max
 OUTCOMES = (CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED)
 
 
-def growth_reason(cfg: ServoConfig, moves_made: int, image_error_px: float, initial_error_px: float) -> str | None:
-    """Why the trial diverged by image-error growth, or None (checked from the second move on)."""
-    if moves_made >= 2 and image_error_px > cfg.divergence_factor * max(initial_error_px, 1.0):
-        return f"image error grew to {image_error_px:.1f} px from {initial_error_px:.1f} px"
+def growth_reason(cfg: ServoConfig, moves_made: int, image_error: float, initial_error: float,
+                  unit: str = "px") -> str | None:
+    """Why the trial diverged by image-error growth, or None (checked from the second move on).
+
+    An initial error below 1 (px, or grey level) counts as 1, so noise at the reference is not
+    divergence."""
+    if moves_made >= 2 and image_error > cfg.divergence_factor * max(initial_error, 1.0):
+        return f"image error grew to {image_error:.1f} {unit} from {initial_error:.1f} {unit}"
     return None
 
 

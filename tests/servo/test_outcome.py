@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from pipeline.servo import outcome
+from pipeline.servo.loop import outcome
 from pipeline.servo.safety import step_limit_reason
 from pipeline.servo.settings import ServoConfig
 
