@@ -163,6 +163,33 @@ stages:
       metrics:
         - data/metrics/evaluate/${key}.json
 
+  bounds:
+    foreach: ${bounds}
+    do:
+      cmd: python -m pipeline bounds ${key}
+      deps:
+        - pipeline/stages/bounds.py
+        - pipeline/stages/paths.py
+        - pipeline/bounds.py
+        - pipeline/scenes
+        - pipeline/render.py
+        - pipeline/camera.py
+        - pipeline/geometry.py
+        - pipeline/config.py
+        - pipeline/errors.py
+        - pipeline/io.py
+      params:
+        - camera
+        - sensor.noise_std_grey
+        - robot.repeatability_mm
+        - robot.repeatability_deg
+        - scenes.${item.scene}
+        - datasets.${item.dataset}.rotation_center_mm
+        - experiments.${item.experiment}.servo
+        - bounds.${key}
+      metrics:
+        - data/metrics/bounds/${key}.json
+
   report:
     cmd: python -m pipeline report
     deps:

@@ -294,3 +294,23 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       stall_moves: 1
       run_to_max_moves: true
       settle_gain: 0.5
+
+bounds:                      # bounds@<name> → data/metrics/bounds/<name>.json (pipeline/bounds.py)
+  points4:                   # Cramér–Rao bound of one capture at the reference, and the robot's floor
+    scene: points4
+    dataset: points4         # its rotation_center_mm parametrises the pose
+    experiment: table1       # its servo's final gain sets the floor
+    steps: {tx: 0.1, ty: 0.1, tz: 0.1, rx: 0.1, ry: 0.1, rz: 0.1}  # mm, deg
+    linearity_tolerance: 0.25  # halving the steps changes the bound by at most this (relative)
+  valve:                     # edges quantised by the renderer: steps that move them ~¼ px or more
+    scene: valve
+    dataset: valve
+    experiment: table3_valve
+    steps: {tx: 1.0, ty: 1.0, tz: 4.0, rx: 1.0, ry: 1.0, rz: 1.0}
+    linearity_tolerance: 0.25
+  cylinder_head:
+    scene: cylinder_head
+    dataset: cylinder_head
+    experiment: table3_cylinder_head
+    steps: {tx: 1.0, ty: 1.0, tz: 4.0, rx: 1.0, ry: 1.0, rz: 1.0}
+    linearity_tolerance: 0.25

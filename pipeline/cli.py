@@ -100,6 +100,17 @@ def report(params: Path = ParamsOpt) -> None:
 
 @app.command()
 @_user_errors
+def bounds(name: str, params: Path = ParamsOpt) -> None:
+    """Write data/metrics/bounds/NAME.json: one capture's Cramér–Rao bound and the robot's servo floor (bounds.NAME)."""
+    from pipeline.stages.bounds import bounds as run
+
+    m = run(load_params(params), name)
+    for label, figures in (*((f"CRLB {k}", v) for k, v in m["crlb"].items()), ("servo floor", m["servo_floor"])):
+        typer.echo(f"{name} {label}: " + ", ".join(f"{a} {v:.3g}" for a, v in figures.items()) + " (mm, deg)")
+
+
+@app.command()
+@_user_errors
 def figures(experiments: list[str] = typer.Argument(None, help="experiments (default: all)"),
             params: Path = ParamsOpt) -> None:
     """Write docs/images/<experiment>.png: reference, initial and final images of the first trial."""

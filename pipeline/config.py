@@ -341,6 +341,33 @@ class TwoStageExperimentConfig(ExperimentConfig):
         return self
 
 
+class FiniteDifferenceSteps(_Strict):
+    """Finite-difference step of each displacement axis (mm for tx–tz, degrees for rx–rz)."""
+
+    tx: float = Field(gt=0, le=100, allow_inf_nan=False)
+    ty: float = Field(gt=0, le=100, allow_inf_nan=False)
+    tz: float = Field(gt=0, le=100, allow_inf_nan=False)
+    rx: float = Field(gt=0, le=20, allow_inf_nan=False)
+    ry: float = Field(gt=0, le=20, allow_inf_nan=False)
+    rz: float = Field(gt=0, le=20, allow_inf_nan=False)
+
+
+class BoundConfig(_Strict):
+    """What the images and the robot allow in one scene (``bounds@<name>``, pipeline/bounds.py).
+
+    ``dataset``: its ``rotation_center_mm`` parametrises the pose; ``experiment`` (an
+    ``experiments`` entry): its servo gains set the robot's floor; ``steps``: the
+    finite-difference steps, accepted when halving them changes the bound by at most
+    ``linearity_tolerance`` (relative).
+    """
+
+    scene: str
+    dataset: str
+    experiment: str
+    steps: FiniteDifferenceSteps
+    linearity_tolerance: float = Field(0.25, gt=0, lt=1, allow_inf_nan=False)
+
+
 class Params(_Strict):
     """The whole of ``params.yaml``."""
 
@@ -354,6 +381,7 @@ class Params(_Strict):
     models: dict[str, ModelConfig]
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
     two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
+    bounds: dict[str, BoundConfig] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _references_resolve(self) -> "Params":
@@ -410,6 +438,32 @@ class Params(_Strict):
         if problems:
             raise ValueError("; ".join(problems))
         return self
+
+    @model_validator(mode="after")
+    def _bounds_resolve(self) -> "Params":
+        problems: list[str] = []
+        for name, b in self.bounds.items():
+            if b.scene not in self.scenes:
+                problems.append(f"bounds.{name}.scene: unknown scene {b.scene!r}")
+            if b.dataset not in self.datasets:
+                problems.append(f"bounds.{name}.dataset: unknown dataset {b.dataset!r}")
+            elif self.datasets[b.dataset].scene != b.scene:
+                problems.append(f"bounds.{name}.dataset: dataset {b.dataset!r} is of scene "
+                                f"{self.datasets[b.dataset].scene!r}, not {b.scene!r}")
+            if b.experiment in self.two_stage_experiments:
+                problems.append(f"bounds.{name}.experiment: {b.experiment!r} is a two_stage_experiments entry; "
+                                f"name an experiments entry (its servo sets the floor)")
+            elif b.experiment not in self.experiments:
+                problems.append(f"bounds.{name}.experiment: unknown experiment {b.experiment!r}")
+            elif self.experiments[b.experiment].scene != b.scene:
+                problems.append(f"bounds.{name}.experiment: experiment {b.experiment!r} is in scene "
+                                f"{self.experiments[b.experiment].scene!r}, not {b.scene!r}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+    def bound(self, name: str) -> BoundConfig:
+        return _lookup(self.bounds, name, "bounds")
 
     # Look-ups that name the key when it is missing.
     def dataset(self, name: str) -> DatasetConfig:

@@ -36,6 +36,11 @@ class RobotError(PipelineError):
     """A robot backend cannot be loaded or refused a command."""
 
 
+class BoundsError(PipelineError):
+    """A bound cannot be computed: no finite-difference step in the linear regime, images that
+    do not change with a parameter, or a servo schedule without a steady state."""
+
+
 class NoViewError(RobotError):
     """The robot is where no usable image can be taken (the simulator: part of the scene is
     behind the camera; a real backend may raise it for a pose it cannot image). The servo

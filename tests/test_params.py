@@ -74,3 +74,24 @@ def test_params_file_round_trips_through_yaml(tmp_path):
     path = tmp_path / "params.yaml"
     path.write_text(yaml.safe_dump(default_params_dict()))
     assert load_params(path) == load_params(ROOT / "params.yaml")
+
+
+def test_bounds_entries_are_checked():
+    assert "bounds.valve.speed: unknown key" in _error(lambda d: d["bounds"]["valve"].update(speed=1))
+    assert "bounds.valve.steps.tq: unknown key" in _error(lambda d: d["bounds"]["valve"]["steps"].update(tq=1.0))
+    assert "bounds.valve.steps.tz: required key is missing" in _error(lambda d: d["bounds"]["valve"]["steps"].pop("tz"))
+    assert "bounds.valve.steps.tx" in _error(lambda d: d["bounds"]["valve"]["steps"].update(tx=0.0))
+    for bad in (float("nan"), float("inf")):
+        assert "bounds.valve.steps.rz" in _error(lambda d: d["bounds"]["valve"]["steps"].update(rz=bad))
+        msg = _error(lambda d: d["bounds"]["valve"].update(linearity_tolerance=bad))
+        assert "bounds.valve.linearity_tolerance" in msg
+    assert "finite number" in _error(lambda d: d["bounds"]["valve"]["steps"].update(rz=float("nan")))
+    assert "bounds.valve.scene: unknown scene 'pump'" in _error(lambda d: d["bounds"]["valve"].update(scene="pump"))
+    assert "bounds.valve.experiment: unknown experiment 'table9'" in _error(
+        lambda d: d["bounds"]["valve"].update(experiment="table9"))
+    assert "bounds.cylinder_head.experiment: 'table4' is a two_stage_experiments entry" in _error(
+        lambda d: d["bounds"]["cylinder_head"].update(experiment="table4"))
+    assert "bounds.valve.dataset: dataset 'points4' is of scene 'points4', not 'valve'" in _error(
+        lambda d: d["bounds"]["valve"].update(dataset="points4"))
+    assert "bounds.valve.experiment: experiment 'table1' is in scene 'points4', not 'valve'" in _error(
+        lambda d: d["bounds"]["valve"].update(experiment="table1"))

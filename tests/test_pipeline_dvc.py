@@ -43,13 +43,13 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     assert ran_stages(out) == {*(f"acquire@{d}" for d in p["datasets"]), *(f"featurize@{d}" for d in p["datasets"]),
                                *(f"train@{m}" for m in p["models"]), *(f"evaluate@{e}" for e in p["experiments"]),
                                *(f"evaluate_two_stage@{e}" for e in p["two_stage_experiments"]),
-                               "report"}
+                               *(f"bounds@{b}" for b in p["bounds"]), "report"}
     for path in ("recordings/acquire/points4.mcap", "data/features/points4/points.parquet",
                  "data/models/points4_points.safetensors", "data/trials/table1.parquet",
                  "recordings/trials/table1.rrd", "data/tables/table1.md", "data/tables/table2.md",
                  "data/tables/table3.md", "data/tables/table4.md", "data/features/valve/fourier.parquet",
                  "data/features/cylinder_head_fine/correlation.parquet", "recordings/trials/table4.rrd",
-                 "data/features/cylinder_head/moments.parquet"):
+                 "data/features/cylinder_head/moments.parquet", "data/metrics/bounds/valve.json"):
         assert (project / path).is_file(), path
     # the two-stage experiment: every trial has coarse moves, then fine ones
     import polars as pl

@@ -51,3 +51,7 @@ def trials_rrd(experiment: str) -> Path:
 
 def table(name: str) -> Path:
     return Path("data/tables") / f"{name}.md"
+
+
+def bounds_metrics(name: str) -> Path:
+    return Path("data/metrics/bounds") / f"{name}.json"
