@@ -154,6 +154,28 @@ stages:
       metrics:
         - data/metrics/evaluate/${key}.json
 
+  bounds:
+    foreach: ${bounds}
+    do:
+      cmd: python -m pipeline bounds ${key}
+      deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
+             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
+             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
+             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/bounds.py, pipeline/bounds.py]
+      params:
+        - camera
+        - sensor.noise_std_grey
+        - robot.repeatability_mm
+        - robot.repeatability_deg
+        - servo
+        - scenes.${item.scene}
+        - datasets.${item.dataset}.rotation_center_mm
+        - experiments.${item.experiment}.servo
+        - bounds.${key}
+      metrics:
+        - data/metrics/bounds/${key}.json
+
   report:
     cmd: python -m pipeline report
     deps: [data/metrics/evaluate,
