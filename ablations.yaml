@@ -104,10 +104,10 @@ ablations:
       training error was only slightly higher with 500 examples."
     experiment: table3_valve
     variants:  # one 10 000-pose acquisition (test set: the same 500 poses) for every size
-      n500: [datasets.valve.train=10000, +models.valve_moments.train_samples=500]
-      n750: [datasets.valve.train=10000, +models.valve_moments.train_samples=750]
-      n1000: [datasets.valve.train=10000, +models.valve_moments.train_samples=1000]
-      n3000: [datasets.valve.train=10000, +models.valve_moments.train_samples=3000]
+      n500: [datasets.valve.train=10000, models.valve_moments.train_samples=500]
+      n750: [datasets.valve.train=10000, models.valve_moments.train_samples=750]
+      n1000: [datasets.valve.train=10000, models.valve_moments.train_samples=1000]
+      n3000: [datasets.valve.train=10000, models.valve_moments.train_samples=3000]
       n10000: [datasets.valve.train=10000]
     agree_if:
       - {metric: axis_std, of: [n1000, n3000, n10000], over: n750, at_least: 0.85}
@@ -126,10 +126,10 @@ ablations:
       only slightly higher with 500 examples."
     experiment: table3_cylinder_head
     variants:  # one 10 000-pose acquisition (test set: the same 250 poses) for every size
-      n500: [datasets.cylinder_head.train=10000, +models.cylinder_head_moments.train_samples=500]
-      n750: [datasets.cylinder_head.train=10000, +models.cylinder_head_moments.train_samples=750]
-      n1000: [datasets.cylinder_head.train=10000, +models.cylinder_head_moments.train_samples=1000]
-      n3000: [datasets.cylinder_head.train=10000, +models.cylinder_head_moments.train_samples=3000]
+      n500: [datasets.cylinder_head.train=10000, models.cylinder_head_moments.train_samples=500]
+      n750: [datasets.cylinder_head.train=10000, models.cylinder_head_moments.train_samples=750]
+      n1000: [datasets.cylinder_head.train=10000, models.cylinder_head_moments.train_samples=1000]
+      n3000: [datasets.cylinder_head.train=10000, models.cylinder_head_moments.train_samples=3000]
       n10000: [datasets.cylinder_head.train=10000]
     agree_if:
       - {metric: axis_std, of: [n1000, n3000, n10000], over: n750, at_least: 0.85}

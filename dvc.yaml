@@ -15,11 +15,12 @@ stages:
     foreach: ${datasets}
     do:
       cmd: python -m pipeline acquire ${key}
-      deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/recording]
+      deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py,
+             pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py,
+             pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
+             pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py, pipeline/robots,
+             pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
       params:
         - camera
         - sensor
@@ -33,12 +34,14 @@ stages:
     foreach: ${datasets}
     do:
       cmd: python -m pipeline featurize ${key}
-      deps: ["recordings/acquire/${key}.mcap",
-             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/featurize.py, pipeline/dataset.py, pipeline/recording]
+      deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
+             pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
+             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
+             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/recording/__init__.py,
+             pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py,
+             pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
+             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/stages/featurize.py, pipeline/training.py]
       params:
         - camera.width_px
         - camera.height_px
@@ -51,12 +54,12 @@ stages:
     foreach: ${imports}
     do:
       cmd: python -m pipeline acquire ${key}
-      deps: ["${item.path}",
-             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/recording]
+      deps: ["${item.path}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
+             pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
+             pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
+             pipeline/paths.py, pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
       params:
         - camera
         - imports.${key}
@@ -67,12 +70,14 @@ stages:
     foreach: ${imports}
     do:
       cmd: python -m pipeline featurize ${key}
-      deps: ["recordings/acquire/${key}.mcap",
-             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/featurize.py, pipeline/dataset.py, pipeline/recording]
+      deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
+             pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
+             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
+             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/recording/__init__.py,
+             pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py,
+             pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
+             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/stages/featurize.py, pipeline/training.py]
       params:
         - camera.width_px
         - camera.height_px
@@ -85,13 +90,12 @@ stages:
     foreach: ${models}
     do:
       cmd: python -m pipeline train ${key}
-      deps: ["data/features/${item.dataset}",
-             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/train.py, pipeline/dataset.py, pipeline/training.py,
-             pipeline/optim.py, pipeline/model.py, pipeline/provenance.py]
+      deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
+             pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
+             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
+             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py, pipeline/training.py]
       params:
         - descriptors
         - models.${key}
@@ -103,17 +107,34 @@ stages:
       plots:
         - data/plots/train/${key}.csv
 
+  build:
+    foreach: ${analytic_models}
+    do:
+      cmd: python -m pipeline train ${key}
+      deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
+             pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
+             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
+             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py, pipeline/training.py]
+      params:
+        - descriptors.points
+        - analytic_models.${key}
+      outs:
+        - data/models/${key}.safetensors
+        - data/models/${key}.json
+
   evaluate:
     foreach: ${experiments}
     do:
       cmd: python -m pipeline evaluate ${key}
-      deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json",
-             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-             pipeline/robots, pipeline/servo, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
-             pipeline/controllers, pipeline/dataset.py, pipeline/model.py, pipeline/provenance.py,
-             pipeline/metrics.py, pipeline/trials.py, pipeline/viz.py]
+      deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json", pipeline/__init__.py,
+             pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
+             pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
+             pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
+             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
+             pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
+             pipeline/training.py, pipeline/trials.py, pipeline/viz.py]
       params:
         - camera
         - sensor
@@ -133,13 +154,13 @@ stages:
     do:
       cmd: python -m pipeline evaluate ${key}
       deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json",
-             "data/models/${item.fine_model}.safetensors", "data/models/${item.fine_model}.json",
-             pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-             pipeline/robots, pipeline/servo, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
-             pipeline/controllers, pipeline/dataset.py, pipeline/model.py, pipeline/provenance.py,
-             pipeline/metrics.py, pipeline/trials.py, pipeline/viz.py]
+             "data/models/${item.fine_model}.safetensors", "data/models/${item.fine_model}.json", pipeline/__init__.py,
+             pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
+             pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
+             pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
+             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
+             pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
+             pipeline/training.py, pipeline/trials.py, pipeline/viz.py]
       params:
         - camera
         - sensor
@@ -158,11 +179,12 @@ stages:
     foreach: ${bounds}
     do:
       cmd: python -m pipeline bounds ${key}
-      deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-             pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-             pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-             pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/bounds.py, pipeline/bounds.py]
+      deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/bounds.py, pipeline/camera.py, pipeline/cli.py,
+             pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
+             pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
+             pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
+             pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/bounds.py, pipeline/training.py]
       params:
         - camera
         - sensor.noise_std_grey
@@ -178,12 +200,12 @@ stages:
 
   report:
     cmd: python -m pipeline report
-    deps: [data/metrics/evaluate,
-           pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/config.py, pipeline/settings.py,
-           pipeline/registry.py, pipeline/errors.py, pipeline/io.py, pipeline/paths.py, pipeline/marks.py,
-           pipeline/camera.py, pipeline/geometry.py, pipeline/render.py, pipeline/descriptors, pipeline/scenes,
-           pipeline/robots, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-           pipeline/stages/__init__.py, pipeline/stages/report.py, pipeline/paper.py]
+    deps: [data/metrics/evaluate, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
+           pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
+           pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
+           pipeline/paper.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
+           pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+           pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/report.py, pipeline/training.py]
     params:
       - sensor
       - robot

@@ -138,6 +138,7 @@ descriptors:
 
 models:                      # train@<model> → data/models/<model>.*
   points4_points:
+    controller: neural
     dataset: points4
     descriptor: points
     cameras: [left]          # 8 inputs
@@ -154,6 +155,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: null
     seed: 2
   valve_fourier:             # table2: 66 inputs, 30 hidden, 500 / 500 poses, mono
+    controller: neural
     dataset: valve
     descriptor: fourier
     cameras: [left]
@@ -170,6 +172,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: 500
     seed: 6
   valve_moments:             # table3: 20 inputs (stereo), 30 hidden, 750 / 250 poses
+    controller: neural
     dataset: valve
     descriptor: moments
     cameras: [left, right]
@@ -186,6 +189,7 @@ models:                      # train@<model> → data/models/<model>.*
     train_samples: null      # all of the dataset's
     seed: 7
   cylinder_head_moments:     # table3: 20 inputs (stereo), 50 hidden, 750 / 250 poses
+    controller: neural
     dataset: cylinder_head
     descriptor: moments
     cameras: [left, right]
@@ -202,6 +206,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: null
     seed: 8
   cylinder_head_correlation: # section 5: 4 correlation points a camera, stereo (16 inputs)
+    controller: neural
     dataset: cylinder_head_fine
     descriptor: correlation
     cameras: [left, right]
@@ -217,6 +222,18 @@ models:                      # train@<model> → data/models/<model>.*
     train_samples: null      # all of the dataset's
     test_samples: null
     seed: 14
+
+analytic_models:             # build@<model> → data/models/<model>.*: the analytic peers the method is compared with
+  points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout) (no learning: the reference frame and the 3-D layout)
+    controller: ibvs
+    dataset: points4
+    cameras: [left]
+    interaction: desired     # L̂ at the desired features and depths (or current, mean)
+    current_depth: pnp       # for interaction current or mean: depths from PnP (or triangulation)
+  points4_pbvs:
+    controller: pbvs
+    dataset: points4
+    cameras: [left]
 
 servo:                       # every experiment's servo defaults; an experiment's own servo overrides keys
   gain: 1.0                  # the move corrects this fraction of the estimate (the paper: 1)
@@ -275,6 +292,22 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
+  table1_ibvs:               # table1's trials (same seed, starts, robot) with point IBVS
+    model: points4_ibvs
+    scene: points4
+    paper_table: null
+    ratios: [1, 2, 3]
+    trials: 100
+    seed: 3
+    servo: {}
+  table1_pbvs:               # and with PnP PBVS
+    model: points4_pbvs
+    scene: points4
+    paper_table: null
+    ratios: [1, 2, 3]
+    trials: 100
+    seed: 3
+    servo: {}
 
 two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, then fine (section 5)
   table4:

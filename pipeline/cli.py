@@ -70,12 +70,15 @@ def featurize(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressO
 @app.command()
 @_user_errors
 def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
-    """Train the MLP MODEL."""
+    """Build MODEL: train a network (models.MODEL), or take a peer controller's reference (analytic_models.MODEL)."""
     from pipeline.stages.train import train as run
 
     m = run(load_params(params), model, progress=progress)
-    rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
-    typer.echo(f"{model}: test RMS {rms} (mm, deg); best epoch {m['best_epoch']}")
+    if "test_rms" in m:
+        rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
+        typer.echo(f"{model}: test RMS {rms} (mm, deg); best epoch {m['best_epoch']}")
+    else:
+        typer.echo(f"{model}: {m['controller']} controller built from its dataset's reference frame")
 
 
 @app.command()

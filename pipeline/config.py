@@ -22,11 +22,12 @@ Units are in the key names: ``_mm`` millimetres, ``_deg`` degrees, ``_px`` pixel
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import Field, ValidationError, create_model, model_validator
+from pydantic import Discriminator, Field, Tag, ValidationError, create_model, model_validator
 
 from pipeline.camera import CameraConfig, SensorConfig
+from pipeline.controllers import CONTROLLERS
 from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor, settings_key
 from pipeline.errors import ParamsError
 from pipeline.robots import RobotConfig
@@ -128,32 +129,18 @@ class ImportConfig(Section):
 # --------------------------------------------------------------------------- learning
 
 
-class ModelConfig(Section):
-    """One MLP: its training data, architecture and optimiser (``train@<model>``)."""
+ModelConfig = CONTROLLERS["neural"].meta["settings"]  # ``models.<name>``: the paper's networks
 
-    dataset: str
-    descriptor: str
-    cameras: list[CameraName] = Field(default_factory=lambda: ["left"], min_length=1)
-    hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30])
-    activation: Literal["tanh", "relu", "sigmoid", "sine"] = "tanh"
-    # quickprop: the paper's optimiser (section 4.6; pipeline/optim.py), full batch like lbfgs;
-    # learning_rate is its gradient-descent ε, max_growth_factor its μ.
-    optimizer: Literal["adam", "lbfgs", "sgd", "quickprop"] = "adam"
-    learning_rate: float = Field(3e-3, gt=0, le=10)
-    max_growth_factor: float = Field(1.75, gt=1, le=10)  # Quickprop's μ (Fahlman 1988); others ignore it
-    epochs: int = Field(2000, ge=1, le=1_000_000)
-    batch_size: int = Field(64, ge=1)
-    weight_decay: float = Field(0.0, ge=0)
-    validation_fraction: float = Field(0.1, ge=0, lt=1)
-    train_samples: int | None = Field(None, ge=1)
-    test_samples: int | None = Field(None, ge=1)
-    seed: int = Field(0, ge=0)
 
-    @model_validator(mode="after")
-    def _unique_cameras(self) -> "ModelConfig":
-        if len(set(self.cameras)) != len(self.cameras):
-            raise ValueError(f"cameras lists a camera twice: {self.cameras}")
-        return self
+def _analytic_union() -> Any:
+    """One ``analytic_models.<name>`` entry: a peer controller's settings, told apart by ``controller``."""
+    classes = [(e.meta["settings"], e.name) for e in CONTROLLERS.entries() if e.name != "neural"]
+    members = tuple(Annotated[cls, Tag(name)] for cls, name in classes)
+    return Annotated[Union[members], Discriminator(lambda v: v.get("controller") if isinstance(v, dict)
+                                                  else getattr(v, "controller", None))]  # type: ignore[valid-type]
+
+
+AnalyticModelConfig = _analytic_union()
 
 
 # --------------------------------------------------------------------------- servo trials
@@ -231,6 +218,9 @@ class Params(Section):
     imports: dict[str, ImportConfig] = Field(default_factory=dict)
     descriptors: DescriptorsConfig = DescriptorsConfig()
     models: dict[str, ModelConfig]
+    # the analytic peers (ibvs, pbvs, photometric): no learning, built from a dataset's reference
+    # frame by their own stage family, build@<name>, since they have no learning curve
+    analytic_models: dict[str, AnalyticModelConfig] = Field(default_factory=dict)
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
     two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
     bounds: dict[str, BoundConfig] = Field(default_factory=dict)
@@ -277,11 +267,20 @@ class Params(Section):
                         f"{section}.{name}.descriptors: unknown descriptor {d!r} "
                         f"(known: {', '.join(DESCRIPTOR_NAMES)})"
                     )
-        for name, m in self.models.items():
+        for name in sorted(set(self.models) & set(self.analytic_models)):
+            problems.append(f"analytic_models.{name}: the name is also a model (models.{name})")
+        for name, m in {**self.models, **self.analytic_models}.items():
             section, src = sources.get(m.dataset, ("datasets", None))
             if src is None:
-                problems.append(f"models.{name}.dataset: unknown dataset {m.dataset!r}")
-            elif m.descriptor not in src.descriptors:
+                where = "models" if name in self.models else "analytic_models"
+                problems.append(f"{where}.{name}.dataset: unknown dataset {m.dataset!r}")
+                continue
+            if m.controller != "neural":
+                if m.dataset not in self.datasets:
+                    problems.append(f"analytic_models.{name}.dataset: a {m.controller} controller is built from a "
+                                    f"simulated dataset (its scene's geometry); {m.dataset!r} is an import")
+                continue
+            if m.descriptor not in src.descriptors:
                 problems.append(
                     f"models.{name}.descriptor: {m.descriptor!r} is not featurized for dataset "
                     f"{m.dataset!r} ({section}.{m.dataset}.descriptors: {src.descriptors})"
@@ -299,12 +298,12 @@ class Params(Section):
                 )
         for section, table in (("experiments", self.experiments), ("two_stage_experiments", self.two_stage_experiments)):
             for name, e in table.items():
-                if e.model not in self.models:
+                if e.model not in self.models and e.model not in self.analytic_models:
                     problems.append(f"{section}.{name}.model: unknown model {e.model!r}")
                 if e.scene not in self.scenes:
                     problems.append(f"{section}.{name}.scene: unknown scene {e.scene!r}")
                 fine = getattr(e, "fine_model", None)
-                if fine is not None and fine not in self.models:
+                if fine is not None and fine not in self.models and fine not in self.analytic_models:
                     problems.append(f"{section}.{name}.fine_model: unknown model {fine!r}")
         for name in set(self.experiments) & set(self.two_stage_experiments):
             problems.append(f"two_stage_experiments.{name}: also an experiments entry (names must differ)")
@@ -351,7 +350,10 @@ class Params(Section):
         known = ", ".join(sorted({*self.datasets, *self.imports})) or "none"
         raise ParamsError(f"params: no datasets.{name} or imports.{name} (known: {known})")
 
-    def model(self, name: str) -> ModelConfig:
+    def model(self, name: str) -> Any:
+        """``models.<name>`` (a network) or ``analytic_models.<name>`` (a peer controller)."""
+        if name in self.analytic_models:
+            return self.analytic_models[name]
         return _lookup(self.models, name, "models")
 
     def experiment(self, name: str) -> ExperimentConfig:

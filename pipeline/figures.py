@@ -65,19 +65,18 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
     exp = params.experiment(experiment)
     fine_model = getattr(exp, "fine_model", None)
     configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
-    positioners = [load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
-                   for m, s, c in zip([exp.model, fine_model], ["coarse", "fine"], configs) if m]
-    info = positioners[0].regressor.info
-    center = float(info["rotation_center_mm"])
-    starts, robot_seed = start_displacements(exp.seed, exp.trials, exp.ratios, info["ranges"]["translation_mm"],
-                                             info["ranges"]["rotation_deg"])
+    loaded = [load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
+              for m, s, c in zip([exp.model, fine_model], ["coarse", "fine"], configs) if m]
+    positioners = [m.controller for m in loaded]
+    center = loaded[0].rotation_center_mm
+    starts, robot_seed = start_displacements(exp.seed, exp.trials, exp.ratios, *loaded[0].ranges)
     robot = robot_from_params(params, exp.scene, seed=robot_seed)
     place_robot(robot, starts[0][1][0], center)
     result = run_stages(robot, positioners, configs, center)
     pos = positioners[-1]  # a two-stage trial shows its fine stage, from hand-over to the end
     steps = [s for s in result.steps if s.stage == pos.stage]
     first, last = steps[0], steps[-1]
-    reference_images = pos.regressor.reference_images
+    reference_images = loaded[-1].reference_images
     rows = []
     for cam in pos.cameras:
         ref = _panel(reference_images[cam], f"reference ({cam})")

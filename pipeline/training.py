@@ -11,16 +11,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 from torch import nn
 from tqdm import tqdm
 
-from pipeline.config import ModelConfig
 from pipeline.geometry import AXES
 from pipeline.model import PoseRegressor, build_mlp
 from pipeline.optim import Quickprop
+
+if TYPE_CHECKING:
+    from pipeline.controllers.neural import NeuralModelConfig as ModelConfig
 
 
 @dataclass

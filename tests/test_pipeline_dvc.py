@@ -43,7 +43,8 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     assert ran_stages(out) == {*(f"acquire@{d}" for d in p["datasets"]), *(f"featurize@{d}" for d in p["datasets"]),
                                *(f"train@{m}" for m in p["models"]), *(f"evaluate@{e}" for e in p["experiments"]),
                                *(f"evaluate_two_stage@{e}" for e in p["two_stage_experiments"]),
-                               *(f"bounds@{b}" for b in p["bounds"]), "report"}
+                               *(f"bounds@{b}" for b in p["bounds"]),
+                               *(f"build@{m}" for m in p["analytic_models"]), "report"}
     for path in ("recordings/acquire/points4.mcap", "data/features/points4/points.parquet",
                  "data/models/points4_points.safetensors", "data/trials/table1.parquet",
                  "recordings/trials/table1.rrd", "data/tables/table1.md", "data/tables/table2.md",

@@ -23,27 +23,42 @@ points; needs both cameras' images even for a mono law).
 
 from __future__ import annotations
 
-from typing import Literal, Mapping
+from typing import Any, Literal, Mapping
 
 import cv2
 import numpy as np
+from pydantic import Field
 
 from pipeline.camera import StereoRig
 from pipeline.controllers.interaction import normalised_coordinates, point_interaction_matrix
-from pipeline.controllers.interface import Command, Measurement, checked_cameras, checked_image
+from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, PointMarks, checked_cameras, checked_image
 from pipeline.controllers.pnp import rig_pose_from_points
 from pipeline.controllers.point_features import PointTracker
+from pipeline.controllers.reference import peer_info, reference_material, save_controller, scene_keypoints_mm
 from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
 from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import ControllerError, DescriptorError
+from pipeline.io import Outputs
 from pipeline.robots import StereoFrame
+from pipeline.settings import Section
 
 InteractionAt = Literal["desired", "current", "mean"]
 DepthSource = Literal["pnp", "triangulation"]
 MIN_SINGULAR_RATIO = 1e-9  # σ_min / σ_max below which L̂ is treated as rank-deficient
 
 
-class PointIBVS:
+class IbvsModelConfig(Section):
+    """``models.<name>`` of a point-IBVS controller: its dataset's reference frame and the law's options."""
+
+    controller: Literal["ibvs"]
+    dataset: str  # the reference frame, the pose ranges of the trials, the scene's 3-D layout
+    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1)
+    interaction: InteractionAt = "desired"  # where L̂ is taken
+    current_depth: DepthSource = "pnp"  # how current depths are estimated (interaction current or mean)
+
+
+@CONTROLLERS.register("ibvs", settings=IbvsModelConfig)
+class PointIBVS(PointMarks):
     """Point IBVS; ``command`` gives a ``"velocity"`` command (rig-frame screw at λ = 1).
 
     ``reference_images``: the reference frame's 8-bit images by camera name; ``points_mm``:
@@ -62,8 +77,10 @@ class PointIBVS:
         interaction: InteractionAt = "desired",
         current_depth: DepthSource = "pnp",
         descriptor: PointsDescriptor | None = None,
+        stage: str = "coarse",
     ) -> None:
         self.cameras = checked_cameras(cameras, "ibvs")
+        self.stage = stage
         if interaction not in ("desired", "current", "mean"):
             raise ControllerError(f"ibvs: interaction must be 'desired', 'current' or 'mean', got {interaction!r}")
         if current_depth not in ("pnp", "triangulation"):
@@ -85,6 +102,26 @@ class PointIBVS:
         desired_depths = {c: self._cam_rig[c].apply(self.points_mm)[:, 2] for c in self.cameras}
         self._desired_l = self._stacked({c: (self._desired_xy[c], desired_depths[c]) for c in self.cameras})
         self._desired_pinv = _checked_pinv(self._desired_l, "at the desired features")
+
+    @classmethod
+    def fit(cls, model: str, cfg: IbvsModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
+        """The model files: the reference images, the 3-D layout, the points descriptor's settings."""
+        ref = reference_material(cfg.dataset, cfg.cameras)
+        points_mm = scene_keypoints_mm(ref, f"models.{model}")
+        info = {**peer_info("ibvs", cfg, params, ref), "points_mm": points_mm.tolist(), "descriptor": "points",
+                "descriptor_settings": {"key": "points", "values": params.descriptors.points.model_dump(mode="json")}}
+        cls(ref.images, _rig(ref.camera), points_mm, tuple(cfg.cameras), cfg.interaction, cfg.current_depth,
+            params.descriptor("points"))  # refuse a reference the law cannot work from, now
+        save_controller(out, model, info, ref.images)
+        return {"model": model, "controller": "ibvs"}
+
+    @classmethod
+    def from_model(cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any,
+                   stage: str) -> "PointIBVS":
+        cfg = IbvsModelConfig.model_validate(info["settings"])
+        images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
+        return cls(images, _rig(info["camera"]), np.asarray(info["points_mm"]), tuple(cfg.cameras), cfg.interaction,
+                   cfg.current_depth, descriptor, stage)
 
     def _stacked(self, xy_depth: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
         """``L̂`` (2N·cameras, 6) in the rig frame from each camera's features and depths."""
@@ -148,3 +185,9 @@ def _checked_pinv(l_hat: np.ndarray, where: str) -> np.ndarray:
         raise ControllerError(f"ibvs: the interaction matrix {where} has rank < 6 "
                               f"(singular values {np.array2string(s, precision=3)})")
     return np.linalg.pinv(l_hat)
+
+
+def _rig(camera: dict[str, Any]) -> StereoRig:
+    from pipeline.camera import CameraConfig
+
+    return StereoRig.from_config(CameraConfig.model_validate(camera))

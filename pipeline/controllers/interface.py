@@ -26,10 +26,17 @@ from pipeline.camera import CAMERA_NAMES, StereoRig
 from pipeline.controllers.twist import screw_deg_to_rad, screw_to_move
 from pipeline.errors import ControllerError
 from pipeline.geometry import Pose, servo_move
-from pipeline.marks import Mark
+from pipeline.marks import Crosses, Mark
+from pipeline.registry import Registry
 from pipeline.robots import StereoFrame
 
 CommandKind = Literal["displacement", "velocity"]
+
+# Controllers by the name ``models.<name>.controller`` gives: each registers its class with its
+# model settings (``settings=``); the class offers ``fit(model, cfg, params, out)`` (build the
+# model files from the dataset) and ``from_model(info, arrays, params, stage)`` (the controller
+# from its model files).
+CONTROLLERS: Registry[type] = Registry("controller")
 IMAGE_ERROR_NAMES = {"px": "image_error_px", "grey": "image_error_rms_grey"}
 
 
@@ -147,3 +154,18 @@ def checked_image(images: Mapping[str, np.ndarray], camera: str, rig: StereoRig,
         raise ControllerError(f"{what}: camera {camera!r} image has shape {img.shape}, the rig's "
                               f"camera {rig.camera.shape}")
     return img
+
+
+class PointMarks:
+    """Marks of the point laws: ``X`` at the reference points, ``+`` at the matched ones (Fig. 8)."""
+
+    image_error_name = "image_error_px"
+
+    def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
+        return [("points", Crosses(self._trackers[camera].reference_px, diagonal=True))]  # type: ignore[attr-defined]
+
+    def marks(self, measurement: Measurement, camera: str) -> list[tuple[str, Mark]]:
+        return [("points", Crosses(measurement.points_px[camera], diagonal=False))]
+
+    def input_distance_q99(self, measurement: Measurement) -> None:
+        return None  # an analytic law has no training data to leave

@@ -9,19 +9,61 @@ subtracted, so that the loop's fixed point is where the descriptors equal the re
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Annotated, Any, Literal
 
+import cv2
 import numpy as np
+import polars as pl
+from pydantic import Field, model_validator
 
-from pipeline.controllers.interface import Command, Measurement
-from pipeline.descriptors import Descriptor, checked_values
-from pipeline.errors import DescriptorError
+from pipeline import paths
+from pipeline.controllers.interface import CONTROLLERS, Command, Measurement
+from pipeline.dataset import feature_columns, network_arrays, read_features
+from pipeline.descriptors import Descriptor, checked_values, settings_key
+from pipeline.errors import DescriptorError, PipelineError
+from pipeline.io import Outputs
 from pipeline.marks import Mark
-from pipeline.model import PoseRegressor
+from pipeline.model import PoseRegressor, nearest_distances
+from pipeline.provenance import differences
 from pipeline.robots import StereoFrame
+from pipeline.settings import Section
+from pipeline.training import rms_per_axis, train_regressor
+
+CameraName = Literal["left", "right"]
 
 
+class NeuralModelConfig(Section):
+    """``models.<name>`` of the paper's controller: one MLP, its training data, architecture and optimiser."""
+
+    controller: Literal["neural"] = "neural"  # the paper's; or ibvs, pbvs, photometric (pipeline/controllers)
+    dataset: str
+    descriptor: str
+    cameras: list[CameraName] = Field(default_factory=lambda: ["left"], min_length=1)
+    hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30])
+    activation: Literal["tanh", "relu", "sigmoid", "sine"] = "tanh"
+    # quickprop: the paper's optimiser (section 4.6; pipeline/optim.py), full batch like lbfgs;
+    # learning_rate is its gradient-descent ε, max_growth_factor its μ.
+    optimizer: Literal["adam", "lbfgs", "sgd", "quickprop"] = "adam"
+    learning_rate: float = Field(3e-3, gt=0, le=10)
+    max_growth_factor: float = Field(1.75, gt=1, le=10)  # Quickprop's μ (Fahlman 1988); others ignore it
+    epochs: int = Field(2000, ge=1, le=1_000_000)
+    batch_size: int = Field(64, ge=1)
+    weight_decay: float = Field(0.0, ge=0)
+    validation_fraction: float = Field(0.1, ge=0, lt=1)
+    train_samples: int | None = Field(None, ge=1)
+    test_samples: int | None = Field(None, ge=1)
+    seed: int = Field(0, ge=0)
+
+    @model_validator(mode="after")
+    def _unique_cameras(self) -> "NeuralModelConfig":
+        if len(set(self.cameras)) != len(self.cameras):
+            raise ValueError(f"cameras lists a camera twice: {self.cameras}")
+        return self
+
+
+@CONTROLLERS.register("neural", settings=NeuralModelConfig)
 @dataclass
 class NeuralPositioner:
     """A trained regressor with its descriptor and reference: frame → displacement estimate."""
@@ -92,3 +134,98 @@ class NeuralPositioner:
 
     def marks(self, measurement: Measurement, camera: str) -> list[tuple[str, Mark]]:
         return self.descriptor.marks(measurement.details["values"][camera], reference=False)
+
+    @classmethod
+    def fit(cls, model: str, cfg: NeuralModelConfig, params: Any, out: Outputs, progress: bool = True) -> dict:
+        """Train the network on the dataset's descriptor table and stage its model files in ``out``."""
+        ds = params.source(cfg.dataset)
+        table_path = paths.features(cfg.dataset, cfg.descriptor)
+        table = read_features(table_path)
+        ref_path = paths.feature_reference(cfg.dataset, cfg.descriptor)
+        try:
+            reference = json.loads(ref_path.read_text())
+        except FileNotFoundError:
+            raise PipelineError(f"{ref_path}: reference state not found (run featurize first)") from None
+        except ValueError as err:
+            raise PipelineError(f"{ref_path}: not valid JSON ({err})") from None
+        missing = [c for c in cfg.cameras if c not in reference["cameras"]]
+        if missing:
+            raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
+        key = settings_key(cfg.descriptor)
+        desc = params.descriptor(cfg.descriptor)
+        stale = differences(reference.get("descriptor_settings", {}).get("values"), desc.settings.model_dump(mode="json"),
+                            f"descriptors.{key}")
+        if stale:
+            raise PipelineError(f"{ref_path}: the features were computed with other settings: "
+                                f"{stale[0].replace('in the model', 'in the features')}; run featurize "
+                                f"(dvc repro featurize@{cfg.dataset})")
+        columns = feature_columns(desc.columns, cfg.cameras)
+        x_train, y_train, _ = network_arrays(table, columns, "train", cfg.train_samples, table_path)
+        x_test, y_test, _ = network_arrays(table, columns, "test", cfg.test_samples, table_path)
+        if len(x_train) < 10 or len(x_test) < 1:
+            raise PipelineError(f"{table_path}: too few usable samples ({len(x_train)} train, {len(x_test)} test)")
+
+        if cfg.dataset in params.imports:
+            # An imported dataset's pose range is what the recording covers (evaluate draws its
+            # initial poses within ratio × this range).
+            ranges = {"translation_mm": round(float(np.abs(y_train[:, :3]).max()), 6),
+                      "rotation_deg": round(float(np.abs(y_train[:, 3:]).max()), 6)}
+        else:
+            ranges = {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg}
+
+        result = train_regressor(cfg, x_train, y_train, x_test, y_test, columns, progress=progress,
+                                 label=f"train {model}")
+        reg = result.regressor
+        reg.info = {
+            "model": model,
+            "dataset": cfg.dataset,
+            "scene": ds.scene,
+            "descriptor": cfg.descriptor,
+            "controller": "neural",
+        "settings": cfg.model_dump(mode="json"),
+        "descriptor_settings": reference["descriptor_settings"],
+            "source": reference["source"],
+            "scene_settings": reference.get("scene_settings"),
+            "camera": reference["camera"],
+            "cameras": list(cfg.cameras),
+            "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
+            "rotation_center_mm": reference["rotation_center_mm"],
+            "ranges": ranges,
+            "reference": {c: reference["cameras"][c] for c in cfg.cameras},
+            "best_epoch": result.best_epoch,
+        }
+        for cam in cfg.cameras:
+            png = paths.features_dir(cfg.dataset) / f"reference_{cam}.png"
+            img = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
+            if img is None:
+                raise PipelineError(f"{png}: reference image not found (run featurize first)")
+            reg.reference_images[cam] = img
+
+        # The domain the network was fitted on, for the servo's check that a settled trial is not
+        # a false fixed point of the network's extrapolation (servo.max_input_distance_q99).
+        reg.domain_inputs = reg.standardise(x_train).astype(np.float32)
+        test_distances = nearest_distances(reg.standardise(x_test), reg.domain_inputs)
+        reg.info["domain"] = {"train_inputs": len(x_train),
+                              "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6)}
+        pred_test, pred_train = reg.predict(x_test), reg.predict(x_train)
+        n_val = int(round(cfg.validation_fraction * len(x_train)))
+        metrics = {
+            "model": model,
+            "test_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_test, y_test).items()},
+            "train_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_train, y_train).items()},
+            "test_rms_normalised": round(float(np.sqrt(np.mean(((pred_test - y_test) / reg.output_std) ** 2))), 6),
+            "best_epoch": result.best_epoch,
+            "samples": {"fit": len(x_train) - n_val, "validation": n_val, "test": len(x_test),
+                        "unusable": int(table.filter(pl.col("error").is_not_null()).height)},
+        }
+        # Everything is computed: only now is anything written.
+        curve = pl.DataFrame(result.curve).with_columns(pl.col("epoch").cast(pl.Int64)).write_csv(float_precision=6)
+        reg.save(paths.model_prefix(model), out)
+        out.write_json(paths.train_metrics(model), metrics)
+        out.write_text(paths.learning_curve(model), curve)
+        return metrics
+
+    @classmethod
+    def from_model(cls, regressor: PoseRegressor, descriptor: Descriptor, stage: str,
+                   subtract_reference: bool) -> "NeuralPositioner":
+        return cls.from_regressor(regressor, descriptor, stage, subtract_reference)

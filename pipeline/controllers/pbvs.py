@@ -15,21 +15,35 @@ the loop moves to ``(1 − gain) · p̂``.
 
 from __future__ import annotations
 
-from typing import Mapping
+from typing import Any, Literal, Mapping
 
 import numpy as np
+from pydantic import Field
 
 from pipeline.camera import StereoRig
-from pipeline.controllers.interface import Command, Measurement, checked_cameras, checked_image
+from pipeline.controllers.ibvs import _rig
+from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, PointMarks, checked_cameras, checked_image
 from pipeline.controllers.pnp import rig_pose_from_points
 from pipeline.controllers.point_features import PointTracker
+from pipeline.controllers.reference import peer_info, reference_material, save_controller, scene_keypoints_mm
 from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import ControllerError
 from pipeline.geometry import Pose, pose_to_displacement
+from pipeline.io import Outputs
 from pipeline.robots import StereoFrame
+from pipeline.settings import Section
 
 
-class PointPBVS:
+class PbvsModelConfig(Section):
+    """``models.<name>`` of a PnP PBVS controller: its dataset's reference frame and cameras."""
+
+    controller: Literal["pbvs"]
+    dataset: str  # the reference frame, the pose ranges of the trials, the scene's 3-D layout
+    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1)
+
+
+@CONTROLLERS.register("pbvs", settings=PbvsModelConfig)
+class PointPBVS(PointMarks):
     """PnP-based PBVS; ``command`` gives a ``"displacement"`` command (the estimate ``p̂``).
 
     ``reference_images``: the reference frame's 8-bit images by camera name; ``points_mm``:
@@ -47,8 +61,10 @@ class PointPBVS:
         rotation_center_mm: float,
         cameras: tuple[str, ...] = ("left",),
         descriptor: PointsDescriptor | None = None,
+        stage: str = "coarse",
     ) -> None:
         self.cameras = checked_cameras(cameras, "pbvs")
+        self.stage = stage
         if not np.isfinite(rotation_center_mm):
             raise ControllerError(f"pbvs: rotation_center_mm must be finite, got {rotation_center_mm}")
         self.rig = rig
@@ -59,6 +75,26 @@ class PointPBVS:
                                           self.points_mm, descriptor) for c in self.cameras}
         self._cameras_in_rig = {c: rig.camera_in_rig(c) for c in self.cameras}
         self.reference_pose = self._rig_pose({c: t.reference_px for c, t in self._trackers.items()})
+
+    @classmethod
+    def fit(cls, model: str, cfg: PbvsModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
+        """The model files: the reference images, the 3-D layout, the points descriptor's settings."""
+        ref = reference_material(cfg.dataset, cfg.cameras)
+        points_mm = scene_keypoints_mm(ref, f"models.{model}")
+        info = {**peer_info("pbvs", cfg, params, ref), "points_mm": points_mm.tolist(), "descriptor": "points",
+                "descriptor_settings": {"key": "points", "values": params.descriptors.points.model_dump(mode="json")}}
+        cls(ref.images, _rig(ref.camera), points_mm, ref.rotation_center_mm, tuple(cfg.cameras),
+            params.descriptor("points"))  # refuse a reference the law cannot work from, now
+        save_controller(out, model, info, ref.images)
+        return {"model": model, "controller": "pbvs"}
+
+    @classmethod
+    def from_model(cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any,
+                   stage: str) -> "PointPBVS":
+        cfg = PbvsModelConfig.model_validate(info["settings"])
+        images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
+        return cls(images, _rig(info["camera"]), np.asarray(info["points_mm"]), float(info["rotation_center_mm"]),
+                   tuple(cfg.cameras), descriptor, stage)
 
     def _rig_pose(self, points_px: Mapping[str, np.ndarray]) -> Pose:
         return rig_pose_from_points(self.points_mm, points_px, self._k, self._cameras_in_rig)

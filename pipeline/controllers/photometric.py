@@ -26,16 +26,21 @@ Gauss–Newton once close; a look-and-move loop converging in a few moves keeps 
 
 from __future__ import annotations
 
-from typing import Mapping
+from typing import Any, Literal, Mapping
 
 import numpy as np
+from pydantic import Field
 from scipy.ndimage import correlate1d
 
 from pipeline.camera import StereoRig
-from pipeline.controllers.interface import Command, Measurement, checked_cameras, checked_image
+from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, checked_cameras, checked_image
+from pipeline.controllers.reference import peer_info, reference_material, save_controller
 from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
 from pipeline.errors import ControllerError
+from pipeline.io import Outputs
+from pipeline.marks import Mark
 from pipeline.robots import StereoFrame
+from pipeline.settings import Section
 
 DERIVATIVE_FILTER_RADIUS_PX = 3
 # ViSP's derivative filter: correlating with these weights gives
@@ -69,6 +74,17 @@ def luminance_interaction_matrix(gradient_u: np.ndarray, gradient_v: np.ndarray,
     ], axis=1)
 
 
+class PhotometricModelConfig(Section):
+    """``models.<name>`` of a photometric controller: its dataset's reference frame and the law's options."""
+
+    controller: Literal["photometric"]
+    dataset: str  # the reference frame, the pose ranges of the trials, the scene's depth at the reference
+    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1)
+    mu: float = Field(DEFAULT_MU, ge=0)  # the Levenberg–Marquardt damping of H
+    border_px: int = Field(DEFAULT_BORDER_PX, ge=DERIVATIVE_FILTER_RADIUS_PX)  # pixels left out at the image edge
+
+
+@CONTROLLERS.register("photometric", settings=PhotometricModelConfig)
 class PhotometricServo:
     """Photometric visual servoing; ``command`` gives a ``"velocity"`` command (rig screw at λ = 1).
 
@@ -88,8 +104,10 @@ class PhotometricServo:
         cameras: tuple[str, ...] = ("left",),
         mu: float = DEFAULT_MU,
         border_px: int = DEFAULT_BORDER_PX,
+        stage: str = "coarse",
     ) -> None:
         self.cameras = checked_cameras(cameras, "photometric")
+        self.stage = stage
         h, w = rig.camera.shape
         if not (np.isfinite(mu) and mu >= 0):
             raise ControllerError(f"photometric: mu must be ≥ 0, got {mu}")
@@ -134,6 +152,48 @@ class PhotometricServo:
                                   f"is the reference textured?")
         self.interaction_matrix = l_i
         self._gain_matrix = np.linalg.solve(damped, l_i.T)  # (6, N): (H + μ diag H)⁻¹ L_Iᵀ
+
+    image_error_name = "image_error_rms_grey"
+
+    @classmethod
+    def fit(cls, model: str, cfg: PhotometricModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
+        """The model files: the reference images and the scene's depth at every reference pixel."""
+        from pipeline.camera import CameraConfig
+        from pipeline.scenes import build_scene, scene_settings
+
+        ref = reference_material(cfg.dataset, cfg.cameras)
+        if not ref.scene_settings:
+            raise ControllerError(f"models.{model}: dataset {cfg.dataset!r} has no simulated scene to take the "
+                                  f"depth at the reference from")
+        scene = build_scene(scene_settings(ref.scene_settings))
+        if not hasattr(scene, "depth_mm"):
+            raise ControllerError(f"models.{model}: scene {ref.scene!r} cannot render its depth")
+        rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
+        depths = {c: scene.depth_mm(rig.camera, rig.camera_in_rig(c)) for c in cfg.cameras}
+        cls(ref.images, rig, depths, tuple(cfg.cameras), cfg.mu, cfg.border_px)  # refuse a degenerate law now
+        save_controller(out, model, peer_info("photometric", cfg, params, ref), ref.images,
+                        {f"depth_mm.{c}": d for c, d in depths.items()})
+        return {"model": model, "controller": "photometric"}
+
+    @classmethod
+    def from_model(cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any,
+                   stage: str) -> "PhotometricServo":
+        from pipeline.camera import CameraConfig
+
+        cfg = PhotometricModelConfig.model_validate(info["settings"])
+        images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
+        depths = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info["cameras"]}
+        return cls(images, StereoRig.from_config(CameraConfig.model_validate(info["camera"])), depths,
+                   tuple(cfg.cameras), cfg.mu, cfg.border_px, stage)
+
+    def input_distance_q99(self, measurement: Measurement) -> None:
+        return None  # an analytic law has no training data to leave
+
+    def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
+        return []  # the law's feature is the image itself
+
+    def marks(self, measurement: Measurement, camera: str) -> list[tuple[str, Mark]]:
+        return []
 
     def measure(self, frame: StereoFrame) -> Measurement:
         h, w = self.rig.camera.shape

@@ -24,10 +24,15 @@ def build_scene(cfg: Any) -> Scene:
     return SCENES[cfg.kind].target.from_config(cfg)
 
 
+def scene_settings(data: dict[str, Any]) -> Any:
+    """A ``scenes.<name>`` entry (e.g. as a recording's metadata holds it) as its settings object."""
+    return SCENES[data["kind"]].meta["settings"].model_validate(data)
+
+
 def settings_union() -> Any:
     """The type of one ``scenes.<name>`` entry: any registered scene's settings, told apart by ``kind``."""
     classes = tuple(e.meta["settings"] for e in SCENES.entries())
     return Annotated[Union[classes], Field(discriminator="kind")]  # type: ignore[valid-type]
 
 
-__all__ = ["SCENES", "Scene", "build_scene", "settings_union"]
+__all__ = ["SCENES", "Scene", "build_scene", "scene_settings", "settings_union"]

@@ -39,20 +39,19 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
     models = [exp.model] + ([fine_model] if fine_model else [])
     configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
     stage_names = ["coarse", "fine"] if fine_model else ["coarse"]
-    positioners = [load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
-                   for m, s, c in zip(models, stage_names, configs)]
-    coarse = positioners[0].regressor.info
-    center = float(coarse["rotation_center_mm"])
-    for m, p in zip(models[1:], positioners[1:]):
-        if float(p.regressor.info["rotation_center_mm"]) != center:
-            raise ModelError(f"two_stage_experiments.{experiment}: models {models[0]} and {m} turn about "
-                             f"different centres ({center} and {p.regressor.info['rotation_center_mm']} mm)")
+    loaded = [load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
+              for m, s, c in zip(models, stage_names, configs)]
+    positioners = [m.controller for m in loaded]
+    center = loaded[0].rotation_center_mm
+    for m in loaded[1:]:
+        if m.rotation_center_mm != center:
+            raise ModelError(f"two_stage_experiments.{experiment}: models {models[0]} and {m.name} turn about "
+                             f"different centres ({center} and {m.rotation_center_mm} mm)")
     rig = StereoRig.from_config(params.camera)
     # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
     scene_points = build_scene(params.scene(exp.scene)).keypoints_mm() if params.robot.backend == "sim" else None
 
-    all_starts, robot_seed = start_displacements(exp.seed, exp.trials, exp.ratios,
-                                                 coarse["ranges"]["translation_mm"], coarse["ranges"]["rotation_deg"])
+    all_starts, robot_seed = start_displacements(exp.seed, exp.trials, exp.ratios, *loaded[0].ranges)
     with closing(robot_from_params(params, exp.scene, seed=robot_seed)) as robot:
         if robot.pose() is None:
             raise RobotError(f"robot backend {params.robot.backend!r} does not report its pose (pose() "
@@ -72,7 +71,7 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
                             name=f"{experiment} · ratio {ratio_key(ratio)} · trial {trial:03d}",
                             recording_id=f"{experiment}-ratio{ratio_key(ratio)}-trial{trial:03d}",
                             positioners=positioners,
-                            reference_images=positioners[0].regressor.reference_images,
+                            reference_images=loaded[0].reference_images,
                             rotation_center_mm=center,
                             scene_points_mm=scene_points,
                         )

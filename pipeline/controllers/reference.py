@@ -1,0 +1,122 @@
+"""What an analytic controller is built from, and its model files.
+
+A peer controller (IBVS, PBVS, photometric) learns nothing, but like the network it is built
+once from a dataset by ``train@<model>`` (``python -m pipeline train <model>``): from the
+dataset's reference frame (the images the robot saw at the reference pose, written by
+featurize as ``data/features/<dataset>/reference_<camera>.png``) and what its law needs of the
+scene (the 3-D layout of the points, or the depth at every reference pixel). Its model files,
+``data/models/<model>.{safetensors,json}``, hold all of that, so evaluate needs nothing else,
+and they record the scene, camera and settings they were made with, which evaluate checks
+against params as it does for a network.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import torch
+from safetensors.torch import load_file, save
+
+from pipeline import paths
+from pipeline.errors import ModelError, PipelineError
+from pipeline.io import Outputs
+
+FORMAT = "pipeline-controller/1"
+
+
+@dataclass
+class ReferenceMaterial:
+    """A dataset's reference frame and what the recording says about how it was made."""
+
+    dataset: str
+    images: dict[str, np.ndarray]  # uint8 (H, W) per camera
+    scene: str | None
+    scene_settings: dict[str, Any] | None
+    camera: dict[str, Any]
+    rotation_center_mm: float
+
+
+def reference_material(dataset: str, cameras: list[str]) -> ReferenceMaterial:
+    """The reference frame of ``dataset`` as featurize wrote it (``data/features/<dataset>/``)."""
+    folder = paths.features_dir(dataset)
+    refs = sorted(folder.glob("*.reference.json"))
+    if not refs:
+        raise PipelineError(f"{folder}: no reference state (run featurize first: dvc repro featurize@{dataset})")
+    try:
+        ref = json.loads(refs[0].read_text())
+    except ValueError as err:
+        raise PipelineError(f"{refs[0]}: not valid JSON ({err})") from None
+    images = {}
+    for cam in cameras:
+        png = folder / f"reference_{cam}.png"
+        img = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
+        if img is None:
+            raise PipelineError(f"{png}: reference image not found (the recording has no camera {cam!r}?)")
+        images[cam] = img
+    return ReferenceMaterial(dataset, images, ref.get("scene"), ref.get("scene_settings"), ref["camera"],
+                             float(ref["rotation_center_mm"]))
+
+
+def save_controller(out: Outputs, model: str, info: dict[str, Any], images: dict[str, np.ndarray],
+                    arrays: dict[str, np.ndarray] | None = None) -> None:
+    """Stage ``data/models/<model>.{safetensors,json}`` of a peer controller in ``out``."""
+    prefix = paths.model_prefix(model)
+    tensors = {f"reference_image.{c}": torch.from_numpy(np.ascontiguousarray(img, dtype=np.uint8))
+               for c, img in sorted(images.items())}
+    for k, v in sorted((arrays or {}).items()):
+        tensors[k] = torch.from_numpy(np.ascontiguousarray(v, dtype=np.float32))
+    out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": FORMAT}))
+    out.write_json(prefix.with_suffix(".json"), {"format": FORMAT, "model": model, **info})
+
+
+def load_controller_files(prefix: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The JSON and the arrays of a peer controller's model files (never unpickled)."""
+    meta, weights = prefix.with_suffix(".json"), prefix.with_suffix(".safetensors")
+    for p in (meta, weights):
+        if not p.is_file():
+            raise ModelError(f"{p}: model file not found (run train first)")
+    try:
+        info = json.loads(meta.read_text())
+    except ValueError as err:
+        raise ModelError(f"{meta}: not valid JSON ({err})") from None
+    try:
+        tensors = {k: v.numpy() for k, v in load_file(str(weights)).items()}
+    except Exception as err:
+        raise ModelError(f"{weights}: not a readable safetensors file ({err})") from None
+    return info, tensors
+
+
+def peer_info(controller: str, cfg: Any, params: Any, ref: ReferenceMaterial) -> dict[str, Any]:
+    """What every peer controller's model file records: its settings and what it was made from."""
+    ds = params.datasets.get(cfg.dataset)
+    if ds is None:
+        raise PipelineError(f"models: a {controller} controller needs a simulated dataset's pose ranges; "
+                            f"{cfg.dataset!r} is an import")
+    return {
+        "controller": controller,
+        "settings": cfg.model_dump(mode="json"),
+        "dataset": cfg.dataset,
+        "scene": ref.scene,
+        "scene_settings": ref.scene_settings,
+        "camera": ref.camera,
+        "cameras": list(cfg.cameras),
+        "rotation_center_mm": ref.rotation_center_mm,
+        "ranges": {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg},
+    }
+
+
+def scene_keypoints_mm(ref: ReferenceMaterial, what: str) -> np.ndarray:
+    """The 3-D points (N, 3) of the dataset's scene in the reference rig frame (its known layout)."""
+    from pipeline.scenes import build_scene, scene_settings
+
+    if not ref.scene_settings:
+        raise PipelineError(f"{what}: dataset {ref.dataset!r} has no simulated scene to take the 3-D layout from")
+    points = build_scene(scene_settings(ref.scene_settings)).keypoints_mm()
+    if points is None:
+        raise PipelineError(f"{what}: scene {ref.scene!r} has no identifiable 3-D points (a point law needs them)")
+    return np.asarray(points, dtype=np.float64)
