@@ -132,9 +132,9 @@ stages:
              pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
              pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
              pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
-             pipeline/training.py, pipeline/trials.py, pipeline/viz.py]
+             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
+             pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/stages/evaluate.py, pipeline/training.py, pipeline/trials.py, pipeline/viz.py]
       params:
         - camera
         - sensor
@@ -158,9 +158,9 @@ stages:
              pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
              pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
              pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
-             pipeline/training.py, pipeline/trials.py, pipeline/viz.py]
+             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
+             pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/stages/evaluate.py, pipeline/training.py, pipeline/trials.py, pipeline/viz.py]
       params:
         - camera
         - sensor

@@ -91,11 +91,14 @@ def evaluate(
     connect: str = typer.Option(None, "--connect", metavar="URL",
                                 help="stream trials to a running Rerun viewer or server, e.g. "
                                      "rerun+http://127.0.0.1:9876/proxy (implies --live)"),
+    workers: int = typer.Option(0, "--workers", "-j", min=0,
+                                help="processes running trials (0: one a core); the results are the same"),
 ) -> None:
     """Run the servo trials of EXPERIMENT."""
     from pipeline.stages.evaluate import evaluate as run
 
-    m = run(load_params(params), experiment, live=live, progress=progress, connect_url=connect)
+    m = run(load_params(params), experiment, live=live, progress=progress, connect_url=connect,
+            workers=workers or None)
     for r, s in m["ratios"].items():
         t, rot = s["translation_error_mm"]["mean"], s["rotation_error_deg"]["mean"]
         typer.echo(f"{experiment} ratio {r}: converged {s['converged_fraction']:.0%}, "

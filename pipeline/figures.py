@@ -16,13 +16,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from pipeline import runner
 from pipeline.config import Params
-from pipeline.controllers import load_positioner
 from pipeline.io import atomic_path
 from pipeline.marks import Circles, Crosses, Dots, Polyline
 from pipeline.robots import robot_from_params
 from pipeline.servo.loop import place_robot, run_stages
-from pipeline.trials import start_displacements
 
 OUT_DIR = Path("docs/images")
 SCALE = 2
@@ -64,15 +63,12 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
     """Reference / initial / final images (rows: cameras) of the experiment's first trial, BGR."""
     exp = params.experiment(experiment)
     fine_model = getattr(exp, "fine_model", None)
-    configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
-    loaded = [load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
-              for m, s, c in zip([exp.model, fine_model], ["coarse", "fine"], configs) if m]
-    positioners = [m.controller for m in loaded]
-    center = loaded[0].rotation_center_mm
-    starts, robot_seed = start_displacements(exp.seed, exp.trials, exp.ratios, *loaded[0].ranges)
-    robot = robot_from_params(params, exp.scene, seed=robot_seed)
-    place_robot(robot, starts[0][1][0], center)
-    result = run_stages(robot, positioners, configs, center)
+    s = runner.setup(params, experiment)
+    loaded, positioners = s.models, [m.controller for m in s.models]
+    first_trial = runner.starts(s)[0]
+    robot = robot_from_params(params, exp.scene, seed=first_trial.robot_seed, scene=s.scene)
+    place_robot(robot, first_trial.displacement, s.center_mm)
+    result = run_stages(robot, positioners, s.configs, s.center_mm)
     pos = positioners[-1]  # a two-stage trial shows its fine stage, from hand-over to the end
     steps = [s for s in result.steps if s.stage == pos.stage]
     first, last = steps[0], steps[-1]

@@ -96,23 +96,30 @@ class TrialRecorder:
     """Streams trials to Rerun: to ``out_path`` (merged at :meth:`close`) or live to a viewer."""
 
     def __init__(self, out_path: Path | None, application_id: str, rig: StereoRig, live: bool = False,
-                 connect_url: str | None = None) -> None:
+                 connect_url: str | None = None, parts_dir: Path | None = None) -> None:
         self.out_path = out_path
         self.application_id = application_id
         self.rig = rig
         self.live = live or connect_url is not None
         self.connect_url = connect_url  # stream to this viewer or server; None: spawn a local viewer
         # per-trial files in a directory beside the output (swept by the next run if this one is killed)
-        self._tmp = (temporary_beside(out_path, suffix=".parts", directory=True)
-                     if out_path is not None and not self.live else None)
-        self._files: list[Path] = []
+        # (a worker process is given the directory its stage made; the stage makes it at the first trial)
+        self._owner = parts_dir is None
+        self._tmp = parts_dir
         self._rec: rr.RecordingStream | None = None
         self._trajectory: list[np.ndarray] = []
         self._stages: dict[str, Any] = {}
         self._last_stage: str | None = None
         self._current_parts: dict[str, list[str]] = {}
         self._center_mm = 0.0
-        self._blueprint_sent = False
+
+    @property
+    def parts_dir(self) -> Path | None:
+        """Where the per-trial files go: a directory beside the output, swept by the next run if
+        this one is killed (None when streaming live)."""
+        if self._tmp is None and self.out_path is not None and not self.live:
+            self._tmp = temporary_beside(self.out_path, suffix=".parts", directory=True)
+        return self._tmp
 
     def start_trial(
         self,
@@ -122,22 +129,21 @@ class TrialRecorder:
         reference_images: dict[str, np.ndarray],
         rotation_center_mm: float,
         scene_points_mm: np.ndarray | None = None,
+        index: int = 0,
     ) -> None:
-        """Open the recording of one trial; ``positioners``: one per servo stage (coarse, fine)."""
+        """Open the recording of one trial; ``positioners``: one per servo stage (coarse, fine);
+        ``index``: the trial's place in the experiment (its file's name, the merge order)."""
         cameras = tuple(dict.fromkeys(c for p in positioners for c in p.cameras))
         rec = rr.RecordingStream(self.application_id, recording_id=recording_id, send_properties=False)
-        # The layout belongs to the application: send it with the first trial only.
-        blueprint = _blueprint(cameras) if not self._blueprint_sent else None
-        self._blueprint_sent = True
+        # The layout belongs to the application: sent with the first trial only.
+        blueprint = _blueprint(cameras) if index == 0 else None
         if self.live and self.connect_url is not None:
             rec.connect_grpc(self.connect_url, default_blueprint=blueprint)
         elif self.live:
             rec.spawn(default_blueprint=blueprint)
         else:
-            assert self._tmp is not None
-            path = self._tmp / f"{len(self._files):05d}.rrd"
-            rec.save(path, default_blueprint=blueprint)
-            self._files.append(path)
+            assert self.parts_dir is not None
+            rec.save(self.parts_dir / f"{index:06d}.rrd", default_blueprint=blueprint)
         rec.send_recording_name(name)
         self._rec = rec
         self._stages = {p.stage: p for p in positioners}
@@ -226,7 +232,7 @@ class TrialRecorder:
         if self._rec is not None:
             self._rec.disconnect()
             self._rec = None
-        if self._tmp is not None:
+        if self._tmp is not None and self._owner:
             shutil.rmtree(self._tmp, ignore_errors=True)
             self._tmp = None
 
@@ -235,7 +241,7 @@ class TrialRecorder:
         if self._tmp is None:
             return
         try:
-            _merge_rrd(self._files, target, self.out_path or target)
+            _merge_rrd(sorted(self._tmp.glob("*.rrd")), target, self.out_path or target)
         finally:
             shutil.rmtree(self._tmp, ignore_errors=True)
             self._tmp = None

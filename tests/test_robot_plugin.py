@@ -136,12 +136,12 @@ def test_acquire_without_a_pose_labels_with_the_commanded_displacement(example_b
 
 
 def test_servo_trials_run_through_the_plugin(example_backend, project, monkeypatch):
-    import pipeline.stages.evaluate as evaluate_stage
+    import pipeline.runner as runner
 
     root, d = project
     made = []
-    real = evaluate_stage.robot_from_params
-    monkeypatch.setattr(evaluate_stage, "robot_from_params", lambda *a, **k: made.append(real(*a, **k)) or made[-1])
+    real = runner.robot_from_params
+    monkeypatch.setattr(runner, "robot_from_params", lambda *a, **k: made.append(real(*a, **k)) or made[-1])
     evaluate(parse_params(d), "table1", progress=False)
     assert [r.backend for r in made] == ["example"]
     trials = pl.read_parquet(root / "data/trials/table1.parquet")

@@ -8,7 +8,7 @@ import polars as pl
 import pytest
 
 from pipeline.config import parse_params
-from pipeline.errors import ModelError, PipelineError
+from pipeline.errors import ModelError
 from pipeline.model import PoseRegressor
 from pipeline.stages.evaluate import evaluate
 from pipeline.stages.report import report
@@ -124,3 +124,13 @@ def test_figures_show_reference_initial_and_final(in_project):
     assert img.shape == (256, 768, 3)  # one camera: reference, initial, final, 2× enlarged
     # the overlays are drawn in colour on the grey images
     assert (np.abs(img[..., 2].astype(int) - img[..., 1]) > 60).sum() > 20
+
+
+def test_evaluate_gives_the_same_bytes_whatever_the_number_of_workers(in_project):
+    params = parse_params(tiny_params_dict())
+    outs = []
+    for workers in (1, 2):
+        evaluate(params, "table1", progress=False, workers=workers)
+        outs.append(tuple(open(p, "rb").read() for p in ("data/trials/table1.parquet",
+                                                          "data/metrics/evaluate/table1.json")))
+    assert outs[0] == outs[1]

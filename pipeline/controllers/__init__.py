@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-
-import numpy as np
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from pipeline import paths
 from pipeline.controllers.ibvs import PointIBVS  # noqa: I001

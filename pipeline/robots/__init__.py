@@ -71,19 +71,20 @@ def load_robot(name: str, **kwargs: Any) -> Robot:
     return robot
 
 
-def robot_from_params(params: Any, scene_name: str, seed: int) -> Robot:
+def robot_from_params(params: Any, scene_name: str, seed: int, scene: Any = None) -> Robot:
     """The robot ``params.robot`` asks for, behind :class:`~pipeline.robots.checked.CheckedRobot`.
 
-    The simulator is set in ``scene_name`` and seeded with ``seed``; a plugin backend gets
-    ``robot.options`` and nothing else.
+    The simulator is set in ``scene_name`` (or the already built ``scene`` of it, which can
+    take a while to build) and seeded with ``seed``; a plugin backend gets ``robot.options``
+    and nothing else.
     """
     from pipeline.robots.checked import CheckedRobot
 
     shape = (params.camera.height_px, params.camera.width_px)
-    return CheckedRobot(_backend_from_params(params, scene_name, seed), params.robot.backend, shape)
+    return CheckedRobot(_backend_from_params(params, scene_name, seed, scene), params.robot.backend, shape)
 
 
-def _backend_from_params(params: Any, scene_name: str, seed: int) -> Robot:
+def _backend_from_params(params: Any, scene_name: str, seed: int, scene: Any = None) -> Robot:
     cfg = params.robot
     if cfg.backend == "sim":
         from pipeline.camera import SensorModel, StereoRig
@@ -93,7 +94,7 @@ def _backend_from_params(params: Any, scene_name: str, seed: int) -> Robot:
             raise RobotError(f"robot.options: the sim backend takes no options, got {sorted(cfg.options)}")
         return load_robot(
             "sim",
-            scene=build_scene(params.scene(scene_name)),
+            scene=scene if scene is not None else build_scene(params.scene(scene_name)),
             rig=StereoRig.from_config(params.camera),
             sensor=SensorModel.from_config(params.sensor),
             repeatability_mm=cfg.repeatability_mm,

@@ -1,0 +1,175 @@
+"""An experiment's servo trials, run on every core: the same rows whatever the number of workers.
+
+Each trial is independent (its own start pose and robot seed, :mod:`pipeline.trials`), so
+trials are spread over a process pool and their results put back in trial order; each
+trial's Rerun recording is a file of its own in the parts directory, merged in trial order
+afterwards. A plugin robot (a real one) is a single device: its trials run one after
+another in this process, as do live-streamed ones (one viewer connection).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+from pipeline.camera import StereoRig
+from pipeline.controllers import LoadedModel, load_positioner
+from pipeline.errors import ModelError, RobotError
+from pipeline.robots import robot_from_params
+from pipeline.scenes import build_scene
+from pipeline.servo.loop import place_robot, run_stages, step_row
+from pipeline.trials import TrialStart, ratio_key, trial_starts
+
+
+@dataclass
+class Setup:
+    """What every trial of an experiment shares (built once per process)."""
+
+    params: Any
+    experiment: str
+    models: list[LoadedModel]
+    configs: list[Any]
+    scene: Any  # the simulator's scene, built once (None for a plugin robot)
+    rig: StereoRig
+    scene_points_mm: np.ndarray | None
+
+    @property
+    def center_mm(self) -> float:
+        return self.models[0].rotation_center_mm
+
+
+def setup(params: Any, experiment: str) -> Setup:
+    """Load the experiment's models (checked against params) and build its scene."""
+    exp = params.experiment(experiment)
+    fine_model = getattr(exp, "fine_model", None)
+    names = [exp.model] + ([fine_model] if fine_model else [])
+    configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
+    stages = ["coarse", "fine"] if fine_model else ["coarse"]
+    models = [load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
+              for m, s, c in zip(names, stages, configs)]
+    for m in models[1:]:
+        if m.rotation_center_mm != models[0].rotation_center_mm:
+            raise ModelError(f"two_stage_experiments.{experiment}: models {names[0]} and {m.name} turn about "
+                             f"different centres ({models[0].rotation_center_mm} and {m.rotation_center_mm} mm)")
+    sim = params.robot.backend == "sim"
+    scene = build_scene(params.scene(exp.scene)) if sim else None
+    # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
+    return Setup(params, experiment, models, configs, scene, StereoRig.from_config(params.camera),
+                 scene.keypoints_mm() if sim else None)
+
+
+def starts(s: Setup) -> list[TrialStart]:
+    exp = s.params.experiment(s.experiment)
+    return trial_starts(exp.seed, exp.trials, exp.ratios, *s.models[0].ranges)
+
+
+def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> list[dict]:
+    """One trial from its start pose: the trials-table rows of its moves (and its recording)."""
+    if robot is None:
+        robot = robot_from_params(s.params, s.params.experiment(s.experiment).scene, seed=start.robot_seed,
+                                  scene=s.scene)
+    if robot.pose() is None:
+        raise RobotError(f"robot backend {s.params.robot.backend!r} does not report its pose (pose() is None); "
+                         f"evaluate needs it to place the trials of experiments.{s.experiment}")
+    place_robot(robot, start.displacement, s.center_mm)
+    if recorder is not None:
+        recorder.start_trial(
+            name=f"{s.experiment} · ratio {ratio_key(start.ratio)} · trial {start.trial:03d}",
+            recording_id=f"{s.experiment}-ratio{ratio_key(start.ratio)}-trial{start.trial:03d}",
+            positioners=[m.controller for m in s.models],
+            reference_images=s.models[0].reference_images,
+            rotation_center_mm=s.center_mm,
+            scene_points_mm=s.scene_points_mm,
+            index=start.index,
+        )
+    result = run_stages(robot, [m.controller for m in s.models], s.configs, s.center_mm,
+                        on_step=recorder.log_step if recorder is not None else None)
+    if recorder is not None:
+        recorder.end_trial(result)
+    return [{"experiment": s.experiment, "ratio": start.ratio, "trial": start.trial, **step_row(step),
+             "status": result.status, "reason": result.reason, "settled_move": result.settled_move,
+             "switch_move": result.switch_move} for step in result.steps]
+
+
+# --------------------------------------------------------------------------- worker processes
+
+_WORKER: dict[str, Any] = {}
+
+
+def _exit_with(stage_pid: int) -> None:
+    """A worker must not outlive a killed stage: it exits once the stage's process is gone.
+
+    (Its parent is the fork server, not the stage, and the pool's pipes stay open while any
+    worker holds them, so neither a parent-death signal nor an EOF would tell it.)
+    """
+    import threading
+    import time
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            try:
+                os.kill(stage_pid, 0)
+            except ProcessLookupError:
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _init_worker(stage_pid: int, params: Any, experiment: str, parts_dir: Path | None) -> None:
+    import torch
+
+    from pipeline.viz import TrialRecorder
+
+    _exit_with(stage_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the stage's to handle, not each worker's
+    torch.set_num_threads(1)  # one core a worker
+    s = setup(params, experiment)
+    _WORKER["setup"] = s
+    _WORKER["recorder"] = (TrialRecorder(None, experiment, s.rig, parts_dir=parts_dir)
+                           if parts_dir is not None else None)
+
+
+def _run_in_worker(start: TrialStart) -> list[dict]:
+    return run_one(_WORKER["setup"], start, _WORKER["recorder"])
+
+
+def default_workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
+
+
+def run_trials(params: Any, experiment: str, workers: int, recorder: Any) -> Iterator[list[dict]]:
+    """Each trial's rows, in trial order, from ``workers`` processes (or this one).
+
+    ``recorder`` is the stage's TrialRecorder: live, or writing one file a trial in its parts
+    directory (then the workers write there too); None records nothing.
+    """
+    s = setup(params, experiment)
+    tasks = starts(s)
+    sequential = workers <= 1 or params.robot.backend != "sim" or (recorder is not None and recorder.live)
+    if sequential:
+        robot = None
+        if params.robot.backend != "sim":  # one device: created once, moved from trial to trial
+            robot = robot_from_params(params, params.experiment(experiment).scene, seed=0)
+        try:
+            for start in tasks:
+                yield run_one(s, start, recorder, robot)
+        finally:
+            if robot is not None and hasattr(robot, "close"):
+                robot.close()
+        return
+    parts_dir = recorder.parts_dir if recorder is not None else None
+    # forkserver, not fork: torch's and OpenCV's threads do not survive a fork of this process;
+    # the server imports the pipeline once, and each worker forks from it ready to run
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["pipeline.runner", "pipeline.viz"])
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx, initializer=_init_worker,
+                             initargs=(os.getpid(), params, experiment, parts_dir)) as pool:
+        yield from pool.map(_run_in_worker, tasks, chunksize=max(1, len(tasks) // (8 * workers)))
