@@ -102,8 +102,9 @@ stages:
       outs:
         - data/models/${key}.safetensors
         - data/models/${key}.json
-      metrics:
         - data/metrics/train/${key}.json
+      metrics:
+        - data/metrics/summary/${key}.json
       plots:
         - data/plots/train/${key}.csv
 
@@ -146,8 +147,9 @@ stages:
       outs:
         - data/trials/${key}.parquet
         - recordings/trials/${key}.rrd
-      metrics:
         - data/metrics/evaluate/${key}.json
+      metrics:
+        - data/metrics/summary/${key}
 
   evaluate_two_stage:
     foreach: ${two_stage_experiments}
@@ -172,8 +174,9 @@ stages:
       outs:
         - data/trials/${key}.parquet
         - recordings/trials/${key}.rrd
-      metrics:
         - data/metrics/evaluate/${key}.json
+      metrics:
+        - data/metrics/summary/${key}
 
   bounds:
     foreach: ${bounds}
@@ -195,7 +198,7 @@ stages:
         - datasets.${item.dataset}.rotation_center_mm
         - experiments.${item.experiment}.servo
         - bounds.${key}
-      metrics:
+      outs:
         - data/metrics/bounds/${key}.json
 
   report:

@@ -89,6 +89,9 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
     out["rotation_error_deg"] = _mean_std(np.abs(err[:, 3:]).mean(axis=1) if len(err) else np.array([]))
     out["translation_norm_mm"] = _mean_std(np.linalg.norm(err[:, :3], axis=1) if len(err) else np.array([]))
     out["rotation_angle_deg"] = _mean_std(rotation_angles_deg(err[:, 3:]))
+    for key in ("translation_norm_mm", "rotation_angle_deg"):
+        sq = (np.linalg.norm(err[:, :3], axis=1) if key.startswith("translation") else rotation_angles_deg(err[:, 3:]))
+        out[key]["rms"] = round(float(np.sqrt(np.mean(sq ** 2))), 6) if len(err) else None
     for name in ("image_error_px", "image_error_rms_grey"):  # points and descriptors, or photometric
         if name in ok.columns:
             out[name] = _mean_std(ok[name].to_numpy() if ok.height else np.array([]))
@@ -96,3 +99,14 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
     # the move at which the stopping rule fired (equals movements unless trials ran on)
     out["settled_move"] = _mean_std(ok["settled_move"].to_numpy().astype(float) if ok.height else np.array([]))
     return out
+
+
+def summary(stats: dict[str, Any]) -> dict[str, Any]:
+    """The few figures of one ratio's statistics that ``dvc metrics show`` lists.
+
+    ``converged`` (fraction), ``T_rms_mm`` and ``R_rms_deg`` (root mean square over the
+    converged trials of the final translation's length and rotation's angle: the offset that
+    is the same in every trial counted as much as the spread) and ``moves`` (mean).
+    """
+    return {"converged": stats["converged_fraction"], "T_rms_mm": stats["translation_norm_mm"]["rms"],
+            "R_rms_deg": stats["rotation_angle_deg"]["rms"], "moves": stats["movements"]["mean"]}

@@ -42,7 +42,17 @@ def timing(experiment: str) -> Path:
 
 
 def evaluate_metrics(experiment: str) -> Path:
+    """The experiment's full statistics (DESIGN.md shape): a DVC output, not a DVC metric."""
     return Path("data/metrics/evaluate") / f"{experiment}.json"
+
+
+def evaluate_summary(experiment: str) -> Path:
+    """The few figures ``dvc metrics show`` lists, one file per generalisation ratio."""
+    return Path("data/metrics/summary") / experiment
+
+
+def train_summary(model: str) -> Path:
+    return Path("data/metrics/summary") / f"{model}.json"
 
 
 def trials_rrd(experiment: str) -> Path:

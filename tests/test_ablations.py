@@ -261,6 +261,9 @@ class FakeDvc(Dvc):
     def exp_show(self, rev=None):
         return _exp_show(self.stored, _metrics(_m(test_rms=0.1)))
 
+    def cache_dir(self):
+        return None  # the synthetic exp show holds the statistics as metrics
+
     def remove(self, names):
         self.calls.append(("remove", *names))
 

@@ -58,7 +58,7 @@ def report(definitions: Path = DEFAULT_DEFINITIONS, echo: Echo = print, dvc: Dvc
     plan, params = plan_params or load_plan(definitions, PARAMS)
     dvc = dvc or Dvc()
     head = dvc.head(rev or "HEAD")
-    shown = parse_exp_show(dvc.exp_show(head if rev else None), head)
+    shown = parse_exp_show(dvc.exp_show(head if rev else None), head, dvc.cache_dir())
     results, failed = collect(plan, shown)
     missing_base = sorted({ab.experiment for a, ab in plan.definitions.ablations.items()
                            if (m := results[a][BASELINE]) is None or m.evaluate is None})

@@ -60,15 +60,28 @@ def _run(args: list[str], capture: bool = True) -> str:
     return proc.stdout if capture else ""
 
 
-def _metrics_of(data: dict | None) -> dict[str, dict | None]:
+def _metrics_of(data: dict | None, cache_dir: Path | None = None) -> dict[str, dict | None]:
+    """The metrics files of one revision, and its full statistics: the JSON outputs under
+    ``data/metrics/`` (evaluate's and train's, which are outputs, not DVC metrics, so that
+    ``dvc metrics show`` stays readable), read from the DVC cache by their hash."""
     out: dict[str, dict | None] = {}
     for path, entry in ((data or {}).get("metrics") or {}).items():
         out[path] = entry.get("data") if isinstance(entry, dict) and "error" not in entry else None
+    if cache_dir is not None:
+        for path, entry in ((data or {}).get("outs") or {}).items():
+            if path.startswith("data/metrics/") and path.endswith(".json") and isinstance(entry, dict):
+                digest = entry.get("hash") or ""
+                blob = cache_dir / "files" / "md5" / digest[:2] / digest[2:]
+                try:
+                    out[path] = json.loads(blob.read_text())
+                except (OSError, ValueError):
+                    out[path] = None
     return out
 
 
-def parse_exp_show(data: list[dict], head: str) -> ExpShow:
-    """The HEAD baseline's metrics and its experiments, from ``dvc exp show --json``."""
+def parse_exp_show(data: list[dict], head: str, cache_dir: Path | None = None) -> ExpShow:
+    """The HEAD baseline's metrics and its experiments, from ``dvc exp show --json`` (and the
+    DVC cache at ``cache_dir``, for the statistics files)."""
     for entry in data:
         if entry.get("rev") != head:
             continue
@@ -86,8 +99,8 @@ def parse_exp_show(data: list[dict], head: str) -> ExpShow:
             exps[name] = StoredExp(
                 name=name, state=state, error=(err or {}).get("msg") if err else None,
                 params=((rdata.get("params") or {}).get("params.yaml") or {}).get("data") or {},
-                metrics=_metrics_of(rdata), log=(executor.get("local") or {}).get("log"))
-        return ExpShow(head, _metrics_of(entry.get("data")), exps)
+                metrics=_metrics_of(rdata, cache_dir), log=(executor.get("local") or {}).get("log"))
+        return ExpShow(head, _metrics_of(entry.get("data"), cache_dir), exps)
     raise AblationError(f"dvc exp show: no entry for HEAD ({head[:7]})")
 
 
@@ -176,6 +189,9 @@ class Dvc:
     def repro(self) -> None:
         _run(["dvc", "repro"], capture=False)
 
+    def cache_dir(self) -> Path:
+        return Path(_run(["dvc", "cache", "dir"]).strip())
+
     def exp_show(self, rev: str | None = None) -> list[dict]:
         text = _run(["dvc", "exp", "show", "--json", *(["--rev", rev] if rev else [])])
         try:
@@ -222,7 +238,7 @@ def run_queue(plan: Plan, dvc: Dvc, jobs: int, rerun: bool, echo: Echo,
     echo("ablations: dvc repro (the baseline, and the cache every experiment starts from)")
     dvc.repro()
     head = dvc.head()
-    shown = parse_exp_show(dvc.exp_show(), head)
+    shown = parse_exp_show(dvc.exp_show(), head, dvc.cache_dir())
     wanted = [v for v in plan.variants if only is None or v.ablation in only]
     todo, reuse, stale = [], [], []
     for v in wanted:

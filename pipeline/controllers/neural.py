@@ -222,6 +222,10 @@ class NeuralPositioner:
         curve = pl.DataFrame(result.curve).with_columns(pl.col("epoch").cast(pl.Int64)).write_csv(float_precision=6)
         reg.save(paths.model_prefix(model), out)
         out.write_json(paths.train_metrics(model), metrics)
+        out.write_json(paths.train_summary(model), {
+            "test_rms": metrics["test_rms_normalised"],
+            "test_T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
+            "test_R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6)})
         out.write_text(paths.learning_curve(model), curve)
         return metrics
 

@@ -20,7 +20,7 @@ from pipeline import paths
 from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.io import outputs, parquet_bytes
-from pipeline.metrics import summarise_trials
+from pipeline.metrics import summarise_trials, summary
 from pipeline.runner import default_workers, run_trials
 from pipeline.trials import ratio_key
 from pipeline.viz import TrialRecorder
@@ -50,6 +50,8 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
                 recorder.close(out.path(paths.trials_rrd(experiment)))
             out.write_bytes(paths.trials(experiment), parquet_bytes(table))
             out.write_json(paths.evaluate_metrics(experiment), metrics)
+            for r, stats in metrics["ratios"].items():
+                out.write_json(paths.evaluate_summary(experiment) / f"ratio{r}.json", summary(stats))
     except BaseException:
         recorder.discard()  # a failed stage leaves no partial .rrd
         raise
