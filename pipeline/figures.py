@@ -16,14 +16,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline import runner
+from pipeline import images, runner
 from pipeline.config import Params
-from pipeline.io import atomic_path
+from pipeline.io import write_bytes
 from pipeline.marks import Circles, Crosses, Dots, Polyline
 from pipeline.robots import robot_from_params
 from pipeline.servo.loop import place_robot, run_stages
 
-OUT_DIR = Path("docs/images")
+OUT_DIR = images.IMAGES_DIR
 SCALE = 2
 RED, GREEN = (60, 60, 255), (60, 220, 60)  # BGR
 
@@ -89,13 +89,18 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
     return np.vstack(rows)
 
 
+FIGURE_CODE = ["pipeline/figures.py", "pipeline/marks.py"]
+
+
 def write_figures(params: Params, experiments: list[str] | None = None) -> list[Path]:
+    """``docs/images/<experiment>.png`` for each experiment, each noted in the images' manifest."""
     written = []
     for name in experiments or list(params.all_experiments()):
         img = trial_figure(params, name)
         ok, png = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
         out = OUT_DIR / f"{name}.png"
-        with atomic_path(out) as tmp:
-            tmp.write_bytes(png.tobytes())
+        write_bytes(out, png.tobytes())
+        stage = "evaluate_two_stage" if name in params.two_stage_experiments else "evaluate"
+        images.record(out, f"python -m pipeline figures {name}", [f"{stage}@{name}"], FIGURE_CODE)
         written.append(out)
     return written

@@ -348,4 +348,5 @@ def test_report_writes_then_fails_on_unmeasured_variants(tmp_path, monkeypatch):
     with pytest.raises(AblationError, match="2 variant\\(s\\) not measured:\nhid-h20 .*no experiment stored"):
         command.report(echo=lambda s: None, dvc=FakeDvc(stored), plan_params=(plan, params), images_dir=tmp_path)
     text = (tmp_path / "data/tables/ablations.md").read_text()
-    assert "not measured" in text and (tmp_path / "ablations_hidden_units.png").is_file()
+    # a plot with points missing is not drawn: a committed image is never replaced by an emptier one
+    assert "not measured" in text and not (tmp_path / "ablations_hidden_units.png").exists()

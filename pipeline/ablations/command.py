@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pipeline import paths
+from pipeline import images, paths
 from pipeline.ablations.definitions import BASELINE, DEFAULT_DEFINITIONS, Plan, load_plan, paper_axis_std
 from pipeline.ablations.exps import Dvc, Echo, collect, failure_report, parse_exp_show, run_queue
 from pipeline.ablations.report import IMAGES_DIR, render_markdown, write_markdown, write_plots
@@ -69,7 +69,15 @@ def report(definitions: Path = DEFAULT_DEFINITIONS, echo: Echo = print, dvc: Dvc
                 for a, ab in plan.definitions.ablations.items()}
     scenes = {e: params.experiment(e).scene for e in {ab.experiment for ab in plan.definitions.ablations.values()}}
     out = write_markdown(paths.table("ablations"), render_markdown(plan, results, verdicts, head, scenes))
-    written = [out, *write_plots(plan, results, scenes, images_dir)]
+    plots = write_plots(plan, results, scenes, images_dir)
+    for plot_path in plots:
+        name = plot_path.stem.removeprefix("ablations_")
+        compared = {plan.definitions.ablations[a].experiment for a in plan.definitions.plots[name].series}
+        stages = sorted(f"{'evaluate_two_stage' if e in params.two_stage_experiments else 'evaluate'}@{e}"
+                        for e in compared)
+        images.record(plot_path, "python -m pipeline ablations run", stages,
+                      [str(definitions), "pipeline/ablations/report.py"], manifest=Path(images_dir) / "manifest.json")
+    written = [out, *plots]
     for p in written:
         echo(f"wrote {p}")
     for a, v in verdicts.items():

@@ -6,12 +6,13 @@ bound and ✓/✗) and the verdict; the details give every variant's final error
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 from pipeline.ablations.definitions import BASELINE, Ablation, Condition, Plan, Plot
 from pipeline.ablations.rules import ConditionResult, Measurement, Verdict, figure
 from pipeline.geometry import AXES
-from pipeline.io import atomic_path, write_text
+from pipeline.io import write_bytes, write_text
 
 IMAGES_DIR = Path("docs/images")
 LABELS = {"axis_std": "std", "paper_ratio": "max std / paper's std", "translation_mm": "T error",
@@ -224,11 +225,18 @@ def write_plots(plan: Plan, results: dict[str, dict[str, Measurement | None]], s
 
     written = []
     for p_name, plot in plan.definitions.plots.items():
-        fig = plot_figure(plot, plan, results, scenes)
         out = Path(out_dir) / f"ablations_{p_name}.png"
-        with atomic_path(out) as tmp:
-            fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
+        missing = [f"{a}.{v}" for a, xs in plot.series.items() for v in xs
+                   if v not in {name for name, m in results.get(a, {}).items() if figure("axis_std", m) is not None}]
+        if missing:  # a committed image is never replaced by a plot with points missing
+            print(f"ablations: {out} not drawn, {len(missing)} point(s) not measured ({', '.join(missing[:4])}"
+                  f"{', …' if len(missing) > 4 else ''}); the existing image is kept")
+            continue
+        fig = plot_figure(plot, plan, results, scenes)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
         plt.close(fig)
+        write_bytes(out, buf.getvalue())
         written.append(out)
     return written
 

@@ -1,0 +1,80 @@
+"""The README's images, and whether each still shows what the pipeline computes.
+
+Every committed image under ``docs/images/`` has an entry in ``docs/images/manifest.json``:
+the command that draws it, the DVC stages whose results it shows and the code that draws it,
+and a fingerprint of both — the stages' dependencies and params as ``dvc.lock`` records them,
+and the drawing code's bytes. A test recomputes every fingerprint from the committed
+``dvc.lock``: a commit whose results changed without its images being redrawn fails CI.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+from pipeline.errors import PipelineError
+from pipeline.io import json_bytes, write_bytes
+
+IMAGES_DIR = Path("docs/images")
+MANIFEST = IMAGES_DIR / "manifest.json"
+LOCK = Path("dvc.lock")
+
+
+def _lock_stages(lock: Path) -> dict[str, Any]:
+    from pipeline.config import read_yaml
+
+    if not lock.is_file():
+        raise PipelineError(f"{lock}: not found (run dvc repro first: the images show its results)")
+    return (read_yaml(lock, "DVC lock file") or {}).get("stages") or {}
+
+
+def fingerprint(stages: list[str], code: list[str], lock: Path = LOCK) -> str:
+    """A hash of what ``stages`` ran with (their deps' hashes and params in ``lock``) and of ``code``."""
+    recorded = _lock_stages(lock)
+    h = hashlib.sha256()
+    for name in sorted(stages):
+        entry = recorded.get(name)
+        if entry is None:
+            raise PipelineError(f"{lock}: no stage {name!r} (run dvc repro first)")
+        inputs = {"deps": sorted((d["path"], d.get("md5")) for d in entry.get("deps", [])),
+                  "params": entry.get("params", {})}
+        h.update(json.dumps([name, inputs], sort_keys=True).encode())
+    for path in sorted(code):
+        h.update(path.encode() + b"\0" + Path(path).read_bytes())
+    return h.hexdigest()
+
+
+def read_manifest(path: Path = MANIFEST) -> dict[str, Any]:
+    if not path.is_file():
+        return {}
+    try:
+        return json.loads(path.read_text())
+    except ValueError as err:
+        raise PipelineError(f"{path}: not valid JSON ({err})") from None
+
+
+def record(image: Path, command: str, stages: list[str], code: list[str], manifest: Path = MANIFEST) -> None:
+    """Note in the manifest what ``image`` (just written) was drawn from."""
+    entries = read_manifest(manifest)
+    entries[Path(image).name] = {"command": command, "stages": sorted(stages), "code": sorted(code),
+                                 "fingerprint": fingerprint(stages, code)}
+    write_bytes(manifest, json_bytes(entries))
+
+
+def stale(manifest: Path = MANIFEST, lock: Path = LOCK) -> list[str]:
+    """The images whose results or drawing code changed since they were drawn, with the command to redraw."""
+    out = []
+    for name, entry in read_manifest(manifest).items():
+        if not (manifest.parent / name).is_file():
+            out.append(f"{name}: listed in {manifest} but missing")
+            continue
+        try:
+            now = fingerprint(entry["stages"], entry["code"], lock)
+        except PipelineError as err:
+            out.append(f"{name}: {err}")
+            continue
+        if now != entry["fingerprint"]:
+            out.append(f"{name}: stale (redraw with `{entry['command']}`)")
+    return out
