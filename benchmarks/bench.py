@@ -1,14 +1,36 @@
 """Benchmark the control-loop hot paths; prints the median (and p90) of repeated runs.
 
-    python benchmarks/bench.py [--repeat 500]
+    python benchmarks/bench.py [--repeat 500] [--json FILE]
 
-Timed on one core (torch is pinned to one thread, as in training). Not a test: numbers
-depend on the machine; the README quotes them for the 2-core CI machine.
+Timed on one core (torch and OpenCV are pinned to one thread, as in training). ``--json``
+also writes ``{"<operation>": {"median_ms": x, "p90_ms": y}, ...}``; the servo moves also
+carry ``ratio_to_floor``, their median over their primitives floor's, measured in the same run. Not a test: numbers depend on the
+machine; the README quotes them for the 2-core CI machine.
+
+Operations (the JSON keys):
+
+- ``servo_move_moments_stereo``: what one stereo-moments servo move computes on a captured
+  cylinder-head pair, through the servo's own code (``Positioner.measure`` + ``estimate``):
+  the moments descriptor of the left and right 128 × 128 images and the 20-50-6 network;
+  ``servo_move_moments_stereo_valve`` the same on a valve pair (20-30-6);
+- ``primitives_floor_moments_stereo``: the OpenCV / numpy primitives such a move needs, in
+  the same run: for each image its float32 conversion, a Prewitt gradient (two
+  ``cv2.filter2D``), its magnitude (``cv2.magnitude``), its normalisation by its mean
+  (``cv2.mean``, an in-place scaling) and ``cv2.moments``; then a 20-50-6 tanh MLP forward
+  in plain numpy (float64, as ``PoseRegressor.predict``);
+- ``pose_algebra_move``: the pose algebra the servo loop does per move
+  (``pose_to_displacement`` of the true pose, ``geometry.servo_move``);
+  ``sim_robot_move_algebra`` what the simulated robot adds (executing the move with its
+  repeatability error, and the two camera poses of the next capture);
+- ``render_<scene>_stereo``, ``capture_<scene>_stereo``, ``descriptor_<name>_<dataset>``,
+  ``network_<model>``, ``extrapolation_check_<n>x<d>``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
 import sys
 import time
@@ -25,13 +47,18 @@ sys.path.insert(0, str(ROOT))
 from pipeline.camera import StereoRig  # noqa: E402
 from pipeline.config import load_params  # noqa: E402
 from pipeline.descriptors import build_descriptor  # noqa: E402
-from pipeline.geometry import displacement_to_pose, servo_move  # noqa: E402
+from pipeline.descriptors.moments import PREWITT_X, PREWITT_Y  # noqa: E402
+from pipeline.geometry import displacement_to_pose, pose_to_displacement, servo_move  # noqa: E402
 from pipeline.model import nearest_distances, PoseRegressor, build_mlp  # noqa: E402
 from pipeline.robots import robot_from_params  # noqa: E402
 from pipeline.scenes import build_scene  # noqa: E402
+from pipeline.servo import Positioner  # noqa: E402
+
+POSE = [12, -7, 20, 1.0, -1.5, 2.0]  # a typical displacement of the ±25 mm, ±15° range (mm, deg)
 
 
 def timeit(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
+    """Median and 90th percentile (ms) of ``repeat`` calls, after a warm-up."""
     for _ in range(min(20, repeat)):
         fn()
     times = []
@@ -43,26 +70,115 @@ def timeit(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
     return statistics.median(times), times[int(0.9 * (len(times) - 1))]
 
 
+def regressor(n_in: int, hidden: list[int], activation: str) -> PoseRegressor:
+    """A network of the model's shape (weights from a fixed seed: the timing does not depend on them)."""
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    return PoseRegressor(build_mlp(n_in, hidden, 6, activation), rng.normal(size=n_in), rng.uniform(0.5, 2, n_in),
+                         rng.normal(size=6), rng.uniform(0.5, 2, 6), input_columns=[str(i) for i in range(n_in)])
+
+
+def stereo_positioner(params, model: str) -> tuple[Positioner, object]:
+    """The servo's positioner for ``model`` and a stereo frame of its scene at :data:`POSE`."""
+    cfg = params.models[model]
+    ds = params.datasets[cfg.dataset]
+    desc = build_descriptor(cfg.descriptor, params)
+    robot = robot_from_params(params, ds.scene, seed=0)
+    ref = robot.capture()
+    states = {c: desc.reference(ref.images[c]) for c in cfg.cameras}
+    values = {c: desc.compute(ref.images[c], states[c]) for c in cfg.cameras}
+    robot.move_relative(displacement_to_pose(POSE, ds.rotation_center_mm))
+    frame = robot.capture()
+    n_in = len(desc.columns) * len(cfg.cameras)
+    positioner = Positioner(regressor(n_in, list(cfg.hidden), cfg.activation), desc, tuple(cfg.cameras),
+                            states, values)
+    return positioner, frame
+
+
+def primitives_floor(images: list[np.ndarray], hidden: int, n_in: int) -> Callable[[], object]:
+    """The OpenCV / numpy primitives of one stereo-moments move (see the module docstring)."""
+    rng = np.random.default_rng(0)
+    w1, b1 = rng.normal(size=(n_in, hidden)), rng.normal(size=hidden)
+    w2, b2 = rng.normal(size=(hidden, 6)), rng.normal(size=6)
+    in_mean, in_std, out_mean, out_std = rng.normal(size=n_in), np.ones(n_in), rng.normal(size=6), np.ones(6)
+    x = rng.normal(size=n_in)
+
+    def run() -> object:
+        out = []
+        for img in images:
+            f = img.astype(np.float32)
+            gx = cv2.filter2D(f, cv2.CV_32F, PREWITT_X, borderType=cv2.BORDER_REPLICATE)
+            gy = cv2.filter2D(f, cv2.CV_32F, PREWITT_Y, borderType=cv2.BORDER_REPLICATE)
+            g = cv2.magnitude(gx, gy)
+            g *= np.float32(1.0 / cv2.mean(g)[0])
+            out.append(cv2.moments(g))
+        z = (x - in_mean) / in_std
+        y = np.tanh(z @ w1 + b1) @ w2 + b2
+        return out, y * out_std + out_mean
+
+    return run
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=500)
     ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
+    ap.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
+    ap.add_argument("--only", default=None, help="time only the operations whose key contains this")
     args = ap.parse_args()
     torch.set_num_threads(1)
     cv2.setNumThreads(1)  # "one core": OpenCV would otherwise spread a warp over both
     params = load_params(args.params)
     rig = StereoRig.from_config(params.camera)
-    pose = displacement_to_pose([12, -7, 20, 1.0, -1.5, 2.0], 750.0)
-    rows = []
+    rows: list[tuple[str, str, float, float]] = []
 
+    def row(key: str, label: str, fn: Callable[[], object]) -> None:
+        if args.only is None or args.only in key:
+            rows.append((key, label, *timeit(fn, args.repeat)))
+
+    # -- the stereo-moments servo move and its primitives floor, side by side -----------------
+    for model, suffix in (("cylinder_head_moments", ""), ("valve_moments", "_valve")):
+        positioner, frame = stereo_positioner(params, model)
+        cfg = params.models[model]
+        row(f"servo_move_moments_stereo{suffix}",
+            f"servo move {model}: 2 descriptors + network ({20}-{cfg.hidden[0]}-6)",
+            lambda p=positioner, f=frame: p.estimate(p.measure(f)))
+        row(f"primitives_floor_moments_stereo{suffix}",
+            f"  its primitives floor (OpenCV gradient, moments; numpy MLP)",
+            primitives_floor([frame.images[c] for c in positioner.cameras], cfg.hidden[0], 20))
+
+    # -- pose algebra ---------------------------------------------------------------------------
+    center = 550.0
+    truth = displacement_to_pose(POSE, center)
+    estimate = np.array(POSE, dtype=np.float64) * 0.9
+
+    def pose_algebra_move() -> object:
+        return pose_to_displacement(truth, center), servo_move(estimate, center, 1.0)
+
+    row("pose_algebra_move", "servo loop pose algebra per move (truth, move command)", pose_algebra_move)
+    sim = robot_from_params(params, "cylinder_head", seed=0)
+    motion = servo_move(estimate, center, 1.0)
+    back = motion.inverse()
+
+    def sim_move() -> object:
+        sim.move_relative(motion)
+        sim.move_relative(back)  # stay near the same pose whatever the repeat count
+        return [sim.true_pose @ rig.camera_in_rig(c) for c in ("left", "right")]
+
+    row("sim_robot_move_algebra", "sim robot: execute 2 moves + camera poses of a capture", sim_move)
+
+    # -- rendering and capture ------------------------------------------------------------------
+    pose = displacement_to_pose(POSE, 750.0)
     for scene_name in params.scenes:
         scene = build_scene(params.scene(scene_name))
         robot = robot_from_params(params, scene_name, seed=0)
-        rows.append((f"render {scene_name}, stereo pair (radiance only)",
-                     *timeit(lambda: [scene.render(rig.camera, pose @ rig.camera_in_rig(c)) for c in ("left", "right")],
-                             args.repeat)))
-        rows.append((f"capture {scene_name}, stereo pair (render + sensor)", *timeit(robot.capture, args.repeat)))
+        scene_pose = displacement_to_pose(POSE, 750.0 if scene_name == "points4" else 550.0)
+        row(f"render_{scene_name}_stereo", f"render {scene_name}, stereo pair (radiance only)",
+            lambda s=scene, p=scene_pose: [s.render(rig.camera, p @ rig.camera_in_rig(c)) for c in ("left", "right")])
+        robot.move_relative(scene_pose)
+        row(f"capture_{scene_name}_stereo", f"capture {scene_name}, stereo pair (render + sensor)", robot.capture)
 
+    # -- descriptors, networks, the extrapolation check ---------------------------------------------
     for dataset, ds in params.datasets.items():
         robot = robot_from_params(params, ds.scene, seed=0)
         ref = robot.capture().images["left"]
@@ -71,30 +187,38 @@ def main() -> None:
         for name in ds.descriptors:
             desc = build_descriptor(name, params)
             state = desc.reference(ref)
-            rows.append((f"descriptor {name} on {dataset}, one image", *timeit(lambda: desc.compute(img, state), args.repeat)))
+            row(f"descriptor_{name}_{dataset}", f"descriptor {name} on {dataset}, one image",
+                lambda d=desc, s=state: d.compute(img, s))
 
     for model, cfg in params.models.items():
         desc = build_descriptor(cfg.descriptor, params)
         n_in = len(desc.columns) * len(cfg.cameras)
-        reg = PoseRegressor(build_mlp(n_in, list(cfg.hidden), 6, cfg.activation), np.zeros(n_in), np.ones(n_in),
-                            np.zeros(6), np.ones(6), input_columns=[str(i) for i in range(n_in)])
+        reg = regressor(n_in, list(cfg.hidden), cfg.activation)
         x = np.random.default_rng(0).normal(size=n_in)
-        rows.append((f"network {model} ({n_in}-{'-'.join(map(str, cfg.hidden))}-6), one estimate",
-                     *timeit(lambda: reg.predict(x), args.repeat)))
+        row(f"network_{model}", f"network {model} ({n_in}-{'-'.join(map(str, cfg.hidden))}-6), one estimate",
+            lambda r=reg: r.predict(x))
     # The extrapolation check, once per settled trial: nearest of N standardised training inputs.
     for n_train, n_in in ((750, 20), (10_000, 20)):
         pts = np.random.default_rng(1).normal(size=(n_train, n_in)).astype(np.float32)
         q = np.random.default_rng(2).normal(size=(1, n_in))
-        rows.append((f"extrapolation check, nearest of {n_train} training inputs ({n_in} wide)",
-                     *timeit(lambda: nearest_distances(q, pts), args.repeat)))
-    rows.append(("servo move command (pose algebra)",
-                 *timeit(lambda: servo_move(np.array([1.0, 2, 3, 0.1, 0.2, 0.3]), 750.0), args.repeat)))
+        row(f"extrapolation_check_{n_train}x{n_in}",
+            f"extrapolation check, nearest of {n_train} training inputs ({n_in} wide)",
+            lambda p=pts: nearest_distances(q, p))
 
-    width = max(len(r[0]) for r in rows)
+    width = max(len(r[1]) for r in rows)
     print(f"{'operation':<{width}}  median ms  p90 ms")
-    for name, med, p90 in rows:
-        print(f"{name:<{width}}  {med:9.3f}  {p90:6.3f}")
-
+    for _, label, med, p90 in rows:
+        print(f"{label:<{width}}  {med:9.3f}  {p90:6.3f}")
+    out: dict[str, dict[str, float]] = {key: {"median_ms": round(med, 5), "p90_ms": round(p90, 5)}
+                                        for key, _, med, p90 in rows}
+    for suffix in ("", "_valve"):
+        move, floor = out.get(f"servo_move_moments_stereo{suffix}"), out.get(f"primitives_floor_moments_stereo{suffix}")
+        if move and floor:
+            move["ratio_to_floor"] = round(move["median_ms"] / floor["median_ms"], 3)
+            print(f"servo move{suffix or ' (cylinder head)'} / its primitives floor: {move['ratio_to_floor']:.2f}")
+    print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
 
 if __name__ == "__main__":
     main()

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.special
 import torch
 from safetensors.torch import load_file, save_file
 from torch import nn
@@ -73,6 +74,20 @@ class PoseRegressor:
         self._in_std = torch.as_tensor(self.input_std, dtype=torch.float32)
         self._out_mean = torch.as_tensor(self.output_mean, dtype=torch.float32)
         self._out_std = torch.as_tensor(self.output_std, dtype=torch.float32)
+        # The forward pass in numpy, float64, of the network's weights as they are now (a
+        # regressor is made once training is over), with the input and output normalisation
+        # folded into the first and last layers: the servo asks for one estimate at a time,
+        # where torch's per-call overhead (~25 µs) is ten times the arithmetic. None if the
+        # network is not a plain stack of Linear layers and the activations known here.
+        layers = _numpy_layers(self.network)
+        if layers is not None:
+            in_mean, in_std, out_mean, out_std = (np.asarray(a, dtype=np.float64).reshape(-1) for a in (
+                self.input_mean, self.input_std, self.output_mean, self.output_std))
+            w, b, act = layers[0]  # x ↦ ((x - mean) / std) @ w + b
+            layers[0] = (w / in_std[:, None], b - (in_mean / in_std) @ w, act)
+            w, b, act = layers[-1]  # ↦ (z @ w + b) * std + mean
+            layers[-1] = (w * out_std, b * out_std + out_mean, act)
+        self._numpy_layers = layers
 
     @property
     def n_inputs(self) -> int:
@@ -80,18 +95,25 @@ class PoseRegressor:
 
     def predict(self, offsets: np.ndarray) -> np.ndarray:
         """Displacements ``(N, 6)`` (mm, deg) for descriptor offsets ``(N, D)`` or ``(D,)``."""
-        x = np.asarray(offsets, dtype=np.float32)
-        single = x.ndim == 1
-        x = np.atleast_2d(x)
-        if x.shape[1] != self.n_inputs:
+        x = np.asarray(offsets, dtype=np.float64)
+        if x.ndim not in (1, 2) or x.shape[-1] != self.n_inputs:
+            got = x.shape[-1] if x.ndim else "a scalar"
             raise ModelError(
-                f"model expects {self.n_inputs} inputs ({self.input_columns[:3]}…), got {x.shape[1]}"
+                f"model expects {self.n_inputs} inputs ({self.input_columns[:3]}…), got {got}"
             )
-        with torch.inference_mode():
-            z = (torch.from_numpy(x) - self._in_mean) / self._in_std
-            y = self.network(z) * self._out_std + self._out_mean
-        out = y.numpy().astype(np.float64)
-        return out[0] if single else out
+        if self._numpy_layers is None:
+            with torch.inference_mode():
+                z = (torch.from_numpy(np.atleast_2d(x).astype(np.float32)) - self._in_mean) / self._in_std
+                y = self.network(z) * self._out_std + self._out_mean
+            out = y.numpy().astype(np.float64)
+            return out[0] if x.ndim == 1 else out
+        z = x
+        for weight, bias, activation in self._numpy_layers:
+            z = z @ weight
+            z += bias
+            if activation is not None:
+                z = activation(z)
+        return z
 
     def standardise(self, offsets: np.ndarray) -> np.ndarray:
         """Network inputs ``(N, D)`` or ``(D,)`` as the network sees them (zero mean, unit std)."""
@@ -167,6 +189,35 @@ class PoseRegressor:
                              f"expected (N, {len(columns)})")
         return PoseRegressor(net, input_columns=columns, info=info, reference_images=refs,
                              domain_inputs=None if domain is None else domain.numpy(), **norm)
+
+
+# numpy twins of the activations of ACTIVATIONS, for PoseRegressor's forward pass
+NUMPY_ACTIVATIONS: dict[type[nn.Module], Any] = {
+    nn.Tanh: np.tanh,
+    nn.ReLU: lambda z: np.maximum(z, 0.0),
+    nn.Sigmoid: scipy.special.expit,
+    Sine: np.sin,
+}
+
+
+def _numpy_layers(network: nn.Module) -> list[tuple[np.ndarray, np.ndarray, Any]] | None:
+    """``[(weight.T (in, out), bias (out,), activation or None), ...]`` in float64, or None.
+
+    None unless ``network`` is an ``nn.Sequential`` of ``nn.Linear`` layers, each followed by
+    at most one activation of :data:`NUMPY_ACTIVATIONS`.
+    """
+    if not isinstance(network, nn.Sequential):
+        return None
+    layers: list[tuple[np.ndarray, np.ndarray, Any]] = []
+    for module in network:
+        if isinstance(module, nn.Linear) and module.bias is not None:
+            w = module.weight.detach().cpu().numpy().astype(np.float64).T.copy()
+            layers.append((w, module.bias.detach().cpu().numpy().astype(np.float64), None))
+        elif type(module) in NUMPY_ACTIVATIONS and layers and layers[-1][2] is None:
+            layers[-1] = (*layers[-1][:2], NUMPY_ACTIVATIONS[type(module)])
+        else:
+            return None
+    return layers or None
 
 
 def nearest_distances(queries: np.ndarray, points: np.ndarray) -> np.ndarray:

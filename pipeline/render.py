@@ -6,6 +6,8 @@ model); pixel ``(u, v)`` has its centre at integer coordinates (OpenCV conventio
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
@@ -40,8 +42,11 @@ def draw_disc(image: np.ndarray, center_px: tuple[float, float], radius_px: floa
 
 def projection_matrix(camera, camera_pose) -> np.ndarray:
     """The 3 × 4 matrix ``K · [R | t]`` mapping reference-frame points to homogeneous pixels."""
-    inv = camera_pose.inverse()
-    return camera.intrinsic_matrix() @ np.hstack([inv.rotation.as_matrix(), inv.translation_mm[:, None]])
+    rt = camera_pose.rotation_matrix.T.copy()  # the inverse pose [Rᵀ | -Rᵀ·t], as Pose.inverse has it
+    rt_t = np.empty((3, 4))
+    rt_t[:, :3] = rt
+    rt_t[:, 3] = -(rt @ camera_pose.translation_mm)
+    return camera.intrinsic_matrix() @ rt_t
 
 
 def project(camera, camera_pose, points_mm: np.ndarray, P: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -53,6 +58,8 @@ def project(camera, camera_pose, points_mm: np.ndarray, P: np.ndarray | None = N
     P = projection_matrix(camera, camera_pose) if P is None else P
     uvw = np.asarray(points_mm, dtype=np.float64) @ P[:, :3].T + P[:, 3]
     z = uvw[:, 2]
+    if z.min() > 0:  # every point in front (the common case): no division by zero to silence
+        return uvw[:, :2] / z[:, None], z
     with np.errstate(divide="ignore", invalid="ignore"):
         uv = uvw[:, :2] / z[:, None]
     uv[z <= 0] = np.nan
@@ -68,9 +75,14 @@ def plane_homography(camera, camera_pose, origin_mm, u_axis, v_axis, mm_per_px: 
     ``P = K · [R | t]`` (:func:`projection_matrix`), ``H = [P₃·u·mm, P₃·v·mm, P₃·origin + p₄]``.
     """
     P = projection_matrix(camera, camera_pose) if P is None else P
-    M = P[:, :3]
-    return np.stack([M @ (np.asarray(u_axis, float) * mm_per_px), M @ (np.asarray(v_axis, float) * mm_per_px),
-                     M @ np.asarray(origin_mm, float) + P[:, 3]], axis=1)
+    basis = np.empty((3, 3))  # columns u·mm, v·mm, origin
+    basis[:, 0] = u_axis
+    basis[:, 1] = v_axis
+    basis[:, :2] *= mm_per_px
+    basis[:, 2] = origin_mm
+    H = P[:, :3] @ basis
+    H[:, 2] += P[:, 3]
+    return H
 
 
 def warp_plane(texture: np.ndarray, homography: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -95,20 +107,23 @@ def composite_plane(image: np.ndarray, premultiplied: np.ndarray, alpha: np.ndar
     u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, w), min(v1, h)
     if u0 >= u1 or v0 >= v1:
         return
-    shift = np.array([[1.0, 0.0, -u0], [0.0, 1.0, -v0], [0.0, 0.0, 1.0]])
-    H = shift @ homography
+    H = homography.copy()  # shift · H with shift = [[1, 0, -u0], [0, 1, -v0], [0, 0, 1]]
+    H[0] -= u0 * H[2]
+    H[1] -= v0 * H[2]
     size = (v1 - v0, u1 - u0)
     a = warp_plane(alpha, H, size)
     v = warp_plane(premultiplied, H, size)
     roi = image[v0:v1, u0:u1]
-    roi *= 1.0 - a
+    np.subtract(1.0, a, out=a)
+    roi *= a
     roi += v
 
 
 def bounding_box(points_px: np.ndarray, margin: int = 2) -> tuple[int, int, int, int]:
     """Integer box ``(u0, v0, u1, v1)`` around points (N, 2), widened by ``margin`` px."""
-    lo, hi = np.floor(points_px.min(axis=0)), np.ceil(points_px.max(axis=0))
-    return int(lo[0]) - margin, int(lo[1]) - margin, int(hi[0]) + margin + 1, int(hi[1]) + margin + 1
+    (ulo, vlo), (uhi, vhi) = points_px.min(axis=0).tolist(), points_px.max(axis=0).tolist()
+    return (math.floor(ulo) - margin, math.floor(vlo) - margin,
+            math.ceil(uhi) + margin + 1, math.ceil(vhi) + margin + 1)
 
 
 SUPERSAMPLE = 4  # coverage grid of the polygon fills: exact to 1/16 of a pixel's area
@@ -136,21 +151,23 @@ def fill_convex_fixed(image: np.ndarray, polygons_fx: list[np.ndarray], value: f
     h, w = image.shape
     k = SUPERSAMPLE
     v = np.float32(value)
+    to_coverage = np.float32(1.0 / 255.0)
     for p in polygons_fx:
-        lo, hi = p.min(axis=0) >> 4, p.max(axis=0) >> 4
-        u0, v0 = max(int(lo[0]) - 1, 0), max(int(lo[1]) - 1, 0)
-        u1, v1 = min(int(hi[0]) + 3, w), min(int(hi[1]) + 3, h)
+        bu, bv, bw, bh = cv2.boundingRect(p)  # of the 1/16 px coordinates: floor(min) … floor(max)
+        u0, v0 = max((bu >> 4) - 1, 0), max((bv >> 4) - 1, 0)
+        u1, v1 = min(((bu + bw - 1) >> 4) + 3, w), min(((bv + bh - 1) >> 4) + 3, h)
         if u0 >= u1 or v0 >= v1:
             continue
         mask = np.zeros(((v1 - v0) * k, (u1 - u0) * k), np.uint8)
         # Fine-grid pixel centres sit at (u + 0.5) · k - 0.5, in 1/16 px (16u + 8) · k - 8.
         # OpenCV fills both end pixels of a span: a polygon grows by one fine pixel to the right
         # and down, so we move it back by half of that (4) to keep its centroid exact.
-        pts = (p - np.array([u0 * 16, v0 * 16], np.int32)) * k + (8 * k - 12)
+        pts = p * k + (8 * k - 12 - 16 * k * u0, 8 * k - 12 - 16 * k * v0)
         cv2.fillConvexPoly(mask, pts if convex else cv2.convexHull(pts), 255, shift=4)
         cover = cv2.resize(mask, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA).astype(np.float32)
         roi = image[v0:v1, u0:u1]
-        roi += (v - roi) * (cover * np.float32(1.0 / 255.0))
+        cover *= to_coverage
+        roi += (v - roi) * cover
 
 
 def rasterize_convex_parts(
@@ -159,35 +176,52 @@ def rasterize_convex_parts(
 ) -> tuple[np.ndarray, np.ndarray, tuple[slice, slice]] | None:
     """Coverage and shade of convex parts, drawn in the order of ``spans`` (far first).
 
-    Part ``k`` is the convex hull of ``points_px[a:b]`` for ``(a, b) = spans[k]``. Coverage
-    is filled without anti-aliasing on a ``supersample``× grid and area-averaged down
-    (``cv2.INTER_AREA``): exact to 1/supersample² of a pixel, with no seams where parts
-    meet. Shades are drawn anti-aliased at image resolution over ``background_shade`` (a
-    typical part shade), so they are right wherever the coverage is not zero. Only the parts'
-    bounding box is rasterised: returns ``(coverage, shade, (rows, cols))`` for that box, or
-    None when nothing is in view.
+    Part ``k`` is the convex hull of ``points_px[a:b]`` for ``(a, b) = spans[k]``, in grey
+    ``round(shades[k])`` (clipped to 0–255). The parts are filled without anti-aliasing, nearer over farther, on
+    a ``supersample``× grid, whose ``supersample`` × ``supersample`` blocks are then summed
+    (exactly, through an integral image): a pixel's coverage is the fraction of its sub-pixels
+    that some part covers, and its shade the mean shade of those sub-pixels, both exact to
+    1/supersample² of a pixel, with no seams where parts meet (``background_shade`` where
+    nothing covers it). Only the parts' bounding box is rasterised: returns ``(coverage,
+    shade, (rows, cols))`` for that box, or None when nothing is in view.
     """
     h, w = shape
     pts = np.asarray(points_px, dtype=np.float64)
     if not np.all(np.isfinite(pts)):
         return None
-    u0, v0 = max(int(np.floor(pts[:, 0].min())) - 1, 0), max(int(np.floor(pts[:, 1].min())) - 1, 0)
-    u1, v1 = min(int(np.ceil(pts[:, 0].max())) + 2, w), min(int(np.ceil(pts[:, 1].max())) + 2, h)
+    ulo, vlo, uhi, vhi = pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max(), pts[:, 1].max()
+    u0, v0 = max(math.floor(ulo) - 1, 0), max(math.floor(vlo) - 1, 0)
+    u1, v1 = min(math.ceil(uhi) + 2, w), min(math.ceil(vhi) + 2, h)
     if u0 >= u1 or v0 >= v1:
         return None
     bw, bh = u1 - u0, v1 - v0
-    local = pts - [u0, v0]
     # supersampled pixel centres sit at (u + 0.5) · s - 0.5; 4 fractional bits (shift=4); the
     # 4/16 is fill_convex_fixed's centring of OpenCV's inclusive spans
-    fine = np.round(((local + 0.5) * supersample - 0.5) * 16.0 - 4.0).astype(np.int32)
-    coarse = np.round(local * 16.0).astype(np.int32)
-    mask = np.zeros((bh * supersample, bw * supersample), np.uint8)
-    shade = np.full((bh, bw), int(round(background_shade)), np.uint8)
-    for (a, b), s in zip(spans, shades):
-        cv2.fillConvexPoly(mask, cv2.convexHull(fine[a:b]), 255, shift=4)
-        cv2.fillConvexPoly(shade, cv2.convexHull(coarse[a:b]), int(round(s)), lineType=cv2.LINE_AA, shift=4)
-    cover = cv2.resize(mask, (bw, bh), interpolation=cv2.INTER_AREA).astype(np.float32) * np.float32(1 / 255)
-    return cover, shade.astype(np.float32), (slice(v0, v1), slice(u0, u1))
+    fine = np.round(((pts - (u0, v0) + 0.5) * supersample - 0.5) * 16.0 - 4.0).astype(np.int32)
+    greys = [min(max(round(s), 0), 255) for s in shades]
+    # Sub-pixels hold their part's grey, 0 where no part is; were a grey 0 itself, they hold
+    # 1 + the index of their part's grey among those used, mapped back to greys afterwards.
+    labels = greys if min(greys, default=1) > 0 else None
+    if labels is None:
+        levels = sorted(set(greys))
+        labels = [levels.index(g) + 1 for g in greys]
+    grid = np.zeros((bh * supersample, bw * supersample), np.uint8)
+    for (a, b), label in zip(spans, labels):
+        cv2.fillConvexPoly(grid, cv2.convexHull(fine[a:b]), label, shift=4)
+    covered = _block_sums(cv2.threshold(grid, 0, 1, cv2.THRESH_BINARY)[1], supersample)
+    if labels is not greys:
+        grid = cv2.LUT(grid, np.array([0, *levels, *[0] * (255 - len(levels))], np.uint8))
+    total = _block_sums(grid, supersample)  # Σ grey over the covered sub-pixels
+    shade = np.full((bh, bw), np.float32(background_shade))
+    np.divide(total, covered, out=shade, where=covered > 0)
+    covered *= np.float32(1.0 / (supersample * supersample))
+    return covered, shade, (slice(v0, v1), slice(u0, u1))
+
+
+def _block_sums(grid: np.ndarray, k: int) -> np.ndarray:
+    """Sums (float32, (H/k, W/k)) of the ``k`` × ``k`` blocks of a uint8 image, exact (integers)."""
+    corners = cv2.integral(grid, sdepth=cv2.CV_32S)[::k, ::k]
+    return np.diff(np.diff(corners, axis=0), axis=1).astype(np.float32)
 
 
 # --------------------------------------------------------------------------- textures

@@ -101,3 +101,24 @@ def test_camera_translation_moves_the_centroid_the_other_way(axis, sign):
     c, _ = view(ch, d)
     moved = md.compute(np.rint(c).astype(np.uint8), {})[axis] - md.compute(np.rint(r).astype(np.uint8), {})[axis]
     assert -sign * moved > 0.2  # a view-filling texture moves its gradient centroid less
+
+
+def test_valve_body_covers_the_pipe_through_it():
+    """The body sphere and the pipe share their centre: the body, which reaches nearer, is drawn over it.
+
+    Seen on the pipe's axis 28 mm from the centre, on the side of the camera (the raised hub
+    shifts the other way), the sphere (radius 35 mm) is above the pipe (radius 18 mm).
+    """
+    cfg = ValveScene(kind="valve")
+    valve = Valve.from_config(cfg)
+    rng = np.random.default_rng(5)
+    for d in [np.zeros(6), *rng.uniform(-1, 1, (20, 6)) * [10, 10, 10, 5, 5, 5]]:
+        for camera, side in (("left", -1.0), ("right", 1.0)):
+            img, pose = view(valve, d, camera)
+            on_axis = np.array([[28.0 * side, 0.0, cfg.distance_mm - cfg.pipe_height_mm]])
+            u, v = np.round(CAM.project(pose.inverse().apply(on_axis))[0]).astype(int)
+            assert img[v, u] == pytest.approx(cfg.object_grey), (d, camera)  # not the pipe's object_grey + 8
+    # ... and not by chance of rounding: a pose a nanometre away renders the same
+    img, _ = view(valve, [3, -2, 1, 2.0, -1.0, 4.0])
+    img2, _ = view(valve, [3 + 1e-6, -2, 1, 2.0, -1.0, 4.0])
+    assert np.abs(img - img2).max() < 1e-3

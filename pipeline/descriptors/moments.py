@@ -32,6 +32,8 @@ Variants:
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -62,30 +64,79 @@ def gradient_image(image: np.ndarray, noise_floor: float = 0.0) -> np.ndarray:
     if image.ndim != 2:
         raise DescriptorError(f"moments: expected a grey image (H, W), got shape {image.shape}")
     img = image.astype(np.float32)
-    gx = cv2.filter2D(img, cv2.CV_32F, PREWITT_X, borderType=cv2.BORDER_REPLICATE)
+    g = cv2.filter2D(img, cv2.CV_32F, PREWITT_X, borderType=cv2.BORDER_REPLICATE)
     gy = cv2.filter2D(img, cv2.CV_32F, PREWITT_Y, borderType=cv2.BORDER_REPLICATE)
-    g = np.sqrt(gx * gx + gy * gy)  # not cv2.magnitude: its SIMD path is alignment-dependent
-    if noise_floor > 0:
-        g = np.maximum(g - np.float32(noise_floor * float(np.median(g[::2, ::2]))), 0.0)
-    mean = float(g.mean())
-    if not np.isfinite(mean) or mean <= 1e-6:
+    # g = sqrt(gx² + gy²), in place in the fresh filter outputs: the same float32 operations as
+    # the plain expression, so the same bits. Not cv2.magnitude: it is not correctly rounded,
+    # and its SIMD path is alignment-dependent.
+    np.multiply(g, g, out=g)
+    if image.dtype == np.uint8:  # integer derivatives: gx² + gy² is exact whatever the order
+        cv2.accumulateSquare(gy, g)
+    else:
+        np.multiply(gy, gy, out=gy)
+        np.add(g, gy, out=g)
+    floor = np.float32(noise_floor * _median_of_sqrt(g[::2, ::2])) if noise_floor > 0 else None
+    np.sqrt(g, out=g)
+    if floor is not None:  # max(g - floor, 0)
+        np.subtract(g, floor, out=g)
+        np.maximum(g, np.float32(0.0), out=g)
+    # g.mean() without its wrapper: numpy's float32 pairwise sum, then float64 division
+    mean = float(np.float32(float(np.add.reduce(g.reshape(-1))) / g.size))
+    if not math.isfinite(mean) or mean <= 1e-6:
         raise DescriptorError("moments: the gradient image is empty (zero moment mass; object lost)")
-    return g / np.float32(mean)
+    np.divide(g, np.float32(mean), out=g)
+    return g
 
 
-def raw_moments(f: np.ndarray, max_order: int = MAX_ORDER) -> tuple[np.ndarray, float]:
-    """``M[p, q] = Σ x'^p y'^q f / m00`` for ``p, q ≤ max_order`` (scaled coordinates), and ``m00``."""
-    h, w = f.shape
+def _median_of_sqrt(squares: np.ndarray) -> float:
+    """``np.median(np.sqrt(squares))`` for float32 ``squares``, bit for bit, at half the cost.
+
+    The square root is monotonic, so the middle values of the roots are the roots of the
+    middle values: one partial sort (``np.partition``) of the squares finds them, and only two
+    roots are taken. Their mean is formed in float32, as ``np.median`` forms it.
+    """
+    flat = np.array(squares, dtype=np.float32).reshape(-1)  # our own copy, sorted in place
+    n = flat.size
+    k = n // 2
+    flat.partition(k)  # flat[k] is the k-th smallest; flat[:k] holds the k smaller ones
+    upper = np.sqrt(flat[k])
+    if n % 2:
+        return float(upper)
+    lower = np.sqrt(flat[:k].max())
+    return float((lower + upper) / np.float32(2.0))
+
+
+@functools.lru_cache(maxsize=16)
+def _power_tables(h: int, w: int, max_order: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(py.T, px)``: ``y'^q`` (k+1, H) and ``x'^p`` (W, k+1) of the scaled coordinates, read-only."""
     half = w / 2.0
     xs = (np.arange(w, dtype=np.float64) - (w - 1) / 2.0) / half
     ys = (np.arange(h, dtype=np.float64) - (h - 1) / 2.0) / half
     px = np.vander(xs, max_order + 1, increasing=True)  # (W, k+1): x'^p
     py = np.vander(ys, max_order + 1, increasing=True)  # (H, k+1): y'^q
-    m = py.T @ f.astype(np.float64) @ px  # m[q, p] = Σ_y Σ_x y'^q x'^p f
+    px.setflags(write=False)
+    py.setflags(write=False)
+    return py.T, px
+
+
+def raw_moments(f: np.ndarray, max_order: int = MAX_ORDER) -> tuple[np.ndarray, float]:
+    """``M[p, q] = Σ x'^p y'^q f / m00`` for ``p, q ≤ max_order`` (scaled coordinates), and ``m00``."""
+    h, w = f.shape
+    pyt, px = _power_tables(h, w, max_order)
+    m = pyt @ f.astype(np.float64) @ px  # m[q, p] = Σ_y Σ_x y'^q x'^p f
     m00 = float(m[0, 0])
     if m00 <= 0:
         raise DescriptorError("moments: zero moment mass (object lost)")
     return (m / m00).T, m00
+
+
+@functools.lru_cache(maxsize=None)
+def _columns(name: str) -> tuple[str, ...]:
+    physical, orders = VARIANTS[name]
+    cols = ["xc", "yc"] + (["v1", "v2", "r1", "r2"] if physical else [])
+    for k in orders:
+        cols += [f"m{p}{k - p}" for p in range(k, -1, -1)]
+    return tuple(cols)
 
 
 def axis_in_image(v: np.ndarray) -> np.ndarray:
@@ -104,11 +155,7 @@ class MomentsDescriptor:
 
     @property
     def columns(self) -> tuple[str, ...]:
-        physical, orders = self._variant
-        cols = ["xc", "yc"] + (["v1", "v2", "r1", "r2"] if physical else [])
-        for k in orders:
-            cols += [f"m{p}{k - p}" for p in range(k, -1, -1)]
-        return tuple(cols)
+        return _columns(self.name)  # the servo asks for them at every image
 
     def reference(self, image: np.ndarray) -> dict[str, Any]:
         axis = shape_of(self._gradient(image))[2]
@@ -124,13 +171,14 @@ class MomentsDescriptor:
         f = self._gradient(image)
         physical, orders = self._variant
         centroid, radii, axis, m = shape_of(f, reference.get("axis"))
-        vals = [centroid[0], centroid[1]]
+        vals = centroid.tolist()
         if physical:
-            vals += [axis[0], axis[1], radii[0], radii[1]]
+            vals += axis.tolist() + radii.tolist()
+        rows = m.tolist()
         for k in orders:
-            vals += [m[p, k - p] for p in range(k, -1, -1)]
-        out = np.asarray(vals, dtype=np.float64)
-        if not np.all(np.isfinite(out)):
+            vals += [rows[p][k - p] for p in range(k, -1, -1)]
+        out = np.array(vals, dtype=np.float64)
+        if not np.isfinite(out).all():
             raise DescriptorError(f"{self.name}: non-finite descriptor values")
         return out
 
@@ -149,8 +197,8 @@ class MomentsDescriptor:
 
     def image_error_px(self, values: np.ndarray, reference_values: np.ndarray) -> float:
         """Distance (px) between the two gradient centroids."""
-        d = np.asarray(values)[:2] - np.asarray(reference_values)[:2]
-        return float(np.hypot(*d))
+        (x, y), (x_ref, y_ref) = values[:2].tolist(), reference_values[:2].tolist()
+        return math.hypot(x - x_ref, y - y_ref)
 
 
 def shape_of(f: np.ndarray, reference_axis: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -160,17 +208,31 @@ def shape_of(f: np.ndarray, reference_axis: Any = None) -> tuple[np.ndarray, np.
     half = w / 2.0
     cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
     # centroid and central second moments, from the scaled raw ones (back to pixels)
-    xm, ym = m[1, 0], m[0, 1]
+    (_, ym, m02, *_), (xm, m11, *_), (m20, *_) = m[:3].tolist()
     centroid = np.array([cx + half * xm, cy + half * ym])
-    mu20 = (m[2, 0] - xm * xm) * half**2
-    mu02 = (m[0, 2] - ym * ym) * half**2
-    mu11 = (m[1, 1] - xm * ym) * half**2
-    # eq. 9 with the paper's sign; values are per unit mass, so λ/m00 of eqs. 13-14 is λ here
-    lam, vec = np.linalg.eigh(np.array([[mu20, -mu11], [-mu11, mu02]]))
-    lam = np.clip(lam, 0.0, None)
-    radii = np.sqrt(lam[::-1])  # r1 (major), r2 (minor)
-    axis = vec[:, 1]
-    ref = np.asarray(reference_axis if reference_axis is not None else [1.0, 0.0], dtype=np.float64)
-    if float(axis @ ref) < 0:
-        axis = -axis
-    return centroid, radii, axis, m
+    mu20 = (m20 - xm * xm) * half**2
+    mu02 = (m02 - ym * ym) * half**2
+    mu11 = (m11 - xm * ym) * half**2
+    # eq. 9 with the paper's sign, [[mu20, -mu11], [-mu11, mu02]]; values are per unit mass, so
+    # λ/m00 of eqs. 13-14 is λ here. The symmetric 2 × 2 eigenproblem in closed form, not
+    # np.linalg.eigh (5 µs of LAPACK call for what takes 1): λ = mean ± hypot(half-difference,
+    # off-diagonal), the smaller one as det / larger (no cancellation), and the main axis at
+    # the angle atan2(2b, a - c) / 2.
+    b = -mu11
+    mean, radius = 0.5 * (mu20 + mu02), math.hypot(0.5 * (mu20 - mu02), b)
+    lam1 = mean + radius
+    lam2 = (mu20 * mu02 - b * b) / lam1 if lam1 > 0 else mean - radius
+    radii = np.array([math.sqrt(max(lam1, 0.0)), math.sqrt(max(lam2, 0.0))])  # r1 (major), r2 (minor)
+    if radius > 0:
+        angle = 0.5 * math.atan2(2.0 * b, mu20 - mu02)
+        v1, v2 = math.cos(angle), math.sin(angle)
+    else:  # isotropic (e.g. a single pixel): no main axis; LAPACK's eigh answers (0, 1)
+        v1, v2 = 0.0, 1.0
+    if reference_axis is None:
+        flip = v1 < 0
+    else:
+        ref1, ref2 = np.asarray(reference_axis, dtype=np.float64).reshape(2).tolist()
+        flip = v1 * ref1 + v2 * ref2 < 0
+    if flip:
+        v1, v2 = -v1, -v2
+    return centroid, radii, np.array([v1, v2]), m

@@ -70,7 +70,7 @@ class CheckedRobot:
             raise RobotError(f"robot backend {self.backend!r}: pose() returned "
                              f"{type(pose).__name__}, expected a pipeline.geometry.Pose or None")
         if pose is not None and not (np.all(np.isfinite(pose.translation_mm))
-                                     and np.all(np.isfinite(pose.rotation.as_quat()))):
+                                     and np.all(np.isfinite(pose.rotation_matrix))):
             raise RobotError(f"robot backend {self.backend!r}: pose() is not finite")
         return pose
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import cv2
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from pipeline.camera import StereoRig, SensorModel
 from pipeline.geometry import Pose
@@ -84,4 +84,4 @@ class SimRobot:
     def _repeatability_error(self) -> Pose:
         t = self._motion_rng.standard_normal(3) * self.repeatability_mm
         r = self._motion_rng.standard_normal(3) * np.radians(self.repeatability_deg)
-        return Pose(Rotation.from_rotvec(r), t)
+        return Pose(cv2.Rodrigues(r)[0], t)  # rotation vector (rad) → matrix

@@ -7,7 +7,8 @@ point set; its image is the convex hull of its projected points, so the silhouet
 exact perspective projection of a 3-D object (the wheel, 140 mm above the table, moves
 against the pipes when the camera turns), not a flat cut-out. Parts are drawn far to near,
 each in its own dark shade, on a 4× supersampled grid (see
-:func:`pipeline.render.rasterize_convex_parts`).
+:func:`pipeline.render.rasterize_convex_parts`): parts are ordered by the depth of their
+centre, and parts about the same centre by how near they reach.
 
 The table is a plane ``distance_mm`` in front of the reference pose, lit from below:
 ``table_grey`` at its centre, falling off by ``backlight_falloff`` at 300 mm, with a faint
@@ -27,7 +28,9 @@ from pipeline.camera import PinholeCamera
 from pipeline.config import ValveScene
 from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
-from pipeline.render import plane_homography, project, rasterize_convex_parts, smooth_noise, warp_plane
+from pipeline.render import (
+    plane_homography, project, projection_matrix, rasterize_convex_parts, smooth_noise, warp_plane,
+)
 
 TABLE_HALF_MM = 700.0
 TABLE_MM_PER_PX = 3.0
@@ -78,7 +81,10 @@ class Valve:
         object.__setattr__(self, "spans", list(zip(np.r_[0, ends[:-1]], ends)))
         object.__setattr__(self, "shades", [p.shade_grey for p in self.parts])
         object.__setattr__(self, "starts", np.r_[0, ends[:-1]])
-        object.__setattr__(self, "counts", np.diff(np.r_[0, ends]))
+        # Each part's centre, the point whose depth orders the parts. Rounded to 1e-9 mm, so
+        # that parts designed about one centre (the body and the pipe) tie exactly at every
+        # pose, rather than in the order rounding noise gives them.
+        object.__setattr__(self, "centers_mm", np.round(np.stack([p.points_mm.mean(axis=0) for p in self.parts]), 9))
 
     @staticmethod
     def from_config(cfg: ValveScene) -> "Valve":
@@ -142,17 +148,23 @@ class Valve:
     def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
         if camera_pose.translation_mm[2] >= self.table_origin_mm[2]:
             raise NoViewError("valve: the camera is at or below the table surface")
-        H = plane_homography(camera, camera_pose, self.table_origin_mm, [1, 0, 0], [0, 1, 0], TABLE_MM_PER_PX)
+        P = projection_matrix(camera, camera_pose)
+        H = plane_homography(camera, camera_pose, self.table_origin_mm, [1, 0, 0], [0, 1, 0], TABLE_MM_PER_PX, P=P)
         img = warp_plane(self.table, H, camera.shape)  # the table fills the view
-        uv, z = project(camera, camera_pose, self.points_mm)  # every part at once
+        uv, z = project(camera, camera_pose, self.points_mm, P=P)  # every part at once
         if not np.all(np.isfinite(uv)):
             raise NoViewError("valve: part of the valve is behind the camera")
-        depths = np.add.reduceat(z, self.starts) / self.counts
-        order = np.argsort(-depths, kind="stable")  # far first
+        # Far first by the depth of the part's centre; parts about one centre are drawn by how
+        # near they reach, so the body (a sphere) covers the pipe that runs through it.
+        depths = self.centers_mm @ P[2, :3] + P[2, 3]
+        nearest = np.minimum.reduceat(z, self.starts)
+        order = np.lexsort((-nearest, -depths)).tolist()
         drawn = rasterize_convex_parts(uv, [self.spans[i] for i in order], [self.shades[i] for i in order],
                                        camera.shape, background_shade=self.shades[0])
         if drawn is not None:
             cover, shade, box = drawn
             roi = img[box]
-            roi += cover * (shade - roi)
+            shade -= roi
+            shade *= cover
+            roi += shade
         return img
