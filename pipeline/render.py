@@ -121,7 +121,8 @@ def composite_plane(image: np.ndarray, premultiplied: np.ndarray, alpha: np.ndar
 
 def bounding_box(points_px: np.ndarray, margin: int = 2) -> tuple[int, int, int, int]:
     """Integer box ``(u0, v0, u1, v1)`` around points (N, 2), widened by ``margin`` px."""
-    (ulo, vlo), (uhi, vhi) = points_px.min(axis=0).tolist(), points_px.max(axis=0).tolist()
+    u, v = points_px[:, 0], points_px[:, 1]  # column by column: numpy's axis-0 reduction of (N, 2) is slow
+    ulo, vlo, uhi, vhi = u.min(), v.min(), u.max(), v.max()
     return (math.floor(ulo) - margin, math.floor(vlo) - margin,
             math.ceil(uhi) + margin + 1, math.ceil(vhi) + margin + 1)
 
@@ -150,24 +151,46 @@ def fill_convex_fixed(image: np.ndarray, polygons_fx: list[np.ndarray], value: f
     """
     h, w = image.shape
     k = SUPERSAMPLE
-    v = np.float32(value)
-    to_coverage = np.float32(1.0 / 255.0)
+    boxes = []
     for p in polygons_fx:
         bu, bv, bw, bh = cv2.boundingRect(p)  # of the 1/16 px coordinates: floor(min) … floor(max)
-        u0, v0 = max((bu >> 4) - 1, 0), max((bv >> 4) - 1, 0)
-        u1, v1 = min(((bu + bw - 1) >> 4) + 3, w), min(((bv + bh - 1) >> 4) + 3, h)
-        if u0 >= u1 or v0 >= v1:
-            continue
-        mask = np.zeros(((v1 - v0) * k, (u1 - u0) * k), np.uint8)
-        # Fine-grid pixel centres sit at (u + 0.5) · k - 0.5, in 1/16 px (16u + 8) · k - 8.
-        # OpenCV fills both end pixels of a span: a polygon grows by one fine pixel to the right
-        # and down, so we move it back by half of that (4) to keep its centroid exact.
-        pts = p * k + (8 * k - 12 - 16 * k * u0, 8 * k - 12 - 16 * k * v0)
+        box = (max((bu >> 4) - 1, 0), max((bv >> 4) - 1, 0),
+               min(((bu + bw - 1) >> 4) + 3, w), min(((bv + bh - 1) >> 4) + 3, h))
+        if box[0] < box[2] and box[1] < box[3]:
+            boxes.append((p, box))
+    if not boxes:
+        return
+    # Polygons near one another (e.g. a row of chambers) are filled into one mask over their
+    # common box, which saves the per-polygon calls: the same pixels where each pixel meets one
+    # polygon, and where two share a pixel, its exact covered fraction (their union's).
+    u0, v0 = min(b[0] for _, b in boxes), min(b[1] for _, b in boxes)
+    u1, v1 = max(b[2] for _, b in boxes), max(b[3] for _, b in boxes)
+    if len(boxes) > 1 and (u1 - u0) * (v1 - v0) <= 1.5 * sum((b[2] - b[0]) * (b[3] - b[1]) for _, b in boxes):
+        _blend_coverage(image, [p for p, _ in boxes], (u0, v0, u1, v1), value, convex)
+    else:
+        for p, box in boxes:
+            _blend_coverage(image, [p], box, value, convex)
+
+
+def _blend_coverage(image: np.ndarray, polygons_fx: list[np.ndarray], box: tuple[int, int, int, int],
+                    value: float, convex: bool) -> None:
+    """Blend the polygons (1/16 px, int32) into ``image`` within ``box``: fill, area-average, blend."""
+    k = SUPERSAMPLE
+    u0, v0, u1, v1 = box
+    mask = np.zeros(((v1 - v0) * k, (u1 - u0) * k), np.uint8)
+    # Fine-grid pixel centres sit at (u + 0.5) · k - 0.5, in 1/16 px (16u + 8) · k - 8.
+    # OpenCV fills both end pixels of a span: a polygon grows by one fine pixel to the right
+    # and down, so we move it back by half of that (4) to keep its centroid exact.
+    offset = (8 * k - 12 - 16 * k * u0, 8 * k - 12 - 16 * k * v0)
+    for p in polygons_fx:
+        pts = p * k + offset
         cv2.fillConvexPoly(mask, pts if convex else cv2.convexHull(pts), 255, shift=4)
-        cover = cv2.resize(mask, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA).astype(np.float32)
-        roi = image[v0:v1, u0:u1]
-        cover *= to_coverage
-        roi += (v - roi) * cover
+    cover = np.multiply(cv2.resize(mask, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA), np.float32(1.0 / 255.0),
+                        dtype=np.float32)
+    roi = image[v0:v1, u0:u1]
+    blend = np.float32(value) - roi
+    blend *= cover
+    roi += blend
 
 
 def rasterize_convex_parts(

@@ -31,11 +31,12 @@ from pipeline.config import CylinderHeadScene
 from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
 from pipeline.render import (
-    bounding_box, composite_plane, fill_convex_fixed, plane_homography, project, projection_matrix, smooth_noise,
+    bounding_box, composite_plane, fill_convex_fixed, project, projection_matrix, smooth_noise,
 )
 
 MM_PER_PX = 2.0  # texture sampling: about half the image's 3.7 mm pixel at 550 mm
 MARGIN_PX = 8
+PIECE_MARGIN_TEXELS = 3  # a rib-top piece's border: its anti-aliased rim and the bilinear footprint
 CIRCLE_POINTS = 24
 
 WALL_SHADE = 0.35  # side walls get much less of the ceiling light than faces turned up
@@ -183,6 +184,7 @@ class CylinderHead:
                   Layer(d, *self._premult(holes(albedo(1.0), self.through), mask(deck)))]
         self.below_deck, self.deck = layers
         self.tops: list[tuple[float, list[Rib], Layer]] = []
+        self._top_pieces: list[list[tuple[Layer, tuple[int, int]]] | None] = []
         for height in sorted({r.height_mm for r in self.ribs}):
             group = [r for r in self.ribs if r.height_mm == height]
 
@@ -192,8 +194,31 @@ class CylinderHead:
 
             tex = albedo(TOP_SHADE)
             self.tops.append((height, group, Layer(d - height, *self._premult(tex, mask(tops)))))
+            self._top_pieces.append(self._pieces(group, self.tops[-1][2], px))
 
         self._build_draw_list()
+
+    def _pieces(self, group: list[Rib], layer: Layer, px) -> list[tuple[Layer, tuple[int, int]]] | None:
+        """The rib-top layer cut into one small layer per rib, with its texel offset, or None.
+
+        A group's ribs lie far apart on the part, so the group's layer box spans most of the
+        view; each rib's own piece, drawn within the box of its own top, warps a fraction of
+        it. The cut changes nothing: each piece holds exactly the layer's texels around one
+        rib, with ``PIECE_MARGIN_TEXELS`` of nothing else around them (else: None, one layer).
+        """
+        pieces = []
+        h, w = layer.alpha.shape
+        for r in group:
+            alone = np.zeros(layer.alpha.shape, np.uint8)
+            cv2.fillConvexPoly(alone, px(r.outline_mm), 255, cv2.LINE_AA, shift=4)
+            ts, ss = np.nonzero(alone)
+            t0, s0 = max(int(ts.min()) - PIECE_MARGIN_TEXELS, 0), max(int(ss.min()) - PIECE_MARGIN_TEXELS, 0)
+            t1, s1 = min(int(ts.max()) + PIECE_MARGIN_TEXELS + 1, h), min(int(ss.max()) + PIECE_MARGIN_TEXELS + 1, w)
+            alpha = layer.alpha[t0:t1, s0:s1]
+            if not np.array_equal(alpha, alone[t0:t1, s0:s1].astype(np.float32) / 255.0):
+                return None  # another rib of the group comes within the margin
+            pieces.append((Layer(layer.depth_mm, layer.premult[t0:t1, s0:s1].copy(), alpha.copy()), (s0, t0)))
+        return pieces
 
     @staticmethod
     def _premult(albedo: np.ndarray, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -245,23 +270,27 @@ class CylinderHead:
         # A plane is drawn only within the box of what bounds it on screen: the chamber floors
         # show only through the openings, rib tops only within the ribs' outlines.
         fill([self._circle(c, self.rc, d) for c in self.chambers], WALL_SHADE * cfg.surface_grey, True)
-        ops.append(("plane", self.below_deck, span_of_last_fill()))
-        ops.append(("plane", self.deck, None))
-        for height, group, layer in self.tops:
+        ops.append(("plane", self.below_deck, span_of_last_fill(), (0, 0)))
+        ops.append(("plane", self.deck, None, (0, 0)))
+        for (height, group, layer), pieces in zip(self.tops, self._top_pieces):
             walls = [np.concatenate([self._to_ref(r.outline_mm, d), self._to_ref(r.outline_mm, d - height)])
                      for r in group]
             fill(walls, WALL_SHADE * float(np.mean([r.grey for r in group])), False)
-            ops.append(("plane", layer, span_of_last_fill()))
+            if pieces is None:
+                ops.append(("plane", layer, span_of_last_fill(), (0, 0)))
+            else:  # each rib's piece within the box of its top outline (the second half of its wall)
+                for (a, b), (piece, offset) in zip(ops[-1][1], pieces):
+                    ops.append(("plane", piece, ((a + b) // 2, b), offset))
         self._points = np.concatenate(points)
-        # texel (0, 0) of every layer, in the reference frame, once
+        # texel (0, 0) of every layer (a piece: its texel offset in the layer), in the reference frame, once
         self._ops = [op if op[0] == "fill" else
                      ("plane", Layer(op[1].depth_mm, op[1].premult, op[1].alpha,
-                                     self._to_ref(self.origin_xy, op[1].depth_mm)[0]), op[2])
+                                     self._to_ref(self.origin_xy + MM_PER_PX * np.asarray(op[3]), op[1].depth_mm)[0]),
+                      op[2])
                      for op in ops]
-
-    def _draw(self, img, camera, pose, layer: Layer, P: np.ndarray, box) -> None:
-        H = plane_homography(camera, pose, layer.origin_mm, self.u_axis, self.v_axis, MM_PER_PX, P=P)
-        composite_plane(img, layer.premult, layer.alpha, H, box)
+        # columns u · mm, v · mm, then each plane's origin, in draw order
+        self._plane_basis = np.stack([self.u_axis * MM_PER_PX, self.v_axis * MM_PER_PX,
+                                      *[op[1].origin_mm for op in self._ops if op[0] == "plane"]], axis=1)
 
     def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
         img = np.full(camera.shape, self.cfg.background_grey, np.float32)
@@ -270,10 +299,17 @@ class CylinderHead:
         if not np.all(np.isfinite(uv)):
             raise NoViewError("cylinder_head: part of the scene is behind the camera")
         fixed = np.round(uv * 16.0).astype(np.int32)  # 1/16 px, what OpenCV's shift=4 takes
+        # Every plane's homography (see plane_homography) in one product: the planes share
+        # their in-plane axes, so the first two columns are common and only the origin differs.
+        columns = P[:, :3] @ self._plane_basis
+        columns[:, 2:] += P[:, 3:]
+        plane = 0
         for op in self._ops:
             if op[0] == "fill":
                 fill_convex_fixed(img, [fixed[a:b] for a, b in op[1]], op[2], convex=op[3])
             else:
                 box = None if op[2] is None else bounding_box(uv[op[2][0]:op[2][1]])
-                self._draw(img, camera, camera_pose, op[1], P, box)
+                plane += 1
+                layer = op[1]
+                composite_plane(img, layer.premult, layer.alpha, columns[:, (0, 1, plane + 1)], box)
         return img
