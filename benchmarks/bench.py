@@ -4,7 +4,8 @@
 
 Timed on one core (torch and OpenCV are pinned to one thread, as in training). ``--json``
 also writes ``{"<operation>": {"median_ms": x, "p90_ms": y}, ...}``; the servo moves also
-carry ``ratio_to_floor``, their median over their primitives floor's, measured in the same run. Not a test: numbers depend on the
+carry ``ratio_to_floor`` (and ``ratio_to_floor_with_noise_floor``), their median over their
+primitives floor's, measured in the same run. Not a test: numbers depend on the
 machine; the README quotes them for the 2-core CI machine.
 
 Operations (the JSON keys):
@@ -18,6 +19,8 @@ Operations (the JSON keys):
   ``cv2.filter2D``), its magnitude (``cv2.magnitude``), its normalisation by its mean
   (``cv2.mean``, an in-place scaling) and ``cv2.moments``; then a 20-50-6 tanh MLP forward
   in plain numpy (float64, as ``PoseRegressor.predict``);
+  ``primitives_floor_moments_stereo_noise_floor`` adds the noise floor's median
+  (``np.partition``) and subtraction, which the default params ask for;
 - ``pose_algebra_move``: the pose algebra the servo loop does per move
   (``pose_to_displacement`` of the true pose, ``geometry.servo_move``);
   ``sim_robot_move_algebra`` what the simulated robot adds (executing the move with its
@@ -95,8 +98,13 @@ def stereo_positioner(params, model: str) -> tuple[Positioner, object]:
     return positioner, frame
 
 
-def primitives_floor(images: list[np.ndarray], hidden: int, n_in: int) -> Callable[[], object]:
-    """The OpenCV / numpy primitives of one stereo-moments move (see the module docstring)."""
+def primitives_floor(images: list[np.ndarray], hidden: int, n_in: int,
+                     noise_floor: float = 0.0) -> Callable[[], object]:
+    """The OpenCV / numpy primitives of one stereo-moments move (see the module docstring).
+
+    ``noise_floor > 0`` adds what the project's ``descriptors.moments.noise_floor`` asks for:
+    the median of every other pixel's magnitude (``np.partition``) and ``max(g - floor, 0)``.
+    """
     rng = np.random.default_rng(0)
     w1, b1 = rng.normal(size=(n_in, hidden)), rng.normal(size=hidden)
     w2, b2 = rng.normal(size=(hidden, 6)), rng.normal(size=6)
@@ -110,6 +118,11 @@ def primitives_floor(images: list[np.ndarray], hidden: int, n_in: int) -> Callab
             gx = cv2.filter2D(f, cv2.CV_32F, PREWITT_X, borderType=cv2.BORDER_REPLICATE)
             gy = cv2.filter2D(f, cv2.CV_32F, PREWITT_Y, borderType=cv2.BORDER_REPLICATE)
             g = cv2.magnitude(gx, gy)
+            if noise_floor > 0:
+                sub = g[::2, ::2].reshape(-1)  # a copy
+                sub.partition(sub.size // 2)
+                np.subtract(g, np.float32(noise_floor * sub[sub.size // 2]), out=g)
+                np.maximum(g, np.float32(0.0), out=g)
             g *= np.float32(1.0 / cv2.mean(g)[0])
             out.append(cv2.moments(g))
         z = (x - in_mean) / in_std
@@ -143,9 +156,13 @@ def main() -> None:
         row(f"servo_move_moments_stereo{suffix}",
             f"servo move {model}: 2 descriptors + network ({20}-{cfg.hidden[0]}-6)",
             lambda p=positioner, f=frame: p.estimate(p.measure(f)))
+        images = [frame.images[c] for c in positioner.cameras]
         row(f"primitives_floor_moments_stereo{suffix}",
-            f"  its primitives floor (OpenCV gradient, moments; numpy MLP)",
-            primitives_floor([frame.images[c] for c in positioner.cameras], cfg.hidden[0], 20))
+            "  its primitives floor (OpenCV gradient, moments; numpy MLP)",
+            primitives_floor(images, cfg.hidden[0], 20))
+        row(f"primitives_floor_moments_stereo_noise_floor{suffix}",
+            "  the same with the noise floor's median and subtraction",
+            primitives_floor(images, cfg.hidden[0], 20, params.descriptors.moments.noise_floor))
 
     # -- pose algebra ---------------------------------------------------------------------------
     center = 550.0
@@ -211,14 +228,21 @@ def main() -> None:
         print(f"{label:<{width}}  {med:9.3f}  {p90:6.3f}")
     out: dict[str, dict[str, float]] = {key: {"median_ms": round(med, 5), "p90_ms": round(p90, 5)}
                                         for key, _, med, p90 in rows}
-    for suffix in ("", "_valve"):
-        move, floor = out.get(f"servo_move_moments_stereo{suffix}"), out.get(f"primitives_floor_moments_stereo{suffix}")
+    for suffix, scene in (("", "cylinder head"), ("_valve", "valve")):
+        move = out.get(f"servo_move_moments_stereo{suffix}")
+        floor = out.get(f"primitives_floor_moments_stereo{suffix}")
+        with_nf = out.get(f"primitives_floor_moments_stereo_noise_floor{suffix}")
         if move and floor:
             move["ratio_to_floor"] = round(move["median_ms"] / floor["median_ms"], 3)
-            print(f"servo move{suffix or ' (cylinder head)'} / its primitives floor: {move['ratio_to_floor']:.2f}")
+            line = f"servo move ({scene}) / its primitives floor: {move['ratio_to_floor']:.2f}"
+            if with_nf:
+                move["ratio_to_floor_with_noise_floor"] = round(move["median_ms"] / with_nf["median_ms"], 3)
+                line += f" (with the noise floor's primitives: {move['ratio_to_floor_with_noise_floor']:.2f})"
+            print(line)
     print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2) + "\n")
+
 
 if __name__ == "__main__":
     main()

@@ -72,6 +72,8 @@ class Pose:
     def __init__(self, rotation: Rotation | ArrayLike, translation_mm: ArrayLike) -> None:
         if isinstance(rotation, Rotation):
             r = rotation.as_matrix()
+            if r.shape != (3, 3):
+                raise ValueError(f"expected a single rotation, got {len(rotation)}")
         else:
             r = np.array(rotation, dtype=np.float64)
             if r.shape != (3, 3):
