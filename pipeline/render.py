@@ -107,9 +107,10 @@ def composite_plane(image: np.ndarray, premultiplied: np.ndarray, alpha: np.ndar
     u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, w), min(v1, h)
     if u0 >= u1 or v0 >= v1:
         return
-    H = homography.copy()  # shift · H with shift = [[1, 0, -u0], [0, 1, -v0], [0, 0, 1]]
-    H[0] -= u0 * H[2]
-    H[1] -= v0 * H[2]
+    # shift · H with shift = [[1, 0, -u0], [0, 1, -v0], [0, 0, 1]], in floats (3 × 3 numpy ops cost more)
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = homography.tolist()
+    H = np.array([[a0 - u0 * c0, a1 - u0 * c1, a2 - u0 * c2], [b0 - v0 * c0, b1 - v0 * c1, b2 - v0 * c2],
+                  [c0, c1, c2]])
     size = (v1 - v0, u1 - u0)
     a = warp_plane(alpha, H, size)
     v = warp_plane(premultiplied, H, size)
