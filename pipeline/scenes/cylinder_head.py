@@ -21,6 +21,7 @@ The albedo is a coarse random field (blobs of ``texture_scale_mm``) drawn from
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -31,7 +32,7 @@ from pipeline.config import CylinderHeadScene
 from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
 from pipeline.render import (
-    bounding_box, composite_plane, fill_convex_fixed, project, projection_matrix, smooth_noise,
+    composite_plane, fill_convex_fixed, project, projection_matrix, smooth_noise,
 )
 
 MM_PER_PX = 2.0  # texture sampling: about half the image's 3.7 mm pixel at 550 mm
@@ -288,6 +289,14 @@ class CylinderHead:
                                      self._to_ref(self.origin_xy + MM_PER_PX * np.asarray(op[3]), op[1].depth_mm)[0]),
                       op[2])
                      for op in ops]
+        # The point spans that bound the planes, as np.minimum.reduceat takes them: a, b, a, b, …
+        # (entry 2k reduces span k; a last b at the end of the points is left out, as reduceat wants).
+        planes = [op for op in self._ops if op[0] == "plane"]
+        bounded = [op[2] for op in planes if op[2] is not None]
+        starts = [i for span in bounded for i in span]
+        self._box_starts = np.array(starts[:-1] if starts[-1] == len(self._points) else starts)
+        index = iter(range(len(bounded)))
+        self._box_of_plane = [None if op[2] is None else next(index) for op in planes]
         # columns u · mm, v · mm, then each plane's origin, in draw order
         self._plane_basis = np.stack([self.u_axis * MM_PER_PX, self.v_axis * MM_PER_PX,
                                       *[op[1].origin_mm for op in self._ops if op[0] == "plane"]], axis=1)
@@ -303,12 +312,20 @@ class CylinderHead:
         # their in-plane axes, so the first two columns are common and only the origin differs.
         columns = P[:, :3] @ self._plane_basis
         columns[:, 2:] += P[:, 3:]
+        # ... and every bounded plane's box (bounding_box, margin 2) in four reductions
+        starts = self._box_starts
+        lo_u, lo_v = np.minimum.reduceat(uv[:, 0], starts).tolist(), np.minimum.reduceat(uv[:, 1], starts).tolist()
+        hi_u, hi_v = np.maximum.reduceat(uv[:, 0], starts).tolist(), np.maximum.reduceat(uv[:, 1], starts).tolist()
         plane = 0
         for op in self._ops:
             if op[0] == "fill":
                 fill_convex_fixed(img, [fixed[a:b] for a, b in op[1]], op[2], convex=op[3])
             else:
-                box = None if op[2] is None else bounding_box(uv[op[2][0]:op[2][1]])
+                box = None
+                if op[2] is not None:
+                    i = 2 * self._box_of_plane[plane]  # reduceat's even entries are the spans
+                    box = (math.floor(lo_u[i]) - 2, math.floor(lo_v[i]) - 2,
+                           math.ceil(hi_u[i]) + 3, math.ceil(hi_v[i]) + 3)
                 plane += 1
                 layer = op[1]
                 composite_plane(img, layer.premult, layer.alpha, columns[:, (0, 1, plane + 1)], box)
