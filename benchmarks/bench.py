@@ -14,8 +14,8 @@ Operations (the JSON keys):
   cylinder-head pair, through the servo's own code (``Positioner.measure`` + ``estimate``):
   the moments descriptor of the left and right 128 × 128 images and the 20-50-6 network;
   ``servo_move_moments_stereo_valve`` the same on a valve pair (20-30-6);
-- ``primitives_floor_moments_stereo``: the OpenCV / numpy primitives such a move needs, in
-  the same run: for each image its float32 conversion, a Prewitt gradient (two
+- ``primitives_floor_moments_stereo``: the OpenCV / numpy primitives such a move needs, timed
+  in the same run, call for call in turn with the move (so that both see the same load): for each image its float32 conversion, a Prewitt gradient (two
   ``cv2.filter2D``), its magnitude (``cv2.magnitude``), its normalisation by its mean
   (``cv2.mean``, an in-place scaling) and ``cv2.moments``; then a 20-50-6 tanh MLP forward
   in plain numpy (float64, as ``PoseRegressor.predict``);
@@ -71,6 +71,24 @@ def timeit(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
         times.append((time.perf_counter() - t0) * 1e3)
     times.sort()
     return statistics.median(times), times[int(0.9 * (len(times) - 1))]
+
+
+def timeit_interleaved(fns: list[Callable[[], object]], repeat: int) -> list[tuple[float, float]]:
+    """:func:`timeit` of several calls taken in turn, so that they share the machine's load."""
+    for _ in range(min(20, repeat)):
+        for fn in fns:
+            fn()
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeat):
+        for fn, ts in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            ts.append((time.perf_counter() - t0) * 1e3)
+    out = []
+    for ts in times:
+        ts.sort()
+        out.append((statistics.median(ts), ts[int(0.9 * (len(ts) - 1))]))
+    return out
 
 
 def regressor(n_in: int, hidden: list[int], activation: str) -> PoseRegressor:
@@ -150,19 +168,25 @@ def main() -> None:
             rows.append((key, label, *timeit(fn, args.repeat)))
 
     # -- the stereo-moments servo move and its primitives floor, side by side -----------------
+    # The move and its floors are timed in turn, call by call, so that their ratio holds under load.
     for model, suffix in (("cylinder_head_moments", ""), ("valve_moments", "_valve")):
         positioner, frame = stereo_positioner(params, model)
         cfg = params.models[model]
-        row(f"servo_move_moments_stereo{suffix}",
-            f"servo move {model}: 2 descriptors + network ({20}-{cfg.hidden[0]}-6)",
-            lambda p=positioner, f=frame: p.estimate(p.measure(f)))
         images = [frame.images[c] for c in positioner.cameras]
-        row(f"primitives_floor_moments_stereo{suffix}",
-            "  its primitives floor (OpenCV gradient, moments; numpy MLP)",
-            primitives_floor(images, cfg.hidden[0], 20))
-        row(f"primitives_floor_moments_stereo_noise_floor{suffix}",
-            "  the same with the noise floor's median and subtraction",
-            primitives_floor(images, cfg.hidden[0], 20, params.descriptors.moments.noise_floor))
+        trio = [
+            (f"servo_move_moments_stereo{suffix}",
+             f"servo move {model}: 2 descriptors + network ({20}-{cfg.hidden[0]}-6)",
+             lambda p=positioner, f=frame: p.estimate(p.measure(f))),
+            (f"primitives_floor_moments_stereo{suffix}",
+             "  its primitives floor (OpenCV gradient, moments; numpy MLP)",
+             primitives_floor(images, cfg.hidden[0], 20)),
+            (f"primitives_floor_moments_stereo_noise_floor{suffix}",
+             "  the same with the noise floor's median and subtraction",
+             primitives_floor(images, cfg.hidden[0], 20, params.descriptors.moments.noise_floor)),
+        ]
+        trio = [t for t in trio if args.only is None or args.only in t[0]]
+        for (key, label, _), stats in zip(trio, timeit_interleaved([t[2] for t in trio], args.repeat)):
+            rows.append((key, label, *stats))
 
     # -- pose algebra ---------------------------------------------------------------------------
     center = 550.0
