@@ -20,6 +20,7 @@ from pipeline.io import json_bytes, write_bytes
 IMAGES_DIR = Path("docs/images")
 MANIFEST = IMAGES_DIR / "manifest.json"
 LOCK = Path("dvc.lock")
+PROJECT = Path(__file__).resolve().parents[1]
 
 
 def _lock_stages(lock: Path) -> dict[str, Any]:
@@ -41,8 +42,8 @@ def fingerprint(stages: list[str], code: list[str], lock: Path = LOCK) -> str:
         inputs = {"deps": sorted((d["path"], d.get("md5")) for d in entry.get("deps", [])),
                   "params": entry.get("params", {})}
         h.update(json.dumps([name, inputs], sort_keys=True).encode())
-    for path in sorted(code):
-        h.update(path.encode() + b"\0" + Path(path).read_bytes())
+    for path in sorted(code):  # the project's files, wherever the command runs from
+        h.update(path.encode() + b"\0" + (PROJECT / path).read_bytes())
     return h.hexdigest()
 
 

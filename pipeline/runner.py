@@ -112,13 +112,23 @@ def _exit_with(stage_pid: int) -> None:
     import threading
     import time
 
-    def watch() -> None:
-        while True:
-            time.sleep(0.5)
+    def alive() -> bool:
+        try:  # a killed stage stays a zombie until its parent reaps it: not alive either
+            with open(f"/proc/{stage_pid}/stat") as f:
+                return f.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+        except FileNotFoundError:
+            return False
+        except OSError:  # no /proc: whether the process exists at all
             try:
                 os.kill(stage_pid, 0)
+                return True
             except ProcessLookupError:
-                os._exit(1)
+                return False
+
+    def watch() -> None:
+        while alive():
+            time.sleep(0.5)
+        os._exit(1)
 
     threading.Thread(target=watch, daemon=True).start()
 

@@ -89,7 +89,7 @@ def _kill_when(root, args, appears, sig):
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
         time.sleep(0.05)
     proc.send_signal(sig)
-    proc.communicate(timeout=60)
+    proc.communicate(timeout=120)  # a killed stage's worker processes exit on their own (within a second)
     return proc.returncode
 
 
@@ -117,9 +117,11 @@ def test_a_killed_acquire_is_swept_by_the_next_run(tmp_path):
 def test_a_killed_evaluate_keeps_its_trial_files_beside_the_output_and_the_next_run_sweeps_them(tmp_path,
                                                                                             trained_points4):
     _project(tmp_path, trained_points4)
-    parts = lambda root: any(p.suffix == ".parts" for p in (root / "recordings/trials").glob(".*"))  # noqa: E731
+    def trial_files(root):  # the trials are running: some have written their recording
+        return any(p.suffix == ".parts" and any(p.glob("*.rrd")) for p in (root / "recordings/trials").glob(".*"))
+
     (tmp_path / "recordings/trials").mkdir(parents=True, exist_ok=True)
-    _kill_when(tmp_path, ["evaluate", "table1"], parts, signal.SIGKILL)
-    assert parts(tmp_path)
+    _kill_when(tmp_path, ["evaluate", "table1"], trial_files, signal.SIGKILL)
+    assert trial_files(tmp_path)
     assert _run(tmp_path, "evaluate", "table1").returncode == 0
     assert not _strays(tmp_path)

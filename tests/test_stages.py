@@ -5,6 +5,7 @@ import os
 
 import numpy as np
 import polars as pl
+import yaml
 import pytest
 
 from pipeline.config import parse_params
@@ -119,7 +120,16 @@ def test_figures_show_reference_initial_and_final(in_project):
     from pipeline.figures import write_figures
 
     params = parse_params(tiny_params_dict())
+    lock = {"schema": "2.0", "stages": {"evaluate@table1": {"cmd": "python -m pipeline evaluate table1", "deps": [
+        {"path": "data/models/points4_points.json", "md5": "0" * 32}], "params": {"params.yaml": {"seed": 3}}}}}
+    open("dvc.lock", "w").write(yaml.safe_dump(lock))
     (out,) = write_figures(params, ["table1"])
+    from pipeline import images
+
+    assert images.stale() == []  # noted in the manifest, with what it was drawn from
+    lock["stages"]["evaluate@table1"]["deps"][0]["md5"] = "1" * 32  # new results, the same image
+    open("dvc.lock", "w").write(yaml.safe_dump(lock))
+    assert images.stale() == ["table1.png: stale (redraw with `python -m pipeline figures table1`)"]
     img = cv2.imread(str(out))
     assert img.shape == (256, 768, 3)  # one camera: reference, initial, final, 2× enlarged
     # the overlays are drawn in colour on the grey images
