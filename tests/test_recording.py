@@ -70,6 +70,8 @@ def test_a_ros2_reader_sees_the_standard_types(tmp_path):
         "/rig/pose": "geometry_msgs/msg/PoseStamped",
         "/camera/left/keypoints_gt": "pipeline_msgs/msg/Keypoints2D",
         "/camera/right/keypoints_gt": "pipeline_msgs/msg/Keypoints2D",
+        "/tf": "tf2_msgs/msg/TFMessage",
+        "/tf_static": "tf2_msgs/msg/TFMessage",
     }
     img = store.deserialize_cdr(seen["/camera/left/image_raw"][1][1], "sensor_msgs/msg/Image")
     assert (img.height, img.width, img.encoding, img.step) == (128, 128, "mono8", 128)
@@ -81,6 +83,20 @@ def test_a_ros2_reader_sees_the_standard_types(tmp_path):
     np.testing.assert_allclose([pose.pose.position.x, pose.pose.position.y, pose.pose.position.z],
                                expected.translation_mm / 1000.0)
     assert pose.header.frame_id == "reference"
+    # the transform tree: rig → camera_<name> once, reference → rig at every sample
+    (static,) = seen["/tf_static"]
+    mounts = store.deserialize_cdr(static[1], "tf2_msgs/msg/TFMessage").transforms
+    assert [(t.header.frame_id, t.child_frame_id) for t in mounts] == [("rig", "camera_left"), ("rig", "camera_right")]
+    assert [mounts[0].transform.translation.x, mounts[1].transform.translation.x] == pytest.approx([-0.05, 0.05])
+    assert len(seen["/tf"]) == len(written)
+    tf = store.deserialize_cdr(seen["/tf"][2][1], "tf2_msgs/msg/TFMessage").transforms[0]
+    assert (tf.header.frame_id, tf.child_frame_id) == ("reference", "rig")
+    np.testing.assert_allclose([tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z],
+                               expected.translation_mm / 1000.0)
+    np.testing.assert_allclose([tf.transform.rotation.x, tf.transform.rotation.y, tf.transform.rotation.z,
+                                tf.transform.rotation.w], expected.quaternion_xyzw())
+    img_header = store.deserialize_cdr(seen["/camera/left/image_raw"][0][1], "sensor_msgs/msg/Image").header
+    assert img_header.frame_id == "camera_left"  # the image sits in the tree
 
 
 def test_rerun_opens_the_recording(tmp_path):
@@ -92,6 +108,23 @@ def test_rerun_opens_the_recording(tmp_path):
     assert run.returncode == 0, run.stderr
     verify = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", str(out)], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
+
+
+def test_rerun_mcap_check_passes(tmp_path):
+    path = tmp_path / "demo.mcap"
+    write_small(path)
+    run = subprocess.run([sys.executable, "-m", "rerun", "mcap", "check", str(path)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "/tf_static" in run.stdout and "/tf " in run.stdout
+
+
+def test_a_sample_without_a_reported_pose_has_no_tf(tmp_path):
+    path = tmp_path / "demo.mcap"
+    with RecordingWriter(path, RIG, {"dataset": "demo"}) as w:
+        w.write_sample(0, "reference", np.zeros(6), 750.0, frame(0, 0), None)
+    with open(path, "rb") as f:
+        topics = {channel.topic for _, channel, _ in make_reader(f).iter_messages()}
+    assert "/tf_static" in topics and "/tf" not in topics and "/rig/pose" not in topics
 
 
 def test_truncated_file_is_a_clear_error(tmp_path):

@@ -1,7 +1,7 @@
 """ROS 2 message definitions written into the MCAP schemas.
 
-The standard ones are the ROS 2 (Humble and later) definitions of sensor_msgs and
-geometry_msgs, in the concatenated form that ``ros2 bag record`` stores, so ROS 2 tools,
+The standard ones are the ROS 2 (Humble and later) definitions of sensor_msgs,
+geometry_msgs and tf2_msgs, in the concatenated form that ``ros2 bag record`` stores, so ROS 2 tools,
 Foxglove and ``rerun file.mcap`` decode them. ``pipeline_msgs`` holds the two types of our
 own: the sample label and, for simulated scenes, the exact keypoint projections.
 """
@@ -21,6 +21,7 @@ def _with(main: str, *deps: str) -> str:
 IMAGE = "sensor_msgs/msg/Image"
 CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 SAMPLE = "pipeline_msgs/msg/Sample"
 KEYPOINTS = "pipeline_msgs/msg/Keypoints2D"
 
@@ -47,6 +48,16 @@ MSGDEFS: dict[str, str] = {
         "MSG: geometry_msgs/Pose\ngeometry_msgs/Point position\n"
         "geometry_msgs/Quaternion orientation\n",
         "MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n",
+        "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",
+    ),
+    TF_MESSAGE: _with(
+        "geometry_msgs/TransformStamped[] transforms\n",
+        "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\n"
+        "geometry_msgs/Transform transform\n",
+        _HEADER,
+        _TIME,
+        "MSG: geometry_msgs/Transform\ngeometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n",
+        "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n",
         "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",
     ),
     SAMPLE: _with(

@@ -1,4 +1,11 @@
-"""Write acquisitions to MCAP with ROS 2 message encoding (``mcap-ros2-support``)."""
+"""Write acquisitions to MCAP with ROS 2 message encoding (``mcap-ros2-support``).
+
+Besides the images, camera models, poses and labels, the transform tree goes on the standard
+topics, so ROS tools and ``rerun file.mcap`` place the cameras in 3-D: ``/tf_static`` (once, at
+the first sample) from ``rig`` to each ``camera_<name>`` frame (the image headers' frame), and
+``/tf`` at each sample whose pose the robot reports, from ``reference`` to ``rig`` (the same
+pose as ``/rig/pose``). Metres and unit quaternions (REP 103).
+"""
 
 from __future__ import annotations
 
@@ -17,18 +24,32 @@ from pipeline.geometry import Pose
 from pipeline.io import atomic_path
 from pipeline.recording import ros2_msgs
 from pipeline.recording.topics import (
+    CAMERA_FRAME,
+    FRAME_REFERENCE,
+    FRAME_RIG,
     METADATA_NAME,
     TOPIC_CAMERA_INFO,
     TOPIC_IMAGE,
     TOPIC_KEYPOINTS,
     TOPIC_POSE,
     TOPIC_SAMPLE,
+    TOPIC_TF,
+    TOPIC_TF_STATIC,
 )
 from pipeline.robots import StereoFrame
 
 
 def _stamp(ns: int) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+
+
+def _transform(parent: str, child: str, pose: Pose, ns: int) -> dict[str, Any]:
+    """A geometry_msgs/TransformStamped: ``pose`` is T_parent_child (mm), written in metres."""
+    t = pose.translation_mm / 1000.0
+    q = pose.quaternion_xyzw()
+    return {"header": {"stamp": _stamp(ns), "frame_id": parent}, "child_frame_id": child,
+            "transform": {"translation": {"x": t[0], "y": t[1], "z": t[2]},
+                          "rotation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}}}
 
 
 class RecordingWriter:
@@ -47,6 +68,7 @@ class RecordingWriter:
         self._writer: Ros2Writer | None = None
         self._schemas: dict[str, Any] = {}
         self._sequence = 0
+        self._tf_static_written = False
 
     def __enter__(self) -> "RecordingWriter":
         tmp = self._atomic.__enter__()
@@ -101,8 +123,13 @@ class RecordingWriter:
         """Write one capture with its label; ``rig_pose`` is what the robot reports, if known."""
         ns = int(frame.stamp_ns)
         cam = self.rig.camera
+        if not self._tf_static_written:
+            self._write(TOPIC_TF_STATIC, ros2_msgs.TF_MESSAGE,
+                        {"transforms": [_transform(FRAME_RIG, CAMERA_FRAME.format(camera=name),
+                                                   self.rig.camera_in_rig(name), ns) for name in frame.images]}, ns)
+            self._tf_static_written = True
         for name, img in frame.images.items():
-            header = {"stamp": _stamp(ns), "frame_id": f"camera_{name}"}
+            header = {"stamp": _stamp(ns), "frame_id": CAMERA_FRAME.format(camera=name)}
             img = np.ascontiguousarray(img, dtype=np.uint8)
             self._write(
                 TOPIC_IMAGE.format(camera=name), ros2_msgs.IMAGE,
@@ -132,8 +159,10 @@ class RecordingWriter:
                     TOPIC_KEYPOINTS.format(camera=name), ros2_msgs.KEYPOINTS,
                     {"header": header, "u": kp[:, 0].tolist(), "v": kp[:, 1].tolist()}, ns,
                 )
-        rig_header = {"stamp": _stamp(ns), "frame_id": "reference"}
+        rig_header = {"stamp": _stamp(ns), "frame_id": FRAME_REFERENCE}
         if rig_pose is not None:
+            self._write(TOPIC_TF, ros2_msgs.TF_MESSAGE, {"transforms": [_transform(FRAME_REFERENCE, FRAME_RIG,
+                                                                                   rig_pose, ns)]}, ns)
             t = rig_pose.translation_mm / 1000.0
             q = rig_pose.quaternion_xyzw()
             self._write(
