@@ -134,7 +134,8 @@ stages:
              pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
              pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
              pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
-             pipeline/training.py, pipeline/trials.py, pipeline/viz.py]
+             pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py, pipeline/viz/layout.py,
+             pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/trials.py]
       params:
         - camera
         - sensor
@@ -160,7 +161,8 @@ stages:
              pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
              pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
              pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
-             pipeline/training.py, pipeline/trials.py, pipeline/viz.py]
+             pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py, pipeline/viz/layout.py,
+             pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/trials.py]
       params:
         - camera
         - sensor

@@ -135,6 +135,35 @@ def figures(experiments: list[str] = typer.Argument(None, help="experiments (def
         typer.echo(f"wrote {out}")
 
 
+@app.command("acquisition-rrd")
+@_user_errors
+def acquisition_rrd(dataset: str, params: Path = ParamsOpt,
+                    out: Path = typer.Option(None, "--out", "-o",
+                                             help="default: recordings/acquire/DATASET.rrd")) -> None:
+    """Write DATASET's acquisition as a Rerun recording (grey images, camera models, sampled rig poses)."""
+    from pipeline.viz.acquisition import write_acquisition_rrd
+
+    typer.echo(f"wrote {write_acquisition_rrd(load_params(params), dataset, out)}")
+
+
+@app.command()
+@_user_errors
+def screenshot(
+    rrd: Path = typer.Argument(..., help="a Rerun file (.rrd, .mcap)"),
+    out: Path = typer.Argument(..., help="the PNG to write"),
+    recording: str = typer.Option(None, "--recording", help="recording id, e.g. table4-ratio1-trial000 "
+                                                               "(default: the one the viewer opens)"),
+    at: int = typer.Option(None, "--at",
+                           help="put the time cursor here: a move of a trial, a sample of an acquisition"),
+    catalogue: bool = typer.Option(False, "--catalogue", help="show the catalogue of the file's recordings"),
+) -> None:
+    """Save a screenshot of the Rerun viewer showing RRD (headless: no display needed)."""
+    from pipeline.viz.screenshot import screenshot as shoot
+
+    shown = shoot(rrd, out, recording=recording, at=at, catalogue=catalogue)
+    typer.echo(f"wrote {out} ({shown})")
+
+
 ablations_app = typer.Typer(no_args_is_help=True,
                             help="The paper's ablations as DVC experiments (ablations.yaml → data/tables/ablations.md).")
 app.add_typer(ablations_app, name="ablations")

@@ -64,10 +64,11 @@ def test_train_metrics_and_curve(in_project):
 
 def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_project):
     params = parse_params(tiny_params_dict())
+    outs = ("data/trials/table1.parquet", "data/metrics/evaluate/table1.json", "recordings/trials/table1.rrd")
     m1 = evaluate(params, "table1", progress=False)
-    bytes1 = open("data/trials/table1.parquet", "rb").read(), open("data/metrics/evaluate/table1.json", "rb").read()
+    bytes1 = [open(f, "rb").read() for f in outs]
     m2 = evaluate(params, "table1", progress=False)
-    bytes2 = open("data/trials/table1.parquet", "rb").read(), open("data/metrics/evaluate/table1.json", "rb").read()
+    bytes2 = [open(f, "rb").read() for f in outs]
     assert bytes1 == bytes2 and m1 == m2
     assert m1["experiment"] == "table1" and set(m1["ratios"]) == {"1", "2"}
     r1 = m1["ratios"]["1"]
@@ -90,16 +91,14 @@ def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_projec
     assert "| 3D T error (mm) | 1.51 ± 0.55 |" in table
 
 
-def test_rrd_verifies(in_project):
-    import subprocess
-    import sys
+def test_rrd_verifies_and_holds_one_recording_per_trial_in_trial_order(in_project):
+    from rrd_contents import blueprints, recordings, verify
 
-    run = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", "recordings/trials/table1.rrd"],
-                         capture_output=True, text=True)
+    run = verify("recordings/trials/table1.rrd")
     assert run.returncode == 0, run.stderr
-    stats = subprocess.run([sys.executable, "-m", "rerun", "rrd", "print", "recordings/trials/table1.rrd"],
-                           capture_output=True, text=True).stdout
-    assert stats.count("StoreInfo") >= 10  # one recording per trial
+    assert blueprints("recordings/trials/table1.rrd") == ["table1.layout"]
+    assert recordings("recordings/trials/table1.rrd") == [f"table1-ratio{r}-trial{t:03d}" for r in (1, 2)
+                                                          for t in range(5)]
 
 
 def test_model_with_mismatched_columns_is_refused(in_project):

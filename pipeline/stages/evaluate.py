@@ -29,7 +29,7 @@ from pipeline.robots import robot_from_params
 from pipeline.scenes import build_scene
 from pipeline.servo.loop import place_robot, run_stages, step_row
 from pipeline.trials import ratio_key, start_displacements
-from pipeline.viz import TrialRecorder
+from pipeline.viz.trials import TrialLayout, TrialRecorder
 
 
 def evaluate(params: Params, experiment: str, live: bool = False, progress: bool = True,
@@ -57,21 +57,23 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
             raise RobotError(f"robot backend {params.robot.backend!r} does not report its pose (pose() "
                              f"is None); evaluate needs it to place the trials of experiments.{experiment}")
         live = live or connect_url is not None
-        recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), experiment, rig, live=live,
-                                 connect_url=connect_url)
+        recorder = TrialRecorder(None if live else paths.trials_rrd(experiment),
+                                 TrialLayout.of(experiment, positioners, rig), rig, live=live, connect_url=connect_url)
+        reference_images = {p.stage: m.reference_images for p, m in zip(positioners, loaded)}
         try:
             rows: list[dict] = []
             bar = tqdm(total=exp.trials * len(exp.ratios), desc=f"evaluate {experiment}", unit="trial",
                        disable=not progress, mininterval=0.5)
             with bar:
-                for ratio, starts in all_starts:
+                for r, (ratio, starts) in enumerate(all_starts):
                     for trial, start in enumerate(starts):
                         place_robot(robot, start, center)
                         recorder.start_trial(
-                            name=f"{experiment} · ratio {ratio_key(ratio)} · trial {trial:03d}",
+                            index=r * exp.trials + trial,
                             recording_id=f"{experiment}-ratio{ratio_key(ratio)}-trial{trial:03d}",
+                            ratio=float(ratio), ratio_label=ratio_key(ratio), trial=trial,
                             positioners=positioners,
-                            reference_images=loaded[0].reference_images,
+                            reference_images=reference_images,
                             rotation_center_mm=center,
                             scene_points_mm=scene_points,
                         )

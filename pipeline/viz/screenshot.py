@@ -1,0 +1,131 @@
+"""Screenshots of the Rerun viewer, made headless (no display needed).
+
+    python -m pipeline screenshot recordings/trials/table4.rrd docs/images/rerun_table4.png \\
+        --recording table4-ratio1-trial000 --at 5
+
+runs the viewer of the pinned rerun-sdk with ``--headless`` (an offscreen window drawn by the
+GPU driver, or by Mesa's software rasterizer ``lavapipe`` when there is no GPU: Debian package
+``mesa-vulkan-drivers``), opens the file, goes to a recording (or to the catalogue of its
+recordings with ``--catalogue``) and a move, and saves what the viewer draws
+(``rerun.experimental.ViewerClient``). It can also report the viewer's own account of each
+view (:func:`view_reports`), e.g. the 3-D view's "no transform path" errors.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from pipeline.errors import PipelineError
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _viewer_executable() -> str:
+    import rerun_cli  # the viewer binary of the installed rerun-sdk
+
+    exe = Path(rerun_cli.__file__).parent / "rerun"
+    if not exe.is_file():
+        raise PipelineError(f"no Rerun viewer binary at {exe}; reinstall rerun-sdk")
+    return str(exe)
+
+
+@contextmanager
+def headless_viewer(path: Path, timeout_s: float = 60.0) -> Iterator[tuple[object, str]]:
+    """A headless viewer with ``path`` open and loaded; yields ``(client, dataset id)``."""
+    from rerun.experimental import ViewerClient
+
+    if not Path(path).is_file():
+        raise PipelineError(f"{path}: file not found")
+    try:
+        viewer = ViewerClient.spawn(headless=True, port=_free_port(), hide_welcome_screen=True,
+                                    executable_path=_viewer_executable())
+    except Exception as err:  # no graphics adapter (install mesa-vulkan-drivers), or the binary failed
+        raise PipelineError(f"the Rerun viewer did not start headless ({err}); without a GPU it needs "
+                            f"Mesa's software Vulkan driver (Debian: apt-get install mesa-vulkan-drivers)") from None
+    try:
+        viewer.open(str(Path(path).resolve()))
+        deadline = time.monotonic() + timeout_s
+        while True:
+            state = viewer.get_state()
+            if state.active_recording and not state.loading:
+                break
+            if time.monotonic() > deadline:
+                raise PipelineError(f"{path}: the viewer did not finish loading within {timeout_s:.0f} s")
+            time.sleep(0.25)
+        # A store id is Recording:<application or dataset id>:<recording id>.
+        yield viewer, state.active_recording.split(":")[1]
+    finally:
+        viewer.quit()
+
+
+def _go_to(viewer, catalog_url: str, dataset: str, recording: str) -> None:
+    """Open one recording of the file, a segment of the dataset the viewer registered it as."""
+    result = viewer.open(f"{catalog_url}/dataset/{dataset}?segment_id={recording}")
+    deadline = time.monotonic() + 30.0
+    while not any(s.endswith(f":{recording}") for s in [viewer.get_state().active_recording or ""]):
+        if time.monotonic() > deadline:
+            raise PipelineError(f"no recording {recording!r} in the file (opened {result.store_ids})")
+        time.sleep(0.25)
+
+
+def screenshot(path: Path, out: Path, recording: str | None = None, at: int | None = None,
+               catalogue: bool = False, settle_s: float = 3.0) -> str:
+    """Save the viewer's picture of ``path`` to ``out`` (PNG, 1920 × 1080); returns what it showed.
+
+    ``recording``: a recording id (default: the one the viewer opens); ``at``: a value of the
+    recording's sequence timeline (``move`` of a trial, ``sample`` of an acquisition)."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with headless_viewer(path) as (viewer, dataset):
+        state = viewer.get_state()
+        if catalogue:
+            viewer.set_location(f"{state.catalog_url}/entry/{dataset}")
+            shown = "the catalogue"
+        else:
+            if recording is not None:
+                _go_to(viewer, state.catalog_url, dataset, recording)
+            state = viewer.get_state()
+            shown = state.active_recording.split(":", 2)[2]
+            if at is not None:
+                active = next(r for r in state.recordings if r.store_id == state.active_recording)
+                timeline = next((t.name for t in active.timelines if t.time_type == "sequence"), None)
+                if timeline is None:
+                    raise PipelineError(f"{path}: recording {shown} has no sequence timeline to go to {at} on")
+                viewer.set_time(timeline, sequence=at, play_state="paused")
+                shown += f" at {timeline} {at}"
+        time.sleep(settle_s)  # let the chunks in view arrive and the software rasterizer draw
+        png = viewer.take_screenshot()
+    _write_png(out, png)
+    return shown
+
+
+def _write_png(out: Path, png: bytes) -> None:
+    """Write the viewer's PNG recompressed (zlib level 9: a third smaller for the docs)."""
+    import cv2
+    import numpy as np
+
+    from pipeline.io import write_bytes
+
+    image = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
+    if image is None:
+        raise PipelineError(f"{out}: the viewer returned no image")
+    ok, buf = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+    assert ok
+    write_bytes(out, buf.tobytes())
+
+
+def view_reports(path: Path, recording: str | None = None) -> dict[str, list[str]]:
+    """The viewer's warnings and errors per view of ``path`` (view name → reports)."""
+    with headless_viewer(path) as (viewer, dataset):
+        if recording is not None:
+            _go_to(viewer, viewer.get_state().catalog_url, dataset, recording)
+        time.sleep(2.0)
+        return {v.name: [f"{r.severity}: {r.summary}" for r in v.reports] for v in viewer.get_state().views}

@@ -1,0 +1,394 @@
+"""Rerun logging of servo trials: every trial is one Rerun recording, replayable move by move.
+
+``recordings/trials/<experiment>.rrd`` holds the experiment's layout (:mod:`.layout`) and one
+recording per trial (application id = the experiment; recording id
+``<experiment>-ratio<r>-trial<nnn>``; name ``r<ratio> · <nnn> · <outcome>``), in trial order.
+Each recording has a ``move`` timeline (the image after that many moves) and
+
+- ``world/rig/<camera>/image``: the current image, under a pinhole camera that moves with the
+  rig in the 3-D view (``world``: the reference frame, OpenCV axes, mm), and
+  ``world/rig/<camera>/marks/<stage>/…``: the active stage's marks on it (:func:`overlay`:
+  red ``X`` reference points, green ``+`` matched ones, Fourier contours, inertia axes);
+- ``reference/<camera>/image`` with the active stage's reference marks;
+- ``outcome``: the outcome, its reason and the final error (markdown, static); ``moves``: one
+  line per image (stage, image error, error norms), the hand-over and the outcome;
+- ``plots/<quantity>/<stage>``: commanded move and true error per axis (mm, deg; paper Figs.
+  6 and 9), log₁₀ |true error| per axis, log₁₀ image error;
+- ``world/trajectory``: the rig's path; recording properties ``trial:*`` (outcome, ratio,
+  trial, moves, final error): the columns of the viewer's catalogue of the experiment's trials.
+
+Each trial is written to its own file (:class:`TrialRecording`) in a directory beside the
+output and normalised there (:mod:`.rrd`: no random ids, no wall clock); :meth:`TrialRecorder.close`
+merges them in trial order, so the output's bytes depend on the params alone, whichever
+process recorded which trial, and a crash never leaves a half-written ``.rrd`` behind.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import cv2
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from pipeline.camera import StereoRig
+from pipeline.errors import PipelineError
+from pipeline.geometry import displacement_to_pose
+from pipeline.io import temporary_beside
+from pipeline.metrics import rotation_angles_deg
+from pipeline.servo.loop import Step, TrialResult
+from pipeline.viz import layout, rrd
+from pipeline.viz.overlay import overlay
+from pipeline.viz.style import (
+    AXIS_COLORS,
+    HANDOVER_LEVEL,
+    IMAGE_ERROR_UNITS,
+    OUTCOME_LEVEL,
+    OUTCOME_MARKS,
+    REFERENCE_POSE_COLOR,
+    SCENE_COLOR,
+    STAGE_MARKERS,
+    TRAJECTORY_COLOR,
+)
+
+PROPERTY = "trial"  # recording properties trial:outcome, trial:ratio, … (catalogue columns)
+
+
+@dataclass(frozen=True)
+class TrialLayout:
+    """What an experiment's layout depends on: the same for all its trials (picklable)."""
+
+    application_id: str
+    stages: tuple[str, ...]
+    cameras: tuple[str, ...]  # those the stages' controllers use, in rig order
+    image_error_names: tuple[str, ...]
+    image_size_px: tuple[int, int]  # width, height
+
+    @staticmethod
+    def of(application_id: str, positioners: Sequence[Any], rig: StereoRig) -> "TrialLayout":
+        cameras = tuple(c for c in ("left", "right") if any(c in p.cameras for p in positioners))
+        names = tuple(dict.fromkeys(p.image_error_name for p in positioners))
+        return TrialLayout(application_id, tuple(p.stage for p in positioners), cameras, names,
+                           (rig.camera.width_px, rig.camera.height_px))
+
+    def blueprint(self) -> rrb.Blueprint:
+        return layout.trial_blueprint(self.application_id, self.stages, self.cameras, self.image_error_names,
+                                      self.image_size_px)
+
+    def series_name(self, axis: str, stage: str) -> str:
+        return axis if len(self.stages) == 1 else f"{axis} {stage}"
+
+
+def _png(image: np.ndarray) -> rr.EncodedImage:
+    ok, buf = cv2.imencode(".png", image)
+    assert ok
+    return rr.EncodedImage(contents=buf.tobytes(), media_type="image/png")
+
+
+def _fmt(x: float, digits: int = 3) -> str:
+    return "—" if not np.isfinite(x) else f"{x:.{digits}g}"
+
+
+def _norms(displacement: np.ndarray) -> tuple[float, float]:
+    """|T| (mm) and the rotation angle (deg) of a displacement, NaN if unknown."""
+    if not np.all(np.isfinite(displacement)):
+        return float("nan"), float("nan")
+    return float(np.linalg.norm(displacement[:3])), float(rotation_angles_deg(displacement[None, 3:])[0])
+
+
+def _significant(x: float, digits: int = 4) -> float:
+    """``x`` to ``digits`` significant digits: what a catalogue column should show."""
+    return float(f"{x:.{digits}g}") if np.isfinite(x) else float("nan")
+
+
+def recording_name(ratio_label: str, trial: int, status: str) -> str:
+    """A trial's name in the viewer's list: short enough to fit (``r2 017 ✓``)."""
+    return f"r{ratio_label} {trial:03d} {OUTCOME_MARKS.get(status, status)}"
+
+
+def _log10_abs(values: np.ndarray) -> np.ndarray:
+    """log₁₀ |v|, NaN (a gap in the plot) where v is 0 or not finite."""
+    a = np.abs(np.asarray(values, dtype=np.float64))
+    out = np.full(a.shape, np.nan)
+    ok = np.isfinite(a) & (a > 0)
+    out[ok] = np.log10(a[ok])
+    return out
+
+
+class TrialRecording:
+    """One trial as one Rerun recording, on ``stream`` (a file sink or a live viewer).
+
+    Holds only this trial's state, so trials can be recorded in any process: build it with
+    :meth:`to_file` and :meth:`finish` writes the normalised part file the merge expects.
+    """
+
+    def __init__(self, stream: rr.RecordingStream, trial_layout: TrialLayout, rig: StereoRig,
+                 positioners: Sequence[Any], reference_images: dict[str, dict[str, np.ndarray]],
+                 rotation_center_mm: float, ratio: float, trial: int, ratio_label: str,
+                 scene_points_mm: np.ndarray | None = None) -> None:
+        self.rec = stream
+        self.layout = trial_layout
+        self.rig = rig
+        self.stages = {p.stage: p for p in positioners}
+        self.reference_images = reference_images  # by stage, then camera
+        self.center_mm = rotation_center_mm
+        self.ratio, self.trial, self.ratio_label = ratio, trial, ratio_label
+        self._raw: Path | None = None
+        self._part: Path | None = None
+        self._store_index = 0
+        self._stage: str | None = None
+        self._drawn: dict[str, set[str]] = {}  # the current marks' parts drawn at the last image, per camera
+        self._recording_id = ""
+        self._trajectory: list[np.ndarray] = []
+        self._start_static(scene_points_mm)
+
+    @staticmethod
+    def to_file(part: Path, store_index: int, recording_id: str, **kwargs: Any) -> "TrialRecording":
+        """A trial recorded to ``part`` (normalised at :meth:`finish`); ``store_index`` ≥ 1 is its
+        place in the merged file (0 is the layout)."""
+        trial_layout: TrialLayout = kwargs["trial_layout"]
+        stream = rrd.recording_stream(trial_layout.application_id, recording_id)
+        raw = part.with_name(part.name + ".raw")
+        stream.save(raw)
+        recording = TrialRecording(stream, **kwargs)
+        recording._raw, recording._part, recording._store_index = raw, part, store_index
+        recording._recording_id = recording_id
+        return recording
+
+    # --- what every trial logs ------------------------------------------------------------
+    def _start_static(self, scene_points_mm: np.ndarray | None) -> None:
+        rec, cam = self.rec, self.rig.camera
+        rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
+        for c in self.layout.cameras:
+            entity = layout.camera_entity(c)
+            rec.log(entity, rr.Transform3D(translation=self.rig.camera_in_rig(c).translation_mm), static=True)
+            pinhole = rr.Pinhole(image_from_camera=cam.intrinsic_matrix(), resolution=[cam.width_px, cam.height_px],
+                                 image_plane_distance=100.0)
+            rec.log(entity, pinhole, static=True)
+        if scene_points_mm is not None:
+            rec.log(layout.SCENE, rr.Points3D(scene_points_mm, radii=4.0, colors=SCENE_COLOR), static=True)
+        rec.log(layout.REFERENCE_POSE, rr.Boxes3D(half_sizes=[[self.rig.baseline_mm / 2 + 20, 15, 15]],
+                                                   colors=REFERENCE_POSE_COLOR), static=True)
+        for stage in self.layout.stages:
+            marker = STAGE_MARKERS.get(stage, "Circle")
+            for plot in layout.AXIS_PLOTS:
+                names = [self.layout.series_name(a, stage) for a in plot.axes]
+                colors = [AXIS_COLORS[a] for a in plot.axes]
+                rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=names, colors=colors, widths=1.5),
+                        rr.SeriesPoints(names=names, colors=colors, markers=[marker] * len(names), marker_sizes=3.0),
+                        static=True)
+            name = self.layout.series_name("image error", stage)
+            plot = layout.image_error_plot(self.stages[stage].image_error_name)
+            rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=name, colors=(220, 220, 220), widths=1.5),
+                    rr.SeriesPoints(names=name, colors=(220, 220, 220), markers=marker, marker_sizes=3.0), static=True)
+
+    def _start_stage(self, stage: str, move: int) -> None:
+        """Show ``stage``'s reference (image and marks) from this move on, and only its marks."""
+        rec = self.rec
+        previous = self._stage
+        if previous is not None:
+            for c in self.layout.cameras:
+                for parent in (layout.camera_entity(c), layout.reference_entity(c)):
+                    rec.log(layout.marks_entity(parent, previous), rr.Clear(recursive=True))
+            rec.log(layout.MOVES_LOG, rr.TextLog(f"HAND-OVER: {previous} stage → {stage} stage",
+                                                 level=HANDOVER_LEVEL))
+        self._stage = stage
+        self._drawn = {}
+        positioner = self.stages[stage]
+        for c in self.layout.cameras:
+            image = self.reference_images.get(stage, {}).get(c)
+            if image is not None:
+                rec.log(f"{layout.reference_entity(c)}/image", _png(image))
+            if c not in positioner.cameras:
+                continue
+            for part, drawing in overlay(positioner.reference_marks(c), reference=True):
+                for parent in (layout.camera_entity(c), layout.reference_entity(c)):
+                    rec.log(f"{layout.marks_entity(parent, stage)}/reference/{part}", drawing)
+
+    def log_step(self, step: Step) -> None:
+        rec = self.rec
+        rec.set_time("move", sequence=step.move)
+        if step.stage != self._stage:
+            self._start_stage(step.stage, step.move)
+        truth = step.true_displacement
+        if np.all(np.isfinite(truth)):
+            pose = displacement_to_pose(truth, self.center_mm).as_matrix()
+            rec.log(layout.RIG, rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]))
+            self._trajectory.append(pose[:3, 3].copy())
+        if step.frame is not None:
+            for c in self.layout.cameras:
+                if c in step.frame.images:
+                    rec.log(f"{layout.camera_entity(c)}/image", _png(step.frame.images[c]))
+        positioner = self.stages[step.stage]
+        for c in positioner.cameras:
+            current = f"{layout.marks_entity(layout.camera_entity(c), step.stage)}/current"
+            drawn = overlay(positioner.marks(step.measurement, c), reference=False) if step.measurement else []
+            for part in self._drawn.get(c, set()) - {part for part, _ in drawn}:
+                rec.log(f"{current}/{part}", rr.Clear(recursive=False))  # not measured here: not drawn
+            for part, drawing in drawn:
+                rec.log(f"{current}/{part}", drawing)
+            self._drawn[c] = {part for part, _ in drawn}
+        for plot, values in ((layout.MOVE_T, step.commanded), (layout.MOVE_R, step.commanded),
+                             (layout.ERROR_T, truth), (layout.ERROR_R, truth),
+                             (layout.LOG_ERROR_T, truth), (layout.LOG_ERROR_R, truth)):
+            if values is None or not np.all(np.isfinite(values)):
+                continue
+            part = np.asarray(values[:3] if plot.axes == layout.TRANSLATION else values[3:], dtype=np.float64)
+            rec.log(layout.plot_entity(plot, step.stage), rr.Scalars(_log10_abs(part) if plot.key.startswith("log10")
+                                                                     else part))
+        if np.isfinite(step.image_error):
+            plot = layout.image_error_plot(step.image_error_name)
+            rec.log(layout.plot_entity(plot, step.stage), rr.Scalars(_log10_abs(np.array([step.image_error]))))
+        t_mm, r_deg = _norms(truth)
+        unit = IMAGE_ERROR_UNITS.get(step.image_error_name, step.image_error_name)
+        seen = (f"image error {_fmt(step.image_error)} {unit}" if np.isfinite(step.image_error)
+                else "no measurement")
+        stage = f"{step.stage} · " if len(self.layout.stages) > 1 else ""
+        rec.log(layout.MOVES_LOG, rr.TextLog(f"{stage}{seen} · |T| {_fmt(t_mm)} mm · |R| {_fmt(r_deg)}°",
+                                             level="INFO"))
+
+    def end(self, result: TrialResult) -> None:
+        """Log the outcome and the recording properties, and close the stream."""
+        rec = self.rec
+        last = result.steps[-1] if result.steps else None
+        if last is not None:
+            rec.set_time("move", sequence=last.move)
+            rec.log(layout.MOVES_LOG, rr.TextLog(f"{result.status.upper()}: {result.reason}",
+                                                 level=OUTCOME_LEVEL.get(result.status, "WARN")))
+        if self._trajectory:
+            rec.log(layout.TRAJECTORY, rr.LineStrips3D([np.array(self._trajectory)], colors=TRAJECTORY_COLOR),
+                    static=True)
+        final = last.true_displacement if last is not None else np.full(6, np.nan)
+        t_mm, r_deg = _norms(final)
+        rec.log(layout.OUTCOME, rr.TextDocument(self._summary(result, final, t_mm, r_deg), media_type="text/markdown"),
+                static=True)
+        props: dict[str, Any] = {"outcome": result.status, "ratio": float(self.ratio), "trial": int(self.trial),
+                                 "moves": int(result.movements), "translation_error_mm": _significant(t_mm),
+                                 "rotation_error_deg": _significant(r_deg), "reason": result.reason}
+        if len(self.layout.stages) > 1:
+            props["handover_move"] = -1 if result.switch_move is None else int(result.switch_move)
+        rec.send_property(PROPERTY, rr.AnyValues(**props))
+        rec.send_recording_name(recording_name(self.ratio_label, self.trial, result.status))
+
+    def _summary(self, result: TrialResult, final: np.ndarray, t_mm: float, r_deg: float) -> str:
+        axes = ", ".join(f"{a} {_fmt(v, 3)}" for a, v in zip(("tx", "ty", "tz"), final[:3]))
+        rot = ", ".join(f"{a} {_fmt(v, 3)}" for a, v in zip(("rx", "ry", "rz"), final[3:]))
+        lines = [f"## {result.status} after {result.movements} moves",
+                 f"ratio {self.ratio_label}, trial {self.trial:03d}",
+                 "",
+                 f"**why:** {result.reason}",
+                 "",
+                 f"**final true error:** |T| {_fmt(t_mm)} mm ({axes}); |R| {_fmt(r_deg)}° ({rot})"]
+        if len(self.layout.stages) > 1:
+            first, last = self.layout.stages[0], self.layout.stages[-1]
+            if result.switch_move is not None and any(s.stage == last for s in result.steps):
+                lines += ["", f"**stages:** {first} moves 0–{result.switch_move}, {last} moves "
+                              f"{result.switch_move}–{result.movements}"]
+            else:
+                lines += ["", f"**stages:** {first} only (the {last} stage never started)"]
+        return "\n".join(lines)
+
+    def finish(self) -> None:
+        """Flush and close; a file recording is then normalised into its part file."""
+        try:
+            self.rec.flush()
+        finally:
+            self.rec.disconnect()
+        if self._raw is not None and self._part is not None:
+            rrd.write_store(self._raw, self._part, self.layout.application_id, self._recording_id, self._store_index)
+            self._raw.unlink(missing_ok=True)
+
+
+class TrialRecorder:
+    """Streams trials to Rerun: to ``out_path`` (merged at :meth:`close`) or live to a viewer.
+
+    For trials recorded in other processes: each writes ``parts / f"{index:06d}.rrd"`` with
+    :meth:`TrialRecording.to_file` (``store_index = index + 1``) and :meth:`close` merges every
+    part in index order.
+    """
+
+    def __init__(self, out_path: Path | None, trial_layout: TrialLayout, rig: StereoRig, live: bool = False,
+                 connect_url: str | None = None) -> None:
+        self.out_path = out_path
+        self.layout = trial_layout
+        self.rig = rig
+        self.live = live or connect_url is not None
+        self.connect_url = connect_url  # stream to this viewer or server; None: spawn a local viewer
+        # per-trial files in a directory beside the output (swept by the next run if this one is killed)
+        self.parts: Path | None = (temporary_beside(out_path, suffix=".parts", directory=True)
+                                   if out_path is not None and not self.live else None)
+        self._current: TrialRecording | None = None
+        self._blueprint_sent = False
+
+    @staticmethod
+    def part_path(parts: Path, index: int) -> Path:
+        return parts / f"{index:06d}.rrd"
+
+    def start_trial(self, index: int, recording_id: str, ratio: float, ratio_label: str, trial: int,
+                    positioners: Sequence[Any], reference_images: dict[str, dict[str, np.ndarray]],
+                    rotation_center_mm: float, scene_points_mm: np.ndarray | None = None) -> None:
+        """Open the recording of trial ``index`` (0, 1, … in the experiment's order);
+        ``positioners``: one per servo stage; ``reference_images``: by stage, then camera."""
+        kwargs = dict(trial_layout=self.layout, rig=self.rig, positioners=positioners,
+                      reference_images=reference_images, rotation_center_mm=rotation_center_mm, ratio=ratio,
+                      trial=trial, ratio_label=ratio_label, scene_points_mm=scene_points_mm)
+        if self.live:
+            stream = rr.RecordingStream(self.layout.application_id, recording_id=recording_id, send_properties=False)
+            blueprint = None if self._blueprint_sent else self.layout.blueprint()
+            self._blueprint_sent = True
+            if self.connect_url is not None:
+                stream.connect_grpc(self.connect_url, default_blueprint=blueprint)
+            else:
+                stream.spawn(default_blueprint=blueprint)
+            self._current = TrialRecording(stream, **kwargs)
+        else:
+            assert self.parts is not None
+            self._current = TrialRecording.to_file(self.part_path(self.parts, index), index + 1, recording_id,
+                                                   **kwargs)
+
+    def log_step(self, step: Step) -> None:
+        assert self._current is not None
+        self._current.log_step(step)
+
+    def end_trial(self, result: TrialResult) -> None:
+        current = self._current
+        assert current is not None
+        self._current = None
+        current.end(result)
+        try:
+            current.finish()
+        except RuntimeError as err:  # live streaming with no viewer to take it
+            if not self.live:
+                raise
+            target = self.connect_url or "a spawned local viewer"
+            raise PipelineError(
+                f"could not stream the trial to {target} ({err}); a spawned viewer needs a display — "
+                f"on a headless machine run `rerun --serve-grpc` (or `rerun --serve-web`) and pass "
+                f"--connect rerun+http://127.0.0.1:9876/proxy, or leave out --live to write the .rrd") from None
+
+    def discard(self) -> None:
+        """Drop what was recorded (the stage failed): nothing is written to ``out_path``."""
+        if self._current is not None:
+            self._current.rec.disconnect()
+            self._current = None
+        if self.parts is not None:
+            shutil.rmtree(self.parts, ignore_errors=True)
+            self.parts = None
+
+    def close(self, target: Path) -> None:
+        """Merge the layout and the per-trial files, in trial order, into ``target`` (a staged
+        output path), and clean up."""
+        if self.parts is None:
+            return
+        try:
+            layout_part = self.parts / "layout.rbl"
+            rrd.write_blueprint(self.layout.blueprint(), self.layout.application_id, layout_part)
+            trials = sorted(self.parts.glob("[0-9]*.rrd"))
+            rrd.merge([layout_part, *trials], target, self.out_path or target)
+        finally:
+            shutil.rmtree(self.parts, ignore_errors=True)
+            self.parts = None
