@@ -26,6 +26,7 @@ from pipeline.robots import robot_from_params
 from pipeline.scenes import build_scene
 from pipeline.servo.loop import place_robot, run_stages, step_row
 from pipeline.trials import TrialStart, ratio_key, trial_starts
+from pipeline.viz.trials import TrialLayout, TrialRecorder
 
 
 @dataclass
@@ -81,13 +82,13 @@ def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> li
     place_robot(robot, start.displacement, s.center_mm)
     if recorder is not None:
         recorder.start_trial(
-            name=f"{s.experiment} · ratio {ratio_key(start.ratio)} · trial {start.trial:03d}",
+            index=start.index,
             recording_id=f"{s.experiment}-ratio{ratio_key(start.ratio)}-trial{start.trial:03d}",
+            ratio=start.ratio, ratio_label=ratio_key(start.ratio), trial=start.trial,
             positioners=[m.controller for m in s.models],
-            reference_images=s.models[0].reference_images,
+            reference_images={m.controller.stage: m.reference_images for m in s.models},
             rotation_center_mm=s.center_mm,
             scene_points_mm=s.scene_points_mm,
-            index=start.index,
         )
     result = run_stages(robot, [m.controller for m in s.models], s.configs, s.center_mm,
                         on_step=recorder.log_step if recorder is not None else None)
@@ -136,15 +137,13 @@ def _exit_with(stage_pid: int) -> None:
 def _init_worker(stage_pid: int, params: Any, experiment: str, parts_dir: Path | None) -> None:
     import torch
 
-    from pipeline.viz import TrialRecorder
-
     _exit_with(stage_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the stage's to handle, not each worker's
     torch.set_num_threads(1)  # one core a worker
     s = setup(params, experiment)
     _WORKER["setup"] = s
-    _WORKER["recorder"] = (TrialRecorder(None, experiment, s.rig, parts_dir=parts_dir)
-                           if parts_dir is not None else None)
+    _WORKER["recorder"] = (TrialRecorder(None, layout(s), s.rig, parts=parts_dir) if parts_dir is not None
+                           else None)
 
 
 def _run_in_worker(start: TrialStart) -> list[dict]:
@@ -155,13 +154,18 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
 
 
-def run_trials(params: Any, experiment: str, workers: int, recorder: Any) -> Iterator[list[dict]]:
+def layout(s: Setup) -> TrialLayout:
+    """The Rerun layout of the experiment's trials."""
+    return TrialLayout.of(s.experiment, [m.controller for m in s.models], s.rig)
+
+
+def run_trials(s: Setup, workers: int, recorder: Any) -> Iterator[list[dict]]:
     """Each trial's rows, in trial order, from ``workers`` processes (or this one).
 
     ``recorder`` is the stage's TrialRecorder: live, or writing one file a trial in its parts
     directory (then the workers write there too); None records nothing.
     """
-    s = setup(params, experiment)
+    params, experiment = s.params, s.experiment
     tasks = starts(s)
     sequential = workers <= 1 or params.robot.backend != "sim" or (recorder is not None and recorder.live)
     if sequential:
@@ -175,11 +179,11 @@ def run_trials(params: Any, experiment: str, workers: int, recorder: Any) -> Ite
             if robot is not None and hasattr(robot, "close"):
                 robot.close()
         return
-    parts_dir = recorder.parts_dir if recorder is not None else None
+    parts_dir = recorder.parts if recorder is not None else None
     # forkserver, not fork: torch's and OpenCV's threads do not survive a fork of this process;
     # the server imports the pipeline once, and each worker forks from it ready to run
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["pipeline.runner", "pipeline.viz"])
+    ctx.set_forkserver_preload(["pipeline.runner"])
     with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx, initializer=_init_worker,
                              initargs=(os.getpid(), params, experiment, parts_dir)) as pool:
         yield from pool.map(_run_in_worker, tasks, chunksize=max(1, len(tasks) // (8 * workers)))

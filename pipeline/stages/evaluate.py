@@ -16,27 +16,26 @@ from __future__ import annotations
 import polars as pl
 from tqdm import tqdm
 
-from pipeline import paths
-from pipeline.camera import StereoRig
+from pipeline import paths, runner
 from pipeline.config import Params
 from pipeline.io import outputs, parquet_bytes
 from pipeline.metrics import summarise_trials, summary
-from pipeline.runner import default_workers, run_trials
 from pipeline.trials import ratio_key
-from pipeline.viz import TrialRecorder
+from pipeline.viz.trials import TrialRecorder
 
 
 def evaluate(params: Params, experiment: str, live: bool = False, progress: bool = True,
              connect_url: str | None = None, workers: int | None = None) -> dict:
     exp = params.experiment(experiment)
     live = live or connect_url is not None
-    recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), experiment,
-                             StereoRig.from_config(params.camera), live=live, connect_url=connect_url)
+    s = runner.setup(params, experiment)
+    recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), runner.layout(s), s.rig, live=live,
+                             connect_url=connect_url)
     try:
         rows: list[dict] = []
         with tqdm(total=exp.trials * len(exp.ratios), desc=f"evaluate {experiment}", unit="trial",
                   disable=not progress, mininterval=0.5) as bar:
-            for trial_rows in run_trials(params, experiment, workers or default_workers(), recorder):
+            for trial_rows in runner.run_trials(s, workers or runner.default_workers(), recorder):
                 rows += trial_rows
                 bar.update(1)
         table = pl.DataFrame(rows, infer_schema_length=None)
