@@ -207,7 +207,7 @@ stages:
 
   report:
     cmd: python -m pipeline report
-    deps: [data/metrics/evaluate, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
+    deps: [data/metrics/evaluate, data/metrics/bounds, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
            pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
            pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
            pipeline/paper.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
@@ -217,6 +217,9 @@ stages:
       - sensor
       - robot
       - servo
+      - models
+      - analytic_models
+      - bounds
       - experiments
       - two_stage_experiments
     outs:

@@ -295,7 +295,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
   table1_ibvs:               # table1's trials (same seed, starts, robot) with point IBVS
     model: points4_ibvs
     scene: points4
-    paper_table: null
+    paper_table: table1      # reported beside the network in table 1
     ratios: [1, 2, 3]
     trials: 100
     seed: 3
@@ -303,7 +303,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
   table1_pbvs:               # and with PnP PBVS
     model: points4_pbvs
     scene: points4
-    paper_table: null
+    paper_table: table1
     ratios: [1, 2, 3]
     trials: 100
     seed: 3

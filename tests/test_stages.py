@@ -86,10 +86,11 @@ def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_projec
     only_table1 = tiny_params_dict()
     only_table1["experiments"] = {"table1": only_table1["experiments"]["table1"]}
     only_table1["two_stage_experiments"] = {}
-    only_table1["bounds"] = {"points4": only_table1["bounds"]["points4"]}  # the others name removed experiments
+    only_table1["bounds"] = {}  # this project has no bounds outputs: no × bound column
     report(parse_params(only_table1))
     table = open("data/tables/table1.md").read()
     assert "| 3D T error (mm) | 1.51 ± 0.55 |" in table
+    assert "| Tx (mm) |" in table and "RMS" in table  # the per-axis block, the offset counted
 
 
 def test_rrd_verifies_and_holds_one_recording_per_trial_in_trial_order(in_project):

@@ -1,176 +1,262 @@
-"""report: rebuild each paper table from the evaluate metrics, the paper's values beside ours.
+"""report: the paper's tables rebuilt from the evaluate statistics, the paper's figures beside ours.
 
-Writes ``data/tables/<table>.md`` for every experiment in params whose ``paper_table`` is set
-(and a generic table for the others).
+Writes ``data/tables/<table>.md`` for every ``paper_table`` the experiments name (table1 to
+table4; a table's experiments are its column groups: the paper's method, the refined one,
+the analytic peers of the same trials) and ``data/tables/controllers.md``: every experiment
+side by side.
+
+Every per-axis figure is given as the signed mean, the std and ``RMS = sqrt(mean² + std²)``:
+what a user's robot sees, an offset that is the same in every trial counted as error as much
+as the spread. The paper's columns are (mean, std), so its RMS is computed alike. Where the
+scene has a bounds entry (``data/metrics/bounds/<name>.json``), ``× bound`` is our RMS over
+the floor that the robot's repeatability and the images set at the experiment's final gain
+``g``: ``sqrt(floor(g)² + g/(2 − g) · crlb²)`` (the servo floor with an efficient estimator,
+:mod:`pipeline.bounds`), with the CRLB of the cameras the final stage uses.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
+from typing import Any
 
 from pipeline import paper, paths
 from pipeline.config import Params
 from pipeline.errors import PipelineError
+from pipeline.geometry import AXES
 from pipeline.io import outputs
+
+AXIS_LABELS = {"tx": "Tx (mm)", "ty": "Ty (mm)", "tz": "Tz (mm)", "rx": "Rx (deg)", "ry": "Ry (deg)", "rz": "Rz (deg)"}
 
 
 def _load(path: Path) -> dict:
     try:
         return json.loads(path.read_text())
     except FileNotFoundError:
-        raise PipelineError(f"{path}: metrics not found (run evaluate first)") from None
+        raise PipelineError(f"{path}: not found (run its stage first: dvc repro)") from None
+    except ValueError as err:
+        raise PipelineError(f"{path}: not valid JSON ({err})") from None
 
 
 def _fmt(x: float | None, digits: int = 2) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
 
-def _stop_rule(servo: dict) -> str:
-    if servo["stop_rule"] == "max_moves":
+def _rms(mean: float, std: float) -> float:
+    return math.hypot(mean, std)
+
+
+def _stop_rule(servo: Any) -> str:
+    if servo.stop_rule == "max_moves":
         return "none (every trial makes the maximum number of moves)"
-    rule = f"change of the mean image offset < {servo['stop_threshold']:g} (the paper's rule)"
-    if servo.get("stall_moves"):
-        rule += f", or not decreasing for {servo['stall_moves']} move(s)"
+    rule = f"change of the mean image offset < {servo.stop_threshold:g} (the paper's rule)"
+    if servo.stall_moves:
+        rule += f", or not decreasing for {servo.stall_moves} move(s)"
     return rule
 
 
-def _settings(params: Params, experiment: str) -> dict:
-    """What the report says about how an experiment ran, from params (metrics hold only metrics)."""
-    exp = params.experiment(experiment)
-    out = {"scene": exp.scene, "model": exp.model, "servo": exp.servo.model_dump(mode="json"),
-           "sensor": params.sensor.model_dump(mode="json"),
-           "robot_repeatability": {"mm": params.robot.repeatability_mm, "deg": params.robot.repeatability_deg}}
-    if getattr(exp, "fine_model", None):
-        out.update(fine_model=exp.fine_model, fine_servo=exp.fine_servo.model_dump(mode="json"))
-    return out
+def _final_gain(servo: Any) -> float:
+    return servo.settle_gain if servo.run_to_max_moves and servo.stop_rule != "max_moves" else servo.gain
 
 
-def table1(experiment: str, metrics: dict) -> str:
-    ratios = list(metrics["ratios"])
+# --------------------------------------------------------------------------- what an experiment is
+
+
+class Run:
+    """One experiment's statistics and what the report says about how it ran."""
+
+    def __init__(self, params: Params, name: str) -> None:
+        self.name = name
+        self.exp = params.experiment(name)
+        self.metrics = _load(paths.evaluate_metrics(name))
+        self.models = [self.exp.model] + ([self.exp.fine_model] if getattr(self.exp, "fine_model", None) else [])
+        self.controllers = [params.model(m).controller for m in self.models]
+        # a network by its descriptor (the paper's names), a peer by its law
+        self.stages = [params.model(m).descriptor if c == "neural" else c for m, c in zip(self.models, self.controllers)]
+        self.final_servo = self.exp.fine_servo if len(self.models) > 1 else self.exp.servo
+        self.cameras = list(params.model(self.models[-1]).cameras)
+        self.bound = _bound(params, self.exp.scene, self.final_servo, self.cameras)
+
+    @property
+    def label(self) -> str:
+        """The positioner, stage by stage: ``points``, ``ibvs``, ``moments → correlation``."""
+        return " → ".join(self.stages)
+
+    def ratio(self, r: str = "1") -> dict:
+        return self.metrics["ratios"][r]
+
+    def axis(self, a: str, r: str = "1") -> dict:
+        return self.ratio(r)["final_error"][a]
+
+    def times_bound(self, a: str, r: str = "1") -> float | None:
+        e = self.axis(a, r)
+        if self.bound is None or e["rms"] is None:
+            return None
+        return e["rms"] / self.bound[a]
+
+
+def _bound(params: Params, scene: str, servo: Any, cameras: list[str]) -> dict[str, float] | None:
+    """The per-axis floor (mm, deg) of the robot and the images at the servo's final gain."""
+    entries = [n for n, b in params.bounds.items() if b.scene == scene]
+    if not entries:
+        return None
+    b = _load(paths.bounds_metrics(entries[0]))
+    g, g0 = _final_gain(servo), b["check"]["servo_gain"]
+    crlb = b["crlb"]["left+right" if len(cameras) > 1 else "left"]
+    # floor² = 2 Σε / (2 − g): rescale from the gain the bounds entry was computed at
+    return {a: math.sqrt(b["servo_floor"][a] ** 2 * (2 - g0) / (2 - g) + g / (2 - g) * crlb[a] ** 2) for a in AXES}
+
+
+def _outcomes(r: dict) -> str:
+    o = r["outcomes"]
+    parts = [f"{o['converged']} converged"] + [f"{o[k]} {k.replace('_', ' ')}" for k in o if k != "converged" and o[k]]
+    return f"{r['trials']} trials: " + ", ".join(parts)
+
+
+def _settings(params: Params, run: Run) -> list[str]:
+    servo, sensor, robot = run.exp.servo, params.sensor, params.robot
+    lines = []
+    for m, cfg in zip(run.models, [run.exp.servo, run.final_servo][:len(run.models)]):
+        lines.append(f"- `{run.name}`: `{m}` ({params.model(m).controller}), at most {cfg.max_moves} moves, gain "
+                     f"{cfg.gain:g}" + (f" ({cfg.settle_gain:g} once settled, every trial making its "
+                                         f"{cfg.max_moves} moves)" if cfg.run_to_max_moves else "")
+                     + f"; stopping rule: {_stop_rule(cfg)}.")
+    del servo
+    lines.append(f"- Sensor: read noise σ = {sensor.noise_std_grey:g} grey levels, lighting gain σ = "
+                 f"{sensor.gain_std:g}, offset σ = {sensor.offset_std_grey:g}; robot repeatability σ = "
+                 f"{robot.repeatability_mm:g} mm, {robot.repeatability_deg:g}° per axis.")
+    return lines
+
+
+# --------------------------------------------------------------------------- table 1
+
+
+def table1(params: Params, runs: list[Run]) -> str:
+    main = next((r for r in runs if r.controllers == ["neural"]), runs[0])
+    ratios = list(main.metrics["ratios"])
     head = "| Generalisation ratio | " + " | ".join(f"{r} paper | {r} ours" for r in ratios) + " |"
-    sep = "|---|" + "---|---|" * len(ratios)
-    rows = [head, sep]
+    rows = [head, "|---|" + "---|---|" * len(ratios)]
     labels = [("2D error (pixels)", "image_error_px", 2), ("3D T error (mm)", "translation_error_mm", 2),
               ("3D R error (deg)", "rotation_error_deg", 3), ("Movements", "movements", 1)]
     for label, key, digits in labels:
         cells = []
         for r in ratios:
             p = paper.TABLE1.get(r, {}).get(key)
-            ours = metrics["ratios"][r][key]
-            cells.append(f"{p[0]} ± {p[1]}" if p else "–")
-            cells.append(f"{_fmt(ours['mean'], digits)} ± {_fmt(ours['std'], digits)}")
+            ours = main.ratio(r).get(key) or {"mean": None, "std": None}
+            cells += [f"{p[0]} ± {p[1]}" if p else "–", f"{_fmt(ours['mean'], digits)} ± {_fmt(ours['std'], digits)}"]
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
     cells = []
     for r in ratios:
-        m = metrics["ratios"][r]
+        m = main.ratio(r)
         cells += ["–", f"{m['converged_fraction']:.0%} ({m['outcomes']['converged']}/{m['trials']})"]
     rows.append("| Converged | " + " | ".join(cells) + " |")
-    servo = metrics["servo"]
-    sensor = metrics["sensor"]
+
+    peers = [r for r in runs if r is not main]
+    per_axis = ["| Axis, ratio 1 | ours mean | std | RMS | " + " | ".join(f"{p.label} RMS" for p in peers)
+                + " | bound | ours × bound |", "|---|" + "---|" * (5 + len(peers))]
+    for a, label in AXIS_LABELS.items():
+        e = main.axis(a)
+        per_axis.append(f"| {label} | {_fmt(e['mean'], 3)} | {_fmt(e['std'], 3)} | {_fmt(e['rms'], 3)} | "
+                        + " | ".join(_fmt(p.axis(a)["rms"], 3) for p in peers)
+                        + f" | {_fmt(main.bound[a] if main.bound else None, 3)} | {_fmt(main.times_bound(a), 1)} |")
+    compare = ["| Controller | experiment | " + " | ".join(f"ratio {r}: T, R error, converged" for r in ratios) + " |",
+               "|---|---|" + "---|" * len(ratios)]
+    for run in [main, *peers]:
+        cells = []
+        for r in ratios:
+            m = run.ratio(r) if r in run.metrics["ratios"] else None
+            cells.append("–" if m is None else f"{_fmt(m['translation_error_mm']['mean'], 3)} mm, "
+                         f"{_fmt(m['rotation_error_deg']['mean'], 3)}°, {m['converged_fraction']:.0%}")
+        compare.append(f"| {run.label} | `{run.name}` | " + " | ".join(cells) + " |")
     return "\n".join([
-        f"# Table 1 — generalisation test results for 4-point images (`{experiment}`)",
-        "",
-        "Mean ± std over the converged trials; the paper's values from its Table 1 "
-        "(100 trials per column, noise-free simulated points).",
-        "",
-        *rows,
-        "",
-        f"- Stopping rule: {_stop_rule(servo)}; at most {servo['max_moves']} moves; gain {servo['gain']:g}.",
-        f"- Sensor: read noise σ = {sensor['noise_std_grey']:g} grey levels, lighting gain σ = "
-        f"{sensor['gain_std']:g}, offset σ = {sensor['offset_std_grey']:g} grey levels; robot "
-        f"repeatability σ = {metrics['robot_repeatability']['mm']:g} mm, "
-        f"{metrics['robot_repeatability']['deg']:g}°.",
-        "",
+        f"# Table 1 — generalisation test results for 4-point images (`{main.name}`)", "",
+        "Mean ± std over the converged trials; the paper's values from its Table 1 (100 trials per column, "
+        "noise-free simulated points). T and R error: per trial the mean over the three axes of the absolute "
+        "final error (our reading of the paper's \"averages for the three coordinate axes\").", "",
+        *rows, "",
+        "## Per axis (RMS = √(mean² + std²), the offset counted as error)", "", *per_axis, "",
+        "## The network and its analytic peers, on the same start poses and robot", "", *compare, "",
+        *_settings(params, main), "",
     ])
 
 
-AXIS_LABELS = {"tx": "Tx (mm)", "ty": "Ty (mm)", "tz": "Tz (mm)", "rx": "Rx (deg)", "ry": "Ry (deg)", "rz": "Rz (deg)"}
+# --------------------------------------------------------------------------- tables 2–4
 
 
-def axis_table(table: str, runs: list[tuple[str, dict]]) -> str:
-    """Tables 2–4: signed mean and std of the final error per axis, the paper's beside ours."""
+def axis_table(params: Params, table: str, runs: list[Run]) -> str:
+    """Tables 2–4: per axis the paper's mean, std and RMS beside ours, and ours over the bound."""
     paper_by_scene = paper.AXIS_TABLES[table]
-    head = "| Axis |"
-    sep = "|---|"
-    for name, m in runs:
-        scene = m["scene"]
-        head += f" {scene} paper mean | paper std | ours mean | ours std | ours \\|error\\| |"
-        sep += "---|---|---|---|---|"
-        if "coarse_final_error" in m["ratios"]["1"]:
-            head += " ours after the coarse stage: mean | std |"
-            sep += "---|---|"
+    head, sep = "| Axis |", "|---|"
+    for run in runs:
+        head += f" {run.name}: paper mean | std | RMS | ours mean | std | RMS | ours / paper RMS | × bound |"
+        sep += "---|" * 8
     rows = [head, sep]
-    for axis, label in AXIS_LABELS.items():
+    for a, label in AXIS_LABELS.items():
         cells = []
-        for name, m in runs:
-            p = paper_by_scene.get(m["scene"], {}).get(axis)
-            e = m["ratios"]["1"]["final_error"][axis]
-            cells += [f"{p[0]:.1f}" if p else "–", f"{p[1]:.1f}" if p else "–",
-                      _fmt(e["mean"]), _fmt(e["std"]), _fmt(e["abs_mean"])]
-            coarse = m["ratios"]["1"].get("coarse_final_error")
-            if coarse is not None:
-                cells += [_fmt(coarse[axis]["mean"]), _fmt(coarse[axis]["std"])]
+        for run in runs:
+            p = paper_by_scene.get(run.exp.scene, {}).get(a)
+            e = run.axis(a)
+            ratio = e["rms"] / _rms(*p) if p and e["rms"] is not None else None
+            cells += ([f"{p[0]:.1f}", f"{p[1]:.1f}", f"{_rms(*p):.2f}"] if p else ["–"] * 3) + [
+                _fmt(e["mean"]), _fmt(e["std"]), _fmt(e["rms"]), _fmt(ratio), _fmt(run.times_bound(a), 0)]
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
-    lines = [f"# {paper.AXIS_TABLE_TITLES[table]}", "",
-             "Final pose minus the reference, per axis; the paper gives the signed mean and the std "
-             "over its trials and uses the std as the positioning error. We add the mean absolute "
-             "error and the fraction of trials that converged, which it could not measure.", "", *rows, ""]
-    for name, m in runs:
-        r = m["ratios"]["1"]
-        servo = m["servo"]
-        outcome = (f"{r['trials']} trials, converged {r['converged_fraction']:.0%} ({r['outcomes']['converged']} "
-                   f"converged, {r['outcomes'].get('extrapolated', 0)} extrapolated, {r['outcomes']['max_moves']} not settled, "
-                   f"{r['outcomes']['diverged']} diverged)")
-        if "fine_model" in m:
-            fine = m["fine_servo"]
-            lines.append(
-                f"- `{name}` ({m['scene']}): {outcome}. Coarse stage `{m['model']}` until its moves settle "
-                f"(at most {servo['max_moves']}; it handed over at move {_fmt(r.get('switch_move', {}).get('mean'), 1)} "
-                f"on average), then fine stage `{m['fine_model']}` for {fine['max_moves']} moves, its rule "
-                f"({_stop_rule(fine)}) firing at move {_fmt(r.get('settled_move', {}).get('mean'), 1)} on average; "
-                f"gain {fine['gain']:g}" + (f", {fine['settle_gain']:g} once settled"
-                                              if fine.get("settle_gain", 1.0) != 1.0 else "") + ".")
-            continue
-        settled = r.get("settled_move", {}).get("mean")
-        lines.append(
-            f"- `{name}` ({m['scene']}, model `{m['model']}`): {outcome}; "
-            f"{servo['max_moves']} moves a trial; stopping rule ({_stop_rule(servo)}) fired at move "
-            f"{_fmt(settled, 1)} on average; gain {servo['gain']:g}"
-            + (f", {servo['settle_gain']:g} once settled" if servo.get("settle_gain", 1.0) != 1.0 else "")
-            + ".")
-    sensor = runs[0][1]["sensor"]
-    lines += ["", f"Sensor: read noise σ = {sensor['noise_std_grey']:g} grey levels, lighting gain σ = "
-              f"{sensor['gain_std']:g}, offset σ = {sensor['offset_std_grey']:g}; robot repeatability σ = "
-              f"{runs[0][1]['robot_repeatability']['mm']:g} mm, {runs[0][1]['robot_repeatability']['deg']:g}°.", ""]
-    return "\n".join(lines)
+    notes = []
+    for run in runs:
+        p = paper_by_scene.get(run.exp.scene, {})
+        r = run.ratio()
+        ratios = {a: run.axis(a)["rms"] / _rms(*p[a]) for a in AXES if a in p and run.axis(a)["rms"] is not None}
+        behind = [f"{a} ({v:.2f} ×)" for a, v in ratios.items() if v > 1]
+        verdict = (f"ahead of the paper's RMS on every axis (worst {max(ratios, key=ratios.get)}: "
+                   f"{max(ratios.values()):.2f} ×, median {sorted(ratios.values())[len(ratios) // 2]:.2f} ×)"
+                   if ratios and not behind else f"behind the paper's RMS on {', '.join(behind)}" if behind else "")
+        notes.append(f"- `{run.name}` ({run.exp.scene}, {run.label}): {_outcomes(r)}"
+                     + (f"; {verdict}" if verdict else "") + ".")
+        if "coarse_final_error" in r:
+            c = r["coarse_final_error"]
+            notes.append("  Where the coarse stage handed over (move "
+                         f"{_fmt(r.get('switch_move', {}).get('mean'), 1)} on average), RMS per axis: "
+                         + ", ".join(f"{a} {_fmt(c[a]['rms'])}" for a in AXES) + ".")
+    settings = [line for run in runs for line in _settings(params, run)[:-1]] + _settings(params, runs[0])[-1:]
+    return "\n".join([f"# {paper.AXIS_TABLE_TITLES[table]}", "",
+                      "Final pose minus the reference, per axis, over the converged trials. The paper gives the signed "
+                      "mean and the std over its trials; RMS = √(mean² + std²) is what a robot is off by, the offset "
+                      "that is the same in every trial counted as error. × bound: our RMS over the floor the robot's "
+                      "repeatability and the images set (see data/metrics/bounds).", "",
+                      *rows, "", *notes, "", *settings, ""])
 
 
-def generic_table(experiment: str, metrics: dict) -> str:
-    lines = [f"# `{experiment}`", "", "| ratio | axis | mean | std | abs mean |", "|---|---|---|---|---|"]
-    for r, m in metrics["ratios"].items():
-        for a, s in m["final_error"].items():
-            lines.append(f"| {r} | {a} | {_fmt(s['mean'])} | {_fmt(s['std'])} | {_fmt(s['abs_mean'])} |")
-    return "\n".join(lines) + "\n"
+# --------------------------------------------------------------------------- every experiment
+
+
+def controllers_table(runs: list[Run]) -> str:
+    rows = ["| experiment | scene | positioner | ratio | converged | T RMS (mm) | R RMS (deg) | worst axis × bound | "
+            "moves |", "|---|---|---|---|---|---|---|---|---|"]
+    for run in runs:
+        for r, m in run.metrics["ratios"].items():
+            tb = [run.times_bound(a, r) for a in AXES]
+            worst = max((v for v in tb if v is not None), default=None)
+            worst_axis = AXES[tb.index(worst)] if worst is not None else ""
+            rows.append(f"| `{run.name}` | {run.exp.scene} | {run.label} | {r} | {m['converged_fraction']:.0%} | "
+                        f"{_fmt(m['translation_norm_mm']['rms'], 3)} | {_fmt(m['rotation_angle_deg']['rms'], 3)} | "
+                        f"{_fmt(worst, 0)} {worst_axis} | {_fmt(m['movements']['mean'], 1)} |")
+    return "\n".join(["# Every experiment side by side", "",
+                      "The same start poses and robot for every positioner of a scene (each experiment's seed); "
+                      "T RMS and R RMS: the root mean square of the final translation's length and rotation's angle "
+                      "over the converged trials.", "", *rows, ""])
 
 
 def report(params: Params) -> list[Path]:
-    """Write one markdown table per paper table (experiments grouped by ``paper_table``)."""
-    groups: dict[str, list[tuple[str, dict]]] = {}
-    for name, exp in params.all_experiments().items():
-        metrics = {**_load(paths.evaluate_metrics(name)), **_settings(params, name)}
-        groups.setdefault(exp.paper_table or f"experiment:{name}", []).append((name, metrics))
+    """Write one markdown table per paper table, and the side-by-side table of every experiment."""
+    runs = {name: Run(params, name) for name in params.all_experiments()}
+    groups: dict[str, list[Run]] = {}
+    for name, run in runs.items():
+        if run.exp.paper_table:
+            groups.setdefault(run.exp.paper_table, []).append(run)
     texts: dict[Path, str] = {}
-    for table, runs in groups.items():
-        if table == "table1":
-            if len(runs) != 1:
-                raise PipelineError(f"params: experiments {[n for n, _ in runs]} all claim paper_table table1")
-            texts[paths.table("table1")] = table1(*runs[0])
-        elif table in paper.AXIS_TABLES:
-            texts[paths.table(table)] = axis_table(table, runs)
-        else:
-            name, metrics = runs[0]
-            texts[paths.table(name)] = generic_table(name, metrics)
+    for table, members in groups.items():
+        texts[paths.table(table)] = table1(params, members) if table == "table1" else axis_table(params, table, members)
+    texts[paths.table("controllers")] = controllers_table(list(runs.values()))
     with outputs() as out:
         for path, text in texts.items():
             out.write_text(path, text)
