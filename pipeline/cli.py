@@ -131,11 +131,15 @@ def bounds(name: str, params: Path = ParamsOpt) -> None:
 @_user_errors
 def figures(experiments: list[str] = typer.Argument(None, help="experiments (default: all)"),
             params: Path = ParamsOpt) -> None:
-    """Write docs/images/<experiment>.png: reference, initial and final images of the first trial."""
-    from pipeline.figures import write_figures
+    """Write docs/images/<experiment>.png (the first trial: reference, initial and final images) and,
+    for all experiments, docs/images/learning_curves.png; each noted in docs/images/manifest.json."""
+    from pipeline.figures import write_figures, write_learning_curves
 
-    for out in write_figures(load_params(params), experiments or None):
+    p = load_params(params)
+    for out in write_figures(p, experiments or None):
         typer.echo(f"wrote {out}")
+    if not experiments:
+        typer.echo(f"wrote {write_learning_curves(p)}")
 
 
 @app.command("acquisition-rrd")

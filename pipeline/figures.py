@@ -16,8 +16,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline import images, runner
+from pipeline import images, paths, runner
 from pipeline.config import Params
+from pipeline.errors import PipelineError
 from pipeline.io import write_bytes
 from pipeline.marks import Circles, Crosses, Dots, Polyline
 from pipeline.robots import robot_from_params
@@ -104,3 +105,46 @@ def write_figures(params: Params, experiments: list[str] | None = None) -> list[
         images.record(out, f"python -m pipeline figures {name}", [f"{stage}@{name}"], FIGURE_CODE)
         written.append(out)
     return written
+
+
+def learning_curves_figure(params: Params) -> bytes:
+    """PNG: every network's learning curve (RMS of the standardised outputs against the epoch)."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import polars as pl
+
+    models = list(params.models)
+    cols = min(3, len(models))
+    rows = -(-len(models) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), squeeze=False, constrained_layout=True)
+    for ax, model in zip(axes.flat, models):
+        path = paths.learning_curve(model)
+        if not path.is_file():
+            raise PipelineError(f"{path}: not found (run train first: dvc repro train@{model})")
+        curve = pl.read_csv(path)
+        for column, style in (("train_rms", "-"), ("validation_rms", "--"), ("test_rms", ":")):
+            ax.plot(curve["epoch"], curve[column], style, label=column.removesuffix("_rms"))
+        ax.set_yscale("log")
+        ax.set_title(f"{model} ({params.models[model].descriptor}, {params.models[model].optimizer})", fontsize=9)
+        ax.set_xlabel("epoch")
+        ax.grid(True, alpha=0.3, which="both")
+    axes.flat[0].set_ylabel("RMS, standardised outputs")
+    axes.flat[0].legend(fontsize=8)
+    for ax in list(axes.flat)[len(models):]:
+        ax.set_visible(False)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def write_learning_curves(params: Params) -> Path:
+    out = OUT_DIR / "learning_curves.png"
+    write_bytes(out, learning_curves_figure(params))
+    images.record(out, "python -m pipeline figures", [f"train@{m}" for m in params.models],
+                  ["pipeline/figures.py"])
+    return out
