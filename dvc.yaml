@@ -207,12 +207,13 @@ stages:
 
   report:
     cmd: python -m pipeline report
-    deps: [data/metrics/evaluate, data/metrics/bounds, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
-           pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-           pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-           pipeline/paper.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
-           pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-           pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/report.py, pipeline/training.py]
+    deps: [data/metrics/evaluate, data/metrics/bounds, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
+           pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
+           pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
+           pipeline/optim.py, pipeline/paper.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py,
+           pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+           pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/report.py,
+           pipeline/training.py]
     params:
       - sensor
       - robot

@@ -49,12 +49,13 @@ sys.path.insert(0, str(ROOT))
 
 from pipeline.camera import StereoRig  # noqa: E402
 from pipeline.config import load_params  # noqa: E402
+from pipeline.controllers import NeuralPositioner  # noqa: E402
 from pipeline.descriptors.moments import PREWITT_X, PREWITT_Y  # noqa: E402
 from pipeline.geometry import displacement_to_pose, pose_to_displacement, servo_move  # noqa: E402
-from pipeline.model import nearest_distances, PoseRegressor, build_mlp  # noqa: E402
+from pipeline.model import PoseRegressor, nearest_distances  # noqa: E402
 from pipeline.robots import robot_from_params  # noqa: E402
 from pipeline.scenes import build_scene  # noqa: E402
-from pipeline.controllers import NeuralPositioner  # noqa: E402
+from pipeline.training import build_mlp, layer_weights  # noqa: E402
 
 POSE = [12, -7, 20, 1.0, -1.5, 2.0]  # a typical displacement of the ±25 mm, ±15° range (mm, deg)
 
@@ -94,7 +95,7 @@ def regressor(n_in: int, hidden: list[int], activation: str) -> PoseRegressor:
     """A network of the model's shape (weights from a fixed seed: the timing does not depend on them)."""
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    return PoseRegressor(build_mlp(n_in, hidden, 6, activation), rng.normal(size=n_in), rng.uniform(0.5, 2, n_in),
+    return PoseRegressor(layer_weights(build_mlp(n_in, hidden, 6, activation)), activation, rng.normal(size=n_in), rng.uniform(0.5, 2, n_in),
                          rng.normal(size=6), rng.uniform(0.5, 2, 6), input_columns=[str(i) for i in range(n_in)])
 
 

@@ -19,45 +19,33 @@ from typing import Any
 
 import numpy as np
 import scipy.special
-import torch
-from safetensors.torch import load_file, save
-from torch import nn
+from safetensors.numpy import load_file, save
 
 from pipeline.errors import ModelError
 from pipeline.io import Outputs
 
 FORMAT = "pipeline-mlp/1"
 
-
-class Sine(nn.Module):
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return torch.sin(x)
-
-
-ACTIVATIONS: dict[str, type[nn.Module]] = {
-    "tanh": nn.Tanh,
-    "relu": nn.ReLU,
-    "sigmoid": nn.Sigmoid,
-    "sine": Sine,
+# The hidden layers' activations (the output layer is linear), in numpy: the servo's forward
+# pass needs no torch, which is the training library only (pipeline/training.py).
+ACTIVATIONS: dict[str, Any] = {
+    "tanh": np.tanh,
+    "relu": lambda z: np.maximum(z, 0.0),
+    "sigmoid": scipy.special.expit,
+    "sine": np.sin,
 }
-
-
-def build_mlp(n_inputs: int, hidden: list[int], n_outputs: int, activation: str) -> nn.Sequential:
-    """``n_inputs → hidden… (activation) → n_outputs (linear)``, the paper's 3-layer network."""
-    layers: list[nn.Module] = []
-    width = n_inputs
-    for h in hidden:
-        layers += [nn.Linear(width, h), ACTIVATIONS[activation]()]
-        width = h
-    layers.append(nn.Linear(width, n_outputs))
-    return nn.Sequential(*layers)
 
 
 @dataclass
 class PoseRegressor:
-    """Network plus normalisation: ``predict(offsets (N, D)) → displacements (N, 6)``."""
+    """Network plus normalisation: ``predict(offsets (N, D)) → displacements (N, 6)``.
 
-    network: nn.Sequential
+    ``weights``: the network's layers as trained, ``[(weight (out, in), bias (out,)), …]``
+    (float32), each but the last followed by ``activation``.
+    """
+
+    weights: list[tuple[np.ndarray, np.ndarray]]
+    activation: str
     input_mean: np.ndarray
     input_std: np.ndarray
     output_mean: np.ndarray
@@ -69,24 +57,21 @@ class PoseRegressor:
     domain_inputs: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        self.network.eval()
-        self._in_mean = torch.as_tensor(self.input_mean, dtype=torch.float32)
-        self._in_std = torch.as_tensor(self.input_std, dtype=torch.float32)
-        self._out_mean = torch.as_tensor(self.output_mean, dtype=torch.float32)
-        self._out_std = torch.as_tensor(self.output_std, dtype=torch.float32)
-        # The forward pass in numpy, float64, of the network's weights as they are now (a
-        # regressor is made once training is over), with the input and output normalisation
-        # folded into the first and last layers: the servo asks for one estimate at a time,
-        # where torch's per-call overhead (~25 µs) is ten times the arithmetic. None if the
-        # network is not a plain stack of Linear layers and the activations known here.
-        layers = _numpy_layers(self.network)
-        if layers is not None:
-            in_mean, in_std, out_mean, out_std = (np.asarray(a, dtype=np.float64).reshape(-1) for a in (
-                self.input_mean, self.input_std, self.output_mean, self.output_std))
-            w, b, act = layers[0]  # x ↦ ((x - mean) / std) @ w + b
-            layers[0] = (w / in_std[:, None], b - (in_mean / in_std) @ w, act)
-            w, b, act = layers[-1]  # ↦ (z @ w + b) * std + mean
-            layers[-1] = (w * out_std, b * out_std + out_mean, act)
+        if self.activation not in ACTIVATIONS:
+            raise ModelError(f"unknown activation {self.activation!r} (known: {', '.join(ACTIVATIONS)})")
+        # The forward pass in float64, with the input and output normalisation folded into the
+        # first and last layers: the servo asks for one estimate at a time, where a deep-learning
+        # library's per-call overhead (~25 µs) is ten times the arithmetic.
+        act = ACTIVATIONS[self.activation]
+        layers = [(np.asarray(w, dtype=np.float64).T.copy(), np.asarray(b, dtype=np.float64), act)
+                  for w, b in self.weights]
+        layers[-1] = (*layers[-1][:2], None)
+        in_mean, in_std, out_mean, out_std = (np.asarray(a, dtype=np.float64).reshape(-1) for a in (
+            self.input_mean, self.input_std, self.output_mean, self.output_std))
+        w, b, f = layers[0]  # x ↦ ((x - mean) / std) @ w + b
+        layers[0] = (w / in_std[:, None], b - (in_mean / in_std) @ w, f)
+        w, b, f = layers[-1]  # ↦ (z @ w + b) * std + mean
+        layers[-1] = (w * out_std, b * out_std + out_mean, f)
         self._numpy_layers = layers
 
     @property
@@ -101,12 +86,6 @@ class PoseRegressor:
             raise ModelError(
                 f"model expects {self.n_inputs} inputs ({self.input_columns[:3]}…), got {got}"
             )
-        if self._numpy_layers is None:
-            with torch.inference_mode():
-                z = (torch.from_numpy(np.atleast_2d(x).astype(np.float32)) - self._in_mean) / self._in_std
-                y = self.network(z) * self._out_std + self._out_mean
-            out = y.numpy().astype(np.float64)
-            return out[0] if x.ndim == 1 else out
         z = x
         for weight, bias, activation in self._numpy_layers:
             z = z @ weight
@@ -137,15 +116,16 @@ class PoseRegressor:
 
     def save(self, prefix: Path, out: Outputs) -> None:
         """Stage ``prefix.safetensors`` and ``prefix.json`` in the output transaction ``out``."""
-        tensors = {f"network.{k}": v.detach().contiguous() for k, v in self.network.state_dict().items()}
-        tensors["norm.input_mean"] = torch.as_tensor(self.input_mean, dtype=torch.float32)
-        tensors["norm.input_std"] = torch.as_tensor(self.input_std, dtype=torch.float32)
-        tensors["norm.output_mean"] = torch.as_tensor(self.output_mean, dtype=torch.float32)
-        tensors["norm.output_std"] = torch.as_tensor(self.output_std, dtype=torch.float32)
+        f32 = lambda a: np.ascontiguousarray(a, dtype=np.float32)  # noqa: E731
+        tensors: dict[str, np.ndarray] = {}
+        for j, (w, b) in enumerate(self.weights):  # named as torch names an nn.Sequential's layers
+            tensors[f"network.{2 * j}.weight"], tensors[f"network.{2 * j}.bias"] = f32(w), f32(b)
+        for k in ("input_mean", "input_std", "output_mean", "output_std"):  # float64: the loaded model is this one
+            tensors[f"norm.{k}"] = np.ascontiguousarray(getattr(self, k), dtype=np.float64)
         if self.domain_inputs is not None:
-            tensors["domain.train_inputs"] = torch.from_numpy(np.ascontiguousarray(self.domain_inputs, dtype=np.float32))
+            tensors["domain.train_inputs"] = f32(self.domain_inputs)
         for cam, img in sorted(self.reference_images.items()):
-            tensors[f"reference_image.{cam}"] = torch.from_numpy(np.ascontiguousarray(img, dtype=np.uint8))
+            tensors[f"reference_image.{cam}"] = np.ascontiguousarray(img, dtype=np.uint8)
         out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": FORMAT}))
         out.write_json(prefix.with_suffix(".json"), {"format": FORMAT, "input_columns": self.input_columns, **self.info})
 
@@ -170,52 +150,30 @@ class PoseRegressor:
             columns = list(info.pop("input_columns"))
             info.pop("format")
             arch = info["architecture"]
-            net = build_mlp(len(columns), list(arch["hidden"]), 6, arch["activation"])
-            state = {k[len("network."):]: v for k, v in tensors.items() if k.startswith("network.")}
-            net.load_state_dict(state, strict=True)
-            norm = {k: tensors[f"norm.{k}"].numpy().astype(np.float64)
+            widths = [len(columns), *arch["hidden"], 6]
+            weights = [(tensors[f"network.{2 * j}.weight"], tensors[f"network.{2 * j}.bias"])
+                       for j in range(len(widths) - 1)]
+            for j, (w, b) in enumerate(weights):
+                if w.shape != (widths[j + 1], widths[j]) or b.shape != (widths[j + 1],):
+                    raise ValueError(f"layer {j} is {w.shape}, the architecture says {(widths[j + 1], widths[j])}")
+            extra = sorted(k for k in tensors if k.startswith("network.")
+                           and k not in {f"network.{2 * j}.{p}" for j in range(len(weights)) for p in ("weight", "bias")})
+            if extra:
+                raise ValueError(f"unexpected tensors {extra}")
+            norm = {k: tensors[f"norm.{k}"].astype(np.float64)
                     for k in ("input_mean", "input_std", "output_mean", "output_std")}
-        except (KeyError, RuntimeError, TypeError) as err:
+        except (KeyError, TypeError, ValueError) as err:
             raise ModelError(f"{prefix}: model files do not match each other ({err})") from None
         if norm["input_mean"].shape != (len(columns),):
             raise ModelError(f"{prefix}: normalisation has {norm['input_mean'].shape[0]} inputs, "
                              f"columns list {len(columns)}")
-        refs = {k.split(".", 1)[1]: v.numpy() for k, v in tensors.items() if k.startswith("reference_image.")}
+        refs = {k.split(".", 1)[1]: v for k, v in tensors.items() if k.startswith("reference_image.")}
         domain = tensors.get("domain.train_inputs")
         if domain is not None and (domain.ndim != 2 or domain.shape[1] != len(columns)):
             raise ModelError(f"{weights_path}: domain.train_inputs has shape {tuple(domain.shape)}, "
                              f"expected (N, {len(columns)})")
-        return PoseRegressor(net, input_columns=columns, info=info, reference_images=refs,
-                             domain_inputs=None if domain is None else domain.numpy(), **norm)
-
-
-# numpy twins of the activations of ACTIVATIONS, for PoseRegressor's forward pass
-NUMPY_ACTIVATIONS: dict[type[nn.Module], Any] = {
-    nn.Tanh: np.tanh,
-    nn.ReLU: lambda z: np.maximum(z, 0.0),
-    nn.Sigmoid: scipy.special.expit,
-    Sine: np.sin,
-}
-
-
-def _numpy_layers(network: nn.Module) -> list[tuple[np.ndarray, np.ndarray, Any]] | None:
-    """``[(weight.T (in, out), bias (out,), activation or None), ...]`` in float64, or None.
-
-    None unless ``network`` is an ``nn.Sequential`` of ``nn.Linear`` layers, each followed by
-    at most one activation of :data:`NUMPY_ACTIVATIONS`.
-    """
-    if not isinstance(network, nn.Sequential):
-        return None
-    layers: list[tuple[np.ndarray, np.ndarray, Any]] = []
-    for module in network:
-        if isinstance(module, nn.Linear) and module.bias is not None:
-            w = module.weight.detach().cpu().numpy().astype(np.float64).T.copy()
-            layers.append((w, module.bias.detach().cpu().numpy().astype(np.float64), None))
-        elif type(module) in NUMPY_ACTIVATIONS and layers and layers[-1][2] is None:
-            layers[-1] = (*layers[-1][:2], NUMPY_ACTIVATIONS[type(module)])
-        else:
-            return None
-    return layers or None
+        return PoseRegressor(weights, arch["activation"], input_columns=columns, info=info, reference_images=refs,
+                             domain_inputs=domain, **norm)
 
 
 def nearest_distances(queries: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -19,11 +19,36 @@ from torch import nn
 from tqdm import tqdm
 
 from pipeline.geometry import AXES
-from pipeline.model import PoseRegressor, build_mlp
+from pipeline.model import PoseRegressor
 from pipeline.optim import Quickprop
 
 if TYPE_CHECKING:
     from pipeline.controllers.neural import NeuralModelConfig as ModelConfig
+
+
+class Sine(nn.Module):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.sin(x)
+
+
+TORCH_ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU, "sigmoid": nn.Sigmoid, "sine": Sine}
+
+
+def build_mlp(n_inputs: int, hidden: list[int], n_outputs: int, activation: str) -> nn.Sequential:
+    """``n_inputs → hidden… (activation) → n_outputs (linear)``, the paper's 3-layer network."""
+    layers: list[nn.Module] = []
+    width = n_inputs
+    for h in hidden:
+        layers += [nn.Linear(width, h), TORCH_ACTIVATIONS[activation]()]
+        width = h
+    layers.append(nn.Linear(width, n_outputs))
+    return nn.Sequential(*layers)
+
+
+def layer_weights(network: nn.Sequential) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The ``(weight (out, in), bias (out,))`` of each linear layer, as float32 arrays."""
+    return [(m.weight.detach().cpu().numpy().copy(), m.bias.detach().cpu().numpy().copy())
+            for m in network if isinstance(m, nn.Linear)]
 
 
 @dataclass
@@ -153,6 +178,6 @@ def train_regressor(
     assert best[2] is not None
     net.load_state_dict(best[2])
     regressor = PoseRegressor(
-        net, in_mean, in_std, out_mean, out_std, input_columns=list(input_columns),
+        layer_weights(net), cfg.activation, in_mean, in_std, out_mean, out_std, input_columns=list(input_columns),
     )
     return TrainResult(regressor, curve, best[1])

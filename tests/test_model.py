@@ -1,26 +1,30 @@
-"""PoseRegressor: its numpy forward pass is the network's, in float64."""
+"""PoseRegressor: its numpy forward pass is the trained torch network's, in float64; its files
+round-trip and are checked against each other."""
 
 import copy
 
 import numpy as np
 import pytest
 import torch
-from torch import nn
 
 from pipeline.errors import ModelError
-from pipeline.model import ACTIVATIONS, PoseRegressor, build_mlp
+from pipeline.io import outputs
+from pipeline.model import ACTIVATIONS, PoseRegressor
+from pipeline.training import build_mlp, layer_weights
 
 
-def regressor(n_in: int, hidden: list[int], activation: str, seed: int = 0) -> PoseRegressor:
+def network_and_regressor(n_in: int, hidden: list[int], activation: str, seed: int = 0):
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    return PoseRegressor(build_mlp(n_in, hidden, 6, activation), rng.normal(size=n_in), rng.uniform(0.2, 3, n_in),
-                         rng.normal(size=6) * 10, rng.uniform(0.5, 20, 6), input_columns=[f"c{i}" for i in range(n_in)])
+    net = build_mlp(n_in, hidden, 6, activation)
+    reg = PoseRegressor(layer_weights(net), activation, rng.normal(size=n_in), rng.uniform(0.2, 3, n_in),
+                        rng.normal(size=6) * 10, rng.uniform(0.5, 20, 6), input_columns=[f"c{i}" for i in range(n_in)])
+    return net, reg
 
 
-def float64_torch(reg: PoseRegressor, x: np.ndarray) -> np.ndarray:
+def float64_torch(net, reg: PoseRegressor, x: np.ndarray) -> np.ndarray:
     """The same network run by torch in float64: the exact answer the float32 one approximates."""
-    net = copy.deepcopy(reg.network).double()
+    net = copy.deepcopy(net).double()
     with torch.no_grad():
         z = net(torch.from_numpy((np.atleast_2d(x) - reg.input_mean) / reg.input_std)).numpy()
     return z * reg.output_std + reg.output_mean
@@ -29,38 +33,45 @@ def float64_torch(reg: PoseRegressor, x: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("activation", sorted(ACTIVATIONS))
 @pytest.mark.parametrize("hidden", [[30], [20, 10]])
 def test_numpy_forward_is_the_network_in_float64(activation, hidden):
-    reg = regressor(12, hidden, activation)
-    assert reg._numpy_layers is not None  # the numpy path is the one under test
+    net, reg = network_and_regressor(12, hidden, activation)
     x = reg.input_mean + reg.input_std * np.random.default_rng(1).normal(size=(500, 12))
-    want = float64_torch(reg, x)
+    want = float64_torch(net, reg, x)
     scale = np.abs(want).max()
     np.testing.assert_allclose(reg.predict(x), want, atol=1e-13 * scale, rtol=0)
     single = reg.predict(x[3])
     assert single.shape == (6,)
     np.testing.assert_allclose(single, want[3], atol=1e-13 * scale, rtol=0)
-    # torch in float32, what predict ran before, is within float32 rounding of both
-    reg_torch = regressor(12, hidden, activation)
-    reg_torch._numpy_layers = None
-    np.testing.assert_allclose(reg_torch.predict(x), want, atol=1e-5 * scale, rtol=0)
 
 
-def test_a_network_numpy_does_not_know_runs_through_torch():
-    class Odd(nn.Module):
-        def forward(self, x):
-            return x * 2.0
+def test_model_files_round_trip(tmp_path):
+    _, reg = network_and_regressor(7, [9], "tanh")
+    reg.info = {"architecture": {"hidden": [9], "activation": "tanh", "outputs": 6}}
+    reg.reference_images = {"left": np.arange(16, dtype=np.uint8).reshape(4, 4)}
+    with outputs() as out:
+        reg.save(tmp_path / "m", out)
+    back = PoseRegressor.load(tmp_path / "m")
+    x = np.random.default_rng(3).normal(size=(5, 7))
+    np.testing.assert_array_equal(back.predict(x), reg.predict(x))
+    np.testing.assert_array_equal(back.reference_images["left"], reg.reference_images["left"])
 
-    reg = regressor(5, [8], "tanh")
-    reg.network = nn.Sequential(nn.Linear(5, 8), Odd(), nn.Linear(8, 6))
-    reg.__post_init__()
-    assert reg._numpy_layers is None
-    x = np.random.default_rng(2).normal(size=(4, 5))
-    with torch.no_grad():
-        want = reg.network(torch.from_numpy(((x - reg.input_mean) / reg.input_std).astype(np.float32))).numpy()
-    np.testing.assert_allclose(reg.predict(x), want * reg.output_std + reg.output_mean, rtol=1e-5, atol=1e-4)
+
+def test_files_that_disagree_with_their_architecture_are_refused(tmp_path):
+    import json
+
+    _, reg = network_and_regressor(7, [9], "tanh")
+    reg.info = {"architecture": {"hidden": [9], "activation": "tanh", "outputs": 6}}
+    with outputs() as out:
+        reg.save(tmp_path / "m", out)
+    meta = tmp_path / "m.json"
+    info = json.loads(meta.read_text())
+    info["architecture"]["hidden"] = [10]
+    meta.write_text(json.dumps(info))
+    with pytest.raises(ModelError, match="model files do not match each other .*layer 0"):
+        PoseRegressor.load(tmp_path / "m")
 
 
 def test_wrong_input_width_is_a_model_error():
-    reg = regressor(5, [8], "tanh")
+    _, reg = network_and_regressor(5, [8], "tanh")
     for bad in (np.zeros(4), np.zeros((3, 6)), np.float64(1.0)):
         with pytest.raises(ModelError, match="model expects 5 inputs"):
             reg.predict(bad)

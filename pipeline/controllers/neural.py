@@ -29,7 +29,6 @@ from pipeline.model import PoseRegressor, nearest_distances
 from pipeline.provenance import differences
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
-from pipeline.training import rms_per_axis, train_regressor
 
 CameraName = Literal["left", "right"]
 
@@ -138,6 +137,8 @@ class NeuralPositioner:
     @classmethod
     def fit(cls, model: str, cfg: NeuralModelConfig, params: Any, out: Outputs, progress: bool = True) -> dict:
         """Train the network on the dataset's descriptor table and stage its model files in ``out``."""
+        from pipeline.training import rms_per_axis, train_regressor  # torch: only where a network is trained
+
         ds = params.source(cfg.dataset)
         table_path = paths.features(cfg.dataset, cfg.descriptor)
         table = read_features(table_path)

@@ -19,8 +19,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-import torch
-from safetensors.torch import load_file, save
+from safetensors.numpy import load_file, save
 
 from pipeline import paths
 from pipeline.errors import ModelError, PipelineError
@@ -66,10 +65,9 @@ def save_controller(out: Outputs, model: str, info: dict[str, Any], images: dict
                     arrays: dict[str, np.ndarray] | None = None) -> None:
     """Stage ``data/models/<model>.{safetensors,json}`` of a peer controller in ``out``."""
     prefix = paths.model_prefix(model)
-    tensors = {f"reference_image.{c}": torch.from_numpy(np.ascontiguousarray(img, dtype=np.uint8))
-               for c, img in sorted(images.items())}
+    tensors = {f"reference_image.{c}": np.ascontiguousarray(img, dtype=np.uint8) for c, img in sorted(images.items())}
     for k, v in sorted((arrays or {}).items()):
-        tensors[k] = torch.from_numpy(np.ascontiguousarray(v, dtype=np.float32))
+        tensors[k] = np.ascontiguousarray(v, dtype=np.float32)
     out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": FORMAT}))
     out.write_json(prefix.with_suffix(".json"), {"format": FORMAT, "model": model, **info})
 
@@ -85,7 +83,7 @@ def load_controller_files(prefix: Path) -> tuple[dict[str, Any], dict[str, np.nd
     except ValueError as err:
         raise ModelError(f"{meta}: not valid JSON ({err})") from None
     try:
-        tensors = {k: v.numpy() for k, v in load_file(str(weights)).items()}
+        tensors = load_file(str(weights))
     except Exception as err:
         raise ModelError(f"{weights}: not a readable safetensors file ({err})") from None
     return info, tensors
