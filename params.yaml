@@ -234,6 +234,36 @@ analytic_models:             # build@<model> → data/models/<model>.*: the anal
     controller: pbvs
     dataset: points4
     cameras: [left]
+  valve_photometric:         # table3's peer: photometric servoing (Collewet & Marchand), stereo
+    controller: photometric
+    dataset: valve           # its reference images, and the scene's depth at every reference pixel
+    cameras: [left, right]
+    mu: 0.01                 # Levenberg–Marquardt damping (ViSP's example)
+    border_px: 10            # pixels left out at the image edge (ViSP's default)
+  valve_photometric_mono:
+    controller: photometric
+    dataset: valve
+    cameras: [left]
+    mu: 0.01
+    border_px: 10
+  cylinder_head_photometric:
+    controller: photometric
+    dataset: cylinder_head
+    cameras: [left, right]
+    mu: 0.01
+    border_px: 10
+  cylinder_head_photometric_mono:
+    controller: photometric
+    dataset: cylinder_head
+    cameras: [left]
+    mu: 0.01
+    border_px: 10
+  cylinder_head_fine_photometric:  # table4_photometric's fine stage, from the fine dataset's reference
+    controller: photometric
+    dataset: cylinder_head_fine
+    cameras: [left, right]
+    mu: 0.01
+    border_px: 10
 
 servo:                       # every experiment's servo defaults; an experiment's own servo overrides keys
   gain: 1.0                  # the move corrects this fraction of the estimate (the paper: 1)
@@ -308,6 +338,50 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 3
     servo: {}
+  table3_valve_photometric:  # table3_valve's trials (same seed, starts, robot, servo) with photometric servoing
+    model: valve_photometric
+    scene: valve
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 10
+    servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
+  table3_valve_photometric_mono:
+    model: valve_photometric_mono
+    scene: valve
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 10
+    servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
+  table3_cylinder_head_photometric:  # table3_cylinder_head's trials with photometric servoing
+    model: cylinder_head_photometric
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 11
+    servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
+  table3_cylinder_head_photometric_mono:
+    model: cylinder_head_photometric_mono
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 11
+    servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
 
 two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, then fine (section 5)
   table4:
@@ -321,6 +395,20 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     servo:                   # coarse: until its moves settle, at most 10
       max_moves: 10
     fine_servo:              # fine: the paper's fine trials took 5.9 ± 6.7 moves
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
+  table4_photometric:        # table4's trials, with photometric servoing as the fine stage
+    model: cylinder_head_moments
+    fine_model: cylinder_head_fine_photometric
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 12
+    servo:
+      max_moves: 10
+    fine_servo:
       max_moves: 10
       run_to_max_moves: true
       settle_gain: 0.5

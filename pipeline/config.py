@@ -387,7 +387,7 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
         loc = [str(p) for p in e["loc"]]
         # A tagged union inserts the tag (e.g. 'points4') into the location; drop it so the
         # dotted path is the key the user wrote.
-        if len(loc) >= 3 and loc[0] == "scenes" and loc[2] in _scene_kinds():
+        if len(loc) >= 3 and loc[2] in _union_tags().get(loc[0], ()):
             del loc[2]
         key = ".".join(loc) or "<top level>"
         msg = e["msg"]
@@ -410,8 +410,9 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
     return lines[0] if lines else f"{path}: invalid params"
 
 
-def _scene_kinds() -> set[str]:
-    return set(SCENES.names())
+def _union_tags() -> dict[str, set[str]]:
+    """The tags of the sections whose entries are tagged unions (a scene's kind, a peer's controller)."""
+    return {"scenes": set(SCENES.names()), "analytic_models": set(CONTROLLERS.names()) - {"neural"}}
 
 
 def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:

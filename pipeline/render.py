@@ -40,6 +40,56 @@ def draw_disc(image: np.ndarray, center_px: tuple[float, float], radius_px: floa
 # --------------------------------------------------------------------------- projection
 
 
+def pixel_rays(camera) -> np.ndarray:
+    """The ray ``(x, y, 1)`` through each pixel centre, camera frame: float64 (H, W, 3).
+
+    A point on the ray at ``s · (x, y, 1)`` is at depth ``s`` (mm along the optical axis).
+    """
+    v, u = np.mgrid[0:camera.height_px, 0:camera.width_px].astype(np.float64)
+    return np.stack([(u - camera.cx_px) / camera.fx_px, (v - camera.cy_px) / camera.fy_px, np.ones_like(u)], axis=-1)
+
+
+def plane_depth_mm(camera, camera_pose, plane_z_mm: float, rays: np.ndarray | None = None) -> np.ndarray:
+    """Depth (mm along the optical axis, float64 (H, W)) where each pixel's ray meets the
+    reference-frame plane ``z = plane_z_mm``; ``inf`` where it runs parallel or away from it."""
+    rays = pixel_rays(camera) if rays is None else rays
+    toward = rays @ camera_pose.rotation_matrix[2]  # z component of each ray in the reference frame
+    with np.errstate(divide="ignore", invalid="ignore"):
+        depth = (plane_z_mm - camera_pose.translation_mm[2]) / toward
+    depth[~(depth > 0)] = np.inf
+    return depth
+
+
+def halfspaces_in_camera(equations: np.ndarray, camera_pose) -> np.ndarray:
+    """Half-spaces ``n·p + b ≤ 0`` (F, 4) of the reference frame, in the camera frame of ``camera_pose``."""
+    r, t = camera_pose.rotation_matrix, camera_pose.translation_mm
+    out = np.empty_like(equations)
+    out[:, :3] = equations[:, :3] @ r  # (Rᵀ n)ᵀ
+    out[:, 3] = equations[:, 3] + equations[:, :3] @ t
+    return out
+
+
+def convex_entry_depth_mm(equations_cam: np.ndarray, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where rays ``s · (x, y, 1)`` (P, 3) from the camera enter a convex solid ``n·p + b ≤ 0`` (F, 4).
+
+    Returns the entry depth ``s`` (P,) (``inf`` for a ray that misses) and the index (P,) of the
+    face it enters through (-1 for a miss). The camera is outside the solid. Hand-written
+    ray–polytope clipping (Cyrus–Beck): scipy and OpenCV have no batched ray/half-space test.
+    """
+    n, b = equations_cam[:, :3], equations_cam[:, 3]
+    along = rays @ n.T  # (P, F): n·d
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = -b / along  # the depth at which the ray crosses each face's plane
+    entering, leaving = along < 0, along > 0
+    s_in = np.where(entering, bound, -np.inf)
+    face = s_in.argmax(axis=1)
+    s_enter = s_in[np.arange(len(rays)), face]
+    s_exit = np.where(leaving, bound, np.inf).min(axis=1)
+    outside = ((~entering & ~leaving) & (b > 0)).any(axis=1)  # parallel to a face, on its outer side
+    hit = (s_enter <= s_exit) & (s_exit > 0) & ~outside & (s_enter > 0)
+    return np.where(hit, s_enter, np.inf), np.where(hit, face, -1)
+
+
 def projection_matrix(camera, camera_pose) -> np.ndarray:
     """The 3 × 4 matrix ``K · [R | t]`` mapping reference-frame points to homogeneous pixels."""
     rt = camera_pose.rotation_matrix.T.copy()  # the inverse pose [Rᵀ | -Rᵀ·t], as Pose.inverse has it
@@ -95,6 +145,31 @@ def warp_plane(texture: np.ndarray, homography: np.ndarray, shape: tuple[int, in
                                borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
 
 
+def _box_homography(homography: np.ndarray, shape: tuple[int, int],
+                    box: tuple[int, int, int, int] | None) -> tuple[np.ndarray, tuple[int, int, int, int]] | None:
+    """``homography`` shifted to draw into ``box`` (clipped to ``shape``), and the clipped box; None if empty."""
+    h, w = shape
+    u0, v0, u1, v1 = (0, 0, w, h) if box is None else box
+    u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, w), min(v1, h)
+    if u0 >= u1 or v0 >= v1:
+        return None
+    # shift · H with shift = [[1, 0, -u0], [0, 1, -v0], [0, 0, 1]], in floats (3 × 3 numpy ops cost more)
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = homography.tolist()
+    H = np.array([[a0 - u0 * c0, a1 - u0 * c1, a2 - u0 * c2], [b0 - v0 * c0, b1 - v0 * c1, b2 - v0 * c2],
+                  [c0, c1, c2]])
+    return H, (u0, v0, u1, v1)
+
+
+def plane_coverage(alpha: np.ndarray, homography: np.ndarray, shape: tuple[int, int],
+                   box: tuple[int, int, int, int] | None = None) -> tuple[np.ndarray, tuple[slice, slice]] | None:
+    """The coverage ``alpha`` of a plane as :func:`composite_plane` draws it: (warped alpha, (rows, cols)) of its box."""
+    shifted = _box_homography(homography, shape, box)
+    if shifted is None:
+        return None
+    H, (u0, v0, u1, v1) = shifted
+    return warp_plane(alpha, H, (v1 - v0, u1 - u0)), (slice(v0, v1), slice(u0, u1))
+
+
 def composite_plane(image: np.ndarray, premultiplied: np.ndarray, alpha: np.ndarray, homography: np.ndarray,
                     box: tuple[int, int, int, int] | None = None) -> None:
     """Draw a textured plane with transparency over ``image`` in place (painter's algorithm).
@@ -102,15 +177,10 @@ def composite_plane(image: np.ndarray, premultiplied: np.ndarray, alpha: np.ndar
     ``premultiplied`` is value × alpha and ``alpha`` the coverage (0–1), both float32 textures
     of the same size. ``box = (u0, v0, u1, v1)`` limits the work to where the plane can show.
     """
-    h, w = image.shape
-    u0, v0, u1, v1 = (0, 0, w, h) if box is None else box
-    u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, w), min(v1, h)
-    if u0 >= u1 or v0 >= v1:
+    shifted = _box_homography(homography, image.shape, box)
+    if shifted is None:
         return
-    # shift · H with shift = [[1, 0, -u0], [0, 1, -v0], [0, 0, 1]], in floats (3 × 3 numpy ops cost more)
-    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = homography.tolist()
-    H = np.array([[a0 - u0 * c0, a1 - u0 * c1, a2 - u0 * c2], [b0 - v0 * c0, b1 - v0 * c1, b2 - v0 * c2],
-                  [c0, c1, c2]])
+    H, (u0, v0, u1, v1) = shifted
     size = (v1 - v0, u1 - u0)
     a = warp_plane(alpha, H, size)
     v = warp_plane(premultiplied, H, size)

@@ -177,3 +177,32 @@ def test_pixels_at_infinity_see_only_rotations(reference):
     # a reference wholly at infinity cannot fix the translation: a clear error, not a guess
     with pytest.raises(ControllerError, match="do not constrain all six axes"):
         PhotometricServo(images, the_rig, {"left": np.full(the_rig.camera.shape, np.inf)})
+
+
+# μ: the cylinder head's Tx/Ry valley converges within 30 moves only near Gauss–Newton (1e-4, ViSP's late μ)
+@pytest.mark.parametrize("scene_name, mu, tolerance", [("cylinder_head", 1e-4, 0.01), ("valve", 0.01, 0.2)])
+def test_photometric_servo_with_the_scenes_depth_converges_on_the_relief(scene_name, mu, tolerance):
+    """Built from a scene's own depth map (as ``fit`` builds it), the law brings a noise-free
+    robot back from a few mm and degrees on the real renderers; with the depth of the deck or
+    table plane instead of the relief's, it stalls 10 × farther away."""
+    from pipeline.camera import CameraConfig
+    from pipeline.scenes.cylinder_head import CylinderHead, CylinderHeadScene
+    from pipeline.scenes.valve import Valve, ValveScene
+    from pipeline.servo.loop import place_robot
+
+    scene = (CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head")) if scene_name == "cylinder_head"
+             else Valve.from_config(ValveScene(kind="valve")))
+    the_rig = StereoRig.from_config(CameraConfig())
+    images = SimRobot(scene, the_rig, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=0).capture().images
+    cams = ("left", "right")
+    depth = {c: scene.depth_mm(the_rig.camera, the_rig.camera_in_rig(c)) for c in cams}
+    finals = {}
+    for name, z in (("scene", depth), ("plane", {c: np.full(the_rig.camera.shape, 550.0) for c in cams})):
+        servo = PhotometricServo(images, the_rig, z, cameras=cams, mu=mu)
+        robot = SimRobot(scene, the_rig, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=0)
+        place_robot(robot, np.array([3.0, -2.0, 2.0, 1.0, -1.0, 1.0]), 550.0)
+        for _ in range(30):
+            robot.move_relative(servo.command(servo.measure(robot.capture())).move(1.0, 550.0))
+        finals[name] = np.abs(pose_to_displacement(robot.true_pose, 550.0)).max()  # mm or deg, worst axis
+    assert finals["scene"] < tolerance, finals
+    assert finals["plane"] > 10 * finals["scene"], finals

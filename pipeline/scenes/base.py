@@ -5,7 +5,8 @@ A scene module defines its settings (a :class:`pipeline.settings.Section` with a
 itself, and registers it::
 
     @SCENES.register("points4", settings=Points4Scene)
-    class Points4: ...   # with from_config(settings), render(camera, pose), keypoints_mm()
+    class Points4: ...   # with from_config(settings), render(camera, pose), depth_mm(camera, pose),
+                         # object_mask(camera, pose), keypoints_mm()
 """
 
 from __future__ import annotations
@@ -28,6 +29,15 @@ class Scene(Protocol):
 
     def keypoints_mm(self) -> np.ndarray | None:
         """3-D points (N, 3) in the reference frame whose projections are ground truth, or None."""
+        ...
+
+    def depth_mm(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        """Depth ``float32 (H, W)``, mm along the optical axis, of the surface each pixel centre
+        shows in :meth:`render` (the same draw order); ``inf`` where nothing is."""
+        ...
+
+    def object_mask(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        """``bool (H, W)``: the pixels whose centre shows the object (not its background or table)."""
         ...
 
 

@@ -28,13 +28,19 @@ from typing import Annotated, Literal
 import cv2
 import numpy as np
 from pydantic import Field
+from scipy.spatial import ConvexHull
 
 from pipeline.camera import PinholeCamera
 from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
 from pipeline.render import (
     composite_plane,
+    convex_entry_depth_mm,
     fill_convex_fixed,
+    halfspaces_in_camera,
+    pixel_rays,
+    plane_coverage,
+    plane_depth_mm,
     project,
     projection_matrix,
     smooth_noise,
@@ -151,6 +157,14 @@ class CylinderHeadScene(Section):
     texture_seed: int = Field(7, ge=0)
     texture_contrast: float = Field(0.2, ge=0, le=1)  # relative std of the surface albedo
     texture_scale_mm: float = Field(25.0, gt=0)  # size of the coarse texture blobs
+
+
+def _pixel_box(points_px: np.ndarray, shape: tuple[int, int]) -> tuple[slice, slice] | None:
+    """The pixels (rows, cols) whose centres can lie in the hull of ``points_px`` (N, 2); None if none."""
+    h, w = shape
+    u0, v0 = max(math.floor(points_px[:, 0].min()), 0), max(math.floor(points_px[:, 1].min()), 0)
+    u1, v1 = min(math.ceil(points_px[:, 0].max()) + 1, w), min(math.ceil(points_px[:, 1].max()) + 1, h)
+    return None if u0 >= u1 or v0 >= v1 else (slice(v0, v1), slice(u0, u1))
 
 
 @SCENES.register("cylinder_head", settings=CylinderHeadScene)
@@ -286,6 +300,8 @@ class CylinderHead:
         points: list[np.ndarray] = []
         ops: list[tuple] = []
 
+        solids: list[list[np.ndarray]] = []  # per fill: each outline's solid (half-spaces), for the depth map
+
         def fill(outlines: list[np.ndarray], grey: float, convex: bool) -> None:
             start = sum(len(p) for p in points)
             spans = []
@@ -294,6 +310,7 @@ class CylinderHead:
                 start += len(o)
                 points.append(o)
             ops.append(("fill", spans, grey, convex))
+            solids.append([ConvexHull(o).equations for o in outlines] if not convex else [])
 
         def span_of_last_fill() -> tuple[int, int]:
             spans = ops[-1][1]
@@ -314,6 +331,7 @@ class CylinderHead:
                 for (a, b), (piece, offset) in zip(ops[-1][1], pieces):
                     ops.append(("plane", piece, ((a + b) // 2, b), offset))
         self._points = np.concatenate(points)
+        self._fill_solids = solids  # the chamber openings' fill has none: its walls are the holes' insides
         # texel (0, 0) of every layer (a piece: its texel offset in the layer), in the reference frame, once
         self._ops = [op if op[0] == "fill" else
                      ("plane", Layer(op[1].depth_mm, op[1].premult, op[1].alpha,
@@ -332,13 +350,13 @@ class CylinderHead:
         self._plane_basis = np.stack([self.u_axis * MM_PER_PX, self.v_axis * MM_PER_PX,
                                       *[op[1].origin_mm for op in self._ops if op[0] == "plane"]], axis=1)
 
-    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
-        img = np.full(camera.shape, self.cfg.background_grey, np.float32)
+    def _projected(self, camera: PinholeCamera, camera_pose: Pose):
+        """The outline points in pixels (N, 2), every plane's homography (3, 2 + planes) and box
+        corners (lo_u, lo_v, hi_u, hi_v lists; see :meth:`_plane_box`)."""
         P = projection_matrix(camera, camera_pose)
         uv, _ = project(camera, camera_pose, self._points, P=P)
         if not np.all(np.isfinite(uv)):
             raise NoViewError("cylinder_head: part of the scene is behind the camera")
-        fixed = np.round(uv * 16.0).astype(np.int32)  # 1/16 px, what OpenCV's shift=4 takes
         # Every plane's homography (see plane_homography) in one product: the planes share
         # their in-plane axes, so the first two columns are common and only the origin differs.
         columns = P[:, :3] @ self._plane_basis
@@ -347,17 +365,101 @@ class CylinderHead:
         starts = self._box_starts
         lo_u, lo_v = np.minimum.reduceat(uv[:, 0], starts).tolist(), np.minimum.reduceat(uv[:, 1], starts).tolist()
         hi_u, hi_v = np.maximum.reduceat(uv[:, 0], starts).tolist(), np.maximum.reduceat(uv[:, 1], starts).tolist()
+        return uv, columns, (lo_u, lo_v, hi_u, hi_v)
+
+    def _plane_box(self, plane: int, corners) -> tuple[int, int, int, int] | None:
+        """The image box ``(u0, v0, u1, v1)`` that plane number ``plane`` is drawn in (None: the whole image)."""
+        if self._box_of_plane[plane] is None:
+            return None
+        lo_u, lo_v, hi_u, hi_v = corners
+        i = 2 * self._box_of_plane[plane]  # reduceat's even entries are the spans
+        return (math.floor(lo_u[i]) - 2, math.floor(lo_v[i]) - 2, math.ceil(hi_u[i]) + 3, math.ceil(hi_v[i]) + 3)
+
+    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        img = np.full(camera.shape, self.cfg.background_grey, np.float32)
+        uv, columns, corners = self._projected(camera, camera_pose)
+        fixed = np.round(uv * 16.0).astype(np.int32)  # 1/16 px, what OpenCV's shift=4 takes
         plane = 0
         for op in self._ops:
             if op[0] == "fill":
                 fill_convex_fixed(img, [fixed[a:b] for a, b in op[1]], op[2], convex=op[3])
             else:
-                box = None
-                if op[2] is not None:
-                    i = 2 * self._box_of_plane[plane]  # reduceat's even entries are the spans
-                    box = (math.floor(lo_u[i]) - 2, math.floor(lo_v[i]) - 2,
-                           math.ceil(hi_u[i]) + 3, math.ceil(hi_v[i]) + 3)
+                box = self._plane_box(plane, corners)
                 plane += 1
                 layer = op[1]
                 composite_plane(img, layer.premult, layer.alpha, columns[:, (0, 1, plane + 1)], box)
         return img
+
+    def depth_mm(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        """Depth (mm along the optical axis, float32 (H, W)) of what each pixel centre shows; ``inf``
+        past the part's edges.
+
+        The render's painter's sequence, pixel centre by pixel centre: a chamber's opening shows
+        the far side of its wall (where the ray leaves the chamber's cylinder), a rib's wall fill
+        the face where the ray enters the rib's prism, a plane its own depth wherever its drawn
+        coverage is at least ½ (the narrow holes painted into a surface have its depth).
+        """
+        uv, columns, corners = self._projected(camera, camera_pose)
+        rays = pixel_rays(camera)
+        depth = np.full(camera.shape, np.inf)
+        fills = iter(self._fill_solids)
+        plane = 0
+        for op in self._ops:
+            if op[0] == "fill":
+                solids = next(fills)
+                if solids:  # rib walls: each rib a convex prism, far apart from the others of its height
+                    for eq, (a, b) in zip(solids, op[1]):
+                        box = _pixel_box(uv[a:b], camera.shape)
+                        if box is None:
+                            continue
+                        s_in, _ = convex_entry_depth_mm(halfspaces_in_camera(eq, camera_pose), rays[box].reshape(-1, 3))
+                        s_in = s_in.reshape(rays[box].shape[:2])
+                        np.copyto(depth[box], s_in, where=np.isfinite(s_in))
+                else:
+                    wall = self._chamber_wall_depth_mm(camera_pose, rays)
+                    np.copyto(depth, wall, where=np.isfinite(wall))
+            else:
+                layer = op[1]
+                covered = plane_coverage(layer.alpha, columns[:, (0, 1, plane + 2)], camera.shape,
+                                         self._plane_box(plane, corners))
+                plane += 1
+                if covered is None:
+                    continue
+                alpha, box = covered
+                level = plane_depth_mm(camera, camera_pose, layer.depth_mm, rays[box])
+                np.copyto(depth[box], level, where=alpha >= 0.5)
+        return depth.astype(np.float32)
+
+    def object_mask(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        """Pixels (bool (H, W)) whose centre shows the part, any of its surfaces: the object's image."""
+        return np.isfinite(self.depth_mm(camera, camera_pose))
+
+    def _chamber_wall_depth_mm(self, camera_pose: Pose, rays: np.ndarray) -> np.ndarray:
+        """Depth (H, W) of the chamber wall seen through each opening (a circle in the deck):
+        where the ray leaves the chamber's cylinder, at most the floor's depth; inf elsewhere."""
+        d = self.cfg.distance_mm
+        r, c = camera_pose.rotation_matrix, camera_pose.translation_mm
+        world = rays @ r.T  # ray directions in the reference frame, per mm of depth
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s_deck = (d - c[2]) / world[..., 2]
+            s_floor = (d + self.cfg.chamber_depth_mm - c[2]) / world[..., 2]
+        out = np.full(rays.shape[:2], np.inf)
+        # object-plane (x, y) of each ray's point at the deck, and of its direction
+        to_obj = np.stack([self.u_axis[:2], self.v_axis[:2]])  # rows: the object plane's axes
+        deck_xy = (c[:2] + s_deck[..., None] * world[..., :2]) @ to_obj.T
+        dir_xy = world[..., :2] @ to_obj.T
+        for cx, cy in self.chambers:
+            rel = deck_xy - (cx, cy)
+            # the hole in the deck's texture: the circle, grown by OpenCV's anti-aliased rim (a texel)
+            inside = (s_deck > 0) & ((rel**2).sum(axis=-1) <= (self.rc + MM_PER_PX) ** 2)
+            if not inside.any():
+                continue
+            # |rel + t · dir| = rc for t ≥ 0 (t in mm of depth past the deck): the far root
+            qa = (dir_xy[inside] ** 2).sum(axis=1)
+            qb = 2.0 * (rel[inside] * dir_xy[inside]).sum(axis=1)
+            qc = (rel[inside] ** 2).sum(axis=1) - self.rc**2
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (-qb + np.sqrt(np.maximum(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa)
+            t = np.where(qa > 0, t, np.inf)  # a ray straight down the axis meets the floor
+            out[inside] = np.minimum(s_deck[inside] + t, s_floor[inside])
+        return out

@@ -54,12 +54,32 @@ class Points4:
     def keypoints_mm(self) -> np.ndarray:
         return self.points_mm
 
-    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
-        img = np.full(camera.shape, self.background_grey, dtype=np.float32)
+    def _discs(self, camera: PinholeCamera, camera_pose: Pose) -> list[tuple[float, float, float, float]]:
+        """The dots in view as ``(u, v, radius_px, depth_mm)``, far first (nearer dots drawn over farther)."""
         in_cam = camera_pose.inverse().apply(self.points_mm)
         uv = camera.project(in_cam)
-        for (u, v), z in zip(uv, in_cam[:, 2]):
-            if z <= 0 or not np.isfinite(u):
-                continue
-            draw_disc(img, (u, v), camera.fx_px * self.dot_radius_mm / z, self.dot_grey)
+        discs = [(float(u), float(v), camera.fx_px * self.dot_radius_mm / z, float(z))
+                 for (u, v), z in zip(uv, in_cam[:, 2]) if z > 0 and np.isfinite(u)]
+        return sorted(discs, key=lambda d: -d[3])
+
+    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        img = np.full(camera.shape, self.background_grey, dtype=np.float32)
+        for u, v, radius_px, _ in self._discs(camera, camera_pose):
+            draw_disc(img, (u, v), radius_px, self.dot_grey)
         return img
+
+    def depth_mm(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        """Depth (mm along the optical axis) of what each pixel centre shows, float32 (H, W).
+
+        A dot faces the camera: its depth is its centre's, over the pixels whose centre it
+        covers (``draw_disc``'s coverage ≥ ½, distance ≤ radius); ``inf`` on the background.
+        """
+        depth = np.full(camera.shape, np.inf, dtype=np.float32)
+        v_px, u_px = np.mgrid[0:camera.height_px, 0:camera.width_px]
+        for u, v, radius_px, z in self._discs(camera, camera_pose):
+            depth[(u_px - u) ** 2 + (v_px - v) ** 2 <= radius_px**2] = z
+        return depth
+
+    def object_mask(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        """Pixels (bool (H, W)) whose centre shows a dot: the object's image."""
+        return np.isfinite(self.depth_mm(camera, camera_pose))

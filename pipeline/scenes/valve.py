@@ -25,11 +25,16 @@ from typing import Literal
 
 import numpy as np
 from pydantic import Field
+from scipy.spatial import ConvexHull
 
 from pipeline.camera import PinholeCamera
 from pipeline.errors import NoViewError
 from pipeline.geometry import Pose
 from pipeline.render import (
+    convex_entry_depth_mm,
+    halfspaces_in_camera,
+    pixel_rays,
+    plane_depth_mm,
     plane_homography,
     project,
     projection_matrix,
@@ -119,6 +124,10 @@ class Valve:
         # that parts designed about one centre (the body and the pipe) tie exactly at every
         # pose, rather than in the order rounding noise gives them.
         object.__setattr__(self, "centers_mm", np.round(np.stack([p.points_mm.mean(axis=0) for p in self.parts]), 9))
+        # Each part's solid, the convex hull of its points, as half-spaces n·p + b ≤ 0 (its image
+        # is the hull of its projected points, so a pixel centre is inside the drawn part exactly
+        # when its ray meets this solid): the depth map and the shading take it from there.
+        object.__setattr__(self, "hulls", [ConvexHull(p.points_mm).equations for p in self.parts])
 
     @staticmethod
     def from_config(cfg: ValveScene) -> "Valve":
@@ -179,12 +188,12 @@ class Valve:
     def keypoints_mm(self) -> None:
         return None
 
-    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+    def _projected(self, camera: PinholeCamera, camera_pose: Pose) -> tuple[np.ndarray, np.ndarray, list[int], np.ndarray]:
+        """Every part's points in pixels (N, 2) and depths (N,), the parts' draw order (far
+        first), and the projection matrix."""
         if camera_pose.translation_mm[2] >= self.table_origin_mm[2]:
             raise NoViewError("valve: the camera is at or below the table surface")
         P = projection_matrix(camera, camera_pose)
-        H = plane_homography(camera, camera_pose, self.table_origin_mm, [1, 0, 0], [0, 1, 0], TABLE_MM_PER_PX, P=P)
-        img = warp_plane(self.table, H, camera.shape)  # the table fills the view
         uv, z = project(camera, camera_pose, self.points_mm, P=P)  # every part at once
         if not np.all(np.isfinite(uv)):
             raise NoViewError("valve: part of the valve is behind the camera")
@@ -192,7 +201,12 @@ class Valve:
         # near they reach, so the body (a sphere) covers the pipe that runs through it.
         depths = self.centers_mm @ P[2, :3] + P[2, 3]
         nearest = np.minimum.reduceat(z, self.starts)
-        order = np.lexsort((-nearest, -depths)).tolist()
+        return uv, z, np.lexsort((-nearest, -depths)).tolist(), P
+
+    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        uv, z, order, P = self._projected(camera, camera_pose)
+        H = plane_homography(camera, camera_pose, self.table_origin_mm, [1, 0, 0], [0, 1, 0], TABLE_MM_PER_PX, P=P)
+        img = warp_plane(self.table, H, camera.shape)  # the table fills the view
         drawn = rasterize_convex_parts(uv, [self.spans[i] for i in order], [self.shades[i] for i in order],
                                        camera.shape, background_shade=self.shades[0])
         if drawn is not None:
@@ -202,3 +216,48 @@ class Valve:
             shade *= cover
             roi += shade
         return img
+
+    def parts_depth_mm(self, camera: PinholeCamera, camera_pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+        """Depth (mm, float64 (H, W); ``inf`` off the valve) of the part each pixel centre shows,
+        and that part's index (int (H, W); -1 off the valve), in the render's draw order.
+
+        The render draws each part as the hull of its projected points, nearer parts (by their
+        centre) over farther ones; a pixel centre inside a drawn part is a ray that meets the
+        part's solid (the hull of its 3-D points), which gives the depth where it enters it.
+        """
+        uv, _, order, _ = self._projected(camera, camera_pose)
+        rays = pixel_rays(camera)
+        depth = np.full(camera.shape, np.inf)
+        part = np.full(camera.shape, -1, dtype=np.int64)
+        h, w = camera.shape
+        for i in order:  # far first: nearer parts overwrite
+            a, b = self.spans[i]
+            pts = uv[a:b]
+            u0, v0 = max(int(np.floor(pts[:, 0].min())), 0), max(int(np.floor(pts[:, 1].min())), 0)
+            u1, v1 = min(int(np.ceil(pts[:, 0].max())) + 1, w), min(int(np.ceil(pts[:, 1].max())) + 1, h)
+            if u0 >= u1 or v0 >= v1:
+                continue
+            box = (slice(v0, v1), slice(u0, u1))
+            s_in, _ = convex_entry_depth_mm(halfspaces_in_camera(self.hulls[i], camera_pose),
+                                             rays[box].reshape(-1, 3))
+            s_in = s_in.reshape(v1 - v0, u1 - u0)
+            hit = np.isfinite(s_in)
+            depth[box][hit] = s_in[hit]
+            part[box][hit] = i
+        return depth, part
+
+    def depth_mm(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        """Depth (mm along the optical axis, float32 (H, W)) of what each pixel centre shows:
+        the valve's part (:meth:`parts_depth_mm`), else the table; ``inf`` past the table's edge."""
+        parts, _ = self.parts_depth_mm(camera, camera_pose)
+        table = plane_depth_mm(camera, camera_pose, float(self.table_origin_mm[2]))
+        # the table is a square of 2·TABLE_HALF_MM: beyond it nothing is (the render shows 0 there)
+        hit = camera_pose.translation_mm + table[..., None] * (pixel_rays(camera) @ camera_pose.rotation_matrix.T)
+        with np.errstate(invalid="ignore"):
+            off = (np.abs(hit[..., 0]) > TABLE_HALF_MM) | (np.abs(hit[..., 1]) > TABLE_HALF_MM)
+        table[off] = np.inf
+        return np.where(np.isfinite(parts), parts, table).astype(np.float32)
+
+    def object_mask(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+        """Pixels (bool (H, W)) whose centre shows the valve, not the table: the object's image."""
+        return np.isfinite(self.parts_depth_mm(camera, camera_pose)[0])
