@@ -17,10 +17,10 @@ stages:
       cmd: python -m pipeline acquire ${key}
       deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py,
              pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py,
-             pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
-             pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py, pipeline/robots,
-             pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
+             pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py, pipeline/parallel.py,
+             pipeline/paths.py, pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
       params:
         - camera
         - sensor
@@ -37,11 +37,11 @@ stages:
       deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
              pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/recording/__init__.py,
-             pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py,
-             pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/featurize.py, pipeline/training.py]
+             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/provenance.py,
+             pipeline/recording/__init__.py, pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py,
+             pipeline/recording/topics.py, pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/featurize.py, pipeline/training.py]
       params:
         - camera.width_px
         - camera.height_px
@@ -57,9 +57,10 @@ stages:
       deps: ["${item.path}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
              pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
              pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/paths.py, pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py,
-             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
+             pipeline/parallel.py, pipeline/paths.py, pipeline/provenance.py, pipeline/recording, pipeline/registry.py,
+             pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/acquire.py,
+             pipeline/training.py]
       params:
         - camera
         - imports.${key}
@@ -73,11 +74,11 @@ stages:
       deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
              pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/recording/__init__.py,
-             pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py,
-             pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/featurize.py, pipeline/training.py]
+             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/provenance.py,
+             pipeline/recording/__init__.py, pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py,
+             pipeline/recording/topics.py, pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/featurize.py, pipeline/training.py]
       params:
         - camera.width_px
         - camera.height_px
@@ -93,9 +94,10 @@ stages:
       deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
              pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
-             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py, pipeline/training.py]
+             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py,
+             pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py,
+             pipeline/training.py]
       params:
         - descriptors
         - models.${key}
@@ -115,9 +117,10 @@ stages:
       deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
              pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
-             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py, pipeline/training.py]
+             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py,
+             pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py,
+             pipeline/training.py]
       params:
         - descriptors.points
         - analytic_models.${key}
@@ -132,9 +135,9 @@ stages:
       deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json", pipeline/__init__.py,
              pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
              pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
-             pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
-             pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/parallel.py,
+             pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
+             pipeline/runner.py, pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
              pipeline/stages/evaluate.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
              pipeline/viz/layout.py, pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py,
              pipeline/viz/trials.py]
@@ -161,9 +164,9 @@ stages:
              "data/models/${item.fine_model}.safetensors", "data/models/${item.fine_model}.json", pipeline/__init__.py,
              pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
              pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
-             pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
-             pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/parallel.py,
+             pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
+             pipeline/runner.py, pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
              pipeline/stages/evaluate.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
              pipeline/viz/layout.py, pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py,
              pipeline/viz/trials.py]
@@ -189,9 +192,9 @@ stages:
       deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/bounds.py, pipeline/camera.py, pipeline/cli.py,
              pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
              pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
-             pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/bounds.py, pipeline/training.py]
+             pipeline/parallel.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/bounds.py, pipeline/training.py]
       params:
         - camera
         - sensor.noise_std_grey
@@ -210,8 +213,8 @@ stages:
     deps: [data/metrics/evaluate, data/metrics/bounds, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
            pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
            pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-           pipeline/optim.py, pipeline/paper.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py,
-           pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+           pipeline/optim.py, pipeline/paper.py, pipeline/parallel.py, pipeline/paths.py, pipeline/provenance.py,
+           pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
            pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/report.py,
            pipeline/training.py]
     params:

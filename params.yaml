@@ -79,6 +79,9 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 3.0        # ±3° about each axis
     rotation_center_mm: 750.0
     descriptors: [points]
+    reference_repeats: 128   # captures about the reference: the fixed point is the reference
+    reference_jitter_mm: 2.0  # ± 4 % of the range, in mirrored pairs
+    reference_jitter_deg: 0.12
   valve:                     # sections 3.3 and 4.5: ±25 mm, ±15° about a point 550 mm ahead
     scene: valve
     seed: 4
@@ -88,6 +91,9 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 15.0
     rotation_center_mm: 550.0
     descriptors: [fourier, moments, moments_hi, moments_raw]
+    reference_repeats: 128   # captures about the reference: the fixed point is the reference
+    reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs
+    reference_jitter_deg: 0.6
   cylinder_head:
     scene: cylinder_head
     seed: 5
@@ -97,6 +103,9 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 15.0
     rotation_center_mm: 550.0
     descriptors: [moments, moments_hi, moments_raw]
+    reference_repeats: 128   # captures about the reference: the fixed point is the reference
+    reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs
+    reference_jitter_deg: 0.6
   cylinder_head_fine:        # section 5.1: the fine network's data, 20 % of the moments' range
     scene: cylinder_head
     seed: 13
@@ -105,7 +114,22 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     translation_mm: 5.0
     rotation_deg: 3.0
     rotation_center_mm: 550.0
-    descriptors: [correlation]
+    descriptors: [correlation, moments_hi]  # moments_hi: the cylinder head's refined network
+    reference_repeats: 128   # captures about the reference: the fixed point is the reference
+    reference_jitter_mm: 0.1  # ± 2 % of the range, in mirrored pairs
+    reference_jitter_deg: 0.06
+  valve_fine:                # sections 4.8 and 6: the refined networks' data, ±5 mm, ±3° (1/5 of the range)
+    scene: valve
+    seed: 15
+    train: 750
+    test: 250
+    translation_mm: 5.0
+    rotation_deg: 3.0
+    rotation_center_mm: 550.0
+    descriptors: [fourier, moments]
+    reference_repeats: 128
+    reference_jitter_mm: 0.1   # ± 2 % of the range
+    reference_jitter_deg: 0.06
 
 imports: {}                  # import@<name>: a ROS 2 MCAP recorded elsewhere → recordings/acquire/<name>.mcap
 # e.g. (README, "Importing a ROS 2 recording"; every key in pipeline/config.py, ImportConfig):
@@ -154,6 +178,7 @@ models:                      # train@<model> → data/models/<model>.*
     train_samples: null      # all of the dataset's
     test_samples: null
     seed: 2
+    networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
   valve_fourier:             # table2: 66 inputs, 30 hidden, 500 / 500 poses, mono
     controller: neural
     dataset: valve
@@ -171,6 +196,7 @@ models:                      # train@<model> → data/models/<model>.*
     train_samples: 500
     test_samples: 500
     seed: 6
+    networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
   valve_moments:             # table3: 20 inputs (stereo), 30 hidden, 750 / 250 poses
     controller: neural
     dataset: valve
@@ -188,6 +214,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: 250
     train_samples: null      # all of the dataset's
     seed: 7
+    networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
   cylinder_head_moments:     # table3: 20 inputs (stereo), 50 hidden, 750 / 250 poses
     controller: neural
     dataset: cylinder_head
@@ -205,6 +232,7 @@ models:                      # train@<model> → data/models/<model>.*
     train_samples: null      # all of the dataset's
     test_samples: null
     seed: 8
+    networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
   cylinder_head_correlation: # section 5: 4 correlation points a camera, stereo (16 inputs)
     controller: neural
     dataset: cylinder_head_fine
@@ -222,6 +250,62 @@ models:                      # train@<model> → data/models/<model>.*
     train_samples: null      # all of the dataset's
     test_samples: null
     seed: 14
+    networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
+
+  valve_fourier_fine:         # table2_refined's fine stage: the same Fourier network on ±5 mm, ±3°
+    controller: neural
+    dataset: valve_fine
+    descriptor: fourier
+    cameras: [left]
+    hidden: [30]
+    activation: tanh
+    optimizer: lbfgs
+    learning_rate: 1.0
+    max_growth_factor: 1.75
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001
+    validation_fraction: 0.1
+    train_samples: null
+    test_samples: null
+    seed: 16
+    networks: 3
+  valve_moments_fine:         # table3_valve_refined's fine stage
+    controller: neural
+    dataset: valve_fine
+    descriptor: moments
+    cameras: [left, right]
+    hidden: [30]
+    activation: tanh
+    optimizer: lbfgs
+    learning_rate: 1.0
+    max_growth_factor: 1.75
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001
+    validation_fraction: 0.1
+    test_samples: null
+    train_samples: null
+    seed: 17
+    networks: 3
+  cylinder_head_moments_hi_fine: # table3_cylinder_head_refined's fine stage (moments_hi)
+    controller: neural
+    dataset: cylinder_head_fine
+    descriptor: moments_hi
+    cameras: [left, right]
+    hidden: [50]
+    activation: tanh
+    optimizer: lbfgs
+    learning_rate: 1.0
+    max_growth_factor: 1.75
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001
+    validation_fraction: 0.1
+    train_samples: null
+    test_samples: null
+    seed: 18
+    networks: 3
 
 analytic_models:             # build@<model> → data/models/<model>.*: the analytic peers the method is compared with
   points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout) (no learning: the reference frame and the 3-D layout)
@@ -274,9 +358,10 @@ servo:                       # every experiment's servo defaults; an experiment'
   run_to_max_moves: false    # true: the rule only marks when a trial settled; it goes on to max_moves
   settle_gain: 1.0           # the gain of the moves after the rule fired (run_to_max_moves)
   settle_schedule: constant  # or harmonic: settle_gain / (j + 1), a running average
-  subtract_reference_estimate: false  # subtract the estimate at the reference itself
+  subtract_reference_estimate: true  # subtract the networks' mean error about the reference: settle there
   divergence_factor: 4.0     # image error growth past this × the initial one is divergence
   max_input_distance_q99: 1.0  # "converged" only on the training data, else "extrapolated" (null: no check)
+  max_spread_q99: 2.0        # ... and where the networks agree, else "uncertain" (null: no check)
   max_step_mm: 400.0         # safety limits of one commanded step
   max_step_deg: 45.0
 
@@ -412,6 +497,51 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       max_moves: 10
       run_to_max_moves: true
       settle_gain: 0.5
+  table2_refined:            # sections 4.8 and 6: table2's network, then the same descriptor's fine network
+    model: valve_fourier
+    fine_model: valve_fourier_fine
+    scene: valve
+    paper_table: table2
+    ratios: [1]
+    trials: 100
+    seed: 9                  # table2's trials
+    servo:
+      max_moves: 10
+    fine_servo:              # 20 moves, the last ones averaging the estimates (harmonic gains)
+      max_moves: 20
+      run_to_max_moves: true
+      settle_gain: 1.0
+      settle_schedule: harmonic
+  table3_valve_refined:
+    model: valve_moments
+    fine_model: valve_moments_fine
+    scene: valve
+    paper_table: table3
+    ratios: [1]
+    trials: 100
+    seed: 10
+    servo:
+      max_moves: 10
+    fine_servo:
+      max_moves: 20
+      run_to_max_moves: true
+      settle_gain: 1.0
+      settle_schedule: harmonic
+  table3_cylinder_head_refined:
+    model: cylinder_head_moments
+    fine_model: cylinder_head_moments_hi_fine
+    scene: cylinder_head
+    paper_table: table3
+    ratios: [1]
+    trials: 100
+    seed: 11
+    servo:
+      max_moves: 10
+    fine_servo:
+      max_moves: 20
+      run_to_max_moves: true
+      settle_gain: 1.0
+      settle_schedule: harmonic
 
 bounds:                      # bounds@<name> → data/metrics/bounds/<name>.json (pipeline/bounds.py)
   points4:                   # Cramér–Rao bound of one capture at the reference, and the robot's floor

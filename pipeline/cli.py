@@ -76,7 +76,8 @@ def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) ->
     m = run(load_params(params), model, progress=progress)
     if "test_rms" in m:
         rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
-        typer.echo(f"{model}: test RMS {rms} (mm, deg); best epoch {m['best_epoch']}")
+        epochs = ", ".join(str(n["best_epoch"]) for n in m["networks"])
+        typer.echo(f"{model}: test RMS {rms} (mm, deg) of {len(m['networks'])} networks' mean; best epochs {epochs}")
     else:
         typer.echo(f"{model}: {m['controller']} controller built from its dataset's reference frame")
 

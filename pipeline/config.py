@@ -70,6 +70,16 @@ class DatasetConfig(Section):
     rotation_deg: float = Field(gt=0, le=45)
     rotation_center_mm: float = Field(ge=0, le=10_000)
     descriptors: list[str] = Field(min_length=1)
+    # Further captures about the reference after the reference image (split reference_repeat),
+    # in mirrored pairs of small known moves (d, −d), d uniform within ±reference_jitter_*:
+    # featurize averages their descriptors into the reference, and train stores the network's
+    # mean error over them, which the servo subtracts (servo.subtract_reference_estimate) so that
+    # it settles at the reference, not where the network's fit error happens to be zero.
+    # The jitter matters: a network's error at one exact pose is not its error where trials
+    # end, a small neighbourhood of the reference. 0 repeats: the paper's one reference image.
+    reference_repeats: int = Field(0, ge=0, le=10_000)
+    reference_jitter_mm: float = Field(0.0, ge=0, le=100)
+    reference_jitter_deg: float = Field(0.0, ge=0, le=10)
 
 
 class ImportTopics(Section):

@@ -13,6 +13,8 @@ and ``outcomes`` counts every trial by status so nothing is hidden.
   Table 1 "averages for the three coordinate axes");
 - ``translation_norm_mm`` / ``rotation_angle_deg``: per trial the length of the final
   translation error and the angle of the final rotation error, then mean and std;
+- ``final_spread.<axis>``: for an ensemble, the networks' disagreement (std of their
+  estimates) at the final image, mean over the converged trials;
 - ``image_error_px`` (``image_error_rms_grey`` for photometric servoing): the image error at
   the final image;
 - ``movements``: moves made; ``settled_move``: the move at which the stopping rule fired
@@ -29,6 +31,7 @@ import polars as pl
 from scipy.spatial.transform import Rotation
 
 from pipeline.geometry import AXES
+from pipeline.servo.outcome import OUTCOMES
 
 
 def _mean_std(x: np.ndarray) -> dict[str, float]:
@@ -76,9 +79,14 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
         "trials": n,
         "converged_fraction": round(ok.height / n, 6) if n else 0.0,
         "outcomes": {s: int(final.filter(pl.col("status") == s).height)
-                     for s in ("converged", "extrapolated", "max_moves", "diverged")},
+                     for s in OUTCOMES},
     }
     out["final_error"] = _axis_stats(err)
+    spread_cols = [f"spread_{a}" for a in AXES]
+    if ok.height and all(c in ok.columns for c in spread_cols) and ok.select(spread_cols).null_count().sum_horizontal()[0] == 0:
+        # an ensemble's networks' disagreement at the final image: the figure's spread across networks
+        spread = ok.select(spread_cols).to_numpy()
+        out["final_spread"] = {a: round(float(spread[:, i].mean()), 6) for i, a in enumerate(AXES)}
     if ordered.filter(pl.col("stage") == "fine").height:
         ok_trials = ok["trial"].to_list()
         handover = ordered.filter((pl.col("stage") == "coarse") & pl.col("trial").is_in(ok_trials)) \

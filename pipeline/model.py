@@ -1,11 +1,15 @@
-"""The pose regressor: an MLP from descriptor offsets to the 6-dof displacement.
+"""The pose regressor: MLPs from descriptor offsets to the 6-dof displacement.
 
-A saved model is two files, neither of them a pickle:
+A regressor is an ensemble of K ≥ 1 networks of one architecture, trained on the same data
+from different seeds (:class:`Network`): its estimate is their mean, their disagreement its
+own uncertainty. A saved model is two files, neither of them a pickle:
 
-- ``<name>.safetensors``: the network weights, the input/output normalisation, and the
-  reference images (uint8) the model was trained against;
-- ``<name>.json``: the architecture, the exact input columns, the descriptor and its
-  reference state, the dataset's pose ranges and rotation centre, and training facts.
+- ``<name>.safetensors``: each network's weights and input/output normalisation
+  (``member<k>.…``), the standardised training inputs (the extrapolation check's domain) and
+  the reference images (uint8) the model was trained against;
+- ``<name>.json``: the architecture, the exact input columns, the members (seed, best epoch,
+  mean error about the reference), the descriptor and its settings and reference state, the
+  scene and camera it was recorded with, the dataset's pose ranges and rotation centre.
 
 So a model file is everything a servo needs on a live robot besides the descriptor code.
 """
@@ -24,7 +28,7 @@ from safetensors.numpy import load_file, save
 from pipeline.errors import ModelError
 from pipeline.io import Outputs
 
-FORMAT = "pipeline-mlp/1"
+FORMAT = "pipeline-mlp/2"
 
 # The hidden layers' activations (the output layer is linear), in numpy: the servo's forward
 # pass needs no torch, which is the training library only (pipeline/training.py).
@@ -37,11 +41,11 @@ ACTIVATIONS: dict[str, Any] = {
 
 
 @dataclass
-class PoseRegressor:
-    """Network plus normalisation: ``predict(offsets (N, D)) → displacements (N, 6)``.
+class Network:
+    """One MLP with its normalisation: ``predict(offsets (N, D)) → displacements (N, 6)``.
 
-    ``weights``: the network's layers as trained, ``[(weight (out, in), bias (out,)), …]``
-    (float32), each but the last followed by ``activation``.
+    ``weights``: the layers as trained, ``[(weight (out, in), bias (out,)), …]`` (float32),
+    each but the last followed by ``activation``.
     """
 
     weights: list[tuple[np.ndarray, np.ndarray]]
@@ -50,11 +54,6 @@ class PoseRegressor:
     input_std: np.ndarray
     output_mean: np.ndarray
     output_std: np.ndarray
-    input_columns: list[str]
-    info: dict[str, Any] = field(default_factory=dict)
-    reference_images: dict[str, np.ndarray] = field(default_factory=dict)
-    # The standardised training inputs (N, D), float32: the domain the network was fitted on.
-    domain_inputs: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.activation not in ACTIVATIONS:
@@ -72,22 +71,11 @@ class PoseRegressor:
         layers[0] = (w / in_std[:, None], b - (in_mean / in_std) @ w, f)
         w, b, f = layers[-1]  # ↦ (z @ w + b) * std + mean
         layers[-1] = (w * out_std, b * out_std + out_mean, f)
-        self._numpy_layers = layers
-
-    @property
-    def n_inputs(self) -> int:
-        return len(self.input_columns)
+        self._layers = layers
 
     def predict(self, offsets: np.ndarray) -> np.ndarray:
-        """Displacements ``(N, 6)`` (mm, deg) for descriptor offsets ``(N, D)`` or ``(D,)``."""
-        x = np.asarray(offsets, dtype=np.float64)
-        if x.ndim not in (1, 2) or x.shape[-1] != self.n_inputs:
-            got = x.shape[-1] if x.ndim else "a scalar"
-            raise ModelError(
-                f"model expects {self.n_inputs} inputs ({self.input_columns[:3]}…), got {got}"
-            )
-        z = x
-        for weight, bias, activation in self._numpy_layers:
+        z = np.asarray(offsets, dtype=np.float64)
+        for weight, bias, activation in self._layers:
             z = z @ weight
             z += bias
             if activation is not None:
@@ -97,6 +85,83 @@ class PoseRegressor:
     def standardise(self, offsets: np.ndarray) -> np.ndarray:
         """Network inputs ``(N, D)`` or ``(D,)`` as the network sees them (zero mean, unit std)."""
         return (np.asarray(offsets, dtype=np.float64) - self.input_mean) / self.input_std
+
+    def tensors(self, prefix: str) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = {}
+        for j, (w, b) in enumerate(self.weights):  # named as torch names an nn.Sequential's layers
+            out[f"{prefix}network.{2 * j}.weight"] = np.ascontiguousarray(w, dtype=np.float32)
+            out[f"{prefix}network.{2 * j}.bias"] = np.ascontiguousarray(b, dtype=np.float32)
+        for k in ("input_mean", "input_std", "output_mean", "output_std"):  # float64: the loaded model is this one
+            out[f"{prefix}norm.{k}"] = np.ascontiguousarray(getattr(self, k), dtype=np.float64)
+        return out
+
+    @staticmethod
+    def from_tensors(tensors: dict[str, np.ndarray], prefix: str, widths: list[int], activation: str) -> "Network":
+        weights = [(tensors[f"{prefix}network.{2 * j}.weight"], tensors[f"{prefix}network.{2 * j}.bias"])
+                   for j in range(len(widths) - 1)]
+        for j, (w, b) in enumerate(weights):
+            if w.shape != (widths[j + 1], widths[j]) or b.shape != (widths[j + 1],):
+                raise ValueError(f"{prefix}layer {j} is {w.shape}, the architecture says {(widths[j + 1], widths[j])}")
+        norm = {k: tensors[f"{prefix}norm.{k}"].astype(np.float64)
+                for k in ("input_mean", "input_std", "output_mean", "output_std")}
+        if norm["input_mean"].shape != (widths[0],):
+            raise ValueError(f"{prefix}normalisation has {norm['input_mean'].shape[0]} inputs, the columns {widths[0]}")
+        return Network(weights, activation, **norm)
+
+
+@dataclass
+class PoseRegressor:
+    """An ensemble of networks: ``predict(offsets (N, D)) → displacements (N, 6)``, their mean.
+
+    ``info["members"]`` describes each network (its seed, best epoch and ``reference_bias``:
+    its mean error over the captures about the reference, which the servo can subtract).
+    The extrapolation check uses the first network's standardisation of the inputs.
+    """
+
+    networks: list[Network]
+    input_columns: list[str]
+    info: dict[str, Any] = field(default_factory=dict)
+    reference_images: dict[str, np.ndarray] = field(default_factory=dict)
+    # The standardised training inputs (N, D), float32: the domain the networks were fitted on.
+    domain_inputs: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if not self.networks:
+            raise ModelError("a regressor needs at least one network")
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_columns)
+
+    def _checked(self, offsets: np.ndarray) -> np.ndarray:
+        x = np.asarray(offsets, dtype=np.float64)
+        if x.ndim not in (1, 2) or x.shape[-1] != self.n_inputs:
+            got = x.shape[-1] if x.ndim else "a scalar"
+            raise ModelError(f"model expects {self.n_inputs} inputs ({self.input_columns[:3]}…), got {got}")
+        return x
+
+    def predict_members(self, offsets: np.ndarray) -> np.ndarray:
+        """Every network's displacements: ``(K, 6)`` for offsets ``(D,)``, ``(K, N, 6)`` for ``(N, D)``."""
+        x = self._checked(offsets)
+        return np.stack([n.predict(x) for n in self.networks])
+
+    def predict(self, offsets: np.ndarray) -> np.ndarray:
+        """Displacements ``(N, 6)`` (mm, deg) for descriptor offsets ``(N, D)`` or ``(D,)``: the members' mean."""
+        x = self._checked(offsets)
+        if len(self.networks) == 1:
+            return self.networks[0].predict(x)
+        return self.predict_members(x).mean(axis=0)
+
+    def reference_biases(self) -> np.ndarray:
+        """Each network's mean error about the reference (K, 6), or its output at zero offsets
+        for a model trained without captures about the reference."""
+        members = self.info.get("members") or []
+        if len(members) == len(self.networks) and all("reference_bias" in m for m in members):
+            return np.array([m["reference_bias"] for m in members], dtype=np.float64)
+        return self.predict_members(np.zeros(self.n_inputs))
+
+    def standardise(self, offsets: np.ndarray) -> np.ndarray:
+        return self.networks[0].standardise(offsets)
 
     def input_distance_q99(self, offsets: np.ndarray) -> float | None:
         """How far ``offsets (D,)`` lie from the training inputs, relative to the test split.
@@ -116,18 +181,16 @@ class PoseRegressor:
 
     def save(self, prefix: Path, out: Outputs) -> None:
         """Stage ``prefix.safetensors`` and ``prefix.json`` in the output transaction ``out``."""
-        f32 = lambda a: np.ascontiguousarray(a, dtype=np.float32)  # noqa: E731
         tensors: dict[str, np.ndarray] = {}
-        for j, (w, b) in enumerate(self.weights):  # named as torch names an nn.Sequential's layers
-            tensors[f"network.{2 * j}.weight"], tensors[f"network.{2 * j}.bias"] = f32(w), f32(b)
-        for k in ("input_mean", "input_std", "output_mean", "output_std"):  # float64: the loaded model is this one
-            tensors[f"norm.{k}"] = np.ascontiguousarray(getattr(self, k), dtype=np.float64)
+        for k, network in enumerate(self.networks):
+            tensors.update(network.tensors(f"member{k}."))
         if self.domain_inputs is not None:
-            tensors["domain.train_inputs"] = f32(self.domain_inputs)
+            tensors["domain.train_inputs"] = np.ascontiguousarray(self.domain_inputs, dtype=np.float32)
         for cam, img in sorted(self.reference_images.items()):
             tensors[f"reference_image.{cam}"] = np.ascontiguousarray(img, dtype=np.uint8)
         out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": FORMAT}))
-        out.write_json(prefix.with_suffix(".json"), {"format": FORMAT, "input_columns": self.input_columns, **self.info})
+        out.write_json(prefix.with_suffix(".json"), {"format": FORMAT, "input_columns": self.input_columns,
+                                                      "networks": len(self.networks), **self.info})
 
     @staticmethod
     def load(prefix: Path) -> "PoseRegressor":
@@ -140,8 +203,9 @@ class PoseRegressor:
             info = json.loads(meta_path.read_text())
         except ValueError as err:
             raise ModelError(f"{meta_path}: not valid JSON ({err})") from None
-        if info.get("format") != FORMAT:
-            raise ModelError(f"{meta_path}: format {info.get('format')!r}, expected {FORMAT!r}")
+        if not isinstance(info, dict) or info.get("format") != FORMAT:
+            found = info.get("format") if isinstance(info, dict) else None
+            raise ModelError(f"{meta_path}: format {found!r}, expected {FORMAT!r}")
         try:
             tensors = load_file(str(weights_path))
         except Exception as err:
@@ -149,31 +213,23 @@ class PoseRegressor:
         try:
             columns = list(info.pop("input_columns"))
             info.pop("format")
+            count = int(info.pop("networks"))
             arch = info["architecture"]
             widths = [len(columns), *arch["hidden"], 6]
-            weights = [(tensors[f"network.{2 * j}.weight"], tensors[f"network.{2 * j}.bias"])
-                       for j in range(len(widths) - 1)]
-            for j, (w, b) in enumerate(weights):
-                if w.shape != (widths[j + 1], widths[j]) or b.shape != (widths[j + 1],):
-                    raise ValueError(f"layer {j} is {w.shape}, the architecture says {(widths[j + 1], widths[j])}")
-            extra = sorted(k for k in tensors if k.startswith("network.")
-                           and k not in {f"network.{2 * j}.{p}" for j in range(len(weights)) for p in ("weight", "bias")})
+            networks = [Network.from_tensors(tensors, f"member{k}.", widths, arch["activation"]) for k in range(count)]
+            known = {key for n in networks for key in n.tensors("")}  # names without the member prefix
+            extra = sorted(key for key in tensors if key.startswith("member")
+                           and (int(key[6:key.index(".")]) >= count or key.split(".", 1)[1] not in known))
             if extra:
-                raise ValueError(f"unexpected tensors {extra}")
-            norm = {k: tensors[f"norm.{k}"].astype(np.float64)
-                    for k in ("input_mean", "input_std", "output_mean", "output_std")}
+                raise ValueError(f"unexpected tensors {extra[:4]}")
         except (KeyError, TypeError, ValueError) as err:
             raise ModelError(f"{prefix}: model files do not match each other ({err})") from None
-        if norm["input_mean"].shape != (len(columns),):
-            raise ModelError(f"{prefix}: normalisation has {norm['input_mean'].shape[0]} inputs, "
-                             f"columns list {len(columns)}")
         refs = {k.split(".", 1)[1]: v for k, v in tensors.items() if k.startswith("reference_image.")}
         domain = tensors.get("domain.train_inputs")
         if domain is not None and (domain.ndim != 2 or domain.shape[1] != len(columns)):
             raise ModelError(f"{weights_path}: domain.train_inputs has shape {tuple(domain.shape)}, "
                              f"expected (N, {len(columns)})")
-        return PoseRegressor(weights, arch["activation"], input_columns=columns, info=info, reference_images=refs,
-                             domain_inputs=domain, **norm)
+        return PoseRegressor(networks, columns, info=info, reference_images=refs, domain_inputs=domain)
 
 
 def nearest_distances(queries: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -9,10 +9,6 @@ another in this process, as do live-streamed ones (one viewer connection).
 
 from __future__ import annotations
 
-import multiprocessing
-import os
-import signal
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator
@@ -22,6 +18,7 @@ import numpy as np
 from pipeline.camera import StereoRig
 from pipeline.controllers import LoadedModel, load_positioner
 from pipeline.errors import ModelError, RobotError
+from pipeline.parallel import process_pool
 from pipeline.robots import robot_from_params
 from pipeline.scenes import build_scene
 from pipeline.servo.loop import place_robot, run_stages, step_row
@@ -104,42 +101,7 @@ def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> li
 _WORKER: dict[str, Any] = {}
 
 
-def _exit_with(stage_pid: int) -> None:
-    """A worker must not outlive a killed stage: it exits once the stage's process is gone.
-
-    (Its parent is the fork server, not the stage, and the pool's pipes stay open while any
-    worker holds them, so neither a parent-death signal nor an EOF would tell it.)
-    """
-    import threading
-    import time
-
-    def alive() -> bool:
-        try:  # a killed stage stays a zombie until its parent reaps it: not alive either
-            with open(f"/proc/{stage_pid}/stat") as f:
-                return f.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
-        except FileNotFoundError:
-            return False
-        except OSError:  # no /proc: whether the process exists at all
-            try:
-                os.kill(stage_pid, 0)
-                return True
-            except ProcessLookupError:
-                return False
-
-    def watch() -> None:
-        while alive():
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True).start()
-
-
-def _init_worker(stage_pid: int, params: Any, experiment: str, parts_dir: Path | None) -> None:
-    import torch
-
-    _exit_with(stage_pid)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the stage's to handle, not each worker's
-    torch.set_num_threads(1)  # one core a worker
+def _init_worker(params: Any, experiment: str, parts_dir: Path | None) -> None:
     s = setup(params, experiment)
     _WORKER["setup"] = s
     _WORKER["recorder"] = (TrialRecorder(None, layout(s), s.rig, parts=parts_dir) if parts_dir is not None
@@ -148,10 +110,6 @@ def _init_worker(stage_pid: int, params: Any, experiment: str, parts_dir: Path |
 
 def _run_in_worker(start: TrialStart) -> list[dict]:
     return run_one(_WORKER["setup"], start, _WORKER["recorder"])
-
-
-def default_workers() -> int:
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
 
 
 def layout(s: Setup) -> TrialLayout:
@@ -180,10 +138,6 @@ def run_trials(s: Setup, workers: int, recorder: Any) -> Iterator[list[dict]]:
                 robot.close()
         return
     parts_dir = recorder.parts if recorder is not None else None
-    # forkserver, not fork: torch's and OpenCV's threads do not survive a fork of this process;
-    # the server imports the pipeline once, and each worker forks from it ready to run
-    ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["pipeline.runner"])
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx, initializer=_init_worker,
-                             initargs=(os.getpid(), params, experiment, parts_dir)) as pool:
+    with process_pool(min(workers, len(tasks)), ["pipeline.runner"], _init_worker,
+                      (params, experiment, parts_dir)) as pool:
         yield from pool.map(_run_in_worker, tasks, chunksize=max(1, len(tasks) // (8 * workers)))

@@ -19,7 +19,7 @@ from torch import nn
 from tqdm import tqdm
 
 from pipeline.geometry import AXES
-from pipeline.model import PoseRegressor
+from pipeline.model import Network
 from pipeline.optim import Quickprop
 
 if TYPE_CHECKING:
@@ -53,7 +53,7 @@ def layer_weights(network: nn.Sequential) -> list[tuple[np.ndarray, np.ndarray]]
 
 @dataclass
 class TrainResult:
-    regressor: PoseRegressor
+    network: Network
     curve: list[dict[str, float]]  # one row per logged epoch
     best_epoch: int
 
@@ -69,20 +69,22 @@ def rms_per_axis(pred: np.ndarray, target: np.ndarray) -> dict[str, float]:
     return {a: float(e) for a, e in zip(AXES, err)}
 
 
-def train_regressor(
+def train_network(
     cfg: ModelConfig,
+    seed: int,
     x_train: np.ndarray,
     y_train: np.ndarray,
     x_test: np.ndarray,
     y_test: np.ndarray,
-    input_columns: list[str],
     progress: bool = True,
     label: str = "train",
 ) -> TrainResult:
-    torch.manual_seed(cfg.seed)
+    """One network of ``cfg``'s architecture and optimiser, from ``seed`` (its initial weights,
+    its validation split and, for the stochastic optimisers, its batches)."""
+    torch.manual_seed(seed)
     torch.set_num_threads(1)  # bit-identical results whatever the machine's core count
     torch.use_deterministic_algorithms(True)
-    rng = np.random.default_rng(cfg.seed)
+    rng = np.random.default_rng(seed)
 
     n = len(x_train)
     order = rng.permutation(n)
@@ -135,7 +137,7 @@ def train_regressor(
     if cfg.optimizer in ("adam", "sgd"):
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
 
-    gen = torch.Generator().manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(seed)
     batch = min(cfg.batch_size, len(xf))
     best = (math.inf, 0, None)
     curve: list[dict[str, float]] = []
@@ -177,7 +179,4 @@ def train_regressor(
     bar.close()
     assert best[2] is not None
     net.load_state_dict(best[2])
-    regressor = PoseRegressor(
-        layer_weights(net), cfg.activation, in_mean, in_std, out_mean, out_std, input_columns=list(input_columns),
-    )
-    return TrainResult(regressor, curve, best[1])
+    return TrainResult(Network(layer_weights(net), cfg.activation, in_mean, in_std, out_mean, out_std), curve, best[1])

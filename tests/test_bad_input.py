@@ -441,7 +441,7 @@ def test_diverging_trials_are_recorded_and_the_experiment_goes_on(project_with_m
     code, err = cli("evaluate", "table1", "--no-progress")
     assert code == 0, err
     m = json.loads((root / "data/metrics/evaluate/table1.json").read_text())
-    assert m["ratios"]["1"]["outcomes"] == {"converged": 3, "extrapolated": 0, "max_moves": 0, "diverged": 0}
+    assert m["ratios"]["1"]["outcomes"] == {"converged": 3, "extrapolated": 0, "uncertain": 0, "max_moves": 0, "diverged": 0}
     assert m["ratios"]["20"]["outcomes"]["diverged"] == 2  # started with the dots out of view
     final = (pl.read_parquet(root / "data/trials/table1.parquet").filter(pl.col("ratio") == 20.0)
              .group_by("trial").agg(pl.col("status").last(), pl.col("reason").last(), pl.len()))

@@ -9,7 +9,7 @@ import torch
 
 from pipeline.errors import ModelError
 from pipeline.io import outputs
-from pipeline.model import ACTIVATIONS, PoseRegressor
+from pipeline.model import ACTIVATIONS, Network, PoseRegressor
 from pipeline.training import build_mlp, layer_weights
 
 
@@ -17,24 +17,26 @@ def network_and_regressor(n_in: int, hidden: list[int], activation: str, seed: i
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     net = build_mlp(n_in, hidden, 6, activation)
-    reg = PoseRegressor(layer_weights(net), activation, rng.normal(size=n_in), rng.uniform(0.2, 3, n_in),
-                        rng.normal(size=6) * 10, rng.uniform(0.5, 20, 6), input_columns=[f"c{i}" for i in range(n_in)])
-    return net, reg
+    network = Network(layer_weights(net), activation, rng.normal(size=n_in), rng.uniform(0.2, 3, n_in),
+                      rng.normal(size=6) * 10, rng.uniform(0.5, 20, 6))
+    return net, PoseRegressor([network], [f"c{i}" for i in range(n_in)])
 
 
 def float64_torch(net, reg: PoseRegressor, x: np.ndarray) -> np.ndarray:
     """The same network run by torch in float64: the exact answer the float32 one approximates."""
     net = copy.deepcopy(net).double()
     with torch.no_grad():
-        z = net(torch.from_numpy((np.atleast_2d(x) - reg.input_mean) / reg.input_std)).numpy()
-    return z * reg.output_std + reg.output_mean
+        n = reg.networks[0]
+        z = net(torch.from_numpy((np.atleast_2d(x) - n.input_mean) / n.input_std)).numpy()
+    return z * n.output_std + n.output_mean
 
 
 @pytest.mark.parametrize("activation", sorted(ACTIVATIONS))
 @pytest.mark.parametrize("hidden", [[30], [20, 10]])
 def test_numpy_forward_is_the_network_in_float64(activation, hidden):
     net, reg = network_and_regressor(12, hidden, activation)
-    x = reg.input_mean + reg.input_std * np.random.default_rng(1).normal(size=(500, 12))
+    n = reg.networks[0]
+    x = n.input_mean + n.input_std * np.random.default_rng(1).normal(size=(500, 12))
     want = float64_torch(net, reg, x)
     scale = np.abs(want).max()
     np.testing.assert_allclose(reg.predict(x), want, atol=1e-13 * scale, rtol=0)
@@ -75,3 +77,18 @@ def test_wrong_input_width_is_a_model_error():
     for bad in (np.zeros(4), np.zeros((3, 6)), np.float64(1.0)):
         with pytest.raises(ModelError, match="model expects 5 inputs"):
             reg.predict(bad)
+
+
+def test_an_ensemble_is_the_mean_of_its_networks_and_round_trips(tmp_path):
+    nets = [network_and_regressor(6, [8], "tanh", seed=k)[1].networks[0] for k in range(3)]
+    reg = PoseRegressor(nets, [f"c{i}" for i in range(6)],
+                        info={"architecture": {"hidden": [8], "activation": "tanh", "outputs": 6}})
+    x = np.random.default_rng(4).normal(size=(7, 6))
+    each = reg.predict_members(x)
+    assert each.shape == (3, 7, 6)
+    np.testing.assert_allclose(reg.predict(x), each.mean(axis=0), rtol=0, atol=0)
+    with outputs() as out:
+        reg.save(tmp_path / "e", out)
+    back = PoseRegressor.load(tmp_path / "e")
+    assert len(back.networks) == 3
+    np.testing.assert_array_equal(back.predict_members(x), each)

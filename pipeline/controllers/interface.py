@@ -129,6 +129,11 @@ class Controller(Protocol):
         """How far the input lies from training data (the extrapolation check); None: no check."""
         ...
 
+    def spread_q99(self, command: Command) -> float | None:
+        """The command's own uncertainty (an ensemble's disagreement) over its usual level at the
+        reference, worst axis; None for a controller without one."""
+        ...
+
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
         """What the reference looks like to the law, drawn on the reference image."""
         ...
@@ -169,3 +174,6 @@ class PointMarks:
 
     def input_distance_q99(self, measurement: Measurement) -> None:
         return None  # an analytic law has no training data to leave
+
+    def spread_q99(self, command: Command) -> None:
+        return None

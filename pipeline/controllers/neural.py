@@ -26,6 +26,7 @@ from pipeline.errors import DescriptorError, PipelineError
 from pipeline.io import Outputs
 from pipeline.marks import Mark
 from pipeline.model import PoseRegressor, nearest_distances
+from pipeline.parallel import default_workers, process_pool
 from pipeline.provenance import differences
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
@@ -54,6 +55,9 @@ class NeuralModelConfig(Section):
     train_samples: int | None = Field(None, ge=1)
     test_samples: int | None = Field(None, ge=1)
     seed: int = Field(0, ge=0)
+    # networks trained from seeds seed, seed + 1, …: the estimate is their mean (an ensemble),
+    # their disagreement the servo's own uncertainty
+    networks: int = Field(3, ge=1, le=64)
 
     @model_validator(mode="after")
     def _unique_cameras(self) -> "NeuralModelConfig":
@@ -76,7 +80,7 @@ class NeuralPositioner:
     stage: str = "coarse"
     subtract_reference: bool = False
     image_error_name: str = "image_error_px"
-    _zero_estimate: np.ndarray | None = field(default=None, repr=False)
+    _biases: np.ndarray | None = field(default=None, repr=False)
 
     @staticmethod
     def from_regressor(regressor: PoseRegressor, descriptor: Descriptor, stage: str = "coarse",
@@ -113,17 +117,35 @@ class NeuralPositioner:
         return Measurement(feature_error=offsets, image_error=float(np.mean(errors)), image_error_unit="px",
                            mean_offset=float(offsets.mean()), details={"values": values})
 
-    def estimate(self, offsets: np.ndarray) -> np.ndarray:
-        """The displacement estimate (mm, deg) for network inputs ``offsets (D,)``."""
-        estimate = self.regressor.predict(offsets)
+    def estimates(self, offsets: np.ndarray) -> np.ndarray:
+        """Every network's displacement estimate (K, 6) (mm, deg) for inputs ``offsets (D,)``.
+
+        With ``subtract_reference`` each network's mean error about the reference (stored by
+        train) is subtracted, so the loop's fixed point is the reference pose itself.
+        """
+        each = self.regressor.predict_members(offsets)
         if self.subtract_reference:
-            if self._zero_estimate is None:
-                self._zero_estimate = self.regressor.predict(np.zeros_like(offsets))
-            estimate = estimate - self._zero_estimate
-        return estimate
+            if self._biases is None:
+                self._biases = self.regressor.reference_biases()
+            each = each - self._biases
+        return each
+
+    def estimate(self, offsets: np.ndarray) -> np.ndarray:
+        """The displacement estimate (mm, deg): the networks' mean."""
+        return self.estimates(offsets).mean(axis=0)
 
     def command(self, measurement: Measurement) -> Command:
-        return Command("displacement", self.estimate(measurement.feature_error))
+        each = self.estimates(measurement.feature_error)
+        spread = each.std(axis=0, ddof=1) if len(each) > 1 else None
+        return Command("displacement", each.mean(axis=0), spread)
+
+    def spread_q99(self, command: Command) -> float | None:
+        """The networks' disagreement, per axis over its 99th percentile about the reference, at
+        its worst axis (None for one network)."""
+        q99 = self.regressor.info.get("spread_q99")
+        if command.spread is None or not q99:
+            return None
+        return float(np.max(command.spread / np.maximum(np.asarray(q99, dtype=np.float64), 1e-12)))
 
     def input_distance_q99(self, measurement: Measurement) -> float | None:
         return self.regressor.input_distance_q99(measurement.feature_error)
@@ -135,11 +157,102 @@ class NeuralPositioner:
         return self.descriptor.marks(measurement.details["values"][camera], reference=False)
 
     @classmethod
-    def fit(cls, model: str, cfg: NeuralModelConfig, params: Any, out: Outputs, progress: bool = True) -> dict:
-        """Train the network on the dataset's descriptor table and stage its model files in ``out``."""
-        from pipeline.training import rms_per_axis, train_regressor  # torch: only where a network is trained
+    def fit(cls, model: str, cfg: NeuralModelConfig, params: Any, out: Outputs, progress: bool = True,
+            workers: int | None = None) -> dict:
+        """Train ``cfg.networks`` networks on the dataset's descriptor table (on every core) and
+        stage the model files, the metrics and the learning curve in ``out``."""
+        from pipeline.training import rms_per_axis  # torch: only where a network is trained
 
+        data = _TrainingData.of(model, cfg, params)
+        seeds = [cfg.seed + k for k in range(cfg.networks)]
+        fits = _train_networks(cfg, seeds, data, workers or default_workers(), progress, f"train {model}")
+        reg = PoseRegressor([f.network for f in fits], data.columns)
+        about = _about_reference(reg, data)
         ds = params.source(cfg.dataset)
+        reg.info = {
+            "model": model,
+            "dataset": cfg.dataset,
+            "scene": ds.scene,
+            "descriptor": cfg.descriptor,
+            "controller": "neural",
+            "settings": cfg.model_dump(mode="json"),
+            "descriptor_settings": data.reference["descriptor_settings"],
+            "source": data.reference["source"],
+            "scene_settings": data.reference.get("scene_settings"),
+            "camera": data.reference["camera"],
+            "cameras": list(cfg.cameras),
+            "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
+            "rotation_center_mm": data.reference["rotation_center_mm"],
+            "ranges": data.ranges(params),
+            "reference": {c: data.reference["cameras"][c] for c in cfg.cameras},
+            "members": [{"seed": seed, "best_epoch": f.best_epoch, "reference_bias": [round(float(b), 9) for b in bias]}
+                        for seed, f, bias in zip(seeds, fits, about["biases"])],
+            "reference_captures": about["captures"],
+            "spread_q99": about["spread_q99"],
+        }
+        reg.reference_images = data.reference_images
+        # The domain the networks were fitted on, for the servo's check that a settled trial is
+        # not a false fixed point of their extrapolation (servo.max_input_distance_q99): the
+        # training inputs and the captures about the reference (where every trial should end,
+        # inside the domain by definition).
+        reg.domain_inputs = reg.standardise(np.concatenate([data.x_train, data.x_about])).astype(np.float32)
+        test_distances = nearest_distances(reg.standardise(data.x_test), reg.domain_inputs)
+        reg.info["domain"] = {"train_inputs": len(data.x_train), "reference_captures": len(data.x_about),
+                              "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6)}
+        pred_test, pred_train = reg.predict(data.x_test), reg.predict(data.x_train)
+        out_std = reg.networks[0].output_std
+        n_val = int(round(cfg.validation_fraction * len(data.x_train)))
+        metrics = {
+            "model": model,
+            "test_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_test, data.y_test).items()},
+            "train_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_train, data.y_train).items()},
+            "test_rms_normalised": round(float(np.sqrt(np.mean(((pred_test - data.y_test) / out_std) ** 2))), 6),
+            "networks": [{"seed": seed, "best_epoch": f.best_epoch, "test_rms": {
+                k: round(v, 6) for k, v in rms_per_axis(n.predict(data.x_test), data.y_test).items()}}
+                for seed, f, n in zip(seeds, fits, reg.networks)],
+            "samples": {"fit": len(data.x_train) - n_val, "validation": n_val, "test": len(data.x_test),
+                        "reference_captures": len(data.x_about),
+                        "unusable": int(data.table.filter(pl.col("error").is_not_null()).height)},
+        }
+        # Everything is computed: only now is anything written.
+        # the first network's learning curve (the others' best epochs and test RMS are in the metrics)
+        curve = pl.DataFrame(fits[0].curve).with_columns(pl.col("epoch").cast(pl.Int64))
+        reg.save(paths.model_prefix(model), out)
+        out.write_json(paths.train_metrics(model), metrics)
+        out.write_json(paths.train_summary(model), {
+            "test_rms": metrics["test_rms_normalised"],
+            "test_T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
+            "test_R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6)})
+        out.write_text(paths.learning_curve(model), curve.write_csv(float_precision=6))
+        return metrics
+
+    @classmethod
+    def from_model(cls, regressor: PoseRegressor, descriptor: Descriptor, stage: str,
+                   subtract_reference: bool) -> "NeuralPositioner":
+        return cls.from_regressor(regressor, descriptor, stage, subtract_reference)
+
+
+# --------------------------------------------------------------------------- training
+
+
+@dataclass
+class _TrainingData:
+    """A model's feature table as the networks see it: offsets from the reference, and labels."""
+
+    table: pl.DataFrame
+    reference: dict[str, Any]
+    reference_images: dict[str, np.ndarray]
+    columns: list[str]
+    x_train: np.ndarray
+    y_train: np.ndarray
+    x_test: np.ndarray
+    y_test: np.ndarray
+    x_about: np.ndarray  # the captures about the reference, and their labels
+    y_about: np.ndarray
+    dataset: str
+
+    @staticmethod
+    def of(model: str, cfg: NeuralModelConfig, params: Any) -> "_TrainingData":
         table_path = paths.features(cfg.dataset, cfg.descriptor)
         table = read_features(table_path)
         ref_path = paths.feature_reference(cfg.dataset, cfg.descriptor)
@@ -154,83 +267,68 @@ class NeuralPositioner:
             raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
         key = settings_key(cfg.descriptor)
         desc = params.descriptor(cfg.descriptor)
-        stale = differences(reference.get("descriptor_settings", {}).get("values"), desc.settings.model_dump(mode="json"),
-                            f"descriptors.{key}")
+        stale = differences(reference.get("descriptor_settings", {}).get("values"),
+                            desc.settings.model_dump(mode="json"), f"descriptors.{key}")
         if stale:
             raise PipelineError(f"{ref_path}: the features were computed with other settings: "
                                 f"{stale[0].replace('in the model', 'in the features')}; run featurize "
                                 f"(dvc repro featurize@{cfg.dataset})")
-        columns = feature_columns(desc.columns, cfg.cameras)
-        x_train, y_train, _ = network_arrays(table, columns, "train", cfg.train_samples, table_path)
-        x_test, y_test, _ = network_arrays(table, columns, "test", cfg.test_samples, table_path)
-        if len(x_train) < 10 or len(x_test) < 1:
-            raise PipelineError(f"{table_path}: too few usable samples ({len(x_train)} train, {len(x_test)} test)")
-
-        if cfg.dataset in params.imports:
-            # An imported dataset's pose range is what the recording covers (evaluate draws its
-            # initial poses within ratio × this range).
-            ranges = {"translation_mm": round(float(np.abs(y_train[:, :3]).max()), 6),
-                      "rotation_deg": round(float(np.abs(y_train[:, 3:]).max()), 6)}
-        else:
-            ranges = {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg}
-
-        result = train_regressor(cfg, x_train, y_train, x_test, y_test, columns, progress=progress,
-                                 label=f"train {model}")
-        reg = result.regressor
-        reg.info = {
-            "model": model,
-            "dataset": cfg.dataset,
-            "scene": ds.scene,
-            "descriptor": cfg.descriptor,
-            "controller": "neural",
-        "settings": cfg.model_dump(mode="json"),
-        "descriptor_settings": reference["descriptor_settings"],
-            "source": reference["source"],
-            "scene_settings": reference.get("scene_settings"),
-            "camera": reference["camera"],
-            "cameras": list(cfg.cameras),
-            "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
-            "rotation_center_mm": reference["rotation_center_mm"],
-            "ranges": ranges,
-            "reference": {c: reference["cameras"][c] for c in cfg.cameras},
-            "best_epoch": result.best_epoch,
-        }
+        images = {}
         for cam in cfg.cameras:
             png = paths.features_dir(cfg.dataset) / f"reference_{cam}.png"
             img = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
             if img is None:
                 raise PipelineError(f"{png}: reference image not found (run featurize first)")
-            reg.reference_images[cam] = img
+            images[cam] = img
+        columns = feature_columns(desc.columns, cfg.cameras)
+        x_train, y_train, _ = network_arrays(table, columns, "train", cfg.train_samples, table_path)
+        x_test, y_test, _ = network_arrays(table, columns, "test", cfg.test_samples, table_path)
+        x_about, y_about, _ = network_arrays(table, columns, "reference_repeat", None, table_path)
+        if len(x_train) < 10 or len(x_test) < 1:
+            raise PipelineError(f"{table_path}: too few usable samples ({len(x_train)} train, {len(x_test)} test)")
+        return _TrainingData(table, reference, images, columns, x_train, y_train, x_test, y_test, x_about, y_about,
+                             cfg.dataset)
 
-        # The domain the network was fitted on, for the servo's check that a settled trial is not
-        # a false fixed point of the network's extrapolation (servo.max_input_distance_q99).
-        reg.domain_inputs = reg.standardise(x_train).astype(np.float32)
-        test_distances = nearest_distances(reg.standardise(x_test), reg.domain_inputs)
-        reg.info["domain"] = {"train_inputs": len(x_train),
-                              "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6)}
-        pred_test, pred_train = reg.predict(x_test), reg.predict(x_train)
-        n_val = int(round(cfg.validation_fraction * len(x_train)))
-        metrics = {
-            "model": model,
-            "test_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_test, y_test).items()},
-            "train_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_train, y_train).items()},
-            "test_rms_normalised": round(float(np.sqrt(np.mean(((pred_test - y_test) / reg.output_std) ** 2))), 6),
-            "best_epoch": result.best_epoch,
-            "samples": {"fit": len(x_train) - n_val, "validation": n_val, "test": len(x_test),
-                        "unusable": int(table.filter(pl.col("error").is_not_null()).height)},
-        }
-        # Everything is computed: only now is anything written.
-        curve = pl.DataFrame(result.curve).with_columns(pl.col("epoch").cast(pl.Int64)).write_csv(float_precision=6)
-        reg.save(paths.model_prefix(model), out)
-        out.write_json(paths.train_metrics(model), metrics)
-        out.write_json(paths.train_summary(model), {
-            "test_rms": metrics["test_rms_normalised"],
-            "test_T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
-            "test_R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6)})
-        out.write_text(paths.learning_curve(model), curve)
-        return metrics
+    def ranges(self, params: Any) -> dict[str, float]:
+        """The pose ranges the trials' start poses scale: the dataset's, or for an import the
+        range its training labels cover."""
+        if self.dataset in params.imports:
+            return {"translation_mm": round(float(np.abs(self.y_train[:, :3]).max()), 6),
+                    "rotation_deg": round(float(np.abs(self.y_train[:, 3:]).max()), 6)}
+        ds = params.datasets[self.dataset]
+        return {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg}
 
-    @classmethod
-    def from_model(cls, regressor: PoseRegressor, descriptor: Descriptor, stage: str,
-                   subtract_reference: bool) -> "NeuralPositioner":
-        return cls.from_regressor(regressor, descriptor, stage, subtract_reference)
+
+def _train_one(cfg: NeuralModelConfig, seed: int, data: _TrainingData, progress: bool, label: str):
+    from pipeline.training import train_network
+
+    return train_network(cfg, seed, data.x_train, data.y_train, data.x_test, data.y_test, progress=progress,
+                         label=label)
+
+
+def _train_networks(cfg: NeuralModelConfig, seeds: list[int], data: _TrainingData, workers: int, progress: bool,
+                    label: str) -> list:
+    """One network a seed, in worker processes when there are several (the same weights either way)."""
+    if workers <= 1 or len(seeds) == 1:
+        return [_train_one(cfg, seed, data, progress, f"{label} #{k}") for k, seed in enumerate(seeds)]
+    with process_pool(min(workers, len(seeds)), ["pipeline.training"]) as pool:
+        return list(pool.map(_train_one, [cfg] * len(seeds), seeds, [data] * len(seeds), [False] * len(seeds),
+                             [label] * len(seeds)))
+
+
+def _about_reference(reg: PoseRegressor, data: _TrainingData) -> dict[str, Any]:
+    """Each network's mean error over the captures about the reference (what the servo subtracts
+    to settle at the reference), and the 99th percentile of the networks' disagreement there.
+
+    Without captures, the output for the reference itself (zero offsets): a network's error at
+    one capture, which carries that capture's own noise.
+    """
+    if not len(data.x_about):
+        return {"biases": reg.predict_members(np.zeros(reg.n_inputs)), "captures": 0, "spread_q99": None}
+    errors = reg.predict_members(data.x_about) - data.y_about[None]  # (K, N, 6)
+    biases = errors.mean(axis=1)
+    spread = None
+    if len(reg.networks) > 1:
+        corrected = errors - biases[:, None, :]
+        spread = [round(float(v), 9) for v in np.quantile(corrected.std(axis=0, ddof=1), 0.99, axis=0)]
+    return {"biases": biases, "captures": len(data.x_about), "spread_q99": spread}

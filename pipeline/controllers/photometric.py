@@ -189,6 +189,9 @@ class PhotometricServo:
     def input_distance_q99(self, measurement: Measurement) -> None:
         return None  # an analytic law has no training data to leave
 
+    def spread_q99(self, command: Command) -> None:
+        return None
+
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
         return []  # the law's feature is the image itself
 

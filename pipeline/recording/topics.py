@@ -10,4 +10,5 @@ TOPIC_TF_STATIC = "/tf_static"  # rig → camera_<name>: where the cameras sit o
 FRAME_REFERENCE, FRAME_RIG = "reference", "rig"
 CAMERA_FRAME = "camera_{camera}"
 METADATA_NAME = "pipeline"
-SPLITS = ("reference", "train", "test")
+# reference_repeat: captures about the reference pose (datasets.<name>.reference_repeats)
+SPLITS = ("reference", "reference_repeat", "train", "test")

@@ -153,12 +153,13 @@ def _decide(positioner: Controller, meas: Measurement, command: Command, cfg: Se
     if grown:
         return outcome.DIVERGED, grown
     if settled and not cfg.run_to_max_moves:
-        return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas), settled)
+        return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas), settled,
+                                       positioner.spread_q99(command))
     if moves_made >= cfg.max_moves:
         if result.settled_move is not None:
             return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas),
                                            f"{result.reason} at move {result.settled_move}; "
-                                           f"ran on to {cfg.max_moves} moves")
+                                           f"ran on to {cfg.max_moves} moves", positioner.spread_q99(command))
         return outcome.MAX_MOVES, f"stopped after {cfg.max_moves} moves"
     return None, None
 
@@ -199,7 +200,7 @@ def run_stages(
             result.switch_move = first
             result.reason += f"{positioner.stage} stage: {part.reason}"
             return result
-        if part.status in (outcome.DIVERGED, outcome.EXTRAPOLATED):
+        if part.status in (outcome.DIVERGED, outcome.EXTRAPOLATED, outcome.UNCERTAIN):
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
             result.switch_move = part.movements
             return result

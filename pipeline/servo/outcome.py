@@ -4,6 +4,8 @@
   runs on to it) and the positioner's final input lies on its training data;
 - ``extrapolated``: the rule fired, but the network's input is off its training data: the loop
   stalled at a false fixed point of the network's extrapolation, not at the reference;
+- ``uncertain``: the rule fired on the training data, but the ensemble's networks disagree
+  there far more than they do about the reference: images like none they were shown;
 - ``max_moves``: the rule never fired;
 - ``diverged``: the object was lost, the estimate was not finite, a step exceeded the safety
   limits, the image error grew past ``divergence_factor`` × its initial value, or the robot
@@ -16,8 +18,9 @@ import math
 
 from pipeline.servo.settings import ServoConfig
 
-CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED = "converged", "extrapolated", "max_moves", "diverged"
-OUTCOMES = (CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED)
+CONVERGED, EXTRAPOLATED, UNCERTAIN, MAX_MOVES, DIVERGED = (
+    "converged", "extrapolated", "uncertain", "max_moves", "diverged")
+OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, MAX_MOVES, DIVERGED)
 
 
 def growth_reason(cfg: ServoConfig, moves_made: int, image_error: float, initial_error: float,
@@ -31,17 +34,24 @@ def growth_reason(cfg: ServoConfig, moves_made: int, image_error: float, initial
     return None
 
 
-def settled_outcome(cfg: ServoConfig, input_distance_q99: float | None, settled: str) -> tuple[str, str]:
-    """A settled trial's outcome: converged, unless the network's input is off its training data.
+def settled_outcome(cfg: ServoConfig, input_distance_q99: float | None, settled: str,
+                    spread_q99: float | None = None) -> tuple[str, str]:
+    """A settled trial's outcome: converged, unless the network's input is off its training data
+    or its networks disagree.
 
     ``input_distance_q99`` is the positioner's distance from its training inputs in units of
-    the test split's 99th percentile (None: a positioner without a training domain).
+    the test split's 99th percentile; ``spread_q99`` its networks' disagreement in units of its
+    99th percentile about the reference (either None: a positioner without one).
     """
     limit = cfg.max_input_distance_q99
     if limit is not None and input_distance_q99 is not None and input_distance_q99 > limit:
         return EXTRAPOLATED, (f"settled where the network extrapolates: its input is {input_distance_q99:.2f} × "
                               f"the test split's 99th-percentile distance from the training inputs "
                               f"(limit {limit:g}); {settled}")
+    limit = cfg.max_spread_q99
+    if limit is not None and spread_q99 is not None and spread_q99 > limit:
+        return UNCERTAIN, (f"settled where the networks disagree: {spread_q99:.2f} × their 99th-percentile "
+                           f"disagreement about the reference (limit {limit:g}); {settled}")
     return CONVERGED, settled
 
 

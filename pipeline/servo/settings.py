@@ -42,5 +42,9 @@ class ServoConfig(Section):
     # Beyond, the network extrapolates and the loop has stalled at a false fixed point: the
     # trial ends as "extrapolated". null: no check (the paper's servo).
     max_input_distance_q99: float | None = Field(1.0, gt=0)
+    # A settled trial whose positioner disagrees with itself (an ensemble's networks) more than
+    # this × their usual disagreement about the reference (its 99th percentile, stored by train)
+    # is "uncertain", not converged: the networks were not shown such images. null: no check.
+    max_spread_q99: float | None = Field(2.0, gt=0)
     max_step_mm: float = Field(400.0, gt=0)  # a commanded step beyond these is refused
     max_step_deg: float = Field(45.0, gt=0)

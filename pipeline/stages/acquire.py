@@ -1,8 +1,8 @@
 """acquire: record a dataset to ``recordings/acquire/<name>.mcap``, from a robot or a file.
 
 - ``datasets.<name>``: drive the robot (``robot.backend``) to random poses around the
-  reference and record each view: the reference frame (sample 0), then ``train`` and
-  ``test`` samples at displacements uniform within ``±translation_mm`` and ``±rotation_deg``
+  reference and record each view: the reference frame (sample 0), ``reference_repeats``
+  captures about the reference (split ``reference_repeat``), then ``train`` and ``test`` samples at displacements uniform within ``±translation_mm`` and ``±rotation_deg``
   per axis (paper section 2.2: 1000 / 250 within ±50 mm, ±3°). Each sample is labelled with
   the pose the robot reports, or with the commanded displacement if it reports none.
 - ``imports.<name>``: convert a ROS 2 recording made elsewhere
@@ -32,11 +32,14 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         return import_recording(params, dataset, out)
     ds = params.source(dataset)  # names both sections when the name is in neither
     out = out or paths.recording(dataset)
-    pose_seq, robot_seq = np.random.SeedSequence(ds.seed).spawn(2)
+    # spawn(3)[:2] are the children spawn(2) gives: the third, for the reference repeats, leaves
+    # the training and test poses and the robot's seed as they are without repeats
+    pose_seq, robot_seq, repeat_seq = np.random.SeedSequence(ds.seed).spawn(3)
     rng = np.random.default_rng(pose_seq)
     train = random_displacements(rng, ds.train, ds.translation_mm, ds.rotation_deg)
     test = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
-    plan = [("reference", np.zeros(6))] + [("train", d) for d in train] + [("test", d) for d in test]
+    plan = ([("reference", np.zeros(6))] + [("reference_repeat", d) for d in reference_repeats(ds, repeat_seq)]
+            + [("train", d) for d in train] + [("test", d) for d in test])
 
     robot_seed = int(robot_seq.generate_state(1)[0])
     rig = StereoRig.from_config(params.camera)
@@ -58,7 +61,7 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         for index, (split, d) in enumerate(tqdm(plan, desc=f"acquire {dataset}", unit="pose",
                                                 disable=not progress, mininterval=0.5)):
             target = displacement_to_pose(d, center)
-            if index > 0:
+            if split != "reference" and np.any(d):  # a repeat at the reference itself: standing still
                 reported = robot.pose()
                 current = reported if reported is not None else commanded  # open loop without a pose
                 robot.move_relative(move_between(current, target))
@@ -66,10 +69,21 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
             frame = robot.capture()  # both cameras, checked against params camera
             reported = robot.pose()
             label = pose_to_displacement(reported, center) if reported is not None else d
-            if split == "reference":
+            if not np.any(d):  # at the reference pose, not moved: exactly there
                 label = np.zeros(6)
             writer.write_sample(index, split, label, center, frame, reported)
     return out
+
+
+def reference_repeats(ds, seq: np.random.SeedSequence) -> list[np.ndarray]:
+    """The displacements (mm, deg) of the captures about the reference: mirrored pairs (d, −d),
+    d uniform within ``±reference_jitter_*`` (zeros without jitter)."""
+    n = ds.reference_repeats
+    if not (ds.reference_jitter_mm or ds.reference_jitter_deg):
+        return [np.zeros(6)] * n
+    half = random_displacements(np.random.default_rng(seq), (n + 1) // 2, ds.reference_jitter_mm,
+                                ds.reference_jitter_deg)
+    return [x for d in half for x in (d, -d)][:n]
 
 
 def import_recording(params: Params, name: str, out: Path | None = None) -> Path:

@@ -20,6 +20,7 @@ from pipeline import paths, runner
 from pipeline.config import Params
 from pipeline.io import outputs, parquet_bytes
 from pipeline.metrics import summarise_trials, summary
+from pipeline.parallel import default_workers
 from pipeline.trials import ratio_key
 from pipeline.viz.trials import TrialRecorder
 
@@ -35,12 +36,15 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
         rows: list[dict] = []
         with tqdm(total=exp.trials * len(exp.ratios), desc=f"evaluate {experiment}", unit="trial",
                   disable=not progress, mininterval=0.5) as bar:
-            for trial_rows in runner.run_trials(s, workers or runner.default_workers(), recorder):
+            for trial_rows in runner.run_trials(s, workers or default_workers(), recorder):
                 rows += trial_rows
                 bar.update(1)
         table = pl.DataFrame(rows, infer_schema_length=None)
         metrics = {
             "experiment": experiment,
+            # the networks behind the figure: each neural model's training seeds
+            "training_seeds": {m.name: [n["seed"] for n in m.info["members"]] for m in s.models
+                               if m.info.get("controller") == "neural"},
             "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios},
         }
         # Everything is computed: only now is anything written, all of it or nothing.

@@ -44,7 +44,14 @@ def _check_images(rec: Recording, params: Params) -> None:
 
 
 def descriptor_table(rec: Recording, name: str, params: Params, progress: bool = True) -> tuple[pl.DataFrame, dict[str, Any]]:
-    """The descriptor table of one recording, and the reference state per camera."""
+    """The descriptor table of one recording, and the reference state per camera.
+
+    The state comes from the reference image. If the recording has captures about the
+    reference (split ``reference_repeat``), the reference row's values (and the reference
+    JSON's ``values``) are their mean: the reference descriptor without one capture's noise
+    (the reference image gives the state only: measured against its own state it is no typical
+    capture, e.g. correlation's exact self-match).
+    """
     desc = params.descriptor(name)
     source = getattr(desc, "source", "image")
     cams = rec.cameras
@@ -84,6 +91,7 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
             errors.append(None)
         except DescriptorError as err:
             errors.append(str(err))
+    values, ref_values, n_repeats = _average_reference(rec, values, errors, cams, len(desc.columns), ref_values)
     data: dict[str, Any] = {
         "sample": pl.Series([s.index for s in rec.samples], dtype=pl.UInt32),
         "split": [s.split for s in rec.samples],
@@ -100,6 +108,7 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
         "source": source,
         "columns": list(desc.columns),
         "cameras": {cam: {"state": states[cam], "values": ref_values[cam]} for cam in cams},
+        "reference_repeats": n_repeats,  # captures about the reference averaged into "values" (0: none)
         "rotation_center_mm": rec.rotation_center_mm,
         "recording": str(rec.path),
         "dataset": made_with.get("dataset", {}) if isinstance(made_with, dict) else {},
@@ -110,6 +119,26 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
         "descriptor_settings": {"key": settings_key(name), "values": desc.settings.model_dump(mode="json")},
     }
     return pl.DataFrame(data), reference
+
+
+def _average_reference(rec: Recording, values: np.ndarray, errors: list[str | None], cams: tuple[str, ...],
+                       n_columns: int, ref_values: dict[str, list[float]]
+                       ) -> tuple[np.ndarray, dict[str, list[float]], int]:
+    """Put the mean over the captures about the reference into the reference row of ``values (N, D)``.
+
+    Returns the values, the reference vector per camera, and how many captures it averages
+    (0: the reference image's own values, unchanged).
+    """
+    repeats = [i for i, s in enumerate(rec.samples) if s.split == "reference_repeat"]
+    if not repeats:
+        return values, ref_values, 0
+    for i in repeats:
+        if errors[i] is not None:
+            raise PipelineError(f"{rec.path}: capture about the reference (sample {rec.samples[i].index}): {errors[i]}")
+    row = next(i for i, s in enumerate(rec.samples) if s.split == "reference")
+    values[row] = values[repeats].mean(axis=0)
+    per_camera = {cam: values[row, k * n_columns:(k + 1) * n_columns].tolist() for k, cam in enumerate(cams)}
+    return values, per_camera, len(repeats)
 
 
 def featurize(params: Params, dataset: str, recording: Path | None = None, progress: bool = True) -> list[Path]:
