@@ -18,15 +18,17 @@ stages:
       deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py,
              pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py,
              pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
-             pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py, pipeline/robots,
-             pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
+             pipeline/perturbations, pipeline/provenance.py, pipeline/recording, pipeline/registry.py,
+             pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/acquire.py,
+             pipeline/training.py]
       params:
         - camera
         - sensor
         - robot
         - scenes.${item.scene}
         - datasets.${key}
+        - perturbations.${item.perturbation}
       outs:
         - recordings/acquire/${key}.mcap
 
@@ -37,11 +39,11 @@ stages:
       deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
              pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/recording/__init__.py,
-             pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py,
-             pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/featurize.py, pipeline/training.py]
+             pipeline/optim.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
+             pipeline/recording/__init__.py, pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py,
+             pipeline/recording/topics.py, pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/featurize.py, pipeline/training.py]
       params:
         - camera.width_px
         - camera.height_px
@@ -57,9 +59,10 @@ stages:
       deps: ["${item.path}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
              pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
              pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/paths.py, pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py,
-             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
+             pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py, pipeline/recording,
+             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/acquire.py,
+             pipeline/training.py]
       params:
         - camera
         - imports.${key}
@@ -73,11 +76,11 @@ stages:
       deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
              pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/recording/__init__.py,
-             pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py,
-             pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/featurize.py, pipeline/training.py]
+             pipeline/optim.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
+             pipeline/recording/__init__.py, pipeline/recording/reader.py, pipeline/recording/ros2_msgs.py,
+             pipeline/recording/topics.py, pipeline/recording/writer.py, pipeline/registry.py, pipeline/render.py,
+             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/featurize.py, pipeline/training.py]
       params:
         - camera.width_px
         - camera.height_px
@@ -93,9 +96,10 @@ stages:
       deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
              pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
-             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py, pipeline/training.py]
+             pipeline/optim.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py,
+             pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py,
+             pipeline/training.py]
       params:
         - descriptors
         - models.${key}
@@ -115,9 +119,10 @@ stages:
       deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
              pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
-             pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
-             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py, pipeline/training.py]
+             pipeline/optim.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py,
+             pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/train.py,
+             pipeline/training.py]
       params:
         - descriptors.points
         - analytic_models.${key}
@@ -133,8 +138,8 @@ stages:
              pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
              pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
              pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
-             pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
+             pipeline/runner.py, pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
              pipeline/stages/evaluate.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
              pipeline/viz/layout.py, pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py,
              pipeline/viz/trials.py]
@@ -145,6 +150,7 @@ stages:
         - descriptors
         - servo
         - scenes.${item.scene}
+        - perturbations.${item.perturbation}
         - experiments.${key}
       outs:
         - data/trials/${key}.parquet
@@ -162,8 +168,8 @@ stages:
              pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
              pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
              pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/paths.py,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
-             pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
+             pipeline/runner.py, pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
              pipeline/stages/evaluate.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
              pipeline/viz/layout.py, pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py,
              pipeline/viz/trials.py]
@@ -174,6 +180,7 @@ stages:
         - descriptors
         - servo
         - scenes.${item.scene}
+        - perturbations.${item.perturbation}
         - two_stage_experiments.${key}
       outs:
         - data/trials/${key}.parquet
@@ -189,9 +196,10 @@ stages:
       deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/bounds.py, pipeline/camera.py, pipeline/cli.py,
              pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
              pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
-             pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/bounds.py, pipeline/training.py]
+             pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py,
+             pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/bounds.py,
+             pipeline/training.py]
       params:
         - camera
         - sensor.noise_std_grey
@@ -210,8 +218,8 @@ stages:
     deps: [data/metrics/evaluate, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
            pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
            pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-           pipeline/paper.py, pipeline/paths.py, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py,
-           pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
+           pipeline/paper.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py,
+           pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py,
            pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/report.py, pipeline/training.py]
     params:
       - sensor

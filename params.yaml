@@ -79,6 +79,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 3.0        # ±3° about each axis
     rotation_center_mm: 750.0
     descriptors: [points]
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   valve:                     # sections 3.3 and 4.5: ±25 mm, ±15° about a point 550 mm ahead
     scene: valve
     seed: 4
@@ -88,6 +89,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 15.0
     rotation_center_mm: 550.0
     descriptors: [fourier, moments, moments_hi, moments_raw]
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   cylinder_head:
     scene: cylinder_head
     seed: 5
@@ -97,6 +99,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 15.0
     rotation_center_mm: 550.0
     descriptors: [moments, moments_hi, moments_raw]
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   cylinder_head_fine:        # section 5.1: the fine network's data, 20 % of the moments' range
     scene: cylinder_head
     seed: 13
@@ -106,6 +109,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 3.0
     rotation_center_mm: 550.0
     descriptors: [correlation]
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
 
 imports: {}                  # import@<name>: a ROS 2 MCAP recorded elsewhere → recordings/acquire/<name>.mcap
 # e.g. (README, "Importing a ROS 2 recording"; every key in pipeline/config.py, ImportConfig):
@@ -135,6 +139,106 @@ descriptors:
     grid_step_px: 4          # candidate windows every 4 px
     min_texture_grey: 4.0    # a window's grey-level std, at least
     min_correlation: 0.5     # a weaker best match is a lost window
+
+perturbations:               # the simulator's perturbations (pipeline/perturbations), each component with its own seed,
+                             # named by datasets.<d>.perturbation (acquisition) and experiments.<e>.perturbation (trials)
+  unperturbed:               # the default: none
+    occluder: null
+    defects: null
+    lighting: null
+    start: null
+  occluded:                  # an opaque plate covering a share of the object's image (the occlusion sweeps edit fraction)
+    occluder:
+      seed: 31               # where it stands: on the ray of a random pixel of the object's image
+      fraction: 0.3          # of the object's image (left camera, reference pose)
+      shape: disc
+      distance_mm: 300.0     # from the reference pose: in front of every scene
+      grey: 90.0
+      motion: fixed          # or entering: slides in from outside the view
+      enter_start_s: 1.0     # entering: out of view until then (robot clock: a move 0.5 s, a capture 0.04 s)
+      enter_duration_s: 2.0  # and in place this much later
+    defects: null
+    lighting: null
+    start: null
+  occluder_entering:         # the same plate, sliding into view during each trial
+    occluder:
+      seed: 31
+      fraction: 0.3
+      shape: disc
+      distance_mm: 300.0
+      grey: 90.0
+      motion: entering
+      enter_start_s: 1.0
+      enter_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  occluded_dot:              # points4: a plate over one dot (the smallest covering a quarter of the dots' pixels)
+    occluder:
+      seed: 32
+      fraction: 0.25
+      shape: disc
+      distance_mm: 300.0
+      grey: 30.0             # as dark as the background
+      motion: fixed
+      enter_start_s: 1.0
+      enter_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  defects_valve:             # a valve with every flaw it can have
+    occluder: null
+    defects:
+      seed: 33
+      items: [missing_spoke, scratch, chipped_rim, stain]
+      scratch_length_mm: 40.0
+      scratch_width_mm: 3.0
+      chip_mm: 30.0          # of the hand wheel's rim
+      stain_diameter_mm: 60.0
+      stain_contrast: 0.4
+    lighting: null
+    start: null
+  defects_cylinder_head:     # a cylinder head with every flaw it can have
+    occluder: null
+    defects:
+      seed: 34
+      items: [missing_bolt_hole, scratch, chipped_rim, stain]
+      scratch_length_mm: 60.0
+      scratch_width_mm: 3.0
+      chip_mm: 10.0          # off a rib's corner
+      stain_diameter_mm: 60.0
+      stain_contrast: 0.4
+    lighting: null
+    start: null
+  light_train:               # a directional light for acquiring training data ...
+    occluder: null
+    defects: null
+    lighting:
+      seed: 35
+      azimuth_deg: 30.0
+      elevation_deg: 45.0
+      ambient: 0.4
+      diffuse: 0.9
+      jitter_deg: 0.0
+    start: null
+  light_moved:               # ... and the same light moved for the trials
+    occluder: null
+    defects: null
+    lighting:
+      seed: 36
+      azimuth_deg: 150.0
+      elevation_deg: 35.0
+      ambient: 0.4
+      diffuse: 0.9
+      jitter_deg: 0.0
+    start: null
+  start_outside:             # start poses with part of the object outside the image
+    occluder: null
+    defects: null
+    lighting: null
+    start:
+      seed: 37
+      outside_fraction: 0.3  # of the object's image in the reference view
 
 models:                      # train@<model> → data/models/<model>.*
   points4_points:
@@ -288,6 +392,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1, 2, 3]        # initial poses within 1, 2, 3 × the training ranges
     trials: 100
     seed: 3
+    perturbation: unperturbed
     servo: {}                # the defaults above
   table2:                    # valve, Fourier descriptors; 10 moves a trial as in section 3.4
     model: valve_fourier
@@ -296,6 +401,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 9
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
@@ -307,6 +413,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 10
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
@@ -318,6 +425,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 11
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
@@ -329,6 +437,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1, 2, 3]
     trials: 100
     seed: 3
+    perturbation: unperturbed
     servo: {}
   table1_pbvs:               # and with PnP PBVS
     model: points4_pbvs
@@ -337,6 +446,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1, 2, 3]
     trials: 100
     seed: 3
+    perturbation: unperturbed
     servo: {}
   table3_valve_photometric:  # table3_valve's trials (same seed, starts, robot, servo) with photometric servoing
     model: valve_photometric
@@ -345,6 +455,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 10
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -356,6 +467,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 10
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -367,6 +479,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 11
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -378,6 +491,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 11
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -392,6 +506,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     ratios: [1]
     trials: 100
     seed: 12
+    perturbation: unperturbed
     servo:                   # coarse: until its moves settle, at most 10
       max_moves: 10
     fine_servo:              # fine: the paper's fine trials took 5.9 ± 6.7 moves
@@ -406,6 +521,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     ratios: [1]
     trials: 100
     seed: 12
+    perturbation: unperturbed
     servo:
       max_moves: 10
     fine_servo:

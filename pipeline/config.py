@@ -30,8 +30,9 @@ from pipeline.camera import CameraConfig, SensorConfig
 from pipeline.controllers import CONTROLLERS
 from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor, settings_key
 from pipeline.errors import ParamsError
+from pipeline.perturbations import UNPERTURBED, PerturbationConfig
 from pipeline.robots import RobotConfig
-from pipeline.scenes import SCENES, settings_union
+from pipeline.scenes import SCENES, defect_kinds, lit, settings_union
 from pipeline.servo.settings import ServoConfig
 from pipeline.settings import Section
 
@@ -70,6 +71,7 @@ class DatasetConfig(Section):
     rotation_deg: float = Field(gt=0, le=45)
     rotation_center_mm: float = Field(ge=0, le=10_000)
     descriptors: list[str] = Field(min_length=1)
+    perturbation: str = Field(UNPERTURBED, min_length=1)  # perturbations.<name> the samples are acquired under
 
 
 class ImportTopics(Section):
@@ -155,6 +157,7 @@ class ExperimentConfig(Section):
     ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(default_factory=lambda: [1.0])
     trials: int = Field(100, ge=1, le=100_000)
     seed: int = Field(0, ge=0)
+    perturbation: str = Field(UNPERTURBED, min_length=1)  # perturbations.<name> the trials run under
     servo: ServoConfig = ServoConfig()  # the top-level servo section, with this experiment's overrides
 
 
@@ -217,6 +220,8 @@ class Params(Section):
     datasets: dict[str, DatasetConfig]
     imports: dict[str, ImportConfig] = Field(default_factory=dict)
     descriptors: DescriptorsConfig = DescriptorsConfig()
+    # the simulator's perturbations (pipeline/perturbations): a dataset's or an experiment's own, by name
+    perturbations: dict[str, PerturbationConfig] = Field(default_factory=dict)
     models: dict[str, ModelConfig]
     # the analytic peers (ibvs, pbvs, photometric): no learning, built from a dataset's reference
     # frame by their own stage family, build@<name>, since they have no learning curve
@@ -224,6 +229,19 @@ class Params(Section):
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
     two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
     bounds: dict[str, BoundConfig] = Field(default_factory=dict)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _unperturbed(cls, data: Any) -> Any:
+        """``perturbations.unperturbed`` (nothing perturbed) exists even where a params file leaves it out;
+        the project's params.yaml writes it, since DVC reads ``perturbations.<name>`` from the file."""
+        if not isinstance(data, dict) or not isinstance(data.get("perturbations", {}), dict):
+            return data
+        table = data.get("perturbations", {})
+        if UNPERTURBED in table:
+            return data
+        return {**data, "perturbations": {UNPERTURBED: dict.fromkeys(("occluder", "defects", "lighting", "start")),
+                                          **table}}
 
     @model_validator(mode="before")
     @classmethod
@@ -310,6 +328,38 @@ class Params(Section):
         if problems:
             raise ValueError("; ".join(problems))
         return self
+
+    @model_validator(mode="after")
+    def _perturbations_resolve(self) -> "Params":
+        problems: list[str] = []
+        users = [("datasets", n, d.scene, d.perturbation) for n, d in self.datasets.items()]
+        users += [(section, n, e.scene, e.perturbation) for section, table in
+                  (("experiments", self.experiments), ("two_stage_experiments", self.two_stage_experiments))
+                  for n, e in table.items()]
+        for section, name, scene, perturbation in users:
+            where = f"{section}.{name}.perturbation"
+            p = self.perturbations.get(perturbation)
+            if p is None:
+                known = ", ".join(sorted(self.perturbations)) or "none"
+                problems.append(f"{where}: unknown perturbation {perturbation!r} (known: {known})")
+                continue
+            kind = self.scenes[scene].kind if scene in self.scenes else None
+            if kind is None:
+                continue  # named by _references_resolve
+            if p.defects is not None:
+                missing = [d for d in p.defects.items if d not in defect_kinds(kind)]
+                if missing:
+                    problems.append(f"{where}: perturbations.{perturbation}.defects.items: the {kind} scene has no "
+                                    f"{', '.join(missing)} (its defects: {', '.join(defect_kinds(kind)) or 'none'})")
+            if p.lighting is not None and not lit(kind):
+                problems.append(f"{where}: perturbations.{perturbation}.lighting: the {kind} scene has no relief "
+                                f"to light (its dots shine by themselves)")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+    def perturbation(self, name: str) -> PerturbationConfig:
+        return _lookup(self.perturbations, name, "perturbations")
 
     @model_validator(mode="after")
     def _bounds_resolve(self) -> "Params":

@@ -13,7 +13,7 @@ import multiprocessing
 import os
 import signal
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -23,7 +23,7 @@ from pipeline.camera import StereoRig
 from pipeline.controllers import LoadedModel, load_positioner
 from pipeline.errors import ModelError, RobotError
 from pipeline.robots import robot_from_params
-from pipeline.scenes import build_scene
+from pipeline.perturbations.scene import pushed_starts, scene_for
 from pipeline.servo.loop import place_robot, run_stages, step_row
 from pipeline.trials import TrialStart, ratio_key, trial_starts
 from pipeline.viz.trials import TrialLayout, TrialRecorder
@@ -60,15 +60,20 @@ def setup(params: Any, experiment: str) -> Setup:
             raise ModelError(f"two_stage_experiments.{experiment}: models {names[0]} and {m.name} turn about "
                              f"different centres ({models[0].rotation_center_mm} and {m.rotation_center_mm} mm)")
     sim = params.robot.backend == "sim"
-    scene = build_scene(params.scene(exp.scene)) if sim else None
+    scene = scene_for(params, exp.scene, exp.perturbation, f"experiments.{experiment}") if sim else None
     # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
     return Setup(params, experiment, models, configs, scene, StereoRig.from_config(params.camera),
                  scene.keypoints_mm() if sim else None)
 
 
 def starts(s: Setup) -> list[TrialStart]:
+    """The trials' start poses, with part of the object pushed out of view if the perturbation says so."""
     exp = s.params.experiment(s.experiment)
-    return trial_starts(exp.seed, exp.trials, exp.ratios, *s.models[0].ranges)
+    out = trial_starts(exp.seed, exp.trials, exp.ratios, *s.models[0].ranges)
+    if s.scene is None:
+        return out
+    moved = pushed_starts(s.params, exp.perturbation, s.scene, [t.displacement for t in out], s.center_mm)
+    return [replace(t, displacement=d) for t, d in zip(out, moved)]
 
 
 def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> list[dict]:

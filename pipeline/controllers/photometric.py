@@ -165,10 +165,18 @@ class PhotometricServo:
         if not ref.scene_settings:
             raise ControllerError(f"models.{model}: dataset {cfg.dataset!r} has no simulated scene to take the "
                                   f"depth at the reference from")
-        scene = build_scene(scene_settings(ref.scene_settings))
+        rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
+        if ref.perturbation:  # the scene as it was acquired: an occluder or a flaw has its own depth
+            from pipeline.perturbations import PerturbationConfig
+            from pipeline.perturbations.scene import perturbed_scene
+
+            fields = set(PerturbationConfig.model_fields)
+            perturbation = PerturbationConfig.model_validate({k: v for k, v in ref.perturbation.items() if k in fields})
+            scene = perturbed_scene(scene_settings(ref.scene_settings), perturbation, rig, f"datasets.{cfg.dataset}")
+        else:
+            scene = build_scene(scene_settings(ref.scene_settings))
         if not hasattr(scene, "depth_mm"):
             raise ControllerError(f"models.{model}: scene {ref.scene!r} cannot render its depth")
-        rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
         depths = {c: scene.depth_mm(rig.camera, rig.camera_in_rig(c)) for c in cfg.cameras}
         cls(ref.images, rig, depths, tuple(cfg.cameras), cfg.mu, cfg.border_px)  # refuse a degenerate law now
         save_controller(out, model, peer_info("photometric", cfg, params, ref), ref.images,

@@ -39,6 +39,7 @@ class ReferenceMaterial:
     scene_settings: dict[str, Any] | None
     camera: dict[str, Any]
     rotation_center_mm: float
+    perturbation: dict[str, Any] | None = None  # what the dataset was acquired under (pipeline/perturbations)
 
 
 def reference_material(dataset: str, cameras: list[str]) -> ReferenceMaterial:
@@ -59,7 +60,7 @@ def reference_material(dataset: str, cameras: list[str]) -> ReferenceMaterial:
             raise PipelineError(f"{png}: reference image not found (the recording has no camera {cam!r}?)")
         images[cam] = img
     return ReferenceMaterial(dataset, images, ref.get("scene"), ref.get("scene_settings"), ref["camera"],
-                             float(ref["rotation_center_mm"]))
+                             float(ref["rotation_center_mm"]), ref.get("perturbation"))
 
 
 def save_controller(out: Outputs, model: str, info: dict[str, Any], images: dict[str, np.ndarray],

@@ -49,6 +49,9 @@ class SimRobot:
         self._commanded = Pose.identity()
         self._true = Pose.identity()
         self._clock_ns = start_ns
+        # a perturbed scene (pipeline.perturbations.scene) sets each capture's conditions from
+        # the clock and from streams of its own, seeded with this robot's seed
+        self._conditions = scene.conditions(seed) if hasattr(scene, "conditions") else None
 
     # -- Robot protocol ------------------------------------------------------------------
 
@@ -62,9 +65,13 @@ class SimRobot:
         images: dict[str, np.ndarray] = {}
         keypoints: dict[str, np.ndarray] = {}
         pts = self.scene.keypoints_mm()
+        conditions = self._conditions.at(self._clock_ns * 1e-9) if self._conditions is not None else None
         for name in cameras:
             cam_pose = self._true @ self.rig.camera_in_rig(name)
-            radiance = self.scene.render(self.rig.camera, cam_pose)
+            if conditions is None:
+                radiance = self.scene.render(self.rig.camera, cam_pose)
+            else:
+                radiance = self.scene.render(self.rig.camera, cam_pose, conditions)
             images[name] = self.sensor.expose(radiance, lighting, self._sensor_rng)
             if pts is not None:
                 keypoints[name] = self.rig.camera.project(cam_pose.inverse().apply(pts))

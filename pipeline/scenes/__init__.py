@@ -11,17 +11,36 @@ the scene, ``@SCENES.register``) and import it below.
 
 from __future__ import annotations
 
+import inspect
+import sys
 from typing import Annotated, Any, Union
 
 from pydantic import Field
 
+from pipeline.errors import ParamsError
 from pipeline.scenes import cylinder_head, points4, valve  # noqa: F401,I001  (registration)
 from pipeline.scenes.base import SCENES, Scene
 
 
-def build_scene(cfg: Any) -> Scene:
-    """The scene described by one ``scenes.<name>`` params entry."""
-    return SCENES[cfg.kind].target.from_config(cfg)
+def build_scene(cfg: Any, defects: Any = None) -> Scene:
+    """The scene described by one ``scenes.<name>`` params entry, with the flaws ``defects``
+    (a :class:`pipeline.perturbations.DefectsConfig`, for a scene whose module lists ``DEFECT_KINDS``)."""
+    target = SCENES[cfg.kind].target
+    if defects is None:
+        return target.from_config(cfg)
+    if not defect_kinds(cfg.kind):
+        raise ParamsError(f"defects: the {cfg.kind} scene has no defects to draw")
+    return target.from_config(cfg, defects=defects)
+
+
+def defect_kinds(kind: str) -> tuple[str, ...]:
+    """The defects the scene ``kind`` can draw (its module's ``DEFECT_KINDS``)."""
+    return tuple(getattr(sys.modules[SCENES[kind].target.__module__], "DEFECT_KINDS", ()))
+
+
+def lit(kind: str) -> bool:
+    """Whether the scene ``kind`` renders under a directional light (its ``render`` takes one)."""
+    return "light" in inspect.signature(SCENES[kind].target.render).parameters
 
 
 def scene_settings(data: dict[str, Any]) -> Any:
@@ -35,4 +54,4 @@ def settings_union() -> Any:
     return Annotated[Union[classes], Field(discriminator="kind")]  # type: ignore[valid-type]
 
 
-__all__ = ["SCENES", "Scene", "build_scene", "scene_settings", "settings_union"]
+__all__ = ["SCENES", "Scene", "build_scene", "defect_kinds", "lit", "scene_settings", "settings_union"]

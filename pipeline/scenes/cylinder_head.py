@@ -31,11 +31,14 @@ from pydantic import Field
 from scipy.spatial import ConvexHull
 
 from pipeline.camera import PinholeCamera
-from pipeline.errors import NoViewError
+from pipeline.errors import NoViewError, ParamsError
 from pipeline.geometry import Pose
+from pipeline.perturbations.defects import DefectsConfig
+from pipeline.perturbations.lighting import Light
 from pipeline.render import (
     composite_plane,
     convex_entry_depth_mm,
+    fill_convex,
     fill_convex_fixed,
     halfspaces_in_camera,
     pixel_rays,
@@ -57,6 +60,9 @@ WALL_SHADE = 0.35  # side walls get much less of the ceiling light than faces tu
 FLOOR_SHADE = 0.45  # recessed floors are in the shadow of their walls
 TOP_SHADE = 1.25  # raised, machined faces catch the most light
 DEEP_GREY = 16.0
+DEFECT_KINDS = ("missing_bolt_hole", "scratch", "chipped_rim", "stain")  # pipeline.perturbations.defects
+DEFECT_AREA_MM = 150.0  # scratches and stains lie within ±this of the part's centre (the reference view)
+SCRATCH_BRIGHTNESS = 1.6  # × the surface grey: bare metal in a scratch
 
 
 @dataclass(frozen=True)
@@ -159,6 +165,42 @@ class CylinderHeadScene(Section):
     texture_scale_mm: float = Field(25.0, gt=0)  # size of the coarse texture blobs
 
 
+@dataclass(frozen=True)
+class _Flaws:
+    """Where the defects are (object-plane mm), drawn from their seed in a fixed order (each kind
+    always draws, so one kind's flaw does not move when another is added or removed)."""
+
+    bolt: int  # index of the bolt hole never drilled
+    corner: tuple[int, int]  # (rib, corner) broken off
+    scratch: tuple[np.ndarray, np.ndarray]  # its two ends
+    stain: np.ndarray  # its centre
+
+    @staticmethod
+    def draw(defects: DefectsConfig, bolts: list[Hole], ribs: list[Rib]) -> "_Flaws":
+        rng = np.random.default_rng(defects.seed)
+        bolt = int(rng.integers(len(bolts)))
+        # a corner of a straight rib (a 4-sided outline) near the view: within 250 × 200 mm of the centre
+        corners = [(i, k) for i, r in enumerate(ribs) if len(r.outline_mm) == 4 for k, (x, y) in enumerate(r.outline_mm)
+                   if abs(x) < 250.0 and abs(y) < 200.0]
+        corner = corners[int(rng.integers(len(corners)))] if corners else (-1, -1)
+        middle = rng.uniform(-DEFECT_AREA_MM, DEFECT_AREA_MM, 2)
+        angle = rng.uniform(0.0, np.pi)
+        half = 0.5 * defects.scratch_length_mm * np.array([np.cos(angle), np.sin(angle)])
+        stain = rng.uniform(-DEFECT_AREA_MM, DEFECT_AREA_MM, 2)
+        return _Flaws(bolt, corner, (middle - half, middle + half), stain)
+
+
+def _chipped(outline: np.ndarray, corner: int, chip_mm: float) -> np.ndarray:
+    """A convex outline (N, 2) with corner ``corner`` cut off ``chip_mm`` along both its edges
+    (at most 0.45 of the shorter, so the outline stays convex with all its edges)."""
+    n = len(outline)
+    p, before, after = outline[corner], outline[(corner - 1) % n], outline[(corner + 1) % n]
+    cut = min(chip_mm, 0.45 * np.linalg.norm(before - p), 0.45 * np.linalg.norm(after - p))
+    a = p + cut * (before - p) / np.linalg.norm(before - p)
+    b = p + cut * (after - p) / np.linalg.norm(after - p)
+    return np.concatenate([outline[:corner], [a, b], outline[corner + 1:]])
+
+
 def _pixel_box(points_px: np.ndarray, shape: tuple[int, int]) -> tuple[slice, slice] | None:
     """The pixels (rows, cols) whose centres can lie in the hull of ``points_px`` (N, 2); None if none."""
     h, w = shape
@@ -169,10 +211,21 @@ def _pixel_box(points_px: np.ndarray, shape: tuple[int, int]) -> tuple[slice, sl
 
 @SCENES.register("cylinder_head", settings=CylinderHeadScene)
 class CylinderHead:
-    def __init__(self, cfg: CylinderHeadScene) -> None:
+    def __init__(self, cfg: CylinderHeadScene, defects: DefectsConfig | None = None) -> None:
         self.cfg = cfg
         d = cfg.distance_mm
         chambers, rc, seats, bolts, ports, ribs = _layout(cfg)
+        kinds = set(defects.items) if defects is not None else set()
+        unknown = kinds - set(DEFECT_KINDS)
+        if unknown:
+            raise ParamsError(f"defects.items: the cylinder head has no {', '.join(sorted(unknown))} "
+                              f"(its defects: {', '.join(DEFECT_KINDS)})")
+        flaws = _Flaws.draw(defects, bolts, ribs) if defects is not None else None
+        if flaws is not None and "missing_bolt_hole" in kinds:
+            bolts = [b for i, b in enumerate(bolts) if i != flaws.bolt]
+        if flaws is not None and "chipped_rim" in kinds:
+            ribs = [Rib(_chipped(r.outline_mm, flaws.corner[1], defects.chip_mm), r.height_mm, r.grey)
+                    if i == flaws.corner[0] else r for i, r in enumerate(ribs)]
         self.rc = rc
         self.chambers = chambers
         self.seats, self.through = seats, bolts + ports
@@ -189,8 +242,11 @@ class CylinderHead:
         rng = np.random.default_rng(cfg.texture_seed)
         sigma = cfg.texture_scale_mm / MM_PER_PX
 
+        self._fields: list[np.ndarray] = []  # each layer's albedo field, for the lit textures
+
         def albedo(shade: float) -> np.ndarray:
             field = smooth_noise(rng, self.shape_px, (0.6 * sigma, sigma, 3 * sigma), (0.5, 1.0, 0.7))
+            self._fields.append(field)
             return np.clip(cfg.surface_grey * shade * (1.0 + cfg.texture_contrast * field), 0, 255)
 
         def mask(draw) -> np.ndarray:
@@ -225,9 +281,28 @@ class CylinderHead:
                 tex += a * (hole.grey - tex)
             return tex
 
+        def deck_flaws(tex):  # a scratch and a stain are in the deck's surface, under the light
+            if flaws is not None and "scratch" in kinds:
+                m = np.zeros(self.shape_px, np.uint8)
+                a, b = px(flaws.scratch[0]), px(flaws.scratch[1])
+                width = max(1, int(round(defects.scratch_width_mm / MM_PER_PX)))
+                cv2.line(m, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), 255, width, cv2.LINE_AA, shift=4)
+                a_m = m.astype(np.float32) / 255.0
+                tex = tex + a_m * (min(SCRATCH_BRIGHTNESS * cfg.surface_grey, 255.0) - tex)
+            if flaws is not None and "stain" in kinds:
+                xs = self.origin_xy[0] + (np.arange(self.shape_px[1]) + 0.5) * MM_PER_PX
+                ys = self.origin_xy[1] + (np.arange(self.shape_px[0]) + 0.5) * MM_PER_PX
+                sig = defects.stain_diameter_mm / 4.0
+                blot = np.exp(-((xs[None, :] - flaws.stain[0]) ** 2 + (ys[:, None] - flaws.stain[1]) ** 2)
+                              / (2.0 * sig * sig))
+                tex = tex * (1.0 - defects.stain_contrast * blot)
+            return tex
+
+        # what the lit textures are made with (_lit_layers): the texture-space drawers, the flaws
+        self._texture_tools = (px, circle, holes, mask, deck_flaws)
         layers = [Layer(d + cfg.chamber_depth_mm, *self._premult(holes(albedo(FLOOR_SHADE), seats),
                                                                  mask(chamber_floor))),
-                  Layer(d, *self._premult(holes(albedo(1.0), self.through), mask(deck)))]
+                  Layer(d, *self._premult(holes(deck_flaws(albedo(1.0)), self.through), mask(deck)))]
         self.below_deck, self.deck = layers
         self.tops: list[tuple[float, list[Rib], Layer]] = []
         self._top_pieces: list[list[tuple[Layer, tuple[int, int]]] | None] = []
@@ -271,8 +346,9 @@ class CylinderHead:
         return (albedo * alpha).astype(np.float32), alpha.astype(np.float32)
 
     @staticmethod
-    def from_config(cfg: CylinderHeadScene) -> "CylinderHead":
-        return CylinderHead(cfg)
+    def from_config(cfg: CylinderHeadScene, defects: DefectsConfig | None = None) -> "CylinderHead":
+        """The part of ``cfg``, with the flaws of ``defects`` (:mod:`pipeline.perturbations.defects`)."""
+        return CylinderHead(cfg, defects)
 
     def keypoints_mm(self) -> None:
         return None
@@ -318,19 +394,38 @@ class CylinderHead:
 
         # A plane is drawn only within the box of what bounds it on screen: the chamber floors
         # show only through the openings, rib tops only within the ribs' outlines.
+        # Under a directional light each fill's walls are also drawn face by face (quads: four
+        # reference-frame corners, the face's normal, its albedo), over the fill.
+        quads: list[list[tuple[np.ndarray, np.ndarray, float]]] = []
+        sources: list[tuple] = []  # what each plane op draws: ("floor",), ("deck",), ("top", group, piece)
+        depth = cfg.chamber_depth_mm
         fill([self._circle(c, self.rc, d) for c in self.chambers], WALL_SHADE * cfg.surface_grey, True)
+        quads.append([q for c in self.chambers for q in self._chamber_wall_faces(c, d, depth)])
         ops.append(("plane", self.below_deck, span_of_last_fill(), (0, 0)))
+        sources.append(("floor",))
         ops.append(("plane", self.deck, None, (0, 0)))
-        for (height, group, layer), pieces in zip(self.tops, self._top_pieces):
+        sources.append(("deck",))
+        for k, ((height, group, layer), pieces) in enumerate(zip(self.tops, self._top_pieces)):
             walls = [np.concatenate([self._to_ref(r.outline_mm, d), self._to_ref(r.outline_mm, d - height)])
                      for r in group]
             fill(walls, WALL_SHADE * float(np.mean([r.grey for r in group])), False)
+            quads.append([q for r in group for q in self._rib_wall_faces(r, d, height)])
             if pieces is None:
                 ops.append(("plane", layer, span_of_last_fill(), (0, 0)))
+                sources.append(("top", k, None))
             else:  # each rib's piece within the box of its top outline (the second half of its wall)
-                for (a, b), (piece, offset) in zip(ops[-1][1], pieces):
+                for j, ((a, b), (piece, offset)) in enumerate(zip(ops[-1][1], pieces)):
                     ops.append(("plane", piece, ((a + b) // 2, b), offset))
+                    sources.append(("top", k, j))
         self._points = np.concatenate(points)
+        self._plane_sources = sources
+        flat = [q for group in quads for q in group]
+        self._quad_points = np.concatenate([q[0] for q in flat])  # (4 Q, 3)
+        self._quad_normals = np.stack([q[1] for q in flat])
+        self._quad_albedo = np.array([q[2] for q in flat])
+        ends = np.cumsum([len(group) for group in quads])
+        self._quads_of_fill = list(zip(np.r_[0, ends[:-1]].tolist(), ends.tolist()))
+        self._lit_cache: tuple | None = None
         self._fill_solids = solids  # the chamber openings' fill has none: its walls are the holes' insides
         # texel (0, 0) of every layer (a piece: its texel offset in the layer), in the reference frame, once
         self._ops = [op if op[0] == "fill" else
@@ -349,6 +444,96 @@ class CylinderHead:
         # columns u · mm, v · mm, then each plane's origin, in draw order
         self._plane_basis = np.stack([self.u_axis * MM_PER_PX, self.v_axis * MM_PER_PX,
                                       *[op[1].origin_mm for op in self._ops if op[0] == "plane"]], axis=1)
+
+    def _chamber_wall_faces(self, center, deck_mm: float, depth_mm: float):
+        """The chamber's wall as CIRCLE_POINTS faces: corners (4, 3), the normal into the chamber, albedo."""
+        a = np.linspace(0, 2 * np.pi, CIRCLE_POINTS + 1)
+        ring = np.stack([center[0] + self.rc * np.cos(a), center[1] + self.rc * np.sin(a)], axis=1)
+        faces = []
+        for k in range(CIRCLE_POINTS):
+            xy = ring[[k, k + 1, k + 1, k]]
+            corners = np.concatenate([self._to_ref(xy[:2], deck_mm), self._to_ref(xy[2:], deck_mm + depth_mm)])
+            mid = 0.5 * (a[k] + a[k + 1])
+            inward = -(np.cos(mid) * self.u_axis + np.sin(mid) * self.v_axis)
+            faces.append((corners, inward, self.cfg.surface_grey))
+        return faces
+
+    def _rib_wall_faces(self, rib: Rib, deck_mm: float, height_mm: float):
+        """A rib's side walls, an outline edge each: corners (4, 3), the outward normal, albedo."""
+        o = rib.outline_mm
+        centre = o.mean(axis=0)
+        faces = []
+        for k in range(len(o)):
+            p0, p1 = o[k], o[(k + 1) % len(o)]
+            edge = p1 - p0
+            normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+            if normal @ (0.5 * (p0 + p1) - centre) < 0:
+                normal = -normal
+            corners = np.concatenate([self._to_ref(np.stack([p0, p1]), deck_mm),
+                                      self._to_ref(np.stack([p1, p0]), deck_mm - height_mm)])
+            faces.append((corners, normal[0] * self.u_axis + normal[1] * self.v_axis, rib.grey))
+        return faces
+
+    def _lit(self, light: Light) -> tuple[list[Layer], list[float], np.ndarray]:
+        """Under ``light``: every plane op's layer, every fill's grey and every wall face's grey.
+
+        Faces turned up get ``ambient + diffuse · (l · up)`` except where the relief shadows
+        them (ribs onto the deck and onto lower rib tops, chamber rims onto their floors); walls
+        ``ambient + diffuse · max(0, n · l)`` (their own shadows left out). The albedos are the
+        default textures' fields with the baked shades taken out (the floor's shadow, the walls'
+        dimness), except the rib tops' machined brightness (TOP_SHADE). Cached for the last light.
+        """
+        if self._lit_cache is not None and self._lit_cache[0] == light.key:
+            return self._lit_cache[1]
+        px, circle, holes, mask, deck_flaws = self._texture_tools
+        cfg = self.cfg
+        d, g, c = cfg.distance_mm, cfg.surface_grey, cfg.texture_contrast
+        direct = light.diffuse * max(-float(light.direction[2]), 0.0)  # on a face turned up (−z)
+        ref_shift = light.shadow_shift()
+        shift = np.array([ref_shift @ self.u_axis[:2], ref_shift @ self.v_axis[:2]])  # object plane, mm per mm up
+
+        def lit_texture(field: np.ndarray, albedo_factor: float, shadow: np.ndarray) -> np.ndarray:
+            return g * albedo_factor * (1.0 + c * field), light.ambient + direct * (1.0 - shadow)
+
+        def shadow_of(casters: list[tuple[np.ndarray, float]]) -> np.ndarray:
+            def draw(m):
+                for outline, rise in casters:
+                    hull = cv2.convexHull(px(np.concatenate([outline, outline + rise * shift])))
+                    cv2.fillConvexPoly(m, hull, 255, cv2.LINE_AA, shift=4)
+            return mask(draw)
+
+        # the floor is lit where the way to the light leaves through the opening above it
+        opening = mask(lambda m: [circle(m, np.asarray(ch) + cfg.chamber_depth_mm * shift, self.rc, 255)
+                                  for ch in self.chambers])
+        albedo, light_map = lit_texture(self._fields[0], 1.0, 1.0 - opening)
+        floor = holes(np.clip(albedo * light_map, 0, 255), self.seats)
+        albedo, light_map = lit_texture(self._fields[1], 1.0, shadow_of([(r.outline_mm, r.height_mm) for r in self.ribs]))
+        deck = holes(np.clip(deck_flaws(albedo) * light_map, 0, 255), self.through)
+        tops = []
+        for k, (height, _group, _layer) in enumerate(self.tops):
+            casters = [(r.outline_mm, r.height_mm - height) for r in self.ribs if r.height_mm > height]
+            albedo, light_map = lit_texture(self._fields[2 + k], TOP_SHADE, shadow_of(casters))
+            tops.append(np.clip(albedo * light_map, 0, 255))
+        layers = []
+        planes = [op for op in self._ops if op[0] == "plane"]
+        for op, source in zip(planes, self._plane_sources):
+            layer = op[1]
+            if source[0] == "floor":
+                tex, alpha = floor, self.below_deck.alpha
+            elif source[0] == "deck":
+                tex, alpha = deck, self.deck.alpha
+            else:
+                tex, alpha = tops[source[1]], self.tops[source[1]][2].alpha
+                if source[2] is not None:  # a piece: the same texels as the default piece's
+                    (_, (s0, t0)) = self._top_pieces[source[1]][source[2]]
+                    h, w = layer.alpha.shape
+                    tex, alpha = tex[t0:t0 + h, s0:s0 + w], alpha[t0:t0 + h, s0:s0 + w]
+            premult, alpha = self._premult(tex, alpha)
+            layers.append(Layer(layer.depth_mm, premult, alpha, layer.origin_mm))
+        fills = [light.ambient * float(op[2]) / WALL_SHADE for op in self._ops if op[0] == "fill"]
+        faces = self._quad_albedo * light.shade(self._quad_normals)
+        self._lit_cache = (light.key, (layers, fills, faces))
+        return layers, fills, faces
 
     def _projected(self, camera: PinholeCamera, camera_pose: Pose):
         """The outline points in pixels (N, 2), every plane's homography (3, 2 + planes) and box
@@ -375,18 +560,32 @@ class CylinderHead:
         i = 2 * self._box_of_plane[plane]  # reduceat's even entries are the spans
         return (math.floor(lo_u[i]) - 2, math.floor(lo_v[i]) - 2, math.ceil(hi_u[i]) + 3, math.ceil(hi_v[i]) + 3)
 
-    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+    def render(self, camera: PinholeCamera, camera_pose: Pose, light: Light | None = None) -> np.ndarray:
+        """Radiance (float32 (H, W)) under the part's baked ceiling light, or under a directional
+        ``light`` (:meth:`_lit`, :mod:`pipeline.perturbations.lighting`)."""
         img = np.full(camera.shape, self.cfg.background_grey, np.float32)
         uv, columns, corners = self._projected(camera, camera_pose)
         fixed = np.round(uv * 16.0).astype(np.int32)  # 1/16 px, what OpenCV's shift=4 takes
-        plane = 0
+        if light is not None:
+            lit_layers, lit_fills, face_greys = self._lit(light)
+            face_uv, _ = project(camera, camera_pose, self._quad_points)
+            centres = self._quad_points.reshape(-1, 4, 3).mean(axis=1)
+            facing = ((camera_pose.translation_mm - centres) * self._quad_normals).sum(axis=1) > 0
+        plane = fill = 0
         for op in self._ops:
             if op[0] == "fill":
-                fill_convex_fixed(img, [fixed[a:b] for a, b in op[1]], op[2], convex=op[3])
+                grey = op[2] if light is None else lit_fills[fill]
+                fill_convex_fixed(img, [fixed[a:b] for a, b in op[1]], grey, convex=op[3])
+                if light is not None:  # then each wall face seen from the front, in its own light
+                    a, b = self._quads_of_fill[fill]
+                    for q in range(a, b):
+                        if facing[q]:
+                            fill_convex(img, [face_uv[4 * q:4 * q + 4]], float(face_greys[q]))
+                fill += 1
             else:
                 box = self._plane_box(plane, corners)
+                layer = op[1] if light is None else lit_layers[plane]
                 plane += 1
-                layer = op[1]
                 composite_plane(img, layer.premult, layer.alpha, columns[:, (0, 1, plane + 1)], box)
         return img
 

@@ -28,8 +28,10 @@ from pydantic import Field
 from scipy.spatial import ConvexHull
 
 from pipeline.camera import PinholeCamera
-from pipeline.errors import NoViewError
+from pipeline.errors import NoViewError, ParamsError
 from pipeline.geometry import Pose
+from pipeline.perturbations.defects import DefectsConfig
+from pipeline.perturbations.lighting import Light
 from pipeline.render import (
     convex_entry_depth_mm,
     halfspaces_in_camera,
@@ -47,6 +49,8 @@ from pipeline.settings import Section
 
 TABLE_HALF_MM = 700.0
 TABLE_MM_PER_PX = 3.0
+DEFECT_KINDS = ("missing_spoke", "scratch", "chipped_rim", "stain")  # pipeline.perturbations.defects
+SCRATCH_POLAR_DEG = 45.0  # the scratch runs along this parallel of the body, clear of the bonnet and pipes
 
 
 def _circle(n: int) -> np.ndarray:
@@ -73,6 +77,47 @@ def sphere(center: np.ndarray, radius: float, n: int = 12) -> np.ndarray:
     la, lo = np.meshgrid(lat, lon)
     pts = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], axis=-1).reshape(-1, 3)
     return np.asarray(center, float) + radius * pts
+
+
+def _without_arc(arcs: list[tuple[float, float]], start: float, length: float) -> list[tuple[float, float]]:
+    """The arcs (rad, increasing) of a circle with the arc from ``start`` of ``length`` (rad) removed."""
+    two_pi = 2 * np.pi
+    cut = [(start, start + length)] if start + length <= two_pi else [(start, two_pi), (0.0, start + length - two_pi)]
+    out = arcs
+    for c0, c1 in cut:
+        kept = []
+        for a0, a1 in out:
+            if a1 <= c0 or a0 >= c1:
+                kept.append((a0, a1))
+                continue
+            if a0 < c0:
+                kept.append((a0, c0))
+            if a1 > c1:
+                kept.append((c1, a1))
+        out = kept
+    return [(a0, a1) for a0, a1 in out if a1 - a0 > 1e-6]
+
+
+def _scratch_strips(center: np.ndarray, radius: float, azimuth: float, length_mm: float,
+                    width_mm: float) -> list[np.ndarray]:
+    """Thin solids (each (8, 3), object frame) along the body's parallel at SCRATCH_POLAR_DEG from
+    its top, from ``azimuth``: ``length_mm`` of a ``width_mm`` wide scratch, a piece per 4 mm."""
+    polar = np.radians(SCRATCH_POLAR_DEG)
+    ring = radius * np.sin(polar)
+    pieces = max(1, int(np.ceil(length_mm / 4.0)))
+    half_w = 0.5 * width_mm / radius  # rad of latitude
+
+    def at(phi, theta, r):
+        return center + r * np.array([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)])
+
+    strips = []
+    for k in range(pieces):
+        a0 = azimuth + k * length_mm / pieces / ring
+        a1 = azimuth + (k + 1) * length_mm / pieces / ring
+        # just proud of the sphere's facets (its hull lies within 1.5 mm inside it), a solid 0.3 mm thick
+        corners = [at(a, polar + d, r) for r in (radius + 0.2, radius + 0.5) for a in (a0, a1) for d in (-half_w, half_w)]
+        strips.append(np.array(corners))
+    return strips
 
 
 @dataclass(frozen=True)
@@ -130,7 +175,14 @@ class Valve:
         object.__setattr__(self, "hulls", [ConvexHull(p.points_mm).equations for p in self.parts])
 
     @staticmethod
-    def from_config(cfg: ValveScene) -> "Valve":
+    def from_config(cfg: ValveScene, defects: DefectsConfig | None = None) -> "Valve":
+        """The valve of ``cfg``, with the flaws of ``defects`` (:mod:`pipeline.perturbations.defects`)."""
+        kinds = set(defects.items) if defects is not None else set()
+        unknown = kinds - set(DEFECT_KINDS)
+        if unknown:
+            raise ParamsError(f"defects.items: the valve has no {', '.join(sorted(unknown))} "
+                              f"(its defects: {', '.join(DEFECT_KINDS)})")
+        rng = np.random.default_rng(defects.seed) if defects is not None else None
         s = cfg.scale
         body_r, pipe_r = s * cfg.body_diameter_mm / 2, s * cfg.pipe_diameter_mm / 2
         pipe_h, half_len = s * cfg.pipe_height_mm, s * cfg.pipe_length_mm / 2
@@ -155,15 +207,29 @@ class Valve:
         if cfg.drain_plug:
             parts.append((cylinder(p(0, 0, 0.6 * pipe_h), p(0, body_r + 18 * s, 0.6 * pipe_h), 9 * s, n=6),
                           cfg.object_grey + 12))
+        # The defects draw from their seed in a fixed order (each kind always draws, so one
+        # kind's flaw does not move when another is added or removed).
+        missing_spoke = int(rng.integers(max(cfg.spokes, 1))) if rng is not None else -1
+        chip_start = float(rng.uniform(0.0, 2 * np.pi)) if rng is not None else 0.0
+        scratch_azimuth = float(rng.uniform(0.0, 2 * np.pi)) if rng is not None else 0.0
+        stain_xy = (rng.uniform(-1.0, 1.0, 2) * 150.0) if rng is not None else np.zeros(2)
         for k in range(cfg.spokes):
+            if "missing_spoke" in kinds and k == missing_spoke:
+                continue
             a = 2 * np.pi * k / cfg.spokes + np.pi / 4
             parts.append((cylinder(p(0, 0, wheel_h), p(wheel_r * np.cos(a), wheel_r * np.sin(a), wheel_h),
                                    0.7 * rim_r, n=8), cfg.object_grey + 4))
         segments = 18
-        rim = wheel_r * _circle(segments)
-        for k in range(segments):
-            a, b = rim[k], rim[(k + 1) % segments]
+        arcs = [(2 * np.pi * k / segments, 2 * np.pi * (k + 1) / segments) for k in range(segments)]
+        if "chipped_rim" in kinds:  # the rim's arc from chip_start, chip_mm long, is gone
+            arcs = _without_arc(arcs, chip_start, defects.chip_mm / wheel_r)
+        for a0, a1 in arcs:
+            a, b = wheel_r * np.array([np.cos(a0), np.sin(a0)]), wheel_r * np.array([np.cos(a1), np.sin(a1)])
             parts.append((cylinder(p(a[0], a[1], wheel_h), p(b[0], b[1], wheel_h), rim_r, n=8), cfg.object_grey - 8))
+        if "scratch" in kinds:  # bright metal through the paint, along a parallel of the body's upper half
+            parts += [(strip, min(cfg.object_grey + 90, 255.0))
+                      for strip in _scratch_strips(p(0, 0, pipe_h), body_r, scratch_azimuth, defects.scratch_length_mm,
+                                                   defects.scratch_width_mm)]
 
         # Place on the table: turn by yaw, then height h above the table → depth distance - h.
         c, s_ = np.cos(np.radians(cfg.yaw_deg)), np.sin(np.radians(cfg.yaw_deg))
@@ -181,6 +247,11 @@ class Valve:
         r2 = (xy[None, :] ** 2 + xy[:, None] ** 2) / 300.0**2
         grain = smooth_noise(np.random.default_rng(cfg.table_seed), (n, n), (1.5, 6.0), (0.5, 1.0))
         table = cfg.table_grey * (1.0 - cfg.backlight_falloff * r2) * (1.0 + 0.01 * grain)
+        if "stain" in kinds:  # dirt on the diffuser, near the valve: less of the back light comes through
+            x0, y0 = (yaw[:2, :2] @ stain_xy).tolist()
+            sigma = defects.stain_diameter_mm / 4.0  # the blot's half-darkening diameter is about its size
+            blot = np.exp(-((xy[None, :] - x0) ** 2 + (xy[:, None] - y0) ** 2) / (2.0 * sigma**2))
+            table = table * (1.0 - defects.stain_contrast * blot)
         table = np.clip(table, 0, 255).astype(np.float32)
         origin = np.array([-TABLE_HALF_MM, -TABLE_HALF_MM, cfg.distance_mm])
         return Valve(placed, table, origin)
@@ -203,7 +274,14 @@ class Valve:
         nearest = np.minimum.reduceat(z, self.starts)
         return uv, z, np.lexsort((-nearest, -depths)).tolist(), P
 
-    def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
+    def render(self, camera: PinholeCamera, camera_pose: Pose, light: Light | None = None) -> np.ndarray:
+        """Radiance (float32 (H, W)): the back-lit table, the valve's parts over it.
+
+        Under a directional ``light`` (:mod:`pipeline.perturbations.lighting`) each part's shade is
+        its albedo times the light on the face of it that each pixel centre sees (the faces of its
+        hull); the back-lit table is left as it is (its light from below outshines the front
+        light's reflection, and so the shadow of the valve on it).
+        """
         uv, z, order, P = self._projected(camera, camera_pose)
         H = plane_homography(camera, camera_pose, self.table_origin_mm, [1, 0, 0], [0, 1, 0], TABLE_MM_PER_PX, P=P)
         img = warp_plane(self.table, H, camera.shape)  # the table fills the view
@@ -211,15 +289,29 @@ class Valve:
                                        camera.shape, background_shade=self.shades[0])
         if drawn is not None:
             cover, shade, box = drawn
+            if light is not None:
+                shade *= self._light_factor(camera, camera_pose, light, box).astype(np.float32)
             roi = img[box]
             shade -= roi
             shade *= cover
             roi += shade
         return img
 
-    def parts_depth_mm(self, camera: PinholeCamera, camera_pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+    def _light_factor(self, camera: PinholeCamera, camera_pose: Pose, light: Light,
+                      box: tuple[slice, slice]) -> np.ndarray:
+        """``ambient + diffuse · max(0, n · l)`` (box-sized) with ``n`` the normal of the face each
+        pixel centre sees; a rim pixel whose centre misses the valve takes an upward face's."""
+        _, _, normals = self.parts_depth_mm(camera, camera_pose, normals=True)
+        n = normals[box]
+        missed = ~np.isfinite(n[..., 0])
+        n[missed] = (0.0, 0.0, -1.0)  # up, toward the camera
+        return light.shade(n)
+
+    def parts_depth_mm(self, camera: PinholeCamera, camera_pose: Pose, normals: bool = False):
         """Depth (mm, float64 (H, W); ``inf`` off the valve) of the part each pixel centre shows,
-        and that part's index (int (H, W); -1 off the valve), in the render's draw order.
+        and that part's index (int (H, W); -1 off the valve), in the render's draw order; with
+        ``normals``, also the outward normal (reference frame, (H, W, 3); NaN off the valve) of
+        the face of the part's hull that the pixel's ray enters.
 
         The render draws each part as the hull of its projected points, nearer parts (by their
         centre) over farther ones; a pixel centre inside a drawn part is a ray that meets the
@@ -229,6 +321,7 @@ class Valve:
         rays = pixel_rays(camera)
         depth = np.full(camera.shape, np.inf)
         part = np.full(camera.shape, -1, dtype=np.int64)
+        normal = np.full((*camera.shape, 3), np.nan) if normals else None
         h, w = camera.shape
         for i in order:  # far first: nearer parts overwrite
             a, b = self.spans[i]
@@ -238,13 +331,15 @@ class Valve:
             if u0 >= u1 or v0 >= v1:
                 continue
             box = (slice(v0, v1), slice(u0, u1))
-            s_in, _ = convex_entry_depth_mm(halfspaces_in_camera(self.hulls[i], camera_pose),
-                                             rays[box].reshape(-1, 3))
-            s_in = s_in.reshape(v1 - v0, u1 - u0)
+            s_in, face = convex_entry_depth_mm(halfspaces_in_camera(self.hulls[i], camera_pose),
+                                                rays[box].reshape(-1, 3))
+            s_in, face = s_in.reshape(v1 - v0, u1 - u0), face.reshape(v1 - v0, u1 - u0)
             hit = np.isfinite(s_in)
             depth[box][hit] = s_in[hit]
             part[box][hit] = i
-        return depth, part
+            if normal is not None:
+                normal[box][hit] = self.hulls[i][face[hit], :3]
+        return (depth, part, normal) if normals else (depth, part)
 
     def depth_mm(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
         """Depth (mm along the optical axis, float32 (H, W)) of what each pixel centre shows:

@@ -22,6 +22,7 @@ from pipeline import paths
 from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.geometry import displacement_to_pose, move_between, pose_to_displacement, random_displacements
+from pipeline.perturbations.scene import pushed_starts, scene_for, summary
 from pipeline.recording import RecordingWriter
 from pipeline.recording.importer import read_foreign
 from pipeline.robots import StereoFrame, robot_from_params
@@ -36,6 +37,11 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     rng = np.random.default_rng(pose_seq)
     train = random_displacements(rng, ds.train, ds.translation_mm, ds.rotation_deg)
     test = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
+    sim = params.robot.backend == "sim"
+    scene = scene_for(params, ds.scene, ds.perturbation, f"datasets.{dataset}") if sim else None
+    if sim:  # a perturbation may push part of the object out of view in every sample (not the reference)
+        moved = pushed_starts(params, ds.perturbation, scene, [*train, *test], ds.rotation_center_mm)
+        train, test = moved[:len(train)], moved[len(train):]
     plan = [("reference", np.zeros(6))] + [("train", d) for d in train] + [("test", d) for d in test]
 
     robot_seed = int(robot_seq.generate_state(1)[0])
@@ -52,8 +58,11 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
             "robot": params.robot.model_dump(mode="json"),
         },
     }
+    if not params.perturbation(ds.perturbation).empty:  # (unperturbed recordings stay as they were)
+        metadata["params"]["perturbation"] = {**summary(scene, ds.perturbation),
+                                              **params.perturbation(ds.perturbation).model_dump(mode="json")}
     commanded = displacement_to_pose(np.zeros(6), center)
-    with closing(robot_from_params(params, ds.scene, seed=robot_seed)) as robot, \
+    with closing(robot_from_params(params, ds.scene, seed=robot_seed, scene=scene)) as robot, \
             RecordingWriter(out, rig, metadata) as writer:
         for index, (split, d) in enumerate(tqdm(plan, desc=f"acquire {dataset}", unit="pose",
                                                 disable=not progress, mininterval=0.5)):

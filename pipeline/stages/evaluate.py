@@ -20,6 +20,7 @@ from pipeline import paths, runner
 from pipeline.config import Params
 from pipeline.io import outputs, parquet_bytes
 from pipeline.metrics import summarise_trials, summary
+from pipeline.perturbations.scene import summary as perturbation_summary
 from pipeline.trials import ratio_key
 from pipeline.viz.trials import TrialRecorder
 
@@ -41,6 +42,7 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
         table = pl.DataFrame(rows, infer_schema_length=None)
         metrics = {
             "experiment": experiment,
+            "perturbation": perturbation_summary(s.scene, exp.perturbation),
             "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios},
         }
         # Everything is computed: only now is anything written, all of it or nothing.

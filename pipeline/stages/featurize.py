@@ -109,6 +109,8 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
         "camera": made_with.get("camera") if isinstance(made_with, dict) else None,
         "descriptor_settings": {"key": settings_key(name), "values": desc.settings.model_dump(mode="json")},
     }
+    if isinstance(made_with, dict) and made_with.get("perturbation"):  # acquired perturbed (pipeline/perturbations)
+        reference["perturbation"] = made_with["perturbation"]
     return pl.DataFrame(data), reference
 
 
