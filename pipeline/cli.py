@@ -101,7 +101,12 @@ def evaluate(
             workers=workers or None)
     for r, s in m["ratios"].items():
         t, rot = s["translation_error_mm"]["mean"], s["rotation_error_deg"]["mean"]
-        typer.echo(f"{experiment} ratio {r}: converged {s['converged_fraction']:.0%}, "
+        converged = f"converged {s['converged_fraction']:.0%}"
+        if s["started"] < s["trials"]:  # trials that could not start, counted apart
+            of_started = s["converged_fraction_of_started"]
+            converged += (f" of all, {'–' if of_started is None else format(of_started, '.0%')} of the "
+                          f"{s['started']} that could start ({s['trials'] - s['started']} could not)")
+        typer.echo(f"{experiment} ratio {r}: {converged}, "
                    f"T {t if t is None else round(t, 3)} mm, R {rot if rot is None else round(rot, 3)}°, "
                    f"moves {s['movements']['mean']}")
 

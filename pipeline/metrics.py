@@ -1,8 +1,11 @@
 """Summaries of servo trials in the DESIGN.md metrics shape.
 
 Final-error statistics are over the *converged* trials (the stopping rule fired before the
-move limit and the trial did not diverge); ``converged_fraction`` says how many those are,
-and ``outcomes`` counts every trial by status so nothing is hidden.
+move limit and the trial did not diverge); ``converged_fraction`` says how many those are of
+all the trials, and ``outcomes`` counts every trial by status so nothing is hidden. A trial
+that could not start (``no_start``: no usable view or no measurement at its start pose) is
+counted apart: ``started`` is how many could, ``converged_fraction_of_started`` the share of
+those that converged.
 
 - ``final_error.<axis>``: true final pose minus the reference (mm, deg): signed mean, std
   (the paper's Tables 2–4 use the std as the error), mean absolute value, and
@@ -29,6 +32,7 @@ import polars as pl
 from scipy.spatial.transform import Rotation
 
 from pipeline.geometry import AXES
+from pipeline.servo.outcome import NO_START, OUTCOMES
 
 
 def _mean_std(x: np.ndarray) -> dict[str, float]:
@@ -72,11 +76,14 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
     n = final.height
     ok = final.filter(pl.col("status") == "converged")
     err = ok.select([f"true_{a}" for a in AXES]).to_numpy()
+    outcomes = {s: int(final.filter(pl.col("status") == s).height) for s in OUTCOMES}
+    started = n - outcomes[NO_START]
     out: dict[str, Any] = {
         "trials": n,
         "converged_fraction": round(ok.height / n, 6) if n else 0.0,
-        "outcomes": {s: int(final.filter(pl.col("status") == s).height)
-                     for s in ("converged", "extrapolated", "max_moves", "diverged")},
+        "started": started,
+        "converged_fraction_of_started": round(ok.height / started, 6) if started else None,
+        "outcomes": outcomes,
     }
     out["final_error"] = _axis_stats(err)
     if ordered.filter(pl.col("stage") == "fine").height:
@@ -104,9 +111,11 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
 def summary(stats: dict[str, Any]) -> dict[str, Any]:
     """The few figures of one ratio's statistics that ``dvc metrics show`` lists.
 
-    ``converged`` (fraction), ``T_rms_mm`` and ``R_rms_deg`` (root mean square over the
+    ``converged`` (fraction of all trials), ``no_start`` (trials that could not start),
+    ``T_rms_mm`` and ``R_rms_deg`` (root mean square over the
     converged trials of the final translation's length and rotation's angle: the offset that
     is the same in every trial counted as much as the spread) and ``moves`` (mean).
     """
-    return {"converged": stats["converged_fraction"], "T_rms_mm": stats["translation_norm_mm"]["rms"],
-            "R_rms_deg": stats["rotation_angle_deg"]["rms"], "moves": stats["movements"]["mean"]}
+    return {"converged": stats["converged_fraction"], "no_start": stats["outcomes"][NO_START],
+            "T_rms_mm": stats["translation_norm_mm"]["rms"], "R_rms_deg": stats["rotation_angle_deg"]["rms"],
+            "moves": stats["movements"]["mean"]}

@@ -441,11 +441,15 @@ def test_diverging_trials_are_recorded_and_the_experiment_goes_on(project_with_m
     code, err = cli("evaluate", "table1", "--no-progress")
     assert code == 0, err
     m = json.loads((root / "data/metrics/evaluate/table1.json").read_text())
-    assert m["ratios"]["1"]["outcomes"] == {"converged": 3, "extrapolated": 0, "max_moves": 0, "diverged": 0}
-    assert m["ratios"]["20"]["outcomes"]["diverged"] == 2  # started with the dots out of view
+    assert m["ratios"]["1"]["outcomes"] == {"converged": 3, "extrapolated": 0, "max_moves": 0, "diverged": 0,
+                                            "no_start": 0}
+    r20 = m["ratios"]["20"]
+    assert r20["outcomes"]["no_start"] == 2  # started with the dots out of view: counted apart
+    assert r20["started"] == 1 and r20["converged_fraction_of_started"] in (0.0, 1.0)
+    assert r20["converged_fraction"] == r20["outcomes"]["converged"] / 3
     final = (pl.read_parquet(root / "data/trials/table1.parquet").filter(pl.col("ratio") == 20.0)
              .group_by("trial").agg(pl.col("status").last(), pl.col("reason").last(), pl.len()))
-    lost = final.filter(pl.col("status") == "diverged")
+    lost = final.filter(pl.col("status") == "no_start")
     assert all(r.startswith("descriptor failed: points: ") and r.endswith("(object lost)") for r in lost["reason"])
     assert lost["len"].to_list() == [1, 1]  # one row each: the first image had no object
     for out in ("data/trials/table1.parquet", "recordings/trials/table1.rrd"):

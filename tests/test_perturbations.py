@@ -305,3 +305,22 @@ def test_a_dataset_is_acquired_under_its_perturbation(tmp_path, monkeypatch):
     plain["datasets"]["valve"].update(train=4, test=2)
     rec = read_recording(acquire(parse_params(plain), "valve", tmp_path / "plain.mcap", progress=False))
     assert "perturbation" not in rec.metadata["params"]  # an unperturbed recording is as it was
+
+
+def test_an_experiment_runs_perturbed_with_the_unperturbed_model(trained_points4, monkeypatch):
+    """``experiments.<e>.perturbation``: the model trained without it is not refused; the trials
+    see the plate over one dot, and the metrics say what they ran under."""
+    from conftest import tiny_params_dict
+    from pipeline.stages.evaluate import evaluate
+
+    d = tiny_params_dict()
+    d["experiments"]["table1"].update(trials=4, ratios=[1], perturbation="occluded_dot")
+    monkeypatch.chdir(trained_points4)
+    m = evaluate(parse_params(d), "table1", progress=False, workers=1)
+    assert m["perturbation"] == {"name": "occluded_dot", "occluded_fraction": 0.25}
+    r = m["ratios"]["1"]
+    assert sum(r["outcomes"].values()) == 4 and r["started"] == 4 - r["outcomes"]["no_start"]
+    d["experiments"]["table1"]["perturbation"] = "unperturbed"
+    plain = evaluate(parse_params(d), "table1", progress=False, workers=1)
+    assert plain["perturbation"] == {"name": "unperturbed"}
+    assert plain["ratios"]["1"]["outcomes"]["converged"] == 4

@@ -67,7 +67,7 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     metrics = json.loads(shown[shown.index("{"):])
     files = next(iter(metrics.values()))["data"]
     assert set(files["data/metrics/summary/table1/ratio1.json"]["data"]) == {
-        "converged", "T_rms_mm", "R_rms_deg", "moves"}
+        "converged", "no_start", "T_rms_mm", "R_rms_deg", "moves"}
     assert set(files["data/metrics/summary/points4_points.json"]["data"]) == {
         "test_rms", "test_T_rms_mm", "test_R_rms_deg"}
     # a narrow table: every metrics file has a few figures, the full statistics are outputs

@@ -37,24 +37,51 @@ def test_one_servo_trial_converges(positioner):
     assert result.steps[1].image_error < 0.1 * result.steps[0].image_error
 
 
-def test_losing_the_object_is_a_divergence_not_a_crash(positioner):
+def test_a_start_without_the_object_is_no_start_not_a_crash(positioner):
     params, pos = positioner
     robot = robot_from_params(params, "points4", seed=12)
     place_robot(robot, np.array([400.0, 0, 0, 0, 0, 0]), 750.0)  # all dots out of view
     result = run_trial(robot, pos, ServoConfig(), 750.0)
-    assert result.status == "diverged" and "object lost" in result.reason
+    assert result.status == "no_start" and "object lost" in result.reason
     assert len(result.steps) == 1
 
 
-def test_no_view_is_a_divergence_not_a_crash(positioner):
+def test_no_view_at_the_start_is_no_start_not_a_crash(positioner):
     """A pose with part of the scene behind the camera ends the trial, not the experiment."""
     params, pos = positioner
     robot = robot_from_params(params, "valve", seed=14)
     place_robot(robot, np.array([0.0, 0, 600, 0, 0, 0]), 750.0)  # through the table
     result = run_trial(robot, pos, ServoConfig(), 750.0)
-    assert result.status == "diverged" and result.reason.startswith("no view: valve:"), result.reason
+    assert result.status == "no_start" and result.reason.startswith("no view: valve:"), result.reason
     assert len(result.steps) == 1 and result.steps[0].estimate is None
     np.testing.assert_allclose(result.final_error[:3], [0, 0, 600], atol=0.5)
+
+
+class _LosesTheObjectAfter:
+    """A positioner that measures like ``inner`` for ``images`` images, then loses the object."""
+
+    def __init__(self, inner, images: int) -> None:
+        self.inner, self.left = inner, images
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def measure(self, frame):
+        from pipeline.errors import DescriptorError
+
+        self.left -= 1
+        if self.left < 0:
+            raise DescriptorError("points: expected 4 blobs, found 3 (object lost)")
+        return self.inner.measure(frame)
+
+
+def test_losing_the_object_after_a_move_is_divergence(positioner):
+    params, pos = positioner
+    robot = robot_from_params(params, "points4", seed=12)
+    place_robot(robot, np.array([20.0, -10, 5, 1, 0, 0]), 750.0)
+    result = run_trial(robot, _LosesTheObjectAfter(pos, 2), ServoConfig(), 750.0)
+    assert result.status == "diverged" and "object lost" in result.reason
+    assert [s.move for s in result.steps] == [0, 1, 2]
 
 
 @pytest.mark.parametrize("scene, displacement", [

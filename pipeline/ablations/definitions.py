@@ -37,7 +37,11 @@ Metric = Literal[
     "translation_mm",  # mean |final error| over tx, ty, tz (table 1's 3D T error)
     "rotation_deg",    # the same over rx, ry, rz (table 1's 3D R error)
     "image_px",        # final image error (table 1's 2D error)
-    "converged",       # fraction of trials converged
+    "converged",       # fraction of trials converged, of all
+    "converged_started",  # fraction converged of the trials that could start (no_start left out)
+    "no_start",        # fraction of trials that could not start (no view, no measurement at the start pose)
+    "final_t_mm",      # RMS over the converged trials of the final translation's length (mm): offset and spread
+    "final_r_deg",     # the same of the final rotation's angle (deg)
     "moves",           # mean moves of the converged trials
     "test_rms",        # the network's test-set RMS (standardised outputs, train metrics)
 ]

@@ -17,8 +17,11 @@ from pipeline.io import write_bytes, write_text
 IMAGES_DIR = Path("docs/images")
 LABELS = {"axis_std": "std", "paper_ratio": "max std / paper's std", "translation_mm": "T error",
           "rotation_deg": "R error", "image_px": "2D error", "converged": "converged",
+          "converged_started": "converged of those that started", "no_start": "could not start",
+          "final_t_mm": "final T RMS", "final_r_deg": "final R RMS",
           "moves": "moves", "test_rms": "test RMS"}
-UNITS = {"translation_mm": " mm", "rotation_deg": "°", "image_px": " px"}
+UNITS = {"translation_mm": " mm", "rotation_deg": "°", "image_px": " px", "final_t_mm": " mm", "final_r_deg": "°"}
+FRACTIONS = ("converged", "converged_started", "no_start")
 
 
 def _num(x: float | None, digits: int = 2) -> str:
@@ -28,9 +31,9 @@ def _num(x: float | None, digits: int = 2) -> str:
 def _value(metric: str, v: float, ratio: bool) -> str:
     if ratio:
         return f"{v:.2f}"
-    if metric == "converged":
+    if metric in FRACTIONS:
         return f"{v:.0%}"
-    digits = 3 if metric in ("image_px", "rotation_deg", "test_rms", "paper_ratio") else 2
+    digits = 3 if metric in ("image_px", "rotation_deg", "test_rms", "paper_ratio", "final_r_deg") else 2
     return f"{v:.{digits}f}{UNITS.get(metric, '')}"
 
 

@@ -90,6 +90,14 @@ def figure(metric: str, m: Measurement | None, at_ratio: str = "1",
         return _num(r["image_error_px"]["mean"])
     if metric == "converged":
         return _num(r["converged_fraction"])
+    if metric == "converged_started":
+        return _num(r.get("converged_fraction_of_started", r["converged_fraction"]))
+    if metric == "no_start":
+        return _num(r.get("outcomes", {}).get("no_start", 0) / r["trials"]) if r.get("trials") else None
+    if metric == "final_t_mm":
+        return _num(r["translation_norm_mm"].get("rms"))
+    if metric == "final_r_deg":
+        return _num(r["rotation_angle_deg"].get("rms"))
     if metric == "moves":
         return _num(r["movements"]["mean"])
     raise ValueError(f"unknown metric {metric!r}")

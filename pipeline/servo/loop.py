@@ -101,12 +101,14 @@ def run_trial(
     move = first_move
     while True:
         truth = true_displacement(robot, rotation_center_mm)
+        # failing at the trial's very first image (no move made yet) is not divergence: it never started
+        at_start = move == 0
         try:
             frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
         except NoViewError as err:  # e.g. the last move put part of the scene behind the camera
             return _ended_without_command(result, Step(move, positioner.stage, truth, None, None, np.nan, np.nan,
                                                        np.nan, 0.0, image_error_name=error_name),
-                                          f"no view: {err}", on_step)
+                                          f"no view: {err}", on_step, at_start)
         t0 = time.perf_counter()
         try:
             meas = positioner.measure(frame)
@@ -114,7 +116,7 @@ def run_trial(
         except DescriptorError as err:
             step = Step(move, positioner.stage, truth, None, None, np.nan, np.nan, np.nan,
                         (time.perf_counter() - t0) * 1e3, frame, image_error_name=error_name)
-            return _ended_without_command(result, step, f"descriptor failed: {err}", on_step)
+            return _ended_without_command(result, step, f"descriptor failed: {err}", on_step, at_start)
         compute_ms = (time.perf_counter() - t0) * 1e3
         change = rule.change(meas.mean_offset)
         settled = rule.update(meas.mean_offset)
@@ -164,12 +166,13 @@ def _decide(positioner: Controller, meas: Measurement, command: Command, cfg: Se
 
 
 def _ended_without_command(result: TrialResult, step: Step, reason: str,
-                           on_step: Callable[[Step], None] | None) -> TrialResult:
-    """End a trial at an image that gave no command (no view, or no descriptor)."""
+                           on_step: Callable[[Step], None] | None, at_start: bool) -> TrialResult:
+    """End a trial at an image that gave no command (no view, or no descriptor): ``no_start``
+    at the trial's first image, ``diverged`` after a move."""
     result.steps.append(step)
     if on_step:
         on_step(step)
-    result.status, result.reason = outcome.DIVERGED, reason
+    result.status, result.reason = (outcome.NO_START if at_start else outcome.DIVERGED), reason
     return result
 
 
@@ -199,7 +202,7 @@ def run_stages(
             result.switch_move = first
             result.reason += f"{positioner.stage} stage: {part.reason}"
             return result
-        if part.status in (outcome.DIVERGED, outcome.EXTRAPOLATED):
+        if part.status in (outcome.DIVERGED, outcome.EXTRAPOLATED, outcome.NO_START):
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
             result.switch_move = part.movements
             return result

@@ -7,7 +7,10 @@
 - ``max_moves``: the rule never fired;
 - ``diverged``: the object was lost, the estimate was not finite, a step exceeded the safety
   limits, the image error grew past ``divergence_factor`` × its initial value, or the robot
-  had no view after a move.
+  had no view after a move;
+- ``no_start``: the trial could not start: at its start pose the robot had no usable view, or
+  the positioner no measurement (no descriptor, lost features) — before any move was made.
+  It is counted apart from ``diverged``, which a trial reaches while servoing.
 """
 
 from __future__ import annotations
@@ -17,7 +20,8 @@ import math
 from pipeline.servo.settings import ServoConfig
 
 CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED = "converged", "extrapolated", "max_moves", "diverged"
-OUTCOMES = (CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED)
+NO_START = "no_start"
+OUTCOMES = (CONVERGED, EXTRAPOLATED, MAX_MOVES, DIVERGED, NO_START)
 
 
 def growth_reason(cfg: ServoConfig, moves_made: int, image_error: float, initial_error: float,

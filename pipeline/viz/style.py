@@ -25,10 +25,10 @@ STAGE_MARKERS = {"coarse": "Circle", "fine": "Diamond"}
 
 # The TextLog level of a trial's last line: the viewer colours WARN yellow and ERROR red.
 OUTCOME_LEVEL = {outcome.CONVERGED: "INFO", outcome.EXTRAPOLATED: "WARN", outcome.MAX_MOVES: "WARN",
-                 outcome.DIVERGED: "ERROR"}
+                 outcome.DIVERGED: "ERROR", outcome.NO_START: "ERROR"}
 HANDOVER_LEVEL = "WARN"
 
 IMAGE_ERROR_UNITS = {"image_error_px": "px", "image_error_rms_grey": "grey levels, RMS"}
 # A trial's outcome in its name in the viewer's list of recordings.
 OUTCOME_MARKS = {outcome.CONVERGED: "✓", outcome.EXTRAPOLATED: "≈", outcome.MAX_MOVES: "…",
-                 outcome.DIVERGED: "✗"}
+                 outcome.DIVERGED: "✗", outcome.NO_START: "∅"}
