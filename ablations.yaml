@@ -511,6 +511,448 @@ ablations:
       - {metric: test_rms, of: [train_seed1, train_seed2, train_seed3], over: baseline}
     why: As for the valve.
 
+  # ---------------------------------------------------------------------------------------
+  # Robustness (issue 11): the claims of section 6 about the tests of ref. [43], on perturbed
+  # trials (experiments.<e>.perturbation, pipeline/perturbations) of the networks trained on
+  # unperturbed data, except the light, whose training data is acquired under a light of its
+  # own (datasets.<d>.perturbation). The rule of every "very robust" claim: at least 95 % of
+  # the trials converge, and the final error (RMS over the converged trials of the final
+  # translation's length and rotation's angle: the offset counts, not only the spread) at most
+  # twice the unperturbed one. docs/robustness.md reads the verdicts.
+
+  light_direction_valve:
+    section: "6"
+    claim: >-
+      "In subsequent tests [43], both the geometric-moment and fine-correction steps of the
+      positioning method have shown to be very robust with respect to different perturbations
+      such as lighting variations […]"
+    experiment: table3_valve
+    variants:  # the network trained under a directional light, tried under it and under it moved
+      same_light: [datasets.valve.perturbation=light_train, experiments.table3_valve.perturbation=light_train]
+      moved_light: [datasets.valve.perturbation=light_train, experiments.table3_valve.perturbation=light_moved]
+    agree_if:
+      - {metric: converged, of: moved_light, at_least: 0.95}
+      - {metric: final_t_mm, of: moved_light, over: same_light, at_most: 2.0}
+      - {metric: final_r_deg, of: moved_light, over: same_light, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: same_light}
+      - {metric: final_t_mm, of: [same_light, moved_light, baseline]}
+      - {metric: final_r_deg, of: [same_light, moved_light, baseline]}
+    why: >-
+      The light moves from azimuth 30°, elevation 45° (training) to 150°, 35° (trials): the
+      shading of the valve's faces changes, not only a global gain (the light_* ablations of
+      §4.2 vary that). "Very robust": 95 % converge and the final error at most doubles against
+      trials under the training light.
+
+  light_direction_cylinder_head:
+    section: "6"
+    claim: >-
+      The geometric-moment step was "very robust with respect to different perturbations such
+      as lighting variations" (tests of ref. [43]).
+    experiment: table3_cylinder_head
+    variants:
+      same_light: [datasets.cylinder_head.perturbation=light_train,
+                   experiments.table3_cylinder_head.perturbation=light_train]
+      moved_light: [datasets.cylinder_head.perturbation=light_train,
+                    experiments.table3_cylinder_head.perturbation=light_moved]
+    agree_if:
+      - {metric: converged, of: moved_light, at_least: 0.95}
+      - {metric: final_t_mm, of: moved_light, over: same_light, at_most: 2.0}
+      - {metric: final_r_deg, of: moved_light, over: same_light, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: same_light}
+      - {metric: final_t_mm, of: [same_light, moved_light, baseline]}
+      - {metric: final_r_deg, of: [same_light, moved_light, baseline]}
+    why: >-
+      As for the valve; on the cylinder head the moved light moves the ribs' and chamber rims'
+      shadows and turns which walls are lit.
+
+  light_direction_table4:
+    section: "6"
+    claim: >-
+      "[…] both the geometric-moment and fine-correction steps of the positioning method have
+      shown to be very robust with respect to different perturbations such as lighting
+      variations […]"
+    experiment: table4
+    variants:  # both networks trained under the training light
+      same_light: [datasets.cylinder_head.perturbation=light_train, datasets.cylinder_head_fine.perturbation=light_train,
+                   two_stage_experiments.table4.perturbation=light_train]
+      moved_light: [datasets.cylinder_head.perturbation=light_train,
+                    datasets.cylinder_head_fine.perturbation=light_train,
+                    two_stage_experiments.table4.perturbation=light_moved]
+    agree_if:
+      - {metric: converged, of: moved_light, at_least: 0.95}
+      - {metric: final_t_mm, of: moved_light, over: same_light, at_most: 2.0}
+      - {metric: final_r_deg, of: moved_light, over: same_light, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: same_light}
+      - {metric: final_t_mm, of: [same_light, moved_light, baseline]}
+      - {metric: final_r_deg, of: [same_light, moved_light, baseline]}
+    why: As for table 3, through both stages (the correlation windows see the moved shadows too).
+
+  generalisation_valve:
+    section: "6"
+    claim: >-
+      "[…] very robust with respect to different perturbations such as […] generalization
+      outside the range of training poses […]"
+    experiment: table3_valve
+    variants:
+      wide: ["experiments.table3_valve.ratios=[1,2,3]"]
+    agree_if:
+      - {metric: converged, of: wide, at_ratio: 2, at_least: 0.95}
+      - {metric: final_t_mm, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+      - {metric: final_r_deg, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: wide, at_ratio: 3}
+      - {metric: final_t_mm, of: wide, at_ratio: 3}
+      - {metric: converged_started, of: wide, at_ratio: 3}
+    why: >-
+      Starts within 2 × the training ranges (±50 mm, ±30°) converge in 95 % of the trials and
+      end within twice the error of starts within the training ranges; 3 × is shown.
+
+  generalisation_cylinder_head:
+    section: "6"
+    claim: >-
+      The geometric-moment step was very robust to "generalization outside the range of
+      training poses" (tests of ref. [43]).
+    experiment: table3_cylinder_head
+    variants:
+      wide: ["experiments.table3_cylinder_head.ratios=[1,2,3]"]
+    agree_if:
+      - {metric: converged, of: wide, at_ratio: 2, at_least: 0.95}
+      - {metric: final_t_mm, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+      - {metric: final_r_deg, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: wide, at_ratio: 3}
+      - {metric: final_t_mm, of: wide, at_ratio: 3}
+      - {metric: converged_started, of: wide, at_ratio: 3}
+    why: As for the valve.
+
+  generalisation_table4:
+    section: "6"
+    claim: >-
+      "[…] both the geometric-moment and fine-correction steps […] very robust with respect to
+      […] generalization outside the range of training poses […]"
+    experiment: table4
+    variants:
+      wide: ["two_stage_experiments.table4.ratios=[1,2,3]"]
+    agree_if:
+      - {metric: converged, of: wide, at_ratio: 2, at_least: 0.95}
+      - {metric: final_t_mm, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+      - {metric: final_r_deg, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: wide, at_ratio: 3}
+      - {metric: final_t_mm, of: wide, at_ratio: 3}
+    why: As for table 3, from 2 × the coarse network's training ranges.
+
+  noise_table4:
+    section: "6"
+    claim: >-
+      "[…] both the geometric-moment and fine-correction steps of the positioning method have
+      shown to be very robust with respect to different perturbations such as […] image noise
+      […]"
+    experiment: table4
+    variants:
+      noise8: [sensor.noise_std_grey=8.0]
+    agree_if:
+      - {metric: converged, of: noise8, at_least: 0.95}
+      - {metric: final_t_mm, of: noise8, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: noise8, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: paper_ratio, of: noise8}
+    why: >-
+      4 × our default read noise (σ 8 grey levels) through both stages (every network retrained
+      on data acquired at that noise, as the noise_* ablations of table 3 do).
+
+  defects_valve:
+    section: "6"
+    claim: >-
+      "[…] very robust with respect to different perturbations such as […] image noise and
+      object defects."
+    experiment: table3_valve
+    variants:
+      flawed: [experiments.table3_valve.perturbation=defects_valve]
+    agree_if:
+      - {metric: converged, of: flawed, at_least: 0.95}
+      - {metric: final_t_mm, of: flawed, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: flawed, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: paper_ratio, of: flawed}
+    why: >-
+      The network trained on the flawless valve, tried on one with a spoke missing, 30 mm of its
+      wheel's rim broken off, a scratch across its body and a stain on the table (params
+      perturbations.defects_valve).
+
+  defects_cylinder_head:
+    section: "6"
+    claim: >-
+      The geometric-moment step was very robust to "object defects" (tests of ref. [43]).
+    experiment: table3_cylinder_head
+    variants:
+      flawed: [experiments.table3_cylinder_head.perturbation=defects_cylinder_head]
+    agree_if:
+      - {metric: converged, of: flawed, at_least: 0.95}
+      - {metric: final_t_mm, of: flawed, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: flawed, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: paper_ratio, of: flawed}
+    why: >-
+      A bolt hole never drilled, a rib's corner chipped, a scratch and an oil stain on the deck
+      (perturbations.defects_cylinder_head), on the part the network was trained on without them.
+
+  defects_table4:
+    section: "6"
+    claim: >-
+      "[…] both the geometric-moment and fine-correction steps […] very robust with respect to
+      […] object defects."
+    experiment: table4
+    variants:
+      flawed: [two_stage_experiments.table4.perturbation=defects_cylinder_head]
+    agree_if:
+      - {metric: converged, of: flawed, at_least: 0.95}
+      - {metric: final_t_mm, of: flawed, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: flawed, over: baseline, at_most: 2.0}
+    why: As for table 3, through both stages.
+
+  # Occlusion. The claim: "particularly robust to even severe cases of partial occlusion,
+  # converging to the desired pose from initial poses in which large portions of the object
+  # were not visible […]. In fact, occlusion is basically unimportant". Two readings: a plate
+  # that hides half the object at the start and leaves (occluded_leaving), and a plate that
+  # stays, the sweep of issue 11 item 4 (10–50 % of the object's image; 30 % is judged).
+  occlusion_start_valve:
+    section: "6"
+    claim: >-
+      "The method has proven to be particularly robust to even severe cases of partial
+      occlusion, converging to the desired pose from initial poses in which large portions of
+      the object were not visible […]"
+    experiment: table3_valve
+    variants:
+      half_hidden: [experiments.table3_valve.perturbation=occluded_leaving]
+    agree_if:
+      - {metric: converged_started, of: half_hidden, at_least: 0.95}
+      - {metric: final_t_mm, of: half_hidden, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: half_hidden, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: half_hidden}
+      - {metric: converged, of: half_hidden}
+    why: >-
+      A plate over half the valve's image at the start that slides out of view from the third
+      image on (gone by the sixth): the trials that could start converge in 95 % of the cases
+      and end within twice the unoccluded error.
+
+  occlusion_start_cylinder_head:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion, converging to the
+      desired pose from initial poses in which large portions of the object were not visible […]"
+    experiment: table3_cylinder_head
+    variants:
+      half_hidden: [experiments.table3_cylinder_head.perturbation=occluded_leaving]
+    agree_if:
+      - {metric: converged_started, of: half_hidden, at_least: 0.95}
+      - {metric: final_t_mm, of: half_hidden, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: half_hidden, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: half_hidden}
+      - {metric: converged, of: half_hidden}
+    why: As for the valve.
+
+  occlusion_start_table4:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion, converging to the
+      desired pose from initial poses in which large portions of the object were not visible […]"
+    experiment: table4
+    variants:
+      half_hidden: [two_stage_experiments.table4.perturbation=occluded_leaving]
+    agree_if:
+      - {metric: converged_started, of: half_hidden, at_least: 0.95}
+      - {metric: final_t_mm, of: half_hidden, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: half_hidden, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: half_hidden}
+      - {metric: converged, of: half_hidden}
+    why: As for table 3, through both stages.
+
+  occlusion_valve:
+    section: "6"
+    claim: >-
+      "The method has proven to be particularly robust to even severe cases of partial
+      occlusion […] In fact, occlusion is basically unimportant, since the neural network has
+      learned to associate the global 'appearance' of the image […] with pose over the entire
+      workspace."
+    experiment: table3_valve
+    variants:
+      occ10: [experiments.table3_valve.perturbation=occluded, perturbations.occluded.occluder.fraction=0.1]
+      occ20: [experiments.table3_valve.perturbation=occluded, perturbations.occluded.occluder.fraction=0.2]
+      occ30: [experiments.table3_valve.perturbation=occluded]
+      occ40: [experiments.table3_valve.perturbation=occluded, perturbations.occluded.occluder.fraction=0.4]
+      occ50: [experiments.table3_valve.perturbation=occluded, perturbations.occluded.occluder.fraction=0.5]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: [occ10, occ20, occ40, occ50]}
+      - {metric: final_t_mm, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: no_start, of: [occ40, occ50]}
+    why: >-
+      A plate fixed in the world, 300 mm from the camera, over 10–50 % of the valve's image at
+      the reference pose (the trials end there: the occlusion stays). "Severe": 30 %; robust:
+      95 % converge and the final error at most doubles.
+
+  occlusion_cylinder_head:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion […] occlusion is
+      basically unimportant […]"
+    experiment: table3_cylinder_head
+    variants:
+      occ10: [experiments.table3_cylinder_head.perturbation=occluded, perturbations.occluded.occluder.fraction=0.1]
+      occ20: [experiments.table3_cylinder_head.perturbation=occluded, perturbations.occluded.occluder.fraction=0.2]
+      occ30: [experiments.table3_cylinder_head.perturbation=occluded]
+      occ40: [experiments.table3_cylinder_head.perturbation=occluded, perturbations.occluded.occluder.fraction=0.4]
+      occ50: [experiments.table3_cylinder_head.perturbation=occluded, perturbations.occluded.occluder.fraction=0.5]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: [occ10, occ20, occ40, occ50]}
+      - {metric: final_t_mm, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: no_start, of: [occ40, occ50]}
+    why: As for the valve.
+
+  occlusion_table4:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion […] occlusion is
+      basically unimportant […]"
+    experiment: table4
+    variants:
+      occ10: [two_stage_experiments.table4.perturbation=occluded, perturbations.occluded.occluder.fraction=0.1]
+      occ20: [two_stage_experiments.table4.perturbation=occluded, perturbations.occluded.occluder.fraction=0.2]
+      occ30: [two_stage_experiments.table4.perturbation=occluded]
+      occ40: [two_stage_experiments.table4.perturbation=occluded, perturbations.occluded.occluder.fraction=0.4]
+      occ50: [two_stage_experiments.table4.perturbation=occluded, perturbations.occluded.occluder.fraction=0.5]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: [occ10, occ20, occ40, occ50]}
+      - {metric: final_t_mm, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: no_start, of: [occ40, occ50]}
+    why: As for table 3, through both stages (a correlation window under the plate is lost).
+
+  occlusion_valve_fourier:
+    section: "–"
+    experiment: table2
+    variants:
+      occ10: [experiments.table2.perturbation=occluded, perturbations.occluded.occluder.fraction=0.1]
+      occ20: [experiments.table2.perturbation=occluded, perturbations.occluded.occluder.fraction=0.2]
+      occ30: [experiments.table2.perturbation=occluded]
+      occ40: [experiments.table2.perturbation=occluded, perturbations.occluded.occluder.fraction=0.4]
+      occ50: [experiments.table2.perturbation=occluded, perturbations.occluded.occluder.fraction=0.5]
+    also_show:
+      - {metric: converged, of: [occ10, occ20, occ30, occ40, occ50]}
+      - {metric: final_t_mm, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+    why: >-
+      The occlusion sweep for the Fourier descriptors of the outer contour (table 2), which the
+      paper's claim does not name: the plate, darker than the back-lit table, joins the valve's
+      silhouette.
+
+  outside_valve:
+    section: "6"
+    claim: >-
+      "[…] converging to the desired pose from initial poses in which large portions of the
+      object were not visible, either because they were occluded by other parts of the object,
+      or else fell outside the image boundary."
+    experiment: table3_valve
+    variants:
+      out30: [experiments.table3_valve.perturbation=start_outside]
+    agree_if:
+      - {metric: converged_started, of: out30, at_least: 0.95}
+      - {metric: final_t_mm, of: out30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: out30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: out30}
+      - {metric: converged, of: out30}
+    why: >-
+      Each start pose of table 3 pushed sideways until 30 % of the valve's image at the
+      reference is outside the left image; the trials that could start converge in 95 % of the
+      cases and end within twice the error of starts with the whole object in view.
+
+  outside_cylinder_head:
+    section: "6"
+    claim: >-
+      "[…] converging to the desired pose from initial poses in which large portions of the
+      object were not visible, either because they were occluded […] or else fell outside the
+      image boundary."
+    experiment: table3_cylinder_head
+    variants:
+      out30: [experiments.table3_cylinder_head.perturbation=start_outside]
+    agree_if:
+      - {metric: converged_started, of: out30, at_least: 0.95}
+      - {metric: final_t_mm, of: out30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: out30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: out30}
+      - {metric: converged, of: out30}
+    why: >-
+      As for the valve: 30 % of what the left camera sees at the reference (the part is larger
+      than the view) is out of view at the start.
+
+  outside_table4:
+    section: "6"
+    claim: >-
+      "[…] converging to the desired pose from initial poses in which large portions of the
+      object were not visible, either because they were occluded […] or else fell outside the
+      image boundary."
+    experiment: table4
+    variants:
+      out30: [two_stage_experiments.table4.perturbation=start_outside]
+    agree_if:
+      - {metric: converged_started, of: out30, at_least: 0.95}
+      - {metric: final_t_mm, of: out30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: out30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: out30}
+      - {metric: converged, of: out30}
+    why: As for table 3, through both stages.
+
+  analytic_fail_points:
+    section: "6"
+    claim: >-
+      "In fact, occlusion is basically unimportant, since the neural network has learned to
+      associate the global 'appearance' of the image […] with pose over the entire workspace.
+      Analytic feature-based methods would generally fail in these cases unless provided with a
+      3D object model or special mechanisms for dealing with missing features."
+    experiment: table1
+    variants:  # table1's starts within the training range (ratio 1), the network and its analytic peers
+      network_occluded: [experiments.table1.perturbation=occluded_dot, "experiments.table1.ratios=[1]"]
+      ibvs_occluded: [experiments.table1.model=points4_ibvs, experiments.table1.perturbation=occluded_dot,
+                      "experiments.table1.ratios=[1]"]
+      pbvs_occluded: [experiments.table1.model=points4_pbvs, experiments.table1.perturbation=occluded_dot,
+                      "experiments.table1.ratios=[1]"]
+      network_outside: [experiments.table1.perturbation=start_outside, "experiments.table1.ratios=[1]"]
+      ibvs_outside: [experiments.table1.model=points4_ibvs, experiments.table1.perturbation=start_outside,
+                     "experiments.table1.ratios=[1]"]
+      pbvs_outside: [experiments.table1.model=points4_pbvs, experiments.table1.perturbation=start_outside,
+                     "experiments.table1.ratios=[1]"]
+    agree_if:
+      - {metric: converged, of: [network_occluded, network_outside], at_least: 0.9}
+      - {metric: converged, of: [ibvs_occluded, pbvs_occluded, ibvs_outside, pbvs_outside], at_most: 0.5}
+    also_show:
+      - {metric: no_start, of: [network_occluded, ibvs_occluded, pbvs_occluded]}
+      - {metric: no_start, of: [network_outside, ibvs_outside, pbvs_outside]}
+      - {metric: translation_mm, of: [network_occluded, ibvs_occluded, pbvs_occluded]}
+    why: >-
+      Four points, one of them under a plate (fixed in the world, 300 mm away: perturbations
+      occluded_dot), or 30 % of the dots' image out of view at the start: the network (on its
+      points descriptor) converges in 90 % of the trials while point IBVS and PnP PBVS (the
+      table1_ibvs and table1_pbvs controllers) converge in at most half.
+
 plots:
   training_set:
     title: Final error against training-set size (one 10 000-pose acquisition per scene)
@@ -525,3 +967,14 @@ plots:
     series:
       hidden_valve: {h10: 10, h20: 20, baseline: 30, h40: 40, h50: 50, h60: 60}
       hidden_cylinder_head: {h10: 10, h20: 20, h30: 30, h40: 40, baseline: 50, h60: 60}
+
+  occlusion:
+    title: Final error and converged fraction against the share of the object's image occluded
+    x_label: share of the object's image under the plate (left camera, reference pose)
+    panels: [final_t_mm, final_r_deg, converged]
+    x_from: occluded_fraction
+    series:
+      occlusion_valve: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}
+      occlusion_cylinder_head: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}
+      occlusion_table4: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}
+      occlusion_valve_fourier: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}

@@ -154,9 +154,9 @@ perturbations:               # the simulator's perturbations (pipeline/perturbat
       shape: disc
       distance_mm: 300.0     # from the reference pose: in front of every scene
       grey: 90.0
-      motion: fixed          # or entering: slides in from outside the view
-      enter_start_s: 1.0     # entering: out of view until then (robot clock: a move 0.5 s, a capture 0.04 s)
-      enter_duration_s: 2.0  # and in place this much later
+      motion: fixed          # entering: slides into view; leaving: slides out of view
+      move_start_s: 1.0      # entering, leaving: when it starts to move (robot clock: a move 0.5 s, a capture 0.04 s)
+      move_duration_s: 2.0   # and how long it takes
     defects: null
     lighting: null
     start: null
@@ -168,8 +168,21 @@ perturbations:               # the simulator's perturbations (pipeline/perturbat
       distance_mm: 300.0
       grey: 90.0
       motion: entering
-      enter_start_s: 1.0
-      enter_duration_s: 2.0
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  occluded_leaving:          # half the object hidden at the start, the plate gone after a few moves (§6's claim)
+    occluder:
+      seed: 31
+      fraction: 0.5
+      shape: disc
+      distance_mm: 300.0
+      grey: 90.0
+      motion: leaving
+      move_start_s: 1.0      # in place for the start and the first move's image, gone from 3 s (move 5)
+      move_duration_s: 2.0
     defects: null
     lighting: null
     start: null
@@ -181,8 +194,8 @@ perturbations:               # the simulator's perturbations (pipeline/perturbat
       distance_mm: 300.0
       grey: 30.0             # as dark as the background
       motion: fixed
-      enter_start_s: 1.0
-      enter_duration_s: 2.0
+      move_start_s: 1.0
+      move_duration_s: 2.0
     defects: null
     lighting: null
     start: null
@@ -430,6 +443,30 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
+  table3_valve_occluded:     # table3_valve's trials with a plate over 30 % of the valve's image (docs/robustness.md)
+    model: valve_moments
+    scene: valve
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 10
+    perturbation: occluded
+    servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
+  table3_cylinder_head_occluded:  # and over 30 % of the cylinder head's
+    model: cylinder_head_moments
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 11
+    perturbation: occluded
+    servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
   table1_ibvs:               # table1's trials (same seed, starts, robot) with point IBVS
     model: points4_ibvs
     scene: points4

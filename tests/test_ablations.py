@@ -64,7 +64,8 @@ def test_the_projects_definitions_are_valid_against_params():
     names = [v.exp_name for v in plan.variants]
     assert len(names) == len(set(names)) >= 20
     assert "hidden_valve-h10" in names and "training_set_cylinder_head-n10000" in names
-    assert set(defs.plots) == {"training_set", "hidden_units"}
+    assert set(defs.plots) == {"training_set", "hidden_units", "occlusion"}
+    assert "occlusion_table4-occ30" in names  # a two-stage experiment
 
 
 def test_override_syntax():
@@ -138,7 +139,37 @@ def test_variant_knows_its_model_and_target():
     assert (v.exp_name, v.target, v.model) == ("a-h10", "evaluate@table3_valve", "valve_moments")
 
 
+def test_a_two_stage_experiment_is_reproduced_by_its_own_stage():
+    plan = _plan({"a": _ablation(experiment="table4", variants={"n8": ["sensor.noise_std_grey=8.0"]},
+                                 agree_if=[{"metric": "converged", "of": "n8", "at_least": 0.9}])})
+    (v,) = plan.variants
+    assert (v.target, v.model) == ("evaluate_two_stage@table4", "cylinder_head_moments")
+    with pytest.raises(AblationError, match="no experiments.table9 or two_stage_experiments.table9"):
+        _plan({"a": _ablation(experiment="table9")})
+
+
 # ------------------------------------------------------------------------------ rules
+
+
+def test_over_at_ratio_compares_a_far_start_with_the_near_baseline():
+    far = Measurement(evaluate=_eval(ratios=("1", "2")), train=None)
+    far.evaluate["ratios"]["2"]["translation_norm_mm"] = {"rms": 3.0}
+    base = Measurement(evaluate=_eval(), train=None)
+    base.evaluate["ratios"]["1"]["translation_norm_mm"] = {"rms": 1.0}
+    c = Condition(metric="final_t_mm", of=["w"], over=[BASELINE], at_ratio=2, over_at_ratio=1, at_most=2.0)
+    (pair,) = evaluate_condition(c, {"w": far, BASELINE: base}).pairs
+    assert pair.value == pytest.approx(3.0) and pair.holds is False
+    with pytest.raises(ValueError, match="over_at_ratio: only with `over`"):
+        Condition(metric="converged", of=["w"], over_at_ratio=1, at_least=0.5)
+
+
+def test_converged_of_those_that_started_and_no_start():
+    m = Measurement(evaluate=_eval(converged=0.6), train=None)
+    m.evaluate["ratios"]["1"].update(converged_fraction_of_started=0.75)
+    m.evaluate["ratios"]["1"]["outcomes"]["no_start"] = 20
+    got = {k: evaluate_condition(Condition(metric=k, of=["v"]), {"v": m}).pairs[0].value
+           for k in ("converged", "converged_started", "no_start")}
+    assert got == {"converged": 0.6, "converged_started": 0.75, "no_start": 0.2}
 
 
 def test_ratio_rule_agrees_and_disagrees_from_the_figures():
@@ -338,6 +369,29 @@ def test_plots_are_written(tmp_path):
     (out,) = write_plots(plan, results, {"table3_valve": "valve"}, tmp_path)
     assert out.name == "ablations_hidden_units.png"
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_robustness_plot_takes_its_x_from_the_occluded_fraction(tmp_path):
+    from pipeline.ablations.report import _series_points
+
+    ab = _ablation(variants={"occ20": ["experiments.table3_valve.perturbation=occluded"]},
+                   agree_if=[{"metric": "converged", "of": "occ20", "at_least": 0.9}])
+    plot = {"title": "t", "x_label": "x", "panels": ["final_t_mm", "converged"], "x_from": "occluded_fraction",
+            "series": {"a": {"baseline": 0.0, "occ20": 0.2}}}
+    plan = _plan({"a": ab}, {"occ": plot})
+    occ = Measurement(evaluate={**_eval(converged=0.5), "perturbation": {"name": "occluded", "occluded_fraction": 0.21}},
+                      train=None)
+    for m in (occ,):
+        m.evaluate["ratios"]["1"].update(translation_norm_mm={"rms": 2.0}, converged_fraction_of_started=0.8)
+    base = Measurement(evaluate=_eval(), train=None)
+    base.evaluate["ratios"]["1"].update(translation_norm_mm={"rms": 1.0})
+    results = {"a": {BASELINE: base, "occ20": occ}}
+    pts = _series_points(plan.definitions.plots["occ"], {"baseline": 0.0, "occ20": 0.2}, results["a"])
+    assert pts == [(0.0, {"final_t_mm": 1.0, "converged": (1.0, 1.0)}), (0.21, {"final_t_mm": 2.0, "converged": (0.5, 0.8)})]
+    (out,) = write_plots(plan, results, {"table3_valve": "valve"}, tmp_path)
+    assert out.name == "ablations_occ.png"
+    results["a"]["occ20"] = None  # a point missing: the plot is not drawn over the old one
+    assert write_plots(plan, results, {"table3_valve": "valve"}, tmp_path / "none") == []
 
 
 def test_report_writes_then_fails_on_unmeasured_variants(tmp_path, monkeypatch):

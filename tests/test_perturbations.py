@@ -14,7 +14,7 @@ from pipeline.geometry import Pose, displacement_to_pose
 from pipeline.perturbations import DefectsConfig, LightingConfig, OccluderConfig, PerturbationConfig, StartConfig
 from pipeline.perturbations.lighting import LightStream, nominal_light
 from pipeline.perturbations.occluder import place_occluder
-from pipeline.perturbations.scene import PerturbedScene, perturbed_scene
+from pipeline.perturbations.scene import Conditions, PerturbedScene, perturbed_scene
 from pipeline.perturbations.starts import ObjectPoints, pushed_out
 from pipeline.render import fill_convex, project
 from pipeline.robots.sim import SimRobot
@@ -33,7 +33,7 @@ SCENES = {"valve": ValveScene(kind="valve"), "cylinder_head": CylinderHeadScene(
 
 def occluder_cfg(**kw) -> OccluderConfig:
     base = dict(seed=31, fraction=0.3, shape="disc", distance_mm=300.0, grey=90.0, motion="fixed",
-                enter_start_s=1.0, enter_duration_s=2.0)
+                move_start_s=1.0, move_duration_s=2.0)
     return OccluderConfig(**{**base, **kw})
 
 
@@ -95,7 +95,7 @@ def test_occluder_seed_places_it_and_a_plate_behind_the_scene_is_refused():
 
 
 def test_entering_occluder_slides_into_view_on_the_robots_clock():
-    cfg = occluder_cfg(motion="entering", enter_start_s=1.0, enter_duration_s=2.0)
+    cfg = occluder_cfg(motion="entering", move_start_s=1.0, move_duration_s=2.0)
     scene = perturbed_scene(SCENES["valve"], perturbation(occluder=cfg), RIG, "p")
     fixed = perturbed_scene(SCENES["valve"], perturbation(occluder=occluder_cfg()), RIG, "p")
     robot = SimRobot(scene, RIG, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=0)
@@ -324,3 +324,12 @@ def test_an_experiment_runs_perturbed_with_the_unperturbed_model(trained_points4
     plain = evaluate(parse_params(d), "table1", progress=False, workers=1)
     assert plain["perturbation"] == {"name": "unperturbed"}
     assert plain["ratios"]["1"]["outcomes"]["converged"] == 4
+
+
+def test_leaving_occluder_hides_the_start_and_is_gone_later():
+    cfg = occluder_cfg(motion="leaving", move_start_s=1.0, move_duration_s=2.0, fraction=0.5)
+    scene = perturbed_scene(SCENES["valve"], perturbation(occluder=cfg), RIG, "p")
+    hidden = [1.0 - scene.object_mask(CAM, LEFT, Conditions(t, None)).sum() / scene.base.object_mask(CAM, LEFT).sum()
+              for t in (0.0, 0.9, 2.0, 3.0, 10.0)]
+    assert hidden[0] == hidden[1] == pytest.approx(scene.occluder.covered_fraction, abs=0.01)  # (the drawn 48-gon)
+    assert 0.0 <= hidden[2] < hidden[1] and hidden[3] == hidden[4] == 0.0

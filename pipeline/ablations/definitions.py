@@ -65,6 +65,7 @@ class Condition(_Strict):
     over: list[str] | None = None
     axes: Literal["mean", "min", "max"] = "mean"
     at_ratio: str = "1"  # the generalisation ratio whose figures are used
+    over_at_ratio: str | None = None  # the ratio of the `over` figures, if not at_ratio (e.g. far / near)
     at_least: float | None = None
     at_most: float | None = None
 
@@ -73,10 +74,14 @@ class Condition(_Strict):
     def _one_or_many(cls, v: Any) -> Any:
         return [v] if isinstance(v, str) else v
 
-    @field_validator("at_ratio", mode="before")
+    @field_validator("at_ratio", "over_at_ratio", mode="before")
     @classmethod
     def _ratio_key(cls, v: Any) -> Any:
         return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+    @property
+    def over_ratio(self) -> str:
+        return self.over_at_ratio or self.at_ratio
 
     @model_validator(mode="after")
     def _consistent(self) -> "Condition":
@@ -86,6 +91,8 @@ class Condition(_Strict):
             raise ValueError(f"axes: only for a per-axis metric ({', '.join(sorted(PER_AXIS))})")
         if self.at_least is not None and self.at_most is not None and self.at_least > self.at_most:
             raise ValueError(f"at_least ({self.at_least}) > at_most ({self.at_most})")
+        if self.over_at_ratio is not None and self.over is None:
+            raise ValueError("over_at_ratio: only with `over`")
         return self
 
     @property
@@ -121,12 +128,27 @@ class Ablation(_Strict):
         return self.claim is None
 
 
+PlotPanel = Literal["axis_std_t", "axis_std_r", "test_rms", "final_t_mm", "final_r_deg", "converged"]
+DEFAULT_PANELS = ("axis_std_t", "axis_std_r", "test_rms")
+
+
 class Plot(_Strict):
-    """One README plot: final error against a variable, one line per ablation."""
+    """One README plot: figures against a variable, one line per ablation.
+
+    ``panels``: what each panel shows — ``axis_std_t`` / ``axis_std_r`` (the mean of the
+    translation / rotation axes' final-error std), ``test_rms`` (the network's), ``final_t_mm``
+    / ``final_r_deg`` (RMS of the final translation length / rotation angle over the converged
+    trials, offset included), ``converged`` (of all the trials, solid, and of those that could
+    start, dashed). ``x_from`` ``occluded_fraction``: each point at the share of the object's
+    image its occluder covers (the metrics' ``perturbation.occluded_fraction``; 0 without one)
+    instead of the x written in ``series``.
+    """
 
     title: str
     x_label: str
     log_x: bool = False
+    panels: list[PlotPanel] = Field(default_factory=lambda: list(DEFAULT_PANELS), min_length=1)
+    x_from: Literal["series", "occluded_fraction"] = "series"
     series: dict[str, dict[str, float]] = Field(min_length=1)  # ablation -> variant -> x
 
 
@@ -159,13 +181,15 @@ class Variant:
     model: str  # that experiment's model under the variant's params
     overrides: tuple[Override, ...]
 
+    two_stage: bool = False  # a two_stage_experiments entry (its stage: evaluate_two_stage@)
+
     @property
     def exp_name(self) -> str:
         return f"{self.ablation}-{self.name}"
 
     @property
     def target(self) -> str:
-        return f"evaluate@{self.experiment}"
+        return f"{'evaluate_two_stage' if self.two_stage else 'evaluate'}@{self.experiment}"
 
 
 @dataclass(frozen=True)
@@ -261,12 +285,15 @@ def build_plan(defs: Definitions, params_data: dict, params: Params,
         where = f"{path}: ablations.{a_name}"
         if not _NAME.match(a_name):
             problems.append(f"{where}: name must match {_NAME.pattern} (it names DVC experiments)")
-        if ab.experiment not in params.experiments:
-            known = ", ".join(sorted(params.experiments)) or "none"
-            problems.append(f"{where}.experiment: no experiments.{ab.experiment} in params (known: {known})")
+        every = params.all_experiments()
+        if ab.experiment not in every:
+            known = ", ".join(sorted(every)) or "none"
+            problems.append(f"{where}.experiment: no experiments.{ab.experiment} or two_stage_experiments."
+                            f"{ab.experiment} in params (known: {known})")
             continue
-        models[a_name] = params.experiments[ab.experiment].model
-        exp_cfg = params.experiments[ab.experiment]
+        two_stage = ab.experiment in params.two_stage_experiments
+        models[a_name] = every[ab.experiment].model
+        exp_cfg = every[ab.experiment]
         for v_name, texts in ab.variants.items():
             vwhere = f"{where}.variants.{v_name}"
             if not _NAME.match(v_name) or v_name == BASELINE:
@@ -290,11 +317,11 @@ def build_plan(defs: Definitions, params_data: dict, params: Params,
             except ParamsError as err:
                 problems += [f"{vwhere}: with its overrides, {line}" for line in str(err).splitlines()]
                 continue
-            if ab.experiment not in v_params.experiments:
-                problems.append(f"{vwhere}: removes experiments.{ab.experiment}")
+            if ab.experiment not in v_params.all_experiments():
+                problems.append(f"{vwhere}: removes the experiment {ab.experiment}")
                 continue
-            variants.append(Variant(a_name, v_name, ab.experiment, v_params.experiments[ab.experiment].model,
-                                    tuple(overrides)))
+            variants.append(Variant(a_name, v_name, ab.experiment, v_params.all_experiments()[ab.experiment].model,
+                                    tuple(overrides), two_stage))
         names = set(ab.variants) | {BASELINE}
         for kind, conds in (("agree_if", ab.agree_if), ("also_show", ab.also_show)):
             for i, c in enumerate(conds):

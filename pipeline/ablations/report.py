@@ -53,8 +53,8 @@ def describe(c: Condition) -> str:
         subject += f" / {'|'.join(c.over)}"
         if c.metric == "axis_std":
             subject += {"mean": " (mean over axes)", "min": " (best axis)", "max": " (worst axis)"}[c.axes]
-    if c.at_ratio != "1":
-        subject += f", start range ×{c.at_ratio}"
+    if c.at_ratio != "1" or c.over_ratio != c.at_ratio:
+        subject += f", start range ×{c.at_ratio}" + (f" over ×{c.over_ratio}" if c.over_ratio != c.at_ratio else "")
     return subject + (f" {_bound(c)}" if c.bounded else "")
 
 
@@ -65,8 +65,8 @@ def _result_text(r: ConditionResult) -> str:
         name = LABELS[c.metric] + " " + (f"{p.of} / {p.over}" if p.over else p.of)
         if c.metric == "axis_std" and c.axes != "mean":
             name += " (best axis)" if c.axes == "min" else " (worst axis)"
-        if c.at_ratio != "1":
-            name += f" at ×{c.at_ratio}"
+        if c.at_ratio != "1" or c.over_ratio != c.at_ratio:
+            name += f" at ×{c.at_ratio}" + (f" over ×{c.over_ratio}" if p.over and c.over_ratio != c.at_ratio else "")
         if p.value is None:
             items.append(f"{name}: not measured")
             continue
@@ -170,55 +170,101 @@ def _details(a_name: str, ab: Ablation, plan: Plan, res: dict[str, Measurement |
 # ------------------------------------------------------------------------------------------ plots
 
 
-def _series_points(xs: dict[str, float], res: dict[str, Measurement | None]) -> list[tuple[float, float, float, float | None]]:
-    """(x, mean translation std, mean rotation std, test RMS) of each measured variant, by x."""
+PANEL_TITLES = {
+    "axis_std_t": "final error std, mean of Tx Ty Tz (mm)",
+    "axis_std_r": "final error std, mean of Rx Ry Rz (deg)",
+    "test_rms": "network test RMS (standardised)",
+    "final_t_mm": "final translation error, RMS (mm)",
+    "final_r_deg": "final rotation error, RMS (deg)",
+    "converged": "converged: of all trials (solid), of those that started (dashed)",
+}
+
+
+def panel_value(panel: str, m: Measurement | None) -> float | tuple[float | None, float | None] | None:
+    """One panel's figure of a variant (``converged``: of all and of those that started)."""
+    if panel in ("axis_std_t", "axis_std_r"):
+        stds = figure("axis_std", m)
+        if not isinstance(stds, dict):
+            return None
+        axes = AXES[:3] if panel == "axis_std_t" else AXES[3:]
+        return sum(stds[a] for a in axes) / 3
+    if panel == "converged":
+        return figure("converged", m), figure("converged_started", m)
+    return figure(panel, m)
+
+
+def _x_of(plot: Plot, x: float, m: Measurement | None) -> float:
+    if plot.x_from == "occluded_fraction" and m is not None and m.evaluate is not None:
+        return float((m.evaluate.get("perturbation") or {}).get("occluded_fraction", 0.0))
+    return float(x)
+
+
+def _series_points(plot: Plot, xs: dict[str, float], res: dict[str, Measurement | None]) -> list[tuple[float, dict]]:
+    """(x, {panel: figure}) of each measured variant, by x."""
     pts = []
     for name, x in xs.items():
-        stds = figure("axis_std", res.get(name))
-        if not isinstance(stds, dict):
+        m = res.get(name)
+        if m is None or m.evaluate is None:
             continue
-        t = sum(stds[a] for a in AXES[:3]) / 3
-        r = sum(stds[a] for a in AXES[3:]) / 3
-        pts.append((float(x), t, r, figure("test_rms", res.get(name))))  # type: ignore[arg-type]
-    return sorted(pts)
+        pts.append((_x_of(plot, x, m), {p: panel_value(p, m) for p in plot.panels}))
+    return sorted(pts, key=lambda pt: pt[0])
+
+
+def _missing(plot: Plot, a: str, v: str, res: dict[str, Measurement | None]) -> bool:
+    """A point not measured: no experiment, or (the std panels) no converged trial to take a std over."""
+    m = res.get(v)
+    if m is None or m.evaluate is None:
+        return True
+    values = [panel_value(p, m) for p in plot.panels]
+    return all(val is None or (isinstance(val, tuple) and all(x is None for x in val)) for val in values)
 
 
 def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement | None]], scenes: dict[str, str]):
-    """A matplotlib figure: mean translation std, mean rotation std, test RMS against x."""
+    """A matplotlib figure: one panel per ``plot.panels`` against x, a line per ablation."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), constrained_layout=True)
-    panels = [("final error std, mean of Tx Ty Tz (mm)", 1), ("final error std, mean of Rx Ry Rz (deg)", 2),
-              ("network test RMS (standardised)", 3)]
-    for a_name, xs in plot.series.items():
+    n = len(plot.panels)
+    fig, axes = plt.subplots(1, n, figsize=(4 * n, 3.6), constrained_layout=True, squeeze=False)
+    axes = axes[0]
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (a_name, xs) in enumerate(plot.series.items()):
         ab = plan.definitions.ablations[a_name]
-        pts = _series_points(xs, results.get(a_name, {}))
+        pts = _series_points(plot, xs, results.get(a_name, {}))
         label = f"{scenes[ab.experiment]} ({ab.experiment})"
-        for ax, (_title, i) in zip(axes, panels):
-            p = [(pt[0], pt[i]) for pt in pts if pt[i] is not None]
+        colour = colours[k % len(colours)]
+        base_x = _x_of(plot, xs[BASELINE], results.get(a_name, {}).get(BASELINE)) if BASELINE in xs else None
+        for ax, panel in zip(axes, plot.panels):
+            if panel == "converged":
+                for j, style in ((0, "-"), (1, "--")):
+                    p = [(x, v[panel][j]) for x, v in pts if v[panel] is not None and v[panel][j] is not None]
+                    if p:
+                        ax.plot([q[0] for q in p], [q[1] for q in p], style, marker="o", color=colour,
+                                label=label if j == 0 else None)
+                continue
+            p = [(x, v[panel]) for x, v in pts if v[panel] is not None]
             if p:
-                ax.plot([q[0] for q in p], [q[1] for q in p], marker="o", label=label)
-            if BASELINE in xs:  # the default params: an open circle around their point
-                b = [pt for pt in pts if pt[0] == float(xs[BASELINE]) and pt[i] is not None]
-                if b:
-                    ax.plot([b[0][0]], [b[0][i]], marker="o", markersize=12, fillstyle="none", color="k")
-    for ax, (title, _i) in zip(axes, panels):
+                ax.plot([q[0] for q in p], [q[1] for q in p], marker="o", color=colour, label=label)
+            b = [q for q in p if base_x is not None and q[0] == base_x]
+            if b:  # the default params: an open circle around their point
+                ax.plot([b[0][0]], [b[0][1]], marker="o", markersize=12, fillstyle="none", color="k")
+    for ax, panel in zip(axes, plot.panels):
         ax.set_xlabel(plot.x_label)
-        ax.set_title(title, fontsize=10)
-        ax.set_ylim(bottom=0)
+        ax.set_title(PANEL_TITLES[panel], fontsize=10)
+        ax.set_ylim(bottom=0, top=1.05 if panel == "converged" else None)
         ax.grid(True, alpha=0.3)
         if plot.log_x:
             ax.set_xscale("log")
-        xs = sorted({float(x) for s in plot.series.values() for x in s.values()})
-        ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=8)
-        ax.minorticks_off()
+        if plot.x_from == "series":
+            xs = sorted({float(x) for s in plot.series.values() for x in s.values()})
+            ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=8)
+            ax.minorticks_off()
     if axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(fontsize=8)
-    fig.suptitle(plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values()) else ""),
-                 fontsize=11)
+    fig.suptitle(plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values())
+                               else ""), fontsize=11)
     return fig
 
 
@@ -229,8 +275,7 @@ def write_plots(plan: Plan, results: dict[str, dict[str, Measurement | None]], s
     written = []
     for p_name, plot in plan.definitions.plots.items():
         out = Path(out_dir) / f"ablations_{p_name}.png"
-        missing = [f"{a}.{v}" for a, xs in plot.series.items() for v in xs
-                   if v not in {name for name, m in results.get(a, {}).items() if figure("axis_std", m) is not None}]
+        missing = [f"{a}.{v}" for a, xs in plot.series.items() for v in xs if _missing(plot, a, v, results.get(a, {}))]
         if missing:  # a committed image is never replaced by a plot with points missing
             print(f"ablations: {out} not drawn, {len(missing)} point(s) not measured ({', '.join(missing[:4])}"
                   f"{', …' if len(missing) > 4 else ''}); the existing image is kept")

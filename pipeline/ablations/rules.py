@@ -137,13 +137,13 @@ def within(c: Condition, value: float) -> bool:
 
 def evaluate_condition(c: Condition, results: dict[str, Measurement | None],
                        paper_std: dict[str, float] | None = None) -> ConditionResult:
-    def fig(name: str) -> Figure | None:
-        return figure(c.metric, results.get(name), c.at_ratio, paper_std)
+    def fig(name: str, at: str) -> Figure | None:
+        return figure(c.metric, results.get(name), at, paper_std)
 
     pairs = []
     for a in c.of:
         for b in (c.over or [None]):
-            v = pair_value(c, fig(a), fig(b) if b else None, b is not None)
+            v = pair_value(c, fig(a, c.at_ratio), fig(b, c.over_ratio) if b else None, b is not None)
             holds = None if (v is None or not c.bounded) else within(c, v)
             pairs.append(PairValue(a, b, v, holds))
     return ConditionResult(c, pairs)

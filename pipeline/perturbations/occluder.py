@@ -6,10 +6,12 @@ parallax when the camera moves, and it is nearer than every surface of the scene
 so it is drawn over everything, anti-aliased, in grey ``grey``. Where it stands is drawn from
 ``seed``: its centre lies on the ray of one pixel of the object's image in the reference view
 of the left camera, and its size is the smallest that covers ``fraction`` of that image (the
-pixels whose centre shows the object). ``motion: entering`` slides it in from outside the view
-along a direction drawn from the same seed: out of view until ``enter_start_s`` on the robot's
-clock (a trial's clock starts at its robot's creation; a move takes 0.5 s, a capture 0.04 s),
-at its place ``enter_duration_s`` later; ``fixed`` keeps it there from the start.
+pixels whose centre shows the object). ``fixed`` keeps it there. ``entering`` slides it in from
+outside the view along a direction drawn from the same seed: out of view until
+``move_start_s`` on the robot's clock (a trial's clock starts at its robot's creation; a move
+takes 0.5 s, a capture 0.04 s), at its place ``move_duration_s`` later. ``leaving`` is the
+way back: at its place until ``move_start_s``, out of view ``move_duration_s`` later (a start
+with a large part of the object hidden, the paper's §6 case).
 """
 
 from __future__ import annotations
@@ -37,19 +39,19 @@ class OccluderConfig(Section):
     shape: Literal["disc", "square"]
     distance_mm: float = Field(gt=10, le=10_000)  # from the reference pose, along its optical axis
     grey: float = Field(ge=0, le=255)
-    motion: Literal["fixed", "entering"]
-    enter_start_s: float = Field(ge=0, le=3600)
-    enter_duration_s: float = Field(gt=0, le=3600)
+    motion: Literal["fixed", "entering", "leaving"]
+    move_start_s: float = Field(ge=0, le=3600)  # entering or leaving: when it starts to move (robot clock)
+    move_duration_s: float = Field(gt=0, le=3600)  # and how long it takes
 
 
 @dataclass(frozen=True)
 class Occluder:
-    """The placed plate: centre (reference frame, mm), half-size (mm), and its entering path."""
+    """The placed plate: centre (reference frame, mm), half-size (mm), and its way in or out."""
 
     cfg: OccluderConfig
     center_mm: np.ndarray  # (3,), on the plane z = distance_mm
     half_size_mm: float  # a disc's radius, a square's half side
-    enter_from_mm: np.ndarray  # (3,) offset at which it is out of the reference view (entering)
+    enter_from_mm: np.ndarray  # (3,) offset at which it is out of the reference view (entering, leaving)
     covered_fraction: float  # of the object's image it covers at the reference (what was reached)
 
     def outline_mm(self, time_s: float | None = None) -> np.ndarray:
@@ -63,11 +65,11 @@ class Occluder:
         return pts + self.offset_mm(time_s)
 
     def offset_mm(self, time_s: float | None) -> np.ndarray:
-        """Where the plate is on its way in (reference frame, mm): zero once in place."""
+        """Where the plate is on its way in or out (reference frame, mm): zero at its place."""
         if time_s is None or self.cfg.motion == "fixed":
             return np.zeros(3)
-        progress = np.clip((time_s - self.cfg.enter_start_s) / self.cfg.enter_duration_s, 0.0, 1.0)
-        return (1.0 - progress) * self.enter_from_mm
+        progress = float(np.clip((time_s - self.cfg.move_start_s) / self.cfg.move_duration_s, 0.0, 1.0))
+        return (1.0 - progress if self.cfg.motion == "entering" else progress) * self.enter_from_mm
 
     def draw(self, image: np.ndarray, camera: PinholeCamera, camera_pose: Pose, time_s: float | None = None) -> None:
         """Draw the plate over ``image`` (radiance, float32 (H, W)) in place: it is in front of everything."""

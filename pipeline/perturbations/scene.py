@@ -4,7 +4,7 @@ defects and light, and the occluder drawn in front of it.
 :func:`perturbed_scene` returns the plain scene when there is nothing to perturb, so the
 default params render exactly as before. A :class:`PerturbedScene` gives each robot a
 :class:`Conditions` stream (:meth:`PerturbedScene.conditions`): the robot asks it for every
-capture's conditions (its clock, for an entering occluder; the capture's light) and renders
+capture's conditions (its clock, for a moving occluder; the capture's light) and renders
 both cameras under them.
 """
 
