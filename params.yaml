@@ -82,6 +82,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_repeats: 128   # captures about the reference: the fixed point is the reference
     reference_jitter_mm: 2.0  # ± 4 % of the range, in mirrored pairs
     reference_jitter_deg: 0.12
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   valve:                     # sections 3.3 and 4.5: ±25 mm, ±15° about a point 550 mm ahead
     scene: valve
     seed: 4
@@ -94,6 +95,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_repeats: 128   # captures about the reference: the fixed point is the reference
     reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs
     reference_jitter_deg: 0.6
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   cylinder_head:
     scene: cylinder_head
     seed: 5
@@ -106,6 +108,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_repeats: 128   # captures about the reference: the fixed point is the reference
     reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs
     reference_jitter_deg: 0.6
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   cylinder_head_fine:        # section 5.1: the fine network's data, 20 % of the moments' range
     scene: cylinder_head
     seed: 13
@@ -118,6 +121,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_repeats: 128   # captures about the reference: the fixed point is the reference
     reference_jitter_mm: 0.1  # ± 2 % of the range, in mirrored pairs
     reference_jitter_deg: 0.06
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   valve_fine:                # sections 4.8 and 6: the refined networks' data, ±5 mm, ±3° (1/5 of the range)
     scene: valve
     seed: 15
@@ -130,6 +134,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_repeats: 128
     reference_jitter_mm: 0.1   # ± 2 % of the range
     reference_jitter_deg: 0.06
+    perturbation: unperturbed  # perturbations.<name> the samples are acquired under
 
 imports: {}                  # import@<name>: a ROS 2 MCAP recorded elsewhere → recordings/acquire/<name>.mcap
 # e.g. (README, "Importing a ROS 2 recording"; every key in pipeline/config.py, ImportConfig):
@@ -159,6 +164,119 @@ descriptors:
     grid_step_px: 4          # candidate windows every 4 px
     min_texture_grey: 4.0    # a window's grey-level std, at least
     min_correlation: 0.5     # a weaker best match is a lost window
+
+perturbations:               # the simulator's perturbations (pipeline/perturbations), each component with its own seed,
+                             # named by datasets.<d>.perturbation (acquisition) and experiments.<e>.perturbation (trials)
+  unperturbed:               # the default: none
+    occluder: null
+    defects: null
+    lighting: null
+    start: null
+  occluded:                  # an opaque plate covering a share of the object's image (the occlusion sweeps edit fraction)
+    occluder:
+      seed: 31               # where it stands: on the ray of a random pixel of the object's image
+      fraction: 0.3          # of the object's image (left camera, reference pose)
+      shape: disc
+      distance_mm: 300.0     # from the reference pose: in front of every scene
+      grey: 90.0
+      motion: fixed          # entering: slides into view; leaving: slides out of view
+      move_start_s: 1.0      # entering, leaving: when it starts to move (robot clock: a move 0.5 s, a capture 0.04 s)
+      move_duration_s: 2.0   # and how long it takes
+    defects: null
+    lighting: null
+    start: null
+  occluder_entering:         # the same plate, sliding into view during each trial
+    occluder:
+      seed: 31
+      fraction: 0.3
+      shape: disc
+      distance_mm: 300.0
+      grey: 90.0
+      motion: entering
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  occluded_leaving:          # half the object hidden at the start, the plate gone after a few moves (§6's claim)
+    occluder:
+      seed: 31
+      fraction: 0.5
+      shape: disc
+      distance_mm: 300.0
+      grey: 90.0
+      motion: leaving
+      move_start_s: 1.0      # in place for the start and the first move's image, gone from 3 s (move 5)
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  occluded_dot:              # points4: a plate over one dot (the smallest covering a quarter of the dots' pixels)
+    occluder:
+      seed: 32
+      fraction: 0.25
+      shape: disc
+      distance_mm: 300.0
+      grey: 30.0             # as dark as the background
+      motion: fixed
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  defects_valve:             # a valve with every flaw it can have
+    occluder: null
+    defects:
+      seed: 33
+      items: [missing_spoke, scratch, chipped_rim, stain]
+      scratch_length_mm: 40.0
+      scratch_width_mm: 3.0
+      chip_mm: 30.0          # of the hand wheel's rim
+      stain_diameter_mm: 60.0
+      stain_contrast: 0.4
+    lighting: null
+    start: null
+  defects_cylinder_head:     # a cylinder head with every flaw it can have
+    occluder: null
+    defects:
+      seed: 34
+      items: [missing_bolt_hole, scratch, chipped_rim, stain]
+      scratch_length_mm: 60.0
+      scratch_width_mm: 3.0
+      chip_mm: 10.0          # off a rib's corner
+      stain_diameter_mm: 60.0
+      stain_contrast: 0.4
+    lighting: null
+    start: null
+  light_train:               # a directional light for acquiring training data ...
+    occluder: null
+    defects: null
+    lighting:
+      seed: 35
+      azimuth_deg: 30.0
+      elevation_deg: 45.0
+      ambient: 0.4
+      diffuse: 0.9
+      jitter_deg: 0.0
+    start: null
+  light_moved:               # ... and the same light moved for the trials
+    occluder: null
+    defects: null
+    lighting:
+      seed: 36
+      azimuth_deg: 150.0
+      elevation_deg: 35.0
+      ambient: 0.4
+      diffuse: 0.9
+      jitter_deg: 0.0
+    start: null
+  start_outside:             # start poses with part of the object outside the image
+    occluder: null
+    defects: null
+    lighting: null
+    start:
+      seed: 37
+      outside_fraction: 0.3  # of the object's image in the reference view
 
 models:                      # train@<model> → data/models/<model>.*
   points4_points:
@@ -373,6 +491,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1, 2, 3]        # initial poses within 1, 2, 3 × the training ranges
     trials: 100
     seed: 3
+    perturbation: unperturbed
     servo: {}                # the defaults above
   table2:                    # valve, Fourier descriptors; 10 moves a trial as in section 3.4
     model: valve_fourier
@@ -381,6 +500,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 9
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
@@ -392,6 +512,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 10
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
@@ -403,10 +524,35 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 11
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
       settle_gain: 0.5       # once settled, halve the step: averages the noisy estimates
+  table3_valve_occluded:     # table3_valve's trials with a plate over 30 % of the valve's image (docs/robustness.md)
+    model: valve_moments
+    scene: valve
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 10
+    perturbation: occluded
+    servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
+  table3_cylinder_head_occluded:  # and over 30 % of the cylinder head's
+    model: cylinder_head_moments
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 11
+    perturbation: occluded
+    servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
   table1_ibvs:               # table1's trials (same seed, starts, robot) with point IBVS
     model: points4_ibvs
     scene: points4
@@ -414,6 +560,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1, 2, 3]
     trials: 100
     seed: 3
+    perturbation: unperturbed
     servo: {}
   table1_pbvs:               # and with PnP PBVS
     model: points4_pbvs
@@ -422,6 +569,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1, 2, 3]
     trials: 100
     seed: 3
+    perturbation: unperturbed
     servo: {}
   table3_valve_photometric:  # table3_valve's trials (same seed, starts, robot, servo) with photometric servoing
     model: valve_photometric
@@ -430,6 +578,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 10
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -441,6 +590,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 10
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -452,6 +602,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 11
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -463,6 +614,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     ratios: [1]
     trials: 100
     seed: 11
+    perturbation: unperturbed
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -477,6 +629,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     ratios: [1]
     trials: 100
     seed: 12
+    perturbation: unperturbed
     servo:                   # coarse: until its moves settle, at most 10
       max_moves: 10
     fine_servo:              # fine: the paper's fine trials took 5.9 ± 6.7 moves
@@ -491,6 +644,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     ratios: [1]
     trials: 100
     seed: 12
+    perturbation: unperturbed
     servo:
       max_moves: 10
     fine_servo:
@@ -505,6 +659,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     ratios: [1]
     trials: 100
     seed: 9                  # table2's trials
+    perturbation: unperturbed
     servo:
       max_moves: 10
     fine_servo:              # 20 moves, the last ones averaging the estimates (harmonic gains)
@@ -520,6 +675,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     ratios: [1]
     trials: 100
     seed: 10
+    perturbation: unperturbed
     servo:
       max_moves: 10
     fine_servo:
@@ -535,6 +691,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     ratios: [1]
     trials: 100
     seed: 11
+    perturbation: unperturbed
     servo:
       max_moves: 10
     fine_servo:

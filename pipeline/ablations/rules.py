@@ -90,6 +90,14 @@ def figure(metric: str, m: Measurement | None, at_ratio: str = "1",
         return _num(r["image_error_px"]["mean"])
     if metric == "converged":
         return _num(r["converged_fraction"])
+    if metric == "converged_started":
+        return _num(r.get("converged_fraction_of_started", r["converged_fraction"]))
+    if metric == "no_start":
+        return _num(r.get("outcomes", {}).get("no_start", 0) / r["trials"]) if r.get("trials") else None
+    if metric == "final_t_mm":
+        return _num(r["translation_norm_mm"].get("rms"))
+    if metric == "final_r_deg":
+        return _num(r["rotation_angle_deg"].get("rms"))
     if metric == "moves":
         return _num(r["movements"]["mean"])
     raise ValueError(f"unknown metric {metric!r}")
@@ -129,13 +137,13 @@ def within(c: Condition, value: float) -> bool:
 
 def evaluate_condition(c: Condition, results: dict[str, Measurement | None],
                        paper_std: dict[str, float] | None = None) -> ConditionResult:
-    def fig(name: str) -> Figure | None:
-        return figure(c.metric, results.get(name), c.at_ratio, paper_std)
+    def fig(name: str, at: str) -> Figure | None:
+        return figure(c.metric, results.get(name), at, paper_std)
 
     pairs = []
     for a in c.of:
         for b in (c.over or [None]):
-            v = pair_value(c, fig(a), fig(b) if b else None, b is not None)
+            v = pair_value(c, fig(a, c.at_ratio), fig(b, c.over_ratio) if b else None, b is not None)
             holds = None if (v is None or not c.bounded) else within(c, v)
             pairs.append(PairValue(a, b, v, holds))
     return ConditionResult(c, pairs)

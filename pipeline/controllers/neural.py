@@ -136,7 +136,14 @@ class NeuralPositioner:
 
     def command(self, measurement: Measurement) -> Command:
         each = self.estimates(measurement.feature_error)
-        spread = each.std(axis=0, ddof=1) if len(each) > 1 else None
+        spread = None
+        if len(each) > 1:
+            # the disagreement train measured (spread_q99) is of the bias-corrected networks:
+            # compare like with like whether or not the bias is subtracted from the estimate
+            if self._biases is None:
+                self._biases = self.regressor.reference_biases()
+            centred = each if self.subtract_reference else each - self._biases
+            spread = centred.std(axis=0, ddof=1)
         return Command("displacement", each.mean(axis=0), spread)
 
     def spread_q99(self, command: Command) -> float | None:

@@ -21,6 +21,7 @@ from pipeline.config import Params
 from pipeline.io import outputs, parquet_bytes
 from pipeline.metrics import summarise_trials, summary
 from pipeline.parallel import default_workers
+from pipeline.perturbations.scene import summary as perturbation_summary
 from pipeline.trials import ratio_key
 from pipeline.viz.trials import TrialRecorder
 
@@ -45,6 +46,7 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
             # the networks behind the figure: each neural model's training seeds
             "training_seeds": {m.name: [n["seed"] for n in m.info["members"]] for m in s.models
                                if m.info.get("controller") == "neural"},
+            "perturbation": perturbation_summary(s.scene, exp.perturbation),
             "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios},
         }
         # Everything is computed: only now is anything written, all of it or nothing.
