@@ -4,9 +4,20 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.descriptors.moments import MomentsDescriptor, MomentsDescriptorConfig, axis_in_image, gradient_image, raw_moments
+from pipeline.descriptors.moments import (
+    MomentsDescriptor,
+    MomentsDescriptorConfig,
+    _medians_of_sqrt,
+    axis_in_image,
+    gradient_image,
+    gradient_images,
+    raw_moments,
+)
 from pipeline.errors import DescriptorError
+from pipeline.recording import read_recording
 from pipeline.render import fill_convex
+
+from conftest import ROOT
 
 RAW = MomentsDescriptorConfig(noise_floor=0.0)  # the raw Prewitt image, for analytic checks
 MD = MomentsDescriptor(RAW, "moments")
@@ -89,3 +100,63 @@ def test_noise_floor_removes_flat_region_noise():
 def test_flat_image_is_zero_moment_mass():
     with pytest.raises(DescriptorError, match="zero moment mass"):
         MD.compute(np.full((128, 128), 90, np.uint8), {})
+
+
+# -- one stack of images, each image's own bits ------------------------------------------------
+
+def stereo_pairs(recording: str) -> list[list[np.ndarray]]:
+    """The (left, right) images of every sample of a committed fixture recording."""
+    rec = read_recording(ROOT / "recordings" / "fixtures" / f"{recording}.mcap")
+    return [[s.images[c] for c in rec.cameras] for s in rec.samples]
+
+
+@pytest.mark.parametrize("name", ["moments", "moments_hi", "moments_raw"])
+@pytest.mark.parametrize("recording", ["valve_fixture", "cylinder_head_fixture"])
+def test_a_stereo_pair_in_one_call_gives_each_image_its_own_bits(name, recording):
+    d = MomentsDescriptor(MomentsDescriptorConfig(), name)  # the default noise floor
+    pairs = stereo_pairs(recording)
+    states = [d.reference(image) for image in pairs[0]]
+    for pair in pairs:
+        together = d.compute_many(pair, states)
+        alone = [d.compute(image, state) for image, state in zip(pair, states)]
+        assert [row.tobytes() for row in together] == [v.tobytes() for v in alone]
+    everything = [image for pair in pairs for image in pair]
+    stacked = gradient_images(everything, 3.0)
+    assert all(stacked[i].tobytes() == gradient_image(image, 3.0).tobytes() for i, image in enumerate(everything))
+
+
+@pytest.mark.parametrize("noise_floor", [0.0, 3.0])
+def test_uint8_images_take_a_shortcut_to_the_same_bits(noise_floor):
+    """uint8 images go a faster way (separable filter from uint8, cv2.accumulateSquare, a
+    threshold for the clipping) that must give what the general float path gives them."""
+    for image in [im for pair in stereo_pairs("cylinder_head_fixture")[:3] for im in pair]:
+        fast = gradient_image(image, noise_floor)
+        general = gradient_image(image.astype(np.float32), noise_floor)
+        assert fast.tobytes() == general.tobytes()
+
+
+def test_median_of_the_roots_is_numpys_median_bit_for_bit():
+    rng = np.random.default_rng(3)
+    for shape in [(2, 128, 128), (1, 37, 53), (3, 9, 4), (1, 1, 7)]:
+        squares = (rng.uniform(0, 40, shape) ** 2).astype(np.float32)
+        squares[0, :3] = 0.0  # ties, as the flat regions of an image give
+        got = _medians_of_sqrt(squares)
+        want = [np.median(np.sqrt(s[::2, ::2])) for s in squares]
+        assert [float(x) for x in got] == [float(x) for x in want]
+        assert squares.flags.writeable and (squares[0, :3] == 0).all()  # the input is not reordered
+
+
+def test_raw_moments_are_exact_to_a_few_ulps():
+    """Against the same sums in extended precision: the matrix products lose nothing that
+    matters (cv2.moments, about image corner, would be ~100 times farther off)."""
+    f = gradient_image(stereo_pairs("valve_fixture")[1][0], 3.0)
+    m, m00 = raw_moments(f)
+    h, w = f.shape
+    xs = (np.arange(w, dtype=np.longdouble) - (w - 1) / 2) / (w / 2)
+    ys = (np.arange(h, dtype=np.longdouble) - (h - 1) / 2) / (w / 2)
+    fl = f.astype(np.longdouble)
+    exact_m00 = fl.sum()
+    for p in range(6):
+        for q in range(6 - p):
+            exact = (ys[:, None] ** q * xs[None, :] ** p * fl).sum() / exact_m00
+            assert abs(m[p, q] - float(exact)) <= 2e-16, (p, q)

@@ -10,6 +10,7 @@ subtracted, so that the loop's fixed point is where the descriptors equal the re
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from typing import Annotated, Any, Literal
 
@@ -21,7 +22,7 @@ from pydantic import Field, model_validator
 from pipeline import paths
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement
 from pipeline.dataset import feature_columns, network_arrays, read_features
-from pipeline.descriptors import Descriptor, checked_values, settings_key
+from pipeline.descriptors import Descriptor, checked_values, checked_values_of, settings_key
 from pipeline.errors import DescriptorError, PipelineError
 from pipeline.io import Outputs
 from pipeline.marks import Mark
@@ -78,6 +79,14 @@ class NeuralPositioner:
     subtract_reference: bool = False
     image_error_name: str = "image_error_px"
     _zero_estimate: np.ndarray | None = field(default=None, repr=False)
+    # What every measure needs, arranged once: the reference states and values in camera order.
+    _states: list[dict[str, Any]] = field(init=False, repr=False)
+    _reference_rows: np.ndarray = field(init=False, repr=False)  # (cameras, D)
+
+    def __post_init__(self) -> None:
+        self._states = [self.reference_states[c] for c in self.cameras]
+        self._reference_rows = np.stack([np.asarray(self.reference_values[c], dtype=np.float64)
+                                         for c in self.cameras])
 
     @staticmethod
     def from_regressor(regressor: PoseRegressor, descriptor: Descriptor, stage: str = "coarse",
@@ -97,22 +106,22 @@ class NeuralPositioner:
         )
 
     def measure(self, frame: StereoFrame) -> Measurement:
-        values: dict[str, np.ndarray] = {}
-        errors = []
-        for cam in self.cameras:
-            if self.source == "projection":
+        if self.source == "projection":
+            for cam in self.cameras:
                 if cam not in frame.keypoints_px:
                     raise DescriptorError(f"camera {cam}: no exact projections in this frame")
-                v = self.descriptor.compute_from_points(frame.keypoints_px[cam], self.reference_states[cam])
-            else:
-                v = self.descriptor.compute(frame.images[cam], self.reference_states[cam])
-            values[cam] = v = checked_values(self.descriptor, v)
-            errors.append(self.descriptor.image_error_px(v, self.reference_values[cam]))
-        offsets = np.concatenate([values[c] - self.reference_values[c] for c in self.cameras])
-        if not np.all(np.isfinite(offsets)):
+            values = np.stack([checked_values(self.descriptor, self.descriptor.compute_from_points(
+                frame.keypoints_px[cam], state)) for cam, state in zip(self.cameras, self._states)])
+        else:  # every camera's image in one call: moments computes them in one pass
+            values = checked_values_of(self.descriptor, [frame.images[c] for c in self.cameras], self._states)
+        offsets = (values - self._reference_rows).reshape(-1)  # the cameras' offsets, concatenated
+        total = float(np.add.reduce(offsets))  # .mean()'s sum; not finite if an offset is not
+        if not math.isfinite(total) and not np.isfinite(offsets).all():
             raise DescriptorError("descriptor offsets are not finite")
-        return Measurement(feature_error=offsets, image_error=float(np.mean(errors)), image_error_unit="px",
-                           mean_offset=float(offsets.mean()), details={"values": values})
+        errors = [self.descriptor.image_error_px(v, r) for v, r in zip(values, self._reference_rows)]
+        # sum / len is np.mean's arithmetic for one or two cameras, total / size is .mean()'s
+        return Measurement(feature_error=offsets, image_error=sum(errors) / len(errors), image_error_unit="px",
+                           mean_offset=total / offsets.size, details={"values": dict(zip(self.cameras, values))})
 
     def estimate(self, offsets: np.ndarray) -> np.ndarray:
         """The displacement estimate (mm, deg) for network inputs ``offsets (D,)``."""

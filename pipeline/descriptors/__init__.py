@@ -14,6 +14,7 @@ from pipeline.descriptors.base import (
     build_descriptor,
     checked_state,
     checked_values,
+    checked_values_of,
     settings_class,
     settings_key,
 )
@@ -21,4 +22,4 @@ from pipeline.descriptors.base import (
 DESCRIPTOR_NAMES: tuple[str, ...] = DESCRIPTORS.names()
 
 __all__ = ["DESCRIPTORS", "DESCRIPTOR_NAMES", "Descriptor", "build_descriptor", "checked_state", "checked_values",
-           "settings_class", "settings_key"]
+           "checked_values_of", "settings_class", "settings_key"]

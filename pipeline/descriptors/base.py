@@ -47,6 +47,10 @@ class Descriptor(Protocol):
         """Descriptor vector ``float64 (len(columns),)`` of ``image`` (uint8, (H, W))."""
         ...
 
+    # Optional: ``compute_many(images, references) -> float64 (n, len(columns))``, the vectors of
+    # several images at once (the cameras of a stereo frame), each row with the bits of
+    # ``compute``; :func:`checked_values_of` uses it when a descriptor has it.
+
     def image_error_px(self, values: np.ndarray, reference_values: np.ndarray) -> float:
         """A 2-D image-space error (px) between two descriptor vectors of this kind."""
         ...
@@ -95,6 +99,26 @@ def checked_values(descriptor: Descriptor, values: Any) -> np.ndarray:
         bad = [c for c, x in zip(descriptor.columns, v) if not np.isfinite(x)]
         raise DescriptorError(f"{descriptor.name}: non-finite values in {', '.join(bad[:8])}")
     return v
+
+
+def checked_values_of(descriptor: Descriptor, images: list[np.ndarray],
+                      references: list[dict[str, Any]]) -> np.ndarray:
+    """The checked vectors ``float64 (n, len(columns))`` of ``n`` images, each with its reference.
+
+    Through the descriptor's ``compute_many`` if it has one (one pass for all the images), else
+    one ``compute`` an image; checked as :func:`checked_values` checks, all rows at once.
+    """
+    many = getattr(descriptor, "compute_many", None)
+    if many is None:
+        return np.stack([checked_values(descriptor, descriptor.compute(image, reference))
+                         for image, reference in zip(images, references)])
+    v = np.asarray(many(images, references), dtype=np.float64)
+    if v.shape == (len(images), len(descriptor.columns)) and np.isfinite(v).all():
+        return v
+    if v.ndim != 2 or len(v) != len(images):
+        raise DescriptorError(f"{descriptor.name}: gave {v.shape} values for {len(images)} images, "
+                              f"expected ({len(images)}, {len(descriptor.columns)})")
+    return np.stack([checked_values(descriptor, row) for row in v])  # raises, naming the row's columns
 
 
 def checked_state(descriptor: Descriptor, state: Any) -> dict[str, Any]:

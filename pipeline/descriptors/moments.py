@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,6 +49,8 @@ from pipeline.settings import Section
 
 PREWITT_X = np.array([[-1, 0, 1], [-1, 0, 1], [-1, 0, 1]], dtype=np.float32)
 PREWITT_Y = PREWITT_X.T.copy()
+DIFFERENCE = np.array([[-1, 0, 1]], dtype=np.float32)  # PREWITT_X = BOX_SUM · DIFFERENCE
+BOX_SUM = np.ones((3, 1), dtype=np.float32)
 MAX_ORDER = 5
 
 VARIANTS: dict[str, tuple[bool, tuple[int, ...]]] = {
@@ -63,51 +66,90 @@ def gradient_image(image: np.ndarray, noise_floor: float = 0.0) -> np.ndarray:
 
     ``noise_floor > 0`` first subtracts ``noise_floor`` × the median gradient magnitude
     (clipping at zero), so that flat regions, whose gradient is only sensor noise, weigh
-    nothing: "only the feature boundaries are visible" (section 4.3).
+    nothing: "only the feature boundaries are visible" (section 4.3). The batch of one of
+    :func:`gradient_images`.
     """
-    if image.ndim != 2:
-        raise DescriptorError(f"moments: expected a grey image (H, W), got shape {image.shape}")
-    img = image.astype(np.float32)
-    g = cv2.filter2D(img, cv2.CV_32F, PREWITT_X, borderType=cv2.BORDER_REPLICATE)
-    gy = cv2.filter2D(img, cv2.CV_32F, PREWITT_Y, borderType=cv2.BORDER_REPLICATE)
-    # g = sqrt(gx² + gy²), in place in the fresh filter outputs: the same float32 operations as
-    # the plain expression, so the same bits. Not cv2.magnitude: it is not correctly rounded,
-    # and its SIMD path is alignment-dependent.
+    return gradient_images([image], noise_floor, np.float32)[0]
+
+
+def gradient_images(images: Sequence[np.ndarray], noise_floor: float = 0.0,
+                    dtype: type = np.float32) -> np.ndarray:
+    """:func:`gradient_image` of each of ``n`` images of one shape, stacked: (n, H, W).
+
+    The filters run image by image (into one stack); every later step is one call over the
+    stack (the cameras of a stereo frame), where numpy's per-call cost would otherwise be paid
+    per image. Each image gets the bits it gets alone: the arithmetic is elementwise, the
+    medians are order statistics, and numpy reduces each row of a stack as it reduces that
+    image alone (pairwise, in float32). ``dtype`` float64 holds the same float32 values, for
+    :func:`raw_moments_stack`.
+    """
+    n = len(images)
+    if n == 0:
+        raise DescriptorError("moments: no images")
+    shape = images[0].shape
+    exact = True  # uint8 images: integer derivatives, every value finite
+    for image in images:
+        if image.ndim != 2:
+            raise DescriptorError(f"moments: expected a grey image (H, W), got shape {image.shape}")
+        if image.shape != shape:
+            raise DescriptorError(f"moments: images of one stack differ in shape: {shape} and {image.shape}")
+        exact = exact and image.dtype == np.uint8
+    h, w = shape
+    g, gy = derivatives = np.empty((2, n, h, w), np.float32)
+    for i, image in enumerate(images):
+        if exact:  # Prewitt = [1, 1, 1]ᵀ [-1, 0, 1]: integer sums, exact in either form, and
+            # separable straight from uint8, without a float32 copy first
+            cv2.sepFilter2D(image, cv2.CV_32F, DIFFERENCE, BOX_SUM, dst=g[i], borderType=cv2.BORDER_REPLICATE)
+            cv2.sepFilter2D(image, cv2.CV_32F, BOX_SUM, DIFFERENCE, dst=gy[i], borderType=cv2.BORDER_REPLICATE)
+        else:
+            img = image.astype(np.float32)
+            cv2.filter2D(img, cv2.CV_32F, PREWITT_X, dst=g[i], borderType=cv2.BORDER_REPLICATE)
+            cv2.filter2D(img, cv2.CV_32F, PREWITT_Y, dst=gy[i], borderType=cv2.BORDER_REPLICATE)
+    g2, gy2 = derivatives.reshape(2, n * h, w)  # OpenCV's view: one tall image each
+    # g = sqrt(gx² + gy²), in place in the filter outputs: the same float32 operations as the
+    # plain expression, so the same bits. Not cv2.magnitude: it is not correctly rounded, and
+    # its SIMD path is alignment-dependent.
     np.multiply(g, g, out=g)
-    if image.dtype == np.uint8:  # integer derivatives: gx² + gy² is exact whatever the order
-        cv2.accumulateSquare(gy, g)
+    if exact:  # gx² + gy² is exact whatever the order
+        cv2.accumulateSquare(gy2, g2)
     else:
         np.multiply(gy, gy, out=gy)
         np.add(g, gy, out=g)
-    floor = np.float32(noise_floor * _median_of_sqrt(g[::2, ::2])) if noise_floor > 0 else None
+    floors = (noise_floor * _medians_of_sqrt(g)).astype(np.float32) if noise_floor > 0 else None
     np.sqrt(g, out=g)
-    if floor is not None:  # max(g - floor, 0)
-        np.subtract(g, floor, out=g)
-        np.maximum(g, np.float32(0.0), out=g)
-    # g.mean() without its wrapper: numpy's float32 pairwise sum, then float64 division
-    mean = float(np.float32(float(np.add.reduce(g.reshape(-1))) / g.size))
-    if not math.isfinite(mean) or mean <= 1e-6:
-        raise DescriptorError("moments: the gradient image is empty (zero moment mass; object lost)")
-    np.divide(g, np.float32(mean), out=g)
-    return g
+    if floors is not None:  # max(g - floor, 0), each image its own floor
+        np.subtract(g, floors.reshape(n, 1, 1), out=g)
+        if exact:  # a selection, x if x > 0 else 0: max(x, 0) for the finite values here, at half the cost
+            cv2.threshold(g2, 0.0, 0.0, cv2.THRESH_TOZERO, dst=g2)
+        else:  # NaN stays NaN (and fails the mean's check)
+            np.maximum(g, np.float32(0.0), out=g)
+    # each image's g.mean(): numpy's float32 pairwise sum, then float64 division, to float32
+    means = [float(np.float32(total / (h * w))) for total in np.add.reduce(g.reshape(n, h * w), axis=1).tolist()]
+    for mean in means:
+        if not math.isfinite(mean) or mean <= 1e-6:
+            raise DescriptorError("moments: the gradient image is empty (zero moment mass; object lost)")
+    np.divide(g, np.array(means, np.float32).reshape(n, 1, 1), out=g)
+    return g if dtype == np.float32 else g.astype(dtype)
 
 
-def _median_of_sqrt(squares: np.ndarray) -> float:
-    """``np.median(np.sqrt(squares))`` for float32 ``squares``, bit for bit, at half the cost.
+def _medians_of_sqrt(squares: np.ndarray) -> np.ndarray:
+    """``np.median(np.sqrt(s[::2, ::2]))`` of each ``s`` of float32 ``squares (n, H, W)``, bit for
+    bit; float64 (n,).
 
-    The square root is monotonic, so the middle values of the roots are the roots of the
-    middle values: one partial sort (``np.partition``) of the squares finds them, and only two
-    roots are taken. Their mean is formed in float32, as ``np.median`` forms it.
+    The median of every other pixel's magnitude, at a third of ``np.median``'s cost: the square
+    root is monotonic, so the middle values of the roots are the roots of the middle values; one
+    partial sort (``np.partition``) of the squares finds them, and only two roots are taken.
+    Their mean is formed in float32, as ``np.median`` forms it. Order statistics do not depend
+    on how they are found: each image gets the value it gets alone.
     """
-    flat = np.array(squares, dtype=np.float32).reshape(-1)  # our own copy, sorted in place
-    n = flat.size
-    k = n // 2
-    flat.partition(k)  # flat[k] is the k-th smallest; flat[:k] holds the k smaller ones
-    upper = np.sqrt(flat[k])
-    if n % 2:
-        return float(upper)
-    lower = np.sqrt(flat[:k].max())
-    return float((lower + upper) / np.float32(2.0))
+    flat = np.array(squares[:, ::2, ::2]).reshape(len(squares), -1)  # our own copy, sorted in place
+    m = flat.shape[1]
+    k = m // 2
+    flat.partition(k, axis=1)  # flat[:, k] is the k-th smallest; flat[:, :k] holds the k smaller ones
+    upper = np.sqrt(flat[:, k])
+    if m % 2:
+        return upper.astype(np.float64)
+    return ((np.sqrt(flat[:, :k].max(axis=1)) + upper) / np.float32(2.0)).astype(np.float64)
 
 
 @functools.lru_cache(maxsize=16)
@@ -125,13 +167,28 @@ def _power_tables(h: int, w: int, max_order: int) -> tuple[np.ndarray, np.ndarra
 
 def raw_moments(f: np.ndarray, max_order: int = MAX_ORDER) -> tuple[np.ndarray, float]:
     """``M[p, q] = Σ x'^p y'^q f / m00`` for ``p, q ≤ max_order`` (scaled coordinates), and ``m00``."""
-    h, w = f.shape
-    pyt, px = _power_tables(h, w, max_order)
-    m = pyt @ f.astype(np.float64) @ px  # m[q, p] = Σ_y Σ_x y'^q x'^p f
-    m00 = float(m[0, 0])
-    if m00 <= 0:
+    m, m00 = raw_moments_stack(f[None], max_order)
+    return m[0], float(m00[0])
+
+
+def raw_moments_stack(f: np.ndarray, max_order: int = MAX_ORDER) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`raw_moments` of each image of ``f (n, H, W)``: ``M (n, k+1, k+1)`` and ``m00 (n,)``."""
+    m = moment_sums(f, max_order)
+    m00 = m[:, 0, 0].copy()
+    if not (m00 > 0).all():
         raise DescriptorError("moments: zero moment mass (object lost)")
-    return (m / m00).T, m00
+    return (m / m00[:, None, None]).transpose(0, 2, 1), m00
+
+
+def moment_sums(f: np.ndarray, max_order: int = MAX_ORDER) -> np.ndarray:
+    """``m[i, q, p] = Σ_y Σ_x y'^q x'^p f_i`` (n, k+1, k+1), float64, of the images ``f (n, H, W)``.
+
+    Two matrix products per image, the sums over x first (``f_i · x'^p``, then ``y'^q ·``):
+    numpy hands each image of the stack to the BLAS product it would use for the image alone.
+    """
+    h, w = f.shape[1:]
+    pyt, px = _power_tables(h, w, max_order)
+    return pyt @ (f.astype(np.float64, copy=False) @ px)
 
 
 @functools.lru_cache(maxsize=None)
@@ -177,29 +234,42 @@ class MomentsDescriptor:
         return _columns(self.name)  # the servo asks for them at every image
 
     def reference(self, image: np.ndarray) -> dict[str, Any]:
-        axis = shape_of(self._gradient(image))[2]
-        return {"axis": axis.tolist()}
-
-    def _gradient(self, image: np.ndarray) -> np.ndarray:
-        try:
-            return gradient_image(image, self.noise_floor)
-        except DescriptorError as err:  # name the variant the user configured
-            raise DescriptorError(str(err).replace("moments:", f"{self.name}:", 1)) from None
+        return {"axis": self._rows([image], [None])[0][2:4]}
 
     def compute(self, image: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
-        f = self._gradient(image)
-        physical, orders = self._variant
-        centroid, radii, axis, m = shape_of(f, reference.get("axis"))
-        vals = centroid.tolist()
-        if physical:
-            vals += axis.tolist() + radii.tolist()
-        rows = m.tolist()
-        for k in orders:
-            vals += [rows[p][k - p] for p in range(k, -1, -1)]
-        out = np.array(vals, dtype=np.float64)
-        if not np.isfinite(out).all():
-            raise DescriptorError(f"{self.name}: non-finite descriptor values")
-        return out
+        return self.compute_many([image], [reference])[0]
+
+    def compute_many(self, images: Sequence[np.ndarray], references: Sequence[dict[str, Any]]) -> np.ndarray:
+        """The descriptor vectors ``float64 (n, len(columns))`` of ``n`` images of one shape.
+
+        Each row has the bits :meth:`compute` gives for its image alone (that is the batch of
+        one); a stereo servo computes both cameras in one call of each primitive. The values
+        are finite: the gradient image's mean is checked (``checked_values`` checks again).
+        """
+        rows = self._rows(images, [r.get("axis") for r in references])
+        if not self._variant[0]:  # moments_raw: no axis, no radii
+            rows = [r[:2] + r[6:] for r in rows]
+        return np.array(rows, dtype=np.float64)
+
+    def _rows(self, images: Sequence[np.ndarray], axes: Sequence[Any]) -> list[list[float]]:
+        """Per image ``[x̄, ȳ, v1, v2, r1, r2]`` and the variant's raw moments, as floats."""
+        orders = self._variant[1]
+        try:
+            f = gradient_images(images, self.noise_floor)
+        except DescriptorError as err:  # name the variant the user configured
+            raise DescriptorError(str(err).replace("moments:", f"{self.name}:", 1)) from None
+        h, w = f.shape[1:]
+        rows = []
+        # only the orders the variant has (≤ 3 for `moments`): a third less product
+        for s, axis in zip(moment_sums(f, max(orders)).tolist(), axes):
+            m00 = s[0][0]
+            if not m00 > 0:
+                raise DescriptorError(f"{self.name}: zero moment mass (object lost)")
+            vals = _shape(s, m00, h, w, axis)
+            for k in orders:  # m_pq = s[q][p] / m00, for p = k … 0
+                vals += [s[k - p][p] / m00 for p in range(k, -1, -1)]
+            rows.append(vals)
+        return rows
 
     def inertia_axes_px(self, values: np.ndarray) -> np.ndarray | None:
         """End points (4, 2) (px) of the major and minor inertia axes, as drawn in Fig. 5.
@@ -235,12 +305,20 @@ class MomentsDescriptor:
 def shape_of(f: np.ndarray, reference_axis: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Centroid (px), radii (px), main axis (v1, v2) and the scaled raw moments of ``f``."""
     m, m00 = raw_moments(f)
-    h, w = f.shape
+    sums = moment_sums(f[None])[0]
+    xc, yc, v1, v2, r1, r2 = _shape(sums.tolist(), m00, *f.shape, reference_axis)
+    return np.array([xc, yc]), np.array([r1, r2]), np.array([v1, v2]), m
+
+
+def _shape(s: list[list[float]], m00: float, h: int, w: int, reference_axis: Any) -> list[float]:
+    """``[x̄, ȳ, v1, v2, r1, r2]`` (px, unit vector, px) from the moment sums ``s[q][p]`` (see
+    :func:`moment_sums`) of an (H, W) image, of mass ``m00``: plain floats, a few dozen
+    operations, where numpy's per-call cost would be ten times the arithmetic."""
     half = w / 2.0
     cx, cy = (w - 1) / 2.0, (h - 1) / 2.0
     # centroid and central second moments, from the scaled raw ones (back to pixels)
-    (_, ym, m02, *_), (xm, m11, *_), (m20, *_) = m[:3].tolist()
-    centroid = np.array([cx + half * xm, cy + half * ym])
+    (_, xm, m20, *_), (ym, m11, *_), (m02, *_) = s[:3]
+    xm, ym, m20, m11, m02 = xm / m00, ym / m00, m20 / m00, m11 / m00, m02 / m00
     mu20 = (m20 - xm * xm) * half**2
     mu02 = (m02 - ym * ym) * half**2
     mu11 = (m11 - xm * ym) * half**2
@@ -253,7 +331,6 @@ def shape_of(f: np.ndarray, reference_axis: Any = None) -> tuple[np.ndarray, np.
     mean, radius = 0.5 * (mu20 + mu02), math.hypot(0.5 * (mu20 - mu02), b)
     lam1 = mean + radius
     lam2 = (mu20 * mu02 - b * b) / lam1 if lam1 > 0 else mean - radius
-    radii = np.array([math.sqrt(max(lam1, 0.0)), math.sqrt(max(lam2, 0.0))])  # r1 (major), r2 (minor)
     if radius > 0:
         angle = 0.5 * math.atan2(2.0 * b, mu20 - mu02)
         v1, v2 = math.cos(angle), math.sin(angle)
@@ -261,9 +338,11 @@ def shape_of(f: np.ndarray, reference_axis: Any = None) -> tuple[np.ndarray, np.
         v1, v2 = 0.0, 1.0
     if reference_axis is None:
         flip = v1 < 0
-    else:
-        ref1, ref2 = np.asarray(reference_axis, dtype=np.float64).reshape(2).tolist()
-        flip = v1 * ref1 + v2 * ref2 < 0
+    else:  # the reference state's [v1, v2] (JSON), or any array of two values
+        ref1, ref2 = (reference_axis if len(reference_axis) == 2
+                      else np.asarray(reference_axis, dtype=np.float64).reshape(2).tolist())
+        flip = v1 * float(ref1) + v2 * float(ref2) < 0
     if flip:
         v1, v2 = -v1, -v2
-    return centroid, radii, np.array([v1, v2]), m
+    # r1 (major), r2 (minor)
+    return [cx + half * xm, cy + half * ym, v1, v2, math.sqrt(max(lam1, 0.0)), math.sqrt(max(lam2, 0.0))]
