@@ -953,6 +953,112 @@ ablations:
       points descriptor) converges in 90 % of the trials while point IBVS and PnP PBVS (the
       table1_ibvs and table1_pbvs controllers) converge in at most half.
 
+  # Seed stability (issue 9): the same figure from other training, acquisition and trial seeds.
+  seeds_table2:
+    section: "issue 9"
+    claim: >-
+      A figure describes the method, not one trained network: retrained from other seeds
+      (the networks' initial weights, the acquisition, the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table2
+    variants:
+      train_seeds: [models.valve_fourier.seed=106]
+      data_seeds: [datasets.valve.seed=104, experiments.table2.seed=109]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every network of the ensemble from other initial weights and batches;
+      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
+
+  seeds_table3_valve:
+    section: "issue 9"
+    claim: >-
+      A figure describes the method, not one trained network: retrained from other seeds
+      (the networks' initial weights, the acquisition, the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_valve
+    variants:
+      train_seeds: [models.valve_moments.seed=107]
+      data_seeds: [datasets.valve.seed=104, experiments.table3_valve.seed=110]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every network of the ensemble from other initial weights and batches;
+      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
+
+  seeds_table3_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      A figure describes the method, not one trained network: retrained from other seeds
+      (the networks' initial weights, the acquisition, the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_cylinder_head
+    variants:
+      train_seeds: [models.cylinder_head_moments.seed=108]
+      data_seeds: [datasets.cylinder_head.seed=105, experiments.table3_cylinder_head.seed=111]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every network of the ensemble from other initial weights and batches;
+      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
+
+  seeds_table4:
+    section: "issue 9"
+    claim: >-
+      A figure describes the method, not one trained network: retrained from other seeds
+      (both stages' networks, both acquisitions, the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table4
+    variants:
+      train_seeds: [models.cylinder_head_moments.seed=108, models.cylinder_head_correlation.seed=114]
+      data_seeds: [datasets.cylinder_head.seed=105, datasets.cylinder_head_fine.seed=113, two_stage_experiments.table4.seed=112]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every network of the ensemble from other initial weights and batches;
+      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
+
+  seeds_table3_cylinder_head_refined:
+    section: "issue 9"
+    claim: >-
+      A figure describes the method, not one trained network: retrained from other seeds
+      (both stages' networks, both acquisitions, the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_cylinder_head_refined
+    variants:
+      train_seeds: [models.cylinder_head_moments.seed=108, models.cylinder_head_moments_hi_fine.seed=118]
+      data_seeds: [datasets.cylinder_head.seed=105, datasets.cylinder_head_fine.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every network of the ensemble from other initial weights and batches;
+      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
+
 plots:
   training_set:
     title: Final error against training-set size (one 10 000-pose acquisition per scene)

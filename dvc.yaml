@@ -127,6 +127,7 @@ stages:
              pipeline/stages/train.py, pipeline/training.py]
       params:
         - descriptors.points
+        - sensor
         - analytic_models.${key}
       outs:
         - data/models/${key}.safetensors
@@ -215,6 +216,34 @@ stages:
       outs:
         - data/metrics/bounds/${key}.json
 
+  # domain: deps every model file (the entry's experiments name theirs; DVC cannot list them per entry)
+  domain:
+    foreach: ${convergence_domains}
+    do:
+      cmd: python -m pipeline domain ${key}
+      deps: [data/models, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
+             pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
+             pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/metrics.py, pipeline/model.py,
+             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
+             pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/stages/domain.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
+             pipeline/viz/layout.py, pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py,
+             pipeline/viz/trials.py]
+      params:
+        - camera
+        - sensor
+        - robot
+        - descriptors
+        - servo
+        - scenes
+        - perturbations
+        - experiments
+        - two_stage_experiments
+        - convergence_domains.${key}
+      outs:
+        - data/metrics/domain/${key}.json
+
   report:
     cmd: python -m pipeline report
     deps: [data/metrics/evaluate, data/metrics/bounds, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
@@ -228,8 +257,6 @@ stages:
       - sensor
       - robot
       - servo
-      - models
-      - analytic_models
       - bounds
       - experiments
       - two_stage_experiments

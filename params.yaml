@@ -480,6 +480,7 @@ servo:                       # every experiment's servo defaults; an experiment'
   divergence_factor: 4.0     # image error growth past this × the initial one is divergence
   max_input_distance_q99: 1.0  # "converged" only on the training data, else "extrapolated" (null: no check)
   max_spread_q99: 2.0        # ... and where the networks agree, else "uncertain" (null: no check)
+  max_residual_q99: 3.0      # ... and near the reference image (photometric), else "stalled" (null: no check)
   max_step_mm: 400.0         # safety limits of one commanded step
   max_step_deg: 45.0
 
@@ -699,6 +700,19 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       run_to_max_moves: true
       settle_gain: 1.0
       settle_schedule: harmonic
+
+convergence_domains:         # domain@<name> → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
+  points4:                   # the network against point IBVS and PnP PBVS, from the same starts
+    experiments: [table1, table1_ibvs, table1_pbvs]
+    ratios: [1, 2, 3, 4, 5]
+    trials: 40
+    seed: 21
+  cylinder_head:             # moments, the two-stage table4, and photometric servoing (stereo, mono)
+    experiments: [table3_cylinder_head, table4, table3_cylinder_head_photometric,
+                  table3_cylinder_head_photometric_mono]
+    ratios: [1, 2, 3, 4, 5]
+    trials: 40
+    seed: 22
 
 bounds:                      # bounds@<name> → data/metrics/bounds/<name>.json (pipeline/bounds.py)
   points4:                   # Cramér–Rao bound of one capture at the reference, and the robot's floor

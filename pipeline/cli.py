@@ -135,17 +135,31 @@ def bounds(name: str, params: Path = ParamsOpt) -> None:
 
 @app.command()
 @_user_errors
+def domain(name: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
+    """Write data/metrics/domain/NAME.json: converged fraction against the start offset per controller."""
+    from pipeline.stages.domain import domain as run
+
+    m = run(load_params(params), name, progress=progress)
+    for experiment, e in m["experiments"].items():
+        fractions = ", ".join(f"{r}× {v['converged_fraction']:.0%}" for r, v in e["ratios"].items())
+        typer.echo(f"{name} {experiment} ({e['positioner']}): converged {fractions}")
+
+
+@app.command()
+@_user_errors
 def figures(experiments: list[str] = typer.Argument(None, help="experiments (default: all)"),
             params: Path = ParamsOpt) -> None:
     """Write docs/images/<experiment>.png (the first trial: reference, initial and final images) and,
-    for all experiments, docs/images/learning_curves.png; each noted in docs/images/manifest.json."""
-    from pipeline.figures import write_figures, write_learning_curves
+    for all experiments, docs/images/learning_curves.png and convergence_domain_<name>.png; each noted in docs/images/manifest.json."""
+    from pipeline.figures import write_domain_figures, write_figures, write_learning_curves
 
     p = load_params(params)
     for out in write_figures(p, experiments or None):
         typer.echo(f"wrote {out}")
     if not experiments:
         typer.echo(f"wrote {write_learning_curves(p)}")
+        for out in write_domain_figures(p):
+            typer.echo(f"wrote {out}")
 
 
 @app.command("acquisition-rrd")
@@ -173,7 +187,15 @@ def screenshot(
     """Save a screenshot of the Rerun viewer showing RRD (headless: no display needed)."""
     from pipeline.viz.screenshot import screenshot as shoot
 
+    from pipeline import images
+
+    stages = images.producing_stages(rrd) if out.parent.resolve() == images.IMAGES_DIR.resolve() else None
     shown = shoot(rrd, out, recording=recording, at=at, catalogue=catalogue)
+    if stages is not None:  # a docs image: noted in the manifest with what it shows
+        command = " ".join(["python -m pipeline screenshot", str(rrd), str(out)]
+                           + ([f"--recording {recording}"] if recording else []) + ([f"--at {at}"] if at is not None else [])
+                           + (["--catalogue"] if catalogue else []))
+        images.record(out, command, stages, ["pipeline/viz/screenshot.py"])
     typer.echo(f"wrote {out} ({shown})")
 
 

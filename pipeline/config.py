@@ -219,6 +219,23 @@ class BoundConfig(Section):
     linearity_tolerance: float = Field(0.25, gt=0, lt=1)
 
 
+# --------------------------------------------------------------------------- convergence domains
+
+
+class ConvergenceDomainConfig(Section):
+    """Converged fraction against the start offset, per controller (``domain@<name>``).
+
+    Each of ``experiments`` (single- or two-stage, all of one scene and pose ranges) is run
+    again with ``trials`` start poses at each of ``ratios`` × the training ranges, from the
+    same ``seed``: the same start poses for every controller, its own servo settings.
+    """
+
+    experiments: list[str] = Field(min_length=1)
+    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(min_length=1)
+    trials: int = Field(40, ge=1, le=100_000)
+    seed: int = Field(0, ge=0)
+
+
 class Params(Section):
     """The whole of ``params.yaml``."""
 
@@ -239,6 +256,7 @@ class Params(Section):
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
     two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
     bounds: dict[str, BoundConfig] = Field(default_factory=dict)
+    convergence_domains: dict[str, ConvergenceDomainConfig] = Field(default_factory=dict)
 
     @model_validator(mode="before")
     @classmethod
@@ -396,6 +414,26 @@ class Params(Section):
 
     def bound(self, name: str) -> BoundConfig:
         return _lookup(self.bounds, name, "bounds")
+
+    @model_validator(mode="after")
+    def _domains_resolve(self) -> "Params":
+        problems: list[str] = []
+        known = self.all_experiments()
+        for name, d in self.convergence_domains.items():
+            missing = [e for e in d.experiments if e not in known]
+            if missing:
+                problems.append(f"convergence_domains.{name}.experiments: unknown experiment(s) {missing}")
+                continue
+            scenes = {known[e].scene for e in d.experiments}
+            if len(scenes) > 1:
+                problems.append(f"convergence_domains.{name}.experiments: of several scenes {sorted(scenes)}; "
+                                f"a domain compares controllers on the same start poses of one scene")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+    def convergence_domain(self, name: str) -> ConvergenceDomainConfig:
+        return _lookup(self.convergence_domains, name, "convergence_domains")
 
     # Look-ups that name the key when it is missing.
     def dataset(self, name: str) -> DatasetConfig:

@@ -148,3 +148,51 @@ def write_learning_curves(params: Params) -> Path:
     images.record(out, "python -m pipeline figures", [f"train@{m}" for m in params.models],
                   ["pipeline/figures.py"])
     return out
+
+
+def domain_figure(result: dict) -> bytes:
+    """PNG: converged fraction (of all trials) and final error RMS against the start offset, a line a controller."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (conv, err) = plt.subplots(1, 2, figsize=(10, 3.6), constrained_layout=True)
+    for experiment, e in result["experiments"].items():
+        ratios = [float(r) for r in e["ratios"]]
+        label = f"{e['positioner']} ({experiment})"
+        conv.plot(ratios, [100 * v["converged_fraction"] for v in e["ratios"].values()], "o-", label=label)
+        err.plot(ratios, [v["T_rms_mm"] if v["T_rms_mm"] is not None else float("nan") for v in e["ratios"].values()],
+                 "o-", label=label)
+    conv.set_ylim(-3, 103)
+    conv.set_ylabel("converged (% of all trials)")
+    err.set_yscale("log")
+    err.set_ylabel("final T RMS of the converged (mm)")
+    for ax in (conv, err):
+        ax.set_xlabel("start offset (× the training ranges)")
+        ax.grid(True, alpha=0.3, which="both")
+    conv.legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"convergence domain, {result['scene']}: {result['trials']} trials a ratio, the same starts "
+                 f"for every controller", fontsize=10)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def write_domain_figures(params: Params) -> list[Path]:
+    """``docs/images/convergence_domain_<name>.png`` for each ``convergence_domains`` entry."""
+    import json
+
+    written = []
+    for name in params.convergence_domains:
+        path = paths.domain_metrics(name)
+        if not path.is_file():
+            raise PipelineError(f"{path}: not found (run dvc repro domain@{name})")
+        out = OUT_DIR / f"convergence_domain_{name}.png"
+        write_bytes(out, domain_figure(json.loads(path.read_text())))
+        images.record(out, "python -m pipeline figures", [f"domain@{name}"], ["pipeline/figures.py"])
+        written.append(out)
+    return written

@@ -79,3 +79,15 @@ def stale(manifest: Path = MANIFEST, lock: Path = LOCK) -> list[str]:
         if now != entry["fingerprint"]:
             out.append(f"{name}: stale (redraw with `{entry['command']}`)")
     return out
+
+
+def producing_stages(recording: Path, lock: Path = LOCK) -> list[str]:
+    """The stages whose outputs ``recording`` is (or, for an acquisition's .rrd, the MCAP it was
+    converted from): what a screenshot of it shows."""
+    wanted = {str(Path(recording)), str(Path(recording).with_suffix(".mcap"))}
+    found = sorted(name for name, entry in _lock_stages(lock).items()
+                   if any(o.get("path") in wanted for o in entry.get("outs", [])))
+    if not found:
+        raise PipelineError(f"{recording}: no stage in {lock} writes it (a screenshot for docs/images must show "
+                            f"a pipeline output)")
+    return found

@@ -65,3 +65,7 @@ def table(name: str) -> Path:
 
 def bounds_metrics(name: str) -> Path:
     return Path("data/metrics/bounds") / f"{name}.json"
+
+
+def domain_metrics(name: str) -> Path:
+    return Path("data/metrics/domain") / f"{name}.json"

@@ -441,7 +441,7 @@ def test_diverging_trials_are_recorded_and_the_experiment_goes_on(project_with_m
     code, err = cli("evaluate", "table1", "--no-progress")
     assert code == 0, err
     m = json.loads((root / "data/metrics/evaluate/table1.json").read_text())
-    assert m["ratios"]["1"]["outcomes"] == {"converged": 3, "extrapolated": 0, "uncertain": 0, "max_moves": 0, "diverged": 0,
+    assert m["ratios"]["1"]["outcomes"] == {"converged": 3, "extrapolated": 0, "uncertain": 0, "stalled": 0, "max_moves": 0, "diverged": 0,
                                             "no_start": 0}
     r20 = m["ratios"]["20"]
     assert r20["outcomes"]["no_start"] == 2  # started with the dots out of view: counted apart

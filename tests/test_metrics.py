@@ -23,7 +23,8 @@ def test_no_start_is_counted_apart_and_both_fractions_are_given():
     s = summarise_trials(_trials(["converged", "diverged", "no_start", "no_start", "converged"],
                                  [0.1, 5.0, 40.0, 40.0, -0.1]))
     assert s["trials"] == 5 and s["started"] == 3
-    assert s["outcomes"] == {"converged": 2, "extrapolated": 0, "max_moves": 0, "diverged": 1, "no_start": 2}
+    assert s["outcomes"] == {"converged": 2, "extrapolated": 0, "uncertain": 0, "stalled": 0, "max_moves": 0,
+                             "diverged": 1, "no_start": 2}
     assert s["converged_fraction"] == pytest.approx(2 / 5)
     assert s["converged_fraction_of_started"] == pytest.approx(2 / 3)
     assert s["final_error"]["tx"]["mean"] == pytest.approx(0.0)  # over the converged trials only

@@ -66,10 +66,9 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     shown = run(["dvc", "metrics", "show", "--json"], project)
     metrics = json.loads(shown[shown.index("{"):])
     files = next(iter(metrics.values()))["data"]
-    assert set(files["data/metrics/summary/table1/ratio1.json"]["data"]) == {
+    assert set(files["data/metrics/summary/table1/r1.json"]["data"]) == {
         "converged", "no_start", "T_rms_mm", "R_rms_deg", "moves"}
-    assert set(files["data/metrics/summary/points4_points.json"]["data"]) == {
-        "test_rms", "test_T_rms_mm", "test_R_rms_deg"}
+    assert set(files["data/metrics/summary/points4_points.json"]["data"]) == {"T_rms_mm", "R_rms_deg"}
     # a narrow table: every metrics file has a few figures, the full statistics are outputs
     table = run(["dvc", "metrics", "show"], project)
     assert max(len(line) for line in table.splitlines()) < 160, table

@@ -33,6 +33,7 @@ _OVERRIDE = re.compile(r"^(\+{0,2})([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z0-9_]+)*)=
 # Figures a condition can use (pipeline/ablations/rules.py computes them).
 Metric = Literal[
     "axis_std",        # final error std per axis (mm, deg): the paper's tables 2-4 measure
+    "axis_rms",        # final error RMS per axis, sqrt(mean² + std²) (mm, deg): what a robot is off by
     "paper_ratio",     # max over axes of our std / the paper's std (≤ 1: every axis within the paper's)
     "translation_mm",  # mean |final error| over tx, ty, tz (table 1's 3D T error)
     "rotation_deg",    # the same over rx, ry, rz (table 1's 3D R error)
@@ -45,7 +46,7 @@ Metric = Literal[
     "moves",           # mean moves of the converged trials
     "test_rms",        # the network's test-set RMS (standardised outputs, train metrics)
 ]
-PER_AXIS: frozenset[str] = frozenset({"axis_std"})
+PER_AXIS: frozenset[str] = frozenset({"axis_std", "axis_rms"})
 
 
 class _Strict(BaseModel):

@@ -15,7 +15,7 @@ from pipeline.geometry import AXES
 from pipeline.io import write_bytes, write_text
 
 IMAGES_DIR = Path("docs/images")
-LABELS = {"axis_std": "std", "paper_ratio": "max std / paper's std", "translation_mm": "T error",
+LABELS = {"axis_std": "std", "axis_rms": "RMS", "paper_ratio": "max std / paper's std", "translation_mm": "T error",
           "rotation_deg": "R error", "image_px": "2D error", "converged": "converged",
           "converged_started": "converged of those that started", "no_start": "could not start",
           "final_t_mm": "final T RMS", "final_r_deg": "final R RMS",
@@ -51,7 +51,7 @@ def describe(c: Condition) -> str:
     subject = f"{LABELS[c.metric]} {'|'.join(c.of)}"
     if c.over:
         subject += f" / {'|'.join(c.over)}"
-        if c.metric == "axis_std":
+        if c.metric in ("axis_std", "axis_rms"):
             subject += {"mean": " (mean over axes)", "min": " (best axis)", "max": " (worst axis)"}[c.axes]
     if c.at_ratio != "1" or c.over_ratio != c.at_ratio:
         subject += f", start range ×{c.at_ratio}" + (f" over ×{c.over_ratio}" if c.over_ratio != c.at_ratio else "")
@@ -63,7 +63,7 @@ def _result_text(r: ConditionResult) -> str:
     items = []
     for p in r.pairs:
         name = LABELS[c.metric] + " " + (f"{p.of} / {p.over}" if p.over else p.of)
-        if c.metric == "axis_std" and c.axes != "mean":
+        if c.metric in ("axis_std", "axis_rms") and c.axes != "mean":
             name += " (best axis)" if c.axes == "min" else " (worst axis)"
         if c.at_ratio != "1" or c.over_ratio != c.at_ratio:
             name += f" at ×{c.at_ratio}" + (f" over ×{c.over_ratio}" if p.over and c.over_ratio != c.at_ratio else "")

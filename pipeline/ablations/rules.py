@@ -73,6 +73,9 @@ def figure(metric: str, m: Measurement | None, at_ratio: str = "1",
     r = _ratio_block(m, at_ratio)
     if r is None:
         return None
+    if metric == "axis_rms":
+        rms = {a: _num(r["final_error"][a].get("rms")) for a in AXES}
+        return None if any(v is None for v in rms.values()) else rms  # type: ignore[return-value]
     if metric in ("axis_std", "paper_ratio"):
         stds = {a: _num(r["final_error"][a]["std"]) for a in AXES}
         if any(v is None for v in stds.values()):

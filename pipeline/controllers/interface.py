@@ -134,6 +134,11 @@ class Controller(Protocol):
         reference, worst axis; None for a controller without one."""
         ...
 
+    def residual_q99(self, measurement: Measurement) -> float | None:
+        """The image residual over its 99th percentile at the reference (a law that settles in a
+        local minimum far from the reference image); None: no check."""
+        ...
+
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
         """What the reference looks like to the law, drawn on the reference image."""
         ...
@@ -177,3 +182,6 @@ class PointMarks:
 
     def spread_q99(self, command: Command) -> None:
         return None
+
+    def residual_q99(self, measurement: Measurement) -> None:
+        return None  # the points' error itself is the law's residual: it settles at zero

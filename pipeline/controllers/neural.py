@@ -166,6 +166,9 @@ class NeuralPositioner:
     def input_distance_q99(self, measurement: Measurement) -> float | None:
         return self.regressor.input_distance_q99(measurement.feature_error)
 
+    def residual_q99(self, measurement: Measurement) -> None:
+        return None  # the domain and spread checks say where the networks' fixed point can be trusted
+
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
         return self.descriptor.marks(self.reference_values[camera], reference=True)
 
@@ -235,10 +238,10 @@ class NeuralPositioner:
         curve = pl.DataFrame(fits[0].curve).with_columns(pl.col("epoch").cast(pl.Int64))
         reg.save(paths.model_prefix(model), out)
         out.write_json(paths.train_metrics(model), metrics)
+        # the test split's pose error, under the names the trials' summaries use (one narrow table)
         out.write_json(paths.train_summary(model), {
-            "test_rms": metrics["test_rms_normalised"],
-            "test_T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
-            "test_R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6)})
+            "T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
+            "R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6)})
         out.write_text(paths.learning_curve(model), curve.write_csv(float_precision=6))
         return metrics
 

@@ -22,6 +22,15 @@ The law is the paper's Levenberg–Marquardt-like one, with the Hessian at the d
 ``mu`` defaults to 0.01, the value of ViSP's ``photometricVisualServoingWithoutVpServo``
 example of that paper's law (which lowers it to 1e-4 after 90 iterations, i.e. towards
 Gauss–Newton once close; a look-and-move loop converging in a few moves keeps it fixed).
+
+The law is local: from far away it settles in a minimum of the residual that is not the
+reference. Whether the image is the reference's is judged on the residual left after the
+best affine fit ``a · I* + b`` of the frame's lighting (a global gain and offset, which the
+law itself does not model: at the default lighting spread they alone leave 10 grey levels
+RMS on a bright scene). The model stores that residual's 99th percentile over simulated
+captures at the reference (read noise, lighting; ``residual_q99``), and a settled trial
+whose residual is several times it is ``stalled`` (:mod:`pipeline.servo.outcome`), not
+converged.
 """
 
 from __future__ import annotations
@@ -32,11 +41,12 @@ import numpy as np
 from pydantic import Field
 from scipy.ndimage import correlate1d
 
-from pipeline.camera import StereoRig
+from pipeline.camera import SensorModel, StereoRig
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, checked_cameras, checked_image
 from pipeline.controllers.reference import peer_info, reference_material, save_controller
 from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
 from pipeline.errors import ControllerError
+from pipeline.geometry import displacement_to_pose
 from pipeline.io import Outputs
 from pipeline.marks import Mark
 from pipeline.robots import StereoFrame
@@ -95,6 +105,7 @@ class PhotometricServo:
     """
 
     kind = "velocity"
+    reference_residual_q99: float | None = None  # grey levels (RMS), from the model file
 
     def __init__(
         self,
@@ -142,6 +153,7 @@ class PhotometricServo:
                                                  x, y, 1.0 / inner, cam.fx_px, cam.fy_px)
             rows.append(l_cam @ velocity_twist_matrix(rig.camera_in_rig(c).inverse()))
             self._reference[c] = ref[b:h - b, b:w - b].ravel()
+        self._reference_stack = np.concatenate([self._reference[c] for c in self.cameras])  # I*, camera order
         l_i = np.vstack(rows)
         hessian = l_i.T @ l_i
         damped = hessian + self.mu * np.diag(np.diag(hessian))
@@ -179,8 +191,10 @@ class PhotometricServo:
             raise ControllerError(f"models.{model}: scene {ref.scene!r} cannot render its depth")
         depths = {c: scene.depth_mm(rig.camera, rig.camera_in_rig(c)) for c in cfg.cameras}
         cls(ref.images, rig, depths, tuple(cfg.cameras), cfg.mu, cfg.border_px)  # refuse a degenerate law now
-        save_controller(out, model, peer_info("photometric", cfg, params, ref), ref.images,
-                        {f"depth_mm.{c}": d for c, d in depths.items()})
+        residual = reference_residual_q99(scene, rig, ref.images, cfg.cameras, cfg.border_px, ref.rotation_center_mm,
+                                          SensorModel.from_config(params.sensor))
+        save_controller(out, model, {**peer_info("photometric", cfg, params, ref), "residual_q99": residual},
+                        ref.images, {f"depth_mm.{c}": d for c, d in depths.items()})
         return {"model": model, "controller": "photometric"}
 
     @classmethod
@@ -191,14 +205,21 @@ class PhotometricServo:
         cfg = PhotometricModelConfig.model_validate(info["settings"])
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
         depths = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info["cameras"]}
-        return cls(images, StereoRig.from_config(CameraConfig.model_validate(info["camera"])), depths,
-                   tuple(cfg.cameras), cfg.mu, cfg.border_px, stage)
+        servo = cls(images, StereoRig.from_config(CameraConfig.model_validate(info["camera"])), depths,
+                    tuple(cfg.cameras), cfg.mu, cfg.border_px, stage)
+        servo.reference_residual_q99 = info.get("residual_q99")
+        return servo
 
     def input_distance_q99(self, measurement: Measurement) -> None:
         return None  # an analytic law has no training data to leave
 
     def spread_q99(self, command: Command) -> None:
         return None
+
+    def residual_q99(self, measurement: Measurement) -> float | None:
+        if not self.reference_residual_q99:
+            return None
+        return measurement.details["residual_grey"] / self.reference_residual_q99
 
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
         return []  # the law's feature is the image itself
@@ -217,6 +238,7 @@ class PhotometricServo:
             image_error=float(np.sqrt(np.mean(error**2))),
             image_error_unit="grey",
             mean_offset=float(error.mean()),
+            details={"residual_grey": lighting_compensated_rms(error, self._reference_stack)},
         )
 
     def command(self, measurement: Measurement) -> Command:
@@ -225,3 +247,36 @@ class PhotometricServo:
             raise ControllerError(f"photometric: the feature error has {e.size} entries, the law "
                                   f"{self._gain_matrix.shape[1]} pixels")
         return Command("velocity", screw_rad_to_deg(-self._gain_matrix @ e))
+
+
+REFERENCE_CAPTURES = 64  # simulated captures at the reference for the residual's 99th percentile
+
+
+def reference_residual_q99(scene: Any, rig: StereoRig, images: Mapping[str, np.ndarray], cameras: list[str],
+                           border_px: int, rotation_center_mm: float, sensor: SensorModel,
+                           seed: int = 0) -> float:
+    """The 99th percentile (grey levels) of the lighting-compensated RMS residual of captures at
+    the reference pose (:func:`lighting_compensated_rms`), over the pixels the law uses: what
+    the residual is where the law should end (read noise and lighting of ``sensor``;
+    ``images``: the reference images ``I*``)."""
+    rng = np.random.default_rng(seed)
+    pose = displacement_to_pose(np.zeros(6), rotation_center_mm)
+    radiance = {c: scene.render(rig.camera, pose @ rig.camera_in_rig(c)) for c in cameras}
+    h, w = rig.camera.shape
+    b = border_px
+    reference = np.concatenate([images[c][b:h - b, b:w - b].astype(np.float64).ravel() for c in cameras])
+    rms = []
+    for _ in range(REFERENCE_CAPTURES):
+        lighting = sensor.draw_lighting(rng)
+        e = np.concatenate([sensor.expose(radiance[c], lighting, rng)[b:h - b, b:w - b].astype(np.float64).ravel()
+                            for c in cameras]) - reference
+        rms.append(lighting_compensated_rms(e, reference))
+    return round(float(np.quantile(rms, 0.99)), 6)
+
+
+def lighting_compensated_rms(error: np.ndarray, reference: np.ndarray) -> float:
+    """RMS (grey levels) of ``error = I − I*`` (N,) after the least-squares fit ``a · I* + b``
+    of it (``reference``: I* (N,)): what a global lighting gain and offset do not explain."""
+    design = np.stack([reference, np.ones_like(reference)], axis=1)
+    coef, *_ = np.linalg.lstsq(design, error, rcond=None)
+    return float(np.sqrt(np.mean((error - design @ coef) ** 2)))

@@ -156,12 +156,13 @@ def _decide(positioner: Controller, meas: Measurement, command: Command, cfg: Se
         return outcome.DIVERGED, grown
     if settled and not cfg.run_to_max_moves:
         return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas), settled,
-                                       positioner.spread_q99(command))
+                                       positioner.spread_q99(command), positioner.residual_q99(meas))
     if moves_made >= cfg.max_moves:
         if result.settled_move is not None:
             return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas),
                                            f"{result.reason} at move {result.settled_move}; "
-                                           f"ran on to {cfg.max_moves} moves", positioner.spread_q99(command))
+                                           f"ran on to {cfg.max_moves} moves", positioner.spread_q99(command),
+                                           positioner.residual_q99(meas))
         return outcome.MAX_MOVES, f"stopped after {cfg.max_moves} moves"
     return None, None
 
@@ -203,7 +204,8 @@ def run_stages(
             result.switch_move = first
             result.reason += f"{positioner.stage} stage: {part.reason}"
             return result
-        if part.status in (outcome.DIVERGED, outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.NO_START):
+        if part.status in (outcome.DIVERGED, outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED,
+                           outcome.NO_START):
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
             result.switch_move = part.movements
             return result

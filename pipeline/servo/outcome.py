@@ -6,6 +6,8 @@
   stalled at a false fixed point of the network's extrapolation, not at the reference;
 - ``uncertain``: the rule fired on the training data, but the ensemble's networks disagree
   there far more than they do about the reference: images like none they were shown;
+- ``stalled``: the rule fired, but the image is still far from the reference image (the
+  residual several times what it is at the reference): a local minimum of an analytic law;
 - ``max_moves``: the rule never fired;
 - ``diverged``: the object was lost, the estimate was not finite, a step exceeded the safety
   limits, the image error grew past ``divergence_factor`` × its initial value, or the robot
@@ -21,10 +23,10 @@ import math
 
 from pipeline.servo.settings import ServoConfig
 
-CONVERGED, EXTRAPOLATED, UNCERTAIN, MAX_MOVES, DIVERGED = (
-    "converged", "extrapolated", "uncertain", "max_moves", "diverged")
+CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, MAX_MOVES, DIVERGED = (
+    "converged", "extrapolated", "uncertain", "stalled", "max_moves", "diverged")
 NO_START = "no_start"
-OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, MAX_MOVES, DIVERGED, NO_START)
+OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, MAX_MOVES, DIVERGED, NO_START)
 
 
 def growth_reason(cfg: ServoConfig, moves_made: int, image_error: float, initial_error: float,
@@ -39,7 +41,7 @@ def growth_reason(cfg: ServoConfig, moves_made: int, image_error: float, initial
 
 
 def settled_outcome(cfg: ServoConfig, input_distance_q99: float | None, settled: str,
-                    spread_q99: float | None = None) -> tuple[str, str]:
+                    spread_q99: float | None = None, residual_q99: float | None = None) -> tuple[str, str]:
     """A settled trial's outcome: converged, unless the network's input is off its training data
     or its networks disagree.
 
@@ -56,6 +58,10 @@ def settled_outcome(cfg: ServoConfig, input_distance_q99: float | None, settled:
     if limit is not None and spread_q99 is not None and spread_q99 > limit:
         return UNCERTAIN, (f"settled where the networks disagree: {spread_q99:.2f} × their 99th-percentile "
                            f"disagreement about the reference (limit {limit:g}); {settled}")
+    limit = cfg.max_residual_q99
+    if limit is not None and residual_q99 is not None and residual_q99 > limit:
+        return STALLED, (f"settled far from the reference image: its residual is {residual_q99:.2f} × its "
+                         f"99th percentile at the reference (limit {limit:g}); {settled}")
     return CONVERGED, settled
 
 

@@ -46,5 +46,9 @@ class ServoConfig(Section):
     # this × their usual disagreement about the reference (its 99th percentile, stored by train)
     # is "uncertain", not converged: the networks were not shown such images. null: no check.
     max_spread_q99: float | None = Field(2.0, gt=0)
+    # A settled trial whose image residual is more than this × its 99th percentile at the
+    # reference (a photometric law, stored by build) is "stalled": a local minimum of the law,
+    # not the reference. null: no check.
+    max_residual_q99: float | None = Field(3.0, gt=0)
     max_step_mm: float = Field(400.0, gt=0)  # a commanded step beyond these is refused
     max_step_deg: float = Field(45.0, gt=0)

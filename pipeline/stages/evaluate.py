@@ -44,6 +44,10 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
         metrics = {
             "experiment": experiment,
             # the networks behind the figure: each neural model's training seeds
+            # each stage's model as its file says (the report reads this, not params.models)
+            "stages": [{"stage": m.controller.stage, "model": m.name, "controller": m.info["controller"],
+                        "descriptor": m.info.get("descriptor"), "cameras": list(m.info["cameras"])}
+                       for m in s.models],
             "training_seeds": {m.name: [n["seed"] for n in m.info["members"]] for m in s.models
                                if m.info.get("controller") == "neural"},
             "perturbation": perturbation_summary(s.scene, exp.perturbation),
@@ -56,7 +60,7 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
             out.write_bytes(paths.trials(experiment), parquet_bytes(table))
             out.write_json(paths.evaluate_metrics(experiment), metrics)
             for r, stats in metrics["ratios"].items():
-                out.write_json(paths.evaluate_summary(experiment) / f"ratio{r}.json", summary(stats))
+                out.write_json(paths.evaluate_summary(experiment) / f"r{r}.json", summary(stats))
     except BaseException:
         recorder.discard()  # a failed stage leaves no partial .rrd
         raise

@@ -70,12 +70,14 @@ class Run:
         self.name = name
         self.exp = params.experiment(name)
         self.metrics = _load(paths.evaluate_metrics(name))
-        self.models = [self.exp.model] + ([self.exp.fine_model] if getattr(self.exp, "fine_model", None) else [])
-        self.controllers = [params.model(m).controller for m in self.models]
+        # the stages' models as evaluate loaded them: what ran, whatever params.models says now
+        stages = self.metrics["stages"]
+        self.models = [st["model"] for st in stages]
+        self.controllers = [st["controller"] for st in stages]
         # a network by its descriptor (the paper's names), a peer by its law
-        self.stages = [params.model(m).descriptor if c == "neural" else c for m, c in zip(self.models, self.controllers)]
+        self.stages = [st["descriptor"] if st["controller"] == "neural" else st["controller"] for st in stages]
         self.final_servo = self.exp.fine_servo if len(self.models) > 1 else self.exp.servo
-        self.cameras = list(params.model(self.models[-1]).cameras)
+        self.cameras = list(stages[-1]["cameras"])
         self.bound = _bound(params, self.exp.scene, self.final_servo, self.cameras)
 
     @property
@@ -117,8 +119,8 @@ def _outcomes(r: dict) -> str:
 def _settings(params: Params, run: Run) -> list[str]:
     servo, sensor, robot = run.exp.servo, params.sensor, params.robot
     lines = []
-    for m, cfg in zip(run.models, [run.exp.servo, run.final_servo][:len(run.models)]):
-        lines.append(f"- `{run.name}`: `{m}` ({params.model(m).controller}), at most {cfg.max_moves} moves, gain "
+    for m, c, cfg in zip(run.models, run.controllers, [run.exp.servo, run.final_servo][:len(run.models)]):
+        lines.append(f"- `{run.name}`: `{m}` ({c}), at most {cfg.max_moves} moves, gain "
                      f"{cfg.gain:g}" + (f" ({cfg.settle_gain:g} once settled, every trial making its "
                                          f"{cfg.max_moves} moves)" if cfg.run_to_max_moves else "")
                      + f"; stopping rule: {_stop_rule(cfg)}.")

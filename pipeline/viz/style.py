@@ -24,11 +24,13 @@ SCENE_COLOR = (255, 255, 255)
 STAGE_MARKERS = {"coarse": "Circle", "fine": "Diamond"}
 
 # The TextLog level of a trial's last line: the viewer colours WARN yellow and ERROR red.
-OUTCOME_LEVEL = {outcome.CONVERGED: "INFO", outcome.EXTRAPOLATED: "WARN", outcome.MAX_MOVES: "WARN",
+OUTCOME_LEVEL = {outcome.CONVERGED: "INFO", outcome.EXTRAPOLATED: "WARN", outcome.UNCERTAIN: "WARN",
+                 outcome.STALLED: "WARN", outcome.MAX_MOVES: "WARN",
                  outcome.DIVERGED: "ERROR", outcome.NO_START: "ERROR"}
 HANDOVER_LEVEL = "WARN"
 
 IMAGE_ERROR_UNITS = {"image_error_px": "px", "image_error_rms_grey": "grey levels, RMS"}
 # A trial's outcome in its name in the viewer's list of recordings.
-OUTCOME_MARKS = {outcome.CONVERGED: "✓", outcome.EXTRAPOLATED: "≈", outcome.MAX_MOVES: "…",
+OUTCOME_MARKS = {outcome.CONVERGED: "✓", outcome.EXTRAPOLATED: "≈", outcome.UNCERTAIN: "?",
+                 outcome.STALLED: "∼", outcome.MAX_MOVES: "…",
                  outcome.DIVERGED: "✗", outcome.NO_START: "∅"}

@@ -206,3 +206,35 @@ def test_photometric_servo_with_the_scenes_depth_converges_on_the_relief(scene_n
         finals[name] = np.abs(pose_to_displacement(robot.true_pose, 550.0)).max()  # mm or deg, worst axis
     assert finals["scene"] < tolerance, finals
     assert finals["plane"] > 10 * finals["scene"], finals
+
+
+def test_the_residual_at_the_reference_is_the_sensors_and_a_far_settle_is_stalled(reference):
+    """The stored residual percentile is what read noise leaves at the reference; a trial that
+    settles with a residual several times it is ``stalled``, not converged."""
+    from pipeline.controllers.photometric import reference_residual_q99
+    from pipeline.controllers.interface import Measurement
+    from pipeline.servo import outcome
+    from pipeline.servo.settings import ServoConfig
+
+    the_rig, images = reference
+    sigma = 2.0
+    q99 = reference_residual_q99(TexturedPlane(), the_rig, images, ["left"], 10, 550.0, SensorModel(sigma, 0.0, 0.0))
+    # the noise-free reference against noisy captures: σ and the quantisation's 1/12 grey²
+    assert np.sqrt(sigma ** 2 + 1 / 12) * 0.98 < q99 < np.sqrt(sigma ** 2 + 1 / 12) * 1.1
+    # a global lighting gain and offset leave it alone: the law's residual is judged without them
+    lit = reference_residual_q99(TexturedPlane(), the_rig, images, ["left"], 10, 550.0, SensorModel(sigma, 0.05, 5.0))
+    assert lit == pytest.approx(q99, rel=0.05)
+    servo = PhotometricServo(images, the_rig, depth_maps(the_rig))
+    servo.reference_residual_q99 = q99
+    robot = plane_robot(the_rig)
+    place(robot, [2.0, -1.5, 3.0, 0.4, -0.3, 0.5])  # a few mm and tenths of a degree away
+    far = servo.measure(robot.capture())
+    assert servo.residual_q99(far) > 3.0
+    noisy = SimRobot(TexturedPlane(), the_rig, SensorModel(sigma, 0.05, 5.0), 0.0, 0.0, seed=3)
+    near = servo.measure(noisy.capture())  # at the reference, under other lighting
+    assert servo.residual_q99(near) < 1.2
+    cfg = ServoConfig()
+    assert outcome.settled_outcome(cfg, None, "r", None, servo.residual_q99(far))[0] == outcome.STALLED
+    assert outcome.settled_outcome(cfg, None, "r", None, servo.residual_q99(near))[0] == outcome.CONVERGED
+    assert outcome.settled_outcome(ServoConfig(max_residual_q99=None), None, "r", None,
+                                   servo.residual_q99(far))[0] == outcome.CONVERGED

@@ -1,0 +1,64 @@
+"""domain@<name>: every controller from the same start poses at each ratio, figures per ratio."""
+
+import json
+import os
+
+import pytest
+
+from pipeline.config import parse_params
+from pipeline.errors import ParamsError
+from pipeline.stages.domain import domain
+from pipeline.stages.train import train
+
+from conftest import tiny_params_dict
+
+
+def _params(**entry):
+    d = tiny_params_dict()
+    d["convergence_domains"] = {"points4": {"experiments": ["table1", "table1_ibvs"], "ratios": [1, 4],
+                                            "trials": 3, "seed": 5, **entry}}
+    return parse_params(d)
+
+
+@pytest.fixture
+def in_project(trained_points4):
+    cwd = os.getcwd()
+    os.chdir(trained_points4)
+    params = _params()
+    train(params, "points4_ibvs", progress=False)  # the build@ stage's command
+    yield params
+    os.chdir(cwd)
+
+
+def test_domain_runs_each_controller_at_each_ratio_and_is_deterministic(in_project):
+    first = domain(in_project, "points4", progress=False, workers=1)
+    raw = open("data/metrics/domain/points4.json", "rb").read()
+    again = domain(in_project, "points4", progress=False, workers=2)
+    assert open("data/metrics/domain/points4.json", "rb").read() == raw and first == again
+    assert first["ratios"] == [1.0, 4.0] and first["scene"] == "points4"
+    assert {e: v["positioner"] for e, v in first["experiments"].items()} == {"table1": "points", "table1_ibvs": "ibvs"}
+    for e in first["experiments"].values():
+        for r in ("1", "4"):
+            f = e["ratios"][r]
+            assert f["trials"] == 3 and sum(f["outcomes"].values()) == 3
+            assert f["converged_fraction"] == f["outcomes"]["converged"] / 3
+    assert json.loads(raw) == first
+
+
+def test_every_controller_of_a_domain_starts_from_the_same_poses(in_project):
+    """The entry's seed, not each experiment's own, draws the starts: the first move's true pose agrees."""
+    from pipeline import runner
+    from pipeline.stages.domain import _with_starts
+
+    firsts = []
+    for e in ("table1", "table1_ibvs"):
+        s = runner.setup(_with_starts(in_project, e, [1.0, 4.0], 3, 5), e)
+        firsts.append([t.displacement.tolist() for t in runner.starts(s)])
+    assert firsts[0] == firsts[1]
+
+
+def test_a_domain_over_two_scenes_or_unknown_experiments_is_refused():
+    with pytest.raises(ParamsError, match="convergence_domains.points4.experiments: unknown"):
+        _params(experiments=["table1", "nope"])
+    with pytest.raises(ParamsError, match="of several scenes"):
+        _params(experiments=["table1", "table2"])
