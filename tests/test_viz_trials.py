@@ -31,8 +31,9 @@ class FakeStage:
 
     image_error_name = "image_error_px"
 
-    def __init__(self, stage: str, cameras: tuple[str, ...], offset_px: float) -> None:
+    def __init__(self, stage: str, cameras: tuple[str, ...], offset_px: float, ensemble_size: int = 1) -> None:
         self.stage, self.cameras, self.offset_px = stage, cameras, offset_px
+        self.ensemble_size = ensemble_size
 
     def reference_marks(self, camera):
         return [("points", Crosses(np.array([[40.0, 40.0], [80.0, 80.0]]) + self.offset_px, diagonal=True))]
@@ -49,12 +50,12 @@ def _step(move: int, stage: str, error_mm: float, cameras=("left", "right")) -> 
     meas = Measurement(np.zeros(4), image_error=10 * error_mm, image_error_unit="px", mean_offset=error_mm,
                        points_px=points)
     return Step(move, stage, truth, -truth, -0.5 * truth, 10 * error_mm, error_mm, 0.1, 1.0,
-                StereoFrame(images, 1_000 + move, {}), meas)
+                StereoFrame(images, 1_000 + move, {}), meas, spread=np.full(6, error_mm / 10))
 
 
 def record_two_stage(out: Path) -> None:
     """Two trials of a coarse → fine experiment (stereo), the hand-over at move 2."""
-    stages = [FakeStage("coarse", ("left", "right"), 0.0), FakeStage("fine", ("left", "right"), 5.0)]
+    stages = [FakeStage("coarse", ("left", "right"), 0.0, ensemble_size=3), FakeStage("fine", ("left", "right"), 5.0)]
     images = {s.stage: {c: np.full((128, 128), 100 + i, np.uint8) for c in ("left", "right")}
               for i, s in enumerate(stages)}
     recorder = TrialRecorder(out, TrialLayout.of("demo", stages, RIG), RIG)
@@ -148,7 +149,8 @@ def test_every_entity_a_trial_logs_appears_in_some_view(tmp_path, record, record
     app = recording_id.split("-")[0]
     stages = ("coarse", "fine") if app == "demo" else ("coarse",)
     cameras = ("left", "right") if app == "demo" else ("left",)
-    views = layout.views(layout.trial_blueprint(app, stages, cameras, ("image_error_px",), (128, 128)))
+    views = layout.views(layout.trial_blueprint(app, stages, cameras, ("image_error_px",), (128, 128),
+                                                spread=app == "demo"))
     logged: dict[str, set[str]] = {}
     for row in rows(out, recording_id):
         if not row.entity.startswith("/__properties"):
@@ -243,3 +245,12 @@ def test_a_discarded_recorder_leaves_nothing(tmp_path):
 
 def test_rows_helper_sees_static_rows(two_stage):
     assert any(isinstance(r, Row) and r.time is None for r in rows(two_stage, "demo-ratio1-trial000"))
+
+
+def test_an_ensembles_spread_is_plotted_per_move_and_only_for_an_ensemble(two_stage, tmp_path):
+    spread = [r for r in rows(two_stage, "demo-ratio1-trial000")
+              if r.entity == f"/{layout.plot_entity(layout.SPREAD_T, 'coarse')}" and r.time is not None]
+    assert [r.time for r in spread] == [0, 1, 2]
+    mono = tmp_path / "m.rrd"
+    record_mono(mono)  # one network: no spread plot, nothing logged there
+    assert not [r for r in rows(mono, "mono-ratio1-trial000") if "spread" in r.entity]

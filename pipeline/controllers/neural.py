@@ -126,6 +126,11 @@ class NeuralPositioner:
         return Measurement(feature_error=offsets, image_error=sum(errors) / len(errors), image_error_unit="px",
                            mean_offset=total / offsets.size, details={"values": dict(zip(self.cameras, values))})
 
+    @property
+    def ensemble_size(self) -> int:
+        """How many networks the estimate is the mean of."""
+        return len(self.regressor.networks)
+
     def estimates(self, offsets: np.ndarray) -> np.ndarray:
         """Every network's displacement estimate (K, 6) (mm, deg) for inputs ``offsets (D,)``.
 

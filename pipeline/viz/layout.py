@@ -67,6 +67,10 @@ ERROR_R = Plot("error_R_deg", "true error R (deg)", ROTATION)
 LOG_ERROR_T = Plot("log10_abs_error_T_mm", "log₁₀ |true error| T (mm)", TRANSLATION)
 LOG_ERROR_R = Plot("log10_abs_error_R_deg", "log₁₀ |true error| R (deg)", ROTATION)
 AXIS_PLOTS = (MOVE_T, MOVE_R, ERROR_T, ERROR_R, LOG_ERROR_T, LOG_ERROR_R)
+# an ensemble's disagreement (std of its networks' estimates) at each image: the servo's own uncertainty
+SPREAD_T = Plot("spread_T_mm", "ensemble spread T (mm)", TRANSLATION)
+SPREAD_R = Plot("spread_R_deg", "ensemble spread R (deg)", ROTATION)
+SPREAD_PLOTS = (SPREAD_T, SPREAD_R)
 
 
 def image_error_plot(image_error_name: str) -> Plot:
@@ -132,12 +136,13 @@ def _image(origin: str, name: str, size_px: tuple[int, int]) -> rrb.Spatial2DVie
 
 
 def trial_blueprint(application_id: str, stages: tuple[str, ...], cameras: tuple[str, ...],
-                    image_error_names: tuple[str, ...], image_size_px: tuple[int, int]) -> rrb.Blueprint:
+                    image_error_names: tuple[str, ...], image_size_px: tuple[int, int],
+                    spread: bool = False) -> rrb.Blueprint:
     """The default layout of the trials of ``application_id`` (an experiment).
 
     ``stages``: the servo stages (coarse, fine); ``cameras``: those the experiment's controllers
     use (a mono model: one); ``image_error_names``: their image-error columns (one plot each);
-    ``image_size_px``: (width, height).
+    ``image_size_px``: (width, height); ``spread``: a stage is an ensemble (its spread plots).
     """
     columns = [rrb.Vertical(_image(camera_entity(c), f"current {c}", image_size_px),
                             _image(reference_entity(c), f"reference {c}", image_size_px), name=f"{c} camera")
@@ -153,6 +158,7 @@ def trial_blueprint(application_id: str, stages: tuple[str, ...], cameras: tuple
     )
     plots = rrb.Vertical(
         *(rrb.Horizontal(_time_series(t), _time_series(r)) for t, r in zip(AXIS_PLOTS[::2], AXIS_PLOTS[1::2])),
+        *([rrb.Horizontal(_time_series(SPREAD_T), _time_series(SPREAD_R))] if spread else []),
         rrb.Horizontal(*(_time_series(image_error_plot(n)) for n in image_error_names)),
         name="plots",
     )

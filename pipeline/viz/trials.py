@@ -67,17 +67,19 @@ class TrialLayout:
     cameras: tuple[str, ...]  # those the stages' controllers use, in rig order
     image_error_names: tuple[str, ...]
     image_size_px: tuple[int, int]  # width, height
+    spread: bool = False  # a stage is an ensemble: its spread is plotted
 
     @staticmethod
     def of(application_id: str, positioners: Sequence[Any], rig: StereoRig) -> "TrialLayout":
         cameras = tuple(c for c in ("left", "right") if any(c in p.cameras for p in positioners))
         names = tuple(dict.fromkeys(p.image_error_name for p in positioners))
+        spread = any(getattr(p, "ensemble_size", 1) > 1 for p in positioners)
         return TrialLayout(application_id, tuple(p.stage for p in positioners), cameras, names,
-                           (rig.camera.width_px, rig.camera.height_px))
+                           (rig.camera.width_px, rig.camera.height_px), spread)
 
     def blueprint(self) -> rrb.Blueprint:
         return layout.trial_blueprint(self.application_id, self.stages, self.cameras, self.image_error_names,
-                                      self.image_size_px)
+                                      self.image_size_px, self.spread)
 
     def series_name(self, axis: str, stage: str) -> str:
         return axis if len(self.stages) == 1 else f"{axis} {stage}"
@@ -175,7 +177,7 @@ class TrialRecording:
                                                    colors=REFERENCE_POSE_COLOR), static=True)
         for stage in self.layout.stages:
             marker = STAGE_MARKERS.get(stage, "Circle")
-            for plot in layout.AXIS_PLOTS:
+            for plot in layout.AXIS_PLOTS + (layout.SPREAD_PLOTS if self.layout.spread else ()):
                 names = [self.layout.series_name(a, stage) for a in plot.axes]
                 colors = [AXIS_COLORS[a] for a in plot.axes]
                 rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=names, colors=colors, widths=1.5),
@@ -240,6 +242,10 @@ class TrialRecording:
             part = np.asarray(values[:3] if plot.axes == layout.TRANSLATION else values[3:], dtype=np.float64)
             rec.log(layout.plot_entity(plot, step.stage), rr.Scalars(_log10_abs(part) if plot.key.startswith("log10")
                                                                      else part))
+        if self.layout.spread and step.spread is not None and np.all(np.isfinite(step.spread)):
+            for plot in layout.SPREAD_PLOTS:
+                part = step.spread[:3] if plot.axes == layout.TRANSLATION else step.spread[3:]
+                rec.log(layout.plot_entity(plot, step.stage), rr.Scalars(np.asarray(part, dtype=np.float64)))
         if np.isfinite(step.image_error):
             plot = layout.image_error_plot(step.image_error_name)
             rec.log(layout.plot_entity(plot, step.stage), rr.Scalars(_log10_abs(np.array([step.image_error]))))
