@@ -12,13 +12,15 @@ Operations (the JSON keys):
 
 - ``servo_move_moments_stereo``: what one stereo-moments servo move computes on a captured
   cylinder-head pair, through the servo's own code (``NeuralPositioner.measure`` + ``command``):
-  the moments descriptor of the left and right 128 × 128 images and the 20-50-6 network;
+  the moments descriptor of the left and right 128 × 128 images and the ensemble of K
+  20-50-6 networks (``networks`` in params, the spread included);
   ``servo_move_moments_stereo_valve`` the same on a valve pair (20-30-6);
 - ``primitives_floor_moments_stereo``: the OpenCV / numpy primitives such a move needs, timed
   in the same run, call for call in turn with the move (so that both see the same load): for each image its float32 conversion, a Prewitt gradient (two
   ``cv2.filter2D``), its magnitude (``cv2.magnitude``), its normalisation by its mean
   (``cv2.mean``, an in-place scaling) and ``cv2.moments``; then a 20-50-6 tanh MLP forward
-  in plain numpy (float64, as ``PoseRegressor.predict``);
+  in plain numpy (float64, as ``PoseRegressor.predict``), the model's K networks stacked
+  into one forward and averaged;
   ``primitives_floor_moments_stereo_noise_floor`` adds the noise floor's median
   (``np.partition``) and subtraction, which the default params ask for;
 - ``pose_algebra_move``: the pose algebra the servo loop does per move
@@ -52,7 +54,7 @@ from pipeline.config import load_params  # noqa: E402
 from pipeline.controllers import NeuralPositioner  # noqa: E402
 from pipeline.descriptors.moments import PREWITT_X, PREWITT_Y  # noqa: E402
 from pipeline.geometry import displacement_to_pose, pose_to_displacement, servo_move  # noqa: E402
-from pipeline.model import PoseRegressor, nearest_distances  # noqa: E402
+from pipeline.model import Network, PoseRegressor, nearest_distances  # noqa: E402
 from pipeline.robots import robot_from_params  # noqa: E402
 from pipeline.scenes import build_scene  # noqa: E402
 from pipeline.training import build_mlp, layer_weights  # noqa: E402
@@ -91,12 +93,13 @@ def timeit_interleaved(fns: list[Callable[[], object]], repeat: int) -> list[tup
     return out
 
 
-def regressor(n_in: int, hidden: list[int], activation: str) -> PoseRegressor:
-    """A network of the model's shape (weights from a fixed seed: the timing does not depend on them)."""
+def regressor(n_in: int, hidden: list[int], activation: str, networks: int = 1) -> PoseRegressor:
+    """An ensemble of the model's shape (weights from a fixed seed: the timing does not depend on them)."""
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    return PoseRegressor(layer_weights(build_mlp(n_in, hidden, 6, activation)), activation, rng.normal(size=n_in), rng.uniform(0.5, 2, n_in),
-                         rng.normal(size=6), rng.uniform(0.5, 2, 6), input_columns=[str(i) for i in range(n_in)])
+    members = [Network(layer_weights(build_mlp(n_in, hidden, 6, activation)), activation, rng.normal(size=n_in),
+                       rng.uniform(0.5, 2, n_in), rng.normal(size=6), rng.uniform(0.5, 2, 6)) for _ in range(networks)]
+    return PoseRegressor(members, input_columns=[str(i) for i in range(n_in)])
 
 
 def stereo_positioner(params, model: str) -> tuple[NeuralPositioner, object]:
@@ -111,13 +114,13 @@ def stereo_positioner(params, model: str) -> tuple[NeuralPositioner, object]:
     robot.move_relative(displacement_to_pose(POSE, ds.rotation_center_mm))
     frame = robot.capture()
     n_in = len(desc.columns) * len(cfg.cameras)
-    positioner = NeuralPositioner(regressor(n_in, list(cfg.hidden), cfg.activation), desc, tuple(cfg.cameras),
-                            states, values)
+    positioner = NeuralPositioner(regressor(n_in, list(cfg.hidden), cfg.activation, cfg.networks), desc,
+                                  tuple(cfg.cameras), states, values, subtract_reference=False)
     return positioner, frame
 
 
 def primitives_floor(images: list[np.ndarray], hidden: int, n_in: int,
-                     noise_floor: float = 0.0) -> Callable[[], object]:
+                     noise_floor: float = 0.0, networks: int = 1) -> Callable[[], object]:
     """The OpenCV / numpy primitives of one stereo-moments move (see the module docstring).
 
     ``noise_floor > 0`` adds what the project's ``descriptors.moments.noise_floor`` asks for:
@@ -128,6 +131,9 @@ def primitives_floor(images: list[np.ndarray], hidden: int, n_in: int,
     w2, b2 = rng.normal(size=(hidden, 6)), rng.normal(size=6)
     in_mean, in_std, out_mean, out_std = rng.normal(size=n_in), np.ones(n_in), rng.normal(size=6), np.ones(6)
     x = rng.normal(size=n_in)
+    # an ensemble's K networks as one stacked forward (the least a K-network estimate costs)
+    w1k, b1k = np.tile(w1, (1, networks)), np.tile(b1, networks)
+    w2k = np.kron(np.eye(networks), w2)
 
     def run() -> object:
         out = []
@@ -144,8 +150,8 @@ def primitives_floor(images: list[np.ndarray], hidden: int, n_in: int,
             g *= np.float32(1.0 / cv2.mean(g)[0])
             out.append(cv2.moments(g))
         z = (x - in_mean) / in_std
-        y = np.tanh(z @ w1 + b1) @ w2 + b2
-        return out, y * out_std + out_mean
+        y = (np.tanh(z @ w1k + b1k) @ w2k).reshape(networks, 6) + b2
+        return out, (y * out_std + out_mean).mean(axis=0)
 
     return run
 
@@ -175,14 +181,14 @@ def main() -> None:
         images = [frame.images[c] for c in positioner.cameras]
         trio = [
             (f"servo_move_moments_stereo{suffix}",
-             f"servo move {model}: 2 descriptors + network ({20}-{cfg.hidden[0]}-6)",
+             f"servo move {model}: 2 descriptors + {cfg.networks} networks ({20}-{cfg.hidden[0]}-6)",
              lambda p=positioner, f=frame: p.command(p.measure(f))),
             (f"primitives_floor_moments_stereo{suffix}",
              "  its primitives floor (OpenCV gradient, moments; numpy MLP)",
-             primitives_floor(images, cfg.hidden[0], 20)),
+             primitives_floor(images, cfg.hidden[0], 20, networks=cfg.networks)),
             (f"primitives_floor_moments_stereo_noise_floor{suffix}",
              "  the same with the noise floor's median and subtraction",
-             primitives_floor(images, cfg.hidden[0], 20, params.descriptors.moments.noise_floor)),
+             primitives_floor(images, cfg.hidden[0], 20, params.descriptors.moments.noise_floor, cfg.networks)),
         ]
         trio = [t for t in trio if args.only is None or args.only in t[0]]
         for (key, label, _), stats in zip(trio, timeit_interleaved([t[2] for t in trio], args.repeat)):
@@ -234,9 +240,10 @@ def main() -> None:
     for model, cfg in params.models.items():
         desc = params.descriptor(cfg.descriptor)
         n_in = len(desc.columns) * len(cfg.cameras)
-        reg = regressor(n_in, list(cfg.hidden), cfg.activation)
+        reg = regressor(n_in, list(cfg.hidden), cfg.activation, cfg.networks)
         x = np.random.default_rng(0).normal(size=n_in)
-        row(f"network_{model}", f"network {model} ({n_in}-{'-'.join(map(str, cfg.hidden))}-6), one estimate",
+        row(f"network_{model}", f"ensemble {model} ({cfg.networks} × {n_in}-{'-'.join(map(str, cfg.hidden))}-6), one "
+            f"estimate",
             lambda r=reg: r.predict(x))
     # The extrapolation check, once per settled trial: nearest of N standardised training inputs.
     for n_train, n_in in ((750, 20), (10_000, 20)):
