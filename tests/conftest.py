@@ -47,6 +47,8 @@ def tiny_params_dict() -> dict:
     for e in [*d["experiments"].values(), *d.get("two_stage_experiments", {}).values()]:
         e.update(trials=3)
     d["experiments"]["table1"].update(trials=5, ratios=[1, 2])
+    for dom in d.get("convergence_domains", {}).values():
+        dom.update(trials=2, ratios=[1, 3])
     return d
 
 

@@ -211,6 +211,12 @@ class OraclePositioner:
     def input_distance_q99(self, measurement: Measurement) -> None:
         return None
 
+    def spread_q99(self, command: Command) -> None:
+        return None
+
+    def residual_q99(self, measurement: Measurement) -> None:
+        return None
+
 
 def _oracle_final_errors(params, servo: ServoConfig, center_mm: float, trials: int, seed: int,
                          noise_std=None) -> np.ndarray:

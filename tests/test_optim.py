@@ -9,7 +9,7 @@ import torch
 from pipeline.config import ModelConfig, parse_params
 from pipeline.errors import ParamsError
 from pipeline.optim import Quickprop
-from pipeline.training import train_regressor
+from pipeline.training import train_network
 from conftest import default_params_dict
 
 
@@ -111,15 +111,14 @@ def test_needs_a_closure_and_valid_settings():
         Quickprop([w], lr=0.0)
 
 
-def test_train_regressor_with_quickprop_is_deterministic():
+def test_train_network_with_quickprop_is_deterministic():
     rng = np.random.default_rng(0)
     x = rng.normal(size=(200, 5))
     y = np.tanh(x[:, :3]) @ rng.normal(size=(3, 6))
     cfg = ModelConfig(dataset="d", descriptor="points", optimizer="quickprop", learning_rate=0.03,
                       epochs=150, hidden=[8], seed=3)
-    cols = [f"c{i}" for i in range(5)]
-    r1 = train_regressor(cfg, x[:160], y[:160], x[160:], y[160:], cols, progress=False)
-    r2 = train_regressor(cfg, x[:160], y[:160], x[160:], y[160:], cols, progress=False)
+    r1 = train_network(cfg, cfg.seed, x[:160], y[:160], x[160:], y[160:], progress=False)
+    r2 = train_network(cfg, cfg.seed, x[:160], y[:160], x[160:], y[160:], progress=False)
     assert r1.curve == r2.curve
     assert r1.curve[-1]["train_rms"] < 0.5 * r1.curve[0]["train_rms"]
 

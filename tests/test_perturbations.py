@@ -299,7 +299,9 @@ def test_a_dataset_is_acquired_under_its_perturbation(tmp_path, monkeypatch):
     from pipeline.scenes import build_scene
 
     points = ObjectPoints(build_scene(parse_params(d).scene("valve")), RIG)
-    for sample in rec.samples[1:]:
+    moved = [s for s in rec.samples if s.split in ("train", "test")]  # not the captures about the reference
+    assert len(moved) == 6
+    for sample in moved:
         assert points.outside_fraction(sample.displacement, 550.0) == pytest.approx(0.3, abs=0.05)
     plain = tiny_params_dict()
     plain["datasets"]["valve"].update(train=4, test=2)

@@ -113,7 +113,8 @@ def test_acquire_runs_through_the_plugin(example_backend, project):
     root, d = project
     out = acquire(parse_params(d), "points4", progress=False)
     rec = read_recording(out)
-    assert len(rec.samples) == 1 + 12 + 3 and rec.cameras == ("left", "right")
+    repeats = d["datasets"]["points4"]["reference_repeats"]  # captures about the reference
+    assert len(rec.samples) == 1 + repeats + 12 + 3 and rec.cameras == ("left", "right")
     assert rec.metadata["params"]["robot"]["backend"] == "example"
     # The driver reports poses relative to the reference, through its base frame and its
     # hand-eye transform: the labels are the planned displacements up to round-off.

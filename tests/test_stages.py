@@ -30,7 +30,8 @@ def test_feature_table_layout(in_project):
     assert t.columns[:9] == ["sample", "split", "tx", "ty", "tz", "rx", "ry", "rz", "error"]
     assert t.columns[9:] == [f"{cam}_{c}{i}" for cam in ("left", "right") for i in range(4) for c in "uv"]
     assert t["split"].value_counts().sort("split").to_dicts() == [
-        {"split": "reference", "count": 1}, {"split": "test", "count": 60}, {"split": "train", "count": 300}]
+        {"split": "reference", "count": 1}, {"split": "reference_repeat", "count": 128}, {"split": "test", "count": 60},
+        {"split": "train", "count": 300}]
     ref = t.filter(pl.col("split") == "reference")
     assert ref.select(["tx", "ty", "tz", "rx", "ry", "rz"]).to_numpy().tolist() == [[0.0] * 6]
     assert t["error"].null_count() == t.height
@@ -87,6 +88,7 @@ def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_projec
     only_table1["experiments"] = {"table1": only_table1["experiments"]["table1"]}
     only_table1["two_stage_experiments"] = {}
     only_table1["bounds"] = {}  # this project has no bounds outputs: no × bound column
+    only_table1["convergence_domains"] = {}
     report(parse_params(only_table1))
     table = open("data/tables/table1.md").read()
     assert "| 3D T error (mm) | 1.51 ± 0.55 |" in table

@@ -39,7 +39,7 @@ def test_a_trial_file_opens_at_its_first_trial_with_no_view_in_error(viewer_work
     assert shot.screenshot(out, png, at=3) == "demo-ratio1-trial000 at move 3"
     assert cv2.imread(str(png)).shape == (1080, 1920, 3)
     reports = shot.view_reports(out, recording="demo-ratio1-trial001")
-    assert len(reports) == 14 and not {v: r for v, r in reports.items() if r}
+    assert len(reports) == 16 and not {v: r for v, r in reports.items() if r}  # with the ensemble's spread plots
 
 
 def test_an_acquisition_mcap_has_a_working_3d_view(viewer_works, tmp_path):

@@ -6,7 +6,7 @@ import pytest
 from pipeline.config import parse_params
 from pipeline.controllers import NeuralPositioner
 from pipeline.descriptors import checked_values
-from pipeline.model import PoseRegressor, build_mlp
+from pipeline.model import Network, PoseRegressor
 from pipeline.recording import read_recording
 from pipeline.robots import StereoFrame
 
@@ -26,8 +26,10 @@ def positioner_on(recording: str, descriptor_name: str) -> tuple[NeuralPositione
     values = {c: checked_values(desc, desc.compute(frames[0].images[c], states[c])) for c in rec.cameras}
     n_in = len(desc.columns) * len(rec.cameras)
     rng = np.random.default_rng(0)
-    reg = PoseRegressor(build_mlp(n_in, [8], 6, "tanh"), rng.normal(size=n_in), np.ones(n_in), np.zeros(6),
-                        np.ones(6), input_columns=[str(i) for i in range(n_in)])
+    weights = [(rng.normal(size=(8, n_in)).astype(np.float32), np.zeros(8, np.float32)),
+               (rng.normal(size=(6, 8)).astype(np.float32), np.zeros(6, np.float32))]
+    reg = PoseRegressor([Network(weights, "tanh", rng.normal(size=n_in), np.ones(n_in), np.zeros(6), np.ones(6))],
+                        input_columns=[str(i) for i in range(n_in)])
     return NeuralPositioner(reg, desc, tuple(rec.cameras), states, values), frames
 
 
