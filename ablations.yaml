@@ -953,6 +953,85 @@ ablations:
       points descriptor) converges in 90 % of the trials while point IBVS and PnP PBVS (the
       table1_ibvs and table1_pbvs controllers) converge in at most half.
 
+  # The fixed point at the reference (issue 9): each precision switch off in turn.
+  fixed_point_table2:
+    section: "issue 9"
+    claim: >-
+      The servo should settle where the reference image was taken, not where the network's fit
+      error happens to be zero: a reference averaged over captures about the reference, the
+      networks' mean error there subtracted, and an ensemble of networks each lower the final
+      error a robot sees (per-axis RMS, the offset counted).
+    experiment: table2
+    variants:
+      no_subtraction: ["++experiments.table2.servo.subtract_reference_estimate=false"]
+      one_capture: [datasets.valve.reference_repeats=0]
+      one_network: [models.valve_fourier.networks=1]
+    agree_if:
+      - {metric: axis_rms, of: [no_subtraction, one_capture, one_network], over: baseline, axes: mean, at_least: 1.0}
+    also_show:
+      - {metric: axis_rms, of: [no_subtraction, one_capture, one_network], over: baseline, axes: max}
+      - {metric: final_t_mm, of: [baseline, no_subtraction, one_capture, one_network]}
+      - {metric: final_r_deg, of: [baseline, no_subtraction, one_capture, one_network]}
+      - {metric: converged, of: [no_subtraction, one_capture, one_network]}
+    why: >-
+      Each switch off in turn, the others left on: without the subtraction the servo settles
+      at the networks' own zero; with one reference capture (the paper's) the reference
+      descriptor and the subtracted error rest on one noisy image; with one network there is no
+      averaging of the fit error. Each should leave the per-axis RMS, averaged over the axes,
+      at least as large as with all three on.
+
+  fixed_point_table3_valve:
+    section: "issue 9"
+    claim: >-
+      The servo should settle where the reference image was taken, not where the network's fit
+      error happens to be zero: a reference averaged over captures about the reference, the
+      networks' mean error there subtracted, and an ensemble of networks each lower the final
+      error a robot sees (per-axis RMS, the offset counted).
+    experiment: table3_valve
+    variants:
+      no_subtraction: ["++experiments.table3_valve.servo.subtract_reference_estimate=false"]
+      one_capture: [datasets.valve.reference_repeats=0]
+      one_network: [models.valve_moments.networks=1]
+    agree_if:
+      - {metric: axis_rms, of: [no_subtraction, one_capture, one_network], over: baseline, axes: mean, at_least: 1.0}
+    also_show:
+      - {metric: axis_rms, of: [no_subtraction, one_capture, one_network], over: baseline, axes: max}
+      - {metric: final_t_mm, of: [baseline, no_subtraction, one_capture, one_network]}
+      - {metric: final_r_deg, of: [baseline, no_subtraction, one_capture, one_network]}
+      - {metric: converged, of: [no_subtraction, one_capture, one_network]}
+    why: >-
+      Each switch off in turn, the others left on: without the subtraction the servo settles
+      at the networks' own zero; with one reference capture (the paper's) the reference
+      descriptor and the subtracted error rest on one noisy image; with one network there is no
+      averaging of the fit error. Each should leave the per-axis RMS, averaged over the axes,
+      at least as large as with all three on.
+
+  fixed_point_table3_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      The servo should settle where the reference image was taken, not where the network's fit
+      error happens to be zero: a reference averaged over captures about the reference, the
+      networks' mean error there subtracted, and an ensemble of networks each lower the final
+      error a robot sees (per-axis RMS, the offset counted).
+    experiment: table3_cylinder_head
+    variants:
+      no_subtraction: ["++experiments.table3_cylinder_head.servo.subtract_reference_estimate=false"]
+      one_capture: [datasets.cylinder_head.reference_repeats=0]
+      one_network: [models.cylinder_head_moments.networks=1]
+    agree_if:
+      - {metric: axis_rms, of: [no_subtraction, one_capture, one_network], over: baseline, axes: mean, at_least: 1.0}
+    also_show:
+      - {metric: axis_rms, of: [no_subtraction, one_capture, one_network], over: baseline, axes: max}
+      - {metric: final_t_mm, of: [baseline, no_subtraction, one_capture, one_network]}
+      - {metric: final_r_deg, of: [baseline, no_subtraction, one_capture, one_network]}
+      - {metric: converged, of: [no_subtraction, one_capture, one_network]}
+    why: >-
+      Each switch off in turn, the others left on: without the subtraction the servo settles
+      at the networks' own zero; with one reference capture (the paper's) the reference
+      descriptor and the subtracted error rest on one noisy image; with one network there is no
+      averaging of the fit error. Each should leave the per-axis RMS, averaged over the axes,
+      at least as large as with all three on.
+
   # Seed stability (issue 9): the same figure from other training, acquisition and trial seeds.
   seeds_table2:
     section: "issue 9"

@@ -37,8 +37,16 @@ def project(tmp_path_factory):
     return root
 
 
+def _git_status(root) -> list[str]:
+    return run(["git", "status", "--porcelain", "--untracked-files=all"], root).splitlines()
+
+
 def test_dvc_repro_builds_everything_then_nothing(project):
+    run(["git", "add", "-A"], project)
+    run(["git", "-c", "user.name=ci", "-c", "user.email=ci@example.invalid", "commit", "-qm", "project"], project)
     out = run(["dvc", "repro"], project)
+    # every output is DVC's (git-ignored): a clean checkout stays clean but for the lock file
+    assert _git_status(project) == ["?? dvc.lock"]
     p = tiny_params_dict()
     assert ran_stages(out) == {*(f"acquire@{d}" for d in p["datasets"]), *(f"featurize@{d}" for d in p["datasets"]),
                                *(f"train@{m}" for m in p["models"]), *(f"evaluate@{e}" for e in p["experiments"]),
@@ -63,6 +71,7 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     assert set(m4["ratios"]["1"]["coarse_final_error"]) == {"tx", "ty", "tz", "rx", "ry", "rz"}
     again = run(["dvc", "repro"], project)
     assert ran_stages(again) == set() and "up to date" in again
+    assert _git_status(project) == ["?? dvc.lock"]
 
     shown = run(["dvc", "metrics", "show", "--json"], project)
     metrics = json.loads(shown[shown.index("{"):])
