@@ -147,3 +147,19 @@ def test_evaluate_gives_the_same_bytes_whatever_the_number_of_workers(in_project
                                                           "data/metrics/evaluate/table1.json",
                                                           "recordings/trials/table1.rrd")))
     assert outs[0] == outs[1]
+
+
+def test_report_removes_the_tables_it_no_longer_writes(in_project):
+    """data/tables persists (for ablations.md): a table of an experiment since removed must go."""
+    from pathlib import Path
+
+    params = tiny_params_dict()
+    params["experiments"] = {"table1": params["experiments"]["table1"]}
+    params["two_stage_experiments"], params["bounds"], params["convergence_domains"] = {}, {}, {}
+    evaluate(parse_params(params), "table1", progress=False)
+    Path("data/tables").mkdir(parents=True, exist_ok=True)
+    Path("data/tables/table1_ibvs.md").write_text("an old table\n")
+    Path("data/tables/ablations.md").write_text("written by the ablations command\n")
+    written = report(parse_params(params))
+    assert sorted(p.name for p in Path("data/tables").glob("*.md")) == sorted(
+        [p.name for p in written] + ["ablations.md"])

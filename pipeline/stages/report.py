@@ -262,4 +262,9 @@ def report(params: Params) -> list[Path]:
     with outputs() as out:
         for path, text in texts.items():
             out.write_text(path, text)
+    # data/tables is `persist` (for ablations.md, not this stage's): remove the tables this
+    # stage wrote once and no longer does, or they would stay in its output hash for ever
+    folder = paths.table("controllers").parent
+    for stale in sorted(set(folder.glob("*.md")) - set(texts) - {paths.table("ablations")}):
+        stale.unlink()
     return list(texts)
