@@ -1138,6 +1138,81 @@ ablations:
       data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
       Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
 
+  seeds_networks5_table2:
+    section: "issue 9"
+    claim: >-
+      More networks in the ensemble make the figure hold for the method: with five networks a
+      model instead of three, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
+    experiment: table2
+    variants:
+      five: [models.valve_fourier.networks=5]
+      five_train_seeds: [models.valve_fourier.networks=5, models.valve_fourier.seed=106]
+      five_data_seeds: [models.valve_fourier.networks=5, datasets.valve.seed=104, experiments.table2.seed=109]
+    agree_if:
+      - {metric: axis_rms, of: [five_train_seeds, five_data_seeds], over: five, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [five_train_seeds, five_data_seeds], over: five, axes: min, at_least: 0.667}
+      - {metric: converged, of: [five, five_train_seeds, five_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [five], over: baseline, axes: max}
+      - {metric: axis_rms, of: [five], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, five, five_train_seeds, five_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, five, five_train_seeds, five_data_seeds]}
+    why: >-
+      The seeds_table2 entry with networks: 5 for every model of the experiment, judged against
+      the five-network figure at the default seeds: the networks' fit errors at the reference
+      average out as 1/√K, so their seed-to-seed change should shrink; the five-over-baseline rows say
+      what the two extra networks do to the figure itself.
+
+  seeds_networks5_table3_valve:
+    section: "issue 9"
+    claim: >-
+      More networks in the ensemble make the figure hold for the method: with five networks a
+      model instead of three, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_valve
+    variants:
+      five: [models.valve_moments.networks=5]
+      five_train_seeds: [models.valve_moments.networks=5, models.valve_moments.seed=107]
+      five_data_seeds: [models.valve_moments.networks=5, datasets.valve.seed=104, experiments.table3_valve.seed=110]
+    agree_if:
+      - {metric: axis_rms, of: [five_train_seeds, five_data_seeds], over: five, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [five_train_seeds, five_data_seeds], over: five, axes: min, at_least: 0.667}
+      - {metric: converged, of: [five, five_train_seeds, five_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [five], over: baseline, axes: max}
+      - {metric: axis_rms, of: [five], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, five, five_train_seeds, five_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, five, five_train_seeds, five_data_seeds]}
+    why: >-
+      The seeds_table3_valve entry with networks: 5 for every model of the experiment, judged against
+      the five-network figure at the default seeds: the networks' fit errors at the reference
+      average out as 1/√K, so their seed-to-seed change should shrink; the five-over-baseline rows say
+      what the two extra networks do to the figure itself.
+
+  seeds_networks5_table3_cylinder_head_refined:
+    section: "issue 9"
+    claim: >-
+      More networks in the ensemble make the figure hold for the method: with five networks a
+      model instead of three, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_cylinder_head_refined
+    variants:
+      five: [models.cylinder_head_moments.networks=5, models.cylinder_head_moments_hi_fine.networks=5]
+      five_train_seeds: [models.cylinder_head_moments.networks=5, models.cylinder_head_moments_hi_fine.networks=5, models.cylinder_head_moments.seed=108, models.cylinder_head_moments_hi_fine.seed=118]
+      five_data_seeds: [models.cylinder_head_moments.networks=5, models.cylinder_head_moments_hi_fine.networks=5, datasets.cylinder_head.seed=105, datasets.cylinder_head_fine.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
+    agree_if:
+      - {metric: axis_rms, of: [five_train_seeds, five_data_seeds], over: five, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [five_train_seeds, five_data_seeds], over: five, axes: min, at_least: 0.667}
+      - {metric: converged, of: [five, five_train_seeds, five_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [five], over: baseline, axes: max}
+      - {metric: axis_rms, of: [five], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, five, five_train_seeds, five_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, five, five_train_seeds, five_data_seeds]}
+    why: >-
+      The seeds_table3_cylinder_head_refined entry with networks: 5 for every model of the experiment, judged against
+      the five-network figure at the default seeds: the networks' fit errors at the reference
+      average out as 1/√K, so their seed-to-seed change should shrink; the five-over-baseline rows say
+      what the two extra networks do to the figure itself.
+
 plots:
   training_set:
     title: Final error against training-set size (one 10 000-pose acquisition per scene)

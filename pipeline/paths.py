@@ -37,10 +37,6 @@ def trials(experiment: str) -> Path:
     return Path("data/trials") / f"{experiment}.parquet"
 
 
-def timing(experiment: str) -> Path:
-    return Path("data/timing") / f"{experiment}.csv"
-
-
 def evaluate_metrics(experiment: str) -> Path:
     """The experiment's full statistics (DESIGN.md shape): a DVC output, not a DVC metric."""
     return Path("data/metrics/evaluate") / f"{experiment}.json"

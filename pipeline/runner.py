@@ -63,6 +63,13 @@ def setup(params: Any, experiment: str) -> Setup:
                  scene.keypoints_mm() if sim else None)
 
 
+def stage_summaries(s: Setup) -> list[dict[str, Any]]:
+    """Each servo stage's model as its file says: what ran, whatever params.models says now
+    (evaluate's metrics ``stages``; the report reads them)."""
+    return [{"stage": m.controller.stage, "model": m.name, "controller": m.info["controller"],
+             "descriptor": m.info.get("descriptor"), "cameras": list(m.info["cameras"])} for m in s.models]
+
+
 def starts(s: Setup) -> list[TrialStart]:
     """The trials' start poses, with part of the object pushed out of view if the perturbation says so."""
     exp = s.params.experiment(s.experiment)

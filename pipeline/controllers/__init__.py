@@ -35,7 +35,14 @@ from pipeline.model import PoseRegressor
 from pipeline.provenance import differences
 
 __all__ = ["CONTROLLERS", "Command", "Controller", "Measurement", "NeuralPositioner", "PhotometricServo", "PointIBVS",
-           "PointPBVS", "LoadedModel", "load_positioner"]
+           "PointPBVS", "LoadedModel", "load_positioner", "stage_label"]
+
+
+def stage_label(stage: dict[str, Any]) -> str:
+    """A servo stage's name in tables and plots: a network by its descriptor (the paper's
+    names), a peer by its law. ``stage``: an evaluate metrics ``stages`` entry (or a model
+    file's info), with ``controller`` and, for a network, ``descriptor``."""
+    return stage["descriptor"] if stage["controller"] == "neural" else stage["controller"]
 @dataclass(frozen=True)
 class LoadedModel:
     """A model file as the servo uses it: the controller, and what the file says about its data."""

@@ -26,8 +26,8 @@ Gauss–Newton once close; a look-and-move loop converging in a few moves keeps 
 The law is local: from far away it settles in a minimum of the residual that is not the
 reference. Whether the image is the reference's is judged on the residual left after the
 best affine fit ``a · I* + b`` of the frame's lighting (a global gain and offset, which the
-law itself does not model: at the default lighting spread they alone leave 10 grey levels
-RMS on a bright scene). The model stores that residual's 99th percentile over simulated
+law itself does not model: at the default lighting spread they alone leave a few grey
+levels RMS on a bright scene, over ten in the brightest captures). The model stores that residual's 99th percentile over simulated
 captures at the reference (read noise, lighting; ``residual_q99``), and a settled trial
 whose residual is several times it is ``stalled`` (:mod:`pipeline.servo.outcome`), not
 converged.
@@ -219,7 +219,10 @@ class PhotometricServo:
     def residual_q99(self, measurement: Measurement) -> float | None:
         if not self.reference_residual_q99:
             return None
-        return measurement.details["residual_grey"] / self.reference_residual_q99
+        # computed here, at the settle decision only: a least-squares fit over every pixel
+        residual = lighting_compensated_rms(np.asarray(measurement.feature_error, dtype=np.float64),
+                                            self._reference_stack)
+        return residual / self.reference_residual_q99
 
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
         return []  # the law's feature is the image itself
@@ -238,7 +241,6 @@ class PhotometricServo:
             image_error=float(np.sqrt(np.mean(error**2))),
             image_error_unit="grey",
             mean_offset=float(error.mean()),
-            details={"residual_grey": lighting_compensated_rms(error, self._reference_stack)},
         )
 
     def command(self, measurement: Measurement) -> Command:

@@ -26,6 +26,7 @@ from tqdm import tqdm
 
 from pipeline import paths, runner
 from pipeline.config import Params
+from pipeline.controllers import stage_label
 from pipeline.errors import ParamsError
 from pipeline.io import outputs
 from pipeline.metrics import summarise_trials
@@ -39,12 +40,6 @@ def _with_starts(params: Params, experiment: str, ratios: list[float], trials: i
     if experiment in params.two_stage_experiments:
         return params.model_copy(update={"two_stage_experiments": {**params.two_stage_experiments, experiment: exp}})
     return params.model_copy(update={"experiments": {**params.experiments, experiment: exp}})
-
-
-def positioner_label(s: runner.Setup) -> str:
-    """The positioner stage by stage: a network by its descriptor, a peer by its law."""
-    return " → ".join(m.info.get("descriptor") or m.info["controller"] if m.info["controller"] == "neural"
-                      else m.info["controller"] for m in s.models)
 
 
 def _figures(stats: dict[str, Any]) -> dict[str, Any]:
@@ -78,7 +73,7 @@ def domain(params: Params, name: str, progress: bool = True, workers: int | None
                 bar.update(1)
             table = pl.DataFrame(rows, infer_schema_length=None)
             result["experiments"][experiment] = {
-                "positioner": positioner_label(s),
+                "positioner": " → ".join(stage_label(st) for st in runner.stage_summaries(s)),
                 "ratios": {ratio_key(r): _figures(summarise_trials(table.filter(pl.col("ratio") == float(r))))
                            for r in cfg.ratios},
             }

@@ -43,11 +43,8 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
         table = pl.DataFrame(rows, infer_schema_length=None)
         metrics = {
             "experiment": experiment,
+            "stages": runner.stage_summaries(s),
             # the networks behind the figure: each neural model's training seeds
-            # each stage's model as its file says (the report reads this, not params.models)
-            "stages": [{"stage": m.controller.stage, "model": m.name, "controller": m.info["controller"],
-                        "descriptor": m.info.get("descriptor"), "cameras": list(m.info["cameras"])}
-                       for m in s.models],
             "training_seeds": {m.name: [n["seed"] for n in m.info["members"]] for m in s.models
                                if m.info.get("controller") == "neural"},
             "perturbation": perturbation_summary(s.scene, exp.perturbation),

@@ -23,6 +23,7 @@ from typing import Any
 
 from pipeline import paper, paths
 from pipeline.config import Params
+from pipeline.controllers import stage_label
 from pipeline.errors import PipelineError
 from pipeline.geometry import AXES
 from pipeline.io import outputs
@@ -74,8 +75,7 @@ class Run:
         stages = self.metrics["stages"]
         self.models = [st["model"] for st in stages]
         self.controllers = [st["controller"] for st in stages]
-        # a network by its descriptor (the paper's names), a peer by its law
-        self.stages = [st["descriptor"] if st["controller"] == "neural" else st["controller"] for st in stages]
+        self.stages = [stage_label(st) for st in stages]
         self.final_servo = self.exp.fine_servo if len(self.models) > 1 else self.exp.servo
         self.cameras = list(stages[-1]["cameras"])
         self.bound = _bound(params, self.exp.scene, self.final_servo, self.cameras)

@@ -33,6 +33,8 @@ checks the result with ``rerun rrd verify``.
 
 from __future__ import annotations
 
+import importlib.util
+import os
 import struct
 import subprocess
 import sys
@@ -261,8 +263,24 @@ def _varint(data: bytes, i: int) -> tuple[int, int]:
             return value, i
 
 
+def rerun_cli() -> list[str]:
+    """The command that runs the ``rerun`` CLI of the installed rerun-sdk.
+
+    Its binary itself, as ``python -m rerun`` finds it (``RERUN_CLI_PATH`` first), without the
+    interpreter that ``python -m rerun`` starts only to launch it (half a second a call).
+    """
+    override = os.environ.get("RERUN_CLI_PATH")
+    if override:
+        return [override]
+    spec = importlib.util.find_spec("rerun_cli")
+    binary = Path(spec.origin).parent / "rerun" if spec is not None and spec.origin else None
+    if binary is not None and binary.is_file() and os.access(binary, os.X_OK):
+        return [str(binary)]
+    return [sys.executable, "-m", "rerun"]  # e.g. a rerun-sdk packaged otherwise: let it find the CLI
+
+
 def _rerun(*args: str, what: Path) -> None:
-    proc = subprocess.run([sys.executable, "-m", "rerun", *args], capture_output=True, text=True)
+    proc = subprocess.run([*rerun_cli(), *args], capture_output=True, text=True)
     if proc.returncode != 0:  # e.g. a full disk: name the output, one line
         last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
         raise OutputError(f"{what}: rerun {' '.join(args[:2])} failed ({last[-300:]})")
