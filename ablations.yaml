@@ -1213,6 +1213,90 @@ ablations:
       average out as 1/√K, so their seed-to-seed change should shrink; the five-over-baseline rows say
       what the two extra networks do to the figure itself.
 
+  lbfgsb_table2:
+    section: "issue 13"
+    claim: >-
+      Training with scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb), several times faster
+      than torch's L-BFGS, gives the same figure within the seed-to-seed spread.
+    experiment: table2
+    variants:
+      lbfgsb: [models.valve_fourier.optimizer=lbfgsb]
+    agree_if:
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [lbfgsb], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, lbfgsb]}
+      - {metric: final_r_deg, of: [baseline, lbfgsb]}
+    why: >-
+      The same loss, penalty, initial weights, splits and model selection, another L-BFGS
+      implementation in another precision: the networks differ as another seed's would, so the
+      figure should move no more than the seeds_* entries allow (1.5 × either way, per axis).
+
+  lbfgsb_table3_valve:
+    section: "issue 13"
+    claim: >-
+      Training with scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb), several times faster
+      than torch's L-BFGS, gives the same figure within the seed-to-seed spread.
+    experiment: table3_valve
+    variants:
+      lbfgsb: [models.valve_moments.optimizer=lbfgsb]
+    agree_if:
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [lbfgsb], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, lbfgsb]}
+      - {metric: final_r_deg, of: [baseline, lbfgsb]}
+    why: >-
+      The same loss, penalty, initial weights, splits and model selection, another L-BFGS
+      implementation in another precision: the networks differ as another seed's would, so the
+      figure should move no more than the seeds_* entries allow (1.5 × either way, per axis).
+
+  lbfgsb_table3_cylinder_head:
+    section: "issue 13"
+    claim: >-
+      Training with scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb), several times faster
+      than torch's L-BFGS, gives the same figure within the seed-to-seed spread.
+    experiment: table3_cylinder_head
+    variants:
+      lbfgsb: [models.cylinder_head_moments.optimizer=lbfgsb]
+    agree_if:
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [lbfgsb], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, lbfgsb]}
+      - {metric: final_r_deg, of: [baseline, lbfgsb]}
+    why: >-
+      The same loss, penalty, initial weights, splits and model selection, another L-BFGS
+      implementation in another precision: the networks differ as another seed's would, so the
+      figure should move no more than the seeds_* entries allow (1.5 × either way, per axis).
+
+  lbfgsb_table4:
+    section: "issue 13"
+    claim: >-
+      Training with scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb), several times faster
+      than torch's L-BFGS, gives the same figure within the seed-to-seed spread.
+    experiment: table4
+    variants:
+      lbfgsb: [models.cylinder_head_moments.optimizer=lbfgsb, models.cylinder_head_correlation.optimizer=lbfgsb]
+    agree_if:
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [lbfgsb], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, lbfgsb]}
+      - {metric: final_r_deg, of: [baseline, lbfgsb]}
+    why: >-
+      The same loss, penalty, initial weights, splits and model selection, another L-BFGS
+      implementation in another precision: the networks differ as another seed's would, so the
+      figure should move no more than the seeds_* entries allow (1.5 × either way, per axis).
+
 plots:
   training_set:
     title: Final error against training-set size (one 10 000-pose acquisition per scene)

@@ -17,11 +17,11 @@ stages:
       cmd: python -m pipeline acquire ${key}
       deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py,
              pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py,
-             pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py, pipeline/parallel.py,
-             pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py, pipeline/recording,
-             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
-             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/acquire.py,
-             pipeline/training.py]
+             pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
+             pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
+             pipeline/recording, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
+             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/stages/acquire.py, pipeline/training.py]
       params:
         - camera
         - sensor
@@ -38,8 +38,8 @@ stages:
       cmd: python -m pipeline featurize ${key}
       deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
+             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
              pipeline/provenance.py, pipeline/recording/__init__.py, pipeline/recording/reader.py,
              pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py, pipeline/recording/writer.py,
              pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
@@ -59,11 +59,11 @@ stages:
       cmd: python -m pipeline acquire ${key}
       deps: ["${item.path}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
              pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-             pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
-             pipeline/recording, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/acquire.py, pipeline/training.py]
+             pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py,
+             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+             pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py, pipeline/robots,
+             pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
+             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
       params:
         - camera
         - imports.${key}
@@ -76,8 +76,8 @@ stages:
       cmd: python -m pipeline featurize ${key}
       deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
+             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
              pipeline/provenance.py, pipeline/recording/__init__.py, pipeline/recording/reader.py,
              pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py, pipeline/recording/writer.py,
              pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
@@ -97,8 +97,8 @@ stages:
       cmd: python -m pipeline train ${key}
       deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
+             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
              pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
              pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
              pipeline/stages/train.py, pipeline/training.py]
@@ -120,8 +120,8 @@ stages:
       cmd: python -m pipeline train ${key}
       deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
              pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
+             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
              pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
              pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
              pipeline/stages/train.py, pipeline/training.py]
@@ -140,12 +140,12 @@ stages:
       deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json", pipeline/__init__.py,
              pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
              pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
-             pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/parallel.py,
-             pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py,
-             pipeline/render.py, pipeline/robots, pipeline/runner.py, pipeline/scenes, pipeline/servo,
-             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py, pipeline/training.py,
-             pipeline/trials.py, pipeline/viz/__init__.py, pipeline/viz/layout.py, pipeline/viz/overlay.py,
-             pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/trials.py]
+             pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py,
+             pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
+             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py, pipeline/scenes,
+             pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
+             pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py, pipeline/viz/layout.py,
+             pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/trials.py]
       params:
         - camera
         - sensor
@@ -170,12 +170,12 @@ stages:
              "data/models/${item.fine_model}.safetensors", "data/models/${item.fine_model}.json", pipeline/__init__.py,
              pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
              pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
-             pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py, pipeline/parallel.py,
-             pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py,
-             pipeline/render.py, pipeline/robots, pipeline/runner.py, pipeline/scenes, pipeline/servo,
-             pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py, pipeline/training.py,
-             pipeline/trials.py, pipeline/viz/__init__.py, pipeline/viz/layout.py, pipeline/viz/overlay.py,
-             pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/trials.py]
+             pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py,
+             pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
+             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py, pipeline/scenes,
+             pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
+             pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py, pipeline/viz/layout.py,
+             pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/trials.py]
       params:
         - camera
         - sensor
@@ -198,11 +198,11 @@ stages:
       cmd: python -m pipeline bounds ${key}
       deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/bounds.py, pipeline/camera.py, pipeline/cli.py,
              pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-             pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
-             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
-             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/bounds.py,
-             pipeline/training.py]
+             pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py,
+             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
+             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
+             pipeline/stages/bounds.py, pipeline/training.py]
       params:
         - camera
         - sensor.noise_std_grey
@@ -223,8 +223,8 @@ stages:
       cmd: python -m pipeline domain ${key}
       deps: [data/models, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
              pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-             pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/metrics.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+             pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py,
+             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
              pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
              pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
              pipeline/stages/domain.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
@@ -248,11 +248,11 @@ stages:
     cmd: python -m pipeline report
     deps: [data/metrics/evaluate, data/metrics/bounds, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
            pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-           pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/marks.py, pipeline/model.py,
-           pipeline/optim.py, pipeline/paper.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-           pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-           pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-           pipeline/stages/report.py, pipeline/training.py]
+           pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
+           pipeline/model.py, pipeline/optim.py, pipeline/paper.py, pipeline/parallel.py, pipeline/paths.py,
+           pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
+           pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
+           pipeline/stages/__init__.py, pipeline/stages/report.py, pipeline/training.py]
     params:
       - sensor
       - robot

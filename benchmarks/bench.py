@@ -45,6 +45,7 @@ from typing import Callable
 import cv2
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -165,6 +166,7 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(1)
     cv2.setNumThreads(1)  # "one core": OpenCV would otherwise spread a warp over both
+    threadpool_limits(1)  # and numpy's BLAS, as in the pipeline's worker processes
     params = load_params(args.params)
     rig = StereoRig.from_config(params.camera)
     rows: list[tuple[str, str, float, float]] = []

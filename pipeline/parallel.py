@@ -54,11 +54,13 @@ def _exit_with(stage_pid: int) -> None:
 def _start_worker(stage_pid: int, initializer: Callable[..., None] | None, initargs: tuple) -> None:
     import cv2
     import torch
+    from threadpoolctl import threadpool_limits
 
     _exit_with(stage_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the stage's to handle, not each worker's
     torch.set_num_threads(1)  # one core a worker, and the bits do not depend on thread counts
     cv2.setNumThreads(1)
+    threadpool_limits(1)  # numpy's and scipy's BLAS too: workers × BLAS threads would oversubscribe the cores
     if initializer is not None:
         initializer(*initargs)
 

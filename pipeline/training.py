@@ -18,6 +18,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from pipeline import lbfgsb
 from pipeline.geometry import AXES
 from pipeline.model import Network
 from pipeline.optim import Quickprop
@@ -108,6 +109,9 @@ def train_network(
     xt, yt = norm_x(x_test), norm_y(y_test)
 
     net = build_mlp(x_train.shape[1], list(cfg.hidden), 6, cfg.activation)
+    if cfg.optimizer == "lbfgsb":  # numpy and scipy from torch's initial weights (pipeline/lbfgsb.py)
+        return _train_lbfgsb(cfg, net, (x_fit, y_fit), (x_train[val_idx], y_train[val_idx]) if n_val else None,
+                             (x_test, y_test), (in_mean, in_std, out_mean, out_std), progress, label)
     loss_fn = nn.MSELoss()
 
     def rms(x: torch.Tensor, y: torch.Tensor) -> float:
@@ -180,3 +184,46 @@ def train_network(
     assert best[2] is not None
     net.load_state_dict(best[2])
     return TrainResult(Network(layer_weights(net), cfg.activation, in_mean, in_std, out_mean, out_std), curve, best[1])
+
+
+def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, fit: tuple[np.ndarray, np.ndarray],
+                  validation: tuple[np.ndarray, np.ndarray] | None, test: tuple[np.ndarray, np.ndarray],
+                  norms: tuple[np.ndarray, ...], progress: bool, label: str) -> TrainResult:
+    """:func:`train_network` with ``optimizer: lbfgsb``: the same splits, normalisation, initial
+    weights, penalty, model selection and learning curve, in float64 numpy."""
+    in_mean, in_std, out_mean, out_std = norms
+
+    def standard(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (x - in_mean) / in_std, (y - out_mean) / out_std
+
+    xf, yf = standard(*fit)
+    xv, yv = standard(*validation) if validation is not None else (xf, yf)
+    xt, yt = standard(*test)
+    layers = [(w.astype(np.float64), b.astype(np.float64)) for w, b in layer_weights(net)]
+    mlp = lbfgsb.FlatMLP(layers, cfg.activation)
+    best: tuple[float, int, np.ndarray | None] = (math.inf, 0, None)
+    curve: list[dict[str, float]] = []
+    log_every = max(1, cfg.epochs // 200)
+    bar = tqdm(total=cfg.epochs, desc=label, unit="epoch", disable=not progress, mininterval=0.5, leave=False)
+
+    def on_epoch(epoch: int, theta: np.ndarray) -> None:
+        nonlocal best
+        val = mlp.rms(theta, xv, yv)
+        if not math.isfinite(val):
+            raise FloatingPointError(f"{label}: training diverged at epoch {epoch} (validation RMS {val})")
+        if val < best[0]:
+            best = (val, epoch, theta.copy())
+        if epoch % log_every == 0 or epoch == cfg.epochs:
+            curve.append({"epoch": epoch, "train_rms": mlp.rms(theta, xf, yf), "validation_rms": val,
+                          "test_rms": mlp.rms(theta, xt, yt)})
+            bar.set_postfix(val=f"{val:.4f}", best=f"{best[0]:.4f}@{best[1]}", refresh=False)
+        bar.update(epoch - bar.n)
+
+    try:
+        lbfgsb.minimise(mlp, mlp.pack(layers), xf, yf, cfg.weight_decay, cfg.epochs, on_epoch)
+    finally:
+        bar.close()
+    if best[2] is None:  # converged within the first epoch's iterations: nothing was judged
+        raise FloatingPointError(f"{label}: L-BFGS-B stopped before its first epoch")
+    weights = [(w.astype(np.float32), b.astype(np.float32)) for w, b in mlp.unpack(best[2])]
+    return TrainResult(Network(weights, cfg.activation, in_mean, in_std, out_mean, out_std), curve, best[1])

@@ -45,8 +45,9 @@ class NeuralModelConfig(Section):
     hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30])
     activation: Literal["tanh", "relu", "sigmoid", "sine"] = "tanh"
     # quickprop: the paper's optimiser (section 4.6; pipeline/optim.py), full batch like lbfgs;
-    # learning_rate is its gradient-descent ε, max_growth_factor its μ.
-    optimizer: Literal["adam", "lbfgs", "sgd", "quickprop"] = "adam"
+    # learning_rate is its gradient-descent ε, max_growth_factor its μ. lbfgsb: scipy's L-BFGS-B
+    # on the same loss in float64 numpy (pipeline/lbfgsb.py), several times faster than lbfgs.
+    optimizer: Literal["adam", "lbfgs", "lbfgsb", "sgd", "quickprop"] = "adam"
     learning_rate: float = Field(3e-3, gt=0, le=10)
     max_growth_factor: float = Field(1.75, gt=1, le=10)  # Quickprop's μ (Fahlman 1988); others ignore it
     epochs: int = Field(2000, ge=1, le=1_000_000)

@@ -1,0 +1,121 @@
+"""Full-batch training of the MLP with scipy's L-BFGS-B, in float64 numpy (``optimizer: lbfgsb``).
+
+The same problem as ``optimizer: lbfgs`` (:mod:`pipeline.training`): the mean squared error of
+the standardised outputs plus ``weight_decay`` × the sum of the squared weights (biases not
+penalised), from the same initial weights (torch's layer initialisation under the network's
+seed). scipy's L-BFGS-B (Byrd, Lu, Nocedal & Zhu 1995; the Fortran code of Zhu et al. 1997)
+keeps its curvature history across the whole run; an *epoch* is 20 of its iterations, torch's
+``max_iter`` for one ``LBFGS.step``, so ``epochs`` means about the same amount of optimisation
+in both. The model of the epoch with the lowest validation RMS is kept, as for every optimiser.
+
+The loss and its gradient are hand-written backpropagation through ``hidden`` layers: for
+networks of a few hundred weights on a thousand samples, a deep-learning library's per-call
+overhead (tens of µs an operation, in torch's autograd and its L-BFGS loop over the history)
+is several times the arithmetic, which numpy's matrix products do in a few µs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import scipy.optimize
+import scipy.special
+
+ITERATIONS_PER_EPOCH = 20  # torch.optim.LBFGS(max_iter=20): one step, one epoch
+HISTORY = 50  # the curvature pairs kept (torch's history_size in the lbfgs optimiser)
+
+# activation and its derivative, from the pre-activation z and the activation a = f(z)
+ACTIVATIONS: dict[str, tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray, np.ndarray], np.ndarray]]] = {
+    "tanh": (np.tanh, lambda z, a: 1.0 - a * a),
+    "relu": (lambda z: np.maximum(z, 0.0), lambda z, a: (z > 0).astype(np.float64)),
+    "sigmoid": (scipy.special.expit, lambda z, a: a * (1.0 - a)),
+    "sine": (np.sin, lambda z, a: np.cos(z)),
+}
+
+
+class FlatMLP:
+    """An MLP's layers ``[(W (out, in), b (out,)), …]`` as one float64 parameter vector."""
+
+    def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], activation: str) -> None:
+        if activation not in ACTIVATIONS:
+            raise ValueError(f"unknown activation {activation!r}")
+        self.shapes = [(np.shape(w), np.shape(b)) for w, b in layers]
+        self.activation = activation
+
+    def pack(self, layers: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+        return np.concatenate([np.asarray(a, dtype=np.float64).ravel() for w, b in layers for a in (w, b)])
+
+    def unpack(self, theta: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        out, i = [], 0
+        for ws, bs in self.shapes:
+            nw, nb = ws[0] * ws[1], bs[0]
+            out.append((theta[i:i + nw].reshape(ws), theta[i + nw:i + nw + nb]))
+            i += nw + nb
+        return out
+
+    def forward(self, theta: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Outputs (N, out) of inputs ``x (N, in)``."""
+        f = ACTIVATIONS[self.activation][0]
+        layers = self.unpack(theta)
+        z = x
+        for k, (w, b) in enumerate(layers):
+            z = z @ w.T + b
+            if k < len(layers) - 1:
+                z = f(z)
+        return z
+
+    def rms(self, theta: np.ndarray, x: np.ndarray, y: np.ndarray) -> float:
+        """RMS over every output of every sample (the training loss without the penalty, rooted)."""
+        return math.sqrt(float(np.mean((self.forward(theta, x) - y) ** 2)))
+
+    def loss_and_gradient(self, theta: np.ndarray, x: np.ndarray, y: np.ndarray,
+                          weight_decay: float) -> tuple[float, np.ndarray]:
+        """``mean((f(x) - y)²) + weight_decay · Σ W²`` and its gradient with respect to ``theta``."""
+        f, df = ACTIVATIONS[self.activation]
+        layers = self.unpack(theta)
+        inputs, pre, post = [], [], []  # each layer's input, and the hidden layers' z and f(z)
+        a = x
+        for k, (w, b) in enumerate(layers):
+            inputs.append(a)
+            z = a @ w.T + b
+            if k < len(layers) - 1:
+                a = f(z)
+                pre.append(z)
+                post.append(a)
+            else:
+                a = z
+        err = a - y
+        loss = float(np.mean(err * err)) + weight_decay * sum(float(np.sum(w * w)) for w, _ in layers)
+        delta = err * (2.0 / err.size)  # d loss / d output
+        grads: list[tuple[np.ndarray, np.ndarray]] = []
+        for k in range(len(layers) - 1, -1, -1):
+            w, _ = layers[k]
+            grads.append((delta.T @ inputs[k] + 2.0 * weight_decay * w, delta.sum(axis=0)))
+            if k > 0:
+                delta = (delta @ w) * df(pre[k - 1], post[k - 1])
+        grads.reverse()
+        return loss, self.pack(grads)
+
+
+def minimise(mlp: FlatMLP, theta0: np.ndarray, x: np.ndarray, y: np.ndarray, weight_decay: float, epochs: int,
+             on_epoch: Callable[[int, np.ndarray], None]) -> None:
+    """Run L-BFGS-B from ``theta0`` for at most ``epochs`` × 20 iterations, calling
+    ``on_epoch(epoch, theta)`` after every 20 (and at the end, if it ended between). scipy stops
+    earlier once the loss no longer decreases (its ``ftol``, relative)."""
+    iteration = 0
+    last_epoch = 0
+
+    def callback(intermediate_result: scipy.optimize.OptimizeResult) -> None:
+        nonlocal iteration, last_epoch
+        iteration += 1
+        if iteration % ITERATIONS_PER_EPOCH == 0:
+            last_epoch = iteration // ITERATIONS_PER_EPOCH
+            on_epoch(last_epoch, intermediate_result.x)
+
+    result = scipy.optimize.minimize(mlp.loss_and_gradient, theta0, args=(x, y, weight_decay), jac=True,
+                                     method="L-BFGS-B", callback=callback,
+                                     options={"maxiter": epochs * ITERATIONS_PER_EPOCH, "maxcor": HISTORY})
+    if iteration % ITERATIONS_PER_EPOCH and last_epoch < epochs:  # converged between two epochs
+        on_epoch(last_epoch + 1, result.x)
