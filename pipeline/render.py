@@ -106,7 +106,8 @@ def project(camera, camera_pose, points_mm: np.ndarray, P: np.ndarray | None = N
     is :func:`projection_matrix` of the same camera and pose, if already at hand.
     """
     P = projection_matrix(camera, camera_pose) if P is None else P
-    uvw = np.asarray(points_mm, dtype=np.float64) @ P[:, :3].T + P[:, 3]
+    uvw = np.asarray(points_mm, dtype=np.float64) @ P[:, :3].T
+    uvw += P[:, 3]
     z = uvw[:, 2]
     if z.min() > 0:  # every point in front (the common case): no division by zero to silence
         return uvw[:, :2] / z[:, None], z
@@ -141,49 +142,36 @@ def warp_plane(texture: np.ndarray, homography: np.ndarray, shape: tuple[int, in
     Bilinear sampling: textures are stored at about the image's sampling rate, and pre-blurred,
     so minification does not alias.
     """
-    return cv2.warpPerspective(texture, homography, (shape[1], shape[0]), flags=cv2.INTER_LINEAR,
-                               borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+    return cv2.warpPerspective(texture, homography, (shape[1], shape[0]), None, cv2.INTER_LINEAR,
+                               cv2.BORDER_CONSTANT, 0.0)
 
 
-def _box_homography(homography: np.ndarray, shape: tuple[int, int],
-                    box: tuple[int, int, int, int] | None) -> tuple[np.ndarray, tuple[int, int, int, int]] | None:
-    """``homography`` shifted to draw into ``box`` (clipped to ``shape``), and the clipped box; None if empty."""
-    h, w = shape
-    u0, v0, u1, v1 = (0, 0, w, h) if box is None else box
-    u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, w), min(v1, h)
-    if u0 >= u1 or v0 >= v1:
-        return None
-    # shift · H with shift = [[1, 0, -u0], [0, 1, -v0], [0, 0, 1]], in floats (3 × 3 numpy ops cost more)
-    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = homography.tolist()
-    H = np.array([[a0 - u0 * c0, a1 - u0 * c1, a2 - u0 * c2], [b0 - v0 * c0, b1 - v0 * c1, b2 - v0 * c2],
-                  [c0, c1, c2]])
-    return H, (u0, v0, u1, v1)
+def shifted_homographies(columns: np.ndarray, u0: list[int], v0: list[int]) -> np.ndarray:
+    """The homographies (P, 3, 3) of P planes with common in-plane axes, each shifted to draw from
+    the corner ``(u0[i], v0[i])`` of its box: ``shift · H`` with ``shift = [[1, 0, -u0], [0, 1, -v0], [0, 0, 1]]``.
 
-
-def plane_coverage(alpha: np.ndarray, homography: np.ndarray, shape: tuple[int, int],
-                   box: tuple[int, int, int, int] | None = None) -> tuple[np.ndarray, tuple[slice, slice]] | None:
-    """The coverage ``alpha`` of a plane as :func:`composite_plane` draws it: (warped alpha, (rows, cols)) of its box."""
-    shifted = _box_homography(homography, shape, box)
-    if shifted is None:
-        return None
-    H, (u0, v0, u1, v1) = shifted
-    return warp_plane(alpha, H, (v1 - v0, u1 - u0)), (slice(v0, v1), slice(u0, u1))
+    ``columns`` (3, 2 + P): the planes' common first two columns (:func:`plane_homography`), then
+    each plane's third.
+    """
+    H = np.empty((columns.shape[1] - 2, 3, 3))
+    H[:, :, :2] = columns[:, :2]
+    H[:, :, 2] = columns[:, 2:].T
+    H[:, :2] -= np.array((u0, v0), dtype=np.float64).T[:, :, None] * H[:, 2:]  # rows u, v minus u0, v0 × row w
+    return H
 
 
 def composite_plane(image: np.ndarray, premultiplied: np.ndarray, alpha: np.ndarray, homography: np.ndarray,
-                    box: tuple[int, int, int, int] | None = None) -> None:
+                    box: tuple[int, int, int, int]) -> None:
     """Draw a textured plane with transparency over ``image`` in place (painter's algorithm).
 
     ``premultiplied`` is value × alpha and ``alpha`` the coverage (0–1), both float32 textures
-    of the same size. ``box = (u0, v0, u1, v1)`` limits the work to where the plane can show.
+    of the same size. Only ``box = (u0, v0, u1, v1)`` (within the image), where the plane can
+    show, is drawn; ``homography`` maps texels to the box's pixels (:func:`shifted_homographies`).
     """
-    shifted = _box_homography(homography, image.shape, box)
-    if shifted is None:
-        return
-    H, (u0, v0, u1, v1) = shifted
-    size = (v1 - v0, u1 - u0)
-    a = warp_plane(alpha, H, size)
-    v = warp_plane(premultiplied, H, size)
+    u0, v0, u1, v1 = box
+    size = (u1 - u0, v1 - v0)  # as warp_plane has it
+    a = cv2.warpPerspective(alpha, homography, size, None, cv2.INTER_LINEAR, cv2.BORDER_CONSTANT, 0.0)
+    v = cv2.warpPerspective(premultiplied, homography, size, None, cv2.INTER_LINEAR, cv2.BORDER_CONSTANT, 0.0)
     roi = image[v0:v1, u0:u1]
     np.subtract(1.0, a, out=a)
     roi *= a
@@ -199,6 +187,7 @@ def bounding_box(points_px: np.ndarray, margin: int = 2) -> tuple[int, int, int,
 
 
 SUPERSAMPLE = 4  # coverage grid of the polygon fills: exact to 1/16 of a pixel's area
+_UNIT_OF_BYTE = np.multiply(np.arange(256, dtype=np.uint8), np.float32(1.0 / 255.0), dtype=np.float32)  # byte / 255
 
 
 def fill_convex(image: np.ndarray, polygons_px: list[np.ndarray], value: float, convex: bool = False) -> None:
@@ -208,12 +197,20 @@ def fill_convex(image: np.ndarray, polygons_px: list[np.ndarray], value: float, 
     convex outline (e.g. a projected circle), which skips the hull.
     """
     polys = [np.asarray(p, dtype=np.float64) for p in polygons_px if len(p)]
-    if polys and all(np.all(np.isfinite(p)) for p in polys):
-        fill_convex_fixed(image, [np.round(p * 16.0).astype(np.int32) for p in polys], value, convex)
+    if not polys or not all(np.all(np.isfinite(p)) for p in polys):
+        return
+    spans, start = [], 0
+    for p in polys:
+        spans.append((start, start + len(p)))
+        start += len(p)
+    points = polys[0] if len(polys) == 1 else np.concatenate(polys)
+    fill_convex_fixed(image, np.round(points * 16.0).astype(np.int32), spans, value, convex)
 
 
-def fill_convex_fixed(image: np.ndarray, polygons_fx: list[np.ndarray], value: float, convex: bool = False) -> None:
-    """:func:`fill_convex` for polygons in 1/16 px fixed point (int32, (N, 2)).
+def fill_convex_fixed(image: np.ndarray, points_fx: np.ndarray, spans: list[tuple[int, int]], value: float,
+                      convex: bool = False) -> None:
+    """:func:`fill_convex` for the polygons ``points_fx[a:b]``, ``(a, b)`` in ``spans`` (increasing),
+    of points in 1/16 px fixed point (int32, (N, 2)).
 
     Each polygon's coverage is rasterised without anti-aliasing on a ``SUPERSAMPLE``× grid
     over its bounding box and area-averaged down (``cv2.INTER_AREA``): exact pixel coverage,
@@ -221,56 +218,62 @@ def fill_convex_fixed(image: np.ndarray, polygons_fx: list[np.ndarray], value: f
     polygons of one value one after the other is the same as blending their union.
     """
     h, w = image.shape
-    boxes = []
-    for p in polygons_fx:
-        bu, bv, bw, bh = cv2.boundingRect(p)  # of the 1/16 px coordinates: floor(min) … floor(max)
-        box = (max((bu >> 4) - 1, 0), max((bv >> 4) - 1, 0),
-               min(((bu + bw - 1) >> 4) + 3, w), min(((bv + bh - 1) >> 4) + 3, h))
-        if box[0] < box[2] and box[1] < box[3]:
-            boxes.append((p, box))
-    if not boxes:
-        return
+    kept = []  # (a, b, box) of the polygons in view
+    area = 0
+    lo_u = lo_v = math.inf
+    hi_u = hi_v = 0
+    for a, b in spans:
+        bu, bv, bw, bh = cv2.boundingRect(points_fx[a:b])  # of the 1/16 px coordinates: floor(min) … floor(max)
+        u0, v0 = max((bu >> 4) - 1, 0), max((bv >> 4) - 1, 0)
+        u1, v1 = min(((bu + bw - 1) >> 4) + 3, w), min(((bv + bh - 1) >> 4) + 3, h)
+        if u0 < u1 and v0 < v1:
+            kept.append((a, b, (u0, v0, u1, v1)))
+            area += (u1 - u0) * (v1 - v0)
+            lo_u, lo_v, hi_u, hi_v = min(lo_u, u0), min(lo_v, v0), max(hi_u, u1), max(hi_v, v1)
     # Polygons near one another (e.g. a row of chambers) are filled into one mask over their
     # common box, which saves the per-polygon calls: the same pixels where each pixel meets one
     # polygon, and where two share a pixel, its exact covered fraction (their union's).
-    u0, v0 = min(b[0] for _, b in boxes), min(b[1] for _, b in boxes)
-    u1, v1 = max(b[2] for _, b in boxes), max(b[3] for _, b in boxes)
-    if len(boxes) > 1 and (u1 - u0) * (v1 - v0) <= 1.5 * sum((b[2] - b[0]) * (b[3] - b[1]) for _, b in boxes):
-        _blend_coverage(image, [p for p, _ in boxes], (u0, v0, u1, v1), value, convex)
+    if len(kept) > 1 and (hi_u - lo_u) * (hi_v - lo_v) <= 1.5 * area:
+        _blend_coverage(image, points_fx, [(a, b) for a, b, _ in kept], (lo_u, lo_v, hi_u, hi_v), value, convex)
     else:
-        for p, box in boxes:
-            _blend_coverage(image, [p], box, value, convex)
+        for a, b, box in kept:
+            _blend_coverage(image, points_fx, [(a, b)], box, value, convex)
 
 
-def _blend_coverage(image: np.ndarray, polygons_fx: list[np.ndarray], box: tuple[int, int, int, int],
-                    value: float, convex: bool) -> None:
-    """Blend the polygons (1/16 px, int32) into ``image`` within ``box``: fill, area-average, blend."""
+def _blend_coverage(image: np.ndarray, points_fx: np.ndarray, spans: list[tuple[int, int]],
+                    box: tuple[int, int, int, int], value: float, convex: bool) -> None:
+    """Blend the polygons ``points_fx[a:b]`` (1/16 px, int32) into ``image`` within ``box``: fill,
+    area-average, blend."""
     k = SUPERSAMPLE
     u0, v0, u1, v1 = box
     mask = np.zeros(((v1 - v0) * k, (u1 - u0) * k), np.uint8)
     # Fine-grid pixel centres sit at (u + 0.5) · k - 0.5, in 1/16 px (16u + 8) · k - 8.
     # OpenCV fills both end pixels of a span: a polygon grows by one fine pixel to the right
     # and down, so we move it back by half of that (4) to keep its centroid exact.
-    offset = (8 * k - 12 - 16 * k * u0, 8 * k - 12 - 16 * k * v0)
-    for p in polygons_fx:
-        pts = p * k + offset
-        cv2.fillConvexPoly(mask, pts if convex else cv2.convexHull(pts), 255, shift=4)
-    cover = np.multiply(cv2.resize(mask, (u1 - u0, v1 - v0), interpolation=cv2.INTER_AREA), np.float32(1.0 / 255.0),
-                        dtype=np.float32)
+    first = spans[0][0]
+    fine = points_fx[first:spans[-1][1]] * k  # every polygon's points at once
+    fine += (8 * k - 12 - 16 * k * u0, 8 * k - 12 - 16 * k * v0)
+    for a, b in spans:
+        pts = fine[a - first:b - first]
+        cv2.fillConvexPoly(mask, pts if convex else cv2.convexHull(pts), 255, cv2.LINE_8, 4)
+    cover = cv2.resize(mask, (u1 - u0, v1 - v0), None, 0.0, 0.0, cv2.INTER_AREA)
     roi = image[v0:v1, u0:u1]
     blend = np.float32(value) - roi
-    blend *= cover
+    blend *= cv2.LUT(cover, _UNIT_OF_BYTE)
     roi += blend
 
 
+_FIRST = np.zeros(1, np.intp)  # reduceat's one segment: the whole array
+
+
 def rasterize_convex_parts(
-    points_px: np.ndarray, spans: list[tuple[int, int]], shades: list[float], shape: tuple[int, int],
+    points_px: np.ndarray, spans: list[tuple[int, int]], greys: list[int], shape: tuple[int, int],
     background_shade: float, supersample: int = 4,
 ) -> tuple[np.ndarray, np.ndarray, tuple[slice, slice]] | None:
     """Coverage and shade of convex parts, drawn in the order of ``spans`` (far first).
 
     Part ``k`` is the convex hull of ``points_px[a:b]`` for ``(a, b) = spans[k]``, in grey
-    ``round(shades[k])`` (clipped to 0–255). The parts are filled without anti-aliasing, nearer over farther, on
+    ``greys[k]`` (an int, 0–255). The parts are filled without anti-aliasing, nearer over farther, on
     a ``supersample``× grid, whose ``supersample`` × ``supersample`` blocks are then summed
     (exactly, through an integral image): a pixel's coverage is the fraction of its sub-pixels
     that some part covers, and its shade the mean shade of those sub-pixels, both exact to
@@ -280,31 +283,43 @@ def rasterize_convex_parts(
     """
     h, w = shape
     pts = np.asarray(points_px, dtype=np.float64)
-    if not np.all(np.isfinite(pts)):
+    # the extremes, which carry any NaN or inf (reduceat: numpy's axis-0 reduction of (N, 2) is slow)
+    ulo, vlo = np.minimum.reduceat(pts, _FIRST)[0].tolist()
+    uhi, vhi = np.maximum.reduceat(pts, _FIRST)[0].tolist()
+    if not (math.isfinite(ulo) and math.isfinite(vlo) and math.isfinite(uhi) and math.isfinite(vhi)):
         return None
-    ulo, vlo, uhi, vhi = pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max(), pts[:, 1].max()
     u0, v0 = max(math.floor(ulo) - 1, 0), max(math.floor(vlo) - 1, 0)
     u1, v1 = min(math.ceil(uhi) + 2, w), min(math.ceil(vhi) + 2, h)
     if u0 >= u1 or v0 >= v1:
         return None
     bw, bh = u1 - u0, v1 - v0
     # supersampled pixel centres sit at (u + 0.5) · s - 0.5; 4 fractional bits (shift=4); the
-    # 4/16 is fill_convex_fixed's centring of OpenCV's inclusive spans
-    fine = np.round(((pts - (u0, v0) + 0.5) * supersample - 0.5) * 16.0 - 4.0).astype(np.int32)
-    greys = [min(max(round(s), 0), 255) for s in shades]
+    # 4/16 is fill_convex_fixed's centring of OpenCV's inclusive spans (in place: the same roundings)
+    fine = np.subtract(pts, (u0, v0))
+    fine += 0.5
+    fine *= supersample
+    fine -= 0.5
+    fine *= 16.0
+    fine -= 4.0
+    fine = np.rint(fine, out=fine).astype(np.int32)
     # Sub-pixels hold their part's grey, 0 where no part is; were a grey 0 itself, they hold
     # 1 + the index of their part's grey among those used, mapped back to greys afterwards.
     labels = greys if min(greys, default=1) > 0 else None
     if labels is None:
         levels = sorted(set(greys))
         labels = [levels.index(g) + 1 for g in greys]
-    grid = np.zeros((bh * supersample, bw * supersample), np.uint8)
+    # the labels' grid stacked over the covered sub-pixels' (0/1): one integral image sums both
+    rows = bh * supersample
+    grids = np.zeros((2 * rows, bw * supersample), np.uint8)
+    grid = grids[:rows]
+    fill, hull = cv2.fillConvexPoly, cv2.convexHull
     for (a, b), label in zip(spans, labels):
-        cv2.fillConvexPoly(grid, cv2.convexHull(fine[a:b]), label, shift=4)
-    covered = _block_sums(cv2.threshold(grid, 0, 1, cv2.THRESH_BINARY)[1], supersample)
+        fill(grid, hull(fine[a:b]), label, cv2.LINE_8, 4)
+    cv2.threshold(grid, 0, 1, cv2.THRESH_BINARY, dst=grids[rows:])
     if labels is not greys:
-        grid = cv2.LUT(grid, np.array([0, *levels, *[0] * (255 - len(levels))], np.uint8))
-    total = _block_sums(grid, supersample)  # Σ grey over the covered sub-pixels
+        cv2.LUT(grid, np.array([0, *levels, *[0] * (255 - len(levels))], np.uint8), dst=grid)
+    sums = _block_sums(grids, supersample)
+    total, covered = sums[:bh], sums[bh:]  # Σ grey over the covered sub-pixels; their count
     shade = np.full((bh, bw), np.float32(background_shade))
     np.divide(total, covered, out=shade, where=covered > 0)
     covered *= np.float32(1.0 / (supersample * supersample))
@@ -313,8 +328,9 @@ def rasterize_convex_parts(
 
 def _block_sums(grid: np.ndarray, k: int) -> np.ndarray:
     """Sums (float32, (H/k, W/k)) of the ``k`` × ``k`` blocks of a uint8 image, exact (integers)."""
-    corners = cv2.integral(grid, sdepth=cv2.CV_32S)[::k, ::k]
-    return np.diff(np.diff(corners, axis=0), axis=1).astype(np.float32)
+    corners = cv2.integral(grid, sdepth=cv2.CV_32S)[::k, ::k].copy()  # contiguous: faster differences
+    strips = corners[1:] - corners[:-1]  # a block row's sums: below 2²⁴ (W < 16 000), exact in float32
+    return np.subtract(strips[:, 1:], strips[:, :-1], dtype=np.float32)
 
 
 # --------------------------------------------------------------------------- textures

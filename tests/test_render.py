@@ -10,9 +10,9 @@ def square(u0, v0, u1, v1):
 
 
 def test_parts_that_tile_a_square_cover_it_without_seams():
-    whole = rasterize_convex_parts(square(30.3, 40.7, 80.6, 90.2), [(0, 4)], [60.0], (128, 128), 60.0)
+    whole = rasterize_convex_parts(square(30.3, 40.7, 80.6, 90.2), [(0, 4)], [60], (128, 128), 60.0)
     split = np.vstack([square(30.3, 40.7, 50.45, 90.2), square(50.45, 40.7, 80.6, 90.2)])
-    parts = rasterize_convex_parts(split, [(0, 4), (4, 8)], [40.0, 80.0], (128, 128), 60.0)
+    parts = rasterize_convex_parts(split, [(0, 4), (4, 8)], [40, 80], (128, 128), 60.0)
     assert whole[2] == parts[2]  # the same box
     np.testing.assert_array_equal(parts[0], whole[0])  # coverage: no seam along the cut
     cover, shade = parts[0], parts[1]
@@ -33,13 +33,13 @@ def test_parts_that_tile_a_square_cover_it_without_seams():
 
 def test_nearer_parts_cover_farther_ones():
     far, near = square(20, 20, 60, 60), square(30, 30, 50, 50)
-    cover, shade, box = rasterize_convex_parts(np.vstack([far, near]), [(0, 4), (4, 8)], [100.0, 30.0],
+    cover, shade, box = rasterize_convex_parts(np.vstack([far, near]), [(0, 4), (4, 8)], [100, 30],
                                                (128, 128), 0.0)
     full = np.zeros((128, 128))
     full[box] = shade
     assert full[40, 40] == 30.0 and full[25, 25] == 100.0
     # drawn the other way round, the far square hides the near one
-    cover, shade, box = rasterize_convex_parts(np.vstack([near, far]), [(0, 4), (4, 8)], [30.0, 100.0],
+    cover, shade, box = rasterize_convex_parts(np.vstack([near, far]), [(0, 4), (4, 8)], [30, 100],
                                                (128, 128), 0.0)
     full[box] = shade
     assert full[40, 40] == 100.0
@@ -47,7 +47,7 @@ def test_nearer_parts_cover_farther_ones():
 
 def test_a_part_of_grey_zero_still_counts_as_covering():
     cover, shade, box = rasterize_convex_parts(np.vstack([square(20, 20, 60, 60), square(30, 30, 50, 50)]),
-                                               [(0, 4), (4, 8)], [0.0, 200.0], (128, 128), 99.0)
+                                               [(0, 4), (4, 8)], [0, 200], (128, 128), 99.0)
     full_cover, full_shade = np.zeros((128, 128)), np.full((128, 128), 99.0)
     full_cover[box], full_shade[box] = cover, shade
     assert full_cover[25, 25] == 1.0 and full_shade[25, 25] == 0.0 and full_shade[40, 40] == 200.0

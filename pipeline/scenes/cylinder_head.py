@@ -42,11 +42,12 @@ from pipeline.render import (
     fill_convex_fixed,
     halfspaces_in_camera,
     pixel_rays,
-    plane_coverage,
     plane_depth_mm,
     project,
     projection_matrix,
+    shifted_homographies,
     smooth_noise,
+    warp_plane,
 )
 from pipeline.scenes.base import SCENES
 from pipeline.settings import Section
@@ -439,8 +440,8 @@ class CylinderHead:
         bounded = [op[2] for op in planes if op[2] is not None]
         starts = [i for span in bounded for i in span]
         self._box_starts = np.array(starts[:-1] if starts[-1] == len(self._points) else starts)
-        index = iter(range(len(bounded)))
-        self._box_of_plane = [None if op[2] is None else next(index) for op in planes]
+        index = iter(range(0, 2 * len(bounded), 2))
+        self._plane_bounds = [None if op[2] is None else next(index) for op in planes]  # each plane's reduceat entry
         # columns u · mm, v · mm, then each plane's origin, in draw order
         self._plane_basis = np.stack([self.u_axis * MM_PER_PX, self.v_axis * MM_PER_PX,
                                       *[op[1].origin_mm for op in self._ops if op[0] == "plane"]], axis=1)
@@ -536,36 +537,43 @@ class CylinderHead:
         return layers, fills, faces
 
     def _projected(self, camera: PinholeCamera, camera_pose: Pose):
-        """The outline points in pixels (N, 2), every plane's homography (3, 2 + planes) and box
-        corners (lo_u, lo_v, hi_u, hi_v lists; see :meth:`_plane_box`)."""
+        """The outline points in pixels (N, 2), and each plane's box (``(u0, v0, u1, v1)`` within
+        the image, None where it is out of view) with its homography shifted to the box's corner
+        ((planes, 3, 3), :func:`pipeline.render.shifted_homographies`).
+
+        A plane bounded by outline points (``_plane_bounds``) is drawn within their box, 2 px
+        wider; the others over the whole image.
+        """
         P = projection_matrix(camera, camera_pose)
         uv, _ = project(camera, camera_pose, self._points, P=P)
-        if not np.all(np.isfinite(uv)):
+        if not np.isfinite(uv).all():
             raise NoViewError("cylinder_head: part of the scene is behind the camera")
         # Every plane's homography (see plane_homography) in one product: the planes share
         # their in-plane axes, so the first two columns are common and only the origin differs.
         columns = P[:, :3] @ self._plane_basis
         columns[:, 2:] += P[:, 3:]
-        # ... and every bounded plane's box (bounding_box, margin 2) in four reductions
-        starts = self._box_starts
-        lo_u, lo_v = np.minimum.reduceat(uv[:, 0], starts).tolist(), np.minimum.reduceat(uv[:, 1], starts).tolist()
-        hi_u, hi_v = np.maximum.reduceat(uv[:, 0], starts).tolist(), np.maximum.reduceat(uv[:, 1], starts).tolist()
-        return uv, columns, (lo_u, lo_v, hi_u, hi_v)
-
-    def _plane_box(self, plane: int, corners) -> tuple[int, int, int, int] | None:
-        """The image box ``(u0, v0, u1, v1)`` that plane number ``plane`` is drawn in (None: the whole image)."""
-        if self._box_of_plane[plane] is None:
-            return None
-        lo_u, lo_v, hi_u, hi_v = corners
-        i = 2 * self._box_of_plane[plane]  # reduceat's even entries are the spans
-        return (math.floor(lo_u[i]) - 2, math.floor(lo_v[i]) - 2, math.ceil(hi_u[i]) + 3, math.ceil(hi_v[i]) + 3)
+        # ... and every bounded plane's box in two reductions (reduceat's even entries are the spans)
+        lo, hi = np.minimum.reduceat(uv, self._box_starts).tolist(), np.maximum.reduceat(uv, self._box_starts).tolist()
+        h, w = camera.shape
+        boxes, u0s, v0s = [], [], []
+        for i in self._plane_bounds:
+            if i is None:
+                u0, v0, u1, v1 = 0, 0, w, h
+            else:
+                u0, v0 = max(math.floor(lo[i][0]) - 2, 0), max(math.floor(lo[i][1]) - 2, 0)
+                u1, v1 = min(math.ceil(hi[i][0]) + 3, w), min(math.ceil(hi[i][1]) + 3, h)
+            boxes.append((u0, v0, u1, v1) if u0 < u1 and v0 < v1 else None)
+            u0s.append(u0)
+            v0s.append(v0)
+        homographies = shifted_homographies(columns, u0s, v0s)
+        return uv, boxes, homographies
 
     def render(self, camera: PinholeCamera, camera_pose: Pose, light: Light | None = None) -> np.ndarray:
         """Radiance (float32 (H, W)) under the part's baked ceiling light, or under a directional
         ``light`` (:meth:`_lit`, :mod:`pipeline.perturbations.lighting`)."""
         img = np.full(camera.shape, self.cfg.background_grey, np.float32)
-        uv, columns, corners = self._projected(camera, camera_pose)
-        fixed = np.round(uv * 16.0).astype(np.int32)  # 1/16 px, what OpenCV's shift=4 takes
+        uv, boxes, homographies = self._projected(camera, camera_pose)
+        fixed = np.rint(uv * 16.0).astype(np.int32)  # 1/16 px, what OpenCV's shift=4 takes
         if light is not None:
             lit_layers, lit_fills, face_greys = self._lit(light)
             face_uv, _ = project(camera, camera_pose, self._quad_points)
@@ -575,7 +583,7 @@ class CylinderHead:
         for op in self._ops:
             if op[0] == "fill":
                 grey = op[2] if light is None else lit_fills[fill]
-                fill_convex_fixed(img, [fixed[a:b] for a, b in op[1]], grey, convex=op[3])
+                fill_convex_fixed(img, fixed, op[1], grey, op[3])
                 if light is not None:  # then each wall face seen from the front, in its own light
                     a, b = self._quads_of_fill[fill]
                     for q in range(a, b):
@@ -583,10 +591,11 @@ class CylinderHead:
                             fill_convex(img, [face_uv[4 * q:4 * q + 4]], float(face_greys[q]))
                 fill += 1
             else:
-                box = self._plane_box(plane, corners)
-                layer = op[1] if light is None else lit_layers[plane]
+                box = boxes[plane]
+                if box is not None:
+                    layer = op[1] if light is None else lit_layers[plane]
+                    composite_plane(img, layer.premult, layer.alpha, homographies[plane], box)
                 plane += 1
-                composite_plane(img, layer.premult, layer.alpha, columns[:, (0, 1, plane + 1)], box)
         return img
 
     def depth_mm(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
@@ -598,7 +607,7 @@ class CylinderHead:
         the face where the ray enters the rib's prism, a plane its own depth wherever its drawn
         coverage is at least ½ (the narrow holes painted into a surface have its depth).
         """
-        uv, columns, corners = self._projected(camera, camera_pose)
+        uv, boxes, homographies = self._projected(camera, camera_pose)
         rays = pixel_rays(camera)
         depth = np.full(camera.shape, np.inf)
         fills = iter(self._fill_solids)
@@ -618,15 +627,15 @@ class CylinderHead:
                     wall = self._chamber_wall_depth_mm(camera_pose, rays)
                     np.copyto(depth, wall, where=np.isfinite(wall))
             else:
-                layer = op[1]
-                covered = plane_coverage(layer.alpha, columns[:, (0, 1, plane + 2)], camera.shape,
-                                         self._plane_box(plane, corners))
+                box, homography = boxes[plane], homographies[plane]
                 plane += 1
-                if covered is None:
+                if box is None:
                     continue
-                alpha, box = covered
-                level = plane_depth_mm(camera, camera_pose, layer.depth_mm, rays[box])
-                np.copyto(depth[box], level, where=alpha >= 0.5)
+                u0, v0, u1, v1 = box
+                alpha = warp_plane(op[1].alpha, homography, (v1 - v0, u1 - u0))  # the coverage composite_plane draws
+                inside = (slice(v0, v1), slice(u0, u1))
+                level = plane_depth_mm(camera, camera_pose, op[1].depth_mm, rays[inside])
+                np.copyto(depth[inside], level, where=alpha >= 0.5)
         return depth.astype(np.float32)
 
     def object_mask(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:

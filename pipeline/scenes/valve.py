@@ -37,7 +37,6 @@ from pipeline.render import (
     halfspaces_in_camera,
     pixel_rays,
     plane_depth_mm,
-    plane_homography,
     project,
     projection_matrix,
     rasterize_convex_parts,
@@ -163,7 +162,7 @@ class Valve:
         object.__setattr__(self, "points_mm", np.concatenate([p.points_mm for p in self.parts]))
         ends = np.cumsum([len(p.points_mm) for p in self.parts])
         object.__setattr__(self, "spans", list(zip(np.r_[0, ends[:-1]], ends)))
-        object.__setattr__(self, "shades", [p.shade_grey for p in self.parts])
+        object.__setattr__(self, "greys", [min(max(round(p.shade_grey), 0), 255) for p in self.parts])
         object.__setattr__(self, "starts", np.r_[0, ends[:-1]])
         # Each part's centre, the point whose depth orders the parts. Rounded to 1e-9 mm, so
         # that parts designed about one centre (the body and the pipe) tie exactly at every
@@ -173,6 +172,10 @@ class Valve:
         # is the hull of its projected points, so a pixel centre is inside the drawn part exactly
         # when its ray meets this solid): the depth map and the shading take it from there.
         object.__setattr__(self, "hulls", [ConvexHull(p.points_mm).equations for p in self.parts])
+        # plane_homography's basis of the table (columns u · mm, v · mm, origin), once
+        basis = np.empty((3, 3))
+        basis[:, 0], basis[:, 1], basis[:, 2] = (TABLE_MM_PER_PX, 0, 0), (0, TABLE_MM_PER_PX, 0), self.table_origin_mm
+        object.__setattr__(self, "table_basis", basis)
 
     @staticmethod
     def from_config(cfg: ValveScene, defects: DefectsConfig | None = None) -> "Valve":
@@ -266,7 +269,7 @@ class Valve:
             raise NoViewError("valve: the camera is at or below the table surface")
         P = projection_matrix(camera, camera_pose)
         uv, z = project(camera, camera_pose, self.points_mm, P=P)  # every part at once
-        if not np.all(np.isfinite(uv)):
+        if not np.isfinite(uv).all():
             raise NoViewError("valve: part of the valve is behind the camera")
         # Far first by the depth of the part's centre; parts about one centre are drawn by how
         # near they reach, so the body (a sphere) covers the pipe that runs through it.
@@ -283,10 +286,11 @@ class Valve:
         light's reflection, and so the shadow of the valve on it).
         """
         uv, z, order, P = self._projected(camera, camera_pose)
-        H = plane_homography(camera, camera_pose, self.table_origin_mm, [1, 0, 0], [0, 1, 0], TABLE_MM_PER_PX, P=P)
+        H = P[:, :3] @ self.table_basis  # plane_homography of the table
+        H[:, 2] += P[:, 3]
         img = warp_plane(self.table, H, camera.shape)  # the table fills the view
-        drawn = rasterize_convex_parts(uv, [self.spans[i] for i in order], [self.shades[i] for i in order],
-                                       camera.shape, background_shade=self.shades[0])
+        drawn = rasterize_convex_parts(uv, [self.spans[i] for i in order], [self.greys[i] for i in order],
+                                       camera.shape, background_shade=self.parts[0].shade_grey)
         if drawn is not None:
             cover, shade, box = drawn
             if light is not None:
