@@ -161,7 +161,7 @@ class Valve:
         # All parts' points in one array, so a render projects them with one product.
         object.__setattr__(self, "points_mm", np.concatenate([p.points_mm for p in self.parts]))
         ends = np.cumsum([len(p.points_mm) for p in self.parts])
-        object.__setattr__(self, "spans", list(zip(np.r_[0, ends[:-1]], ends)))
+        object.__setattr__(self, "spans", list(zip(np.r_[0, ends[:-1]].tolist(), ends.tolist())))  # ints slice faster
         object.__setattr__(self, "greys", [min(max(round(p.shade_grey), 0), 255) for p in self.parts])
         object.__setattr__(self, "starts", np.r_[0, ends[:-1]])
         # Each part's centre, the point whose depth orders the parts. Rounded to 1e-9 mm, so
