@@ -105,3 +105,18 @@ def test_params_accept_lbfgsb():
     d = default_params_dict()
     d["models"]["valve_moments"].update(optimizer="lbfgsb")
     assert parse_params(d).model("valve_moments").optimizer == "lbfgsb"
+
+
+def test_an_ensemble_trained_with_lbfgsb_has_the_same_bytes_whatever_the_number_of_workers():
+    from types import SimpleNamespace
+
+    from pipeline.controllers.neural import _train_networks
+
+    x, y = _regression(2)
+    data = SimpleNamespace(x_train=x[:200], y_train=y[:200], x_test=x[200:], y_test=y[200:])
+    cfg = ModelConfig(dataset="d", descriptor="points", optimizer="lbfgsb", epochs=10, hidden=[8], seed=6)
+    one, two = (_train_networks(cfg, [6, 7, 8], data, workers, False, "t") for workers in (1, 2))
+    for a, b in zip(one, two):
+        assert a.curve == b.curve and a.best_epoch == b.best_epoch
+        for (w1, b1), (w2, b2) in zip(a.network.weights, b.network.weights):
+            assert w1.tobytes() == w2.tobytes() and b1.tobytes() == b2.tobytes()
