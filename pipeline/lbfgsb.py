@@ -21,17 +21,19 @@ from collections.abc import Callable
 
 import numpy as np
 import scipy.optimize
-import scipy.special
+
+from pipeline.model import ACTIVATIONS
 
 ITERATIONS_PER_EPOCH = 20  # torch.optim.LBFGS(max_iter=20): one step, one epoch
 HISTORY = 50  # the curvature pairs kept (torch's history_size in the lbfgs optimiser)
 
-# activation and its derivative, from the pre-activation z and the activation a = f(z)
-ACTIVATIONS: dict[str, tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray, np.ndarray], np.ndarray]]] = {
-    "tanh": (np.tanh, lambda z, a: 1.0 - a * a),
-    "relu": (lambda z: np.maximum(z, 0.0), lambda z, a: (z > 0).astype(np.float64)),
-    "sigmoid": (scipy.special.expit, lambda z, a: a * (1.0 - a)),
-    "sine": (np.sin, lambda z, a: np.cos(z)),
+# each activation's derivative, from the pre-activation z and the activation a = f(z)
+# (the activations themselves are the servo's, pipeline.model.ACTIVATIONS)
+DERIVATIVES: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
+    "tanh": lambda z, a: 1.0 - a * a,
+    "relu": lambda z, a: (z > 0).astype(np.float64),
+    "sigmoid": lambda z, a: a * (1.0 - a),
+    "sine": lambda z, a: np.cos(z),
 }
 
 
@@ -39,7 +41,7 @@ class FlatMLP:
     """An MLP's layers ``[(W (out, in), b (out,)), …]`` as one float64 parameter vector."""
 
     def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], activation: str) -> None:
-        if activation not in ACTIVATIONS:
+        if activation not in DERIVATIVES:
             raise ValueError(f"unknown activation {activation!r}")
         self.shapes = [(np.shape(w), np.shape(b)) for w, b in layers]
         self.activation = activation
@@ -55,16 +57,23 @@ class FlatMLP:
             i += nw + nb
         return out
 
+    def _layer_values(self, theta: np.ndarray, x: np.ndarray) -> tuple[list, list, list, np.ndarray]:
+        """Each layer's ``(W, b)`` and input, the hidden layers' pre-activations, and the outputs."""
+        f = ACTIVATIONS[self.activation]
+        layers = self.unpack(theta)
+        inputs, pre = [], []
+        a = x
+        for k, (w, b) in enumerate(layers):
+            inputs.append(a)
+            a = a @ w.T + b
+            if k < len(layers) - 1:
+                pre.append(a)
+                a = f(a)
+        return layers, inputs, pre, a
+
     def forward(self, theta: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Outputs (N, out) of inputs ``x (N, in)``."""
-        f = ACTIVATIONS[self.activation][0]
-        layers = self.unpack(theta)
-        z = x
-        for k, (w, b) in enumerate(layers):
-            z = z @ w.T + b
-            if k < len(layers) - 1:
-                z = f(z)
-        return z
+        return self._layer_values(theta, x)[3]
 
     def rms(self, theta: np.ndarray, x: np.ndarray, y: np.ndarray) -> float:
         """RMS over every output of every sample (the training loss without the penalty, rooted)."""
@@ -73,19 +82,8 @@ class FlatMLP:
     def loss_and_gradient(self, theta: np.ndarray, x: np.ndarray, y: np.ndarray,
                           weight_decay: float) -> tuple[float, np.ndarray]:
         """``mean((f(x) - y)²) + weight_decay · Σ W²`` and its gradient with respect to ``theta``."""
-        f, df = ACTIVATIONS[self.activation]
-        layers = self.unpack(theta)
-        inputs, pre, post = [], [], []  # each layer's input, and the hidden layers' z and f(z)
-        a = x
-        for k, (w, b) in enumerate(layers):
-            inputs.append(a)
-            z = a @ w.T + b
-            if k < len(layers) - 1:
-                a = f(z)
-                pre.append(z)
-                post.append(a)
-            else:
-                a = z
+        df = DERIVATIVES[self.activation]
+        layers, inputs, pre, a = self._layer_values(theta, x)  # inputs[k + 1] is f(pre[k])
         err = a - y
         loss = float(np.mean(err * err)) + weight_decay * sum(float(np.sum(w * w)) for w, _ in layers)
         delta = err * (2.0 / err.size)  # d loss / d output
@@ -94,7 +92,7 @@ class FlatMLP:
             w, _ = layers[k]
             grads.append((delta.T @ inputs[k] + 2.0 * weight_decay * w, delta.sum(axis=0)))
             if k > 0:
-                delta = (delta @ w) * df(pre[k - 1], post[k - 1])
+                delta = (delta @ w) * df(pre[k - 1], inputs[k])
         grads.reverse()
         return loss, self.pack(grads)
 

@@ -98,20 +98,20 @@ def train_network(
     in_mean, in_std = x_fit.mean(axis=0), _std(x_fit)
     out_mean, out_std = y_fit.mean(axis=0), _std(y_fit)
 
-    def norm_x(x: np.ndarray) -> torch.Tensor:
-        return torch.as_tensor((x - in_mean) / in_std, dtype=torch.float32)
+    def standard(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (x - in_mean) / in_std, (y - out_mean) / out_std
 
-    def norm_y(y: np.ndarray) -> torch.Tensor:
-        return torch.as_tensor((y - out_mean) / out_std, dtype=torch.float32)
-
-    xf, yf = norm_x(x_fit), norm_y(y_fit)
-    xv, yv = (norm_x(x_train[val_idx]), norm_y(y_train[val_idx])) if n_val else (xf, yf)
-    xt, yt = norm_x(x_test), norm_y(y_test)
+    # (inputs, outputs) standardised, float64: the fitting part, the validation part, the test set
+    splits = [standard(x_fit, y_fit)]
+    splits.append(standard(x_train[val_idx], y_train[val_idx]) if n_val else splits[0])
+    splits.append(standard(x_test, y_test))
+    norms = (in_mean, in_std, out_mean, out_std)
 
     net = build_mlp(x_train.shape[1], list(cfg.hidden), 6, cfg.activation)
     if cfg.optimizer == "lbfgsb":  # numpy and scipy from torch's initial weights (pipeline/lbfgsb.py)
-        return _train_lbfgsb(cfg, net, (x_fit, y_fit), (x_train[val_idx], y_train[val_idx]) if n_val else None,
-                             (x_test, y_test), (in_mean, in_std, out_mean, out_std), progress, label)
+        return _train_lbfgsb(cfg, net, splits, norms, progress, label)
+    (xf, yf), (xv, yv), (xt, yt) = [(torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32))
+                                    for x, y in splits]
     loss_fn = nn.MSELoss()
 
     def rms(x: torch.Tensor, y: torch.Tensor) -> float:
@@ -183,22 +183,14 @@ def train_network(
     bar.close()
     assert best[2] is not None
     net.load_state_dict(best[2])
-    return TrainResult(Network(layer_weights(net), cfg.activation, in_mean, in_std, out_mean, out_std), curve, best[1])
+    return TrainResult(Network(layer_weights(net), cfg.activation, *norms), curve, best[1])
 
 
-def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, fit: tuple[np.ndarray, np.ndarray],
-                  validation: tuple[np.ndarray, np.ndarray] | None, test: tuple[np.ndarray, np.ndarray],
+def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, splits: list[tuple[np.ndarray, np.ndarray]],
                   norms: tuple[np.ndarray, ...], progress: bool, label: str) -> TrainResult:
     """:func:`train_network` with ``optimizer: lbfgsb``: the same splits, normalisation, initial
     weights, penalty, model selection and learning curve, in float64 numpy."""
-    in_mean, in_std, out_mean, out_std = norms
-
-    def standard(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return (x - in_mean) / in_std, (y - out_mean) / out_std
-
-    xf, yf = standard(*fit)
-    xv, yv = standard(*validation) if validation is not None else (xf, yf)
-    xt, yt = standard(*test)
+    (xf, yf), (xv, yv), (xt, yt) = splits
     layers = [(w.astype(np.float64), b.astype(np.float64)) for w, b in layer_weights(net)]
     mlp = lbfgsb.FlatMLP(layers, cfg.activation)
     best: tuple[float, int, np.ndarray | None] = (math.inf, 0, None)
@@ -226,4 +218,4 @@ def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, fit: tuple[np.ndarray, n
     if best[2] is None:  # converged within the first epoch's iterations: nothing was judged
         raise FloatingPointError(f"{label}: L-BFGS-B stopped before its first epoch")
     weights = [(w.astype(np.float32), b.astype(np.float32)) for w, b in mlp.unpack(best[2])]
-    return TrainResult(Network(weights, cfg.activation, in_mean, in_std, out_mean, out_std), curve, best[1])
+    return TrainResult(Network(weights, cfg.activation, *norms), curve, best[1])

@@ -16,7 +16,7 @@ def _layers(rng: np.random.Generator, sizes: list[int]) -> list[tuple[np.ndarray
     return [(rng.normal(size=(o, i)), rng.normal(size=o)) for i, o in zip(sizes[:-1], sizes[1:])]
 
 
-@pytest.mark.parametrize("activation", sorted(lbfgsb.ACTIVATIONS))
+@pytest.mark.parametrize("activation", sorted(lbfgsb.DERIVATIVES))
 def test_gradient_matches_finite_differences(activation):
     rng = np.random.default_rng(1)
     layers = _layers(rng, [4, 7, 5, 3])  # two hidden layers: every backpropagation step is used

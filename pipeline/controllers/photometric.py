@@ -27,8 +27,9 @@ The law is local: from far away it settles in a minimum of the residual that is 
 reference. Whether the image is the reference's is judged on the residual left after the
 best affine fit ``a · I* + b`` of the frame's lighting (a global gain and offset, which the
 law itself does not model: at the default lighting spread they alone leave a few grey
-levels RMS on a bright scene, over ten in the brightest captures). The model stores that residual's 99th percentile over simulated
-captures at the reference (read noise, lighting; ``residual_q99``), and a settled trial
+levels RMS on a bright scene, over ten in the brightest captures). The model stores that
+residual's 99th percentile over simulated captures at the reference (read noise, lighting;
+``residual_q99``), and a settled trial
 whose residual is several times it is ``stalled`` (:mod:`pipeline.servo.outcome`), not
 converged.
 """
