@@ -18,7 +18,7 @@ from pipeline.robots import StereoFrame
 from pipeline.servo.loop import Step, TrialResult
 from pipeline.viz import layout
 from pipeline.viz.style import AXIS_COLORS
-from pipeline.viz.trials import TrialLayout, TrialRecorder, recording_name
+from pipeline.viz.trials import TrialLayout, TrialRecorder, TrialRecording, recording_name
 
 from rrd_contents import Row, RrdReader, blueprints, recordings, rows, verify
 
@@ -160,6 +160,37 @@ def test_every_entity_a_trial_logs_appears_in_some_view(tmp_path, record, record
                                                                      if _shown(v, entity))))
               for entity, archetypes in logged.items()}
     assert {e: a for e, a in unseen.items() if a} == {}
+
+
+def _rows_by_entity(path: Path, recording_id: str) -> dict[str, list[tuple[int | None, str]]]:
+    """Each entity's rows in time order (a stable sort: rows at one time keep their order)."""
+    out: dict[str, list[tuple[int | None, str]]] = {}
+    for r in rows(path, recording_id):
+        out.setdefault(r.entity, []).append((r.time, repr(sorted(r.components.items()))))
+    return {e: sorted(v, key=lambda row: -1 if row[0] is None else row[0]) for e, v in out.items()}
+
+
+def test_a_file_gets_the_rows_a_live_stream_gets(two_stage, tmp_path, monkeypatch):
+    """A file recording sends its time series at the trial's end (one call an entity); logging
+    every row as it comes, as a live viewer gets them, gives the same rows at the same times."""
+    to_file = TrialRecording.to_file
+    monkeypatch.setattr(TrialRecording, "to_file",
+                        staticmethod(lambda *args, **kwargs: to_file(*args, batched=False, **kwargs)))
+    unbatched = tmp_path / "demo.rrd"
+    record_two_stage(unbatched)
+    for rid in ("demo-ratio1-trial000", "demo-ratio1-trial001"):
+        assert _rows_by_entity(two_stage, rid) == _rows_by_entity(unbatched, rid)
+
+
+def test_the_hand_over_clears_what_was_drawn_at_its_move(two_stage):
+    """A recursive clear removes what was logged before it at its time: the coarse marks of the
+    hand-over move must precede the clear in row order (chunks are in the order of their rows)."""
+    order = [(r.entity, r.time, "Clear:is_recursive" in r.components) for r in rows(two_stage, "demo-ratio1-trial000")]
+    for parent in ("/world/rig/left", "/world/rig/right"):
+        clear = order.index((f"{parent}/marks/coarse", 2, True))
+        drawn = [i for i, (e, t, is_clear) in enumerate(order)
+                 if e.startswith(f"{parent}/marks/coarse/current/") and t == 2 and not is_clear]
+        assert drawn and max(drawn) < clear
 
 
 def test_a_mono_layout_has_no_view_of_the_unused_camera():

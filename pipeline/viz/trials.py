@@ -20,7 +20,9 @@ Each recording has a ``move`` timeline (the image after that many moves) and
 Each trial is written to its own file (:class:`TrialRecording`) in a directory beside the
 output and normalised there (:mod:`.rrd`: no random ids, no wall clock); :meth:`TrialRecorder.close`
 merges them in trial order, so the output's bytes depend on the params alone, whichever
-process recorded which trial, and a crash never leaves a half-written ``.rrd`` behind.
+process recorded which trial, and a crash never leaves a half-written ``.rrd`` behind. A file
+gets a trial's time series in one ``send_columns`` call an entity at the trial's end (the
+SDK's cost is per call), a live viewer each row as it happens: the same rows either way.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from __future__ import annotations
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import cv2
 import numpy as np
@@ -42,9 +44,10 @@ from pipeline.io import temporary_beside
 from pipeline.metrics import rotation_angles_deg
 from pipeline.servo.loop import Step, TrialResult
 from pipeline.viz import layout, rrd
-from pipeline.viz.overlay import overlay
+from pipeline.viz.overlay import archetype, marks_columns, overlay
 from pipeline.viz.style import (
     AXIS_COLORS,
+    CURRENT_COLOR,
     HANDOVER_LEVEL,
     IMAGE_ERROR_UNITS,
     OUTCOME_LEVEL,
@@ -85,10 +88,19 @@ class TrialLayout:
         return axis if len(self.stages) == 1 else f"{axis} {stage}"
 
 
-def _png(image: np.ndarray) -> rr.EncodedImage:
-    ok, buf = cv2.imencode(".png", image)
+# Lossless, as any PNG: Huffman coding alone, as small as deflate's default here (the sensor noise
+# leaves deflate no repeats to find) at half its cost.
+PNG_OPTIONS = [cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY]
+
+
+def _png_bytes(image: np.ndarray) -> bytes:
+    ok, buf = cv2.imencode(".png", image, PNG_OPTIONS)
     assert ok
-    return rr.EncodedImage(contents=buf.tobytes(), media_type="image/png")
+    return buf.tobytes()
+
+
+def _png(image: np.ndarray) -> rr.EncodedImage:
+    return rr.EncodedImage(contents=_png_bytes(image), media_type="image/png")
 
 
 def _fmt(x: float, digits: int = 3) -> str:
@@ -121,11 +133,49 @@ def _log10_abs(values: np.ndarray) -> np.ndarray:
     return out
 
 
+class _Rows:
+    """One entity's rows of one kind (``scalars``, ``image``, a mark type, …), kept for one
+    ``send_columns`` at the end of a trial.
+
+    A file recording is read only once the trial is over, and the SDK's cost is per call, so
+    a trial's plots, images, marks, rig poses and move log go out in one call an entity instead
+    of one a move: the same rows, at the same times, in the same order.
+    """
+
+    def __init__(self) -> None:
+        self.moves: list[int] = []
+        self.values: list[Any] = []
+
+    def add(self, move: int, value: Any) -> None:
+        self.moves.append(move)
+        self.values.append(value)
+
+    def columns(self, kind: str) -> list[Any]:
+        """The rows as the component columns of the archetype that ``kind`` names."""
+        values = self.values
+        if kind == "scalars":
+            return list(rr.Scalars.columns(scalars=np.stack(values)))
+        if kind == "rig":
+            translations, rotations = zip(*values)
+            return list(rr.Transform3D.columns(translation=np.stack(translations), mat3x3=np.stack(rotations)))
+        if kind == "text":
+            texts, levels = zip(*values)
+            return list(rr.TextLog.columns(text=list(texts), level=list(levels)))
+        if kind == "image":
+            return list(rr.EncodedImage.columns(blob=values, media_type=["image/png"] * len(values)))
+        if kind in ("clear", "stage_clear"):
+            return list(rr.Clear.columns(is_recursive=[kind == "stage_clear"] * len(values)))
+        if kind.startswith("marks:"):
+            return marks_columns(values, CURRENT_COLOR)
+        raise ValueError(f"no columns for rows of kind {kind!r}")
+
+
 class TrialRecording:
     """One trial as one Rerun recording, on ``stream`` (a file sink or a live viewer).
 
     Holds only this trial's state, so trials can be recorded in any process: build it with
-    :meth:`to_file` and :meth:`finish` writes the normalised part file the merge expects.
+    :meth:`to_file` and :meth:`finish` writes the normalised part file the merge expects. A live
+    stream gets every row as it happens; a file gets the time series at the end (:class:`_Rows`).
     """
 
     def __init__(self, stream: rr.RecordingStream, trial_layout: TrialLayout, rig: StereoRig,
@@ -146,12 +196,17 @@ class TrialRecording:
         self._drawn: dict[str, set[str]] = {}  # the current marks' parts drawn at the last image, per camera
         self._recording_id = ""
         self._trajectory: list[np.ndarray] = []
+        self._batched = False  # set by :meth:`to_file`
+        self._move = 0
+        self._rows: dict[tuple[str, str], _Rows] = {}  # a file recording's time series, by (entity, kind)
         self._start_static(scene_points_mm)
 
     @staticmethod
-    def to_file(part: Path, store_index: int, recording_id: str, **kwargs: Any) -> "TrialRecording":
+    def to_file(part: Path, store_index: int, recording_id: str, batched: bool = True,
+                **kwargs: Any) -> "TrialRecording":
         """A trial recorded to ``part`` (normalised at :meth:`finish`); ``store_index`` ≥ 1 is its
-        place in the merged file (0 is the layout)."""
+        place in the merged file (0 is the layout). ``batched=False`` logs every row as it comes,
+        as a live stream does (the same rows)."""
         trial_layout: TrialLayout = kwargs["trial_layout"]
         stream = rrd.recording_stream(trial_layout.application_id, recording_id)
         raw = part.with_name(part.name + ".raw")
@@ -159,7 +214,30 @@ class TrialRecording:
         recording = TrialRecording(stream, **kwargs)
         recording._raw, recording._part, recording._store_index = raw, part, store_index
         recording._recording_id = recording_id
+        recording._batched = batched
         return recording
+
+    # --- the time series: logged as they come (live) or sent at the trial's end (a file) ----
+    def _put(self, entity: str, kind: str, value: Any, archetype: Callable[[], Any]) -> None:
+        """Row ``value`` of ``entity`` at the current move; ``archetype()`` logs it live."""
+        if self._batched:
+            key = (entity, kind)
+            rows = self._rows.get(key)
+            if rows is None:
+                rows = self._rows[key] = _Rows()
+            rows.add(self._move, value)
+        else:
+            self.rec.log(entity, archetype())
+
+    def _send_rows(self) -> None:
+        """Send what :meth:`_put` kept, one call an entity and kind. The hand-overs' recursive
+        clears go last: a clear removes what was logged before it at its move, as when logged live."""
+        keys = sorted(self._rows, key=lambda key: key[1] == "stage_clear")  # stable: first-use order
+        for entity, kind in keys:
+            rows = self._rows[(entity, kind)]
+            self.rec.send_columns(entity, indexes=[rr.TimeColumn("move", sequence=rows.moves)],
+                                  columns=rows.columns(kind))
+        self._rows = {}
 
     # --- what every trial logs ------------------------------------------------------------
     def _start_static(self, scene_points_mm: np.ndarray | None) -> None:
@@ -195,9 +273,10 @@ class TrialRecording:
         if previous is not None:
             for c in self.layout.cameras:
                 for parent in (layout.camera_entity(c), layout.reference_entity(c)):
-                    rec.log(layout.marks_entity(parent, previous), rr.Clear(recursive=True))
-            rec.log(layout.MOVES_LOG, rr.TextLog(f"HAND-OVER: {previous} stage → {stage} stage",
-                                                 level=HANDOVER_LEVEL))
+                    self._put(layout.marks_entity(parent, previous), "stage_clear", True,
+                              lambda: rr.Clear(recursive=True))
+            text = f"HAND-OVER: {previous} stage → {stage} stage"
+            self._put(layout.MOVES_LOG, "text", (text, HANDOVER_LEVEL), lambda: rr.TextLog(text, level=HANDOVER_LEVEL))
         self._stage = stage
         self._drawn = {}
         positioner = self.stages[stage]
@@ -214,48 +293,57 @@ class TrialRecording:
     def log_step(self, step: Step) -> None:
         rec = self.rec
         rec.set_time("move", sequence=step.move)
+        self._move = step.move
         if step.stage != self._stage:
             self._start_stage(step.stage, step.move)
         truth = step.true_displacement
         if np.all(np.isfinite(truth)):
             pose = displacement_to_pose(truth, self.center_mm).as_matrix()
-            rec.log(layout.RIG, rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]))
+            translation, rotation = pose[:3, 3].copy(), pose[:3, :3].copy()
+            self._put(layout.RIG, "rig", (translation, rotation),
+                      lambda: rr.Transform3D(translation=translation, mat3x3=rotation))
             self._trajectory.append(pose[:3, 3].copy())
         if step.frame is not None:
             for c in self.layout.cameras:
                 if c in step.frame.images:
-                    rec.log(f"{layout.camera_entity(c)}/image", _png(step.frame.images[c]))
+                    png = _png_bytes(step.frame.images[c])
+                    self._put(f"{layout.camera_entity(c)}/image", "image", png,
+                              lambda: rr.EncodedImage(contents=png, media_type="image/png"))
         positioner = self.stages[step.stage]
         for c in positioner.cameras:
             current = f"{layout.marks_entity(layout.camera_entity(c), step.stage)}/current"
-            drawn = overlay(positioner.marks(step.measurement, c), reference=False) if step.measurement else []
-            for part in self._drawn.get(c, set()) - {part for part, _ in drawn}:
-                rec.log(f"{current}/{part}", rr.Clear(recursive=False))  # not measured here: not drawn
-            for part, drawing in drawn:
-                rec.log(f"{current}/{part}", drawing)
-            self._drawn[c] = {part for part, _ in drawn}
+            marks = positioner.marks(step.measurement, c) if step.measurement else []
+            for part in self._drawn.get(c, set()) - {part for part, _ in marks}:  # not measured here: not drawn
+                self._put(f"{current}/{part}", "clear", False, lambda: rr.Clear(recursive=False))
+            for part, mark in marks:
+                self._put(f"{current}/{part}", f"marks:{type(mark).__name__}", mark,
+                          lambda m=mark: archetype(m, CURRENT_COLOR))
+            self._drawn[c] = {part for part, _ in marks}
         for plot, values in ((layout.MOVE_T, step.commanded), (layout.MOVE_R, step.commanded),
                              (layout.ERROR_T, truth), (layout.ERROR_R, truth),
                              (layout.LOG_ERROR_T, truth), (layout.LOG_ERROR_R, truth)):
             if values is None or not np.all(np.isfinite(values)):
                 continue
             part = np.asarray(values[:3] if plot.axes == layout.TRANSLATION else values[3:], dtype=np.float64)
-            rec.log(layout.plot_entity(plot, step.stage), rr.Scalars(_log10_abs(part) if plot.key.startswith("log10")
-                                                                     else part))
+            self._put_scalars(layout.plot_entity(plot, step.stage), _log10_abs(part) if plot.key.startswith("log10")
+                              else part)
         if self.layout.spread and step.spread is not None and np.all(np.isfinite(step.spread)):
             for plot in layout.SPREAD_PLOTS:
                 part = step.spread[:3] if plot.axes == layout.TRANSLATION else step.spread[3:]
-                rec.log(layout.plot_entity(plot, step.stage), rr.Scalars(np.asarray(part, dtype=np.float64)))
+                self._put_scalars(layout.plot_entity(plot, step.stage), np.asarray(part, dtype=np.float64))
         if np.isfinite(step.image_error):
             plot = layout.image_error_plot(step.image_error_name)
-            rec.log(layout.plot_entity(plot, step.stage), rr.Scalars(_log10_abs(np.array([step.image_error]))))
+            self._put_scalars(layout.plot_entity(plot, step.stage), _log10_abs(np.array([step.image_error])))
         t_mm, r_deg = _norms(truth)
         unit = IMAGE_ERROR_UNITS.get(step.image_error_name, step.image_error_name)
         seen = (f"image error {_fmt(step.image_error)} {unit}" if np.isfinite(step.image_error)
                 else "no measurement")
         stage = f"{step.stage} · " if len(self.layout.stages) > 1 else ""
-        rec.log(layout.MOVES_LOG, rr.TextLog(f"{stage}{seen} · |T| {_fmt(t_mm)} mm · |R| {_fmt(r_deg)}°",
-                                             level="INFO"))
+        text = f"{stage}{seen} · |T| {_fmt(t_mm)} mm · |R| {_fmt(r_deg)}°"
+        self._put(layout.MOVES_LOG, "text", (text, "INFO"), lambda: rr.TextLog(text, level="INFO"))
+
+    def _put_scalars(self, entity: str, values: np.ndarray) -> None:
+        self._put(entity, "scalars", values, lambda: rr.Scalars(values))
 
     def end(self, result: TrialResult) -> None:
         """Log the outcome and the recording properties, and close the stream."""
@@ -263,8 +351,10 @@ class TrialRecording:
         last = result.steps[-1] if result.steps else None
         if last is not None:
             rec.set_time("move", sequence=last.move)
-            rec.log(layout.MOVES_LOG, rr.TextLog(f"{result.status.upper()}: {result.reason}",
-                                                 level=OUTCOME_LEVEL.get(result.status, "WARN")))
+            self._move = last.move
+            text, level = f"{result.status.upper()}: {result.reason}", OUTCOME_LEVEL.get(result.status, "WARN")
+            self._put(layout.MOVES_LOG, "text", (text, level), lambda: rr.TextLog(text, level=level))
+        self._send_rows()
         if self._trajectory:
             rec.log(layout.TRAJECTORY, rr.LineStrips3D([np.array(self._trajectory)], colors=TRAJECTORY_COLOR),
                     static=True)
