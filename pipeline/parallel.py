@@ -12,6 +12,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Callable
 
@@ -53,12 +54,17 @@ def _exit_with(stage_pid: int) -> None:
 
 def _start_worker(stage_pid: int, initializer: Callable[..., None] | None, initargs: tuple) -> None:
     import cv2
-    import torch
     from threadpoolctl import threadpool_limits
 
     _exit_with(stage_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the stage's to handle, not each worker's
-    torch.set_num_threads(1)  # one core a worker, and the bits do not depend on thread counts
+    # One core a worker, and the bits do not depend on thread counts. torch only where the fork
+    # server preloaded it (training): importing it takes a trial worker seconds for nothing; one
+    # imported later starts on one thread (OMP_NUM_THREADS).
+    os.environ["OMP_NUM_THREADS"] = "1"
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
     cv2.setNumThreads(1)
     threadpool_limits(1)  # numpy's and scipy's BLAS too: workers × BLAS threads would oversubscribe the cores
     if initializer is not None:
