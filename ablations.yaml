@@ -479,6 +479,20 @@ ablations:
       The raw Prewitt image (noise_floor 0, the paper literally) instead of one with 3 × its
       median gradient subtracted, and full steps after the stopping rule fired.
 
+  choices_table3_cylinder_head:
+    section: "4.7"
+    experiment: table3_cylinder_head
+    variants:
+      settle_gain1: [experiments.table3_cylinder_head.servo.settle_gain=1.0]
+      moves20: [experiments.table3_cylinder_head.servo.max_moves=20]
+    also_show:
+      - {metric: axis_rms, of: [settle_gain1, moves20], over: baseline}
+      - {metric: paper_ratio, of: [settle_gain1, moves20]}
+    why: >-
+      Full steps after the stopping rule fired instead of half steps, and 20 moves instead of
+      the paper's 10: at move 10 the cylinder head's true error still falls from move to move
+      (Tz, Ry), where the valve's has levelled off.
+
   # References (no claim, no verdict): how far our figures move with nothing but another
   # random draw. A ratio inside this spread cannot tell a variant from the baseline.
   spread_valve:
