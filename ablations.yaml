@@ -459,12 +459,15 @@ ablations:
     variants:
       upsample1: [descriptors.fourier.upsample=1]
       settle_gain1: [experiments.table2.servo.settle_gain=1.0]
+      harmonic: [experiments.table2.servo.settle_gain=1.0, +experiments.table2.servo.settle_schedule=harmonic]
     also_show:
       - {metric: axis_std, of: [upsample1, settle_gain1], over: baseline}
       - {metric: paper_ratio, of: [upsample1, settle_gain1]}
+      - {metric: axis_rms, of: harmonic, over: baseline}
     why: >-
       The Fourier contour traced on the image itself (upsample 1) instead of a 2× enlargement,
-      and full steps after the stopping rule fired (settle_gain 1) instead of half steps.
+      and full steps after the stopping rule fired (settle_gain 1) instead of half steps, or
+      steps 1, 1/2, 1/3, … (harmonic: the final pose is the running average of the estimates).
 
   choices_table3_valve:
     section: "4.3"
@@ -472,12 +475,15 @@ ablations:
     variants:
       noise_floor0: [descriptors.moments.noise_floor=0.0]
       settle_gain1: [experiments.table3_valve.servo.settle_gain=1.0]
+      harmonic: [experiments.table3_valve.servo.settle_gain=1.0, +experiments.table3_valve.servo.settle_schedule=harmonic]
     also_show:
       - {metric: axis_std, of: [noise_floor0, settle_gain1], over: baseline}
       - {metric: paper_ratio, of: [noise_floor0, settle_gain1]}
+      - {metric: axis_rms, of: harmonic, over: baseline}
     why: >-
       The raw Prewitt image (noise_floor 0, the paper literally) instead of one with 3 × its
-      median gradient subtracted, and full steps after the stopping rule fired.
+      median gradient subtracted, and full steps after the stopping rule fired, or harmonic
+      steps (the running average of the estimates).
 
   choices_table3_cylinder_head:
     section: "4.7"
@@ -485,13 +491,16 @@ ablations:
     variants:
       settle_gain1: [experiments.table3_cylinder_head.servo.settle_gain=1.0]
       moves20: [experiments.table3_cylinder_head.servo.max_moves=20]
+      harmonic: [experiments.table3_cylinder_head.servo.settle_gain=1.0,
+                 +experiments.table3_cylinder_head.servo.settle_schedule=harmonic]
     also_show:
-      - {metric: axis_rms, of: [settle_gain1, moves20], over: baseline}
-      - {metric: paper_ratio, of: [settle_gain1, moves20]}
+      - {metric: axis_rms, of: [settle_gain1, moves20, harmonic], over: baseline}
+      - {metric: paper_ratio, of: [settle_gain1, moves20, harmonic]}
     why: >-
-      Full steps after the stopping rule fired instead of half steps, and 20 moves instead of
-      the paper's 10: at move 10 the cylinder head's true error still falls from move to move
-      (Tz, Ry), where the valve's has levelled off.
+      Full steps after the stopping rule fired instead of half steps, harmonic steps (the
+      running average of the estimates), and 20 moves instead of the paper's 10: the cylinder
+      head's estimates about the reference are noisy (1–2 mm), and its true error still falls
+      from move to move at move 10.
 
   # References (no claim, no verdict): how far our figures move with nothing but another
   # random draw. A ratio inside this spread cannot tell a variant from the baseline.
