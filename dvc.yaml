@@ -114,24 +114,37 @@ stages:
       plots:
         - data/plots/train/${key}.csv
 
+  # build: every analytic peer in one stage (each builds in about a second, less than DVC's
+  # bookkeeping for a stage of its own). DVC cannot list deps and outs from params: they name
+  # every analytic_models entry's dataset and files, and tests/test_dvc_deps.py checks that they do.
   build:
-    foreach: ${analytic_models}
-    do:
-      cmd: python -m pipeline train ${key}
-      deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
-             pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
-             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/train.py, pipeline/training.py]
-      params:
-        - descriptors.points
-        - sensor
-        - analytic_models.${key}
-      outs:
-        - data/models/${key}.safetensors
-        - data/models/${key}.json
+    cmd: python -m pipeline build
+    deps: [data/features/points4, data/features/valve, data/features/cylinder_head, data/features/cylinder_head_fine,
+           pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py,
+           pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py,
+           pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
+           pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
+           pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
+           pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/build.py, pipeline/stages/train.py, pipeline/training.py]
+    params:
+      - descriptors.points
+      - sensor
+      - analytic_models
+    outs:
+      - data/models/points4_ibvs.safetensors
+      - data/models/points4_ibvs.json
+      - data/models/points4_pbvs.safetensors
+      - data/models/points4_pbvs.json
+      - data/models/valve_photometric.safetensors
+      - data/models/valve_photometric.json
+      - data/models/valve_photometric_mono.safetensors
+      - data/models/valve_photometric_mono.json
+      - data/models/cylinder_head_photometric.safetensors
+      - data/models/cylinder_head_photometric.json
+      - data/models/cylinder_head_photometric_mono.safetensors
+      - data/models/cylinder_head_photometric_mono.json
+      - data/models/cylinder_head_fine_photometric.safetensors
+      - data/models/cylinder_head_fine_photometric.json
 
   evaluate:
     foreach: ${experiments}
@@ -192,57 +205,56 @@ stages:
       metrics:
         - data/metrics/summary/${key}
 
+  # bounds: every entry in one stage (a few seconds in all)
   bounds:
-    foreach: ${bounds}
-    do:
-      cmd: python -m pipeline bounds ${key}
-      deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/bounds.py, pipeline/camera.py, pipeline/cli.py,
-             pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-             pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/bounds.py, pipeline/training.py]
-      params:
-        - camera
-        - sensor.noise_std_grey
-        - robot.repeatability_mm
-        - robot.repeatability_deg
-        - servo
-        - scenes.${item.scene}
-        - datasets.${item.dataset}.rotation_center_mm
-        - experiments.${item.experiment}.servo
-        - bounds.${key}
-      outs:
-        - data/metrics/bounds/${key}.json
+    cmd: python -m pipeline bounds
+    deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/bounds.py, pipeline/camera.py, pipeline/cli.py,
+           pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
+           pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py,
+           pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+           pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
+           pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
+           pipeline/stages/bounds.py, pipeline/training.py]
+    params:
+      - camera
+      - sensor.noise_std_grey
+      - robot.repeatability_mm
+      - robot.repeatability_deg
+      - servo
+      - scenes
+      - datasets
+      - experiments
+      - two_stage_experiments
+      - bounds
+    outs:
+      - data/metrics/bounds
 
-  # domain: deps every model file (the entry's experiments name theirs; DVC cannot list them per entry)
+  # domain: every entry in one stage; deps every model file and params section the entries'
+  # experiments may name (DVC cannot list them per entry)
   domain:
-    foreach: ${convergence_domains}
-    do:
-      cmd: python -m pipeline domain ${key}
-      deps: [data/models, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
-             pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-             pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py,
-             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
-             pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/domain.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
-             pipeline/viz/layout.py, pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py,
-             pipeline/viz/trials.py]
-      params:
-        - camera
-        - sensor
-        - robot
-        - descriptors
-        - servo
-        - scenes
-        - perturbations
-        - experiments
-        - two_stage_experiments
-        - convergence_domains.${key}
-      outs:
-        - data/metrics/domain/${key}.json
+    cmd: python -m pipeline domain
+    deps: [data/models, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
+           pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
+           pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py,
+           pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
+           pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
+           pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
+           pipeline/stages/domain.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
+           pipeline/viz/layout.py, pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py,
+           pipeline/viz/trials.py]
+    params:
+      - camera
+      - sensor
+      - robot
+      - descriptors
+      - servo
+      - scenes
+      - perturbations
+      - experiments
+      - two_stage_experiments
+      - convergence_domains
+    outs:
+      - data/metrics/domain
 
   report:
     cmd: python -m pipeline report

@@ -425,7 +425,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 18
     networks: 3
 
-analytic_models:             # build@<model> → data/models/<model>.*: the analytic peers the method is compared with
+analytic_models:             # the build stage → data/models/<model>.* (every entry): the analytic peers the method is compared with
   points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout) (no learning: the reference frame and the 3-D layout)
     controller: ibvs
     dataset: points4
@@ -701,7 +701,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       settle_gain: 1.0
       settle_schedule: harmonic
 
-convergence_domains:         # domain@<name> → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
+convergence_domains:         # the domain stage → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
   points4:                   # the network against point IBVS and PnP PBVS, from the same starts
     experiments: [table1, table1_ibvs, table1_pbvs]
     ratios: [1, 2, 3, 4, 5]
@@ -714,7 +714,7 @@ convergence_domains:         # domain@<name> → data/metrics/domain/<name>.json
     trials: 40
     seed: 22
 
-bounds:                      # bounds@<name> → data/metrics/bounds/<name>.json (pipeline/bounds.py)
+bounds:                      # the bounds stage → data/metrics/bounds/<name>.json (pipeline/bounds.py)
   points4:                   # Cramér–Rao bound of one capture at the reference, and the robot's floor
     scene: points4
     dataset: points4         # its rotation_center_mm parametrises the pose

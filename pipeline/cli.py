@@ -124,25 +124,48 @@ def report(params: Path = ParamsOpt) -> None:
 
 @app.command()
 @_user_errors
-def bounds(name: str, params: Path = ParamsOpt) -> None:
-    """Write data/metrics/bounds/NAME.json: one capture's Cramér–Rao bound and the robot's servo floor (bounds.NAME)."""
-    from pipeline.stages.bounds import bounds as run
+def build(models: list[str] = typer.Argument(None, help="analytic_models entries (default: all)"),
+          params: Path = ParamsOpt) -> None:
+    """Build the analytic peers' model files from their datasets' reference frames (analytic_models), all or none."""
+    from pipeline.stages.build import build as run
 
-    m = run(load_params(params), name)
-    for label, figures in (*((f"CRLB {k}", v) for k, v in m["crlb"].items()), ("servo floor", m["servo_floor"])):
-        typer.echo(f"{name} {label}: " + ", ".join(f"{a} {v:.3g}" for a, v in figures.items()) + " (mm, deg)")
+    for model, m in run(load_params(params), models or None).items():
+        typer.echo(f"{model}: {m['controller']} controller built from its dataset's reference frame")
 
 
 @app.command()
 @_user_errors
-def domain(name: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
-    """Write data/metrics/domain/NAME.json: converged fraction against the start offset per controller."""
+def bounds(names: list[str] = typer.Argument(None, help="bounds entries (default: all)"),
+           params: Path = ParamsOpt) -> None:
+    """Write data/metrics/bounds/NAME.json for each NAME (bounds.NAME), all or none: one capture's
+    Cramér–Rao bound and the robot's servo floor."""
+    from pipeline.io import outputs
+    from pipeline.stages.bounds import bounds as run
+
+    p = load_params(params)
+    with outputs() as out:
+        for name in names or sorted(p.bounds):
+            m = run(p, name, out)
+            rows = (*((f"CRLB {k}", v) for k, v in m["crlb"].items()), ("servo floor", m["servo_floor"]))
+            for label, figures in rows:
+                typer.echo(f"{name} {label}: " + ", ".join(f"{a} {v:.3g}" for a, v in figures.items()) + " (mm, deg)")
+
+
+@app.command()
+@_user_errors
+def domain(names: list[str] = typer.Argument(None, help="convergence_domains entries (default: all)"),
+           params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
+    """Write data/metrics/domain/NAME.json: converged fraction against the start offset per controller, all or none."""
+    from pipeline.io import outputs
     from pipeline.stages.domain import domain as run
 
-    m = run(load_params(params), name, progress=progress)
-    for experiment, e in m["experiments"].items():
-        fractions = ", ".join(f"{r}× {v['converged_fraction']:.0%}" for r, v in e["ratios"].items())
-        typer.echo(f"{name} {experiment} ({e['positioner']}): converged {fractions}")
+    p = load_params(params)
+    with outputs() as out:
+        for name in names or sorted(p.convergence_domains):
+            m = run(p, name, progress=progress, out=out)
+            for experiment, e in m["experiments"].items():
+                fractions = ", ".join(f"{r}× {v['converged_fraction']:.0%}" for r, v in e["ratios"].items())
+                typer.echo(f"{name} {experiment} ({e['positioner']}): converged {fractions}")
 
 
 @app.command()

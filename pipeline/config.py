@@ -204,7 +204,7 @@ class FiniteDifferenceSteps(Section):
 
 
 class BoundConfig(Section):
-    """What the images and the robot allow in one scene (``bounds@<name>``, pipeline/bounds.py).
+    """What the images and the robot allow in one scene (``bounds.<name>``, the bounds stage, pipeline/bounds.py).
 
     ``dataset``: its ``rotation_center_mm`` parametrises the pose; ``experiment`` (an
     ``experiments`` entry): its servo gains set the robot's floor; ``steps``: the
@@ -223,7 +223,7 @@ class BoundConfig(Section):
 
 
 class ConvergenceDomainConfig(Section):
-    """Converged fraction against the start offset, per controller (``domain@<name>``).
+    """Converged fraction against the start offset, per controller (``convergence_domains.<name>``, the domain stage).
 
     Each of ``experiments`` (single- or two-stage, all of one scene and pose ranges) is run
     again with ``trials`` start poses at each of ``ratios`` × the training ranges, from the
@@ -251,7 +251,7 @@ class Params(Section):
     perturbations: dict[str, PerturbationConfig] = Field(default_factory=dict)
     models: dict[str, ModelConfig]
     # the analytic peers (ibvs, pbvs, photometric): no learning, built from a dataset's reference
-    # frame by their own stage family, build@<name>, since they have no learning curve
+    # frame by a stage of their own, build, since they have no learning curve
     analytic_models: dict[str, AnalyticModelConfig] = Field(default_factory=dict)
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
     two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)

@@ -190,9 +190,9 @@ def write_domain_figures(params: Params) -> list[Path]:
     for name in params.convergence_domains:
         path = paths.domain_metrics(name)
         if not path.is_file():
-            raise PipelineError(f"{path}: not found (run dvc repro domain@{name})")
+            raise PipelineError(f"{path}: not found (run dvc repro domain)")
         out = OUT_DIR / f"convergence_domain_{name}.png"
         write_bytes(out, domain_figure(json.loads(path.read_text())))
-        images.record(out, "python -m pipeline figures", [f"domain@{name}"], ["pipeline/figures.py"])
+        images.record(out, "python -m pipeline figures", ["domain"], ["pipeline/figures.py"])
         written.append(out)
     return written

@@ -45,3 +45,16 @@ def test_the_cli_imports_each_stage_inside_its_command_only():
 
 def test_no_import_cycles_in_pipeline():
     assert cycles() == []
+
+
+def test_the_build_stage_lists_every_analytic_peer_s_files():
+    # DVC cannot take a stage's outs from params: the one build stage names them itself
+    from conftest import default_params_dict
+
+    peers = default_params_dict()["analytic_models"]
+    want = sorted(f"data/models/{m}.{ext}" for m in peers for ext in ("safetensors", "json"))
+    assert sorted(map(str, DVC["stages"]["build"]["outs"])) == want, (
+        "dvc.yaml stage 'build': its outs must be data/models/<peer>.{safetensors,json} for every "
+        "analytic_models entry")
+    features = {f"data/features/{p['dataset']}" for p in peers.values()}
+    assert all(_covered(f, [str(d) for d in DVC["stages"]["build"]["deps"]]) for f in features)

@@ -51,9 +51,7 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     assert ran_stages(out) == {*(f"acquire@{d}" for d in p["datasets"]), *(f"featurize@{d}" for d in p["datasets"]),
                                *(f"train@{m}" for m in p["models"]), *(f"evaluate@{e}" for e in p["experiments"]),
                                *(f"evaluate_two_stage@{e}" for e in p["two_stage_experiments"]),
-                               *(f"bounds@{b}" for b in p["bounds"]),
-                               *(f"build@{m}" for m in p["analytic_models"]),
-                               *(f"domain@{n}" for n in p["convergence_domains"]), "report"}
+                               "bounds", "build", "domain", "report"}
     for path in ("recordings/acquire/points4.mcap", "data/features/points4/points.parquet",
                  "data/models/points4_points.safetensors", "data/trials/table1.parquet",
                  "recordings/trials/table1.rrd", "data/tables/table1.md", "data/tables/table2.md",
@@ -90,8 +88,7 @@ def test_editing_a_model_param_reruns_only_what_depends_on_it(project):
     (project / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     out = run(["dvc", "repro"], project)
     # the convergence domains depend on every model file (dvc.yaml cannot list an entry's own)
-    domains = {f"domain@{n}" for n in params["convergence_domains"]}
-    assert ran_stages(out) == {"train@points4_points", "evaluate@table1", "report", *domains}
+    assert ran_stages(out) == {"train@points4_points", "evaluate@table1", "report", "domain"}
     meta = json.loads((project / "data/models/points4_points.json").read_text())
     assert meta["architecture"]["hidden"] == [20]
 
@@ -126,7 +123,7 @@ def test_an_imported_ros2_bag_goes_through_featurize_and_train_with_a_params_edi
     (project / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
 
     out = run(["dvc", "repro"], project)
-    domains = {f"domain@{n}" for n in params["convergence_domains"]}  # a new model file in data/models
+    domains = {"domain"}  # a new model file in data/models
     assert ran_stages(out) == {"import@lab", "featurize_import@lab", "train@lab_points", *domains}
     assert (project / "data/models/lab_points.safetensors").is_file()
     assert json.loads((project / "data/metrics/train/lab_points.json").read_text())["samples"]["test"] == 6

@@ -94,7 +94,7 @@ def load_positioner(params: Any, model: str, scene: str, stage: str = "coarse",
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
     except (KeyError, TypeError, ValueError) as err:
         raise ModelError(f"{meta}: incomplete model file ({type(err).__name__}: {err}); rebuild the model "
-                         f"(dvc repro build@{model})") from None
+                         f"(dvc repro build)") from None
     return LoadedModel(model, ctl, info, images)
 
 

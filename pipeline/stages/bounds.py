@@ -21,11 +21,15 @@ from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.errors import BoundsError
 from pipeline.geometry import AXES
-from pipeline.io import write_json
+from pipeline.io import Outputs, outputs
 from pipeline.scenes import build_scene
 
 
-def bounds(params: Params, name: str) -> dict:
+def bounds(params: Params, name: str, out: Outputs | None = None) -> dict:
+    """Write ``bounds.<name>``'s figures, into ``out`` (a caller's transaction) or on their own."""
+    if out is None:
+        with outputs() as own:
+            return bounds(params, name, own)
     cfg = params.bound(name)
     center_mm = params.dataset(cfg.dataset).rotation_center_mm
     robot = params.robot
@@ -53,5 +57,5 @@ def bounds(params: Params, name: str) -> dict:
             "servo_gain": gain,
         },
     }
-    write_json(paths.bounds_metrics(name), result)
+    out.write_json(paths.bounds_metrics(name), result)
     return result

@@ -28,7 +28,7 @@ from pipeline import paths, runner
 from pipeline.config import Params
 from pipeline.controllers import stage_label
 from pipeline.errors import ParamsError
-from pipeline.io import outputs
+from pipeline.io import Outputs, outputs
 from pipeline.metrics import summarise_trials
 from pipeline.parallel import default_workers
 from pipeline.trials import ratio_key
@@ -51,7 +51,9 @@ def _figures(stats: dict[str, Any]) -> dict[str, Any]:
             "moves": stats["movements"]["mean"]}
 
 
-def domain(params: Params, name: str, progress: bool = True, workers: int | None = None) -> dict[str, Any]:
+def domain(params: Params, name: str, progress: bool = True, workers: int | None = None,
+           out: Outputs | None = None) -> dict[str, Any]:
+    """Run ``convergence_domains.<name>``; its JSON goes into ``out`` (a caller's transaction) or on its own."""
     cfg = params.convergence_domain(name)
     result: dict[str, Any] = {"name": name, "scene": params.experiment(cfg.experiments[0]).scene,
                               "ratios": [float(r) for r in cfg.ratios], "trials": cfg.trials, "seed": cfg.seed,
@@ -77,6 +79,9 @@ def domain(params: Params, name: str, progress: bool = True, workers: int | None
                 "ratios": {ratio_key(r): _figures(summarise_trials(table.filter(pl.col("ratio") == float(r))))
                            for r in cfg.ratios},
             }
-    with outputs() as out:
+    if out is None:
+        with outputs() as own:
+            own.write_json(paths.domain_metrics(name), result)
+    else:
         out.write_json(paths.domain_metrics(name), result)
     return result

@@ -12,13 +12,16 @@ from __future__ import annotations
 
 from pipeline.config import Params
 from pipeline.controllers import CONTROLLERS
-from pipeline.io import outputs
+from pipeline.io import Outputs, outputs
 
 
-def train(params: Params, model: str, progress: bool = True) -> dict:
+def train(params: Params, model: str, progress: bool = True, out: Outputs | None = None) -> dict:
+    """Fit ``model``; its files go into ``out`` (a caller's transaction) or a transaction of their own."""
     cfg = params.model(model)
     fit = CONTROLLERS[cfg.controller].target.fit
-    with outputs() as out:
-        if cfg.controller == "neural":
-            return fit(model, cfg, params, out, progress=progress)
-        return fit(model, cfg, params, out)
+    if out is None:
+        with outputs() as own:
+            return train(params, model, progress, own)
+    if cfg.controller == "neural":
+        return fit(model, cfg, params, out, progress=progress)
+    return fit(model, cfg, params, out)

@@ -1,4 +1,4 @@
-"""domain@<name>: every controller from the same start poses at each ratio, figures per ratio."""
+"""convergence_domains.<name> (the domain stage): every controller from the same start poses at each ratio, figures per ratio."""
 
 import json
 import os
@@ -25,7 +25,7 @@ def in_project(trained_points4):
     cwd = os.getcwd()
     os.chdir(trained_points4)
     params = _params()
-    train(params, "points4_ibvs", progress=False)  # the build@ stage's command
+    train(params, "points4_ibvs", progress=False)  # what the build stage runs for it
     yield params
     os.chdir(cwd)
 

@@ -1,0 +1,28 @@
+"""build: every analytic peer (``analytic_models``) in one stage — all their model files, or none.
+
+The peers (``ibvs``, ``pbvs``, ``photometric``) learn nothing: each is built from its dataset's
+reference frame and the scene's geometry (:mod:`pipeline.controllers.reference`) in about a
+second, less than DVC's own bookkeeping for a stage of its own, so one stage builds them all.
+Writes ``data/models/<model>.{safetensors,json}`` and ``data/metrics/train/<model>.json`` for
+each, as ``train`` does for one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from pipeline.config import Params
+from pipeline.errors import ParamsError
+from pipeline.io import outputs
+from pipeline.stages.train import train
+
+
+def build(params: Params, models: Sequence[str] | None = None) -> dict[str, dict]:
+    """Build ``models`` (default: every ``analytic_models`` entry, sorted) in one transaction."""
+    names = list(models) if models else sorted(params.analytic_models)
+    for name in names:
+        if name in params.models:
+            raise ParamsError(f"models.{name}: a network, not an analytic peer (python -m pipeline train {name})")
+        params.model(name)  # an unknown name: one line naming it
+    with outputs() as out:
+        return {name: train(params, name, out=out) for name in names}
