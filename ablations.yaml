@@ -1236,6 +1236,90 @@ ablations:
       average out as 1/√K, so their seed-to-seed change should shrink; the five-over-baseline rows say
       what the two extra networks do to the figure itself.
 
+  seeds_captures1024_table2:
+    section: "issue 9"
+    claim: >-
+      More captures about the reference make the figure hold for the method: with 1 024 captures
+      instead of 128, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
+    experiment: table2
+    variants:
+      c1024: [datasets.valve.reference_repeats=1024]
+      c1024_train_seeds: [datasets.valve.reference_repeats=1024, models.valve_fourier.seed=106]
+      c1024_data_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.seed=104, experiments.table2.seed=109]
+    agree_if:
+      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: min, at_least: 0.667}
+      - {metric: converged, of: [c1024, c1024_train_seeds, c1024_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [c1024], over: baseline, axes: max}
+      - {metric: axis_rms, of: [c1024], over: baseline, axes: mean}
+      - {metric: paper_ratio, of: [c1024, c1024_train_seeds, c1024_data_seeds]}
+      - {metric: final_t_mm, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
+    why: >-
+      The seeds_table2 entry with 1 024 captures about the reference. After the first moves the
+      final error drifts along the direction the descriptor barely sees (the valve's Ty with
+      Rx): there the servo's restoring gain is small, so a small residual error in the subtracted
+      reference estimate, whose standard error over 128 captures is about 0.04 mm for the valve's
+      Ty, becomes an offset several times larger that changes with every retraining. 1 024
+      captures shrink that standard error by √8.
+
+  seeds_captures1024_table3_valve:
+    section: "issue 9"
+    claim: >-
+      More captures about the reference make the figure hold for the method: with 1 024 captures
+      instead of 128, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_valve
+    variants:
+      c1024: [datasets.valve.reference_repeats=1024]
+      c1024_train_seeds: [datasets.valve.reference_repeats=1024, models.valve_moments.seed=107]
+      c1024_data_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.seed=104, experiments.table3_valve.seed=110]
+    agree_if:
+      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: min, at_least: 0.667}
+      - {metric: converged, of: [c1024, c1024_train_seeds, c1024_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [c1024], over: baseline, axes: max}
+      - {metric: axis_rms, of: [c1024], over: baseline, axes: mean}
+      - {metric: paper_ratio, of: [c1024, c1024_train_seeds, c1024_data_seeds]}
+      - {metric: final_t_mm, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
+    why: >-
+      The seeds_table3_valve entry with 1 024 captures about the reference. After the first moves the
+      final error drifts along the direction the descriptor barely sees (the valve's Ty with
+      Rx): there the servo's restoring gain is small, so a small residual error in the subtracted
+      reference estimate, whose standard error over 128 captures is about 0.04 mm for the valve's
+      Ty, becomes an offset several times larger that changes with every retraining. 1 024
+      captures shrink that standard error by √8.
+
+  seeds_captures1024_table3_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      More captures about the reference make the figure hold for the method: with 1 024 captures
+      instead of 128, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_cylinder_head
+    variants:
+      c1024: [datasets.cylinder_head.reference_repeats=1024]
+      c1024_train_seeds: [datasets.cylinder_head.reference_repeats=1024, models.cylinder_head_moments.seed=108]
+      c1024_data_seeds: [datasets.cylinder_head.reference_repeats=1024, datasets.cylinder_head.seed=105, experiments.table3_cylinder_head.seed=111]
+    agree_if:
+      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: min, at_least: 0.667}
+      - {metric: converged, of: [c1024, c1024_train_seeds, c1024_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [c1024], over: baseline, axes: max}
+      - {metric: axis_rms, of: [c1024], over: baseline, axes: mean}
+      - {metric: paper_ratio, of: [c1024, c1024_train_seeds, c1024_data_seeds]}
+      - {metric: final_t_mm, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
+    why: >-
+      The seeds_table3_cylinder_head entry with 1 024 captures about the reference. After the first moves the
+      final error drifts along the direction the descriptor barely sees (the valve's Ty with
+      Rx): there the servo's restoring gain is small, so a small residual error in the subtracted
+      reference estimate, whose standard error over 128 captures is about 0.04 mm for the valve's
+      Ty, becomes an offset several times larger that changes with every retraining. 1 024
+      captures shrink that standard error by √8.
+
   lbfgsb_table2:
     section: "issue 13"
     claim: >-
