@@ -1320,6 +1320,90 @@ ablations:
       Ty, becomes an offset several times larger that changes with every retraining. 1 024
       captures shrink that standard error by √8.
 
+  seeds_reference_jitter_table2:
+    section: "issue 9"
+    claim: >-
+      Captures close about the reference make the figure hold for the method: 1 024 captures
+      within ±0.25 mm and ±0.15° instead of ±1 mm and ±0.6°, retrained from other seeds, no
+      axis's final RMS moves by more than 1.5 ×.
+    experiment: table2
+    variants:
+      near: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
+             datasets.valve.reference_jitter_deg=0.15]
+      near_train_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
+                         datasets.valve.reference_jitter_deg=0.15, models.valve_fourier.seed=106]
+      near_data_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
+                        datasets.valve.reference_jitter_deg=0.15, datasets.valve.seed=104, experiments.table2.seed=109]
+    agree_if:
+      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: min, at_least: 0.667}
+      - {metric: converged, of: [near, near_train_seeds, near_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [near], over: baseline, axes: max}
+      - {metric: axis_rms, of: [near], over: baseline, axes: mean}
+      - {metric: paper_ratio, of: [near, near_train_seeds, near_data_seeds]}
+      - {metric: final_t_mm, of: [baseline, near, near_train_seeds, near_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, near, near_train_seeds, near_data_seeds]}
+    why: >-
+      With 1 024 captures table2 still settles 0.2–0.3 mm off on Tx and Tz, where the networks'
+      mean estimate is zero: the mean error subtracted is taken over captures spread ±1 mm and
+      ±0.6°, and a fit error that curves over that region has a mean that is not its value at
+      the reference. Captures four times closer measure it nearer the reference.
+
+  seeds_reference_jitter_table3_valve:
+    section: "issue 9"
+    claim: >-
+      Captures close about the reference make the figure hold for the method: 1 024 captures
+      within ±0.25 mm and ±0.15° instead of ±1 mm and ±0.6°, retrained from other seeds, no
+      axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_valve
+    variants:
+      near: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
+             datasets.valve.reference_jitter_deg=0.15]
+      near_train_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
+                         datasets.valve.reference_jitter_deg=0.15, models.valve_moments.seed=107]
+      near_data_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
+                        datasets.valve.reference_jitter_deg=0.15, datasets.valve.seed=104, experiments.table3_valve.seed=110]
+    agree_if:
+      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: min, at_least: 0.667}
+      - {metric: converged, of: [near, near_train_seeds, near_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [near], over: baseline, axes: max}
+      - {metric: axis_rms, of: [near], over: baseline, axes: mean}
+      - {metric: paper_ratio, of: [near, near_train_seeds, near_data_seeds]}
+      - {metric: final_t_mm, of: [baseline, near, near_train_seeds, near_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, near, near_train_seeds, near_data_seeds]}
+    why: >-
+      The seeds_reference_jitter_table2 entry for table3_valve's scene and network.
+
+  seeds_reference_jitter_table3_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      Captures close about the reference make the figure hold for the method: 1 024 captures
+      within ±0.25 mm and ±0.15° instead of ±1 mm and ±0.6°, retrained from other seeds, no
+      axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_cylinder_head
+    variants:
+      near: [datasets.cylinder_head.reference_repeats=1024, datasets.cylinder_head.reference_jitter_mm=0.25,
+             datasets.cylinder_head.reference_jitter_deg=0.15]
+      near_train_seeds: [datasets.cylinder_head.reference_repeats=1024, datasets.cylinder_head.reference_jitter_mm=0.25,
+                         datasets.cylinder_head.reference_jitter_deg=0.15, models.cylinder_head_moments.seed=108]
+      near_data_seeds: [datasets.cylinder_head.reference_repeats=1024, datasets.cylinder_head.reference_jitter_mm=0.25,
+                        datasets.cylinder_head.reference_jitter_deg=0.15, datasets.cylinder_head.seed=105, experiments.table3_cylinder_head.seed=111]
+    agree_if:
+      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: min, at_least: 0.667}
+      - {metric: converged, of: [near, near_train_seeds, near_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [near], over: baseline, axes: max}
+      - {metric: axis_rms, of: [near], over: baseline, axes: mean}
+      - {metric: paper_ratio, of: [near, near_train_seeds, near_data_seeds]}
+      - {metric: final_t_mm, of: [baseline, near, near_train_seeds, near_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, near, near_train_seeds, near_data_seeds]}
+    why: >-
+      The seeds_reference_jitter_table2 entry for table3_cylinder_head's scene and network.
+
   lbfgsb_table2:
     section: "issue 13"
     claim: >-
