@@ -1404,6 +1404,36 @@ ablations:
     why: >-
       The seeds_reference_jitter_table2 entry for table3_cylinder_head's scene and network.
 
+  seeds_reference_wide_table3_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      Captures spread over where the trials end make the figure hold for the method: 1 024
+      captures within ±2 mm and ±1.2° instead of 128 within ±1 mm and ±0.6°, retrained from
+      other seeds, no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_cylinder_head
+    variants:
+      wide: [datasets.cylinder_head.reference_repeats=1024, datasets.cylinder_head.reference_jitter_mm=2.0,
+             datasets.cylinder_head.reference_jitter_deg=1.2]
+      wide_train_seeds: [datasets.cylinder_head.reference_repeats=1024, datasets.cylinder_head.reference_jitter_mm=2.0,
+                         datasets.cylinder_head.reference_jitter_deg=1.2, models.cylinder_head_moments.seed=108]
+      wide_data_seeds: [datasets.cylinder_head.reference_repeats=1024, datasets.cylinder_head.reference_jitter_mm=2.0,
+                        datasets.cylinder_head.reference_jitter_deg=1.2, datasets.cylinder_head.seed=105,
+                        experiments.table3_cylinder_head.seed=111]
+    agree_if:
+      - {metric: axis_rms, of: [wide_train_seeds, wide_data_seeds], over: wide, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [wide_train_seeds, wide_data_seeds], over: wide, axes: min, at_least: 0.667}
+      - {metric: converged, of: [wide, wide_train_seeds, wide_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [wide], over: baseline, axes: max}
+      - {metric: axis_rms, of: [wide], over: baseline, axes: mean}
+      - {metric: paper_ratio, of: [wide, wide_train_seeds, wide_data_seeds]}
+      - {metric: final_t_mm, of: [baseline, wide, wide_train_seeds, wide_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, wide, wide_train_seeds, wide_data_seeds]}
+    why: >-
+      The cylinder head's trials end 1–2 mm from the reference, and with captures within
+      ±0.25 mm the subtracted mean error was not the one where they end (a +4 mm Tz offset):
+      captures spread twice as wide as the default, over where the trials end.
+
   lbfgsb_table2:
     section: "issue 13"
     claim: >-
