@@ -165,8 +165,14 @@ class Outputs:
 
 
 @contextmanager
-def outputs() -> Iterator[Outputs]:
-    """A transaction of output files: all are renamed into place at the end, or none."""
+def outputs(within: Outputs | None = None) -> Iterator[Outputs]:
+    """A transaction of output files: all are renamed into place at the end, or none.
+
+    ``within``: a caller's transaction, which the files join instead (it commits them).
+    """
+    if within is not None:
+        yield within
+        return
     out = Outputs()
     try:
         yield out

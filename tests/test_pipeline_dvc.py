@@ -123,8 +123,8 @@ def test_an_imported_ros2_bag_goes_through_featurize_and_train_with_a_params_edi
     (project / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
 
     out = run(["dvc", "repro"], project)
-    domains = {"domain"}  # a new model file in data/models
-    assert ran_stages(out) == {"import@lab", "featurize_import@lab", "train@lab_points", *domains}
+    # the domain stage: a new model file in data/models
+    assert ran_stages(out) == {"import@lab", "featurize_import@lab", "train@lab_points", "domain"}
     assert (project / "data/models/lab_points.safetensors").is_file()
     assert json.loads((project / "data/metrics/train/lab_points.json").read_text())["samples"]["test"] == 6
 

@@ -27,9 +27,6 @@ from pipeline.scenes import build_scene
 
 def bounds(params: Params, name: str, out: Outputs | None = None) -> dict:
     """Write ``bounds.<name>``'s figures, into ``out`` (a caller's transaction) or on their own."""
-    if out is None:
-        with outputs() as own:
-            return bounds(params, name, own)
     cfg = params.bound(name)
     center_mm = params.dataset(cfg.dataset).rotation_center_mm
     robot = params.robot
@@ -57,5 +54,6 @@ def bounds(params: Params, name: str, out: Outputs | None = None) -> dict:
             "servo_gain": gain,
         },
     }
-    out.write_json(paths.bounds_metrics(name), result)
+    with outputs(out) as out:
+        out.write_json(paths.bounds_metrics(name), result)
     return result

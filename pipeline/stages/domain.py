@@ -79,9 +79,6 @@ def domain(params: Params, name: str, progress: bool = True, workers: int | None
                 "ratios": {ratio_key(r): _figures(summarise_trials(table.filter(pl.col("ratio") == float(r))))
                            for r in cfg.ratios},
             }
-    if out is None:
-        with outputs() as own:
-            own.write_json(paths.domain_metrics(name), result)
-    else:
+    with outputs(out) as out:
         out.write_json(paths.domain_metrics(name), result)
     return result

@@ -19,9 +19,7 @@ def train(params: Params, model: str, progress: bool = True, out: Outputs | None
     """Fit ``model``; its files go into ``out`` (a caller's transaction) or a transaction of their own."""
     cfg = params.model(model)
     fit = CONTROLLERS[cfg.controller].target.fit
-    if out is None:
-        with outputs() as own:
-            return train(params, model, progress, own)
-    if cfg.controller == "neural":
-        return fit(model, cfg, params, out, progress=progress)
-    return fit(model, cfg, params, out)
+    with outputs(out) as out:
+        if cfg.controller == "neural":
+            return fit(model, cfg, params, out, progress=progress)
+        return fit(model, cfg, params, out)

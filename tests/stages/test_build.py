@@ -25,14 +25,13 @@ PARAMS = parse_params(tiny_params_dict())
 
 
 def test_build_writes_each_peer_and_the_same_bytes_again(project):
-    params = PARAMS
-    built = build(params, ["points4_ibvs", "points4_pbvs"])
+    built = build(PARAMS, ["points4_ibvs", "points4_pbvs"])
     assert {m: b["controller"] for m, b in built.items()} == {"points4_ibvs": "ibvs", "points4_pbvs": "pbvs"}
     models = project / "data/models"
     files = {f: (models / f).read_bytes() for f in files_under(models) if "_ibvs" in f or "_pbvs" in f}
     assert sorted(files) == ["points4_ibvs.json", "points4_ibvs.safetensors", "points4_pbvs.json",
                              "points4_pbvs.safetensors"]
-    build(params, ["points4_pbvs"])
+    build(PARAMS, ["points4_pbvs"])
     assert all((models / f).read_bytes() == b for f, b in files.items())
 
 
@@ -45,8 +44,7 @@ def test_a_failing_peer_leaves_no_files_of_the_others(project):
 
 
 def test_build_refuses_a_network_and_an_unknown_name(project):
-    params = PARAMS
     with pytest.raises(ParamsError, match="models.points4_points: a network"):
-        build(params, ["points4_points"])
+        build(PARAMS, ["points4_points"])
     with pytest.raises(ParamsError, match="nope"):
-        build(params, ["nope"])
+        build(PARAMS, ["nope"])

@@ -1,4 +1,5 @@
-"""convergence_domains.<name> (the domain stage): every controller from the same start poses at each ratio, figures per ratio."""
+"""convergence_domains.<name> (the domain stage): every controller from the same start poses
+at each ratio, figures per ratio."""
 
 import json
 import os
