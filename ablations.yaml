@@ -1065,16 +1065,19 @@ ablations:
     variants:
       train_seeds: [models.valve_fourier.seed=106]
       data_seeds: [datasets.valve.seed=104, experiments.table2.seed=109]
+      train_seeds2: [models.valve_fourier.seed=306]
+      data_seeds2: [datasets.valve.seed=204, experiments.table2.seed=209]
     agree_if:
-      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
-      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+      - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], at_least: 0.95}
     also_show:
-      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
-      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
     why: >-
-      train_seeds: every network of the ensemble from other initial weights and batches;
-      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      train_seeds, train_seeds2: every network of the ensemble from other initial weights and
+      batches; data_seeds, data_seeds2: another acquisition (poses, robot and sensor draws) and
+      other trial starts.
       Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
 
   seeds_table3_valve:
@@ -1086,16 +1089,19 @@ ablations:
     variants:
       train_seeds: [models.valve_moments.seed=107]
       data_seeds: [datasets.valve.seed=104, experiments.table3_valve.seed=110]
+      train_seeds2: [models.valve_moments.seed=307]
+      data_seeds2: [datasets.valve.seed=204, experiments.table3_valve.seed=210]
     agree_if:
-      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
-      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+      - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], at_least: 0.95}
     also_show:
-      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
-      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
     why: >-
-      train_seeds: every network of the ensemble from other initial weights and batches;
-      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      train_seeds, train_seeds2: every network of the ensemble from other initial weights and
+      batches; data_seeds, data_seeds2: another acquisition (poses, robot and sensor draws) and
+      other trial starts.
       Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
 
   seeds_table3_cylinder_head:
@@ -1107,16 +1113,19 @@ ablations:
     variants:
       train_seeds: [models.cylinder_head_moments.seed=108]
       data_seeds: [datasets.cylinder_head.seed=105, experiments.table3_cylinder_head.seed=111]
+      train_seeds2: [models.cylinder_head_moments.seed=308]
+      data_seeds2: [datasets.cylinder_head.seed=205, experiments.table3_cylinder_head.seed=211]
     agree_if:
-      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
-      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+      - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], at_least: 0.95}
     also_show:
-      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
-      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
     why: >-
-      train_seeds: every network of the ensemble from other initial weights and batches;
-      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      train_seeds, train_seeds2: every network of the ensemble from other initial weights and
+      batches; data_seeds, data_seeds2: another acquisition (poses, robot and sensor draws) and
+      other trial starts.
       Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
 
   seeds_table4:
@@ -1128,16 +1137,19 @@ ablations:
     variants:
       train_seeds: [models.cylinder_head_moments.seed=108, models.cylinder_head_correlation.seed=114]
       data_seeds: [datasets.cylinder_head.seed=105, datasets.cylinder_head_fine.seed=113, two_stage_experiments.table4.seed=112]
+      train_seeds2: [models.cylinder_head_moments.seed=308, models.cylinder_head_correlation.seed=314]
+      data_seeds2: [datasets.cylinder_head.seed=205, datasets.cylinder_head_fine.seed=213, two_stage_experiments.table4.seed=212]
     agree_if:
-      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
-      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+      - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], at_least: 0.95}
     also_show:
-      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
-      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
     why: >-
-      train_seeds: every network of the ensemble from other initial weights and batches;
-      data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
+      train_seeds, train_seeds2: every network of the ensemble from other initial weights and
+      batches; data_seeds, data_seeds2: another acquisition (poses, robot and sensor draws) and
+      other trial starts.
       Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
 
   seeds_table3_cylinder_head_refined:
@@ -1236,62 +1248,6 @@ ablations:
       average out as 1/√K, so their seed-to-seed change should shrink; the five-over-baseline rows say
       what the two extra networks do to the figure itself.
 
-  seeds_captures1024_table2:
-    section: "issue 9"
-    claim: >-
-      More captures about the reference make the figure hold for the method: with 1 024 captures
-      instead of 128, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
-    experiment: table2
-    variants:
-      c1024: [datasets.valve.reference_repeats=1024]
-      c1024_train_seeds: [datasets.valve.reference_repeats=1024, models.valve_fourier.seed=106]
-      c1024_data_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.seed=104, experiments.table2.seed=109]
-    agree_if:
-      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: min, at_least: 0.667}
-      - {metric: converged, of: [c1024, c1024_train_seeds, c1024_data_seeds], at_least: 0.95}
-    also_show:
-      - {metric: axis_rms, of: [c1024], over: baseline, axes: max}
-      - {metric: axis_rms, of: [c1024], over: baseline, axes: mean}
-      - {metric: paper_ratio, of: [c1024, c1024_train_seeds, c1024_data_seeds]}
-      - {metric: final_t_mm, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
-      - {metric: final_r_deg, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
-    why: >-
-      The seeds_table2 entry with 1 024 captures about the reference. After the first moves the
-      final error drifts along the direction the descriptor barely sees (the valve's Ty with
-      Rx): there the servo's restoring gain is small, so a small residual error in the subtracted
-      reference estimate, whose standard error over 128 captures is about 0.04 mm for the valve's
-      Ty, becomes an offset several times larger that changes with every retraining. 1 024
-      captures shrink that standard error by √8.
-
-  seeds_captures1024_table3_valve:
-    section: "issue 9"
-    claim: >-
-      More captures about the reference make the figure hold for the method: with 1 024 captures
-      instead of 128, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
-    experiment: table3_valve
-    variants:
-      c1024: [datasets.valve.reference_repeats=1024]
-      c1024_train_seeds: [datasets.valve.reference_repeats=1024, models.valve_moments.seed=107]
-      c1024_data_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.seed=104, experiments.table3_valve.seed=110]
-    agree_if:
-      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: min, at_least: 0.667}
-      - {metric: converged, of: [c1024, c1024_train_seeds, c1024_data_seeds], at_least: 0.95}
-    also_show:
-      - {metric: axis_rms, of: [c1024], over: baseline, axes: max}
-      - {metric: axis_rms, of: [c1024], over: baseline, axes: mean}
-      - {metric: paper_ratio, of: [c1024, c1024_train_seeds, c1024_data_seeds]}
-      - {metric: final_t_mm, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
-      - {metric: final_r_deg, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
-    why: >-
-      The seeds_table3_valve entry with 1 024 captures about the reference. After the first moves the
-      final error drifts along the direction the descriptor barely sees (the valve's Ty with
-      Rx): there the servo's restoring gain is small, so a small residual error in the subtracted
-      reference estimate, whose standard error over 128 captures is about 0.04 mm for the valve's
-      Ty, becomes an offset several times larger that changes with every retraining. 1 024
-      captures shrink that standard error by √8.
-
   seeds_captures1024_table3_cylinder_head:
     section: "issue 9"
     claim: >-
@@ -1319,63 +1275,6 @@ ablations:
       reference estimate, whose standard error over 128 captures is about 0.04 mm for the valve's
       Ty, becomes an offset several times larger that changes with every retraining. 1 024
       captures shrink that standard error by √8.
-
-  seeds_reference_jitter_table2:
-    section: "issue 9"
-    claim: >-
-      Captures close about the reference make the figure hold for the method: 1 024 captures
-      within ±0.25 mm and ±0.15° instead of ±1 mm and ±0.6°, retrained from other seeds, no
-      axis's final RMS moves by more than 1.5 ×.
-    experiment: table2
-    variants:
-      near: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
-             datasets.valve.reference_jitter_deg=0.15]
-      near_train_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
-                         datasets.valve.reference_jitter_deg=0.15, models.valve_fourier.seed=106]
-      near_data_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
-                        datasets.valve.reference_jitter_deg=0.15, datasets.valve.seed=104, experiments.table2.seed=109]
-    agree_if:
-      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: min, at_least: 0.667}
-      - {metric: converged, of: [near, near_train_seeds, near_data_seeds], at_least: 0.95}
-    also_show:
-      - {metric: axis_rms, of: [near], over: baseline, axes: max}
-      - {metric: axis_rms, of: [near], over: baseline, axes: mean}
-      - {metric: paper_ratio, of: [near, near_train_seeds, near_data_seeds]}
-      - {metric: final_t_mm, of: [baseline, near, near_train_seeds, near_data_seeds]}
-      - {metric: final_r_deg, of: [baseline, near, near_train_seeds, near_data_seeds]}
-    why: >-
-      With 1 024 captures table2 still settles 0.2–0.3 mm off on Tx and Tz, where the networks'
-      mean estimate is zero: the mean error subtracted is taken over captures spread ±1 mm and
-      ±0.6°, and a fit error that curves over that region has a mean that is not its value at
-      the reference. Captures four times closer measure it nearer the reference.
-
-  seeds_reference_jitter_table3_valve:
-    section: "issue 9"
-    claim: >-
-      Captures close about the reference make the figure hold for the method: 1 024 captures
-      within ±0.25 mm and ±0.15° instead of ±1 mm and ±0.6°, retrained from other seeds, no
-      axis's final RMS moves by more than 1.5 ×.
-    experiment: table3_valve
-    variants:
-      near: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
-             datasets.valve.reference_jitter_deg=0.15]
-      near_train_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
-                         datasets.valve.reference_jitter_deg=0.15, models.valve_moments.seed=107]
-      near_data_seeds: [datasets.valve.reference_repeats=1024, datasets.valve.reference_jitter_mm=0.25,
-                        datasets.valve.reference_jitter_deg=0.15, datasets.valve.seed=104, experiments.table3_valve.seed=110]
-    agree_if:
-      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [near_train_seeds, near_data_seeds], over: near, axes: min, at_least: 0.667}
-      - {metric: converged, of: [near, near_train_seeds, near_data_seeds], at_least: 0.95}
-    also_show:
-      - {metric: axis_rms, of: [near], over: baseline, axes: max}
-      - {metric: axis_rms, of: [near], over: baseline, axes: mean}
-      - {metric: paper_ratio, of: [near, near_train_seeds, near_data_seeds]}
-      - {metric: final_t_mm, of: [baseline, near, near_train_seeds, near_data_seeds]}
-      - {metric: final_r_deg, of: [baseline, near, near_train_seeds, near_data_seeds]}
-    why: >-
-      The seeds_reference_jitter_table2 entry for table3_valve's scene and network.
 
   seeds_reference_jitter_table3_cylinder_head:
     section: "issue 9"
@@ -1434,89 +1333,133 @@ ablations:
       ±0.25 mm the subtracted mean error was not the one where they end (a +4 mm Tz offset):
       captures spread twice as wide as the default, over where the trials end.
 
-  lbfgsb_table2:
+  lbfgs_table2:
     section: "issue 13"
     claim: >-
-      Training with scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb), several times faster
-      than torch's L-BFGS, gives the same figure within the seed-to-seed spread.
+      scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb, the default) and torch's L-BFGS
+      (optimizer: lbfgs) train networks that position alike, within the seed-to-seed spread.
     experiment: table2
     variants:
-      lbfgsb: [models.valve_fourier.optimizer=lbfgsb]
+      lbfgs: [models.valve_fourier.optimizer=lbfgs]
     agree_if:
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: min, at_least: 0.667}
-      - {metric: converged, of: [lbfgsb], at_least: 0.95}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [lbfgs], at_least: 0.95}
     also_show:
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: mean}
-      - {metric: final_t_mm, of: [baseline, lbfgsb]}
-      - {metric: final_r_deg, of: [baseline, lbfgsb]}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, lbfgs]}
+      - {metric: final_r_deg, of: [baseline, lbfgs]}
     why: >-
       The same loss, penalty, initial weights, splits and model selection, another L-BFGS
       implementation in another precision: the networks differ as another seed's would, so the
       figure should move no more than the seeds_* entries allow (1.5 × either way, per axis).
 
-  lbfgsb_table3_valve:
+  lbfgs_table3_valve:
     section: "issue 13"
     claim: >-
-      Training with scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb), several times faster
-      than torch's L-BFGS, gives the same figure within the seed-to-seed spread.
+      scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb, the default) and torch's L-BFGS
+      (optimizer: lbfgs) train networks that position alike, within the seed-to-seed spread.
     experiment: table3_valve
     variants:
-      lbfgsb: [models.valve_moments.optimizer=lbfgsb]
+      lbfgs: [models.valve_moments.optimizer=lbfgs]
     agree_if:
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: min, at_least: 0.667}
-      - {metric: converged, of: [lbfgsb], at_least: 0.95}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [lbfgs], at_least: 0.95}
     also_show:
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: mean}
-      - {metric: final_t_mm, of: [baseline, lbfgsb]}
-      - {metric: final_r_deg, of: [baseline, lbfgsb]}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, lbfgs]}
+      - {metric: final_r_deg, of: [baseline, lbfgs]}
     why: >-
       The same loss, penalty, initial weights, splits and model selection, another L-BFGS
       implementation in another precision: the networks differ as another seed's would, so the
       figure should move no more than the seeds_* entries allow (1.5 × either way, per axis).
 
-  lbfgsb_table3_cylinder_head:
+  lbfgs_table3_cylinder_head:
     section: "issue 13"
     claim: >-
-      Training with scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb), several times faster
-      than torch's L-BFGS, gives the same figure within the seed-to-seed spread.
+      scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb, the default) and torch's L-BFGS
+      (optimizer: lbfgs) train networks that position alike, within the seed-to-seed spread.
     experiment: table3_cylinder_head
     variants:
-      lbfgsb: [models.cylinder_head_moments.optimizer=lbfgsb]
+      lbfgs: [models.cylinder_head_moments.optimizer=lbfgs]
     agree_if:
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: min, at_least: 0.667}
-      - {metric: converged, of: [lbfgsb], at_least: 0.95}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [lbfgs], at_least: 0.95}
     also_show:
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: mean}
-      - {metric: final_t_mm, of: [baseline, lbfgsb]}
-      - {metric: final_r_deg, of: [baseline, lbfgsb]}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, lbfgs]}
+      - {metric: final_r_deg, of: [baseline, lbfgs]}
     why: >-
       The same loss, penalty, initial weights, splits and model selection, another L-BFGS
       implementation in another precision: the networks differ as another seed's would, so the
       figure should move no more than the seeds_* entries allow (1.5 × either way, per axis).
 
-  lbfgsb_table4:
+  lbfgs_table4:
     section: "issue 13"
     claim: >-
-      Training with scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb), several times faster
-      than torch's L-BFGS, gives the same figure within the seed-to-seed spread.
+      scipy's L-BFGS-B in float64 numpy (optimizer: lbfgsb, the default) and torch's L-BFGS
+      (optimizer: lbfgs) train networks that position alike, within the seed-to-seed spread.
     experiment: table4
     variants:
-      lbfgsb: [models.cylinder_head_moments.optimizer=lbfgsb, models.cylinder_head_correlation.optimizer=lbfgsb]
+      lbfgs: [models.cylinder_head_moments.optimizer=lbfgs, models.cylinder_head_correlation.optimizer=lbfgs]
     agree_if:
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: min, at_least: 0.667}
-      - {metric: converged, of: [lbfgsb], at_least: 0.95}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [lbfgs], at_least: 0.95}
     also_show:
-      - {metric: axis_rms, of: [lbfgsb], over: baseline, axes: mean}
-      - {metric: final_t_mm, of: [baseline, lbfgsb]}
-      - {metric: final_r_deg, of: [baseline, lbfgsb]}
+      - {metric: axis_rms, of: [lbfgs], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, lbfgs]}
+      - {metric: final_r_deg, of: [baseline, lbfgs]}
     why: >-
       The same loss, penalty, initial weights, splits and model selection, another L-BFGS
       implementation in another precision: the networks differ as another seed's would, so the
       figure should move no more than the seeds_* entries allow (1.5 × either way, per axis).
+
+  captures_wide_table2:
+    section: "issue 9"
+    claim: >-
+      The valve's reference captures (1 024 within ±0.25 mm and ±0.15°, where its trials end)
+      give a lower final RMS than 128 within ±1 mm and ±0.6° (the cylinder head's spread).
+    experiment: table2
+    variants:
+      wide128: [datasets.valve.reference_repeats=128, datasets.valve.reference_jitter_mm=1.0,
+                datasets.valve.reference_jitter_deg=0.6]
+    agree_if:
+      - {metric: axis_rms, of: [wide128], over: baseline, axes: mean, at_least: 1.0}
+      - {metric: converged, of: [wide128], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [wide128], over: baseline, axes: max}
+      - {metric: paper_ratio, of: [baseline, wide128]}
+      - {metric: final_t_mm, of: [baseline, wide128]}
+      - {metric: final_r_deg, of: [baseline, wide128]}
+    why: >-
+      The subtracted mean error is the networks' mean over the captures; a fit error that
+      curves over ±1 mm has a mean that is not its value where the valve's trials end, a few
+      tenths of a millimetre from the reference.
+
+  captures_wide_table3_valve:
+    section: "issue 9"
+    claim: >-
+      The valve's reference captures (1 024 within ±0.25 mm and ±0.15°, where its trials end)
+      give a lower final RMS than 128 within ±1 mm and ±0.6° (the cylinder head's spread).
+    experiment: table3_valve
+    variants:
+      wide128: [datasets.valve.reference_repeats=128, datasets.valve.reference_jitter_mm=1.0,
+                datasets.valve.reference_jitter_deg=0.6]
+    agree_if:
+      - {metric: axis_rms, of: [wide128], over: baseline, axes: mean, at_least: 1.0}
+      - {metric: converged, of: [wide128], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [wide128], over: baseline, axes: max}
+      - {metric: paper_ratio, of: [baseline, wide128]}
+      - {metric: final_t_mm, of: [baseline, wide128]}
+      - {metric: final_r_deg, of: [baseline, wide128]}
+    why: >-
+      The subtracted mean error is the networks' mean over the captures; a fit error that
+      curves over ±1 mm has a mean that is not its value where the valve's trials end, a few
+      tenths of a millimetre from the reference.
 
 plots:
   training_set:

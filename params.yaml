@@ -92,9 +92,9 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 15.0
     rotation_center_mm: 550.0
     descriptors: [fourier, moments, moments_hi, moments_raw]
-    reference_repeats: 128   # captures about the reference: the fixed point is the reference
-    reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs
-    reference_jitter_deg: 0.6
+    reference_repeats: 1024  # captures about the reference: the fixed point is the reference
+    reference_jitter_mm: 0.25  # ± 1 % of the range, in mirrored pairs: where valve trials end
+    reference_jitter_deg: 0.15
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   cylinder_head:
     scene: cylinder_head
@@ -106,7 +106,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_center_mm: 550.0
     descriptors: [moments, moments_hi, moments_raw]
     reference_repeats: 128   # captures about the reference: the fixed point is the reference
-    reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs
+    reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs: where its trials end (1–2 mm out)
     reference_jitter_deg: 0.6
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
   cylinder_head_fine:        # section 5.1: the fine network's data, 20 % of the moments' range
@@ -286,7 +286,7 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left]          # 8 inputs
     hidden: [30]
     activation: tanh
-    optimizer: lbfgs         # full-batch L-BFGS; adam and sgd use batch_size
+    optimizer: lbfgsb        # full-batch scipy L-BFGS-B (lbfgs: torch's); adam and sgd use batch_size
     learning_rate: 1.0
     max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300              # L-BFGS: 20 iterations an epoch
@@ -304,7 +304,7 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left]
     hidden: [30]
     activation: tanh
-    optimizer: lbfgs
+    optimizer: lbfgsb
     learning_rate: 1.0
     max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300
@@ -322,7 +322,7 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left, right]
     hidden: [30]
     activation: tanh
-    optimizer: lbfgs
+    optimizer: lbfgsb
     learning_rate: 1.0
     max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300
@@ -340,7 +340,7 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left, right]
     hidden: [50]
     activation: tanh
-    optimizer: lbfgs
+    optimizer: lbfgsb
     learning_rate: 1.0
     max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300
@@ -358,7 +358,7 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left, right]
     hidden: [30]
     activation: tanh
-    optimizer: lbfgs
+    optimizer: lbfgsb
     learning_rate: 1.0
     max_growth_factor: 1.75  # Quickprop's μ (used by quickprop only)
     epochs: 300
@@ -377,7 +377,7 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left]
     hidden: [30]
     activation: tanh
-    optimizer: lbfgs
+    optimizer: lbfgsb
     learning_rate: 1.0
     max_growth_factor: 1.75
     epochs: 300
@@ -395,7 +395,7 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left, right]
     hidden: [30]
     activation: tanh
-    optimizer: lbfgs
+    optimizer: lbfgsb
     learning_rate: 1.0
     max_growth_factor: 1.75
     epochs: 300
@@ -413,7 +413,7 @@ models:                      # train@<model> → data/models/<model>.*
     cameras: [left, right]
     hidden: [50]
     activation: tanh
-    optimizer: lbfgs
+    optimizer: lbfgsb
     learning_rate: 1.0
     max_growth_factor: 1.75
     epochs: 300
