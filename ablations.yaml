@@ -1072,6 +1072,8 @@ ablations:
       - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: min, at_least: 0.667}
       - {metric: converged, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], at_least: 0.95}
     also_show:
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2], axes: max}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2], axes: median}
       - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
       - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
     why: >-
@@ -1096,6 +1098,8 @@ ablations:
       - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: min, at_least: 0.667}
       - {metric: converged, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], at_least: 0.95}
     also_show:
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2], axes: max}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2], axes: median}
       - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
       - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
     why: >-
@@ -1120,6 +1124,8 @@ ablations:
       - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: min, at_least: 0.667}
       - {metric: converged, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], at_least: 0.95}
     also_show:
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2], axes: max}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2], axes: median}
       - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
       - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
     why: >-
@@ -1144,6 +1150,8 @@ ablations:
       - {metric: axis_rms, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], over: baseline, axes: min, at_least: 0.667}
       - {metric: converged, of: [train_seeds, data_seeds, train_seeds2, data_seeds2], at_least: 0.95}
     also_show:
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2], axes: max}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2], axes: median}
       - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
       - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds, train_seeds2, data_seeds2]}
     why: >-
@@ -1166,6 +1174,8 @@ ablations:
       - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
       - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
     also_show:
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds], axes: max}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds], axes: median}
       - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
       - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
     why: >-

@@ -204,9 +204,26 @@ def test_at_ratio_and_paper_ratio():
     far = _m(converged=0.9, ratios=("2", "3"))
     c = Condition(metric="converged", of=["f"], at_ratio=3, at_least=0.95)
     assert c.at_ratio == "3" and evaluate_condition(c, {"f": far}).holds is False
-    paper = {a: 2.0 for a in AXES}
+    paper = {a: (0.0, 2.0) for a in AXES}  # the paper's (mean, std) per axis
     pr = Condition(metric="paper_ratio", of=["v"], at_most=1.0)
     assert evaluate_condition(pr, {"v": _m({**{a: 1.0 for a in AXES}, "rz": 2.2})}, paper).pairs[0].value == pytest.approx(1.1)
+
+
+def test_paper_rms_counts_both_offsets_and_reduces_over_axes():
+    # ours: RMS per axis; the paper's RMS is √(mean² + std²) of its table: (3, 4) → 5
+    m = _m()
+    for a, rms in zip(AXES, (1.0, 2.0, 3.0, 4.0, 5.0, 10.0)):
+        m.evaluate["ratios"]["1"]["final_error"][a]["rms"] = rms
+    paper = {a: (3.0, 4.0) for a in AXES}
+    for axes, expected in (("max", 2.0), ("min", 0.2), ("median", 0.8), ("mean", 25.0 / 30)):
+        c = Condition(metric="paper_rms", of=["v"], axes=axes, at_most=0.75)
+        (pair,) = evaluate_condition(c, {"v": m}, paper).pairs
+        assert pair.value == pytest.approx(expected) and pair.holds == (expected <= 0.75)
+    c = Condition(metric="paper_rms", of=["v"], axes="max")
+    assert evaluate_condition(c, {"v": m}, None).pairs[0].value is None  # no paper table: not measured
+    assert "(worst axis)" in describe(c)
+    with pytest.raises(ValueError, match="no `over`"):
+        Condition(metric="paper_rms", of=["v"], over=[BASELINE])
 
 
 def test_no_converged_trial_is_not_measured():

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pipeline import images, paths
-from pipeline.ablations.definitions import BASELINE, DEFAULT_DEFINITIONS, Plan, load_plan, paper_axis_std
+from pipeline.ablations.definitions import BASELINE, DEFAULT_DEFINITIONS, Plan, load_plan, paper_axis_table
 from pipeline.ablations.exps import Dvc, Echo, collect, failure_report, parse_exp_show, run_queue
 from pipeline.ablations.report import IMAGES_DIR, render_markdown, write_markdown, write_plots
 from pipeline.ablations.rules import judge
@@ -65,7 +65,7 @@ def report(definitions: Path = DEFAULT_DEFINITIONS, echo: Echo = print, dvc: Dvc
     if missing_base:
         raise AblationError(f"commit {head[:7]} has no readable metrics for {', '.join(missing_base)} in "
                             "the cache: run `dvc repro` first (or `python -m pipeline ablations run`)")
-    verdicts = {a: judge(ab, results[a], paper_axis_std(params, ab.experiment))
+    verdicts = {a: judge(ab, results[a], paper_axis_table(params, ab.experiment))
                 for a, ab in plan.definitions.ablations.items()}
     scenes = {e: params.experiment(e).scene for e in {ab.experiment for ab in plan.definitions.ablations.values()}}
     out = write_markdown(paths.table("ablations"), render_markdown(plan, results, verdicts, head, scenes))

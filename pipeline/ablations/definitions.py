@@ -35,6 +35,7 @@ Metric = Literal[
     "axis_std",        # final error std per axis (mm, deg): the paper's tables 2-4 measure
     "axis_rms",        # final error RMS per axis, sqrt(mean² + std²) (mm, deg): what a robot is off by
     "paper_ratio",     # max over axes of our std / the paper's std (≤ 1: every axis within the paper's)
+    "paper_rms",       # per axis our RMS / the paper's √(mean² + std²), reduced by `axes` (no `over`)
     "translation_mm",  # mean |final error| over tx, ty, tz (table 1's 3D T error)
     "rotation_deg",    # the same over rx, ry, rz (table 1's 3D R error)
     "image_px",        # final image error (table 1's 2D error)
@@ -46,7 +47,8 @@ Metric = Literal[
     "moves",           # mean moves of the converged trials
     "test_rms",        # the network's test-set RMS (standardised outputs, train metrics)
 ]
-PER_AXIS: frozenset[str] = frozenset({"axis_std", "axis_rms"})
+PER_AXIS: frozenset[str] = frozenset({"axis_std", "axis_rms"})  # compared with `over`, axis by axis
+PAPER_AXES: frozenset[str] = frozenset({"paper_ratio", "paper_rms"})  # need the paper's per-axis table
 
 
 class _Strict(BaseModel):
@@ -57,14 +59,16 @@ class Condition(_Strict):
     """``figure(of) / figure(over)`` (or ``figure(of)`` without ``over``) within bounds.
 
     With several names in ``of`` or ``over`` the condition must hold for every pair. A per-axis
-    figure's ratio is taken axis by axis and then reduced by ``axes`` (mean, min or max).
+    figure's ratio is taken axis by axis and then reduced by ``axes`` (mean, min, max, or the
+    upper median, as the tables quote it); ``paper_rms`` is such a ratio already, over the
+    paper's table, and takes no ``over``.
     Without bounds the condition is only shown, not judged.
     """
 
     metric: Metric
     of: list[str] = Field(min_length=1)
     over: list[str] | None = None
-    axes: Literal["mean", "min", "max"] = "mean"
+    axes: Literal["mean", "min", "max", "median"] = "mean"
     at_ratio: str = "1"  # the generalisation ratio whose figures are used
     over_at_ratio: str | None = None  # the ratio of the `over` figures, if not at_ratio (e.g. far / near)
     at_least: float | None = None
@@ -88,8 +92,10 @@ class Condition(_Strict):
     def _consistent(self) -> "Condition":
         if self.metric in PER_AXIS and self.over is None:
             raise ValueError(f"metric {self.metric} is per axis: give `over` (a ratio), or use paper_ratio")
-        if self.axes != "mean" and self.metric not in PER_AXIS:
-            raise ValueError(f"axes: only for a per-axis metric ({', '.join(sorted(PER_AXIS))})")
+        if self.metric == "paper_rms" and self.over is not None:
+            raise ValueError("metric paper_rms is already a ratio (ours over the paper's): no `over`")
+        if self.axes != "mean" and self.metric not in PER_AXIS | {"paper_rms"}:
+            raise ValueError(f"axes: only for a per-axis metric ({', '.join(sorted(PER_AXIS | {'paper_rms'}))})")
         if self.at_least is not None and self.at_most is not None and self.at_least > self.at_most:
             raise ValueError(f"at_least ({self.at_least}) > at_most ({self.at_most})")
         if self.over_at_ratio is not None and self.over is None:
@@ -330,8 +336,8 @@ def build_plan(defs: Definitions, params_data: dict, params: Params,
                     if n not in names:
                         problems.append(f"{where}.{kind}.{i}: {n!r} is not a variant "
                                         f"({', '.join(sorted(names))})")
-                if c.metric == "paper_ratio" and not _paper_axis_std(exp_cfg.paper_table, exp_cfg.scene):
-                    problems.append(f"{where}.{kind}.{i}: paper_ratio: the paper gives no per-axis std "
+                if c.metric in PAPER_AXES and not _paper_axis_table(exp_cfg.paper_table, exp_cfg.scene):
+                    problems.append(f"{where}.{kind}.{i}: {c.metric}: the paper gives no per-axis std "
                                     f"for experiment {ab.experiment} ({exp_cfg.paper_table}, {exp_cfg.scene})")
     for p_name, plot in defs.plots.items():
         for a_name, xs in plot.series.items():
@@ -347,17 +353,17 @@ def build_plan(defs: Definitions, params_data: dict, params: Params,
     return Plan(defs, tuple(variants), models)
 
 
-def _paper_axis_std(paper_table: str | None, scene: str) -> dict[str, float] | None:
+def _paper_axis_table(paper_table: str | None, scene: str) -> dict[str, tuple[float, float]] | None:
     from pipeline import paper
 
     table = paper.AXIS_TABLES.get(paper_table or "", {}).get(scene)
-    return {a: std for a, (_mean, std) in table.items()} if table else None
+    return {a: (mean, std) for a, (mean, std) in table.items()} if table else None
 
 
-def paper_axis_std(params: Params, experiment: str) -> dict[str, float] | None:
-    """The paper's std per axis for an experiment (tables 2-4), or None (table 1, others)."""
+def paper_axis_table(params: Params, experiment: str) -> dict[str, tuple[float, float]] | None:
+    """The paper's (mean, std) per axis for an experiment (tables 2-4), or None (table 1, others)."""
     e = params.experiment(experiment)
-    return _paper_axis_std(e.paper_table, e.scene)
+    return _paper_axis_table(e.paper_table, e.scene)
 
 
 def load_plan(definitions: Path | str = DEFAULT_DEFINITIONS, params_path: Path | str = "params.yaml") -> tuple[Plan, Params]:

@@ -15,13 +15,16 @@ from pipeline.geometry import AXES
 from pipeline.io import write_bytes, write_text
 
 IMAGES_DIR = Path("docs/images")
-LABELS = {"axis_std": "std", "axis_rms": "RMS", "paper_ratio": "max std / paper's std", "translation_mm": "T error",
+LABELS = {"axis_std": "std", "axis_rms": "RMS", "paper_ratio": "max std / paper's std",
+          "paper_rms": "RMS / paper's RMS", "translation_mm": "T error",
           "rotation_deg": "R error", "image_px": "2D error", "converged": "converged",
           "converged_started": "converged of those that started", "no_start": "could not start",
           "final_t_mm": "final T RMS", "final_r_deg": "final R RMS",
           "moves": "moves", "test_rms": "test RMS"}
 UNITS = {"translation_mm": " mm", "rotation_deg": "°", "image_px": " px", "final_t_mm": " mm", "final_r_deg": "°"}
 FRACTIONS = ("converged", "converged_started", "no_start")
+
+AXES_WORDS = {"mean": " (mean over axes)", "min": " (best axis)", "max": " (worst axis)", "median": " (median axis)"}
 
 
 def _num(x: float | None, digits: int = 2) -> str:
@@ -51,8 +54,8 @@ def describe(c: Condition) -> str:
     subject = f"{LABELS[c.metric]} {'|'.join(c.of)}"
     if c.over:
         subject += f" / {'|'.join(c.over)}"
-        if c.metric in ("axis_std", "axis_rms"):
-            subject += {"mean": " (mean over axes)", "min": " (best axis)", "max": " (worst axis)"}[c.axes]
+    if c.metric in ("axis_std", "axis_rms", "paper_rms") and (c.over or c.metric == "paper_rms"):
+        subject += AXES_WORDS[c.axes]
     if c.at_ratio != "1" or c.over_ratio != c.at_ratio:
         subject += f", start range ×{c.at_ratio}" + (f" over ×{c.over_ratio}" if c.over_ratio != c.at_ratio else "")
     return subject + (f" {_bound(c)}" if c.bounded else "")
@@ -63,8 +66,8 @@ def _result_text(r: ConditionResult) -> str:
     items = []
     for p in r.pairs:
         name = LABELS[c.metric] + " " + (f"{p.of} / {p.over}" if p.over else p.of)
-        if c.metric in ("axis_std", "axis_rms") and c.axes != "mean":
-            name += " (best axis)" if c.axes == "min" else " (worst axis)"
+        if c.metric in ("axis_std", "axis_rms", "paper_rms") and c.axes != "mean":
+            name += AXES_WORDS[c.axes]
         if c.at_ratio != "1" or c.over_ratio != c.at_ratio:
             name += f" at ×{c.at_ratio}" + (f" over ×{c.over_ratio}" if p.over and c.over_ratio != c.at_ratio else "")
         if p.value is None:

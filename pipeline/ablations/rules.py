@@ -17,6 +17,7 @@ from pipeline.ablations.definitions import PER_AXIS, Ablation, Condition
 from pipeline.geometry import AXES
 
 Figure = float | dict[str, float]
+PaperTable = dict[str, tuple[float, float]]  # the paper's (mean, std) per axis, tables 2-4
 VerdictName = Literal["agree", "disagree", "not measured", "reference"]
 
 
@@ -64,8 +65,8 @@ def _ratio_block(m: Measurement, at_ratio: str) -> dict | None:
 
 
 def figure(metric: str, m: Measurement | None, at_ratio: str = "1",
-           paper_std: dict[str, float] | None = None) -> Figure | None:
-    """One figure of a measurement; None when it was not measured."""
+           paper: PaperTable | None = None) -> Figure | None:
+    """One figure of a measurement; None when it was not measured (or needs ``paper`` and has none)."""
     if m is None:
         return None
     if metric == "test_rms":
@@ -73,18 +74,15 @@ def figure(metric: str, m: Measurement | None, at_ratio: str = "1",
     r = _ratio_block(m, at_ratio)
     if r is None:
         return None
-    if metric == "axis_rms":
-        rms = {a: _num(r["final_error"][a].get("rms")) for a in AXES}
-        return None if any(v is None for v in rms.values()) else rms  # type: ignore[return-value]
-    if metric in ("axis_std", "paper_ratio"):
-        stds = {a: _num(r["final_error"][a]["std"]) for a in AXES}
-        if any(v is None for v in stds.values()):
+    if metric in ("axis_rms", "axis_std", "paper_rms", "paper_ratio"):
+        per_axis = _final_error(r, "std" if metric in ("axis_std", "paper_ratio") else "rms")
+        if per_axis is None or metric in PER_AXIS:
+            return per_axis  # type: ignore[return-value]
+        if paper is None:
             return None
-        if metric == "axis_std":
-            return stds  # type: ignore[return-value]
-        if paper_std is None:
-            return None
-        return max(stds[a] / paper_std[a] for a in AXES)  # type: ignore[operator]
+        if metric == "paper_rms":  # against the paper's own √(mean² + std²)
+            return {a: _ratio(per_axis[a], math.hypot(*paper[a])) for a in AXES}
+        return max(per_axis[a] / paper[a][1] for a in AXES)
     if metric == "translation_mm":
         return _num(r["translation_error_mm"]["mean"])
     if metric == "rotation_deg":
@@ -106,6 +104,12 @@ def figure(metric: str, m: Measurement | None, at_ratio: str = "1",
     raise ValueError(f"unknown metric {metric!r}")
 
 
+def _final_error(r: dict, key: str) -> dict[str, float] | None:
+    """The final error's ``key`` (``std`` or ``rms``) per axis, or None if an axis has none."""
+    values = {a: _num(r["final_error"][a].get(key)) for a in AXES}
+    return None if any(v is None for v in values.values()) else values  # type: ignore[return-value]
+
+
 def _num(x: object) -> float | None:
     if x is None:
         return None
@@ -119,17 +123,24 @@ def _ratio(a: float, b: float) -> float:
     return a / b
 
 
+def reduce_axes(values: list[float], axes: str) -> float:
+    """Per-axis values to one: mean, min, max, or the upper median (the tables' "median axis")."""
+    if axes == "median":
+        return sorted(values)[len(values) // 2]
+    return {"mean": sum(values) / len(values), "min": min(values), "max": max(values)}[axes]
+
+
 def pair_value(c: Condition, a: Figure | None, b: Figure | None, has_over: bool) -> float | None:
     """The number a condition judges: a figure, or the ratio of two (per axis, then reduced)."""
     if a is None or (has_over and b is None):
         return None
     if not has_over:
-        assert isinstance(a, float)
+        if isinstance(a, dict):  # paper_rms: already per-axis ratios
+            return reduce_axes([a[ax] for ax in AXES], c.axes)
         return a
     if c.metric in PER_AXIS:
         assert isinstance(a, dict) and isinstance(b, dict)
-        ratios = [_ratio(a[ax], b[ax]) for ax in AXES]
-        return {"mean": sum(ratios) / len(ratios), "min": min(ratios), "max": max(ratios)}[c.axes]
+        return reduce_axes([_ratio(a[ax], b[ax]) for ax in AXES], c.axes)
     assert isinstance(a, float) and isinstance(b, float)
     return _ratio(a, b)
 
@@ -139,9 +150,9 @@ def within(c: Condition, value: float) -> bool:
 
 
 def evaluate_condition(c: Condition, results: dict[str, Measurement | None],
-                       paper_std: dict[str, float] | None = None) -> ConditionResult:
+                       paper: PaperTable | None = None) -> ConditionResult:
     def fig(name: str, at: str) -> Figure | None:
-        return figure(c.metric, results.get(name), at, paper_std)
+        return figure(c.metric, results.get(name), at, paper)
 
     pairs = []
     for a in c.of:
@@ -153,10 +164,10 @@ def evaluate_condition(c: Condition, results: dict[str, Measurement | None],
 
 
 def judge(ablation: Ablation, results: dict[str, Measurement | None],
-          paper_std: dict[str, float] | None = None) -> Verdict:
+          paper: PaperTable | None = None) -> Verdict:
     """The verdict of one ablation from its variants' measurements (``baseline`` included)."""
-    judged = [evaluate_condition(c, results, paper_std) for c in ablation.agree_if if c.bounded]
-    shown = [evaluate_condition(c, results, paper_std) for c in
+    judged = [evaluate_condition(c, results, paper) for c in ablation.agree_if if c.bounded]
+    shown = [evaluate_condition(c, results, paper) for c in
              [*(c for c in ablation.agree_if if not c.bounded), *ablation.also_show]]
     states = [r.holds for r in judged]
     if ablation.is_reference:
