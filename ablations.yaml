@@ -553,19 +553,36 @@ ablations:
     variants:  # the network trained under a directional light, tried under it and under it moved
       same_light: [datasets.valve.perturbation=light_train, experiments.table3_valve.perturbation=light_train]
       moved_light: [datasets.valve.perturbation=light_train, experiments.table3_valve.perturbation=light_moved]
+      # the same pair at the earlier defaults, one change each: 128 captures within ±1 mm, ±0.6°; torch's L-BFGS
+      same_light_wide128: [datasets.valve.perturbation=light_train, experiments.table3_valve.perturbation=light_train,
+                           datasets.valve.reference_repeats=128, datasets.valve.reference_jitter_mm=1.0,
+                           datasets.valve.reference_jitter_deg=0.6]
+      moved_light_wide128: [datasets.valve.perturbation=light_train, experiments.table3_valve.perturbation=light_moved,
+                            datasets.valve.reference_repeats=128, datasets.valve.reference_jitter_mm=1.0,
+                            datasets.valve.reference_jitter_deg=0.6]
+      same_light_lbfgs: [datasets.valve.perturbation=light_train, experiments.table3_valve.perturbation=light_train,
+                         models.valve_moments.optimizer=lbfgs]
+      moved_light_lbfgs: [datasets.valve.perturbation=light_train, experiments.table3_valve.perturbation=light_moved,
+                          models.valve_moments.optimizer=lbfgs]
     agree_if:
       - {metric: converged, of: moved_light, at_least: 0.95}
       - {metric: final_t_mm, of: moved_light, over: same_light, at_most: 2.0}
       - {metric: final_r_deg, of: moved_light, over: same_light, at_most: 2.0}
     also_show:
-      - {metric: converged, of: same_light}
+      - {metric: converged, of: [same_light, moved_light_wide128, moved_light_lbfgs]}
       - {metric: final_t_mm, of: [same_light, moved_light, baseline]}
       - {metric: final_r_deg, of: [same_light, moved_light, baseline]}
+      - {metric: final_t_mm, of: moved_light_wide128, over: same_light_wide128}
+      - {metric: final_r_deg, of: moved_light_wide128, over: same_light_wide128}
+      - {metric: final_t_mm, of: moved_light_lbfgs, over: same_light_lbfgs}
+      - {metric: final_r_deg, of: moved_light_lbfgs, over: same_light_lbfgs}
+      - {metric: final_t_mm, of: [same_light_wide128, moved_light_wide128, same_light_lbfgs, moved_light_lbfgs]}
     why: >-
       The light moves from azimuth 30°, elevation 45° (training) to 150°, 35° (trials): the
       shading of the valve's faces changes, not only a global gain (the light_* ablations of
       §4.2 vary that). "Very robust": 95 % converge and the final error at most doubles against
-      trials under the training light.
+      trials under the training light. The *_wide128 and *_lbfgs pairs undo one of the
+      defaults' changes of d42d195 each, to see which moved this figure.
 
   light_direction_cylinder_head:
     section: "6"
