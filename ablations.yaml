@@ -1200,6 +1200,54 @@ ablations:
       data_seeds: another acquisition (poses, robot and sensor draws) and other trial starts.
       Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
 
+  seeds_table2_refined:
+    section: "issue 9"
+    claim: >-
+      A figure describes the method, not one trained network: retrained from other seeds
+      (both stages' networks, both acquisitions, the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table2_refined
+    variants:
+      train_seeds: [models.valve_fourier.seed=106, models.valve_fourier_fine.seed=116]
+      data_seeds: [datasets.valve.seed=104, datasets.valve_fine.seed=115, two_stage_experiments.table2_refined.seed=109]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds], axes: max}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds], axes: median}
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every network of both stages' ensembles from other initial weights and
+      batches; data_seeds: both acquisitions and the trial starts from other seeds (the
+      coarse acquisition's as in seeds_table2 and seeds_table3_valve). Each axis's RMS within
+      1.5 × of the default seeds', either way; the refined rows' target is 0.3 × the paper's.
+
+  seeds_table3_valve_refined:
+    section: "issue 9"
+    claim: >-
+      A figure describes the method, not one trained network: retrained from other seeds
+      (both stages' networks, both acquisitions, the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_valve_refined
+    variants:
+      train_seeds: [models.valve_moments.seed=107, models.valve_moments_fine.seed=117]
+      data_seeds: [datasets.valve.seed=104, datasets.valve_fine.seed=115, two_stage_experiments.table3_valve_refined.seed=110]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds], axes: max}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds], axes: median}
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every network of both stages' ensembles from other initial weights and
+      batches; data_seeds: both acquisitions and the trial starts from other seeds (the
+      coarse acquisition's as in seeds_table2 and seeds_table3_valve). Each axis's RMS within
+      1.5 × of the default seeds', either way; the refined rows' target is 0.3 × the paper's.
+
   seeds_networks5_table2:
     section: "issue 9"
     claim: >-
