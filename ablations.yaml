@@ -1536,6 +1536,57 @@ ablations:
       curves over ±1 mm has a mean that is not its value where the valve's trials end, a few
       tenths of a millimetre from the reference.
 
+  coverage_table2:
+    section: "issue 9"
+    claim: >-
+      The valve's rendered coverage is piecewise constant in the pose below a quarter pixel
+      (coverage_supersample: 4); finer coverage (16 × 16 samples a pixel, nearer a real
+      sensor's continuous integration) lowers the final RMS and the spread across seeds.
+    experiment: table2
+    variants:
+      ss16: [+scenes.valve.coverage_supersample=16]
+      ss16_data_seeds: [+scenes.valve.coverage_supersample=16, datasets.valve.seed=104, experiments.table2.seed=109]
+      ss16_data_seeds2: [+scenes.valve.coverage_supersample=16, datasets.valve.seed=204, experiments.table2.seed=209]
+    agree_if:
+      - {metric: axis_rms, of: [ss16], over: baseline, axes: mean, at_most: 1.0}
+      - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: min, at_least: 0.667}
+      - {metric: converged, of: [ss16, ss16_data_seeds, ss16_data_seeds2], at_least: 0.95}
+    also_show:
+      - {metric: paper_rms, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2], axes: max}
+      - {metric: paper_rms, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2], axes: median}
+      - {metric: final_t_mm, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2]}
+      - {metric: final_r_deg, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2]}
+    why: >-
+      Every image of the scene is rendered again (acquisition and trials) with 16 × 16 coverage
+      samples a pixel; the data seeds are seeds_table2's, whose other acquisitions moved an
+      axis by up to 2 × at the default coverage.
+
+  coverage_table3_valve:
+    section: "issue 9"
+    claim: >-
+      The valve's rendered coverage is piecewise constant in the pose below a quarter pixel
+      (coverage_supersample: 4); finer coverage (16 × 16 samples a pixel, nearer a real
+      sensor's continuous integration) lowers the final RMS and the spread across seeds.
+    experiment: table3_valve
+    variants:
+      ss16: [+scenes.valve.coverage_supersample=16]
+      ss16_data_seeds: [+scenes.valve.coverage_supersample=16, datasets.valve.seed=104, experiments.table3_valve.seed=110]
+      ss16_data_seeds2: [+scenes.valve.coverage_supersample=16, datasets.valve.seed=204, experiments.table3_valve.seed=210]
+    agree_if:
+      - {metric: axis_rms, of: [ss16], over: baseline, axes: mean, at_most: 1.0}
+      - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: min, at_least: 0.667}
+      - {metric: converged, of: [ss16, ss16_data_seeds, ss16_data_seeds2], at_least: 0.95}
+    also_show:
+      - {metric: paper_rms, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2], axes: max}
+      - {metric: paper_rms, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2], axes: median}
+      - {metric: final_t_mm, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2]}
+      - {metric: final_r_deg, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2]}
+    why: >-
+      As coverage_table2, for the moments network; the data seeds are seeds_table3_valve's
+      (its `data_seeds` moved Ty and Rx by 1.6–1.7 × at the default coverage).
+
 plots:
   training_set:
     title: Final error against training-set size (one 10 000-pose acquisition per scene)

@@ -52,6 +52,23 @@ def test_valve_silhouette_is_not_a_flat_cut_out():
     assert residual["valve"] > 4 * residual["flattened"]
 
 
+def test_valve_finer_coverage_is_closer_to_the_continuous_image_and_smoother_in_the_pose():
+    """coverage_supersample: 4 (the default) draws edges in quarter-pixel steps, so a sub-pixel
+    move leaves the image unchanged or jumps it; a finer grid is nearer the image of 32 × 32
+    samples a pixel (the continuous coverage to 1/1024 of a pixel) and changes with the pose in
+    smaller steps."""
+    scenes = {k: Valve.from_config(ValveScene(kind="valve", coverage_supersample=k)) for k in (4, 16, 32)}
+    assert Valve.from_config(ValveScene(kind="valve")).supersample == 4
+    steps = [np.array([0.0, t, 0, 0, 0, 0]) for t in np.linspace(0.0, 0.2, 21)]  # 0.01 mm apart
+    images = {k: np.stack([view(sc, d)[0] for d in steps]) for k, sc in scenes.items()}
+    error = {k: float(np.abs(images[k] - images[32]).mean()) for k in (4, 16)}
+    assert error[16] < 0.5 * error[4]
+    # roughness along the sweep: the image's second difference, over its first
+    rough = {k: float(np.abs(np.diff(images[k], 2, axis=0)).sum() / np.abs(np.diff(images[k], 1, axis=0)).sum())
+             for k in (4, 16)}
+    assert rough[16] < rough[4]
+
+
 def test_cylinder_head_has_parallax_between_depths():
     """Warping by the deck plane's homography explains the deck, not the raised ribs or the chambers."""
     relief = CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head"))

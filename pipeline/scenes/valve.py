@@ -6,9 +6,11 @@ segments) — plus a drain plug that breaks the left/right symmetry. Each primit
 point set; its image is the convex hull of its projected points, so the silhouette is the
 exact perspective projection of a 3-D object (the wheel, 140 mm above the table, moves
 against the pipes when the camera turns), not a flat cut-out. Parts are drawn far to near,
-each in its own dark shade, on a 4× supersampled grid (see
-:func:`pipeline.render.rasterize_convex_parts`): parts are ordered by the depth of their
-centre, and parts about the same centre by how near they reach.
+each in its own dark shade, on a ``coverage_supersample``× supersampled grid (see
+:func:`pipeline.render.rasterize_convex_parts`; 4 by default: an edge's coverage moves in
+steps of a quarter pixel, so the image is piecewise constant in the pose below that scale):
+parts are ordered by the depth of their centre, and parts about the same centre by how near
+they reach.
 
 The table is a plane ``distance_mm`` in front of the reference pose, lit from below:
 ``table_grey`` at its centre, falling off by ``backlight_falloff`` at 300 mm, with a faint
@@ -148,6 +150,9 @@ class ValveScene(Section):
     table_grey: float = Field(225.0, ge=0, le=255)
     backlight_falloff: float = Field(0.12, ge=0, lt=1)  # relative drop at 300 mm from the centre
     table_seed: int = Field(0, ge=0)
+    # sub-pixel samples per pixel side of the parts' coverage (4: exact to 1/16 of a pixel's
+    # area); more is closer to a real sensor's continuous integration, and slower to render
+    coverage_supersample: int = Field(4, ge=1, le=32)
 
 
 @SCENES.register("valve", settings=ValveScene)
@@ -156,6 +161,7 @@ class Valve:
     parts: tuple[Part, ...]
     table: np.ndarray  # radiance texture of the table, TABLE_MM_PER_PX per texel
     table_origin_mm: np.ndarray
+    supersample: int = 4  # ValveScene.coverage_supersample
 
     def __post_init__(self) -> None:
         # All parts' points in one array, so a render projects them with one product.
@@ -257,7 +263,7 @@ class Valve:
             table = table * (1.0 - defects.stain_contrast * blot)
         table = np.clip(table, 0, 255).astype(np.float32)
         origin = np.array([-TABLE_HALF_MM, -TABLE_HALF_MM, cfg.distance_mm])
-        return Valve(placed, table, origin)
+        return Valve(placed, table, origin, cfg.coverage_supersample)
 
     def keypoints_mm(self) -> None:
         return None
@@ -290,7 +296,8 @@ class Valve:
         H[:, 2] += P[:, 3]
         img = warp_plane(self.table, H, camera.shape)  # the table fills the view
         drawn = rasterize_convex_parts(uv, [self.spans[i] for i in order], [self.greys[i] for i in order],
-                                       camera.shape, background_shade=self.parts[0].shade_grey)
+                                       camera.shape, background_shade=self.parts[0].shade_grey,
+                                       supersample=self.supersample)
         if drawn is not None:
             cover, shade, box = drawn
             if light is not None:
