@@ -1544,9 +1544,9 @@ ablations:
       sensor's continuous integration) lowers the final RMS and the spread across seeds.
     experiment: table2
     variants:
-      ss16: [+scenes.valve.coverage_supersample=16]
-      ss16_data_seeds: [+scenes.valve.coverage_supersample=16, datasets.valve.seed=104, experiments.table2.seed=109]
-      ss16_data_seeds2: [+scenes.valve.coverage_supersample=16, datasets.valve.seed=204, experiments.table2.seed=209]
+      ss16: [scenes.valve.coverage_supersample=16]
+      ss16_data_seeds: [scenes.valve.coverage_supersample=16, datasets.valve.seed=104, experiments.table2.seed=109]
+      ss16_data_seeds2: [scenes.valve.coverage_supersample=16, datasets.valve.seed=204, experiments.table2.seed=209]
     agree_if:
       - {metric: axis_rms, of: [ss16], over: baseline, axes: mean, at_most: 1.0}
       - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: max, at_most: 1.5}
@@ -1570,9 +1570,9 @@ ablations:
       sensor's continuous integration) lowers the final RMS and the spread across seeds.
     experiment: table3_valve
     variants:
-      ss16: [+scenes.valve.coverage_supersample=16]
-      ss16_data_seeds: [+scenes.valve.coverage_supersample=16, datasets.valve.seed=104, experiments.table3_valve.seed=110]
-      ss16_data_seeds2: [+scenes.valve.coverage_supersample=16, datasets.valve.seed=204, experiments.table3_valve.seed=210]
+      ss16: [scenes.valve.coverage_supersample=16]
+      ss16_data_seeds: [scenes.valve.coverage_supersample=16, datasets.valve.seed=104, experiments.table3_valve.seed=110]
+      ss16_data_seeds2: [scenes.valve.coverage_supersample=16, datasets.valve.seed=204, experiments.table3_valve.seed=210]
     agree_if:
       - {metric: axis_rms, of: [ss16], over: baseline, axes: mean, at_most: 1.0}
       - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: max, at_most: 1.5}

@@ -49,6 +49,7 @@ scenes:
     table_grey: 225.0
     backlight_falloff: 0.12
     table_seed: 0
+    coverage_supersample: 4  # sub-pixel samples a pixel side: edges in 1/4-px steps (16: nearer a real sensor, slower)
   cylinder_head:             # section 4: close-range, coarsely textured 3-D relief
     kind: cylinder_head
     distance_mm: 550.0       # deck face
