@@ -9,8 +9,8 @@ noise and lighting draws as in params) and prints the mean estimate of the exper
 first-stage network (the reference subtraction as the experiment sets it), then its slope
 along the axis and the RMS of the mean estimates about that straight line. With enough
 captures the noise averages out, and what is left about the line is the renderer's and the
-descriptor's fixed pattern — what no reference averaging removes. ``--set KEY=VALUE``
-overrides a params key for the images only (the network is the trained one): e.g. the
+descriptor's fixed pattern — what no reference averaging removes. ``--set KEY=VALUE`` (a
+``dvc exp run -S`` override) changes a params key for the images only (the network is the trained one): e.g. the
 valve's ``coverage_supersample``. Not a test: docs/ablations.md quotes its figures.
 """
 
@@ -25,6 +25,7 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from pipeline.ablations.definitions import apply_overrides, parse_override  # noqa: E402
 from pipeline.config import parse_params  # noqa: E402
 from pipeline.geometry import AXES  # noqa: E402
 from pipeline.perturbations.scene import scene_for  # noqa: E402
@@ -33,27 +34,17 @@ from pipeline.runner import setup  # noqa: E402
 from pipeline.servo.loop import place_robot  # noqa: E402
 
 
-def overridden(data: dict, assignments: list[str]) -> dict:
-    """``data`` with each ``a.b.c=value`` (value parsed as YAML) set."""
-    for assignment in assignments:
-        key, _, value = assignment.partition("=")
-        if not key or not _:
-            raise SystemExit(f"--set {assignment!r}: expected KEY=VALUE")
-        *path, last = key.split(".")
-        node = data
-        for part in path:
-            node = node[part]
-        node[last] = yaml.safe_load(value)
-    return data
-
-
 def sweep(experiment: str, axis: str, span: float, poses: int, captures: int,
           assignments: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """The poses along ``axis`` and the mean estimate (poses, 6) at each."""
     data = yaml.safe_load(Path("params.yaml").read_text())
     params = parse_params(data)
     s = setup(params, experiment)  # the trained models, checked against params
-    images = parse_params(overridden(data, assignments)) if assignments else params
+    try:  # the same `-S` syntax and checks as ablations.yaml's variants
+        changed = apply_overrides(data, [parse_override(a) for a in assignments])
+    except ValueError as err:
+        raise SystemExit(f"--set: {err}") from None
+    images = parse_params(changed) if assignments else params
     exp = images.experiment(experiment)
     scene = scene_for(images, exp.scene, exp.perturbation, f"experiments.{experiment}") if assignments else s.scene
     positioner, center = s.models[0].controller, s.center_mm

@@ -49,6 +49,7 @@ Metric = Literal[
 ]
 PER_AXIS: frozenset[str] = frozenset({"axis_std", "axis_rms"})  # compared with `over`, axis by axis
 PAPER_AXES: frozenset[str] = frozenset({"paper_ratio", "paper_rms"})  # need the paper's per-axis table
+REDUCED_OVER_AXES: frozenset[str] = PER_AXIS | {"paper_rms"}  # per-axis values that `axes` reduces to one
 
 
 class _Strict(BaseModel):
@@ -94,8 +95,8 @@ class Condition(_Strict):
             raise ValueError(f"metric {self.metric} is per axis: give `over` (a ratio), or use paper_ratio")
         if self.metric == "paper_rms" and self.over is not None:
             raise ValueError("metric paper_rms is already a ratio (ours over the paper's): no `over`")
-        if self.axes != "mean" and self.metric not in PER_AXIS | {"paper_rms"}:
-            raise ValueError(f"axes: only for a per-axis metric ({', '.join(sorted(PER_AXIS | {'paper_rms'}))})")
+        if self.axes != "mean" and self.metric not in REDUCED_OVER_AXES:
+            raise ValueError(f"axes: only for a per-axis metric ({', '.join(sorted(REDUCED_OVER_AXES))})")
         if self.at_least is not None and self.at_most is not None and self.at_least > self.at_most:
             raise ValueError(f"at_least ({self.at_least}) > at_most ({self.at_most})")
         if self.over_at_ratio is not None and self.over is None:

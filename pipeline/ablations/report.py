@@ -9,7 +9,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-from pipeline.ablations.definitions import BASELINE, Ablation, Condition, Plan, Plot
+from pipeline.ablations.definitions import BASELINE, REDUCED_OVER_AXES, Ablation, Condition, Plan, Plot
 from pipeline.ablations.rules import ConditionResult, Measurement, Verdict, figure
 from pipeline.geometry import AXES
 from pipeline.io import write_bytes, write_text
@@ -54,7 +54,7 @@ def describe(c: Condition) -> str:
     subject = f"{LABELS[c.metric]} {'|'.join(c.of)}"
     if c.over:
         subject += f" / {'|'.join(c.over)}"
-    if c.metric in ("axis_std", "axis_rms", "paper_rms") and (c.over or c.metric == "paper_rms"):
+    if c.metric in REDUCED_OVER_AXES:  # (a per-axis ratio always has `over`: the schema says so)
         subject += AXES_WORDS[c.axes]
     if c.at_ratio != "1" or c.over_ratio != c.at_ratio:
         subject += f", start range ×{c.at_ratio}" + (f" over ×{c.over_ratio}" if c.over_ratio != c.at_ratio else "")
@@ -66,7 +66,7 @@ def _result_text(r: ConditionResult) -> str:
     items = []
     for p in r.pairs:
         name = LABELS[c.metric] + " " + (f"{p.of} / {p.over}" if p.over else p.of)
-        if c.metric in ("axis_std", "axis_rms", "paper_rms") and c.axes != "mean":
+        if c.metric in REDUCED_OVER_AXES and c.axes != "mean":
             name += AXES_WORDS[c.axes]
         if c.at_ratio != "1" or c.over_ratio != c.at_ratio:
             name += f" at ×{c.at_ratio}" + (f" over ×{c.over_ratio}" if p.over and c.over_ratio != c.at_ratio else "")
