@@ -457,17 +457,18 @@ ablations:
     section: "3.3"
     experiment: table2
     variants:
-      upsample1: [descriptors.fourier.upsample=1]
+      pixel_contour: [descriptors.fourier.contour=pixels]
       settle_gain1: [experiments.table2.servo.settle_gain=1.0]
       harmonic: [experiments.table2.servo.settle_gain=1.0, +experiments.table2.servo.settle_schedule=harmonic]
     also_show:
-      - {metric: axis_std, of: [upsample1, settle_gain1], over: baseline}
-      - {metric: paper_ratio, of: [upsample1, settle_gain1]}
-      - {metric: axis_rms, of: harmonic, over: baseline}
+      - {metric: axis_std, of: [pixel_contour, settle_gain1], over: baseline}
+      - {metric: axis_rms, of: [pixel_contour, settle_gain1, harmonic], over: baseline}
+      - {metric: paper_ratio, of: [pixel_contour, settle_gain1]}
     why: >-
-      The Fourier contour traced on the image itself (upsample 1) instead of a 2× enlargement,
-      and full steps after the stopping rule fired (settle_gain 1) instead of half steps, or
-      steps 1, 1/2, 1/3, … (harmonic: the final pose is the running average of the estimates).
+      The Fourier contour through the object's boundary pixels (the paper's) instead of the
+      iso-line interpolated between them, and full steps after the stopping rule fired
+      (settle_gain 1) instead of half steps, or steps 1, 1/2, 1/3, … (harmonic: the final pose
+      is the running average of the estimates).
 
   choices_table3_valve:
     section: "4.3"
@@ -1539,53 +1540,52 @@ ablations:
   coverage_table2:
     section: "issue 9"
     claim: >-
-      The valve's rendered coverage is piecewise constant in the pose below a quarter pixel
-      (coverage_supersample: 4); finer coverage (16 × 16 samples a pixel, nearer a real
-      sensor's continuous integration) lowers the final RMS and the spread across seeds.
+      Images that change smoothly with the pose lower the final RMS: the valve's coverage on
+      16 × 16 samples a pixel (the default; 4 × 4 makes the image piecewise constant in the pose
+      below a quarter pixel) and the Fourier descriptor's iso-line contour (the default; the
+      boundary pixels of a 2× enlargement move in half-pixel steps) each do better than the
+      coarser one.
     experiment: table2
     variants:
-      ss16: [scenes.valve.coverage_supersample=16]
-      ss16_data_seeds: [scenes.valve.coverage_supersample=16, datasets.valve.seed=104, experiments.table2.seed=109]
-      ss16_data_seeds2: [scenes.valve.coverage_supersample=16, datasets.valve.seed=204, experiments.table2.seed=209]
+      ss4: [scenes.valve.coverage_supersample=4]
+      half_pixel_contour: [descriptors.fourier.contour=pixels, descriptors.fourier.upsample=2]
+      ss4_half_pixel_contour: [scenes.valve.coverage_supersample=4, descriptors.fourier.contour=pixels,
+                               descriptors.fourier.upsample=2]
     agree_if:
-      - {metric: axis_rms, of: [ss16], over: baseline, axes: mean, at_most: 1.0}
-      - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: min, at_least: 0.667}
-      - {metric: converged, of: [ss16, ss16_data_seeds, ss16_data_seeds2], at_least: 0.95}
+      - {metric: axis_rms, of: [ss4, half_pixel_contour, ss4_half_pixel_contour], over: baseline, axes: mean, at_least: 1.0}
+      - {metric: converged, of: [ss4, half_pixel_contour, ss4_half_pixel_contour], at_least: 0.95}
     also_show:
-      - {metric: paper_rms, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2], axes: max}
-      - {metric: paper_rms, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2], axes: median}
-      - {metric: final_t_mm, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2]}
-      - {metric: final_r_deg, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2]}
+      - {metric: axis_rms, of: [ss4, half_pixel_contour, ss4_half_pixel_contour], over: baseline, axes: max}
+      - {metric: paper_rms, of: [baseline, ss4, half_pixel_contour, ss4_half_pixel_contour], axes: max}
+      - {metric: paper_rms, of: [baseline, ss4, half_pixel_contour, ss4_half_pixel_contour], axes: median}
+      - {metric: final_t_mm, of: [baseline, ss4, half_pixel_contour, ss4_half_pixel_contour]}
+      - {metric: final_r_deg, of: [baseline, ss4, half_pixel_contour, ss4_half_pixel_contour]}
     why: >-
-      Every image of the scene is rendered again (acquisition and trials) with 16 × 16 coverage
-      samples a pixel; the data seeds are seeds_table2's, whose other acquisitions moved an
-      axis by up to 2 × at the default coverage.
+      Every image of the scene is rendered again (acquisition and trials) for the ss4 variants;
+      ss4_half_pixel_contour is the pipeline as it was before both became the defaults. Mean
+      per-axis RMS over the default's at least 1 for each.
 
   coverage_table3_valve:
     section: "issue 9"
     claim: >-
-      The valve's rendered coverage is piecewise constant in the pose below a quarter pixel
-      (coverage_supersample: 4); finer coverage (16 × 16 samples a pixel, nearer a real
-      sensor's continuous integration) lowers the final RMS and the spread across seeds.
+      Images that change smoothly with the pose lower the final RMS: the valve's coverage on
+      16 × 16 samples a pixel (the default) does better than on 4 × 4, where the image is
+      piecewise constant in the pose below a quarter pixel.
     experiment: table3_valve
     variants:
-      ss16: [scenes.valve.coverage_supersample=16]
-      ss16_data_seeds: [scenes.valve.coverage_supersample=16, datasets.valve.seed=104, experiments.table3_valve.seed=110]
-      ss16_data_seeds2: [scenes.valve.coverage_supersample=16, datasets.valve.seed=204, experiments.table3_valve.seed=210]
+      ss4: [scenes.valve.coverage_supersample=4]
     agree_if:
-      - {metric: axis_rms, of: [ss16], over: baseline, axes: mean, at_most: 1.0}
-      - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [ss16_data_seeds, ss16_data_seeds2], over: ss16, axes: min, at_least: 0.667}
-      - {metric: converged, of: [ss16, ss16_data_seeds, ss16_data_seeds2], at_least: 0.95}
+      - {metric: axis_rms, of: [ss4], over: baseline, axes: mean, at_least: 1.0}
+      - {metric: converged, of: [ss4], at_least: 0.95}
     also_show:
-      - {metric: paper_rms, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2], axes: max}
-      - {metric: paper_rms, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2], axes: median}
-      - {metric: final_t_mm, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2]}
-      - {metric: final_r_deg, of: [baseline, ss16, ss16_data_seeds, ss16_data_seeds2]}
+      - {metric: axis_rms, of: [ss4], over: baseline, axes: max}
+      - {metric: paper_rms, of: [baseline, ss4], axes: max}
+      - {metric: paper_rms, of: [baseline, ss4], axes: median}
+      - {metric: final_t_mm, of: [baseline, ss4]}
+      - {metric: final_r_deg, of: [baseline, ss4]}
     why: >-
-      As coverage_table2, for the moments network; the data seeds are seeds_table3_valve's
-      (its `data_seeds` moved Ty and Rx by 1.6–1.7 × at the default coverage).
+      As coverage_table2, for the moments network (the moments need no contour). The seeds
+      entries measure the spread across seeds at the defaults.
 
 plots:
   training_set:

@@ -49,7 +49,7 @@ scenes:
     table_grey: 225.0
     backlight_falloff: 0.12
     table_seed: 0
-    coverage_supersample: 4  # sub-pixel samples a pixel side: edges in 1/4-px steps (16: nearer a real sensor, slower)
+    coverage_supersample: 16  # sub-pixel samples a pixel side: edges in 1/16-px steps (4: 4× faster, 1/4-px steps)
   cylinder_head:             # section 4: close-range, coarsely textured 3-D relief
     kind: cylinder_head
     distance_mm: 550.0       # deck face
@@ -156,7 +156,8 @@ descriptors:
     block_px: 63             # adaptive threshold neighbourhood
     offset_grey: 10.0
     min_area_px: 30
-    upsample: 2              # threshold a 2× enlargement: the contour to half a pixel
+    upsample: 1              # k: trace a bilinear k× enlargement (the pixels contour to 1/k px)
+    contour: isoline         # isoline: interpolated where the image crosses the threshold; pixels: the boundary pixels (the paper)
   moments:                   # every moments variant
     noise_floor: 3.0         # × median gradient subtracted first (0 = the paper, literally)
   correlation:               # section 5: four windows found again by normalised correlation

@@ -9,7 +9,7 @@ from pipeline.descriptors.fourier import FourierDescriptor, FourierDescriptorCon
 from pipeline.errors import DescriptorError
 from pipeline.render import fill_convex
 
-FD = FourierDescriptor(FourierDescriptorConfig(upsample=1))
+FD = FourierDescriptor(FourierDescriptorConfig(upsample=1, contour="pixels"))  # the paper's
 
 
 def circle(cx, cy, r, n=2000, start=0.0):
@@ -90,7 +90,7 @@ def test_rendered_disc_gives_its_centre_and_radius():
     img = np.full((128, 128), 220.0, np.float32)
     fill_convex(img, [circle(70.3, 58.6, 20.0, n=200)], 40.0, convex=True)
     for up in (1, 2):
-        d = coefficients(FourierDescriptor(FourierDescriptorConfig(upsample=up)).compute(img.astype(np.uint8), {}))
+        d = coefficients(FourierDescriptor(FourierDescriptorConfig(upsample=up, contour="pixels")).compute(img.astype(np.uint8), {}))
         assert d[16] == pytest.approx(70.3 + 58.6j, abs=0.2 / up)  # whole- or half-pixel contour
         # the adaptive threshold follows the local mean, mostly background: the contour sits
         # a fraction of a pixel outside the rim, the same at every pose
@@ -100,3 +100,54 @@ def test_rendered_disc_gives_its_centre_and_radius():
 def test_empty_image_is_a_clear_error():
     with pytest.raises(DescriptorError, match="fourier"):
         FD.compute(np.full((128, 128), 200, np.uint8), {})
+
+
+ISOLINE = FourierDescriptor(FourierDescriptorConfig(upsample=1, contour="isoline"))
+
+
+def disc_image(cx, cy, r=20.0):
+    img = np.full((128, 128), 220.0, np.float32)
+    fill_convex(img, [circle(cx, cy, r, n=200)], 40.0, convex=True)
+    return np.rint(img).astype(np.uint8)
+
+
+def test_isoline_contour_gives_the_discs_centre_and_radius():
+    d = coefficients(ISOLINE.compute(disc_image(70.3, 58.6), {}))
+    assert d[16] == pytest.approx(70.3 + 58.6j, abs=0.06)
+    # the threshold (local mean − 10) is crossed where a rim pixel is about a sixth covered
+    assert abs(d[17]) == pytest.approx(20.0, abs=0.5)
+
+
+def test_isoline_contour_follows_a_sub_pixel_shift_where_the_pixel_contour_steps():
+    """A disc moved in twentieths of a pixel: the iso-line's centroid follows it smoothly (what
+    is left is the render's own 1/4-pixel coverage grid), the half-pixel contour in steps."""
+    shifts = np.linspace(0.0, 1.0, 21)
+    wobble = {}
+    for name, fd in (("isoline", ISOLINE), ("pixels", FourierDescriptor(FourierDescriptorConfig(upsample=2, contour="pixels")))):
+        x = np.array([coefficients(fd.compute(disc_image(70.3 + s, 58.6), {}))[16].real for s in shifts])
+        wobble[name] = float(np.std(x - shifts))
+    assert wobble["isoline"] < 0.03  # px
+    assert wobble["isoline"] < 0.5 * wobble["pixels"]
+
+
+def test_isoline_contour_closes_along_the_image_border():
+    """An object cut by the image's edge is closed along it, as the pixel contour is."""
+    from pipeline.descriptors.fourier import outer_contour
+
+    line = outer_contour(disc_image(5.0, 60.0), 63, 10.0, 30, 1, "isoline")
+    x, y = line[:, 0], line[:, 1]
+    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    visible = 400.0 * (np.pi - np.arccos(5.5 / 20.0)) + 5.5 * np.sqrt(400.0 - 5.5**2)  # the disc right of x = -0.5
+    assert area == pytest.approx(visible, rel=0.02)
+    assert -1.0 < x.min() < 0.0
+
+
+@pytest.mark.parametrize("contour", ["pixels", "isoline"])
+def test_no_object_is_a_clear_error_for_either_contour(contour):
+    fd = FourierDescriptor(FourierDescriptorConfig(upsample=1, contour=contour))
+    with pytest.raises(DescriptorError, match="fourier: no object"):
+        fd.compute(np.full((128, 128), 200, np.uint8), {})
+    tiny = np.full((128, 128), 200, np.uint8)
+    tiny[60:62, 60:62] = 20
+    with pytest.raises(DescriptorError, match="object lost"):
+        fd.compute(tiny, {})

@@ -53,12 +53,12 @@ def test_valve_silhouette_is_not_a_flat_cut_out():
 
 
 def test_valve_finer_coverage_is_closer_to_the_continuous_image_and_smoother_in_the_pose():
-    """coverage_supersample: 4 (the default) draws edges in quarter-pixel steps, so a sub-pixel
+    """coverage_supersample: 4 draws edges in quarter-pixel steps, so a sub-pixel
     move leaves the image unchanged or jumps it; a finer grid is nearer the image of 32 × 32
     samples a pixel (the continuous coverage to 1/1024 of a pixel) and changes with the pose in
     smaller steps."""
     scenes = {k: Valve.from_config(ValveScene(kind="valve", coverage_supersample=k)) for k in (4, 16, 32)}
-    assert Valve.from_config(ValveScene(kind="valve")).supersample == 4
+    assert Valve.from_config(ValveScene(kind="valve")).supersample == 16  # the default
     steps = [np.array([0.0, t, 0, 0, 0, 0]) for t in np.linspace(0.0, 0.2, 21)]  # 0.01 mm apart
     images = {k: np.stack([view(sc, d)[0] for d in steps]) for k, sc in scenes.items()}
     error = {k: float(np.abs(images[k] - images[32]).mean()) for k in (4, 16)}
@@ -104,7 +104,7 @@ def test_texture_seed_makes_a_new_part():
 def test_camera_translation_moves_the_centroid_the_other_way(axis, sign):
     """Moving the camera +x (right) moves the scene left in the image, by f·t/Z."""
     valve = Valve.from_config(ValveScene(kind="valve"))
-    fd, md = FourierDescriptor(), MomentsDescriptor()  # upsample 2, noise floor 3: the defaults
+    fd, md = FourierDescriptor(), MomentsDescriptor()  # iso-line contour, noise floor 3: the defaults
     ref, _ = view(valve, np.zeros(6))
     d = np.zeros(6)
     d[axis] = 10.0 * sign

@@ -1,13 +1,19 @@
 """``fourier``: Fourier descriptors of the object's outer contour (paper section 3.2).
 
-Steps, as in the paper:
+Steps, as in the paper (``contour: pixels``, ``upsample: 1``):
 
 1. binarise with an adaptive threshold (``cv2.adaptiveThreshold``: the mean over a
    ``block_px`` square, minus ``offset_grey``; the object is darker than its surround) —
-   on a bilinear ``upsample``× enlargement of the image, so that the contour is placed to
-   ``1/upsample`` px (our addition; ``upsample: 1`` is the paper's whole-pixel contour);
+   optionally on a bilinear ``upsample``× enlargement of the image, which places the
+   contour to ``1/upsample`` px;
 2. keep the largest connected component (``cv2.connectedComponentsWithStats``);
 3. take its outer contour (``cv2.findContours``, ``RETR_EXTERNAL``, every boundary pixel);
+
+   or, with ``contour: isoline`` (our addition, the default), steps 1–3 become one: the
+   outer iso-line where the image crosses the same threshold (marching squares,
+   ``skimage.measure.find_contours``), placed between pixel centres by linear
+   interpolation, so that it moves continuously as the image does; a whole- or half-pixel
+   contour moves in steps, which a network reads as a fixed pattern near the reference;
 4. sample ``n_samples`` = 512 points equidistant in arc length along the closed contour;
 5. ``D_n = 1/N Σ_m U_m e^{-j2πnm/N}`` for ``n = -16 … 16`` with ``U_m = x_m + j·y_m``
    (eq. 1, one FFT);
@@ -23,7 +29,7 @@ point leaves the vector unchanged, while translation, rotation and scale still m
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -43,7 +49,10 @@ class FourierDescriptorConfig(Section):
     block_px: int = Field(63, ge=3, le=1023)  # adaptive-threshold neighbourhood (made odd)
     offset_grey: float = Field(10.0, ge=0, le=255)  # how much darker than its surround
     min_area_px: int = Field(30, ge=1)
-    upsample: int = Field(2, ge=1, le=8)  # threshold a k× enlargement: the contour to 1/k px (1: the paper)
+    upsample: int = Field(1, ge=1, le=8)  # trace a k× enlargement: the pixels contour to 1/k px (1: the paper)
+    # pixels: the boundary pixels of the thresholded object (the paper); isoline: where the
+    # image crosses the threshold, interpolated between pixels (continuous in the image)
+    contour: Literal["pixels", "isoline"] = "isoline"
 
 
 @DESCRIPTORS.register("fourier", settings=FourierDescriptorConfig)
@@ -74,7 +83,7 @@ class FourierDescriptor:
 
     def compute(self, image: np.ndarray, reference: dict[str, Any]) -> np.ndarray:
         cfg = self.settings
-        contour = outer_contour(image, cfg.block_px, cfg.offset_grey, cfg.min_area_px, cfg.upsample)
+        contour = outer_contour(image, cfg.block_px, cfg.offset_grey, cfg.min_area_px, cfg.upsample, cfg.contour)
         return self.from_contour(contour)
 
     def from_contour(self, contour_px: np.ndarray) -> np.ndarray:
@@ -102,15 +111,18 @@ class FourierDescriptor:
 
 
 def outer_contour(image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int,
-                  upsample: int = 1) -> np.ndarray:
+                  upsample: int = 1, contour: str = "pixels") -> np.ndarray:
     """Outer contour (K, 2) (px) of the largest dark object of a uint8 grey image.
 
     ``upsample > 1`` thresholds a bilinear ``upsample``× enlargement of the image, which
     places the contour to ``1/upsample`` px instead of whole pixels; coordinates are returned
-    in the original image's pixels either way.
+    in the original image's pixels either way. ``contour="isoline"`` returns instead the line
+    where the image crosses its threshold (:func:`threshold_isoline`).
     """
     if image.ndim != 2 or image.dtype != np.uint8:
         raise DescriptorError(f"fourier: expected a uint8 grey image (H, W), got {image.dtype} {image.shape}")
+    if contour == "isoline":
+        return threshold_isoline(image, block_px, offset_grey, min_area_px, upsample)
     if upsample > 1:
         image = cv2.resize(image, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_LINEAR)
     block = (block_px * upsample) | 1  # odd, as OpenCV wants
@@ -126,12 +138,51 @@ def outer_contour(image: np.ndarray, block_px: int, offset_grey: float, min_area
             f"object lost")
     mask = (labels == largest).astype(np.uint8)
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    contour = max(contours, key=len).reshape(-1, 2).astype(np.float64)
+    found = max(contours, key=len).reshape(-1, 2).astype(np.float64)
     if upsample > 1:  # enlarged pixel centres sit at (u + 0.5) · k - 0.5
-        contour = (contour + 0.5) / upsample - 0.5
-    if len(contour) < 8:
-        raise DescriptorError(f"fourier: contour of {len(contour)} points is too short (object lost)")
-    return contour
+        found = (found + 0.5) / upsample - 0.5
+    if len(found) < 8:
+        raise DescriptorError(f"fourier: contour of {len(found)} points is too short (object lost)")
+    return found
+
+
+def threshold_isoline(image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int,
+                      upsample: int = 1) -> np.ndarray:
+    """The outer iso-line (K, 2) (px) of the largest dark object: where ``image`` crosses
+    ``mean − offset_grey`` (the mean over a ``block_px`` square, as ``cv2.adaptiveThreshold``
+    takes it, but unrounded), by marching squares with linear interpolation between pixel
+    centres (``skimage.measure.find_contours``; dark pixels 8-connected, as the pixel contour's
+    components are). The image's border counts as background, so an object cut by it is
+    closed along it. Of the closed lines around dark regions, the one enclosing the largest
+    area is returned.
+    """
+    from skimage.measure import find_contours  # only this option needs scikit-image
+
+    grey = image.astype(np.float32)
+    if upsample > 1:
+        grey = cv2.resize(grey, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_LINEAR)
+    block = (block_px * upsample) | 1
+    field = grey - cv2.blur(grey, (block, block), borderType=cv2.BORDER_REPLICATE)
+    field += np.float32(offset_grey)  # ≤ 0 on the object, as THRESH_BINARY_INV takes it
+    field = np.pad(field, 1, constant_values=np.float32(255.0))  # background beyond the border
+    lines = find_contours(field, 0.0, fully_connected="low", positive_orientation="low")
+    best, best_area = None, 0.0
+    for line in lines:  # (row, col), closed: the last point repeats the first
+        r, c = line[:-1, 0], line[:-1, 1]
+        area = 0.5 * float(np.dot(r, np.roll(c, -1)) - np.dot(c, np.roll(r, -1)))  # > 0: around a dark region
+        if area > best_area:
+            best, best_area = line, area
+    if best is None:
+        raise DescriptorError("fourier: no object in the image (empty contour)")
+    if best_area < min_area_px * upsample**2:
+        raise DescriptorError(f"fourier: the largest object has {best_area / upsample**2:.0f} px (< {min_area_px}); "
+                              f"object lost")
+    xy = best[:-1, ::-1] - 1.0  # (x, y) without the padding
+    if upsample > 1:
+        xy = (xy + 0.5) / upsample - 0.5
+    if len(xy) < 8:
+        raise DescriptorError(f"fourier: contour of {len(xy)} points is too short (object lost)")
+    return xy
 
 
 def resample_closed(contour_px: np.ndarray, n: int) -> np.ndarray:

@@ -7,8 +7,9 @@ point set; its image is the convex hull of its projected points, so the silhouet
 exact perspective projection of a 3-D object (the wheel, 140 mm above the table, moves
 against the pipes when the camera turns), not a flat cut-out. Parts are drawn far to near,
 each in its own dark shade, on a ``coverage_supersample``× supersampled grid (see
-:func:`pipeline.render.rasterize_convex_parts`; 4 by default: an edge's coverage moves in
-steps of a quarter pixel, so the image is piecewise constant in the pose below that scale):
+:func:`pipeline.render.rasterize_convex_parts`; 16 by default: an edge's coverage moves in
+steps of 1/16 pixel, so the image is piecewise constant in the pose only below that scale;
+with 4, below a quarter pixel, which the networks' estimates show as a fixed pattern):
 parts are ordered by the depth of their centre, and parts about the same centre by how near
 they reach.
 
@@ -150,9 +151,9 @@ class ValveScene(Section):
     table_grey: float = Field(225.0, ge=0, le=255)
     backlight_falloff: float = Field(0.12, ge=0, lt=1)  # relative drop at 300 mm from the centre
     table_seed: int = Field(0, ge=0)
-    # sub-pixel samples per pixel side of the parts' coverage (4: exact to 1/16 of a pixel's
+    # sub-pixel samples per pixel side of the parts' coverage (16: exact to 1/256 of a pixel's
     # area); more is closer to a real sensor's continuous integration, and slower to render
-    coverage_supersample: int = Field(4, ge=1, le=32)
+    coverage_supersample: int = Field(16, ge=1, le=32)
 
 
 @SCENES.register("valve", settings=ValveScene)
@@ -161,7 +162,7 @@ class Valve:
     parts: tuple[Part, ...]
     table: np.ndarray  # radiance texture of the table, TABLE_MM_PER_PX per texel
     table_origin_mm: np.ndarray
-    supersample: int = 4  # ValveScene.coverage_supersample
+    supersample: int = 16  # ValveScene.coverage_supersample
 
     def __post_init__(self) -> None:
         # All parts' points in one array, so a render projects them with one product.
