@@ -503,6 +503,29 @@ ablations:
       head's estimates about the reference are noisy (1–2 mm), and its true error still falls
       from move to move at move 10.
 
+  frames_table3_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      The cylinder head's final error is the image noise's: averaging the commands of 2 or 4
+      frames captured at each pose (servo.frames_per_move) lowers the final RMS by about √2
+      or 2.
+    experiment: table3_cylinder_head
+    variants:
+      frames2: [servo.frames_per_move=2]
+      frames4: [servo.frames_per_move=4]
+    agree_if:
+      - {metric: axis_rms, of: [frames4], over: baseline, axes: mean, at_most: 0.7}
+      - {metric: converged, of: [frames2, frames4], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [frames2, frames4], over: baseline}
+      - {metric: paper_rms, of: [baseline, frames2, frames4], axes: max}
+      - {metric: paper_rms, of: [baseline, frames2, frames4], axes: median}
+    why: >-
+      Every frame has its own read noise and lighting draw; standing still, K frames divide the
+      noise's share of a move by √K. Four frames a move should then cut the mean per-axis RMS
+      to about 0.5 × if the noise of one image sets it (at most 0.7 × to agree); the rest is
+      what the network reads wrong the same way in every frame.
+
   # References (no claim, no verdict): how far our figures move with nothing but another
   # random draw. A ratio inside this spread cannot tell a variant from the baseline.
   spread_valve:

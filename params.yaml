@@ -471,6 +471,7 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
 
 servo:                       # every experiment's servo defaults; an experiment's own servo overrides keys
   gain: 1.0                  # the move corrects this fraction of the estimate (the paper: 1)
+  frames_per_move: 1         # frames at each pose, their commands averaged (the paper: 1)
   max_moves: 50
   stop_rule: mean_offset_change  # or max_moves: no rule, every trial makes max_moves
   stop_threshold: 0.001      # px: the paper's rule on the change of the mean image offset

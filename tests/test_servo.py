@@ -158,3 +158,35 @@ def test_a_trial_settled_off_the_training_data_is_extrapolated(positioner):
     bad = results[1e-6]
     assert bad.status == "extrapolated" and "the network extrapolates" in bad.reason, bad.reason
     np.testing.assert_array_equal(bad.final_error, results[1.0].final_error)  # same moves, other verdict
+
+
+def test_frames_per_move_averages_the_commands_of_frames_at_one_pose(positioner):
+    """frames_per_move: K captures at each pose, the move from the mean of their K commands."""
+    params, pos = positioner
+
+    class Spy:  # the real positioner, its commands recorded
+        def __init__(self, inner):
+            self.inner, self.vectors = inner, []
+
+        def __getattr__(self, name):
+            return getattr(self.inner, name)
+
+        def command(self, meas):
+            c = self.inner.command(meas)
+            self.vectors.append(c.vector)
+            return c
+
+    robot = robot_from_params(params, "points4", seed=11)
+    captures = []
+    capture = robot.capture
+    robot.capture = lambda: captures.append(1) or capture()
+    place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
+    spy = Spy(pos)
+    result = run_trial(robot, spy, ServoConfig(frames_per_move=3, max_moves=4, stop_rule="max_moves"), 750.0)
+    assert len(captures) == 3 * len(result.steps)
+    assert len(spy.vectors) == 3 * len(result.steps)
+    for i, step in enumerate(result.steps):
+        np.testing.assert_allclose(step.estimate, np.mean(spy.vectors[3 * i:3 * i + 3], axis=0))
+    # three frames of one pose differ only by their noise: their commands nearly agree
+    first = np.array(spy.vectors[:3])
+    assert np.abs(first - first.mean(axis=0)).max() < 0.05 * np.abs(first.mean(axis=0)).max()

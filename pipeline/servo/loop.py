@@ -1,16 +1,17 @@
 """The static look-and-move loop of section 2.3; the caller owns the loop over trials.
 
-Each iteration: capture a frame, let the positioner measure it and command a move, feed the
-mean offset to the stopping rule (:mod:`.stopping`), decide the outcome (:mod:`.outcome`),
-scale the command by the gain schedule (:mod:`.gains`), check the safety limits
-(:mod:`.safety`), and move. :func:`run_stages` chains positioners (section 5: a coarse
-network until its moves settle, then the fine one).
+Each iteration: capture a frame (or ``frames_per_move`` frames, their commands averaged), let
+the positioner measure it and command a move, feed the mean offset to the stopping rule
+(:mod:`.stopping`), decide the outcome (:mod:`.outcome`), scale the command by the gain
+schedule (:mod:`.gains`), check the safety limits (:mod:`.safety`), and move.
+:func:`run_stages` chains positioners (section 5: a coarse network until its moves settle,
+then the fine one).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -103,21 +104,25 @@ def run_trial(
         truth = true_displacement(robot, rotation_center_mm)
         # failing at the trial's very first image (no move made yet) is not divergence: it never started
         at_start = move == 0
-        try:
-            frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
-        except NoViewError as err:  # e.g. the last move put part of the scene behind the camera
-            return _ended_without_command(result, Step(move, positioner.stage, truth, None, None, np.nan, np.nan,
-                                                       np.nan, 0.0, image_error_name=error_name),
-                                          f"no view: {err}", on_step, at_start)
-        t0 = time.perf_counter()
-        try:
-            meas = positioner.measure(frame)
-            command = positioner.command(meas)
-        except DescriptorError as err:
-            step = Step(move, positioner.stage, truth, None, None, np.nan, np.nan, np.nan,
-                        (time.perf_counter() - t0) * 1e3, frame, image_error_name=error_name)
-            return _ended_without_command(result, step, f"descriptor failed: {err}", on_step, at_start)
-        compute_ms = (time.perf_counter() - t0) * 1e3
+        frame, compute_ms = None, 0.0
+        looks: list[tuple[Measurement, Command]] = []
+        for _ in range(cfg.frames_per_move):
+            try:
+                frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
+            except NoViewError as err:  # e.g. the last move put part of the scene behind the camera
+                return _ended_without_command(result, Step(move, positioner.stage, truth, None, None, np.nan,
+                                                           np.nan, np.nan, compute_ms, image_error_name=error_name),
+                                              f"no view: {err}", on_step, at_start)
+            t0 = time.perf_counter()
+            try:
+                meas = positioner.measure(frame)
+                looks.append((meas, positioner.command(meas)))
+            except DescriptorError as err:
+                step = Step(move, positioner.stage, truth, None, None, np.nan, np.nan, np.nan,
+                            compute_ms + (time.perf_counter() - t0) * 1e3, frame, image_error_name=error_name)
+                return _ended_without_command(result, step, f"descriptor failed: {err}", on_step, at_start)
+            compute_ms += (time.perf_counter() - t0) * 1e3
+        meas, command = averaged(looks)
         change = rule.change(meas.mean_offset)
         settled = rule.update(meas.mean_offset)
         step = Step(move, positioner.stage, truth, command.vector, None, meas.image_error, meas.mean_offset,
@@ -144,6 +149,22 @@ def run_trial(
             return result
         robot.move_relative(command.move(gain, rotation_center_mm))
         move += 1
+
+
+def averaged(looks: Sequence[tuple[Measurement, Command]]) -> tuple[Measurement, Command]:
+    """One look from the frames taken at a pose: the mean command (and spread), and the last
+    frame's measurement with the mean image error and mean offset (the stopping rule's input).
+    A single look is returned as it is."""
+    if len(looks) == 1:
+        return looks[0]
+    meas = [m for m, _ in looks]
+    commands = [c for _, c in looks]
+    spreads = [c.spread for c in commands]
+    spread = None if any(s is None for s in spreads) else np.mean(spreads, axis=0)
+    command = Command(commands[-1].kind, np.mean([c.vector for c in commands], axis=0), spread)
+    last = replace(meas[-1], image_error=float(np.mean([m.image_error for m in meas])),
+                   mean_offset=float(np.mean([m.mean_offset for m in meas])))
+    return last, command
 
 
 def _decide(positioner: Controller, meas: Measurement, command: Command, cfg: ServoConfig, moves_made: int,

@@ -14,6 +14,9 @@ class ServoConfig(Section):
     """The look-and-move loop of section 2.3: gains, stopping rule, outcome checks, safety limits."""
 
     gain: float = Field(1.0, gt=0, le=2)
+    # Frames captured at each pose, their commands averaged into the move (1: the paper's one
+    # image a move): standing still, K frames divide the image noise's share of a move by √K.
+    frames_per_move: int = Field(1, ge=1, le=64)
     max_moves: int = Field(50, ge=1, le=10_000)
     stop_rule: Literal["mean_offset_change", "max_moves"] = "mean_offset_change"
     stop_threshold: float = Field(0.001, gt=0)  # the paper's 0.001 px
