@@ -1,7 +1,7 @@
 """How smoothly an experiment's network reads the images near the reference: a pose sweep.
 
     python benchmarks/estimate_sweep.py EXPERIMENT [--axis ty] [--span 0.6] [--poses 25]
-        [--captures 32] [--set scenes.valve.coverage_supersample=16]
+        [--captures 32] [--set scenes.valve.coverage_supersample=4]
 
 Moves the simulated robot along one axis of the reference frame (``--span`` mm or degrees
 either side, ``--poses`` poses), takes ``--captures`` captures at each pose (the sensor's
