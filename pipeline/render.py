@@ -275,7 +275,7 @@ def rasterize_convex_parts(
     Part ``k`` is the convex hull of ``points_px[a:b]`` for ``(a, b) = spans[k]``, in grey
     ``greys[k]`` (an int, 0–255). The parts are filled without anti-aliasing, nearer over farther, on
     a ``supersample``× grid, whose ``supersample`` × ``supersample`` blocks are then summed
-    (exactly, through an integral image): a pixel's coverage is the fraction of its sub-pixels
+    (exactly, in integers: :func:`_block_sums`): a pixel's coverage is the fraction of its sub-pixels
     that some part covers, and its shade the mean shade of those sub-pixels, both exact to
     1/supersample² of a pixel, with no seams where parts meet (``background_shade`` where
     nothing covers it). Only the parts' bounding box is rasterised: returns ``(coverage,
@@ -308,7 +308,7 @@ def rasterize_convex_parts(
     if labels is None:
         levels = sorted(set(greys))
         labels = [levels.index(g) + 1 for g in greys]
-    # the labels' grid stacked over the covered sub-pixels' (0/1): one integral image sums both
+    # the labels' grid stacked over the covered sub-pixels' (0/1): one block sum takes both
     rows = bh * supersample
     grids = np.zeros((2 * rows, bw * supersample), np.uint8)
     grid = grids[:rows]
@@ -328,9 +328,12 @@ def rasterize_convex_parts(
 
 def _block_sums(grid: np.ndarray, k: int) -> np.ndarray:
     """Sums (float32, (H/k, W/k)) of the ``k`` × ``k`` blocks of a uint8 image, exact (integers)."""
-    corners = cv2.integral(grid, sdepth=cv2.CV_32S)[::k, ::k].copy()  # contiguous: faster differences
-    strips = corners[1:] - corners[:-1]  # a block row's sums: below 2²⁴ (W < 16 000), exact in float32
-    return np.subtract(strips[:, 1:], strips[:, :-1], dtype=np.float32)
+    h, w = grid.shape
+    # A block row's k rows added (≤ 255 k, exact in uint16 for k ≤ 257), then each run of k
+    # columns: half the memory traffic of an integral image of the whole grid.
+    rows = np.add.reduce(grid.reshape(h // k, k, w), axis=1, dtype=np.uint16)
+    # the blocks' sums, ≤ 255 k² < 2²⁴ (k ≤ 256): exact in float32
+    return cv2.reduce(rows.reshape(-1, k), 1, cv2.REDUCE_SUM, dtype=cv2.CV_32F).reshape(h // k, w // k)
 
 
 # --------------------------------------------------------------------------- textures

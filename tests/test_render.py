@@ -1,8 +1,9 @@
 """Rasterisation primitives: exact coverage and shading of painter-ordered convex parts."""
 
 import numpy as np
+import pytest
 
-from pipeline.render import rasterize_convex_parts
+from pipeline.render import _block_sums, rasterize_convex_parts
 
 
 def square(u0, v0, u1, v1):
@@ -53,3 +54,14 @@ def test_a_part_of_grey_zero_still_counts_as_covering():
     assert full_cover[25, 25] == 1.0 and full_shade[25, 25] == 0.0 and full_shade[40, 40] == 200.0
     assert box[0].start <= 19 and box[1].start <= 19  # pixel (19, 19) is in the box, outside the parts
     assert full_cover[19, 19] == 0.0 and full_shade[19, 19] == 99.0  # no part: the background shade
+
+
+@pytest.mark.parametrize("k", [1, 4, 16, 32])
+def test_block_sums_are_exact_up_to_the_largest_supersample(k):
+    rng = np.random.default_rng(k)
+    grid = rng.integers(0, 256, size=(3 * k, 5 * k), dtype=np.uint8)
+    grid[:k, :k] = 255  # the largest block sum: 255 k²
+    expected = grid.reshape(3, k, 5, k).sum(axis=(1, 3), dtype=np.int64)
+    sums = _block_sums(grid, k)
+    assert sums.dtype == np.float32 and sums.shape == (3, 5)
+    np.testing.assert_array_equal(sums, expected)

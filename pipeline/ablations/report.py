@@ -179,7 +179,7 @@ PANEL_TITLES = {
     "test_rms": "network test RMS (standardised)",
     "final_t_mm": "final translation error, RMS (mm)",
     "final_r_deg": "final rotation error, RMS (deg)",
-    "converged": "converged: of all trials (solid), of those that started (dashed)",
+    "converged": "converged: all trials (solid), those started (dashed)",
 }
 
 
@@ -230,15 +230,20 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
     import matplotlib.pyplot as plt
 
     n = len(plot.panels)
-    fig, axes = plt.subplots(1, n, figsize=(4 * n, 3.6), constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 3.8), constrained_layout=True, squeeze=False)
     axes = axes[0]
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    every_x: set[float] = set()  # each measured point's x, whether or not a panel has a figure there
+    unplotted: dict[str, set[float]] = {panel: set() for panel in plot.panels}
     for k, (a_name, xs) in enumerate(plot.series.items()):
         ab = plan.definitions.ablations[a_name]
         pts = _series_points(plot, xs, results.get(a_name, {}))
         label = f"{scenes[ab.experiment]} ({ab.experiment})"
         colour = colours[k % len(colours)]
         base_x = _x_of(plot, xs[BASELINE], results.get(a_name, {}).get(BASELINE)) if BASELINE in xs else None
+        every_x.update(x for x, _ in pts)
+        for panel in plot.panels:
+            unplotted[panel].update(x for x, v in pts if v[panel] is None)
         for ax, panel in zip(axes, plot.panels):
             if panel == "converged":
                 for j, style in ((0, "-"), (1, "--")):
@@ -253,9 +258,16 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
             b = [q for q in p if base_x is not None and q[0] == base_x]
             if b:  # the default params: an open circle around their point
                 ax.plot([b[0][0]], [b[0][1]], marker="o", markersize=12, fillstyle="none", color="k")
+    lo, hi = (min(every_x), max(every_x)) if every_x else (0.0, 1.0)
     for ax, panel in zip(axes, plot.panels):
-        ax.set_xlabel(plot.x_label)
         ax.set_title(PANEL_TITLES[panel], fontsize=10)
+        if not plot.log_x and hi > lo:  # every panel over every measured x, also where only one has a figure
+            pad = 0.05 * (hi - lo)
+            ax.set_xlim(lo - pad, hi + pad)
+        if unplotted[panel] and panel != "converged":  # a std or RMS needs converged trials
+            shown = sorted({round(x, 2) for x in unplotted[panel]})
+            ax.text(0.5, 0.5, "no converged trial at\n" + ", ".join(f"{x:g}" for x in shown),
+                    transform=ax.transAxes, ha="center", va="center", fontsize=8, color="0.4")
         ax.set_ylim(bottom=0, top=1.05 if panel == "converged" else None)
         ax.grid(True, alpha=0.3)
         if plot.log_x:
@@ -264,6 +276,7 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
             xs = sorted({float(x) for s in plot.series.values() for x in s.values()})
             ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=8)
             ax.minorticks_off()
+    fig.supxlabel(plot.x_label, fontsize=10)
     if axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(fontsize=8)
     fig.suptitle(plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values())
