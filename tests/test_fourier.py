@@ -1,5 +1,6 @@
 """Fourier descriptors (section 3.2) against analytic truth."""
 
+import cv2
 import numpy as np
 import pytest
 from scipy.special import ellipeinc
@@ -151,3 +152,39 @@ def test_no_object_is_a_clear_error_for_either_contour(contour):
     tiny[60:62, 60:62] = 20
     with pytest.raises(DescriptorError, match="object lost"):
         fd.compute(tiny, {})
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_isoline_is_the_largest_dark_loop_among_the_noise_loops(seed):
+    """The small loops that noise draws around the threshold are skipped by their length alone:
+    the line chosen is the one of largest enclosed area over every line marching squares finds."""
+    from skimage.measure import find_contours
+
+    from pipeline.descriptors.fourier import threshold_isoline
+
+    rng = np.random.default_rng(seed)
+    img = disc_image(64.0 + rng.uniform(-5, 5), 64.0 + rng.uniform(-5, 5), r=rng.uniform(6, 25)).astype(np.float32)
+    img += rng.normal(0.0, 6.0, img.shape).astype(np.float32)  # loops all over the background
+    img[rng.integers(0, 128, 40), rng.integers(0, 128, 40)] = 0.0  # and dark specks
+    image = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    chosen = threshold_isoline(image, 63, 10.0, 30)
+
+    grey = image.astype(np.float32)
+    field = np.pad(grey - cv2.blur(grey, (63, 63), borderType=cv2.BORDER_REPLICATE) + np.float32(10.0), 1,
+                   constant_values=np.float32(255.0))
+    lines = find_contours(field, 0.0, fully_connected="low", positive_orientation="low")
+    assert len(lines) > 10  # the noise's loops are there to be skipped
+    areas = [0.5 * (np.dot(l[:-1, 0], np.roll(l[:-1, 1], -1)) - np.dot(l[:-1, 1], np.roll(l[:-1, 0], -1))) for l in lines]
+    np.testing.assert_array_equal(chosen, lines[int(np.argmax(areas))][:-1, ::-1] - 1.0)
+
+
+@pytest.mark.parametrize("small_first", [True, False])
+def test_isoline_is_the_larger_of_two_objects_whichever_is_found_first(small_first):
+    from pipeline.descriptors.fourier import threshold_isoline
+
+    img = np.full((128, 128), 220.0, np.float32)
+    small, large = ((30.0, 28.0), (80.0, 90.0)) if small_first else ((80.0, 90.0), (30.0, 28.0))
+    fill_convex(img, [circle(*small, 13.0, n=200)], 40.0, convex=True)
+    fill_convex(img, [circle(*large, 18.0, n=200)], 40.0, convex=True)
+    line = threshold_isoline(np.rint(img).astype(np.uint8), 63, 10.0, 30)
+    assert line.mean(axis=0) == pytest.approx(large, abs=0.1)

@@ -28,6 +28,8 @@ point leaves the vector unchanged, while translation, rotation and scale still m
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -168,6 +170,12 @@ def threshold_isoline(image: np.ndarray, block_px: int, offset_grey: float, min_
     lines = find_contours(field, 0.0, fully_connected="low", positive_orientation="low")
     best, best_area = None, 0.0
     for line in lines:  # (row, col), closed: the last point repeats the first
+        steps = len(line) - 1
+        # Each step crosses one pixel cell (≤ √2 px), so the line encloses at most
+        # (steps √2)² / 4π (the isoperimetric inequality): the sensor noise's small loops are
+        # skipped unmeasured, the same line is chosen.
+        if steps * steps / (2.0 * math.pi) <= best_area:
+            continue
         r, c = line[:-1, 0], line[:-1, 1]
         area = 0.5 * float(np.dot(r, np.roll(c, -1)) - np.dot(c, np.roll(r, -1)))  # > 0: around a dark region
         if area > best_area:
