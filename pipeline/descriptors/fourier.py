@@ -29,7 +29,6 @@ point leaves the vector unchanged, while translation, rotation and scale still m
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -140,12 +139,17 @@ def outer_contour(image: np.ndarray, block_px: int, offset_grey: float, min_area
             f"object lost")
     mask = (labels == largest).astype(np.uint8)
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    found = max(contours, key=len).reshape(-1, 2).astype(np.float64)
+    return _in_image_px(max(contours, key=len).reshape(-1, 2).astype(np.float64), upsample)
+
+
+def _in_image_px(contour: np.ndarray, upsample: int) -> np.ndarray:
+    """A contour (K, 2) traced on the ``upsample``× enlargement, in the image's own pixels;
+    too short a contour is an object lost."""
     if upsample > 1:  # enlarged pixel centres sit at (u + 0.5) · k - 0.5
-        found = (found + 0.5) / upsample - 0.5
-    if len(found) < 8:
-        raise DescriptorError(f"fourier: contour of {len(found)} points is too short (object lost)")
-    return found
+        contour = (contour + 0.5) / upsample - 0.5
+    if len(contour) < 8:
+        raise DescriptorError(f"fourier: contour of {len(contour)} points is too short (object lost)")
+    return contour
 
 
 def threshold_isoline(image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int,
@@ -185,12 +189,7 @@ def threshold_isoline(image: np.ndarray, block_px: int, offset_grey: float, min_
     if best_area < min_area_px * upsample**2:
         raise DescriptorError(f"fourier: the largest object has {best_area / upsample**2:.0f} px (< {min_area_px}); "
                               f"object lost")
-    xy = best[:-1, ::-1] - 1.0  # (x, y) without the padding
-    if upsample > 1:
-        xy = (xy + 0.5) / upsample - 0.5
-    if len(xy) < 8:
-        raise DescriptorError(f"fourier: contour of {len(xy)} points is too short (object lost)")
-    return xy
+    return _in_image_px(best[:-1, ::-1] - 1.0, upsample)  # (x, y) without the padding
 
 
 def resample_closed(contour_px: np.ndarray, n: int) -> np.ndarray:
