@@ -503,6 +503,31 @@ ablations:
       head's estimates about the reference are noisy (1–2 mm), and its true error still falls
       from move to move at move 10.
 
+  reference_weight_table3_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      Fitting the captures about the reference too (models.<m>.reference_weight 1: together as
+      much as the training split) lowers the cylinder head's final RMS on most axes, against the
+      paper's training set alone (0); twice that weight does about as well.
+    experiment: table3_cylinder_head
+    variants:
+      paper_training: [models.cylinder_head_moments.reference_weight=0.0]
+      weight2: [models.cylinder_head_moments.reference_weight=2.0]
+    agree_if:
+      - {metric: axis_rms, of: [paper_training], over: baseline, axes: median, at_least: 1.2}
+      - {metric: converged, of: [paper_training, weight2], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [paper_training, weight2], over: baseline}
+      - {metric: paper_rms, of: [baseline, paper_training, weight2], axes: max}
+      - {metric: paper_rms, of: [baseline, paper_training, weight2], axes: median}
+    why: >-
+      A network fitted over the whole ±25 mm, ±15° range answers the captures within ±1 mm,
+      ±0.6° of the reference, where every trial ends, 1–2 mm wrong (benchmarks/local_resolution.py),
+      two to five times what a linear map fitted on the same captures reads from the same
+      descriptor: the fit spends its capacity where the servo only needs a direction. Fitting
+      the 128 captures about the reference as well asks the networks to be right where the
+      loop's fixed point is. The validation split, the normalisation and the learning curves
+      stay the training split's.
   frames_table3_cylinder_head:
     section: "issue 9"
     claim: >-

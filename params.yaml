@@ -299,6 +299,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: null
     seed: 2
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
+    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
   valve_fourier:             # table2: 66 inputs, 30 hidden, 500 / 500 poses, mono
     controller: neural
     dataset: valve
@@ -317,6 +318,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: 500
     seed: 6
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
+    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
   valve_moments:             # table3: 20 inputs (stereo), 30 hidden, 750 / 250 poses
     controller: neural
     dataset: valve
@@ -335,6 +337,7 @@ models:                      # train@<model> → data/models/<model>.*
     train_samples: null      # all of the dataset's
     seed: 7
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
+    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
   cylinder_head_moments:     # table3: 20 inputs (stereo), 50 hidden, 750 / 250 poses
     controller: neural
     dataset: cylinder_head
@@ -353,6 +356,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: null
     seed: 8
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
+    reference_weight: 1.0    # its captures about the reference fitted too, as much as the training split
   cylinder_head_correlation: # section 5: 4 correlation points a camera, stereo (16 inputs)
     controller: neural
     dataset: cylinder_head_fine
@@ -371,6 +375,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: null
     seed: 14
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
+    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
 
   valve_fourier_fine:         # table2_refined's fine stage: the same Fourier network on ±5 mm, ±3°
     controller: neural
@@ -390,6 +395,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: null
     seed: 16
     networks: 3
+    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
   valve_moments_fine:         # table3_valve_refined's fine stage
     controller: neural
     dataset: valve_fine
@@ -408,6 +414,7 @@ models:                      # train@<model> → data/models/<model>.*
     train_samples: null
     seed: 17
     networks: 3
+    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
   cylinder_head_moments_hi_fine: # table3_cylinder_head_refined's fine stage (moments_hi)
     controller: neural
     dataset: cylinder_head_fine
@@ -426,6 +433,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: null
     seed: 18
     networks: 3
+    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
 
 analytic_models:             # the build stage → data/models/<model>.* (every entry): the analytic peers the method is compared with
   points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout) (no learning: the reference frame and the 3-D layout)

@@ -79,14 +79,23 @@ class FlatMLP:
         """RMS over every output of every sample (the training loss without the penalty, rooted)."""
         return math.sqrt(float(np.mean((self.forward(theta, x) - y) ** 2)))
 
-    def loss_and_gradient(self, theta: np.ndarray, x: np.ndarray, y: np.ndarray,
-                          weight_decay: float) -> tuple[float, np.ndarray]:
-        """``mean((f(x) - y)²) + weight_decay · Σ W²`` and its gradient with respect to ``theta``."""
+    def loss_and_gradient(self, theta: np.ndarray, x: np.ndarray, y: np.ndarray, weight_decay: float,
+                          sample_weight: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+        """``mean((f(x) - y)²) + weight_decay · Σ W²`` and its gradient with respect to ``theta``.
+
+        ``sample_weight`` (N,): the mean is weighted, ``Σ_i w_i Σ_j e_ij² / (out · Σ_i w_i)``.
+        """
         df = DERIVATIVES[self.activation]
         layers, inputs, pre, a = self._layer_values(theta, x)  # inputs[k + 1] is f(pre[k])
         err = a - y
-        loss = float(np.mean(err * err)) + weight_decay * sum(float(np.sum(w * w)) for w, _ in layers)
-        delta = err * (2.0 / err.size)  # d loss / d output
+        penalty = weight_decay * sum(float(np.sum(w * w)) for w, _ in layers)
+        if sample_weight is None:
+            loss = float(np.mean(err * err)) + penalty
+            delta = err * (2.0 / err.size)  # d loss / d output
+        else:
+            w = sample_weight[:, None] / (float(np.sum(sample_weight)) * err.shape[1])
+            loss = float(np.sum(w * err * err)) + penalty
+            delta = err * (2.0 * w)
         grads: list[tuple[np.ndarray, np.ndarray]] = []
         for k in range(len(layers) - 1, -1, -1):
             w, _ = layers[k]
@@ -98,10 +107,11 @@ class FlatMLP:
 
 
 def minimise(mlp: FlatMLP, theta0: np.ndarray, x: np.ndarray, y: np.ndarray, weight_decay: float, epochs: int,
-             on_epoch: Callable[[int, np.ndarray], None]) -> None:
+             on_epoch: Callable[[int, np.ndarray], None], sample_weight: np.ndarray | None = None) -> None:
     """Run L-BFGS-B from ``theta0`` for at most ``epochs`` × 20 iterations, calling
     ``on_epoch(epoch, theta)`` after every 20 (and at the end, if it ended between). scipy stops
-    earlier once the loss no longer decreases (its ``ftol``, relative)."""
+    earlier once the loss no longer decreases (its ``ftol``, relative). ``sample_weight``: see
+    :meth:`FlatMLP.loss_and_gradient`."""
     iteration = 0
     last_epoch = 0
 
@@ -112,7 +122,7 @@ def minimise(mlp: FlatMLP, theta0: np.ndarray, x: np.ndarray, y: np.ndarray, wei
             last_epoch = iteration // ITERATIONS_PER_EPOCH
             on_epoch(last_epoch, intermediate_result.x)
 
-    result = scipy.optimize.minimize(mlp.loss_and_gradient, theta0, args=(x, y, weight_decay), jac=True,
+    result = scipy.optimize.minimize(mlp.loss_and_gradient, theta0, args=(x, y, weight_decay, sample_weight), jac=True,
                                      method="L-BFGS-B", callback=callback,
                                      options={"maxiter": epochs * ITERATIONS_PER_EPOCH, "maxcor": HISTORY})
     if iteration % ITERATIONS_PER_EPOCH and last_epoch < epochs:  # converged between two epochs

@@ -5,6 +5,11 @@ mean squared error of the standardised outputs, so every axis counts alike. A
 ``validation_fraction`` of the training split is held out; the weights of the epoch with the
 lowest validation RMS are kept (the paper stopped "when no further decrease in the RMS output
 error for the test set could be achieved"; we keep the test set for the final figure only).
+
+Extra samples (``x_extra``: the captures about the reference, ``reference_weight``) join the
+fitted part only, weighted so that together they count ``extra_weight`` times as much as it;
+the normalisation, the validation part and every RMS of the learning curve stay those of the
+training split, so ``extra_weight`` 0 is the paper's training exactly.
 """
 
 from __future__ import annotations
@@ -79,9 +84,13 @@ def train_network(
     y_test: np.ndarray,
     progress: bool = True,
     label: str = "train",
+    x_extra: np.ndarray | None = None,
+    y_extra: np.ndarray | None = None,
+    extra_weight: float = 0.0,
 ) -> TrainResult:
     """One network of ``cfg``'s architecture and optimiser, from ``seed`` (its initial weights,
-    its validation split and, for the stochastic optimisers, its batches)."""
+    its validation split and, for the stochastic optimisers, its batches); ``x_extra``,
+    ``y_extra``, ``extra_weight``: see the module docstring."""
     torch.manual_seed(seed)
     torch.set_num_threads(1)  # bit-identical results whatever the machine's core count
     torch.use_deterministic_algorithms(True)
@@ -106,13 +115,29 @@ def train_network(
     splits.append(standard(x_train[val_idx], y_train[val_idx]) if n_val else splits[0])
     splits.append(standard(x_test, y_test))
     norms = (in_mean, in_std, out_mean, out_std)
+    # the fitted rows with their weights: the training part's (1 each), then the extra samples'
+    extra = None
+    if extra_weight > 0 and x_extra is not None and len(x_extra):
+        xe, ye = standard(np.asarray(x_extra, dtype=np.float64), np.asarray(y_extra, dtype=np.float64))
+        w = np.concatenate([np.ones(len(x_fit)), np.full(len(xe), extra_weight * len(x_fit) / len(xe))])
+        extra = (np.concatenate([splits[0][0], xe]), np.concatenate([splits[0][1], ye]), w)
 
     net = build_mlp(x_train.shape[1], list(cfg.hidden), 6, cfg.activation)
     if cfg.optimizer == "lbfgsb":  # numpy and scipy from torch's initial weights (pipeline/lbfgsb.py)
-        return _train_lbfgsb(cfg, net, splits, norms, progress, label)
+        return _train_lbfgsb(cfg, net, splits, norms, progress, label, extra)
     (xf, yf), (xv, yv), (xt, yt) = [(torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32))
                                     for x, y in splits]
     loss_fn = nn.MSELoss()
+    # what the optimiser fits: the training part, or it and the extra samples, weighted
+    if extra is None:
+        xw, yw, ww = xf, yf, None
+        fit_loss = loss_fn
+    else:
+        xw, yw = (torch.as_tensor(a, dtype=torch.float32) for a in extra[:2])
+        ww = torch.as_tensor(extra[2], dtype=torch.float32)
+
+        def fit_loss(pred: torch.Tensor, y: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
+            return ((pred - y) ** 2 * w[:, None]).sum() / (w.sum() * y.shape[1])
 
     def rms(x: torch.Tensor, y: torch.Tensor) -> float:
         with torch.no_grad():
@@ -142,7 +167,7 @@ def train_network(
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
 
     gen = torch.Generator().manual_seed(seed)
-    batch = min(cfg.batch_size, len(xf))
+    batch = min(cfg.batch_size, len(xw))
     best = (math.inf, 0, None)
     curve: list[dict[str, float]] = []
     log_every = max(1, cfg.epochs // 200)
@@ -153,7 +178,7 @@ def train_network(
         if full_batch:
             def closure() -> torch.Tensor:
                 opt.zero_grad()
-                loss = loss_fn(net(xf), yf)
+                loss = fit_loss(net(xw), yw) if ww is None else fit_loss(net(xw), yw, ww)
                 if cfg.weight_decay and cfg.optimizer == "lbfgs":  # L-BFGS has no weight decay: an L2 penalty
                     loss = loss + cfg.weight_decay * sum((w ** 2).sum() for w in weights)
                 loss.backward()
@@ -161,11 +186,11 @@ def train_network(
 
             opt.step(closure)
         else:
-            perm = torch.randperm(len(xf), generator=gen)
-            for i in range(0, len(xf), batch):
+            perm = torch.randperm(len(xw), generator=gen)
+            for i in range(0, len(xw), batch):
                 idx = perm[i:i + batch]
                 opt.zero_grad()
-                loss = loss_fn(net(xf[idx]), yf[idx])
+                loss = fit_loss(net(xw[idx]), yw[idx]) if ww is None else fit_loss(net(xw[idx]), yw[idx], ww[idx])
                 loss.backward()
                 opt.step()
             assert sched is not None
@@ -187,9 +212,11 @@ def train_network(
 
 
 def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, splits: list[tuple[np.ndarray, np.ndarray]],
-                  norms: tuple[np.ndarray, ...], progress: bool, label: str) -> TrainResult:
+                  norms: tuple[np.ndarray, ...], progress: bool, label: str,
+                  extra: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> TrainResult:
     """:func:`train_network` with ``optimizer: lbfgsb``: the same splits, normalisation, initial
-    weights, penalty, model selection and learning curve, in float64 numpy."""
+    weights, penalty, model selection and learning curve, in float64 numpy; ``extra``: the
+    fitted rows and their weights, if there are extra samples."""
     (xf, yf), (xv, yv), (xt, yt) = splits
     layers = [(w.astype(np.float64), b.astype(np.float64)) for w, b in layer_weights(net)]
     mlp = lbfgsb.FlatMLP(layers, cfg.activation)
@@ -212,7 +239,11 @@ def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, splits: list[tuple[np.nd
         bar.update(epoch - bar.n)
 
     try:
-        lbfgsb.minimise(mlp, mlp.pack(layers), xf, yf, cfg.weight_decay, cfg.epochs, on_epoch)
+        if extra is None:
+            lbfgsb.minimise(mlp, mlp.pack(layers), xf, yf, cfg.weight_decay, cfg.epochs, on_epoch)
+        else:
+            lbfgsb.minimise(mlp, mlp.pack(layers), extra[0], extra[1], cfg.weight_decay, cfg.epochs, on_epoch,
+                            sample_weight=extra[2])
     finally:
         bar.close()
     if best[2] is None:  # converged within the first epoch's iterations: nothing was judged

@@ -113,10 +113,44 @@ def test_an_ensemble_trained_with_lbfgsb_has_the_same_bytes_whatever_the_number_
     from pipeline.controllers.neural import _train_networks
 
     x, y = _regression(2)
-    data = SimpleNamespace(x_train=x[:200], y_train=y[:200], x_test=x[200:], y_test=y[200:])
-    cfg = ModelConfig(dataset="d", descriptor="points", optimizer="lbfgsb", epochs=10, hidden=[8], seed=6)
+    # with captures about the reference fitted too (reference_weight): the weighted path as well
+    data = SimpleNamespace(x_train=x[:200], y_train=y[:200], x_test=x[200:], y_test=y[200:],
+                           x_about=0.1 * x[:40], y_about=0.1 * y[:40])
+    cfg = ModelConfig(dataset="d", descriptor="points", optimizer="lbfgsb", epochs=10, hidden=[8], seed=6,
+                      reference_weight=1.0)
     one, two = (_train_networks(cfg, [6, 7, 8], data, workers, False, "t") for workers in (1, 2))
     for a, b in zip(one, two):
         assert a.curve == b.curve and a.best_epoch == b.best_epoch
         for (w1, b1), (w2, b2) in zip(a.network.weights, b.network.weights):
             assert w1.tobytes() == w2.tobytes() and b1.tobytes() == b2.tobytes()
+
+
+@pytest.mark.parametrize("activation", ["tanh", "relu"])
+def test_the_weighted_loss_s_gradient_matches_finite_differences(activation):
+    rng = np.random.default_rng(6)
+    layers = _layers(rng, [4, 7, 3])
+    mlp = lbfgsb.FlatMLP(layers, activation)
+    theta = mlp.pack(layers)
+    x, y, w = rng.normal(size=(30, 4)), rng.normal(size=(30, 3)), rng.uniform(0.1, 5.0, size=30)
+    loss = lambda t: mlp.loss_and_gradient(t, x, y, 0.01, w)[0]  # noqa: E731
+    numeric = scipy.optimize.approx_fprime(theta, loss, 1e-7)
+    np.testing.assert_allclose(mlp.loss_and_gradient(theta, x, y, 0.01, w)[1], numeric, rtol=1e-4, atol=1e-5)
+
+
+def test_a_sample_of_weight_k_counts_as_k_copies_of_it():
+    rng = np.random.default_rng(7)
+    layers = _layers(rng, [3, 5, 2])
+    mlp = lbfgsb.FlatMLP(layers, "tanh")
+    theta = mlp.pack(layers)
+    x, y = rng.normal(size=(12, 3)), rng.normal(size=(12, 2))
+    w = np.ones(12)
+    w[[2, 7]] = [3.0, 2.0]
+    copies = np.r_[np.arange(12), [2, 2, 7]]
+    loss_w, grad_w = mlp.loss_and_gradient(theta, x, y, 0.1, w)
+    loss_c, grad_c = mlp.loss_and_gradient(theta, x[copies], y[copies], 0.1)
+    assert loss_w == pytest.approx(loss_c, rel=1e-12)
+    np.testing.assert_allclose(grad_w, grad_c, rtol=1e-10, atol=1e-14)
+    # only the weights' ratios matter, and equal weights are the plain mean
+    np.testing.assert_allclose(mlp.loss_and_gradient(theta, x, y, 0.1, 5.0 * w)[1], grad_w, rtol=1e-12)
+    assert mlp.loss_and_gradient(theta, x, y, 0.1, np.ones(12))[0] == pytest.approx(
+        mlp.loss_and_gradient(theta, x, y, 0.1)[0], rel=1e-12)

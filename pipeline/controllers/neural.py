@@ -60,6 +60,10 @@ class NeuralModelConfig(Section):
     # networks trained from seeds seed, seed + 1, …: the estimate is their mean (an ensemble),
     # their disagreement the servo's own uncertainty
     networks: int = Field(3, ge=1, le=64)
+    # the dataset's captures about the reference join the fitted samples, together weighing this
+    # many times the training split (0: the paper's training set alone): the networks are then
+    # fitted most closely where every trial ends (docs/ablations.md)
+    reference_weight: float = Field(0.0, ge=0, le=100)
 
     @model_validator(mode="after")
     def _unique_cameras(self) -> "NeuralModelConfig":
@@ -189,6 +193,9 @@ class NeuralPositioner:
         from pipeline.training import rms_per_axis  # torch: only where a network is trained
 
         data = _TrainingData.of(model, cfg, params)
+        if cfg.reference_weight > 0 and not len(data.x_about):
+            raise PipelineError(f"models.{model}.reference_weight is {cfg.reference_weight:g}, but dataset "
+                                f"{cfg.dataset!r} has no usable captures about the reference (its reference_repeats)")
         seeds = [cfg.seed + k for k in range(cfg.networks)]
         fits = _train_networks(cfg, seeds, data, workers or default_workers(), progress, f"train {model}")
         reg = PoseRegressor([f.network for f in fits], data.columns)
@@ -328,7 +335,7 @@ def _train_one(cfg: NeuralModelConfig, seed: int, data: _TrainingData, progress:
     from pipeline.training import train_network
 
     return train_network(cfg, seed, data.x_train, data.y_train, data.x_test, data.y_test, progress=progress,
-                         label=label)
+                         label=label, x_extra=data.x_about, y_extra=data.y_about, extra_weight=cfg.reference_weight)
 
 
 def _train_networks(cfg: NeuralModelConfig, seeds: list[int], data: _TrainingData, workers: int, progress: bool,
@@ -346,7 +353,8 @@ def _about_reference(reg: PoseRegressor, data: _TrainingData) -> dict[str, Any]:
     to settle at the reference), and the 99th percentile of the networks' disagreement there.
 
     Without captures, the output for the reference itself (zero offsets): a network's error at
-    one capture, which carries that capture's own noise.
+    one capture, which carries that capture's own noise. With ``reference_weight`` the captures
+    were fitted too, so this is their fit's residual mean.
     """
     if not len(data.x_about):
         return {"biases": reg.predict_members(np.zeros(reg.n_inputs)), "captures": 0, "spread_q99": None}

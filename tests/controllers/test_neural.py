@@ -50,3 +50,19 @@ def test_a_stereo_measure_is_each_cameras_descriptor_bit_for_bit(recording, desc
         errors = [pos.descriptor.image_error_px(alone[c], pos.reference_values[c]) for c in pos.cameras]
         assert m.image_error == float(np.mean(errors))
         assert all(m.details["values"][c].tobytes() == alone[c].tobytes() for c in pos.cameras)
+
+
+def test_a_reference_weight_without_captures_about_the_reference_is_refused(monkeypatch):
+    from types import SimpleNamespace
+
+    from pipeline.controllers import neural
+    from pipeline.errors import PipelineError
+    from pipeline.io import Outputs
+
+    data = default_params_dict()
+    data["models"]["points4_points"]["reference_weight"] = 1.0
+    params = parse_params(data)
+    empty = SimpleNamespace(x_about=np.zeros((0, 8)), y_about=np.zeros((0, 6)))
+    monkeypatch.setattr(neural._TrainingData, "of", staticmethod(lambda *a: empty))
+    with pytest.raises(PipelineError, match=r"models\.points4_points\.reference_weight is 1.*no usable captures"):
+        NeuralPositioner.fit("points4_points", params.models["points4_points"], params, Outputs(), progress=False)
