@@ -13,7 +13,8 @@ whose dataset has them) this prints, per axis (mm, deg), over those captures:
   descriptor offsets to the displacement, fitted on those captures: what the descriptor itself
   separates at this scale (sensor noise and any roughness of its response included);
 - ``network``: the RMS error of the model's estimate (the networks' mean, each less its
-  mean error about the reference, as the servo subtracts it);
+  mean error about the reference, as the servo subtracts it); for a model trained with
+  ``reference_weight`` > 0 these captures were fitted, so it is a training error (marked);
 - ``slope``: the network's own-axis gain there, the least-squares slope of its estimate on
   the displacement (1: it answers in full; below 1 it under-answers).
 
@@ -85,7 +86,9 @@ def resolution(params, model: str) -> dict:
     estimate = (reg.predict_members(x) - reg.reference_biases()[:, None, :]).mean(axis=0)
     figures = {"label": rms(y), "linear": linear_cv_rms(x, y), "network": rms(estimate - y),
                "slope": own_axis_slopes(estimate, y)}
+    fitted = float(reg.info.get("settings", {}).get("reference_weight", 0.0)) > 0
     return {"model": model, "dataset": cfg.dataset, "descriptor": cfg.descriptor, "captures": len(x),
+            "captures_fitted": fitted,
             **{k: None if vals is None else {a: round(float(v), 4) for a, v in zip(AXES, vals)}
                for k, vals in figures.items()}}
 
@@ -110,7 +113,8 @@ def main() -> None:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
     for r in rows:
-        print(f"{r['model']} ({r['descriptor']} on {r['dataset']}, {r['captures']} captures about the reference)")
+        fitted = ", fitted by the networks (reference_weight): `network` is a training error" if r["captures_fitted"] else ""
+        print(f"{r['model']} ({r['descriptor']} on {r['dataset']}, {r['captures']} captures about the reference{fitted})")
         print("  axis      " + "".join(f"{a:>8}" for a in AXES))
         for k in ("label", "linear", "network", "slope"):
             print(f"  {k:<10}" + ("".join(f"{r[k][a]:8.3f}" for a in AXES) if r[k] else
