@@ -1297,33 +1297,52 @@ ablations:
       coarse acquisition's as in seeds_table2 and seeds_table3_valve). Each axis's RMS within
       1.5 × of the default seeds', either way; the refined rows' target is 0.3 × the paper's.
 
-  seeds_reference_weight_table2:
+  reference_weight_table2:
     section: "issue 9"
     claim: >-
-      Fitting the valve's captures about the reference too (models.valve_fourier.reference_weight 1)
-      makes table 2's figure hold for the method: retrained from other seeds, no axis's final
-      RMS moves by more than 1.5 ×.
+      Fitting the valve's captures about the reference too (models.valve_fourier.reference_weight 1:
+      together as much as the training split) lowers table 2's final RMS, against the paper's
+      training set alone (0).
     experiment: table2
     variants:
-      rw1: [models.valve_fourier.reference_weight=1.0]
-      rw1_train_seeds: [models.valve_fourier.reference_weight=1.0, models.valve_fourier.seed=106]
-      rw1_data_seeds: [models.valve_fourier.reference_weight=1.0, datasets.valve.seed=104, experiments.table2.seed=109]
-      rw1_train_seeds2: [models.valve_fourier.reference_weight=1.0, models.valve_fourier.seed=306]
-      rw1_data_seeds2: [models.valve_fourier.reference_weight=1.0, datasets.valve.seed=204, experiments.table2.seed=209]
+      paper_training: [models.valve_fourier.reference_weight=0.0]
     agree_if:
-      - {metric: axis_rms, of: [rw1_train_seeds, rw1_data_seeds, rw1_train_seeds2, rw1_data_seeds2], over: rw1, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [rw1_train_seeds, rw1_data_seeds, rw1_train_seeds2, rw1_data_seeds2], over: rw1, axes: min, at_least: 0.667}
-      - {metric: converged, of: [rw1, rw1_train_seeds, rw1_data_seeds, rw1_train_seeds2, rw1_data_seeds2], at_least: 0.95}
+      - {metric: axis_rms, of: [paper_training], over: baseline, axes: mean, at_least: 1.2}
+      - {metric: converged, of: [paper_training], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [paper_training], over: baseline}
+      - {metric: paper_rms, of: [baseline, paper_training], axes: max}
+      - {metric: paper_rms, of: [baseline, paper_training], axes: median}
+    why: >-
+      As for the cylinder head (reference_weight_table3_cylinder_head): the 1 024 captures
+      within ±0.25 mm and ±0.15° of the reference, where the valve's trials end, fitted with the
+      training split. With the paper's training set alone table 2's smallest axes also moved with
+      the data by up to 1.56 × (seeds_table2 at c821b5f).
+
+  seeds_reference_weight_table3_valve:
+    section: "issue 9"
+    claim: >-
+      Fitting the valve's captures about the reference too (models.valve_moments.reference_weight 1)
+      lowers table 3 valve's final RMS, and the figure holds for the method: retrained from other
+      seeds, no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_valve
+    variants:
+      rw1: [models.valve_moments.reference_weight=1.0]
+      rw1_train_seeds: [models.valve_moments.reference_weight=1.0, models.valve_moments.seed=107]
+      rw1_data_seeds: [models.valve_moments.reference_weight=1.0, datasets.valve.seed=104, experiments.table3_valve.seed=110]
+    agree_if:
+      - {metric: axis_rms, of: [rw1], over: baseline, axes: mean, at_most: 0.85}
+      - {metric: axis_rms, of: [rw1_train_seeds, rw1_data_seeds], over: rw1, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [rw1_train_seeds, rw1_data_seeds], over: rw1, axes: min, at_least: 0.667}
+      - {metric: converged, of: [rw1, rw1_train_seeds, rw1_data_seeds], at_least: 0.95}
     also_show:
       - {metric: axis_rms, of: [rw1], over: baseline}
-      - {metric: paper_rms, of: [baseline, rw1, rw1_train_seeds, rw1_data_seeds, rw1_train_seeds2, rw1_data_seeds2], axes: max}
-      - {metric: paper_rms, of: [baseline, rw1, rw1_train_seeds, rw1_data_seeds, rw1_train_seeds2, rw1_data_seeds2], axes: median}
+      - {metric: paper_rms, of: [baseline, rw1, rw1_train_seeds, rw1_data_seeds], axes: max}
+      - {metric: paper_rms, of: [baseline, rw1, rw1_train_seeds, rw1_data_seeds], axes: median}
     why: >-
-      The seeds_table2 entry with the valve's 1 024 captures about the reference fitted as
-      well (reference_weight 1, as the cylinder head's networks), judged against that figure at
-      the default seeds: table 2's smallest axes move with the data by up to 1.56 × with the
-      paper's training set alone; networks fitted where the trials end may settle where the
-      data does not move them.
+      The valve's moments network (table 3) keeps the paper's training set alone: fitted on the
+      1 024 captures about the reference as well, one exploratory run made its worst axis worse
+      (Rz 0.34 → 0.37 ×, Ty 0.14 → 0.21 ×). This entry measures it over seeds.
 
   seeds_networks5_table2:
     section: "issue 9"

@@ -318,7 +318,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: 500
     seed: 6
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
-    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
+    reference_weight: 1.0    # its captures about the reference fitted too, as much as the training split
   valve_moments:             # table3: 20 inputs (stereo), 30 hidden, 750 / 250 poses
     controller: neural
     dataset: valve
