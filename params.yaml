@@ -106,7 +106,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     rotation_deg: 15.0
     rotation_center_mm: 550.0
     descriptors: [moments, moments_hi, moments_raw]
-    reference_repeats: 128   # captures about the reference: the fixed point is the reference
+    reference_repeats: 1024  # captures about the reference: the fixed point, and fitted (reference_weight)
     reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs: where its trials end (1–2 mm out)
     reference_jitter_deg: 0.6
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
