@@ -1053,7 +1053,7 @@ ablations:
     experiment: table2
     variants:
       no_subtraction: ["++experiments.table2.servo.subtract_reference_estimate=false"]
-      one_capture: [datasets.valve.reference_repeats=0]
+      one_capture: [datasets.valve.reference_repeats=0, models.valve_fourier.reference_weight=0.0]
       one_network: [models.valve_fourier.networks=1]
     agree_if:
       - {metric: axis_rms, of: [no_subtraction, one_capture, one_network], over: baseline, axes: mean, at_least: 1.0}
@@ -1105,7 +1105,7 @@ ablations:
     experiment: table3_cylinder_head
     variants:
       no_subtraction: ["++experiments.table3_cylinder_head.servo.subtract_reference_estimate=false"]
-      one_capture: [datasets.cylinder_head.reference_repeats=0]
+      one_capture: [datasets.cylinder_head.reference_repeats=0, models.cylinder_head_moments.reference_weight=0.0]
       one_network: [models.cylinder_head_moments.networks=1]
     agree_if:
       - {metric: axis_rms, of: [no_subtraction, one_capture, one_network], over: baseline, axes: mean, at_least: 1.0}
@@ -1419,33 +1419,29 @@ ablations:
       average out as 1/√K, so their seed-to-seed change should shrink; the five-over-baseline rows say
       what the two extra networks do to the figure itself.
 
-  seeds_captures1024_table3_cylinder_head:
+  captures_table3_cylinder_head:
     section: "issue 9"
     claim: >-
-      More captures about the reference make the figure hold for the method: with 1 024 captures
-      instead of 128, retrained from other seeds, no axis's final RMS moves by more than 1.5 ×.
+      With 128 captures about the reference instead of 1 024 (both fitted, reference_weight 1)
+      the cylinder head's figure at the default seeds is about the same (mean per-axis RMS within
+      0.8–1.25 ×); what the 1 024 buy is the figure's seed stability (seeds_table3_cylinder_head).
     experiment: table3_cylinder_head
     variants:
-      c1024: [datasets.cylinder_head.reference_repeats=1024]
-      c1024_train_seeds: [datasets.cylinder_head.reference_repeats=1024, models.cylinder_head_moments.seed=108]
-      c1024_data_seeds: [datasets.cylinder_head.reference_repeats=1024, datasets.cylinder_head.seed=105, experiments.table3_cylinder_head.seed=111]
+      c128: [datasets.cylinder_head.reference_repeats=128]
     agree_if:
-      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: max, at_most: 1.5}
-      - {metric: axis_rms, of: [c1024_train_seeds, c1024_data_seeds], over: c1024, axes: min, at_least: 0.667}
-      - {metric: converged, of: [c1024, c1024_train_seeds, c1024_data_seeds], at_least: 0.95}
+      - {metric: axis_rms, of: [c128], over: baseline, axes: mean, at_most: 1.25}
+      - {metric: axis_rms, of: [c128], over: baseline, axes: mean, at_least: 0.8}
+      - {metric: converged, of: [c128], at_least: 0.95}
     also_show:
-      - {metric: axis_rms, of: [c1024], over: baseline, axes: max}
-      - {metric: axis_rms, of: [c1024], over: baseline, axes: mean}
-      - {metric: paper_ratio, of: [c1024, c1024_train_seeds, c1024_data_seeds]}
-      - {metric: final_t_mm, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
-      - {metric: final_r_deg, of: [baseline, c1024, c1024_train_seeds, c1024_data_seeds]}
+      - {metric: axis_rms, of: [c128], over: baseline}
+      - {metric: paper_rms, of: [baseline, c128], axes: max}
+      - {metric: paper_rms, of: [baseline, c128], axes: median}
     why: >-
-      The seeds_table3_cylinder_head entry with 1 024 captures about the reference. After the first moves the
-      final error drifts along the direction the descriptor barely sees (the valve's Ty with
-      Rx): there the servo's restoring gain is small, so a small residual error in the subtracted
-      reference estimate, whose standard error over 128 captures is about 0.04 mm for the valve's
-      Ty, becomes an offset several times larger that changes with every retraining. 1 024
-      captures shrink that standard error by √8.
+      The networks fit the captures about the reference (reference_weight). With 128 of them,
+      seeds_table3_cylinder_head disagreed at fbc1a2d: the default seeds' Tx carried a 0.37 mm
+      offset that another acquisition did not (0.61 ×), Tx being an axis the descriptor
+      resolves poorly within ±1 mm; with 1 024, two more seed sets agreed (0.82–1.31 ×). Eight
+      times the captures shrink the standard error of what the networks fit there by √8.
 
   seeds_reference_jitter_table3_cylinder_head:
     section: "issue 9"
