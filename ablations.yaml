@@ -528,6 +528,27 @@ ablations:
       the 128 captures about the reference as well asks the networks to be right where the
       loop's fixed point is. The validation split, the normalisation and the learning curves
       stay the training split's.
+  reference_weight_table3_cylinder_head_refined:
+    section: "issue 9"
+    claim: >-
+      The refined cylinder head's fine networks, fitted on their 1 024 captures about the
+      reference too (models.cylinder_head_moments_hi_fine.reference_weight 1), end closer than
+      fitted on the fine training set alone (0).
+    experiment: table3_cylinder_head_refined
+    variants:
+      paper_training_fine: [models.cylinder_head_moments_hi_fine.reference_weight=0.0]
+    agree_if:
+      - {metric: axis_rms, of: [paper_training_fine], over: baseline, axes: mean, at_least: 1.2}
+    also_show:
+      - {metric: converged, of: [paper_training_fine]}
+      - {metric: axis_rms, of: [paper_training_fine], over: baseline}
+      - {metric: paper_rms, of: [baseline, paper_training_fine], axes: max}
+      - {metric: paper_rms, of: [baseline, paper_training_fine], axes: median}
+    why: >-
+      As for the single-stage networks (reference_weight_table3_cylinder_head), one resolution
+      finer: the fine dataset's captures about the reference (cylinder_head_fine_moments: 1 024
+      within ±0.5 mm and ±0.3°, where the refined trials end) fitted with its training split.
+
   frames_table3_cylinder_head:
     section: "issue 9"
     claim: >-
@@ -1234,7 +1255,7 @@ ablations:
     experiment: table3_cylinder_head_refined
     variants:
       train_seeds: [models.cylinder_head_moments.seed=108, models.cylinder_head_moments_hi_fine.seed=118]
-      data_seeds: [datasets.cylinder_head.seed=105, datasets.cylinder_head_fine.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
+      data_seeds: [datasets.cylinder_head.seed=105, datasets.cylinder_head_fine_moments.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
     agree_if:
       - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
       - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
@@ -1403,7 +1424,7 @@ ablations:
     variants:
       five: [models.cylinder_head_moments.networks=5, models.cylinder_head_moments_hi_fine.networks=5]
       five_train_seeds: [models.cylinder_head_moments.networks=5, models.cylinder_head_moments_hi_fine.networks=5, models.cylinder_head_moments.seed=108, models.cylinder_head_moments_hi_fine.seed=118]
-      five_data_seeds: [models.cylinder_head_moments.networks=5, models.cylinder_head_moments_hi_fine.networks=5, datasets.cylinder_head.seed=105, datasets.cylinder_head_fine.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
+      five_data_seeds: [models.cylinder_head_moments.networks=5, models.cylinder_head_moments_hi_fine.networks=5, datasets.cylinder_head.seed=105, datasets.cylinder_head_fine_moments.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
     agree_if:
       - {metric: axis_rms, of: [five_train_seeds, five_data_seeds], over: five, axes: max, at_most: 1.5}
       - {metric: axis_rms, of: [five_train_seeds, five_data_seeds], over: five, axes: min, at_least: 0.667}

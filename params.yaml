@@ -118,11 +118,24 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     translation_mm: 5.0
     rotation_deg: 3.0
     rotation_center_mm: 550.0
-    descriptors: [correlation, moments_hi]  # moments_hi: the cylinder head's refined network
+    descriptors: [correlation]
     reference_repeats: 128   # captures about the reference: the fixed point is the reference
     reference_jitter_mm: 0.1  # ± 2 % of the range, in mirrored pairs
     reference_jitter_deg: 0.06
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
+  cylinder_head_fine_moments:  # the cylinder head's refined network: cylinder_head_fine's poses (its seed),
+    scene: cylinder_head       # and 1 024 captures about the reference, fitted, where its trials end
+    seed: 13
+    train: 750
+    test: 250
+    translation_mm: 5.0
+    rotation_deg: 3.0
+    rotation_center_mm: 550.0
+    descriptors: [moments_hi]
+    reference_repeats: 1024  # captures about the reference: the fixed point, and fitted (reference_weight)
+    reference_jitter_mm: 0.5  # ± 10 % of the range, in mirrored pairs: where its trials end (0.1–0.3 mm out)
+    reference_jitter_deg: 0.3
+    perturbation: unperturbed
   valve_fine:                # sections 4.8 and 6: the refined networks' data, ±5 mm, ±3° (1/5 of the range)
     scene: valve
     seed: 15
@@ -417,7 +430,7 @@ models:                      # train@<model> → data/models/<model>.*
     reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
   cylinder_head_moments_hi_fine: # table3_cylinder_head_refined's fine stage (moments_hi)
     controller: neural
-    dataset: cylinder_head_fine
+    dataset: cylinder_head_fine_moments
     descriptor: moments_hi
     cameras: [left, right]
     hidden: [50]
@@ -433,7 +446,7 @@ models:                      # train@<model> → data/models/<model>.*
     test_samples: null
     seed: 18
     networks: 3
-    reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
+    reference_weight: 1.0  # its captures about the reference fitted too, as much as the training split
 
 analytic_models:             # the build stage → data/models/<model>.* (every entry): the analytic peers the method is compared with
   points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout) (no learning: the reference frame and the 3-D layout)

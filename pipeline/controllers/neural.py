@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Annotated, Any, Literal
 
 import cv2
@@ -197,9 +197,14 @@ class NeuralPositioner:
             raise PipelineError(f"models.{model}.reference_weight is {cfg.reference_weight:g}, but dataset "
                                 f"{cfg.dataset!r} has no usable captures about the reference (its reference_repeats)")
         seeds = [cfg.seed + k for k in range(cfg.networks)]
-        fits = _train_networks(cfg, seeds, data, workers or default_workers(), progress, f"train {model}")
+        # Fitted captures cannot tell how much the networks disagree near the reference (they were
+        # pulled to the same targets): with reference_weight, every fourth mirrored pair is held
+        # out of the fit, and the disagreement scale (spread_q99) is measured on those alone.
+        held = held_out_pairs(data.about_samples) if cfg.reference_weight > 0 else None
+        fitted = data if held is None else replace(data, x_about=data.x_about[~held], y_about=data.y_about[~held])
+        fits = _train_networks(cfg, seeds, fitted, workers or default_workers(), progress, f"train {model}")
         reg = PoseRegressor([f.network for f in fits], data.columns)
-        about = _about_reference(reg, data)
+        about = _about_reference(reg, data, held)
         ds = params.source(cfg.dataset)
         reg.info = {
             "model": model,
@@ -220,6 +225,7 @@ class NeuralPositioner:
             "members": [{"seed": seed, "best_epoch": f.best_epoch, "reference_bias": [round(float(b), 9) for b in bias]}
                         for seed, f, bias in zip(seeds, fits, about["biases"])],
             "reference_captures": about["captures"],
+            "spread_captures": about["spread_captures"],
             "spread_q99": about["spread_q99"],
         }
         reg.reference_images = data.reference_images
@@ -282,6 +288,7 @@ class _TrainingData:
     x_about: np.ndarray  # the captures about the reference, and their labels
     y_about: np.ndarray
     dataset: str
+    about_samples: np.ndarray  # the captures' sample numbers (1, 2 a mirrored pair, 3, 4 the next, …)
 
     @staticmethod
     def of(model: str, cfg: NeuralModelConfig, params: Any) -> "_TrainingData":
@@ -315,11 +322,11 @@ class _TrainingData:
         columns = feature_columns(desc.columns, cfg.cameras)
         x_train, y_train, _ = network_arrays(table, columns, "train", cfg.train_samples, table_path)
         x_test, y_test, _ = network_arrays(table, columns, "test", cfg.test_samples, table_path)
-        x_about, y_about, _ = network_arrays(table, columns, "reference_repeat", None, table_path)
+        x_about, y_about, about_samples = network_arrays(table, columns, "reference_repeat", None, table_path)
         if len(x_train) < 10 or len(x_test) < 1:
             raise PipelineError(f"{table_path}: too few usable samples ({len(x_train)} train, {len(x_test)} test)")
         return _TrainingData(table, reference, images, columns, x_train, y_train, x_test, y_test, x_about, y_about,
-                             cfg.dataset)
+                             cfg.dataset, np.asarray(about_samples))
 
     def ranges(self, params: Any) -> dict[str, float]:
         """The pose ranges the trials' start poses scale: the dataset's, or for an import the
@@ -348,20 +355,29 @@ def _train_networks(cfg: NeuralModelConfig, seeds: list[int], data: _TrainingDat
                              [label] * len(seeds)))
 
 
-def _about_reference(reg: PoseRegressor, data: _TrainingData) -> dict[str, Any]:
+def held_out_pairs(samples: np.ndarray, every: int = 4) -> np.ndarray:
+    """Which captures about the reference (``samples``: their sample numbers, the mirrored pair
+    ``d, −d`` being samples ``2k + 1, 2k + 2``) belong to every ``every``-th pair: a bool mask."""
+    return (np.asarray(samples, dtype=np.int64) - 1) // 2 % every == every - 1
+
+
+def _about_reference(reg: PoseRegressor, data: _TrainingData, spread_rows: np.ndarray | None = None) -> dict[str, Any]:
     """Each network's mean error over the captures about the reference (what the servo subtracts
-    to settle at the reference), and the 99th percentile of the networks' disagreement there.
+    to settle at the reference), and the 99th percentile of the networks' disagreement there
+    (over ``spread_rows`` of them when given: the captures the networks were not fitted on).
 
     Without captures, the output for the reference itself (zero offsets): a network's error at
     one capture, which carries that capture's own noise. With ``reference_weight`` the captures
     were fitted too, so this is their fit's residual mean.
     """
     if not len(data.x_about):
-        return {"biases": reg.predict_members(np.zeros(reg.n_inputs)), "captures": 0, "spread_q99": None}
+        return {"biases": reg.predict_members(np.zeros(reg.n_inputs)), "captures": 0, "spread_captures": 0,
+                "spread_q99": None}
     errors = reg.predict_members(data.x_about) - data.y_about[None]  # (K, N, 6)
     biases = errors.mean(axis=1)
+    rows = np.ones(len(data.x_about), dtype=bool) if spread_rows is None else np.asarray(spread_rows, dtype=bool)
     spread = None
-    if len(reg.networks) > 1:
-        corrected = errors - biases[:, None, :]
+    if len(reg.networks) > 1 and rows.any():
+        corrected = errors[:, rows] - biases[:, None, :]
         spread = [round(float(v), 9) for v in np.quantile(corrected.std(axis=0, ddof=1), 0.99, axis=0)]
-    return {"biases": biases, "captures": len(data.x_about), "spread_q99": spread}
+    return {"biases": biases, "captures": len(data.x_about), "spread_captures": int(rows.sum()), "spread_q99": spread}

@@ -66,3 +66,53 @@ def test_a_reference_weight_without_captures_about_the_reference_is_refused(monk
     monkeypatch.setattr(neural._TrainingData, "of", staticmethod(lambda *a: empty))
     with pytest.raises(PipelineError, match=r"models\.points4_points\.reference_weight is 1.*no usable captures"):
         NeuralPositioner.fit("points4_points", params.models["points4_points"], params, Outputs(), progress=False)
+
+
+def test_every_fourth_mirrored_pair_is_held_out_both_halves_together():
+    from pipeline.controllers.neural import held_out_pairs
+
+    samples = np.arange(1, 17)  # the reference is sample 0; pairs (1, 2), (3, 4), …
+    held = held_out_pairs(samples)
+    assert samples[held].tolist() == [7, 8, 15, 16]
+    # a capture that failed its descriptor leaves a gap: the pairing is by sample number
+    assert held_out_pairs(np.array([1, 2, 3, 7, 8, 9])).tolist() == [False, False, False, True, True, False]
+
+
+def test_with_reference_weight_the_networks_fit_three_quarters_and_the_spread_is_the_held_out_quarter(monkeypatch):
+    from types import SimpleNamespace
+
+    from pipeline.controllers import neural
+    from pipeline.io import Outputs
+
+    rng = np.random.default_rng(0)
+    x_about, y_about = rng.normal(size=(16, 8)), rng.normal(size=(16, 6))
+    data = SimpleNamespace(x_about=x_about, y_about=y_about, about_samples=np.arange(1, 17))
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def train(cfg, seeds, fitted, *args):
+        seen["fitted"] = fitted.x_about
+        raise Stop
+
+    monkeypatch.setattr(neural._TrainingData, "of", staticmethod(lambda *a: data))
+    monkeypatch.setattr(neural, "replace", lambda d, **kw: SimpleNamespace(**{**vars(d), **kw}))
+    monkeypatch.setattr(neural, "_train_networks", train)
+    params_data = default_params_dict()
+    params_data["models"]["points4_points"]["reference_weight"] = 1.0
+    params = parse_params(params_data)
+    with pytest.raises(Stop):
+        NeuralPositioner.fit("points4_points", params.models["points4_points"], params, Outputs(), progress=False)
+    np.testing.assert_array_equal(seen["fitted"], x_about[~neural.held_out_pairs(data.about_samples)])
+    assert len(seen["fitted"]) == 12
+
+    # the spread scale comes from the held-out rows alone, the biases from every capture
+    reg = SimpleNamespace(predict_members=lambda x: np.stack([x[:, :6], x[:, :6] + 0.1 * x[:, 1:7]]), networks=[0, 1])
+    held = neural.held_out_pairs(data.about_samples)
+    about = neural._about_reference(reg, data, held)
+    errors = reg.predict_members(x_about) - y_about[None]
+    np.testing.assert_allclose(about["biases"], errors.mean(axis=1))
+    want = np.quantile((errors[:, held] - errors.mean(axis=1)[:, None]).std(axis=0, ddof=1), 0.99, axis=0)
+    np.testing.assert_allclose(about["spread_q99"], want, atol=1e-9)
+    assert about["spread_captures"] == 4 and about["captures"] == 16
