@@ -122,8 +122,8 @@ def minimise(mlp: FlatMLP, theta0: np.ndarray, x: np.ndarray, y: np.ndarray, wei
             last_epoch = iteration // ITERATIONS_PER_EPOCH
             on_epoch(last_epoch, intermediate_result.x)
 
-    result = scipy.optimize.minimize(mlp.loss_and_gradient, theta0, args=(x, y, weight_decay, sample_weight), jac=True,
-                                     method="L-BFGS-B", callback=callback,
+    result = scipy.optimize.minimize(mlp.loss_and_gradient, theta0, args=(x, y, weight_decay, sample_weight),
+                                     jac=True, method="L-BFGS-B", callback=callback,
                                      options={"maxiter": epochs * ITERATIONS_PER_EPOCH, "maxcor": HISTORY})
     if iteration % ITERATIONS_PER_EPOCH and last_epoch < epochs:  # converged between two epochs
         on_epoch(last_epoch + 1, result.x)

@@ -129,15 +129,15 @@ def train_network(
                                     for x, y in splits]
     loss_fn = nn.MSELoss()
     # what the optimiser fits: the training part, or it and the extra samples, weighted
-    if extra is None:
-        xw, yw, ww = xf, yf, None
-        fit_loss = loss_fn
-    else:
-        xw, yw = (torch.as_tensor(a, dtype=torch.float32) for a in extra[:2])
-        ww = torch.as_tensor(extra[2], dtype=torch.float32)
+    xw, yw, ww = (xf, yf, None) if extra is None else tuple(torch.as_tensor(a, dtype=torch.float32) for a in extra)
 
-        def fit_loss(pred: torch.Tensor, y: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
-            return ((pred - y) ** 2 * w[:, None]).sum() / (w.sum() * y.shape[1])
+    def fit_loss(idx: torch.Tensor | None = None) -> torch.Tensor:
+        """The fitted rows' loss (those of ``idx``, a batch, or all)."""
+        x, y = (xw, yw) if idx is None else (xw[idx], yw[idx])
+        if ww is None:
+            return loss_fn(net(x), y)
+        w = ww if idx is None else ww[idx]
+        return ((net(x) - y) ** 2 * w[:, None]).sum() / (w.sum() * y.shape[1])
 
     def rms(x: torch.Tensor, y: torch.Tensor) -> float:
         with torch.no_grad():
@@ -178,7 +178,7 @@ def train_network(
         if full_batch:
             def closure() -> torch.Tensor:
                 opt.zero_grad()
-                loss = fit_loss(net(xw), yw) if ww is None else fit_loss(net(xw), yw, ww)
+                loss = fit_loss()
                 if cfg.weight_decay and cfg.optimizer == "lbfgs":  # L-BFGS has no weight decay: an L2 penalty
                     loss = loss + cfg.weight_decay * sum((w ** 2).sum() for w in weights)
                 loss.backward()
@@ -190,7 +190,7 @@ def train_network(
             for i in range(0, len(xw), batch):
                 idx = perm[i:i + batch]
                 opt.zero_grad()
-                loss = fit_loss(net(xw[idx]), yw[idx]) if ww is None else fit_loss(net(xw[idx]), yw[idx], ww[idx])
+                loss = fit_loss(idx)
                 loss.backward()
                 opt.step()
             assert sched is not None
@@ -239,11 +239,8 @@ def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, splits: list[tuple[np.nd
         bar.update(epoch - bar.n)
 
     try:
-        if extra is None:
-            lbfgsb.minimise(mlp, mlp.pack(layers), xf, yf, cfg.weight_decay, cfg.epochs, on_epoch)
-        else:
-            lbfgsb.minimise(mlp, mlp.pack(layers), extra[0], extra[1], cfg.weight_decay, cfg.epochs, on_epoch,
-                            sample_weight=extra[2])
+        xs, ys, ws = (xf, yf, None) if extra is None else extra
+        lbfgsb.minimise(mlp, mlp.pack(layers), xs, ys, cfg.weight_decay, cfg.epochs, on_epoch, ws)
     finally:
         bar.close()
     if best[2] is None:  # converged within the first epoch's iterations: nothing was judged
