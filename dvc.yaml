@@ -5,23 +5,20 @@
 # (params `imports`) has its own two stages, import@<name> and featurize_import@<name>, because
 # only they depend on the foreign file (DESIGN.md). train and evaluate take both.
 #
-# deps list every module the stage's command imports (the import closure of its entry point,
-# checked by tests/test_dvc_deps.py). Every stage reads params.yaml through pipeline/config.py,
-# which imports each section's module (camera, robots, scenes, descriptors, servo settings):
-# those are the first two lines of every stage's deps.
+# deps: each stage's data, and the whole pipeline/ package as its code. That covers the import
+# closure of its command (checked by tests/test_dvc_deps.py): every stage reads params.yaml
+# through pipeline/config.py, whose registries import every camera, robot, scene, descriptor and
+# controller module, so most edits re-run every stage anyway. One entry, not the 30-odd modules
+# of each closure, halves dvc.lock, which DVC re-reads and rewrites after every stage
+# (docs/speed.md). The cost: an edit of a module only later stages import (report, metrics,
+# viz) also re-runs the earlier ones.
 
 stages:
   acquire:
     foreach: ${datasets}
     do:
       cmd: python -m pipeline acquire ${key}
-      deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py,
-             pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py,
-             pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
-             pipeline/recording, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/acquire.py, pipeline/training.py]
+      deps: [pipeline]
       params:
         - camera
         - sensor
@@ -36,15 +33,7 @@ stages:
     foreach: ${datasets}
     do:
       cmd: python -m pipeline featurize ${key}
-      deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
-             pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
-             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-             pipeline/provenance.py, pipeline/recording/__init__.py, pipeline/recording/reader.py,
-             pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py, pipeline/recording/writer.py,
-             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
-             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/featurize.py, pipeline/training.py]
+      deps: ["recordings/acquire/${key}.mcap", pipeline]
       params:
         - camera.width_px
         - camera.height_px
@@ -57,13 +46,7 @@ stages:
     foreach: ${imports}
     do:
       cmd: python -m pipeline acquire ${key}
-      deps: ["${item.path}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
-             pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-             pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-             pipeline/provenance.py, pipeline/recording, pipeline/registry.py, pipeline/render.py, pipeline/robots,
-             pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
-             pipeline/stages/__init__.py, pipeline/stages/acquire.py, pipeline/training.py]
+      deps: ["${item.path}", pipeline]
       params:
         - camera
         - imports.${key}
@@ -74,15 +57,7 @@ stages:
     foreach: ${imports}
     do:
       cmd: python -m pipeline featurize ${key}
-      deps: ["recordings/acquire/${key}.mcap", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
-             pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
-             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-             pipeline/provenance.py, pipeline/recording/__init__.py, pipeline/recording/reader.py,
-             pipeline/recording/ros2_msgs.py, pipeline/recording/topics.py, pipeline/recording/writer.py,
-             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
-             pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/featurize.py, pipeline/training.py]
+      deps: ["recordings/acquire/${key}.mcap", pipeline]
       params:
         - camera.width_px
         - camera.height_px
@@ -95,13 +70,7 @@ stages:
     foreach: ${models}
     do:
       cmd: python -m pipeline train ${key}
-      deps: ["data/features/${item.dataset}", pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
-             pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-             pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
-             pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-             pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-             pipeline/stages/train.py, pipeline/training.py]
+      deps: ["data/features/${item.dataset}", pipeline]
       params:
         - descriptors
         - models.${key}
@@ -120,12 +89,7 @@ stages:
   build:
     cmd: python -m pipeline build
     deps: [data/features/points4, data/features/valve, data/features/cylinder_head, data/features/cylinder_head_fine,
-           pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py,
-           pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py,
-           pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py, pipeline/optim.py,
-           pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
-           pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes, pipeline/servo/__init__.py,
-           pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/build.py, pipeline/stages/train.py, pipeline/training.py]
+           pipeline]
     params:
       - descriptors.points
       - sensor
@@ -150,15 +114,7 @@ stages:
     foreach: ${experiments}
     do:
       cmd: python -m pipeline evaluate ${key}
-      deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json", pipeline/__init__.py,
-             pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
-             pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
-             pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
-             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py, pipeline/scenes,
-             pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
-             pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py, pipeline/viz/layout.py,
-             pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/trials.py]
+      deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json", pipeline]
       params:
         - camera
         - sensor
@@ -180,15 +136,7 @@ stages:
     do:
       cmd: python -m pipeline evaluate ${key}
       deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json",
-             "data/models/${item.fine_model}.safetensors", "data/models/${item.fine_model}.json", pipeline/__init__.py,
-             pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py, pipeline/config.py, pipeline/controllers,
-             pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
-             pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py, pipeline/model.py, pipeline/optim.py,
-             pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations, pipeline/provenance.py,
-             pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py, pipeline/scenes,
-             pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py, pipeline/stages/evaluate.py,
-             pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py, pipeline/viz/layout.py,
-             pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/trials.py]
+             "data/models/${item.fine_model}.safetensors", "data/models/${item.fine_model}.json", pipeline]
       params:
         - camera
         - sensor
@@ -208,13 +156,7 @@ stages:
   # bounds: every entry in one stage (a few seconds in all)
   bounds:
     cmd: python -m pipeline bounds
-    deps: [pipeline/__init__.py, pipeline/__main__.py, pipeline/bounds.py, pipeline/camera.py, pipeline/cli.py,
-           pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-           pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/model.py,
-           pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-           pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/scenes,
-           pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py, pipeline/stages/__init__.py,
-           pipeline/stages/bounds.py, pipeline/training.py]
+    deps: [pipeline]
     params:
       - camera
       - sensor.noise_std_grey
@@ -233,15 +175,7 @@ stages:
   # experiments may name (DVC cannot list them per entry)
   domain:
     cmd: python -m pipeline domain
-    deps: [data/models, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
-           pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors, pipeline/errors.py,
-           pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py,
-           pipeline/model.py, pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/perturbations,
-           pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots, pipeline/runner.py,
-           pipeline/scenes, pipeline/servo, pipeline/settings.py, pipeline/stages/__init__.py,
-           pipeline/stages/domain.py, pipeline/training.py, pipeline/trials.py, pipeline/viz/__init__.py,
-           pipeline/viz/layout.py, pipeline/viz/overlay.py, pipeline/viz/rrd.py, pipeline/viz/style.py,
-           pipeline/viz/trials.py]
+    deps: [data/models, pipeline]
     params:
       - camera
       - sensor
@@ -258,13 +192,7 @@ stages:
 
   report:
     cmd: python -m pipeline report
-    deps: [data/metrics/evaluate, data/metrics/bounds, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py,
-           pipeline/cli.py, pipeline/config.py, pipeline/controllers, pipeline/dataset.py, pipeline/descriptors,
-           pipeline/errors.py, pipeline/geometry.py, pipeline/io.py, pipeline/lbfgsb.py, pipeline/marks.py,
-           pipeline/model.py, pipeline/optim.py, pipeline/paper.py, pipeline/parallel.py, pipeline/paths.py,
-           pipeline/perturbations, pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/robots,
-           pipeline/scenes, pipeline/servo/__init__.py, pipeline/servo/settings.py, pipeline/settings.py,
-           pipeline/stages/__init__.py, pipeline/stages/report.py, pipeline/training.py]
+    deps: [data/metrics/evaluate, data/metrics/bounds, pipeline]
     params:
       - sensor
       - robot

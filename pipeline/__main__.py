@@ -1,3 +1,15 @@
-from pipeline.cli import main
+"""``python -m pipeline <command>``: the command line (pipeline/cli.py)."""
+
+import sys
+
+from pipeline.parallel import start_server
+
+# The commands whose stages run worker pools start the pools' fork server first: it imports
+# their modules on another core while this process imports the CLI and sets the stage up.
+POOL_MODULES = {"evaluate": ["pipeline.runner"], "domain": ["pipeline.runner"], "train": ["pipeline.training"]}
+if len(sys.argv) > 1 and sys.argv[1] in POOL_MODULES:
+    start_server(POOL_MODULES[sys.argv[1]])
+
+from pipeline.cli import main  # noqa: E402
 
 main()

@@ -71,11 +71,26 @@ def _start_worker(stage_pid: int, initializer: Callable[..., None] | None, inita
         initializer(*initargs)
 
 
-def process_pool(workers: int, preload: list[str], initializer: Callable[..., None] | None = None,
-                 initargs: tuple[Any, ...] = ()) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes; ``preload``: the modules its fork server imports once."""
+def _context(preload: list[str]) -> Any:
     # forkserver, not fork: torch's and OpenCV's threads do not survive a fork of this process
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["pipeline.parallel", *preload])
+    ctx.set_forkserver_preload(["pipeline.parallel", *preload])  # no effect once the server runs
+    return ctx
+
+
+def start_server(preload: list[str]) -> None:
+    """Start the pools' fork server now, importing ``preload``: it does so on another core while
+    this process goes on, so the first pool does not wait for those imports (about a second)."""
+    import multiprocessing.forkserver
+
+    _context(preload)
+    multiprocessing.forkserver.ensure_running()
+
+
+def process_pool(workers: int, preload: list[str], initializer: Callable[..., None] | None = None,
+                 initargs: tuple[Any, ...] = ()) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes; ``preload``: the modules its fork server imports once
+    (unless :func:`start_server` started it already)."""
+    ctx = _context(preload)
     return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_start_worker,
                                initargs=(os.getpid(), initializer, initargs))

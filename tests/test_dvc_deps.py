@@ -1,9 +1,11 @@
-"""Every module a stage's command imports is one of its deps in dvc.yaml, and there are no
-import cycles in ``pipeline/``: so ``dvc repro`` can never call stale results up to date."""
+"""Every module a stage's command imports is one of its deps in dvc.yaml (and not hidden from
+DVC by .dvcignore), and there are no import cycles in ``pipeline/``: so ``dvc repro`` can never
+call stale results up to date."""
 
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 import yaml
@@ -33,6 +35,28 @@ def test_stage_deps_cover_the_import_closure_of_its_command(stage):
     files = sorted(str(module_file(m).relative_to(ROOT)) for m in needed)
     missing = [f for f in files if not _covered(f, deps)]
     assert not missing, f"dvc.yaml stage {stage!r} imports {missing} but does not list them in deps"
+
+
+def _closure_files(stage: str) -> list[str]:
+    spec = DVC["stages"][stage].get("do", DVC["stages"][stage])
+    needed = closure(_entry_modules(spec["cmd"]), shallow=frozenset({"pipeline.cli"}))
+    return sorted(str(module_file(m).relative_to(ROOT)) for m in needed)
+
+
+def test_dvcignore_hides_no_module_a_stage_imports():
+    # .dvcignore leaves the project's tooling (figures, ablations…) out of the pipeline/
+    # directory the stages depend on; a module a stage runs left out would never re-run it.
+    from dvc.repo import Repo
+
+    repo = Repo(str(ROOT))
+    try:
+        seen = {str(Path(f)) for f in repo.dvcignore.find(repo.fs, str(ROOT / "pipeline"))}
+    finally:
+        repo.close()
+    seen = {str(Path(f).relative_to(ROOT)) if Path(f).is_absolute() else f for f in seen}
+    hidden = sorted({f for stage in STAGES for f in _closure_files(stage)} - seen)
+    assert not hidden, f".dvcignore hides {hidden} from DVC, but stages import them"
+    assert "pipeline/figures.py" not in seen  # the tooling is left out: the check above can fail
 
 
 def test_the_cli_imports_each_stage_inside_its_command_only():
