@@ -1440,6 +1440,29 @@ ablations:
       average out as 1/√K, so their seed-to-seed change should shrink; the five-over-baseline rows say
       what the two extra networks do to the figure itself.
 
+  seeds_networks4_table3_cylinder_head_refined:
+    section: "issue 9"
+    claim: >-
+      Four networks a model instead of three: retrained from other seeds, no axis's final RMS
+      moves by more than 1.5 ×.
+    experiment: table3_cylinder_head_refined
+    variants:
+      four: [models.cylinder_head_moments.networks=4, models.cylinder_head_moments_hi_fine.networks=4]
+      four_train_seeds: [models.cylinder_head_moments.networks=4, models.cylinder_head_moments_hi_fine.networks=4, models.cylinder_head_moments.seed=108, models.cylinder_head_moments_hi_fine.seed=118]
+      four_data_seeds: [models.cylinder_head_moments.networks=4, models.cylinder_head_moments_hi_fine.networks=4, datasets.cylinder_head.seed=105, datasets.cylinder_head_fine_moments.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
+    agree_if:
+      - {metric: axis_rms, of: [four_train_seeds, four_data_seeds], over: four, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [four_train_seeds, four_data_seeds], over: four, axes: min, at_least: 0.667}
+      - {metric: converged, of: [four, four_train_seeds, four_data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [four], over: baseline, axes: max}
+      - {metric: axis_rms, of: [four], over: baseline, axes: mean}
+      - {metric: final_t_mm, of: [baseline, four, four_train_seeds, four_data_seeds]}
+      - {metric: final_r_deg, of: [baseline, four, four_train_seeds, four_data_seeds]}
+    why: >-
+      As seeds_networks5_table3_cylinder_head_refined with four networks: on a 2-core machine the
+      pool trains two networks at a time, so a third leaves a core idle and a fourth costs no wall time.
+
   captures_table3_cylinder_head:
     section: "issue 9"
     claim: >-
