@@ -1463,6 +1463,84 @@ ablations:
       As seeds_networks5_table3_cylinder_head_refined with four networks: on a 2-core machine the
       pool trains two networks at a time, so a third leaves a core idle and a fourth costs no wall time.
 
+  reference_bias_table3_cylinder_head_refined:
+    section: "issue 9"
+    claim: >-
+      Taking each fine network's error at the reference as the intercept of a quadratic fit over
+      its captures about the reference (models.cylinder_head_moments_hi_fine.reference_bias
+      intercept), not their mean, lowers the refined cylinder head's mean per-axis final RMS, at
+      the default seeds and at other data seeds, and the figure keeps to the seed rule.
+    experiment: table3_cylinder_head_refined
+    variants:
+      intercept: [models.cylinder_head_moments_hi_fine.reference_bias=intercept]
+      data_seeds: [datasets.cylinder_head.seed=105, datasets.cylinder_head_fine_moments.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
+      intercept_data_seeds: [models.cylinder_head_moments_hi_fine.reference_bias=intercept, datasets.cylinder_head.seed=105, datasets.cylinder_head_fine_moments.seed=113, two_stage_experiments.table3_cylinder_head_refined.seed=111]
+      intercept_train_seeds: [models.cylinder_head_moments_hi_fine.reference_bias=intercept, models.cylinder_head_moments.seed=108, models.cylinder_head_moments_hi_fine.seed=118]
+    agree_if:
+      - {metric: axis_rms, of: [intercept], over: baseline, axes: mean, at_most: 0.95}
+      - {metric: axis_rms, of: [intercept_data_seeds], over: data_seeds, axes: mean, at_most: 0.95}
+      - {metric: axis_rms, of: [intercept_train_seeds, intercept_data_seeds], over: intercept, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [intercept_train_seeds, intercept_data_seeds], over: intercept, axes: min, at_least: 0.667}
+      - {metric: converged, of: [intercept, intercept_data_seeds, intercept_train_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [intercept], over: baseline}
+      - {metric: axis_rms, of: [intercept_data_seeds], over: data_seeds}
+      - {metric: paper_rms, of: [baseline, intercept, data_seeds, intercept_data_seeds, intercept_train_seeds], axes: max}
+      - {metric: paper_rms, of: [baseline, intercept, data_seeds, intercept_data_seeds, intercept_train_seeds], axes: median}
+    why: >-
+      The networks' mean error over the captures (mirrored pairs within ±0.5 mm and ±0.3°) holds,
+      besides their error at the reference, the curvature of their answer over that jitter, and
+      the servo settles off the reference by about as much. At the default seeds (ac81f0b) the
+      intercept and the mean differ by −0.06 mm in Tx and 0.02° in Rx, about the final offsets
+      of those axes (Tx −0.10 mm, Rx 0.04°); Ty's and Ry's offsets (0.12 mm, 0.06°) are not
+      that, and should stay.
+
+  reference_bias_table2:
+    section: "issue 9"
+    claim: >-
+      The same for table 2 (models.valve_fourier.reference_bias intercept): a lower mean per-axis
+      final RMS at the default and at other data seeds, and the seed rule kept.
+    experiment: table2
+    variants:
+      intercept: [models.valve_fourier.reference_bias=intercept]
+      data_seeds: [datasets.valve.seed=104, experiments.table2.seed=109]
+      intercept_data_seeds: [models.valve_fourier.reference_bias=intercept, datasets.valve.seed=104, experiments.table2.seed=109]
+      intercept_train_seeds: [models.valve_fourier.reference_bias=intercept, models.valve_fourier.seed=106]
+    agree_if:
+      - {metric: axis_rms, of: [intercept], over: baseline, axes: mean, at_most: 0.95}
+      - {metric: axis_rms, of: [intercept_data_seeds], over: data_seeds, axes: mean, at_most: 0.95}
+      - {metric: axis_rms, of: [intercept_train_seeds, intercept_data_seeds], over: intercept, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [intercept_train_seeds, intercept_data_seeds], over: intercept, axes: min, at_least: 0.667}
+      - {metric: converged, of: [intercept, intercept_data_seeds, intercept_train_seeds], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [intercept], over: baseline}
+      - {metric: axis_rms, of: [intercept_data_seeds], over: data_seeds}
+      - {metric: paper_rms, of: [baseline, intercept, data_seeds, intercept_data_seeds, intercept_train_seeds], axes: max}
+      - {metric: paper_rms, of: [baseline, intercept, data_seeds, intercept_data_seeds, intercept_train_seeds], axes: median}
+    why: >-
+      At the default seeds (ac81f0b) the intercept and the mean differ by about the final offsets of
+      table 2's Tx, Tz and Ry (0.03 mm, −0.03 mm, 0.02°).
+
+  reference_bias_table3_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      The same for the single-stage cylinder head (models.cylinder_head_moments.reference_bias
+      intercept), whose captures spread over ±1 mm and ±0.6°: a lower mean per-axis final RMS.
+    experiment: table3_cylinder_head
+    variants:
+      intercept: [models.cylinder_head_moments.reference_bias=intercept]
+    agree_if:
+      - {metric: axis_rms, of: [intercept], over: baseline, axes: mean, at_most: 0.95}
+      - {metric: converged, of: [intercept], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [intercept], over: baseline}
+      - {metric: paper_rms, of: [baseline, intercept], axes: max}
+      - {metric: paper_rms, of: [baseline, intercept], axes: median}
+    why: >-
+      At ac81f0b the difference predicts Tz's offset (−0.74 against −0.62 mm) but the opposite sign of
+      Tx's (−0.40 against +0.58 mm): the ten-move trials do not all settle at the networks'
+      fixed point, so this entry may well disagree.
+
   captures_table3_cylinder_head:
     section: "issue 9"
     claim: >-

@@ -313,6 +313,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 2
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
     reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
+    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
   valve_fourier:             # table2: 66 inputs, 30 hidden, 500 / 500 poses, mono
     controller: neural
     dataset: valve
@@ -332,6 +333,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 6
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
     reference_weight: 1.0    # its captures about the reference fitted too, as much as the training split
+    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
   valve_moments:             # table3: 20 inputs (stereo), 30 hidden, 750 / 250 poses
     controller: neural
     dataset: valve
@@ -351,6 +353,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 7
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
     reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
+    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
   cylinder_head_moments:     # table3: 20 inputs (stereo), 50 hidden, 750 / 250 poses
     controller: neural
     dataset: cylinder_head
@@ -370,6 +373,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 8
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
     reference_weight: 1.0    # its captures about the reference fitted too, as much as the training split
+    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
   cylinder_head_correlation: # section 5: 4 correlation points a camera, stereo (16 inputs)
     controller: neural
     dataset: cylinder_head_fine
@@ -389,6 +393,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 14
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
     reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
+    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
 
   valve_fourier_fine:         # table2_refined's fine stage: the same Fourier network on ±5 mm, ±3°
     controller: neural
@@ -409,6 +414,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 16
     networks: 3
     reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
+    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
   valve_moments_fine:         # table3_valve_refined's fine stage
     controller: neural
     dataset: valve_fine
@@ -428,6 +434,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 17
     networks: 3
     reference_weight: 0.0    # the captures about the reference, fitted too (× the training split's weight)
+    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
   cylinder_head_moments_hi_fine: # table3_cylinder_head_refined's fine stage (moments_hi)
     controller: neural
     dataset: cylinder_head_fine_moments
@@ -447,6 +454,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 18
     networks: 3
     reference_weight: 1.0  # its captures about the reference fitted too, as much as the training split
+    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
 
 analytic_models:             # the build stage → data/models/<model>.* (every entry): the analytic peers the method is compared with
   points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout) (no learning: the reference frame and the 3-D layout)

@@ -64,6 +64,11 @@ class NeuralModelConfig(Section):
     # many times the training split (0: the paper's training set alone): the networks are then
     # fitted most closely where every trial ends (docs/ablations.md)
     reference_weight: float = Field(0.0, ge=0, le=100)
+    # what each network's error at the reference (subtracted by the servo) is taken as, from the
+    # captures about the reference: their mean error, or the intercept of a least-squares
+    # quadratic in their displacement, which leaves out the curvature of the network's answer
+    # over the captures' jitter (see error_at_reference)
+    reference_bias: Literal["mean", "intercept"] = "mean"
 
     @model_validator(mode="after")
     def _unique_cameras(self) -> "NeuralModelConfig":
@@ -204,7 +209,7 @@ class NeuralPositioner:
         fitted = data if held is None else replace(data, x_about=data.x_about[~held], y_about=data.y_about[~held])
         fits = _train_networks(cfg, seeds, fitted, workers or default_workers(), progress, f"train {model}")
         reg = PoseRegressor([f.network for f in fits], data.columns)
-        about = _about_reference(reg, data, held)
+        about = _about_reference(reg, data, held, cfg.reference_bias)
         ds = params.source(cfg.dataset)
         reg.info = {
             "model": model,
@@ -361,9 +366,30 @@ def held_out_pairs(samples: np.ndarray, every: int = 4) -> np.ndarray:
     return (np.asarray(samples, dtype=np.int64) - 1) // 2 % every == every - 1
 
 
-def _about_reference(reg: PoseRegressor, data: _TrainingData, spread_rows: np.ndarray | None = None) -> dict[str, Any]:
-    """Each network's mean error over the captures about the reference (what the servo subtracts
-    to settle at the reference), and the 99th percentile of the networks' disagreement there
+def error_at_reference(errors: np.ndarray, displacements: np.ndarray) -> np.ndarray:
+    """Each network's error at zero displacement (K, 6), from its errors ``(K, N, 6)`` at the
+    captures about the reference, displaced by ``displacements (N, 6)`` (mm, deg).
+
+    The intercept of a least-squares quadratic in the displacement (1, the 6 axes and their 21
+    products). The errors' plain mean also holds the curvature of the network's answer over
+    the captures' jitter (½ Q : Σ, which mirrored pairs do not cancel), and subtracting that
+    moves the servo's fixed point off the reference by about as much. Captures that all sit at
+    the reference (no jitter) give the mean.
+    """
+    k, n, _ = errors.shape
+    scale = np.abs(displacements).max(axis=0)
+    u = displacements / np.where(scale > 0, scale, 1.0)  # for conditioning: the intercept does not change
+    i, j = np.triu_indices(u.shape[1])
+    design = np.hstack([np.ones((n, 1)), u, u[:, i] * u[:, j]])
+    coef = np.linalg.lstsq(design, errors.transpose(1, 0, 2).reshape(n, -1), rcond=None)[0]
+    return coef[0].reshape(k, -1)
+
+
+def _about_reference(reg: PoseRegressor, data: _TrainingData, spread_rows: np.ndarray | None = None,
+                     bias: str = "mean") -> dict[str, Any]:
+    """Each network's error at the reference from the captures about it (what the servo
+    subtracts to settle at the reference: their ``mean`` error or the ``intercept`` of
+    :func:`error_at_reference`), and the 99th percentile of the networks' disagreement there
     (over ``spread_rows`` of them when given: the captures the networks were not fitted on).
 
     Without captures, the output for the reference itself (zero offsets): a network's error at
@@ -374,7 +400,7 @@ def _about_reference(reg: PoseRegressor, data: _TrainingData, spread_rows: np.nd
         return {"biases": reg.predict_members(np.zeros(reg.n_inputs)), "captures": 0, "spread_captures": 0,
                 "spread_q99": None}
     errors = reg.predict_members(data.x_about) - data.y_about[None]  # (K, N, 6)
-    biases = errors.mean(axis=1)
+    biases = errors.mean(axis=1) if bias == "mean" else error_at_reference(errors, data.y_about)
     rows = np.ones(len(data.x_about), dtype=bool) if spread_rows is None else np.asarray(spread_rows, dtype=bool)
     spread = None
     if len(reg.networks) > 1 and rows.any():

@@ -116,3 +116,36 @@ def test_with_reference_weight_the_networks_fit_three_quarters_and_the_spread_is
     want = np.quantile((errors[:, held] - errors.mean(axis=1)[:, None]).std(axis=0, ddof=1), 0.99, axis=0)
     np.testing.assert_allclose(about["spread_q99"], want, atol=1e-9)
     assert about["spread_captures"] == 4 and about["captures"] == 16
+
+
+def test_the_error_at_the_reference_is_the_quadratic_intercept_not_the_curved_mean():
+    from pipeline.controllers.neural import error_at_reference
+
+    rng = np.random.default_rng(1)
+    half = rng.uniform(-1, 1, size=(64, 6)) * [0.5, 0.5, 0.5, 0.3, 0.3, 0.3]  # mm, deg
+    y = np.concatenate([half, -half])  # mirrored pairs, as acquire records them
+    e0 = np.array([[0.02, -0.01, 0.0, 0.005, 0.0, -0.003], [0.0, 0.01, 0.01, 0.0, 0.002, 0.0]])
+    slope = np.diag([-0.2, -0.1, -0.3, -0.2, -0.25, -0.1])
+    curved = 0.8 * y[:, [0]] * y[:, [4]] + 0.5 * y[:, [1]] ** 2  # the same curvature on every axis
+    errors = np.stack([e + y @ slope + curved for e in e0])  # (2, 128, 6)
+    np.testing.assert_allclose(error_at_reference(errors, y), e0, atol=1e-12)
+    assert np.abs(errors.mean(axis=1) - e0).max() > 0.01  # the mean is off by the curvature
+
+    still = np.zeros((16, 6))  # captures without jitter: the mean
+    noisy = rng.normal(size=(2, 16, 6))
+    np.testing.assert_allclose(error_at_reference(noisy, still), noisy.mean(axis=1), atol=1e-12)
+
+
+def test_reference_bias_intercept_is_what_the_model_subtracts():
+    from types import SimpleNamespace
+
+    from pipeline.controllers import neural
+
+    rng = np.random.default_rng(2)
+    y = rng.uniform(-0.5, 0.5, size=(40, 6))
+    data = SimpleNamespace(x_about=np.hstack([y, y ** 2]), y_about=y)
+    reg = SimpleNamespace(predict_members=lambda x: np.stack([0.9 * x[:, :6] + 0.3 * x[:, 6:] + 0.01]), networks=[0])
+    mean = neural._about_reference(reg, data, None, "mean")["biases"]
+    intercept = neural._about_reference(reg, data, None, "intercept")["biases"]
+    np.testing.assert_allclose(intercept, np.full((1, 6), 0.01), atol=1e-12)
+    np.testing.assert_allclose(mean, 0.01 + (0.3 * y ** 2 - 0.1 * y).mean(axis=0)[None], atol=1e-12)
