@@ -333,7 +333,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 6
     networks: 3              # an ensemble: trained from seeds seed, seed + 1, seed + 2
     reference_weight: 1.0    # its captures about the reference fitted too, as much as the training split
-    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
+    reference_bias: intercept # the quadratic intercept over its captures: their mean is off by the curvature (ablations)
   valve_moments:             # table3: 20 inputs (stereo), 30 hidden, 750 / 250 poses
     controller: neural
     dataset: valve
@@ -454,7 +454,7 @@ models:                      # train@<model> → data/models/<model>.*
     seed: 18
     networks: 3
     reference_weight: 1.0  # its captures about the reference fitted too, as much as the training split
-    reference_bias: mean     # the error at the reference the servo subtracts: the captures' mean, or intercept
+    reference_bias: intercept # the quadratic intercept over its captures: their mean is off by the curvature (ablations)
 
 analytic_models:             # the build stage → data/models/<model>.* (every entry): the analytic peers the method is compared with
   points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout) (no learning: the reference frame and the 3-D layout)
