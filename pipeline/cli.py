@@ -59,11 +59,14 @@ def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt
 
 @app.command()
 @_user_errors
-def featurize(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
+def featurize(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt,
+              workers: int = typer.Option(0, "--workers", "-j", min=0,
+                                          help="processes computing descriptors (0: one a core): the same tables"),
+              ) -> None:
     """Compute the descriptor tables of DATASET's recording."""
     from pipeline.stages.featurize import featurize as run
 
-    for out in run(load_params(params), dataset, progress=progress):
+    for out in run(load_params(params), dataset, progress=progress, workers=workers or None):
         typer.echo(f"wrote {out}")
 
 

@@ -271,3 +271,19 @@ def test_acquire_reproduces_the_fixture(fixture_params, dataset, tmp_path):
         np.testing.assert_array_equal(a.displacement, b.displacement)
         for cam in b.images:
             np.testing.assert_array_equal(a.images[cam], b.images[cam], err_msg=f"sample {b.index} {cam}")
+
+
+@pytest.mark.parametrize("dataset", ["valve_fixture", "cylinder_head_fixture"])
+def test_descriptor_tables_are_the_same_bytes_with_one_worker_and_with_two(fixture_params, dataset, tmp_path,
+                                                                          monkeypatch):
+    from pipeline.io import json_bytes, parquet_bytes
+    from pipeline.stages import featurize
+
+    monkeypatch.setattr(featurize, "MIN_SAMPLES_PER_POOL", 0)  # the fixtures are small: pool them anyway
+    rec = fixture_recording(fixture_params, dataset, tmp_path, monkeypatch)
+    names = list(fixture_params.datasets[dataset].descriptors)
+    one, two = (featurize.descriptor_tables(rec, names, fixture_params, progress=False, workers=w) for w in (1, 2))
+    assert list(one) == list(two) == names
+    for name in names:
+        assert parquet_bytes(one[name][0]) == parquet_bytes(two[name][0]), name
+        assert json_bytes(one[name][1]) == json_bytes(two[name][1]), name

@@ -28,6 +28,7 @@ from pipeline.descriptors import checked_state, checked_values, settings_key
 from pipeline.errors import DescriptorError, PipelineError, RecordingError
 from pipeline.geometry import AXES
 from pipeline.io import atomic_dir, json_bytes, parquet_bytes
+from pipeline.parallel import default_workers, process_pool
 from pipeline.recording import Recording, read_recording
 
 
@@ -43,54 +44,118 @@ def _check_images(rec: Recording, params: Params) -> None:
                 )
 
 
-def descriptor_table(rec: Recording, name: str, params: Params, progress: bool = True) -> tuple[pl.DataFrame, dict[str, Any]]:
-    """The descriptor table of one recording, and the reference state per camera.
+def _compute(desc: Any, name: str, rec_path: Path, sample: Any, cam: str, state: Any = None) -> Any:
+    """One camera's descriptor state (``state`` None: from this image, as for the reference)
+    or values of ``sample``."""
+    if getattr(desc, "source", "image") == "projection":
+        if cam not in sample.keypoints_px:
+            raise RecordingError(
+                f"{rec_path}: sample {sample.index}: descriptors.{name}.source is 'projection' "
+                f"but the recording has no /camera/{cam}/keypoints_gt"
+            )
+        pts = sample.keypoints_px[cam]
+        if state is None:
+            return checked_state(desc, desc.reference_from_points(pts))
+        return checked_values(desc, desc.compute_from_points(pts, state))
+    if state is None:
+        return checked_state(desc, desc.reference(sample.images[cam]))
+    return checked_values(desc, desc.compute(sample.images[cam], state))
+
+
+def _values(descs: dict[str, Any], states: dict[str, dict[str, Any]], cams: tuple[str, ...], rec_path: Path,
+            samples: list) -> dict[str, tuple[np.ndarray, list[str | None]]]:
+    """Each descriptor's values ``(len(samples), D)`` of ``samples`` (NaN where it failed) and
+    the reasons it failed (None where it did not)."""
+    out = {}
+    for name, desc in descs.items():
+        values = np.full((len(samples), len(desc.columns) * len(cams)), np.nan)
+        errors: list[str | None] = []
+        for i, s in enumerate(samples):
+            try:
+                values[i] = np.concatenate([_compute(desc, name, rec_path, s, cam, states[name][cam]) for cam in cams])
+                errors.append(None)
+            except DescriptorError as err:
+                errors.append(str(err))
+        out[name] = (values, errors)
+    return out
+
+
+# fewer samples than this are computed in this process: a pool's start would cost more
+MIN_SAMPLES_PER_POOL = 64
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(params: Params, names: list[str], states: dict, cams: tuple[str, ...], rec_path: Path) -> None:
+    _WORKER.update(descs={n: params.descriptor(n) for n in names}, states=states, cams=cams, rec_path=rec_path)
+
+
+def _values_in_worker(samples: list) -> dict[str, tuple[np.ndarray, list[str | None]]]:
+    w = _WORKER
+    return _values(w["descs"], w["states"], w["cams"], w["rec_path"], samples)
+
+
+def descriptor_table(rec: Recording, name: str, params: Params, progress: bool = True,
+                     workers: int = 1) -> tuple[pl.DataFrame, dict[str, Any]]:
+    """The descriptor table of one recording, and the reference state per camera (see
+    :func:`descriptor_tables`)."""
+    return descriptor_tables(rec, [name], params, progress, workers)[name]
+
+
+def descriptor_tables(rec: Recording, names: list[str], params: Params, progress: bool = True,
+                      workers: int = 1) -> dict[str, tuple[pl.DataFrame, dict[str, Any]]]:
+    """Each descriptor's table of one recording, and its reference state per camera.
 
     The state comes from the reference image. If the recording has captures about the
     reference (split ``reference_repeat``), the reference row's values (and the reference
     JSON's ``values``) are their mean: the reference descriptor without one capture's noise
     (the reference image gives the state only: measured against its own state it is no typical
-    capture, e.g. correlation's exact self-match).
+    capture, e.g. correlation's exact self-match). The samples are computed in ``workers``
+    processes, in chunks put back in order: the same tables whatever the count.
     """
-    desc = params.descriptor(name)
-    source = getattr(desc, "source", "image")
+    descs = {name: params.descriptor(name) for name in names}
     cams = rec.cameras
     ref = rec.reference
+    states: dict[str, dict[str, Any]] = {}
+    ref_values: dict[str, dict[str, list[float]]] = {}
+    for name, desc in descs.items():
+        states[name], ref_values[name] = {}, {}
+        for cam in cams:
+            try:
+                states[name][cam] = _compute(desc, name, rec.path, ref, cam)
+                ref_values[name][cam] = _compute(desc, name, rec.path, ref, cam, states[name][cam]).tolist()
+            except DescriptorError as err:
+                raise PipelineError(f"{rec.path}: reference sample {ref.index}, camera {cam}: {err}") from None
 
-    def compute(sample, cam, state=None):
-        if source == "projection":
-            if cam not in sample.keypoints_px:
-                raise RecordingError(
-                    f"{rec.path}: sample {sample.index}: descriptors.{name}.source is 'projection' "
-                    f"but the recording has no /camera/{cam}/keypoints_gt"
-                )
-            pts = sample.keypoints_px[cam]
-            if state is None:
-                return checked_state(desc, desc.reference_from_points(pts))
-            return checked_values(desc, desc.compute_from_points(pts, state))
-        if state is None:
-            return checked_state(desc, desc.reference(sample.images[cam]))
-        return checked_values(desc, desc.compute(sample.images[cam], state))
+    samples = rec.samples
+    label = f"featurize {', '.join(names)}"
+    with tqdm(total=len(samples), desc=label, unit="sample", disable=not progress, mininterval=0.5) as bar:
+        if workers <= 1 or len(samples) < MIN_SAMPLES_PER_POOL:
+            parts = []
+            for s in samples:
+                parts.append(_values(descs, states, cams, rec.path, [s]))
+                bar.update(1)
+        else:
+            size = -(-len(samples) // (8 * workers))
+            chunks = [samples[i:i + size] for i in range(0, len(samples), size)]
+            parts = []
+            with process_pool(min(workers, len(chunks)), ["pipeline.stages.featurize"], _init_worker,
+                              (params, list(names), states, cams, rec.path)) as pool:
+                for chunk, part in zip(chunks, pool.map(_values_in_worker, chunks)):
+                    parts.append(part)
+                    bar.update(len(chunk))
+    out = {}
+    for name, desc in descs.items():
+        values = np.concatenate([p[name][0] for p in parts])
+        errors = [e for p in parts for e in p[name][1]]
+        out[name] = _table(rec, name, desc, states[name], ref_values[name], values, errors)
+    return out
 
-    states: dict[str, Any] = {}
-    ref_values: dict[str, list[float]] = {}
-    for cam in cams:
-        try:
-            states[cam] = compute(ref, cam)
-            ref_values[cam] = compute(ref, cam, states[cam]).tolist()
-        except DescriptorError as err:
-            raise PipelineError(f"{rec.path}: reference sample {ref.index}, camera {cam}: {err}") from None
 
+def _table(rec: Recording, name: str, desc: Any, states: dict[str, Any], ref_values: dict[str, list[float]],
+           values: np.ndarray, errors: list[str | None]) -> tuple[pl.DataFrame, dict[str, Any]]:
+    """One descriptor's table and reference JSON from its values and errors of every sample."""
+    cams = rec.cameras
     columns = feature_columns(desc.columns, cams)
-    values = np.full((len(rec.samples), len(columns)), np.nan)
-    errors: list[str | None] = []
-    for i, s in enumerate(tqdm(rec.samples, desc=f"featurize {name}", unit="sample",
-                               disable=not progress, mininterval=0.5)):
-        try:
-            values[i] = np.concatenate([compute(s, cam, states[cam]) for cam in cams])
-            errors.append(None)
-        except DescriptorError as err:
-            errors.append(str(err))
     values, ref_values, n_repeats = _average_reference(rec, values, errors, cams, len(desc.columns), ref_values)
     data: dict[str, Any] = {
         "sample": pl.Series([s.index for s in rec.samples], dtype=pl.UInt32),
@@ -105,7 +170,7 @@ def descriptor_table(rec: Recording, name: str, params: Params, progress: bool =
     made_with = rec.metadata.get("params")  # the params the recording was made with
     reference = {
         "descriptor": name,
-        "source": source,
+        "source": getattr(desc, "source", "image"),
         "columns": list(desc.columns),
         "cameras": {cam: {"state": states[cam], "values": ref_values[cam]} for cam in cams},
         "reference_repeats": n_repeats,  # captures about the reference averaged into "values" (0: none)
@@ -143,7 +208,8 @@ def _average_reference(rec: Recording, values: np.ndarray, errors: list[str | No
     return values, per_camera, len(repeats)
 
 
-def featurize(params: Params, dataset: str, recording: Path | None = None, progress: bool = True) -> list[Path]:
+def featurize(params: Params, dataset: str, recording: Path | None = None, progress: bool = True,
+              workers: int | None = None) -> list[Path]:
     ds = params.source(dataset)
     rec = read_recording(recording or paths.recording(dataset))
     _check_images(rec, params)
@@ -153,14 +219,12 @@ def featurize(params: Params, dataset: str, recording: Path | None = None, progr
         if not ok:
             raise PipelineError(f"{rec.path}: could not encode the reference image of {cam} as PNG")
         pngs[cam] = png.tobytes()
-    tables = {}
-    for name in ds.descriptors:
-        table, reference = descriptor_table(rec, name, params, progress)
+    tables = descriptor_tables(rec, list(ds.descriptors), params, progress, workers or default_workers())
+    for name, (table, _) in tables.items():
         bad = table.filter(pl.col("error").is_not_null())
         if bad.height:
             print(f"featurize {dataset}/{name}: {bad.height} of {table.height} samples have no "
                   f"descriptor (first: sample {bad['sample'][0]}: {bad['error'][0]})")
-        tables[name] = (table, reference)
     out_dir = paths.features_dir(dataset)
     with atomic_dir(out_dir) as tmp:
         for cam, png in pngs.items():
