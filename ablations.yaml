@@ -1517,6 +1517,27 @@ ablations:
       offsets were 0.00, 0.01 mm and 0.01°, and the intercept over the mean 0.91 at the default
       seeds and 0.95 at the data seeds.
 
+  reference_bias_table1:
+    section: "issue 9"
+    claim: >-
+      The points network's error at the reference as the quadratic intercept over its 128
+      captures (models.points4_points.reference_bias intercept), not their mean, lowers table 1's
+      mean per-axis final RMS.
+    experiment: table1
+    variants:
+      intercept: [models.points4_points.reference_bias=intercept]
+    agree_if:
+      - {metric: axis_rms, of: [intercept], over: baseline, axes: mean, at_most: 0.95}
+      - {metric: converged, of: [intercept], at_least: 0.95}
+    also_show:
+      - {metric: axis_rms, of: [intercept], over: baseline}
+      - {metric: final_t_mm, of: [baseline, intercept]}
+      - {metric: final_r_deg, of: [baseline, intercept]}
+    why: >-
+      At 8cda53a the difference between the two predicts a third of table 1's Rx offset
+      (−0.018° of −0.047°) and its Tz offset (−0.027 of −0.025 mm), but not Tx's (−0.018 against
+      +0.013 mm); the captures spread over ±2 mm and ±0.12°, and the network does not fit them.
+
   reference_bias_table3_cylinder_head:
     section: "issue 9"
     claim: >-
