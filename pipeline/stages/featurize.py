@@ -13,6 +13,7 @@ table is computed, so a failure leaves the previous one (or none) in place.
 
 from __future__ import annotations
 
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
@@ -127,22 +128,20 @@ def descriptor_tables(rec: Recording, names: list[str], params: Params, progress
                 raise PipelineError(f"{rec.path}: reference sample {ref.index}, camera {cam}: {err}") from None
 
     samples = rec.samples
-    label = f"featurize {', '.join(names)}"
-    with tqdm(total=len(samples), desc=label, unit="sample", disable=not progress, mininterval=0.5) as bar:
-        if workers <= 1 or len(samples) < MIN_SAMPLES_PER_POOL:
-            parts = []
-            for s in samples:
-                parts.append(_values(descs, states, cams, rec.path, [s]))
-                bar.update(1)
+    size = -(-len(samples) // (8 * max(1, workers)))
+    chunks = [samples[i:i + size] for i in range(0, len(samples), size)]
+    parts = []
+    with tqdm(total=len(samples), desc=f"featurize {', '.join(names)}", unit="sample", disable=not progress,
+              mininterval=0.5) as bar, ExitStack() as stack:
+        if workers > 1 and len(samples) >= MIN_SAMPLES_PER_POOL:
+            pool = stack.enter_context(process_pool(min(workers, len(chunks)), ["pipeline.stages.featurize"],
+                                                    _init_worker, (params, list(names), states, cams, rec.path)))
+            results = pool.map(_values_in_worker, chunks)
         else:
-            size = -(-len(samples) // (8 * workers))
-            chunks = [samples[i:i + size] for i in range(0, len(samples), size)]
-            parts = []
-            with process_pool(min(workers, len(chunks)), ["pipeline.stages.featurize"], _init_worker,
-                              (params, list(names), states, cams, rec.path)) as pool:
-                for chunk, part in zip(chunks, pool.map(_values_in_worker, chunks)):
-                    parts.append(part)
-                    bar.update(len(chunk))
+            results = (_values(descs, states, cams, rec.path, chunk) for chunk in chunks)
+        for chunk, part in zip(chunks, results):
+            parts.append(part)
+            bar.update(len(chunk))
     out = {}
     for name, desc in descs.items():
         values = np.concatenate([p[name][0] for p in parts])
