@@ -23,6 +23,9 @@ Operations (the JSON keys):
   into one forward and averaged;
   ``primitives_floor_moments_stereo_noise_floor`` adds the noise floor's median
   (``np.partition``) and subtraction, which the default params ask for;
+  ``servo_move_moments_stereo_no_noise_floor`` is the move with ``descriptors.moments.noise_floor``
+  0, whose ``ratio_to_floor`` compares like with like (neither has the noise floor), as the
+  default move's ``ratio_to_floor_with_noise_floor`` does;
 - ``pose_algebra_move``: the pose algebra the servo loop does per move
   (``pose_to_displacement`` of the true pose, ``geometry.servo_move``);
   ``sim_robot_move_algebra`` what the simulated robot adds (executing the move with its
@@ -177,14 +180,23 @@ def main() -> None:
 
     # -- the stereo-moments servo move and its primitives floor, side by side -----------------
     # The move and its floors are timed in turn, call by call, so that their ratio holds under load.
+    # The default descriptor subtracts a noise floor, which the plain floor leaves out: the same
+    # move without it (descriptors.moments.noise_floor 0, the paper literally) is timed beside it.
+    moments = params.descriptors.moments
+    no_noise_floor = params.model_copy(update={"descriptors": params.descriptors.model_copy(
+        update={"moments": moments.model_copy(update={"noise_floor": 0.0})})})
     for model, suffix in (("cylinder_head_moments", ""), ("valve_moments", "_valve")):
         positioner, frame = stereo_positioner(params, model)
+        plain, _ = stereo_positioner(no_noise_floor, model)
         cfg = params.models[model]
         images = [frame.images[c] for c in positioner.cameras]
         trio = [
             (f"servo_move_moments_stereo{suffix}",
              f"servo move {model}: 2 descriptors + {cfg.networks} networks ({20}-{cfg.hidden[0]}-6)",
              lambda p=positioner, f=frame: p.command(p.measure(f))),
+            (f"servo_move_moments_stereo_no_noise_floor{suffix}",
+             "  the same move without the noise floor (noise_floor: 0)",
+             lambda p=plain, f=frame: p.command(p.measure(f))),
             (f"primitives_floor_moments_stereo{suffix}",
              "  its primitives floor (OpenCV gradient, moments; numpy MLP)",
              primitives_floor(images, cfg.hidden[0], 20, networks=cfg.networks)),
@@ -265,6 +277,7 @@ def main() -> None:
         move = out.get(f"servo_move_moments_stereo{suffix}")
         floor = out.get(f"primitives_floor_moments_stereo{suffix}")
         with_nf = out.get(f"primitives_floor_moments_stereo_noise_floor{suffix}")
+        plain = out.get(f"servo_move_moments_stereo_no_noise_floor{suffix}")
         if move and floor:
             move["ratio_to_floor"] = round(move["median_ms"] / floor["median_ms"], 3)
             line = f"servo move ({scene}) / its primitives floor: {move['ratio_to_floor']:.2f}"
@@ -272,6 +285,9 @@ def main() -> None:
                 move["ratio_to_floor_with_noise_floor"] = round(move["median_ms"] / with_nf["median_ms"], 3)
                 line += f" (with the noise floor's primitives: {move['ratio_to_floor_with_noise_floor']:.2f})"
             print(line)
+        if plain and floor:  # like for like: neither has the noise floor
+            plain["ratio_to_floor"] = round(plain["median_ms"] / floor["median_ms"], 3)
+            print(f"servo move ({scene}) without the noise floor / the primitives floor: {plain['ratio_to_floor']:.2f}")
     print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2) + "\n")

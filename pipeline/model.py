@@ -125,9 +125,20 @@ class PoseRegressor:
     # The standardised training inputs (N, D), float32: the domain the networks were fitted on.
     domain_inputs: np.ndarray | None = None
 
+    # The members' layers stacked, [(weight (K, in, out), bias (K, 1, out), activation), …], when
+    # they share one architecture: one matmul a layer for the whole ensemble, where a call a
+    # network costs three times as much (numpy multiplies each slice as it would alone, so
+    # the bits are the members' own: tests/test_model.py).
+    _stacked: list[tuple[np.ndarray, np.ndarray, Any]] | None = field(init=False, repr=False, default=None)
+
     def __post_init__(self) -> None:
         if not self.networks:
             raise ModelError("a regressor needs at least one network")
+        layers = [n._layers for n in self.networks]
+        shapes = {tuple((w.shape, b.shape, act) for w, b, act in ls) for ls in layers}
+        if len(shapes) == 1:
+            self._stacked = [(np.stack([ls[j][0] for ls in layers]), np.stack([ls[j][1] for ls in layers])[:, None, :],
+                              layers[0][j][2]) for j in range(len(layers[0]))]
 
     @property
     def n_inputs(self) -> int:
@@ -143,7 +154,15 @@ class PoseRegressor:
     def predict_members(self, offsets: np.ndarray) -> np.ndarray:
         """Every network's displacements: ``(K, 6)`` for offsets ``(D,)``, ``(K, N, 6)`` for ``(N, D)``."""
         x = self._checked(offsets)
-        return np.stack([n.predict(x) for n in self.networks])
+        if self._stacked is None:
+            return np.stack([n.predict(x) for n in self.networks])
+        z = x if x.ndim == 2 else x[None, :]  # (N, D), broadcast over the K networks
+        for weight, bias, activation in self._stacked:
+            z = np.matmul(z, weight)  # (K, N, out)
+            z += bias
+            if activation is not None:
+                z = activation(z)
+        return z if x.ndim == 2 else z[:, 0, :]
 
     def predict(self, offsets: np.ndarray) -> np.ndarray:
         """Displacements ``(N, 6)`` (mm, deg) for descriptor offsets ``(N, D)`` or ``(D,)``: the members' mean."""

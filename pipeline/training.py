@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 from torch import nn
 from tqdm import tqdm
 
@@ -75,6 +76,8 @@ def rms_per_axis(pred: np.ndarray, target: np.ndarray) -> dict[str, float]:
     return {a: float(e) for a, e in zip(AXES, err)}
 
 
+@threadpool_limits.wrap(limits=1)  # numpy's BLAS too: a pool of networks already fills the cores, and
+# threaded BLAS on matrices this small runs several times slower than one thread
 def train_network(
     cfg: ModelConfig,
     seed: int,

@@ -92,3 +92,27 @@ def test_an_ensemble_is_the_mean_of_its_networks_and_round_trips(tmp_path):
     back = PoseRegressor.load(tmp_path / "e")
     assert len(back.networks) == 3
     np.testing.assert_array_equal(back.predict_members(x), each)
+
+
+@pytest.mark.parametrize("activation", sorted(ACTIVATIONS))
+@pytest.mark.parametrize("hidden", [[30], [20, 10]])
+def test_the_stacked_ensemble_forward_gives_each_networks_own_bits(activation, hidden):
+    # predict_members runs the K networks as one matmul a layer; every member's estimate must be
+    # the one its own network gives alone, for one input (the servo) and for a batch (train)
+    nets = [network_and_regressor(12, hidden, activation, seed=k)[1].networks[0] for k in range(3)]
+    reg = PoseRegressor(nets, [f"c{i}" for i in range(12)])
+    rng = np.random.default_rng(5)
+    batch = nets[0].input_mean + nets[0].input_std * rng.normal(size=(50, 12))
+    each = reg.predict_members(batch)
+    assert each.shape == (3, 50, 6)
+    for k, net in enumerate(nets):
+        assert each[k].tobytes() == net.predict(batch).tobytes()
+        for x in batch[:10]:
+            assert reg.predict_members(x)[k].tobytes() == net.predict(x).tobytes()
+
+
+def test_networks_of_different_shapes_still_make_an_ensemble():
+    nets = [network_and_regressor(6, hidden, "tanh", seed=k)[1].networks[0] for k, hidden in enumerate([[8], [5]])]
+    reg = PoseRegressor(nets, [f"c{i}" for i in range(6)])
+    x = np.random.default_rng(6).normal(size=6)
+    np.testing.assert_array_equal(reg.predict_members(x), np.stack([n.predict(x) for n in nets]))

@@ -27,7 +27,7 @@ from pipeline.errors import DescriptorError, PipelineError
 from pipeline.io import Outputs
 from pipeline.marks import Mark
 from pipeline.model import PoseRegressor, nearest_distances
-from pipeline.parallel import default_workers, process_pool
+from pipeline.parallel import process_pool
 from pipeline.provenance import differences
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
@@ -160,15 +160,24 @@ class NeuralPositioner:
 
     def command(self, measurement: Measurement) -> Command:
         each = self.estimates(measurement.feature_error)
+        k = len(each)
+        # each.mean(axis=0) and, below, .std(axis=0, ddof=1): numpy's own arithmetic, the same
+        # bits, without their Python wrappers (a tenth of the move's budget)
+        estimate = np.add.reduce(each, axis=0) / k
         spread = None
-        if len(each) > 1:
+        if k > 1:
             # the disagreement train measured (spread_q99) is of the bias-corrected networks:
             # compare like with like whether or not the bias is subtracted from the estimate
-            if self._biases is None:
-                self._biases = self.regressor.reference_biases()
-            centred = each if self.subtract_reference else each - self._biases
-            spread = centred.std(axis=0, ddof=1)
-        return Command("displacement", each.mean(axis=0), spread)
+            if self.subtract_reference:
+                d = each - estimate
+            else:
+                if self._biases is None:
+                    self._biases = self.regressor.reference_biases()
+                centred = each - self._biases
+                d = centred - np.add.reduce(centred, axis=0) / k
+            np.multiply(d, d, out=d)
+            spread = np.sqrt(np.add.reduce(d, axis=0) / (k - 1))
+        return Command("displacement", estimate, spread)
 
     def spread_q99(self, command: Command) -> float | None:
         """The networks' disagreement, per axis over its 99th percentile about the reference, at
@@ -193,7 +202,7 @@ class NeuralPositioner:
     @classmethod
     def fit(cls, model: str, cfg: NeuralModelConfig, params: Any, out: Outputs, progress: bool = True,
             workers: int | None = None) -> dict:
-        """Train ``cfg.networks`` networks on the dataset's descriptor table (on every core) and
+        """Train ``cfg.networks`` networks on the dataset's descriptor table (a process each) and
         stage the model files, the metrics and the learning curve in ``out``."""
         from pipeline.training import rms_per_axis  # torch: only where a network is trained
 
@@ -207,7 +216,9 @@ class NeuralPositioner:
         # out of the fit, and the disagreement scale (spread_q99) is measured on those alone.
         held = held_out_pairs(data.about_samples) if cfg.reference_weight > 0 else None
         fitted = data if held is None else replace(data, x_about=data.x_about[~held], y_about=data.y_about[~held])
-        fits = _train_networks(cfg, seeds, fitted, workers or default_workers(), progress, f"train {model}")
+        # one process a network, even beyond the cores: three networks on two cores finish in
+        # 1.5 networks' time where two at a time take two (each network's bits are its own)
+        fits = _train_networks(cfg, seeds, fitted, workers or len(seeds), progress, f"train {model}")
         reg = PoseRegressor([f.network for f in fits], data.columns)
         about = _about_reference(reg, data, held, cfg.reference_bias)
         ds = params.source(cfg.dataset)

@@ -1,11 +1,13 @@
 """Geometric-moment descriptors of the gradient image (paper sections 4.3, 4.4 and 4.8).
 
 Preprocessing (4.3): the Prewitt derivatives ``Gx``, ``Gy`` (``cv2.filter2D``) give the
-gradient magnitude ``G = sqrt(Gx² + Gy²)``, which is divided by its mean, so that a global
-change of lighting gain (and, through the derivative, of offset) leaves it unchanged:
-``f = G / mean(G)``.
+gradient magnitude ``G = sqrt(Gx² + Gy²)``, which the paper divides by its mean, so that a
+global change of lighting gain (and, through the derivative, of offset) leaves it unchanged:
+``f = G / mean(G)``. Every value below is a ratio of moments (to ``m00``), in which that
+division cancels, so the descriptor takes the moments of ``G`` (:func:`gradient_magnitudes`)
+and :func:`gradient_image` gives ``f``, the image to look at.
 
-Moments (4.4), on ``f`` with pixel coordinates ``(x, y)``:
+Moments (4.4), on ``f`` (or ``G``: the same values) with pixel coordinates ``(x, y)``:
 
 - centroid ``x̄ = m10/m00``, ``ȳ = m01/m00`` (px, eqs. 7–8);
 - the eigenvector ``v = (v1, v2)`` of the largest eigenvalue ``λ1`` of
@@ -52,6 +54,7 @@ PREWITT_Y = PREWITT_X.T.copy()
 DIFFERENCE = np.array([[-1, 0, 1]], dtype=np.float32)  # PREWITT_X = BOX_SUM · DIFFERENCE
 BOX_SUM = np.ones((3, 1), dtype=np.float32)
 MAX_ORDER = 5
+EMPTY_MEAN = 1e-6  # a gradient image of mean magnitude at most this is empty: the object is lost
 
 VARIANTS: dict[str, tuple[bool, tuple[int, ...]]] = {
     # name: (with centroid axis radii, raw moment orders)
@@ -69,19 +72,37 @@ def gradient_image(image: np.ndarray, noise_floor: float = 0.0) -> np.ndarray:
     nothing: "only the feature boundaries are visible" (section 4.3). The batch of one of
     :func:`gradient_images`.
     """
-    return gradient_images([image], noise_floor, np.float32)[0]
+    return gradient_images([image], noise_floor)[0]
 
 
-def gradient_images(images: Sequence[np.ndarray], noise_floor: float = 0.0,
-                    dtype: type = np.float32) -> np.ndarray:
-    """:func:`gradient_image` of each of ``n`` images of one shape, stacked: (n, H, W).
+def gradient_images(images: Sequence[np.ndarray], noise_floor: float = 0.0) -> np.ndarray:
+    """:func:`gradient_image` of each of ``n`` images of one shape, stacked: float32 (n, H, W).
+
+    :func:`gradient_magnitudes`, each image divided by its mean (numpy's float32 pairwise sum,
+    then a float64 division, to float32).
+    """
+    g = gradient_magnitudes(images, noise_floor)
+    n, h, w = g.shape
+    means = [float(np.float32(total / (h * w))) for total in np.add.reduce(g.reshape(n, h * w), axis=1).tolist()]
+    for mean in means:
+        if not math.isfinite(mean) or mean <= EMPTY_MEAN:
+            raise DescriptorError("moments: the gradient image is empty (zero moment mass; object lost)")
+    np.divide(g, np.array(means, np.float32).reshape(n, 1, 1), out=g)
+    return g
+
+
+def gradient_magnitudes(images: Sequence[np.ndarray], noise_floor: float = 0.0) -> np.ndarray:
+    """The Prewitt gradient magnitude ``G`` of each of ``n`` images of one shape, less its noise
+    floor, not normalised: float32 (n, H, W).
+
+    What the descriptor takes its moments of. The paper divides ``G`` by its mean (4.3); every
+    value of the descriptor is a ratio of moments (to ``m00``), in which that division cancels,
+    so it is left to :func:`gradient_images`, the image to look at.
 
     The filters run image by image (into one stack); every later step is one call over the
     stack (the cameras of a stereo frame), where numpy's per-call cost would otherwise be paid
-    per image. Each image gets the bits it gets alone: the arithmetic is elementwise, the
-    medians are order statistics, and numpy reduces each row of a stack as it reduces that
-    image alone (pairwise, in float32). ``dtype`` float64 holds the same float32 values, for
-    :func:`raw_moments_stack`.
+    per image. Each image gets the bits it gets alone: the arithmetic is elementwise and the
+    medians are order statistics.
     """
     n = len(images)
     if n == 0:
@@ -121,15 +142,9 @@ def gradient_images(images: Sequence[np.ndarray], noise_floor: float = 0.0,
         np.subtract(g, floors.reshape(n, 1, 1), out=g)
         if exact:  # a selection, x if x > 0 else 0: max(x, 0) for the finite values here, at half the cost
             cv2.threshold(g2, 0.0, 0.0, cv2.THRESH_TOZERO, dst=g2)
-        else:  # NaN stays NaN (and fails the mean's check)
+        else:  # NaN stays NaN (and fails the mass's check)
             np.maximum(g, np.float32(0.0), out=g)
-    # each image's g.mean(): numpy's float32 pairwise sum, then float64 division, to float32
-    means = [float(np.float32(total / (h * w))) for total in np.add.reduce(g.reshape(n, h * w), axis=1).tolist()]
-    for mean in means:
-        if not math.isfinite(mean) or mean <= 1e-6:
-            raise DescriptorError("moments: the gradient image is empty (zero moment mass; object lost)")
-    np.divide(g, np.array(means, np.float32).reshape(n, 1, 1), out=g)
-    return g if dtype == np.float32 else g.astype(dtype)
+    return g
 
 
 def _medians_of_sqrt(squares: np.ndarray) -> np.ndarray:
@@ -145,11 +160,15 @@ def _medians_of_sqrt(squares: np.ndarray) -> np.ndarray:
     flat = np.array(squares[:, ::2, ::2]).reshape(len(squares), -1)  # our own copy, sorted in place
     m = flat.shape[1]
     k = m // 2
-    flat.partition(k, axis=1)  # flat[:, k] is the k-th smallest; flat[:, :k] holds the k smaller ones
+    # Squares are ≥ +0, whose float32 bit patterns order as int32 do: integer comparisons find
+    # the same order statistics at three quarters of the cost. (A NaN sorts as the largest
+    # value here; the image's mass check then fails, as it fails for a NaN median.)
+    ranked = flat.view(np.int32)
+    ranked.partition(k, axis=1)  # flat[:, k] is the k-th smallest; flat[:, :k] holds the k smaller ones
     upper = np.sqrt(flat[:, k])
     if m % 2:
         return upper.astype(np.float64)
-    return ((np.sqrt(flat[:, :k].max(axis=1)) + upper) / np.float32(2.0)).astype(np.float64)
+    return ((np.sqrt(ranked[:, :k].max(axis=1).view(np.float32)) + upper) / np.float32(2.0)).astype(np.float64)
 
 
 @functools.lru_cache(maxsize=16)
@@ -255,16 +274,17 @@ class MomentsDescriptor:
         """Per image ``[x̄, ȳ, v1, v2, r1, r2]`` and the variant's raw moments, as floats."""
         orders = self._variant[1]
         try:
-            f = gradient_images(images, self.noise_floor)
+            g = gradient_magnitudes(images, self.noise_floor)
         except DescriptorError as err:  # name the variant the user configured
             raise DescriptorError(str(err).replace("moments:", f"{self.name}:", 1)) from None
-        h, w = f.shape[1:]
+        h, w = g.shape[1:]
+        empty = EMPTY_MEAN * h * w
         rows = []
         # only the orders the variant has (≤ 3 for `moments`): a third less product
-        for s, axis in zip(moment_sums(f, max(orders)).tolist(), axes):
+        for s, axis in zip(moment_sums(g, max(orders)).tolist(), axes):
             m00 = s[0][0]
-            if not m00 > 0:
-                raise DescriptorError(f"{self.name}: zero moment mass (object lost)")
+            if not (m00 > empty and math.isfinite(m00)):
+                raise DescriptorError(f"{self.name}: the gradient image is empty (zero moment mass; object lost)")
             vals = _shape(s, m00, h, w, axis)
             for k in orders:  # m_pq = s[q][p] / m00, for p = k … 0
                 vals += [s[k - p][p] / m00 for p in range(k, -1, -1)]
