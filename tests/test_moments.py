@@ -140,6 +140,9 @@ def test_median_of_the_roots_is_numpys_median_bit_for_bit():
     for shape in [(2, 128, 128), (1, 37, 53), (3, 9, 4), (1, 1, 7)]:
         squares = (rng.uniform(0, 40, shape) ** 2).astype(np.float32)
         squares[0, :3] = 0.0  # ties, as the flat regions of an image give
+        if shape[0] > 1:  # every exponent, subnormals and inf: the partial sort ranks bit patterns
+            wide = 10.0 ** rng.uniform(-44, 38, squares[1].shape)
+            squares[1] = np.where(rng.random(wide.shape) < 0.01, np.inf, wide).astype(np.float32)
         got = _medians_of_sqrt(squares)
         want = [np.median(np.sqrt(s[::2, ::2])) for s in squares]
         assert [float(x) for x in got] == [float(x) for x in want]
