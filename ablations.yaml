@@ -738,6 +738,29 @@ ablations:
       - {metric: converged_started, of: wide, at_ratio: 3}
     why: As for the valve.
 
+  seeds_generalisation_cylinder_head:
+    section: "issue 9"
+    claim: >-
+      The cylinder head's network converges from starts at twice its training range whatever
+      its seeds: retrained from other seeds (the networks, the acquisition, the trials), at
+      least 95 % of the trials at 2 × still converge.
+    experiment: table3_cylinder_head
+    variants:
+      wide: ["experiments.table3_cylinder_head.ratios=[1,2,3]"]
+      wide_train_seeds: ["experiments.table3_cylinder_head.ratios=[1,2,3]", models.cylinder_head_moments.seed=108]
+      wide_data_seeds: ["experiments.table3_cylinder_head.ratios=[1,2,3]", datasets.cylinder_head.seed=105,
+                        experiments.table3_cylinder_head.seed=111]
+    agree_if:
+      - {metric: converged, of: [wide, wide_train_seeds, wide_data_seeds], at_ratio: 2, at_least: 0.95}
+    also_show:
+      - {metric: converged, of: [wide, wide_train_seeds, wide_data_seeds], at_ratio: 3}
+      - {metric: final_t_mm, of: [wide, wide_train_seeds, wide_data_seeds], at_ratio: 2}
+      - {metric: final_t_mm, of: [wide, wide_train_seeds, wide_data_seeds], at_ratio: 3}
+    why: >-
+      The convergence domain (the domain stage, 40 starts a ratio) moved with the networks'
+      last bits: 25 % at 5 × before b9fc9c8, 12 % after. This measures the near ratios on 100
+      trials at three seed sets; the far ones are shown, not judged.
+
   generalisation_table4:
     section: "6"
     claim: >-
