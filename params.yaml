@@ -457,7 +457,7 @@ models:                      # train@<model> → data/models/<model>.*
     reference_bias: intercept # the quadratic intercept over its captures: their mean is off by the curvature (ablations)
 
 analytic_models:             # the build stage → data/models/<model>.* (every entry): the analytic peers the method is compared with
-  points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout) (no learning: the reference frame and the 3-D layout)
+  points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout)
     controller: ibvs
     dataset: points4
     cameras: [left]

@@ -3,7 +3,8 @@
     python benchmarks/bench.py [--repeat 500] [--json FILE]
 
 Timed on one core (torch and OpenCV are pinned to one thread, as in training). ``--json``
-also writes ``{"<operation>": {"median_ms": x, "p90_ms": y}, ...}``; the servo moves also
+also writes ``{"<operation>": {"median_ms": x, "p90_ms": y}, ..., "machine": {...}}`` (the CPU,
+the cores, the library versions, the load average at the end); the servo moves also
 carry ``ratio_to_floor`` (and ``ratio_to_floor_with_noise_floor``), their median over their
 primitives floor's, measured in the same run. Not a test: numbers depend on the
 machine; the README quotes them for the 2-core CI machine.
@@ -39,6 +40,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import platform
 import statistics
 import sys
 import time
@@ -48,7 +50,7 @@ from typing import Callable
 import cv2
 import numpy as np
 import torch
-from threadpoolctl import threadpool_limits
+from threadpoolctl import threadpool_info, threadpool_limits
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -64,6 +66,32 @@ from pipeline.scenes import build_scene  # noqa: E402
 from pipeline.training import build_mlp, layer_weights  # noqa: E402
 
 POSE = [12, -7, 20, 1.0, -1.5, 2.0]  # a typical displacement of the ±25 mm, ±15° range (mm, deg)
+
+
+def machine() -> dict[str, object]:
+    """What the figures were taken on: the CPU, the cores, and the libraries whose kernels they time.
+
+    numpy's partition (the noise floor's median) and sorts, OpenCV's filters and the BLAS pick
+    their SIMD kernels by CPU at run time: the same code on another CPU of as many cores can
+    differ by a few times in one primitive (docs/speed.md).
+    """
+    cpu = platform.processor() or platform.machine()
+    try:  # Linux: the first core's name, family and model (a virtual machine's name may be generic)
+        info: dict[str, str] = {}
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            if not key.strip():
+                break
+            info.setdefault(key.strip(), value.strip())
+        if "model name" in info:
+            cpu = f"{info['model name']} (family {info.get('cpu family')}, model {info.get('model')}" + (
+                ", avx512f)" if "avx512f" in info.get("flags", "").split() else ")")
+    except OSError:
+        pass
+    blas = [f"{i.get('internal_api')} {i.get('version')} ({i.get('architecture')})"
+            for i in threadpool_info() if i.get("user_api") == "blas"]
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
+            "opencv": cv2.__version__, "torch": torch.__version__, "blas": ", ".join(blas) or None}
 
 
 def timeit(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
@@ -289,8 +317,11 @@ def main() -> None:
             plain["ratio_to_floor"] = round(plain["median_ms"] / floor["median_ms"], 3)
             print(f"servo move ({scene}) without the noise floor / the primitives floor: {plain['ratio_to_floor']:.2f}")
     print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    if args.json:
-        args.json.write_text(json.dumps(out, indent=2) + "\n")
+    about = machine()
+    print("machine: " + ", ".join(f"{k} {v}" for k, v in about.items()))
+    if args.json:  # "machine" is the one key that is not an operation
+        args.json.write_text(json.dumps({**out, "machine": {**about, "load_average_1min": round(os.getloadavg()[0], 2)}},
+                                        indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -214,5 +214,6 @@ def normalised_coefficients(samples_px: np.ndarray, n_harmonics: int) -> np.ndar
     if abs(d[n_harmonics + 1]) < abs(d[n_harmonics - 1]):
         # Clockwise on screen: reverse so that D₁ dominates and its phase is meaningful.
         return normalised_coefficients(samples_px[::-1], n_harmonics)
-    phi1 = np.angle(d[n_harmonics + 1])
+    d1 = complex(d[n_harmonics + 1])
+    phi1 = math.atan2(d1.imag, d1.real)  # np.angle's value, but the C library's on every CPU (pipeline/portable_math.py)
     return d * np.exp(-1j * orders * phi1)

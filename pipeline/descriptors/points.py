@@ -22,6 +22,7 @@ import numpy as np
 from pydantic import Field
 from scipy.optimize import linear_sum_assignment
 
+from pipeline import portable_math
 from pipeline.descriptors.base import DESCRIPTORS
 from pipeline.errors import DescriptorError
 from pipeline.marks import Crosses, Mark
@@ -64,7 +65,7 @@ class PointsDescriptor:
         """Number reference points counter-clockwise in the image, starting from the left."""
         pts = _check_points(np.asarray(points_px, dtype=np.float64), self.n_points, "reference")
         rel = pts - pts.mean(axis=0)
-        order = np.argsort(np.arctan2(rel[:, 1], rel[:, 0]))
+        order = np.argsort(portable_math.atan2(rel[:, 1], rel[:, 0]))
         return {"points_px": pts[order].tolist()}
 
     # -- descriptor ----------------------------------------------------------------------

@@ -16,6 +16,7 @@ stream of ``seed`` and the robot's seed: each trial its own); ``0`` is a fixed l
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,7 +88,8 @@ class LightStream:
         e1 /= np.linalg.norm(e1)
         e2 = np.cross(d, e1)
         a, b = np.radians(self.cfg.jitter_deg) * self._rng.standard_normal(2)
-        turned = d + np.tan(np.hypot(a, b)) * (a * e1 + b * e2) / max(np.hypot(a, b), 1e-12)
+        tilt = float(np.hypot(a, b))
+        turned = d + math.tan(tilt) * (a * e1 + b * e2) / max(tilt, 1e-12)  # math: the same bits on every CPU
         turned /= np.linalg.norm(turned)
         if turned[2] > -np.sin(np.radians(5.0)):  # kept above the object's plane
             turned = d

@@ -30,6 +30,7 @@ import numpy as np
 from pydantic import Field
 from scipy.spatial import ConvexHull
 
+from pipeline import portable_math
 from pipeline.camera import PinholeCamera
 from pipeline.errors import NoViewError, ParamsError
 from pipeline.geometry import Pose
@@ -294,7 +295,7 @@ class CylinderHead:
                 xs = self.origin_xy[0] + (np.arange(self.shape_px[1]) + 0.5) * MM_PER_PX
                 ys = self.origin_xy[1] + (np.arange(self.shape_px[0]) + 0.5) * MM_PER_PX
                 sig = defects.stain_diameter_mm / 4.0
-                blot = np.exp(-((xs[None, :] - flaws.stain[0]) ** 2 + (ys[:, None] - flaws.stain[1]) ** 2)
+                blot = portable_math.exp(-((xs[None, :] - flaws.stain[0]) ** 2 + (ys[:, None] - flaws.stain[1]) ** 2)
                               / (2.0 * sig * sig))
                 tex = tex * (1.0 - defects.stain_contrast * blot)
             return tex

@@ -30,6 +30,7 @@ import numpy as np
 from pydantic import Field
 from scipy.spatial import ConvexHull
 
+from pipeline import portable_math
 from pipeline.camera import PinholeCamera
 from pipeline.errors import NoViewError, ParamsError
 from pipeline.geometry import Pose
@@ -260,7 +261,7 @@ class Valve:
         if "stain" in kinds:  # dirt on the diffuser, near the valve: less of the back light comes through
             x0, y0 = (yaw[:2, :2] @ stain_xy).tolist()
             sigma = defects.stain_diameter_mm / 4.0  # the blot's half-darkening diameter is about its size
-            blot = np.exp(-((xy[None, :] - x0) ** 2 + (xy[:, None] - y0) ** 2) / (2.0 * sigma**2))
+            blot = portable_math.exp(-((xy[None, :] - x0) ** 2 + (xy[:, None] - y0) ** 2) / (2.0 * sigma**2))
             table = table * (1.0 - defects.stain_contrast * blot)
         table = np.clip(table, 0, 255).astype(np.float32)
         origin = np.array([-TABLE_HALF_MM, -TABLE_HALF_MM, cfg.distance_mm])

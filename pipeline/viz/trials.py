@@ -37,6 +37,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from pipeline import portable_math
 from pipeline.camera import StereoRig
 from pipeline.errors import PipelineError
 from pipeline.geometry import displacement_to_pose
@@ -129,7 +130,7 @@ def _log10_abs(values: np.ndarray) -> np.ndarray:
     a = np.abs(np.asarray(values, dtype=np.float64))
     out = np.full(a.shape, np.nan)
     ok = np.isfinite(a) & (a > 0)
-    out[ok] = np.log10(a[ok])
+    out[ok] = portable_math.log10(a[ok])  # the same bits on every CPU (numpy's AVX-512 log10 rounds otherwise)
     return out
 
 
