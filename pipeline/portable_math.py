@@ -9,8 +9,8 @@ functions call the C library (:mod:`math`) on every CPU, so an output that uses 
 same bytes on a machine with AVX-512 and on one without (tests/test_portable_math.py checks
 them against numpy run with its AVX-512 kernels switched off).
 
-They cost about 0.1 µs an element: for scalars, a few values a move, or a scene built once,
-not for the servo's per-pixel work (whose primitives are exactly rounded, or OpenCV's).
+A Python call an element, so for a few values a move or a scene built once, not for the
+servo's per-pixel work (whose primitives are exactly rounded, or OpenCV's).
 """
 
 from __future__ import annotations

@@ -296,7 +296,7 @@ class CylinderHead:
                 ys = self.origin_xy[1] + (np.arange(self.shape_px[0]) + 0.5) * MM_PER_PX
                 sig = defects.stain_diameter_mm / 4.0
                 blot = portable_math.exp(-((xs[None, :] - flaws.stain[0]) ** 2 + (ys[:, None] - flaws.stain[1]) ** 2)
-                              / (2.0 * sig * sig))
+                                         / (2.0 * sig * sig))
                 tex = tex * (1.0 - defects.stain_contrast * blot)
             return tex
 
