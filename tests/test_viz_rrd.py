@@ -19,27 +19,47 @@ from rrd_contents import RrdReader, blueprints, recordings, rows, verify
 TESTS = Path(__file__).resolve().parent
 
 
-def write_demo(out: Path) -> None:
-    """A layout and two recordings, each logged through its own stream, merged."""
+def log_demo(rec, i: int) -> None:
+    """What recording ``i`` of the demo logs: static and temporal rows, rows of one entity with
+    other components, a row of two archetypes, columns, a property and a name."""
+    rec.log("x", rr.SeriesLines(names=["a", "b"]), static=True)
+    rec.log("note", rr.TextDocument("first"), static=True)
+    rec.log("note", rr.TextDocument("second"), static=True)  # the later row wins
+    rec.log("cam", rr.Transform3D(translation=[1.0, 2.0, 3.0]), rr.Pinhole(focal_length=100.0, resolution=[64, 48]),
+            static=True)
+    for t in range(5):
+        rec.set_time("move", sequence=t)
+        rec.log("x", rr.Scalars([float(t), float(i)]))
+        rec.log("y", rr.Points2D([[t, i]]))
+        if t == 2:
+            rec.log("y", rr.Points2D([[t, i], [i, t]], radii=2.0))  # more components: a chunk of its own
+            rec.log("x", rr.TextDocument(f"at move {t}"))
+    rec.send_columns("z", indexes=[rr.TimeColumn("move", sequence=[0, 3])],
+                     columns=rr.Scalars.columns(scalars=[1.0, 2.0]))
+    rec.send_property("p", rr.AnyValues(value=i))
+    rec.send_recording_name(f"run {i}")
+
+
+def write_demo(out: Path, writer: str = "stream") -> None:
+    """A layout and two recordings, merged: each logged through its own SDK stream and
+    normalised (``writer="stream"``), or kept by a :class:`rrd.StoreWriter` (``"memory"``)."""
     parts = out.parent / "parts"
     parts.mkdir()
     blueprint = layout.fix_ids(rrb.Blueprint(rrb.TimeSeriesView(origin="x", name="x")), "demo")
     rrd.write_blueprint(blueprint, "demo", parts / "layout.rbl")
     stores = [parts / "layout.rbl"]
     for i in range(2):
-        rec = rrd.recording_stream("demo", f"run{i}")
-        rec.save(parts / f"{i}.raw")
-        rec.log("x", rr.SeriesLines(names=["a", "b"]), static=True)
-        rec.log("note", rr.TextDocument("first"), static=True)
-        rec.log("note", rr.TextDocument("second"), static=True)  # the later row wins
-        for t in range(5):
-            rec.set_time("move", sequence=t)
-            rec.log("x", rr.Scalars([float(t), float(i)]))
-            rec.log("y", rr.Points2D([[t, i]]))
-        rec.send_property("p", rr.AnyValues(value=i))
-        rec.flush()
-        rec.disconnect()
-        rrd.write_store(parts / f"{i}.raw", parts / f"{i}.rrd", "demo", f"run{i}", store_index=i + 1)
+        if writer == "stream":
+            rec = rrd.recording_stream("demo", f"run{i}")
+            rec.save(parts / f"{i}.raw")
+            log_demo(rec, i)
+            rec.flush()
+            rec.disconnect()
+            rrd.write_store(parts / f"{i}.raw", parts / f"{i}.rrd", "demo", f"run{i}", store_index=i + 1)
+        else:
+            memory = rrd.StoreWriter()
+            log_demo(memory, i)
+            memory.write(parts / f"{i}.rrd", "demo", f"run{i}", store_index=i + 1)
         stores.append(parts / f"{i}.rrd")
     rrd.merge(stores, out)
 
@@ -67,6 +87,17 @@ def test_two_processes_write_the_same_bytes(tmp_path):
         subprocess.run([sys.executable, "-c", code], check=True, env=env)
         outs.append(out.read_bytes())
     assert outs[0] == outs[1]
+
+
+def test_a_store_writer_writes_the_bytes_the_stream_writes(demo, tmp_path):
+    out = tmp_path / "memory.rrd"
+    write_demo(out, writer="memory")
+    assert out.read_bytes() == demo.read_bytes()
+
+
+def test_a_store_writer_refuses_a_row_on_no_timeline():
+    with pytest.raises(ValueError, match="entity x was logged on no timeline but the wall clock"):
+        rrd.StoreWriter().log("x", rr.Scalars(1.0))  # no set_time
 
 
 def test_ids_are_renumbered_in_logging_order_and_the_wall_clock_is_gone(demo):

@@ -18,7 +18,10 @@ output). A file here is written in three steps:
    message, in place, and end the file without a footer (:func:`finish_merged`), as the SDK
    does with ``save(..., write_footer=False)``; check that every store made it.
 
-Steps 1–2 run once per trial, in whichever process ran it; step 3 once per output.
+Steps 1–2 run once per trial, in whichever process ran it; step 3 once per output. A trial
+takes a shortcut through steps 1–2 (:class:`StoreWriter`): it keeps its logging calls in memory
+and makes the chunks the stream's batcher would make, so it writes the same store without a
+file written, flushed and read back (a third of a trial's recording time).
 
 Why no footer: the footer is an index of the chunks that Rerun builds from hash maps, whose
 order is random per process, so its bytes change every run with the same content; and the
@@ -39,8 +42,9 @@ import struct
 import subprocess
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable
+from typing import Any, Iterable
 
 import pyarrow as pa
 import rerun as rr
@@ -91,16 +95,24 @@ def normalised_chunks(chunks: Iterable[Chunk], store_index: int) -> list[Chunk]:
     row_rank = {r: i + 1 for i, r in enumerate(rows)}
     if len(row_rank) != len(rows):
         raise ValueError("two rows share a row id")
+    return _renumbered([(b, [row_rank[bytes(r)] for r in b.column(ROW_ID_COLUMN).to_pylist()]) for b in batches],
+                       store_index)
+
+
+def _renumbered(batches: list[tuple[pa.RecordBatch, list[int]]], store_index: int) -> list[Chunk]:
+    """Chunks from record batches whose rows have the logging-order ranks given (1, 2, …; one list
+    a batch): row ids TUID(store_index + 1, rank), no wall-clock timeline, chunks in the order of
+    their first row and numbered so (:func:`normalised_chunks`)."""
     time_ns = store_index + 1
     out: list[tuple[int, dict, list, list]] = []
-    for batch in batches:
-        first_row = min(row_rank[bytes(r)] for r in batch.column(ROW_ID_COLUMN).to_pylist())
+    for batch, ranks in batches:
+        first_row = min(ranks)
         fields, columns = [], []
         for field, column in zip(batch.schema, batch.columns):
             if field.name in WALL_CLOCK_TIMELINES:
                 continue
             if field.name == ROW_ID_COLUMN:
-                column = pa.array([tuid(time_ns, row_rank[bytes(r)]) for r in column.to_pylist()], type=column.type)
+                column = pa.array([tuid(time_ns, rank) for rank in ranks], type=column.type)
             fields.append(field)
             columns.append(column)
         was_temporal = any(f.metadata and f.metadata.get(b"rerun:kind") == b"index" for f in batch.schema)
@@ -127,6 +139,97 @@ def write_store(raw: Path, out: Path, application_id: str, recording_id: str, st
     (entry,) = reader.recordings()
     chunks = normalised_chunks(reader.stream(store=entry).to_chunks(), store_index)
     LazyChunkStream.from_iter(chunks).write_rrd(out, application_id=application_id, recording_id=recording_id)
+
+
+class _Arrow:
+    """An Arrow array as a component batch (what ``rr.ComponentColumn`` takes)."""
+
+    def __init__(self, array: pa.Array) -> None:
+        self.array = array
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+@dataclass
+class _Row:
+    rank: int  # the row's place in the logging order, from 1
+    times: dict[str, int] | None  # sequence timelines; None: static
+    components: dict[Any, pa.Array]  # descriptor → the row's values
+
+
+class StoreWriter:
+    """One recording's logging calls, kept in memory and written as a normalised store.
+
+    It takes the calls a trial recording makes of an ``rr.RecordingStream`` (``set_time`` on
+    sequence timelines, ``log``, ``send_columns``, ``send_property``, ``send_recording_name``),
+    and :meth:`write` makes the chunks that :func:`recording_stream`'s batcher makes at its one
+    flush: the ``log`` rows of one entity with the same timelines and the same components (by
+    descriptor and datatype) form one chunk, in logging order, and every other call is a chunk
+    of its own. Written through :func:`_renumbered`, as :func:`write_store` writes what the
+    stream saved: the same bytes (tests/test_viz_rrd.py compares them).
+    """
+
+    def __init__(self) -> None:
+        self._times: dict[str, int] = {}
+        self._rows: dict[tuple, list[_Row]] = {}  # by (entity, timelines, components): the batcher's groups
+        self._chunks: list[tuple[int, Chunk]] = []  # (first rank, chunk) of the other calls
+        self._count = 0
+
+    def _ranks(self, n: int) -> int:
+        first = self._count + 1
+        self._count += n
+        return first
+
+    def set_time(self, timeline: str, *, sequence: int) -> None:
+        self._times[timeline] = int(sequence)
+
+    def log(self, entity_path: str, entity: Any, *extra: Any, static: bool = False) -> None:
+        components: dict[Any, pa.Array] = {}
+        for item in (entity, *extra):
+            batches = item.as_component_batches() if hasattr(item, "as_component_batches") else item
+            for batch in batches:
+                descriptor, array = batch.component_descriptor(), batch.as_arrow_array()
+                if array is not None:
+                    components.setdefault(descriptor, array)  # the first of a repeated component, as the SDK
+        if not static and not self._times:
+            raise ValueError(f"entity {entity_path} was logged on no timeline but the wall clock")
+        times = None if static else dict(self._times)
+        key = (entity_path, None if times is None else tuple(times),
+               frozenset((d, a.type) for d, a in components.items()))
+        self._rows.setdefault(key, []).append(_Row(self._ranks(1), times, components))
+
+    def send_columns(self, entity_path: str, indexes: Iterable[Any], columns: Iterable[Any]) -> None:
+        chunk = Chunk.from_columns(entity_path, indexes=indexes, columns=columns)
+        self._chunks.append((self._ranks(chunk.num_rows), chunk))
+
+    def send_property(self, name: str, values: Any) -> None:
+        chunk = Chunk.from_property(name, values)
+        self._chunks.append((self._ranks(chunk.num_rows), chunk))
+
+    def send_recording_name(self, name: str) -> None:
+        self.log("/__properties", rr.archetypes.RecordingInfo(name=name), static=True)
+
+    def chunks(self, store_index: int) -> list[Chunk]:
+        """The store's chunks, normalised for its place ``store_index`` in the file."""
+        batches = [(chunk.to_record_batch(), list(range(first, first + chunk.num_rows)))
+                   for first, chunk in self._chunks]
+        for (entity_path, timelines, _), rows in self._rows.items():
+            descriptors = list(rows[0].components)
+            indexes = [rr.TimeColumn(t, sequence=[r.times[t] for r in rows]) for t in timelines or ()]
+            columns = []
+            for d in descriptors:
+                arrays = [r.components[d] for r in rows]
+                values = _Arrow(pa.concat_arrays(arrays))
+                columns.append(rr.ComponentColumn(d, values, lengths=[len(a) for a in arrays]))
+            chunk = Chunk.from_columns(entity_path, indexes=indexes, columns=columns)
+            batches.append((chunk.to_record_batch(), [r.rank for r in rows]))
+        return _renumbered(batches, store_index)
+
+    def write(self, out: Path, application_id: str, recording_id: str, store_index: int) -> None:
+        """Write the store to ``out`` (a part for :func:`merge`), its chunks numbered from ``store_index``."""
+        LazyChunkStream.from_iter(self.chunks(store_index)).write_rrd(out, application_id=application_id,
+                                                                      recording_id=recording_id)
 
 
 def write_blueprint(blueprint: rrb.Blueprint, application_id: str, out: Path) -> None:

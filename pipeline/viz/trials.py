@@ -172,14 +172,15 @@ class _Rows:
 
 
 class TrialRecording:
-    """One trial as one Rerun recording, on ``stream`` (a file sink or a live viewer).
+    """One trial as one Rerun recording, on ``stream``: a :class:`rrd.StoreWriter` for a file, an SDK
+    stream for a live viewer.
 
     Holds only this trial's state, so trials can be recorded in any process: build it with
     :meth:`to_file` and :meth:`finish` writes the normalised part file the merge expects. A live
     stream gets every row as it happens; a file gets the time series at the end (:class:`_Rows`).
     """
 
-    def __init__(self, stream: rr.RecordingStream, trial_layout: TrialLayout, rig: StereoRig,
+    def __init__(self, stream: rr.RecordingStream | rrd.StoreWriter, trial_layout: TrialLayout, rig: StereoRig,
                  positioners: Sequence[Any], reference_images: dict[str, dict[str, np.ndarray]],
                  rotation_center_mm: float, ratio: float, trial: int, ratio_label: str,
                  scene_points_mm: np.ndarray | None = None) -> None:
@@ -190,7 +191,6 @@ class TrialRecording:
         self.reference_images = reference_images  # by stage, then camera
         self.center_mm = rotation_center_mm
         self.ratio, self.trial, self.ratio_label = ratio, trial, ratio_label
-        self._raw: Path | None = None
         self._part: Path | None = None
         self._store_index = 0
         self._stage: str | None = None
@@ -208,12 +208,8 @@ class TrialRecording:
         """A trial recorded to ``part`` (normalised at :meth:`finish`); ``store_index`` ≥ 1 is its
         place in the merged file (0 is the layout). ``batched=False`` logs every row as it comes,
         as a live stream does (the same rows)."""
-        trial_layout: TrialLayout = kwargs["trial_layout"]
-        stream = rrd.recording_stream(trial_layout.application_id, recording_id)
-        raw = part.with_name(part.name + ".raw")
-        stream.save(raw)
-        recording = TrialRecording(stream, **kwargs)
-        recording._raw, recording._part, recording._store_index = raw, part, store_index
+        recording = TrialRecording(rrd.StoreWriter(), **kwargs)
+        recording._part, recording._store_index = part, store_index
         recording._recording_id = recording_id
         recording._batched = batched
         return recording
@@ -390,14 +386,15 @@ class TrialRecording:
         return "\n".join(lines)
 
     def finish(self) -> None:
-        """Flush and close; a file recording is then normalised into its part file."""
+        """Write a file recording's part file, normalised; flush and close a live stream."""
+        if isinstance(self.rec, rrd.StoreWriter):
+            assert self._part is not None
+            self.rec.write(self._part, self.layout.application_id, self._recording_id, self._store_index)
+            return
         try:
             self.rec.flush()
         finally:
             self.rec.disconnect()
-        if self._raw is not None and self._part is not None:
-            rrd.write_store(self._raw, self._part, self.layout.application_id, self._recording_id, self._store_index)
-            self._raw.unlink(missing_ok=True)
 
 
 class TrialRecorder:
@@ -479,7 +476,8 @@ class TrialRecorder:
     def discard(self) -> None:
         """Drop what was recorded (the stage failed): nothing is written to ``out_path``."""
         if self._current is not None:
-            self._current.rec.disconnect()
+            if not isinstance(self._current.rec, rrd.StoreWriter):  # a file's rows are only in memory
+                self._current.rec.disconnect()
             self._current = None
         if self._parts is not None and self._owner:
             shutil.rmtree(self._parts, ignore_errors=True)
