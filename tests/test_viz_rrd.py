@@ -100,6 +100,19 @@ def test_a_store_writer_refuses_a_row_on_no_timeline():
         rrd.StoreWriter().log("x", rr.Scalars(1.0))  # no set_time
 
 
+def test_a_store_writer_refuses_rows_out_of_time_order():
+    # a chunk from columns is sorted by time, where the SDK's batcher keeps the logging order
+    memory = rrd.StoreWriter()
+    memory.set_time("move", sequence=3)
+    memory.log("w", rr.Scalars(3.0))
+    memory.set_time("move", sequence=1)
+    with pytest.raises(ValueError, match="entity w: a row at {'move': 1} logged after one at {'move': 3}"):
+        memory.log("w", rr.Scalars(1.0))
+    with pytest.raises(ValueError, match="entity z: the move column is not in time order"):
+        memory.send_columns("z", indexes=[rr.TimeColumn("move", sequence=[3, 1])],
+                            columns=rr.Scalars.columns(scalars=[1.0, 2.0]))
+
+
 def test_ids_are_renumbered_in_logging_order_and_the_wall_clock_is_gone(demo):
     reader = RrdReader(demo)
     for i, entry in enumerate(reader.recordings()):

@@ -167,7 +167,9 @@ class StoreWriter:
     flush: the ``log`` rows of one entity with the same timelines and the same components (by
     descriptor and datatype) form one chunk, in logging order, and every other call is a chunk
     of its own. Written through :func:`_renumbered`, as :func:`write_store` writes what the
-    stream saved: the same bytes (tests/test_viz_rrd.py compares them).
+    stream saved: the same bytes (tests/test_viz_rrd.py compares them). Rows go in time order
+    on each timeline, as a trial logs them (a ValueError otherwise): a chunk built from columns
+    is sorted by time, where the batcher keeps the logging order.
     """
 
     def __init__(self) -> None:
@@ -197,9 +199,19 @@ class StoreWriter:
         times = None if static else dict(self._times)
         key = (entity_path, None if times is None else tuple(times),
                frozenset((d, a.type) for d, a in components.items()))
-        self._rows.setdefault(key, []).append(_Row(self._ranks(1), times, components))
+        rows = self._rows.setdefault(key, [])
+        if times is not None and rows and any(times[t] < rows[-1].times[t] for t in times):
+            raise ValueError(f"entity {entity_path}: a row at {times} logged after one at {rows[-1].times}: "
+                             f"a StoreWriter takes each entity's rows in time order")
+        rows.append(_Row(self._ranks(1), times, components))
 
     def send_columns(self, entity_path: str, indexes: Iterable[Any], columns: Iterable[Any]) -> None:
+        indexes = list(indexes)
+        for index in indexes:
+            times = index.as_arrow_array().to_numpy()
+            if (times[1:] < times[:-1]).any():
+                raise ValueError(f"entity {entity_path}: the {index.timeline_name()} column is not in time order: "
+                                 f"a StoreWriter takes columns in time order")
         chunk = Chunk.from_columns(entity_path, indexes=indexes, columns=columns)
         self._chunks.append((self._ranks(chunk.num_rows), chunk))
 
