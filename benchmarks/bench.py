@@ -31,6 +31,12 @@ Operations (the JSON keys):
   (``pose_to_displacement`` of the true pose, ``geometry.servo_move``);
   ``sim_robot_move_algebra`` what the simulated robot adds (executing the move with its
   repeatability error, and the two camera poses of the next capture);
+- ``trial_<experiment>``: one whole servo trial of the experiment (its first start pose: the
+  robot placed, every capture, descriptor, estimate and move, the outcome), on one core;
+  ``trial_recorded_<experiment>`` the same trial with its Rerun recording written to a part
+  file, as evaluate writes it (``pipeline.viz.trials``), timed in turn with the first, which
+  also carries ``recording_share`` (the recording's part of the recorded trial). Each is
+  repeated ``--repeat`` / 25 times (at least 5): a trial takes tens of milliseconds;
 - ``render_<scene>_stereo``, ``capture_<scene>_stereo``, ``descriptor_<name>_<dataset>``,
   ``network_<model>``, ``extrapolation_check_<n>x<d>``.
 """
@@ -43,6 +49,7 @@ import os
 import platform
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Callable
@@ -62,8 +69,10 @@ from pipeline.descriptors.moments import PREWITT_X, PREWITT_Y  # noqa: E402
 from pipeline.geometry import displacement_to_pose, pose_to_displacement, servo_move  # noqa: E402
 from pipeline.model import Network, PoseRegressor, nearest_distances  # noqa: E402
 from pipeline.robots import robot_from_params  # noqa: E402
+from pipeline import runner  # noqa: E402
 from pipeline.scenes import build_scene  # noqa: E402
 from pipeline.training import build_mlp, layer_weights  # noqa: E402
+from pipeline.viz.trials import TrialRecorder  # noqa: E402
 
 POSE = [12, -7, 20, 1.0, -1.5, 2.0]  # a typical displacement of the ±25 mm, ±15° range (mm, deg)
 
@@ -256,6 +265,22 @@ def main() -> None:
 
     row("sim_robot_move_algebra", "sim robot: execute 2 moves + camera poses of a capture", sim_move)
 
+    # -- a whole servo trial, with and without its recording ------------------------------------
+    for experiment in ("table1", "table3_valve", "table4"):
+        keys = (f"trial_{experiment}", f"trial_recorded_{experiment}")
+        if args.only is not None and not any(args.only in k for k in keys):
+            continue
+        s = runner.setup(params, experiment)
+        start = runner.starts(s)[0]
+        with tempfile.TemporaryDirectory() as parts:
+            recorder = TrialRecorder(None, runner.layout(s), s.rig, parts=Path(parts))
+            pair = [lambda s=s, t=start: runner.run_one(s, t, None),
+                    lambda s=s, t=start, r=recorder: runner.run_one(s, t, r)]
+            stats = timeit_interleaved(pair, max(5, args.repeat // 25))
+        moves = len(runner.run_one(s, start, None))
+        rows.append((keys[0], f"servo trial {experiment} ({moves} captures), not recorded", *stats[0]))
+        rows.append((keys[1], "  the same trial with its Rerun recording (a part file)", *stats[1]))
+
     # -- rendering and capture ------------------------------------------------------------------
     pose = displacement_to_pose(POSE, 750.0)
     for scene_name in params.scenes:
@@ -316,6 +341,13 @@ def main() -> None:
         if plain and floor:  # like for like: neither has the noise floor
             plain["ratio_to_floor"] = round(plain["median_ms"] / floor["median_ms"], 3)
             print(f"servo move ({scene}) without the noise floor / the primitives floor: {plain['ratio_to_floor']:.2f}")
+    for key in [k for k in out if k.startswith("trial_recorded_")]:
+        plain = out.get("trial_" + key.removeprefix("trial_recorded_"))
+        if plain:
+            share = 1.0 - plain["median_ms"] / out[key]["median_ms"]
+            out[key]["recording_share"] = round(share, 3)
+            experiment = key.removeprefix("trial_recorded_")
+            print(f"{experiment}: the recording is {100 * share:.0f} % of a recorded trial")
     print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     about = machine()
     print("machine: " + ", ".join(f"{k} {v}" for k, v in about.items()))
