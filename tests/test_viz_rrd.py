@@ -34,6 +34,7 @@ def log_demo(rec, i: int) -> None:
         if t == 2:
             rec.log("y", rr.Points2D([[t, i], [i, t]], radii=2.0))  # more components: a chunk of its own
             rec.log("x", rr.TextDocument(f"at move {t}"))
+            rec.log("x", rr.Scalars([-1.0, float(i)]))  # a second row at this move: the later one wins
     rec.send_columns("z", indexes=[rr.TimeColumn("move", sequence=[0, 3])],
                      columns=rr.Scalars.columns(scalars=[1.0, 2.0]))
     rec.send_property("p", rr.AnyValues(value=i))
