@@ -22,11 +22,20 @@ TESTS = Path(__file__).resolve().parent
 def log_demo(rec, i: int) -> None:
     """What recording ``i`` of the demo logs: static and temporal rows, rows of one entity with
     other components, a row of two archetypes, columns, a property and a name."""
+    log_demo_start(rec)
+    log_demo_rest(rec, i)
+
+
+def log_demo_start(rec) -> None:
+    """What every recording of the demo logs first."""
     rec.log("x", rr.SeriesLines(names=["a", "b"]), static=True)
     rec.log("note", rr.TextDocument("first"), static=True)
     rec.log("note", rr.TextDocument("second"), static=True)  # the later row wins
     rec.log("cam", rr.Transform3D(translation=[1.0, 2.0, 3.0]), rr.Pinhole(focal_length=100.0, resolution=[64, 48]),
             static=True)
+
+
+def log_demo_rest(rec, i: int) -> None:
     for t in range(5):
         rec.set_time("move", sequence=t)
         rec.log("x", rr.Scalars([float(t), float(i)]))
@@ -43,12 +52,15 @@ def log_demo(rec, i: int) -> None:
 
 def write_demo(out: Path, writer: str = "stream") -> None:
     """A layout and two recordings, merged: each logged through its own SDK stream and
-    normalised (``writer="stream"``), or kept by a :class:`rrd.StoreWriter` (``"memory"``)."""
+    normalised (``writer="stream"``), or kept by a :class:`rrd.StoreWriter` (``"memory"``), or
+    by a copy of one StoreWriter that logged the start once (``"copy"``)."""
     parts = out.parent / "parts"
     parts.mkdir()
     blueprint = layout.fix_ids(rrb.Blueprint(rrb.TimeSeriesView(origin="x", name="x")), "demo")
     rrd.write_blueprint(blueprint, "demo", parts / "layout.rbl")
     stores = [parts / "layout.rbl"]
+    start = rrd.StoreWriter()
+    log_demo_start(start)
     for i in range(2):
         if writer == "stream":
             rec = rrd.recording_stream("demo", f"run{i}")
@@ -57,6 +69,10 @@ def write_demo(out: Path, writer: str = "stream") -> None:
             rec.flush()
             rec.disconnect()
             rrd.write_store(parts / f"{i}.raw", parts / f"{i}.rrd", "demo", f"run{i}", store_index=i + 1)
+        elif writer == "copy":
+            memory = start.copy()
+            log_demo_rest(memory, i)
+            memory.write(parts / f"{i}.rrd", "demo", f"run{i}", store_index=i + 1)
         else:
             memory = rrd.StoreWriter()
             log_demo(memory, i)
@@ -93,6 +109,12 @@ def test_two_processes_write_the_same_bytes(tmp_path):
 def test_a_store_writer_writes_the_bytes_the_stream_writes(demo, tmp_path):
     out = tmp_path / "memory.rrd"
     write_demo(out, writer="memory")
+    assert out.read_bytes() == demo.read_bytes()
+
+
+def test_copies_of_a_store_writer_go_on_as_the_writer_would(demo, tmp_path):
+    out = tmp_path / "copy.rrd"
+    write_demo(out, writer="copy")  # the second copy is made after the first has logged more
     assert out.read_bytes() == demo.read_bytes()
 
 

@@ -182,6 +182,18 @@ def test_a_file_gets_the_rows_a_live_stream_gets(two_stage, tmp_path, monkeypatc
         assert _rows_by_entity(two_stage, rid) == _rows_by_entity(unbatched, rid)
 
 
+def test_trials_started_from_the_recorders_static_rows_are_the_trials_that_log_their_own(two_stage, tmp_path,
+                                                                                         monkeypatch):
+    """The recorder logs a trial's static rows once and starts each trial from a copy: the same
+    bytes as each trial logging them itself."""
+    to_file = TrialRecording.to_file
+    monkeypatch.setattr(TrialRecording, "to_file", staticmethod(
+        lambda *args, static=None, **kwargs: to_file(*args, **kwargs)))
+    own = tmp_path / "demo.rrd"
+    record_two_stage(own)
+    assert own.read_bytes() == two_stage.read_bytes()
+
+
 def test_the_hand_over_clears_what_was_drawn_at_its_move(two_stage):
     """A recursive clear removes what was logged before it at its time: the coarse marks of the
     hand-over move must precede the clear in row order (chunks are in the order of their rows)."""

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable
 
+import numpy as np
 import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
@@ -112,7 +113,7 @@ def _renumbered(batches: list[tuple[pa.RecordBatch, list[int]]], store_index: in
             if field.name in WALL_CLOCK_TIMELINES:
                 continue
             if field.name == ROW_ID_COLUMN:
-                column = pa.array([tuid(time_ns, rank) for rank in ranks], type=column.type)
+                column = _row_ids(time_ns, ranks, column.type)
             fields.append(field)
             columns.append(column)
         was_temporal = any(f.metadata and f.metadata.get(b"rerun:kind") == b"index" for f in batch.schema)
@@ -131,6 +132,15 @@ def _renumbered(batches: list[tuple[pa.RecordBatch, list[int]]], store_index: in
         (chunk,) = Chunk.from_record_batch(batch)  # row ids and chunk id present: both kept
         chunks_out.append(chunk)
     return chunks_out
+
+
+def _row_ids(time_ns: int, ranks: list[int], type_: pa.DataType) -> pa.Array:
+    """The row-id column TUID(time_ns, rank) of each rank, as :func:`tuid` spells them (one
+    buffer of big-endian pairs rather than a bytes object a row)."""
+    ids = np.empty(len(ranks), dtype=[("time_ns", ">u8"), ("inc", ">u8")])
+    ids["time_ns"] = time_ns
+    ids["inc"] = ranks
+    return pa.Array.from_buffers(type_, len(ranks), [None, pa.py_buffer(ids.tobytes())])
 
 
 def write_store(raw: Path, out: Path, application_id: str, recording_id: str, store_index: int) -> None:
@@ -177,6 +187,16 @@ class StoreWriter:
         self._rows: dict[tuple, list[_Row]] = {}  # by (entity, timelines, components): the batcher's groups
         self._chunks: list[tuple[int, Chunk]] = []  # (first rank, chunk) of the other calls
         self._count = 0
+
+    def copy(self) -> "StoreWriter":
+        """A writer that has had the calls this one has had (so far): a trial's static rows are
+        logged once and each trial starts from a copy. The rows themselves are shared, never changed."""
+        other = StoreWriter()
+        other._times = dict(self._times)
+        other._rows = {key: list(rows) for key, rows in self._rows.items()}
+        other._chunks = list(self._chunks)
+        other._count = self._count
+        return other
 
     def _ranks(self, n: int) -> int:
         first = self._count + 1

@@ -27,6 +27,7 @@ SDK's cost is per call), a live viewer each row as it happens: the same rows eit
 
 from __future__ import annotations
 
+import functools
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -102,6 +103,45 @@ def _png_bytes(image: np.ndarray) -> bytes:
 
 def _png(image: np.ndarray) -> rr.EncodedImage:
     return rr.EncodedImage(contents=_png_bytes(image), media_type="image/png")
+
+
+def _reference_png(image: np.ndarray) -> rr.EncodedImage:
+    """:func:`_png` of a reference image: the same few images start every trial of an experiment."""
+    return rr.EncodedImage(contents=_png_of(image.tobytes(), image.shape, image.dtype.str), media_type="image/png")
+
+
+@functools.lru_cache(maxsize=16)
+def _png_of(raw: bytes, shape: tuple[int, ...], dtype: str) -> bytes:
+    return _png_bytes(np.frombuffer(raw, dtype=dtype).reshape(shape))
+
+
+def _log_static(rec: rr.RecordingStream | rrd.StoreWriter, trial_layout: TrialLayout, rig: StereoRig,
+                stages: dict[str, Any], scene_points_mm: np.ndarray | None) -> None:
+    """What every trial logs first, static: the rig's cameras, the scene, the plots' styles."""
+    cam = rig.camera
+    rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
+    for c in trial_layout.cameras:
+        entity = layout.camera_entity(c)
+        rec.log(entity, rr.Transform3D(translation=rig.camera_in_rig(c).translation_mm), static=True)
+        pinhole = rr.Pinhole(image_from_camera=cam.intrinsic_matrix(), resolution=[cam.width_px, cam.height_px],
+                             image_plane_distance=100.0)
+        rec.log(entity, pinhole, static=True)
+    if scene_points_mm is not None:
+        rec.log(layout.SCENE, rr.Points3D(scene_points_mm, radii=4.0, colors=SCENE_COLOR), static=True)
+    rec.log(layout.REFERENCE_POSE, rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]],
+                                              colors=REFERENCE_POSE_COLOR), static=True)
+    for stage in trial_layout.stages:
+        marker = STAGE_MARKERS.get(stage, "Circle")
+        for plot in layout.AXIS_PLOTS + (layout.SPREAD_PLOTS if trial_layout.spread else ()):
+            names = [trial_layout.series_name(a, stage) for a in plot.axes]
+            colors = [AXIS_COLORS[a] for a in plot.axes]
+            rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=names, colors=colors, widths=1.5),
+                    rr.SeriesPoints(names=names, colors=colors, markers=[marker] * len(names), marker_sizes=3.0),
+                    static=True)
+        name = trial_layout.series_name("image error", stage)
+        plot = layout.image_error_plot(stages[stage].image_error_name)
+        rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=name, colors=(220, 220, 220), widths=1.5),
+                rr.SeriesPoints(names=name, colors=(220, 220, 220), markers=marker, marker_sizes=3.0), static=True)
 
 
 def _fmt(x: float, digits: int = 3) -> str:
@@ -183,7 +223,7 @@ class TrialRecording:
     def __init__(self, stream: rr.RecordingStream | rrd.StoreWriter, trial_layout: TrialLayout, rig: StereoRig,
                  positioners: Sequence[Any], reference_images: dict[str, dict[str, np.ndarray]],
                  rotation_center_mm: float, ratio: float, trial: int, ratio_label: str,
-                 scene_points_mm: np.ndarray | None = None) -> None:
+                 scene_points_mm: np.ndarray | None = None, static_logged: bool = False) -> None:
         self.rec = stream
         self.layout = trial_layout
         self.rig = rig
@@ -200,15 +240,18 @@ class TrialRecording:
         self._batched = False  # set by :meth:`to_file`
         self._move = 0
         self._rows: dict[tuple[str, str], _Rows] = {}  # a file recording's time series, by (entity, kind)
-        self._start_static(scene_points_mm)
+        if not static_logged:  # else ``stream`` is a copy of :meth:`static_rows`' writer
+            _log_static(stream, trial_layout, rig, self.stages, scene_points_mm)
 
     @staticmethod
     def to_file(part: Path, store_index: int, recording_id: str, batched: bool = True,
-                **kwargs: Any) -> "TrialRecording":
+                static: rrd.StoreWriter | None = None, **kwargs: Any) -> "TrialRecording":
         """A trial recorded to ``part`` (normalised at :meth:`finish`); ``store_index`` ≥ 1 is its
         place in the merged file (0 is the layout). ``batched=False`` logs every row as it comes,
-        as a live stream does (the same rows)."""
-        recording = TrialRecording(rrd.StoreWriter(), **kwargs)
+        as a live stream does (the same rows). ``static``: :meth:`static_rows` of the same
+        arguments, made once for many trials (what every trial logs first)."""
+        writer = rrd.StoreWriter() if static is None else static.copy()
+        recording = TrialRecording(writer, static_logged=static is not None, **kwargs)
         recording._part, recording._store_index = part, store_index
         recording._recording_id = recording_id
         recording._batched = batched
@@ -237,31 +280,13 @@ class TrialRecording:
         self._rows = {}
 
     # --- what every trial logs ------------------------------------------------------------
-    def _start_static(self, scene_points_mm: np.ndarray | None) -> None:
-        rec, cam = self.rec, self.rig.camera
-        rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
-        for c in self.layout.cameras:
-            entity = layout.camera_entity(c)
-            rec.log(entity, rr.Transform3D(translation=self.rig.camera_in_rig(c).translation_mm), static=True)
-            pinhole = rr.Pinhole(image_from_camera=cam.intrinsic_matrix(), resolution=[cam.width_px, cam.height_px],
-                                 image_plane_distance=100.0)
-            rec.log(entity, pinhole, static=True)
-        if scene_points_mm is not None:
-            rec.log(layout.SCENE, rr.Points3D(scene_points_mm, radii=4.0, colors=SCENE_COLOR), static=True)
-        rec.log(layout.REFERENCE_POSE, rr.Boxes3D(half_sizes=[[self.rig.baseline_mm / 2 + 20, 15, 15]],
-                                                   colors=REFERENCE_POSE_COLOR), static=True)
-        for stage in self.layout.stages:
-            marker = STAGE_MARKERS.get(stage, "Circle")
-            for plot in layout.AXIS_PLOTS + (layout.SPREAD_PLOTS if self.layout.spread else ()):
-                names = [self.layout.series_name(a, stage) for a in plot.axes]
-                colors = [AXIS_COLORS[a] for a in plot.axes]
-                rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=names, colors=colors, widths=1.5),
-                        rr.SeriesPoints(names=names, colors=colors, markers=[marker] * len(names), marker_sizes=3.0),
-                        static=True)
-            name = self.layout.series_name("image error", stage)
-            plot = layout.image_error_plot(self.stages[stage].image_error_name)
-            rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=name, colors=(220, 220, 220), widths=1.5),
-                    rr.SeriesPoints(names=name, colors=(220, 220, 220), markers=marker, marker_sizes=3.0), static=True)
+    @staticmethod
+    def static_rows(trial_layout: TrialLayout, rig: StereoRig, positioners: Sequence[Any],
+                    scene_points_mm: np.ndarray | None = None) -> rrd.StoreWriter:
+        """A writer that has logged what a trial of these arguments logs first, for :meth:`to_file`'s ``static``."""
+        writer = rrd.StoreWriter()
+        _log_static(writer, trial_layout, rig, {p.stage: p for p in positioners}, scene_points_mm)
+        return writer
 
     def _start_stage(self, stage: str, move: int) -> None:
         """Show ``stage``'s reference (image and marks) from this move on, and only its marks."""
@@ -280,7 +305,7 @@ class TrialRecording:
         for c in self.layout.cameras:
             image = self.reference_images.get(stage, {}).get(c)
             if image is not None:
-                rec.log(f"{layout.reference_entity(c)}/image", _png(image))
+                rec.log(f"{layout.reference_entity(c)}/image", _reference_png(image))
             if c not in positioner.cameras:
                 continue
             for part, drawing in overlay(positioner.reference_marks(c), reference=True):
@@ -418,6 +443,7 @@ class TrialRecorder:
         self._parts = parts
         self._current: TrialRecording | None = None
         self._blueprint_sent = False
+        self._static: dict[tuple, rrd.StoreWriter] = {}  # TrialRecording.static_rows, by what they show
 
     @property
     def parts(self) -> Path | None:
@@ -450,8 +476,15 @@ class TrialRecorder:
             self._current = TrialRecording(stream, **kwargs)
         else:
             assert self.parts is not None
+            key = (tuple((p.stage, p.image_error_name) for p in positioners),
+                   None if scene_points_mm is None else (np.shape(scene_points_mm),
+                                                         np.asarray(scene_points_mm, dtype=np.float64).tobytes()))
+            static = self._static.get(key)
+            if static is None:
+                static = self._static[key] = TrialRecording.static_rows(self.layout, self.rig, positioners,
+                                                                        scene_points_mm)
             self._current = TrialRecording.to_file(self.part_path(self.parts, index), index + 1, recording_id,
-                                                   **kwargs)
+                                                   static=static, **kwargs)
 
     def log_step(self, step: Step) -> None:
         assert self._current is not None
