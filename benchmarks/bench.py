@@ -17,7 +17,8 @@ Operations (the JSON keys):
   20-50-6 networks (``networks`` in params, the spread included);
   ``servo_move_moments_stereo_valve`` the same on a valve pair (20-30-6);
 - ``primitives_floor_moments_stereo``: the OpenCV / numpy primitives such a move needs, timed
-  in the same run, call for call in turn with the move (so that both see the same load): for each image its float32 conversion, a Prewitt gradient (two
+  in the same run, call for call in turn with the move (so that both see the same load): for
+  each image its float32 conversion, a Prewitt gradient (two
   ``cv2.filter2D``), its magnitude (``cv2.magnitude``), its normalisation by its mean
   (``cv2.mean``, an in-place scaling) and ``cv2.moments``; then a 20-50-6 tanh MLP forward
   in plain numpy (float64, as ``PoseRegressor.predict``), the model's K networks stacked
@@ -62,6 +63,7 @@ from threadpoolctl import threadpool_info, threadpool_limits
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from pipeline import runner  # noqa: E402
 from pipeline.camera import StereoRig  # noqa: E402
 from pipeline.config import load_params  # noqa: E402
 from pipeline.controllers import NeuralPositioner  # noqa: E402
@@ -69,7 +71,6 @@ from pipeline.descriptors.moments import PREWITT_X, PREWITT_Y  # noqa: E402
 from pipeline.geometry import displacement_to_pose, pose_to_displacement, servo_move  # noqa: E402
 from pipeline.model import Network, PoseRegressor, nearest_distances  # noqa: E402
 from pipeline.robots import robot_from_params  # noqa: E402
-from pipeline import runner  # noqa: E402
 from pipeline.scenes import build_scene  # noqa: E402
 from pipeline.training import build_mlp, layer_weights  # noqa: E402
 from pipeline.viz.trials import TrialRecorder  # noqa: E402
@@ -94,13 +95,24 @@ def machine() -> dict[str, object]:
             info.setdefault(key.strip(), value.strip())
         if "model name" in info:
             cpu = f"{info['model name']} (family {info.get('cpu family')}, model {info.get('model')}" + (
-                ", avx512f)" if "avx512f" in info.get("flags", "").split() else ")")
+                ", avx512f)" if "avx512f" in info.get("flags", "").split() else ")"
+            )
     except OSError:
         pass
-    blas = [f"{i.get('internal_api')} {i.get('version')} ({i.get('architecture')})"
-            for i in threadpool_info() if i.get("user_api") == "blas"]
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
-            "opencv": cv2.__version__, "torch": torch.__version__, "blas": ", ".join(blas) or None}
+    blas = [
+        f"{i.get('internal_api')} {i.get('version')} ({i.get('architecture')})"
+        for i in threadpool_info()
+        if i.get("user_api") == "blas"
+    ]
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "opencv": cv2.__version__,
+        "torch": torch.__version__,
+        "blas": ", ".join(blas) or None,
+    }
 
 
 def timeit(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
@@ -138,8 +150,17 @@ def regressor(n_in: int, hidden: list[int], activation: str, networks: int = 1) 
     """An ensemble of the model's shape (weights from a fixed seed: the timing does not depend on them)."""
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    members = [Network(layer_weights(build_mlp(n_in, hidden, 6, activation)), activation, rng.normal(size=n_in),
-                       rng.uniform(0.5, 2, n_in), rng.normal(size=6), rng.uniform(0.5, 2, 6)) for _ in range(networks)]
+    members = [
+        Network(
+            layer_weights(build_mlp(n_in, hidden, 6, activation)),
+            activation,
+            rng.normal(size=n_in),
+            rng.uniform(0.5, 2, n_in),
+            rng.normal(size=6),
+            rng.uniform(0.5, 2, 6),
+        )
+        for _ in range(networks)
+    ]
     return PoseRegressor(members, input_columns=[str(i) for i in range(n_in)])
 
 
@@ -155,13 +176,20 @@ def stereo_positioner(params, model: str) -> tuple[NeuralPositioner, object]:
     robot.move_relative(displacement_to_pose(POSE, ds.rotation_center_mm))
     frame = robot.capture()
     n_in = len(desc.columns) * len(cfg.cameras)
-    positioner = NeuralPositioner(regressor(n_in, list(cfg.hidden), cfg.activation, cfg.networks), desc,
-                                  tuple(cfg.cameras), states, values, subtract_reference=False)
+    positioner = NeuralPositioner(
+        regressor(n_in, list(cfg.hidden), cfg.activation, cfg.networks),
+        desc,
+        tuple(cfg.cameras),
+        states,
+        values,
+        subtract_reference=False,
+    )
     return positioner, frame
 
 
-def primitives_floor(images: list[np.ndarray], hidden: int, n_in: int,
-                     noise_floor: float = 0.0, networks: int = 1) -> Callable[[], object]:
+def primitives_floor(
+    images: list[np.ndarray], hidden: int, n_in: int, noise_floor: float = 0.0, networks: int = 1
+) -> Callable[[], object]:
     """The OpenCV / numpy primitives of one stereo-moments move (see the module docstring).
 
     ``noise_floor > 0`` adds what the project's ``descriptors.moments.noise_floor`` asks for:
@@ -220,26 +248,39 @@ def main() -> None:
     # The default descriptor subtracts a noise floor, which the plain floor leaves out: the same
     # move without it (descriptors.moments.noise_floor 0, the paper literally) is timed beside it.
     moments = params.descriptors.moments
-    no_noise_floor = params.model_copy(update={"descriptors": params.descriptors.model_copy(
-        update={"moments": moments.model_copy(update={"noise_floor": 0.0})})})
+    no_noise_floor = params.model_copy(
+        update={
+            "descriptors": params.descriptors.model_copy(
+                update={"moments": moments.model_copy(update={"noise_floor": 0.0})}
+            )
+        }
+    )
     for model, suffix in (("cylinder_head_moments", ""), ("valve_moments", "_valve")):
         positioner, frame = stereo_positioner(params, model)
         plain, _ = stereo_positioner(no_noise_floor, model)
         cfg = params.models[model]
         images = [frame.images[c] for c in positioner.cameras]
         trio = [
-            (f"servo_move_moments_stereo{suffix}",
-             f"servo move {model}: 2 descriptors + {cfg.networks} networks ({20}-{cfg.hidden[0]}-6)",
-             lambda p=positioner, f=frame: p.command(p.measure(f))),
-            (f"servo_move_moments_stereo_no_noise_floor{suffix}",
-             "  the same move without the noise floor (noise_floor: 0)",
-             lambda p=plain, f=frame: p.command(p.measure(f))),
-            (f"primitives_floor_moments_stereo{suffix}",
-             "  its primitives floor (OpenCV gradient, moments; numpy MLP)",
-             primitives_floor(images, cfg.hidden[0], 20, networks=cfg.networks)),
-            (f"primitives_floor_moments_stereo_noise_floor{suffix}",
-             "  the same with the noise floor's median and subtraction",
-             primitives_floor(images, cfg.hidden[0], 20, params.descriptors.moments.noise_floor, cfg.networks)),
+            (
+                f"servo_move_moments_stereo{suffix}",
+                f"servo move {model}: 2 descriptors + {cfg.networks} networks ({20}-{cfg.hidden[0]}-6)",
+                lambda p=positioner, f=frame: p.command(p.measure(f)),
+            ),
+            (
+                f"servo_move_moments_stereo_no_noise_floor{suffix}",
+                "  the same move without the noise floor (noise_floor: 0)",
+                lambda p=plain, f=frame: p.command(p.measure(f)),
+            ),
+            (
+                f"primitives_floor_moments_stereo{suffix}",
+                "  its primitives floor (OpenCV gradient, moments; numpy MLP)",
+                primitives_floor(images, cfg.hidden[0], 20, networks=cfg.networks),
+            ),
+            (
+                f"primitives_floor_moments_stereo_noise_floor{suffix}",
+                "  the same with the noise floor's median and subtraction",
+                primitives_floor(images, cfg.hidden[0], 20, params.descriptors.moments.noise_floor, cfg.networks),
+            ),
         ]
         trio = [t for t in trio if args.only is None or args.only in t[0]]
         for (key, label, _), stats in zip(trio, timeit_interleaved([t[2] for t in trio], args.repeat)):
@@ -274,8 +315,10 @@ def main() -> None:
         start = runner.starts(s)[0]
         with tempfile.TemporaryDirectory() as parts:
             recorder = TrialRecorder(None, runner.layout(s), s.rig, parts=Path(parts))
-            pair = [lambda s=s, t=start: runner.run_one(s, t, None),
-                    lambda s=s, t=start, r=recorder: runner.run_one(s, t, r)]
+            pair = [
+                lambda s=s, t=start: runner.run_one(s, t, None),
+                lambda s=s, t=start, r=recorder: runner.run_one(s, t, r),
+            ]
             stats = timeit_interleaved(pair, max(5, args.repeat // 25))
         moves = len(runner.run_one(s, start, None))
         rows.append((keys[0], f"servo trial {experiment} ({moves} captures), not recorded", *stats[0]))
@@ -287,8 +330,11 @@ def main() -> None:
         scene = build_scene(params.scene(scene_name))
         robot = robot_from_params(params, scene_name, seed=0)
         scene_pose = displacement_to_pose(POSE, 750.0 if scene_name == "points4" else 550.0)
-        row(f"render_{scene_name}_stereo", f"render {scene_name}, stereo pair (radiance only)",
-            lambda s=scene, p=scene_pose: [s.render(rig.camera, p @ rig.camera_in_rig(c)) for c in ("left", "right")])
+        row(
+            f"render_{scene_name}_stereo",
+            f"render {scene_name}, stereo pair (radiance only)",
+            lambda s=scene, p=scene_pose: [s.render(rig.camera, p @ rig.camera_in_rig(c)) for c in ("left", "right")],
+        )
         robot.move_relative(scene_pose)
         row(f"capture_{scene_name}_stereo", f"capture {scene_name}, stereo pair (render + sensor)", robot.capture)
 
@@ -301,31 +347,39 @@ def main() -> None:
         for name in ds.descriptors:
             desc = params.descriptor(name)
             state = desc.reference(ref)
-            row(f"descriptor_{name}_{dataset}", f"descriptor {name} on {dataset}, one image",
-                lambda d=desc, s=state: d.compute(img, s))
+            row(
+                f"descriptor_{name}_{dataset}",
+                f"descriptor {name} on {dataset}, one image",
+                lambda d=desc, s=state: d.compute(img, s),
+            )
 
     for model, cfg in params.models.items():
         desc = params.descriptor(cfg.descriptor)
         n_in = len(desc.columns) * len(cfg.cameras)
         reg = regressor(n_in, list(cfg.hidden), cfg.activation, cfg.networks)
         x = np.random.default_rng(0).normal(size=n_in)
-        row(f"network_{model}", f"ensemble {model} ({cfg.networks} × {n_in}-{'-'.join(map(str, cfg.hidden))}-6), one "
-            f"estimate",
-            lambda r=reg: r.predict(x))
+        row(
+            f"network_{model}",
+            f"ensemble {model} ({cfg.networks} × {n_in}-{'-'.join(map(str, cfg.hidden))}-6), one estimate",
+            lambda r=reg: r.predict(x),
+        )
     # The extrapolation check, once per settled trial: nearest of N standardised training inputs.
     for n_train, n_in in ((750, 20), (10_000, 20)):
         pts = np.random.default_rng(1).normal(size=(n_train, n_in)).astype(np.float32)
         q = np.random.default_rng(2).normal(size=(1, n_in))
-        row(f"extrapolation_check_{n_train}x{n_in}",
+        row(
+            f"extrapolation_check_{n_train}x{n_in}",
             f"extrapolation check, nearest of {n_train} training inputs ({n_in} wide)",
-            lambda p=pts: nearest_distances(q, p))
+            lambda p=pts: nearest_distances(q, p),
+        )
 
     width = max(len(r[1]) for r in rows)
     print(f"{'operation':<{width}}  median ms  p90 ms")
     for _, label, med, p90 in rows:
         print(f"{label:<{width}}  {med:9.3f}  {p90:6.3f}")
-    out: dict[str, dict[str, float]] = {key: {"median_ms": round(med, 5), "p90_ms": round(p90, 5)}
-                                        for key, _, med, p90 in rows}
+    out: dict[str, dict[str, float]] = {
+        key: {"median_ms": round(med, 5), "p90_ms": round(p90, 5)} for key, _, med, p90 in rows
+    }
     for suffix, scene in (("", "cylinder head"), ("_valve", "valve")):
         move = out.get(f"servo_move_moments_stereo{suffix}")
         floor = out.get(f"primitives_floor_moments_stereo{suffix}")
@@ -352,8 +406,10 @@ def main() -> None:
     about = machine()
     print("machine: " + ", ".join(f"{k} {v}" for k, v in about.items()))
     if args.json:  # "machine" is the one key that is not an operation
-        args.json.write_text(json.dumps({**out, "machine": {**about, "load_average_1min": round(os.getloadavg()[0], 2)}},
-                                        indent=2) + "\n")
+        args.json.write_text(
+            json.dumps({**out, "machine": {**about, "load_average_1min": round(os.getloadavg()[0], 2)}}, indent=2)
+            + "\n"
+        )
 
 
 if __name__ == "__main__":

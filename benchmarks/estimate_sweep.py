@@ -34,8 +34,9 @@ from pipeline.runner import setup  # noqa: E402
 from pipeline.servo.loop import place_robot  # noqa: E402
 
 
-def sweep(experiment: str, axis: str, span: float, poses: int, captures: int,
-          assignments: list[str]) -> tuple[np.ndarray, np.ndarray]:
+def sweep(
+    experiment: str, axis: str, span: float, poses: int, captures: int, assignments: list[str]
+) -> tuple[np.ndarray, np.ndarray]:
     """The poses along ``axis`` and the mean estimate (poses, 6) at each."""
     data = yaml.safe_load(Path("params.yaml").read_text())
     params = parse_params(data)
@@ -56,8 +57,12 @@ def sweep(experiment: str, axis: str, span: float, poses: int, captures: int,
         d[j] = value
         robot = robot_from_params(images, exp.scene, seed=k, scene=scene)
         place_robot(robot, d, center)
-        means.append(np.mean([positioner.estimate(positioner.measure(robot.capture()).feature_error)
-                              for _ in range(captures)], axis=0))
+        means.append(
+            np.mean(
+                [positioner.estimate(positioner.measure(robot.capture()).feature_error) for _ in range(captures)],
+                axis=0,
+            )
+        )
     return values, np.array(means)
 
 
@@ -74,8 +79,10 @@ def main() -> None:
     line = np.c_[np.ones_like(values), values]
     coef, *_ = np.linalg.lstsq(line, means, rcond=None)
     residual = means - line @ coef
-    print(f"{args.experiment}, {args.axis} from {-args.span:g} to {args.span:g} ({args.poses} poses, "
-          f"{args.captures} captures a pose{', ' + ', '.join(args.assignments) if args.assignments else ''})")
+    print(
+        f"{args.experiment}, {args.axis} from {-args.span:g} to {args.span:g} ({args.poses} poses, "
+        f"{args.captures} captures a pose{', ' + ', '.join(args.assignments) if args.assignments else ''})"
+    )
     print("estimate axis:             " + "  ".join(f"{a:>6}" for a in AXES))
     print("slope d(estimate)/d(pose): " + "  ".join(f"{v:6.2f}" for v in coef[1]))
     print("RMS about the line:        " + "  ".join(f"{v:6.3f}" for v in residual.std(axis=0)))

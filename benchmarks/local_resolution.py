@@ -84,25 +84,43 @@ def resolution(params, model: str) -> dict:
         raise PipelineError(f"{table_path}: no captures about the reference (datasets.{cfg.dataset}.reference_repeats)")
     reg = PoseRegressor.load(paths.model_prefix(model))
     estimate = (reg.predict_members(x) - reg.reference_biases()[:, None, :]).mean(axis=0)
-    figures = {"label": rms(y), "linear": linear_cv_rms(x, y), "network": rms(estimate - y),
-               "slope": own_axis_slopes(estimate, y)}
+    figures = {
+        "label": rms(y),
+        "linear": linear_cv_rms(x, y),
+        "network": rms(estimate - y),
+        "slope": own_axis_slopes(estimate, y),
+    }
     fitted = float(reg.info.get("settings", {}).get("reference_weight", 0.0)) > 0
-    return {"model": model, "dataset": cfg.dataset, "descriptor": cfg.descriptor, "captures": len(x),
-            "captures_fitted": fitted,
-            **{k: None if vals is None else {a: round(float(v), 4) for a, v in zip(AXES, vals)}
-               for k, vals in figures.items()}}
+    return {
+        "model": model,
+        "dataset": cfg.dataset,
+        "descriptor": cfg.descriptor,
+        "captures": len(x),
+        "captures_fitted": fitted,
+        **{
+            k: None if vals is None else {a: round(float(v), 4) for a, v in zip(AXES, vals)}
+            for k, vals in figures.items()
+        },
+    }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("models", nargs="*", help="models entries (default: every neural model with captures about its reference)")
+    ap.add_argument(
+        "models", nargs="*", help="models entries (default: every neural model with captures about its reference)"
+    )
     ap.add_argument("--params", type=Path, default=ROOT / "params.yaml")
     ap.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
     args = ap.parse_args()
     try:
         params = load_params(args.params)
-        models = args.models or [m for m, c in params.models.items() if c.controller == "neural"
-                                 and c.dataset in params.datasets and params.datasets[c.dataset].reference_repeats]
+        models = args.models or [
+            m
+            for m, c in params.models.items()
+            if c.controller == "neural"
+            and c.dataset in params.datasets
+            and params.datasets[c.dataset].reference_repeats
+        ]
         unknown = [m for m in models if m not in params.models]
         if unknown:
             raise PipelineError(f"{args.params}: no models entry {unknown[0]!r}")
@@ -113,12 +131,22 @@ def main() -> None:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
     for r in rows:
-        fitted = ", fitted by the networks (reference_weight): `network` is a training error" if r["captures_fitted"] else ""
-        print(f"{r['model']} ({r['descriptor']} on {r['dataset']}, {r['captures']} captures about the reference{fitted})")
+        fitted = (
+            ", fitted by the networks (reference_weight): `network` is a training error" if r["captures_fitted"] else ""
+        )
+        print(
+            f"{r['model']} ({r['descriptor']} on {r['dataset']}, {r['captures']} captures about the reference{fitted})"
+        )
         print("  axis      " + "".join(f"{a:>8}" for a in AXES))
         for k in ("label", "linear", "network", "slope"):
-            print(f"  {k:<10}" + ("".join(f"{r[k][a]:8.3f}" for a in AXES) if r[k] else
-                                  "  too few captures for a fit of this many inputs"))
+            print(
+                f"  {k:<10}"
+                + (
+                    "".join(f"{r[k][a]:8.3f}" for a in AXES)
+                    if r[k]
+                    else "  too few captures for a fit of this many inputs"
+                )
+            )
 
 
 if __name__ == "__main__":

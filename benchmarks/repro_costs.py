@@ -26,7 +26,12 @@ from pathlib import Path
 RUNNING = re.compile(r"^Running stage '([^']+)':")
 CACHED = re.compile(r"^Stage '([^']+)' is cached")
 # what DVC itself prints between and after the stages
-DVC_LINES = ("Updating lock file", "Use `dvc push`", "To track the changes with git", "Data and pipelines are up to date")
+DVC_LINES = (
+    "Updating lock file",
+    "Use `dvc push`",
+    "To track the changes with git",
+    "Data and pipelines are up to date",
+)
 
 
 @dataclass
@@ -96,14 +101,26 @@ def main() -> int:
         kinds.setdefault(s.stage.split("@")[0], []).append(s)
     print(f"{'stage kind':<22}{'stages':>7}{'command s':>11}{'dvc s':>8}{'wall s':>8}")
     for kind, group in kinds.items():
-        print(f"{kind:<22}{len(group):>7}{sum(s.command_s for s in group):>11.1f}"
-              f"{sum(s.dvc_s for s in group):>8.1f}{sum(s.end_s - s.start_s for s in group):>8.1f}")
+        print(
+            f"{kind:<22}{len(group):>7}{sum(s.command_s for s in group):>11.1f}"
+            f"{sum(s.dvc_s for s in group):>8.1f}{sum(s.end_s - s.start_s for s in group):>8.1f}"
+        )
     command_s, dvc_s = sum(s.command_s for s in stages), sum(s.dvc_s for s in stages)
-    print(f"{'all':<22}{len(stages):>7}{command_s:>11.1f}{dvc_s:>8.1f}{total_s:>8.1f}"
-          f"  (DVC's start and graph before the first stage: {stages[0].start_s if stages else total_s:.1f} s)")
+    print(
+        f"{'all':<22}{len(stages):>7}{command_s:>11.1f}{dvc_s:>8.1f}{total_s:>8.1f}"
+        f"  (DVC's start and graph before the first stage: {stages[0].start_s if stages else total_s:.1f} s)"
+    )
     if args.json:
-        args.json.write_text(json.dumps({"total_s": total_s, "stages": [
-            {**asdict(s), "command_s": s.command_s, "dvc_s": s.dvc_s} for s in stages]}, indent=1) + "\n")
+        args.json.write_text(
+            json.dumps(
+                {
+                    "total_s": total_s,
+                    "stages": [{**asdict(s), "command_s": s.command_s, "dvc_s": s.dvc_s} for s in stages],
+                },
+                indent=1,
+            )
+            + "\n"
+        )
     return 0
 
 

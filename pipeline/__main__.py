@@ -6,8 +6,12 @@ from pipeline.parallel import start_server
 
 # The commands whose stages run worker pools start the pools' fork server first: it imports
 # their modules on another core while this process imports the CLI and sets the stage up.
-POOL_MODULES = {"featurize": ["pipeline.stages.featurize"], "train": ["pipeline.training"],
-                "evaluate": ["pipeline.runner"], "domain": ["pipeline.runner"]}
+POOL_MODULES = {
+    "featurize": ["pipeline.stages.featurize"],
+    "train": ["pipeline.training"],
+    "evaluate": ["pipeline.runner"],
+    "domain": ["pipeline.runner"],
+}
 if len(sys.argv) > 1 and sys.argv[1] in POOL_MODULES:
     start_server(POOL_MODULES[sys.argv[1]])
 

@@ -61,8 +61,9 @@ def pixel_noise_variance(noise_std_grey: float) -> float:
     return float(noise_std_grey) ** 2 + QUANTISATION_VARIANCE_GREY2
 
 
-def information_from_derivatives(radiance: np.ndarray, derivatives: np.ndarray,
-                                 noise_std_grey: float) -> tuple[np.ndarray, int]:
+def information_from_derivatives(
+    radiance: np.ndarray, derivatives: np.ndarray, noise_std_grey: float
+) -> tuple[np.ndarray, int]:
     """Fisher information of ``(θ, gain, offset)`` from one noise-free image.
 
     ``radiance`` (H, W) grey levels at the reference (gain 1, offset 0), ``derivatives``
@@ -91,13 +92,15 @@ def crlb_covariance(information: np.ndarray, n_geometric: int, nuisance: bool = 
     J = information if nuisance else information[:n_geometric, :n_geometric]
     d = np.sqrt(np.diag(J))
     if not np.all(d > 0):
-        raise BoundsError(f"the images do not change with parameter(s) {np.flatnonzero(~(d > 0)).tolist()}: "
-                          "no information, no bound")
+        raise BoundsError(
+            f"the images do not change with parameter(s) {np.flatnonzero(~(d > 0)).tolist()}: no information, no bound"
+        )
     try:
         inv = scipy.linalg.cho_solve(scipy.linalg.cho_factor(J / np.outer(d, d)), np.eye(len(d)))
     except np.linalg.LinAlgError:
-        raise BoundsError("the information matrix is singular: some combination of the parameters "
-                          "does not change the images") from None
+        raise BoundsError(
+            "the information matrix is singular: some combination of the parameters does not change the images"
+        ) from None
     return (inv / np.outer(d, d))[:n_geometric, :n_geometric]
 
 
@@ -129,8 +132,9 @@ class FisherInformation:
         return crlb_std(self.of(cameras), self.n_geometric, nuisance)
 
 
-def central_differences(render: Render, reference: np.ndarray, steps: np.ndarray,
-                        base: Mapping[str, np.ndarray]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def central_differences(
+    render: Render, reference: np.ndarray, steps: np.ndarray, base: Mapping[str, np.ndarray]
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """``(L(θ + h e_i) − L(θ − h e_i)) / 2h`` per camera, (k, H, W), and the rounding figure (k,).
 
     The rounding figure compares float32 rounding (``eps · |L|`` on the pixels the step
@@ -203,19 +207,32 @@ def fisher_information(
             continue
         if np.all(linearity <= tolerance) and np.all(rounding <= MAX_ROUNDING_FRACTION):
             return FisherInformation(
-                per_camera={c: infos[0][c][0] for c in base}, n_geometric=len(h), steps=h,
-                linearity=linearity, rounding=rounding, tolerance=float(tolerance),
-                saturated_pixels={c: infos[0][c][1] for c in base})
-        tried.append(f"step × {factor:g} (" + ", ".join(
-            f"{n} {s:.3g}: halving changes the bound by {lin:.0%}"
-            + (f", rounding {r:.1e} of the change" if r > MAX_ROUNDING_FRACTION else "")
-            for n, s, lin, r in zip(names, h, linearity, rounding)) + ")")
-    raise BoundsError(f"no finite-difference step in the linear regime (tolerance {tolerance:.0%} on the "
-                      f"bound when the step is halved, rounding ≤ {MAX_ROUNDING_FRACTION:g}): " + "; ".join(tried))
+                per_camera={c: infos[0][c][0] for c in base},
+                n_geometric=len(h),
+                steps=h,
+                linearity=linearity,
+                rounding=rounding,
+                tolerance=float(tolerance),
+                saturated_pixels={c: infos[0][c][1] for c in base},
+            )
+        tried.append(
+            f"step × {factor:g} ("
+            + ", ".join(
+                f"{n} {s:.3g}: halving changes the bound by {lin:.0%}"
+                + (f", rounding {r:.1e} of the change" if r > MAX_ROUNDING_FRACTION else "")
+                for n, s, lin, r in zip(names, h, linearity, rounding)
+            )
+            + ")"
+        )
+    raise BoundsError(
+        f"no finite-difference step in the linear regime (tolerance {tolerance:.0%} on the "
+        f"bound when the step is halved, rounding ≤ {MAX_ROUNDING_FRACTION:g}): " + "; ".join(tried)
+    )
 
 
-def pose_renderer(scene: Scene, rig: StereoRig, rotation_center_mm: float,
-                  cameras: Sequence[str] = ("left", "right")) -> Render:
+def pose_renderer(
+    scene: Scene, rig: StereoRig, rotation_center_mm: float, cameras: Sequence[str] = ("left", "right")
+) -> Render:
     """``p ↦ {camera: radiance}`` rendered where the simulator would: ``rig pose @ camera_in_rig``."""
     camera: PinholeCamera = rig.camera
     in_rig = {c: rig.camera_in_rig(c) for c in cameras}
@@ -227,17 +244,30 @@ def pose_renderer(scene: Scene, rig: StereoRig, rotation_center_mm: float,
     return render
 
 
-def pose_fisher_information(scene: Scene, rig: StereoRig, noise_std_grey: float, rotation_center_mm: float,
-                            steps: Sequence[float], tolerance: float,
-                            step_factors: Sequence[float] = DEFAULT_STEP_FACTORS) -> FisherInformation:
+def pose_fisher_information(
+    scene: Scene,
+    rig: StereoRig,
+    noise_std_grey: float,
+    rotation_center_mm: float,
+    steps: Sequence[float],
+    tolerance: float,
+    step_factors: Sequence[float] = DEFAULT_STEP_FACTORS,
+) -> FisherInformation:
     """Information of one stereo capture's displacement at the reference (p = 0).
 
     ``steps`` (6,): mm for tx–tz, degrees for rx–rz. The check covers the left camera alone
     and the pair.
     """
-    return fisher_information(pose_renderer(scene, rig, rotation_center_mm), np.zeros(6), steps,
-                              noise_std_grey, configurations=(("left",), ("left", "right")),
-                              tolerance=tolerance, step_factors=step_factors, names=AXES)
+    return fisher_information(
+        pose_renderer(scene, rig, rotation_center_mm),
+        np.zeros(6),
+        steps,
+        noise_std_grey,
+        configurations=(("left",), ("left", "right")),
+        tolerance=tolerance,
+        step_factors=step_factors,
+        names=AXES,
+    )
 
 
 def axis_dict(values: np.ndarray) -> dict[str, float]:
@@ -259,8 +289,10 @@ def final_servo_gain(servo: ServoConfig) -> float:
     """
     if servo.run_to_max_moves and servo.stop_rule != "max_moves":
         if servo.settle_schedule != "constant":
-            raise BoundsError(f"servo.settle_schedule {servo.settle_schedule!r}: the gain falls every move, "
-                              "so there is no steady-state floor (use 'constant')")
+            raise BoundsError(
+                f"servo.settle_schedule {servo.settle_schedule!r}: the gain falls every move, "
+                "so there is no steady-state floor (use 'constant')"
+            )
         return float(servo.settle_gain)
     return float(servo.gain)
 
@@ -281,8 +313,13 @@ def twist_to_displacement_jacobian(rotation_center_mm: float) -> np.ndarray:
     return jac
 
 
-def servo_floor_covariance(repeatability_mm: float, repeatability_deg: float, rotation_center_mm: float,
-                           gain: float, estimate_covariance: np.ndarray | None = None) -> np.ndarray:
+def servo_floor_covariance(
+    repeatability_mm: float,
+    repeatability_deg: float,
+    rotation_center_mm: float,
+    gain: float,
+    estimate_covariance: np.ndarray | None = None,
+) -> np.ndarray:
     """Steady-state covariance (6, 6) of the executed error in displacement coordinates (mm, deg).
 
     Each move lands at ``commanded ∘ ε``, ``ε`` a fresh rig-frame error (translation σ
@@ -302,12 +339,13 @@ def servo_floor_covariance(repeatability_mm: float, repeatability_deg: float, ro
         raise BoundsError(f"servo gain {gain:g}: the loop settles only for 0 < gain < 2")
     sigma = np.array([repeatability_mm] * 3 + [np.radians(repeatability_deg)] * 3)
     jac = twist_to_displacement_jacobian(rotation_center_mm)
-    repeatability = jac @ np.diag(sigma ** 2) @ jac.T
+    repeatability = jac @ np.diag(sigma**2) @ jac.T
     estimate = np.zeros((6, 6)) if estimate_covariance is None else np.asarray(estimate_covariance, float)
     return (2.0 * repeatability + gain * estimate) / (2.0 - gain)
 
 
-def servo_floor(repeatability_mm: float, repeatability_deg: float, rotation_center_mm: float,
-                gain: float) -> np.ndarray:
+def servo_floor(
+    repeatability_mm: float, repeatability_deg: float, rotation_center_mm: float, gain: float
+) -> np.ndarray:
     """Per-axis std (6,) (mm, deg) of the final error a perfect estimator leaves at ``gain``."""
     return np.sqrt(np.diag(servo_floor_covariance(repeatability_mm, repeatability_deg, rotation_center_mm, gain)))

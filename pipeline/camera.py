@@ -66,9 +66,7 @@ class PinholeCamera:
 
     def intrinsic_matrix(self) -> np.ndarray:
         """The 3 × 3 matrix K."""
-        return np.array(
-            [[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]]
-        )
+        return np.array([[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]])
 
     def project(self, points_cam_mm: ArrayLike) -> np.ndarray:
         """Project points (N, 3) in the camera frame (mm) to pixels (N, 2).
@@ -148,8 +146,6 @@ class SensorModel:
         gain, offset = lighting
         img = radiance.astype(np.float32) * np.float32(gain) + np.float32(offset)
         if self.noise_std_grey > 0:
-            img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(
-                self.noise_std_grey
-            )
+            img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(self.noise_std_grey)
         np.clip(img, 0.0, 255.0, out=img)
         return np.rint(img).astype(np.uint8)

@@ -17,8 +17,11 @@ import typer
 from pipeline.config import load_params
 from pipeline.errors import PipelineError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="Neural visual robot positioning: acquire → featurize → train → evaluate → report.")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Neural visual robot positioning: acquire → featurize → train → evaluate → report.",
+)
 
 ParamsOpt = typer.Option(Path("params.yaml"), "--params", "-p", help="params file")
 ProgressOpt = typer.Option(True, "--progress/--no-progress", help="show progress bars")
@@ -59,10 +62,14 @@ def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt
 
 @app.command()
 @_user_errors
-def featurize(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt,
-              workers: int = typer.Option(0, "--workers", "-j", min=0,
-                                          help="processes computing descriptors (0: one a core): the same tables"),
-              ) -> None:
+def featurize(
+    dataset: str,
+    params: Path = ParamsOpt,
+    progress: bool = ProgressOpt,
+    workers: int = typer.Option(
+        0, "--workers", "-j", min=0, help="processes computing descriptors (0: one a core): the same tables"
+    ),
+) -> None:
     """Compute the descriptor tables of DATASET's recording."""
     from pipeline.stages.featurize import featurize as run
 
@@ -92,27 +99,35 @@ def evaluate(
     params: Path = ParamsOpt,
     progress: bool = ProgressOpt,
     live: bool = typer.Option(False, "--live", help="stream trials to a spawned Rerun viewer instead of the .rrd"),
-    connect: str = typer.Option(None, "--connect", metavar="URL",
-                                help="stream trials to a running Rerun viewer or server, e.g. "
-                                     "rerun+http://127.0.0.1:9876/proxy (implies --live)"),
-    workers: int = typer.Option(0, "--workers", "-j", min=0,
-                                help="processes running trials (0: one a core); the results are the same"),
+    connect: str = typer.Option(
+        None,
+        "--connect",
+        metavar="URL",
+        help="stream trials to a running Rerun viewer or server, e.g. "
+        "rerun+http://127.0.0.1:9876/proxy (implies --live)",
+    ),
+    workers: int = typer.Option(
+        0, "--workers", "-j", min=0, help="processes running trials (0: one a core); the results are the same"
+    ),
 ) -> None:
     """Run the servo trials of EXPERIMENT."""
     from pipeline.stages.evaluate import evaluate as run
 
-    m = run(load_params(params), experiment, live=live, progress=progress, connect_url=connect,
-            workers=workers or None)
+    m = run(load_params(params), experiment, live=live, progress=progress, connect_url=connect, workers=workers or None)
     for r, s in m["ratios"].items():
         t, rot = s["translation_error_mm"]["mean"], s["rotation_error_deg"]["mean"]
         converged = f"converged {s['converged_fraction']:.0%}"
         if s["started"] < s["trials"]:  # trials that could not start, counted apart
             of_started = s["converged_fraction_of_started"]
-            converged += (f" of all, {'–' if of_started is None else format(of_started, '.0%')} of the "
-                          f"{s['started']} that could start ({s['trials'] - s['started']} could not)")
-        typer.echo(f"{experiment} ratio {r}: {converged}, "
-                   f"T {t if t is None else round(t, 3)} mm, R {rot if rot is None else round(rot, 3)}°, "
-                   f"moves {s['movements']['mean']}")
+            converged += (
+                f" of all, {'–' if of_started is None else format(of_started, '.0%')} of the "
+                f"{s['started']} that could start ({s['trials'] - s['started']} could not)"
+            )
+        typer.echo(
+            f"{experiment} ratio {r}: {converged}, "
+            f"T {t if t is None else round(t, 3)} mm, R {rot if rot is None else round(rot, 3)}°, "
+            f"moves {s['movements']['mean']}"
+        )
 
 
 @app.command()
@@ -127,8 +142,9 @@ def report(params: Path = ParamsOpt) -> None:
 
 @app.command()
 @_user_errors
-def build(models: list[str] = typer.Argument(None, help="analytic_models entries (default: all)"),
-          params: Path = ParamsOpt) -> None:
+def build(
+    models: list[str] = typer.Argument(None, help="analytic_models entries (default: all)"), params: Path = ParamsOpt
+) -> None:
     """Build the analytic peers' model files from their datasets' reference frames (analytic_models), all or none."""
     from pipeline.stages.build import build as run
 
@@ -138,8 +154,9 @@ def build(models: list[str] = typer.Argument(None, help="analytic_models entries
 
 @app.command()
 @_user_errors
-def bounds(names: list[str] = typer.Argument(None, help="bounds entries (default: all)"),
-           params: Path = ParamsOpt) -> None:
+def bounds(
+    names: list[str] = typer.Argument(None, help="bounds entries (default: all)"), params: Path = ParamsOpt
+) -> None:
     """Write data/metrics/bounds/NAME.json for each NAME (bounds.NAME), all or none: one capture's
     Cramér–Rao bound and the robot's servo floor."""
     from pipeline.io import outputs
@@ -156,8 +173,11 @@ def bounds(names: list[str] = typer.Argument(None, help="bounds entries (default
 
 @app.command()
 @_user_errors
-def domain(names: list[str] = typer.Argument(None, help="convergence_domains entries (default: all)"),
-           params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
+def domain(
+    names: list[str] = typer.Argument(None, help="convergence_domains entries (default: all)"),
+    params: Path = ParamsOpt,
+    progress: bool = ProgressOpt,
+) -> None:
     """Write data/metrics/domain/NAME.json: converged fraction against the start offset per controller, all or none."""
     from pipeline.io import outputs
     from pipeline.stages.domain import domain as run
@@ -173,10 +193,12 @@ def domain(names: list[str] = typer.Argument(None, help="convergence_domains ent
 
 @app.command()
 @_user_errors
-def figures(experiments: list[str] = typer.Argument(None, help="experiments (default: all)"),
-            params: Path = ParamsOpt) -> None:
+def figures(
+    experiments: list[str] = typer.Argument(None, help="experiments (default: all)"), params: Path = ParamsOpt
+) -> None:
     """Write docs/images/<experiment>.png (the first trial: reference, initial and final images) and,
-    for all experiments, docs/images/learning_curves.png and convergence_domain_<name>.png; each noted in docs/images/manifest.json."""
+    for all experiments, docs/images/learning_curves.png and convergence_domain_<name>.png; each
+    noted in docs/images/manifest.json."""
     from pipeline.figures import write_domain_figures, write_figures, write_learning_curves
 
     p = load_params(params)
@@ -190,9 +212,11 @@ def figures(experiments: list[str] = typer.Argument(None, help="experiments (def
 
 @app.command("acquisition-rrd")
 @_user_errors
-def acquisition_rrd(dataset: str, params: Path = ParamsOpt,
-                    out: Path = typer.Option(None, "--out", "-o",
-                                             help="default: recordings/acquire/DATASET.rrd")) -> None:
+def acquisition_rrd(
+    dataset: str,
+    params: Path = ParamsOpt,
+    out: Path = typer.Option(None, "--out", "-o", help="default: recordings/acquire/DATASET.rrd"),
+) -> None:
     """Write DATASET's acquisition as a Rerun recording (grey images, camera models, sampled rig poses)."""
     from pipeline.viz.acquisition import write_acquisition_rrd
 
@@ -204,29 +228,34 @@ def acquisition_rrd(dataset: str, params: Path = ParamsOpt,
 def screenshot(
     rrd: Path = typer.Argument(..., help="a Rerun file (.rrd, .mcap)"),
     out: Path = typer.Argument(..., help="the PNG to write"),
-    recording: str = typer.Option(None, "--recording", help="recording id, e.g. table4-ratio1-trial000 "
-                                                               "(default: the one the viewer opens)"),
-    at: int = typer.Option(None, "--at",
-                           help="put the time cursor here: a move of a trial, a sample of an acquisition"),
+    recording: str = typer.Option(
+        None, "--recording", help="recording id, e.g. table4-ratio1-trial000 (default: the one the viewer opens)"
+    ),
+    at: int = typer.Option(
+        None, "--at", help="put the time cursor here: a move of a trial, a sample of an acquisition"
+    ),
     catalogue: bool = typer.Option(False, "--catalogue", help="show the catalogue of the file's recordings"),
 ) -> None:
     """Save a screenshot of the Rerun viewer showing RRD (headless: no display needed)."""
-    from pipeline.viz.screenshot import screenshot as shoot
-
     from pipeline import images
+    from pipeline.viz.screenshot import screenshot as shoot
 
     stages = images.producing_stages(rrd) if out.parent.resolve() == images.IMAGES_DIR.resolve() else None
     shown = shoot(rrd, out, recording=recording, at=at, catalogue=catalogue)
     if stages is not None:  # a docs image: noted in the manifest with what it shows
-        command = " ".join(["python -m pipeline screenshot", str(rrd), str(out)]
-                           + ([f"--recording {recording}"] if recording else []) + ([f"--at {at}"] if at is not None else [])
-                           + (["--catalogue"] if catalogue else []))
+        command = " ".join(
+            ["python -m pipeline screenshot", str(rrd), str(out)]
+            + ([f"--recording {recording}"] if recording else [])
+            + ([f"--at {at}"] if at is not None else [])
+            + (["--catalogue"] if catalogue else [])
+        )
         images.record(out, command, stages, ["pipeline/viz/screenshot.py"])
     typer.echo(f"wrote {out} ({shown})")
 
 
-ablations_app = typer.Typer(no_args_is_help=True,
-                            help="The paper's ablations as DVC experiments (ablations.yaml → data/tables/ablations.md).")
+ablations_app = typer.Typer(
+    no_args_is_help=True, help="The paper's ablations as DVC experiments (ablations.yaml → data/tables/ablations.md)."
+)
 app.add_typer(ablations_app, name="ablations")
 DefinitionsOpt = typer.Option(Path("ablations.yaml"), "--definitions", "-d", help="ablation definitions")
 OnlyOpt = typer.Option(None, "--only", help="run only this ablation (repeatable)")

@@ -50,8 +50,9 @@ def _descriptors_section() -> type[Section]:
         key = entry.meta.get("settings_key", entry.name)
         cls = entry.meta["settings"]
         fields.setdefault(key, (cls, Field(default_factory=cls)))
-    return create_model("DescriptorsConfig", __base__=Section, __doc__="``descriptors``: every descriptor's settings.",
-                        **fields)
+    return create_model(
+        "DescriptorsConfig", __base__=Section, __doc__="``descriptors``: every descriptor's settings.", **fields
+    )
 
 
 DescriptorsConfig = _descriptors_section()
@@ -148,8 +149,10 @@ def _analytic_union() -> Any:
     """One ``analytic_models.<name>`` entry: a peer controller's settings, told apart by ``controller``."""
     classes = [(e.meta["settings"], e.name) for e in CONTROLLERS.entries() if e.name != "neural"]
     members = tuple(Annotated[cls, Tag(name)] for cls, name in classes)
-    return Annotated[Union[members], Discriminator(lambda v: v.get("controller") if isinstance(v, dict)
-                                                  else getattr(v, "controller", None))]  # type: ignore[valid-type]
+    return Annotated[
+        Union[members],
+        Discriminator(lambda v: v.get("controller") if isinstance(v, dict) else getattr(v, "controller", None)),
+    ]  # type: ignore[valid-type]
 
 
 AnalyticModelConfig = _analytic_union()
@@ -268,8 +271,10 @@ class Params(Section):
         table = data.get("perturbations", {})
         if UNPERTURBED in table:
             return data
-        return {**data, "perturbations": {UNPERTURBED: dict.fromkeys(("occluder", "defects", "lighting", "start")),
-                                          **table}}
+        return {
+            **data,
+            "perturbations": {UNPERTURBED: dict.fromkeys(("occluder", "defects", "lighting", "start")), **table},
+        }
 
     @model_validator(mode="before")
     @classmethod
@@ -310,8 +315,7 @@ class Params(Section):
             for d in ds.descriptors:
                 if d not in DESCRIPTOR_NAMES:
                     problems.append(
-                        f"{section}.{name}.descriptors: unknown descriptor {d!r} "
-                        f"(known: {', '.join(DESCRIPTOR_NAMES)})"
+                        f"{section}.{name}.descriptors: unknown descriptor {d!r} (known: {', '.join(DESCRIPTOR_NAMES)})"
                     )
         for name in sorted(set(self.models) & set(self.analytic_models)):
             problems.append(f"analytic_models.{name}: the name is also a model (models.{name})")
@@ -323,8 +327,10 @@ class Params(Section):
                 continue
             if m.controller != "neural":
                 if m.dataset not in self.datasets:
-                    problems.append(f"analytic_models.{name}.dataset: a {m.controller} controller is built from a "
-                                    f"simulated dataset (its scene's geometry); {m.dataset!r} is an import")
+                    problems.append(
+                        f"analytic_models.{name}.dataset: a {m.controller} controller is built from a "
+                        f"simulated dataset (its scene's geometry); {m.dataset!r} is an import"
+                    )
                 continue
             if m.descriptor not in src.descriptors:
                 problems.append(
@@ -334,15 +340,14 @@ class Params(Section):
             ds = self.datasets.get(m.dataset)
             if ds is not None and m.train_samples is not None and m.train_samples > ds.train:
                 problems.append(
-                    f"models.{name}.train_samples: {m.train_samples} > datasets.{m.dataset}.train"
-                    f" ({ds.train})"
+                    f"models.{name}.train_samples: {m.train_samples} > datasets.{m.dataset}.train ({ds.train})"
                 )
             if ds is not None and m.test_samples is not None and m.test_samples > ds.test:
-                problems.append(
-                    f"models.{name}.test_samples: {m.test_samples} > datasets.{m.dataset}.test"
-                    f" ({ds.test})"
-                )
-        for section, table in (("experiments", self.experiments), ("two_stage_experiments", self.two_stage_experiments)):
+                problems.append(f"models.{name}.test_samples: {m.test_samples} > datasets.{m.dataset}.test ({ds.test})")
+        for section, table in (
+            ("experiments", self.experiments),
+            ("two_stage_experiments", self.two_stage_experiments),
+        ):
             for name, e in table.items():
                 if e.model not in self.models and e.model not in self.analytic_models:
                     problems.append(f"{section}.{name}.model: unknown model {e.model!r}")
@@ -361,9 +366,14 @@ class Params(Section):
     def _perturbations_resolve(self) -> "Params":
         problems: list[str] = []
         users = [("datasets", n, d.scene, d.perturbation) for n, d in self.datasets.items()]
-        users += [(section, n, e.scene, e.perturbation) for section, table in
-                  (("experiments", self.experiments), ("two_stage_experiments", self.two_stage_experiments))
-                  for n, e in table.items()]
+        users += [
+            (section, n, e.scene, e.perturbation)
+            for section, table in (
+                ("experiments", self.experiments),
+                ("two_stage_experiments", self.two_stage_experiments),
+            )
+            for n, e in table.items()
+        ]
         for section, name, scene, perturbation in users:
             where = f"{section}.{name}.perturbation"
             p = self.perturbations.get(perturbation)
@@ -377,11 +387,15 @@ class Params(Section):
             if p.defects is not None:
                 missing = [d for d in p.defects.items if d not in defect_kinds(kind)]
                 if missing:
-                    problems.append(f"{where}: perturbations.{perturbation}.defects.items: the {kind} scene has no "
-                                    f"{', '.join(missing)} (its defects: {', '.join(defect_kinds(kind)) or 'none'})")
+                    problems.append(
+                        f"{where}: perturbations.{perturbation}.defects.items: the {kind} scene has no "
+                        f"{', '.join(missing)} (its defects: {', '.join(defect_kinds(kind)) or 'none'})"
+                    )
             if p.lighting is not None and not lit(kind):
-                problems.append(f"{where}: perturbations.{perturbation}.lighting: the {kind} scene has no relief "
-                                f"to light (its dots shine by themselves)")
+                problems.append(
+                    f"{where}: perturbations.{perturbation}.lighting: the {kind} scene has no relief "
+                    f"to light (its dots shine by themselves)"
+                )
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -398,16 +412,22 @@ class Params(Section):
             if b.dataset not in self.datasets:
                 problems.append(f"bounds.{name}.dataset: unknown dataset {b.dataset!r}")
             elif self.datasets[b.dataset].scene != b.scene:
-                problems.append(f"bounds.{name}.dataset: dataset {b.dataset!r} is of scene "
-                                f"{self.datasets[b.dataset].scene!r}, not {b.scene!r}")
+                problems.append(
+                    f"bounds.{name}.dataset: dataset {b.dataset!r} is of scene "
+                    f"{self.datasets[b.dataset].scene!r}, not {b.scene!r}"
+                )
             if b.experiment in self.two_stage_experiments:
-                problems.append(f"bounds.{name}.experiment: {b.experiment!r} is a two_stage_experiments entry; "
-                                f"name an experiments entry (its servo sets the floor)")
+                problems.append(
+                    f"bounds.{name}.experiment: {b.experiment!r} is a two_stage_experiments entry; "
+                    f"name an experiments entry (its servo sets the floor)"
+                )
             elif b.experiment not in self.experiments:
                 problems.append(f"bounds.{name}.experiment: unknown experiment {b.experiment!r}")
             elif self.experiments[b.experiment].scene != b.scene:
-                problems.append(f"bounds.{name}.experiment: experiment {b.experiment!r} is in scene "
-                                f"{self.experiments[b.experiment].scene!r}, not {b.scene!r}")
+                problems.append(
+                    f"bounds.{name}.experiment: experiment {b.experiment!r} is in scene "
+                    f"{self.experiments[b.experiment].scene!r}, not {b.scene!r}"
+                )
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -426,8 +446,10 @@ class Params(Section):
                 continue
             scenes = {known[e].scene for e in d.experiments}
             if len(scenes) > 1:
-                problems.append(f"convergence_domains.{name}.experiments: of several scenes {sorted(scenes)}; "
-                                f"a domain compares controllers on the same start poses of one scene")
+                problems.append(
+                    f"convergence_domains.{name}.experiments: of several scenes {sorted(scenes)}; "
+                    f"a domain compares controllers on the same start poses of one scene"
+                )
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -496,7 +518,7 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
         elif "input" in e and e["type"] != "value_error":
             msg = f"{msg} (got {e['input']!r})"
         if msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
+            msg = msg[len("Value error, ") :]
         if not loc and e["type"] == "value_error":
             # Cross-reference problems name their own keys, one a line.
             lines += [f"{path}: {problem}" for problem in msg.split("; ")]

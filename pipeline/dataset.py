@@ -37,8 +37,6 @@ def features_path(dataset: str, descriptor: str, root: Path = Path("data/feature
     return root / dataset / f"{descriptor}.parquet"
 
 
-
-
 def read_features(path: Path) -> pl.DataFrame:
     """Read and check a descriptor table."""
     if not path.is_file():

@@ -31,6 +31,7 @@ RED, GREEN = (60, 60, 255), (60, 220, 60)  # BGR
 
 def _draw(img: np.ndarray, marks, color) -> None:
     """Draw a controller's marks (:mod:`pipeline.marks`) on a BGR image enlarged by SCALE."""
+
     def pt(p):  # 4 fractional bits: OpenCV's sub-pixel drawing
         return (int(round((p[0] + 0.5) * SCALE * 16 - 8)), int(round((p[1] + 0.5) * SCALE * 16 - 8)))
 
@@ -134,7 +135,7 @@ def learning_curves_figure(params: Params) -> bytes:
         ax.grid(True, alpha=0.3, which="both")
     axes.flat[0].set_ylabel("RMS, standardised outputs")
     axes.flat[0].legend(fontsize=8)
-    for ax in list(axes.flat)[len(models):]:
+    for ax in list(axes.flat)[len(models) :]:
         ax.set_visible(False)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
@@ -145,8 +146,7 @@ def learning_curves_figure(params: Params) -> bytes:
 def write_learning_curves(params: Params) -> Path:
     out = OUT_DIR / "learning_curves.png"
     write_bytes(out, learning_curves_figure(params))
-    images.record(out, "python -m pipeline figures", [f"train@{m}" for m in params.models],
-                  ["pipeline/figures.py"])
+    images.record(out, "python -m pipeline figures", [f"train@{m}" for m in params.models], ["pipeline/figures.py"])
     return out
 
 
@@ -164,8 +164,12 @@ def domain_figure(result: dict) -> bytes:
         ratios = [float(r) for r in e["ratios"]]
         label = f"{e['positioner']} ({experiment})"
         conv.plot(ratios, [100 * v["converged_fraction"] for v in e["ratios"].values()], "o-", label=label)
-        err.plot(ratios, [v["T_rms_mm"] if v["T_rms_mm"] is not None else float("nan") for v in e["ratios"].values()],
-                 "o-", label=label)
+        err.plot(
+            ratios,
+            [v["T_rms_mm"] if v["T_rms_mm"] is not None else float("nan") for v in e["ratios"].values()],
+            "o-",
+            label=label,
+        )
     conv.set_ylim(-3, 103)
     conv.set_ylabel("converged (% of all trials)")
     err.set_yscale("log")
@@ -174,8 +178,11 @@ def domain_figure(result: dict) -> bytes:
         ax.set_xlabel("start offset (× the training ranges)")
         ax.grid(True, alpha=0.3, which="both")
     conv.legend(fontsize=8, loc="lower left")
-    fig.suptitle(f"convergence domain, {result['scene']}: {result['trials']} trials a ratio, the same starts "
-                 f"for every controller", fontsize=10)
+    fig.suptitle(
+        f"convergence domain, {result['scene']}: {result['trials']} trials a ratio, the same starts "
+        f"for every controller",
+        fontsize=10,
+    )
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
     plt.close(fig)

@@ -243,9 +243,7 @@ def servo_move(estimate: ArrayLike, rotation_center_mm: float, gain: float = 1.0
     return move_between(here, there)
 
 
-def random_displacements(
-    rng: np.random.Generator, n: int, translation_mm: float, rotation_deg: float
-) -> np.ndarray:
+def random_displacements(rng: np.random.Generator, n: int, translation_mm: float, rotation_deg: float) -> np.ndarray:
     """``n`` displacements uniform in ``±translation_mm`` and ``±rotation_deg`` per axis, (n, 6)."""
     limits = np.array([translation_mm] * 3 + [rotation_deg] * 3)
     return rng.uniform(-1.0, 1.0, size=(n, 6)) * limits

@@ -39,8 +39,10 @@ def fingerprint(stages: list[str], code: list[str], lock: Path = LOCK) -> str:
         entry = recorded.get(name)
         if entry is None:
             raise PipelineError(f"{lock}: no stage {name!r} (run dvc repro first)")
-        inputs = {"deps": sorted((d["path"], d.get("md5")) for d in entry.get("deps", [])),
-                  "params": entry.get("params", {})}
+        inputs = {
+            "deps": sorted((d["path"], d.get("md5")) for d in entry.get("deps", [])),
+            "params": entry.get("params", {}),
+        }
         h.update(json.dumps([name, inputs], sort_keys=True).encode())
     for path in sorted(code):  # the project's files, wherever the command runs from
         h.update(path.encode() + b"\0" + (PROJECT / path).read_bytes())
@@ -59,8 +61,12 @@ def read_manifest(path: Path = MANIFEST) -> dict[str, Any]:
 def record(image: Path, command: str, stages: list[str], code: list[str], manifest: Path = MANIFEST) -> None:
     """Note in the manifest what ``image`` (just written) was drawn from."""
     entries = read_manifest(manifest)
-    entries[Path(image).name] = {"command": command, "stages": sorted(stages), "code": sorted(code),
-                                 "fingerprint": fingerprint(stages, code)}
+    entries[Path(image).name] = {
+        "command": command,
+        "stages": sorted(stages),
+        "code": sorted(code),
+        "fingerprint": fingerprint(stages, code),
+    }
     write_bytes(manifest, json_bytes(entries))
 
 
@@ -85,9 +91,13 @@ def producing_stages(recording: Path, lock: Path = LOCK) -> list[str]:
     """The stages whose outputs ``recording`` is (or, for an acquisition's .rrd, the MCAP it was
     converted from): what a screenshot of it shows."""
     wanted = {str(Path(recording)), str(Path(recording).with_suffix(".mcap"))}
-    found = sorted(name for name, entry in _lock_stages(lock).items()
-                   if any(o.get("path") in wanted for o in entry.get("outs", [])))
+    found = sorted(
+        name
+        for name, entry in _lock_stages(lock).items()
+        if any(o.get("path") in wanted for o in entry.get("outs", []))
+    )
     if not found:
-        raise PipelineError(f"{recording}: no stage in {lock} writes it (a screenshot for docs/images must show "
-                            f"a pipeline output)")
+        raise PipelineError(
+            f"{recording}: no stage in {lock} writes it (a screenshot for docs/images must show a pipeline output)"
+        )
     return found

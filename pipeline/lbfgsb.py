@@ -53,7 +53,7 @@ class FlatMLP:
         out, i = [], 0
         for ws, bs in self.shapes:
             nw, nb = ws[0] * ws[1], bs[0]
-            out.append((theta[i:i + nw].reshape(ws), theta[i + nw:i + nw + nb]))
+            out.append((theta[i : i + nw].reshape(ws), theta[i + nw : i + nw + nb]))
             i += nw + nb
         return out
 
@@ -79,8 +79,14 @@ class FlatMLP:
         """RMS over every output of every sample (the training loss without the penalty, rooted)."""
         return math.sqrt(float(np.mean((self.forward(theta, x) - y) ** 2)))
 
-    def loss_and_gradient(self, theta: np.ndarray, x: np.ndarray, y: np.ndarray, weight_decay: float,
-                          sample_weight: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+    def loss_and_gradient(
+        self,
+        theta: np.ndarray,
+        x: np.ndarray,
+        y: np.ndarray,
+        weight_decay: float,
+        sample_weight: np.ndarray | None = None,
+    ) -> tuple[float, np.ndarray]:
         """``mean((f(x) - y)²) + weight_decay · Σ W²`` and its gradient with respect to ``theta``.
 
         ``sample_weight`` (N,): the mean is weighted, ``Σ_i w_i Σ_j e_ij² / (out · Σ_i w_i)``.
@@ -106,8 +112,16 @@ class FlatMLP:
         return loss, self.pack(grads)
 
 
-def minimise(mlp: FlatMLP, theta0: np.ndarray, x: np.ndarray, y: np.ndarray, weight_decay: float, epochs: int,
-             on_epoch: Callable[[int, np.ndarray], None], sample_weight: np.ndarray | None = None) -> None:
+def minimise(
+    mlp: FlatMLP,
+    theta0: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    weight_decay: float,
+    epochs: int,
+    on_epoch: Callable[[int, np.ndarray], None],
+    sample_weight: np.ndarray | None = None,
+) -> None:
     """Run L-BFGS-B from ``theta0`` for at most ``epochs`` × 20 iterations, calling
     ``on_epoch(epoch, theta)`` after every 20 (and at the end, if it ended between). scipy stops
     earlier once the loss no longer decreases (its ``ftol``, relative). ``sample_weight``: see
@@ -122,8 +136,14 @@ def minimise(mlp: FlatMLP, theta0: np.ndarray, x: np.ndarray, y: np.ndarray, wei
             last_epoch = iteration // ITERATIONS_PER_EPOCH
             on_epoch(last_epoch, intermediate_result.x)
 
-    result = scipy.optimize.minimize(mlp.loss_and_gradient, theta0, args=(x, y, weight_decay, sample_weight),
-                                     jac=True, method="L-BFGS-B", callback=callback,
-                                     options={"maxiter": epochs * ITERATIONS_PER_EPOCH, "maxcor": HISTORY})
+    result = scipy.optimize.minimize(
+        mlp.loss_and_gradient,
+        theta0,
+        args=(x, y, weight_decay, sample_weight),
+        jac=True,
+        method="L-BFGS-B",
+        callback=callback,
+        options={"maxiter": epochs * ITERATIONS_PER_EPOCH, "maxcor": HISTORY},
+    )
     if iteration % ITERATIONS_PER_EPOCH and last_epoch < epochs:  # converged between two epochs
         on_epoch(last_epoch + 1, result.x)

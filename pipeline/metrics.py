@@ -51,8 +51,7 @@ def _axis_stats(err: np.ndarray) -> dict[str, Any]:
         col = err[:, i] if len(err) else np.array([])
         stats = _mean_std(col)
         stats["abs_mean"] = round(float(np.abs(col).mean()), 6) if len(col) else None
-        stats["rms"] = (round(float(np.hypot(stats["mean"], stats["std"])), 6) if stats["mean"] is not None
-                        else None)
+        stats["rms"] = round(float(np.hypot(stats["mean"], stats["std"])), 6) if stats["mean"] is not None else None
         out[a] = stats
     return out
 
@@ -72,8 +71,9 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
     Two-stage trials (a ``stage`` column with coarse and fine rows) also get
     ``coarse_final_error``: the error where the coarse stage handed over, per axis.
     """
-    ordered = trials.with_columns((pl.col("stage") == "fine").cast(pl.Int8).alias("_fine")) \
-        .sort(["trial", "move", "_fine"])
+    ordered = trials.with_columns((pl.col("stage") == "fine").cast(pl.Int8).alias("_fine")).sort(
+        ["trial", "move", "_fine"]
+    )
     final = ordered.group_by("trial", maintain_order=True).last()
     n = final.height
     ok = final.filter(pl.col("status") == "converged")
@@ -89,14 +89,21 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
     }
     out["final_error"] = _axis_stats(err)
     spread_cols = [f"spread_{a}" for a in AXES]
-    if ok.height and all(c in ok.columns for c in spread_cols) and ok.select(spread_cols).null_count().sum_horizontal()[0] == 0:
+    if (
+        ok.height
+        and all(c in ok.columns for c in spread_cols)
+        and ok.select(spread_cols).null_count().sum_horizontal()[0] == 0
+    ):
         # an ensemble's networks' disagreement at the final image: the figure's spread across networks
         spread = ok.select(spread_cols).to_numpy()
         out["final_spread"] = {a: round(float(spread[:, i].mean()), 6) for i, a in enumerate(AXES)}
     if ordered.filter(pl.col("stage") == "fine").height:
         ok_trials = ok["trial"].to_list()
-        handover = ordered.filter((pl.col("stage") == "coarse") & pl.col("trial").is_in(ok_trials)) \
-            .group_by("trial", maintain_order=True).last()
+        handover = (
+            ordered.filter((pl.col("stage") == "coarse") & pl.col("trial").is_in(ok_trials))
+            .group_by("trial", maintain_order=True)
+            .last()
+        )
         out["coarse_final_error"] = _axis_stats(handover.select([f"true_{a}" for a in AXES]).to_numpy())
         out["switch_move"] = _mean_std(ok["switch_move"].to_numpy().astype(float) if ok.height else np.array([]))
     out["translation_error_mm"] = _mean_std(np.abs(err[:, :3]).mean(axis=1) if len(err) else np.array([]))
@@ -104,8 +111,8 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
     out["translation_norm_mm"] = _mean_std(np.linalg.norm(err[:, :3], axis=1) if len(err) else np.array([]))
     out["rotation_angle_deg"] = _mean_std(rotation_angles_deg(err[:, 3:]))
     for key in ("translation_norm_mm", "rotation_angle_deg"):
-        sq = (np.linalg.norm(err[:, :3], axis=1) if key.startswith("translation") else rotation_angles_deg(err[:, 3:]))
-        out[key]["rms"] = round(float(np.sqrt(np.mean(sq ** 2))), 6) if len(err) else None
+        sq = np.linalg.norm(err[:, :3], axis=1) if key.startswith("translation") else rotation_angles_deg(err[:, 3:])
+        out[key]["rms"] = round(float(np.sqrt(np.mean(sq**2))), 6) if len(err) else None
     for name in ("image_error_px", "image_error_rms_grey"):  # points and descriptors, or photometric
         if name in ok.columns:
             out[name] = _mean_std(ok[name].to_numpy() if ok.height else np.array([]))
@@ -123,6 +130,10 @@ def summary(stats: dict[str, Any]) -> dict[str, Any]:
     converged trials of the final translation's length and rotation's angle: the offset that
     is the same in every trial counted as much as the spread) and ``moves`` (mean).
     """
-    return {"converged": stats["converged_fraction"], "no_start": stats["outcomes"][NO_START],
-            "T_rms_mm": stats["translation_norm_mm"]["rms"], "R_rms_deg": stats["rotation_angle_deg"]["rms"],
-            "moves": stats["movements"]["mean"]}
+    return {
+        "converged": stats["converged_fraction"],
+        "no_start": stats["outcomes"][NO_START],
+        "T_rms_mm": stats["translation_norm_mm"]["rms"],
+        "R_rms_deg": stats["rotation_angle_deg"]["rms"],
+        "moves": stats["movements"]["mean"],
+    }

@@ -62,11 +62,14 @@ class Network:
         # first and last layers: the servo asks for one estimate at a time, where a deep-learning
         # library's per-call overhead (~25 µs) is ten times the arithmetic.
         act = ACTIVATIONS[self.activation]
-        layers = [(np.asarray(w, dtype=np.float64).T.copy(), np.asarray(b, dtype=np.float64), act)
-                  for w, b in self.weights]
+        layers = [
+            (np.asarray(w, dtype=np.float64).T.copy(), np.asarray(b, dtype=np.float64), act) for w, b in self.weights
+        ]
         layers[-1] = (*layers[-1][:2], None)
-        in_mean, in_std, out_mean, out_std = (np.asarray(a, dtype=np.float64).reshape(-1) for a in (
-            self.input_mean, self.input_std, self.output_mean, self.output_std))
+        in_mean, in_std, out_mean, out_std = (
+            np.asarray(a, dtype=np.float64).reshape(-1)
+            for a in (self.input_mean, self.input_std, self.output_mean, self.output_std)
+        )
         w, b, f = layers[0]  # x ↦ ((x - mean) / std) @ w + b
         layers[0] = (w / in_std[:, None], b - (in_mean / in_std) @ w, f)
         w, b, f = layers[-1]  # ↦ (z @ w + b) * std + mean
@@ -97,13 +100,17 @@ class Network:
 
     @staticmethod
     def from_tensors(tensors: dict[str, np.ndarray], prefix: str, widths: list[int], activation: str) -> "Network":
-        weights = [(tensors[f"{prefix}network.{2 * j}.weight"], tensors[f"{prefix}network.{2 * j}.bias"])
-                   for j in range(len(widths) - 1)]
+        weights = [
+            (tensors[f"{prefix}network.{2 * j}.weight"], tensors[f"{prefix}network.{2 * j}.bias"])
+            for j in range(len(widths) - 1)
+        ]
         for j, (w, b) in enumerate(weights):
             if w.shape != (widths[j + 1], widths[j]) or b.shape != (widths[j + 1],):
                 raise ValueError(f"{prefix}layer {j} is {w.shape}, the architecture says {(widths[j + 1], widths[j])}")
-        norm = {k: tensors[f"{prefix}norm.{k}"].astype(np.float64)
-                for k in ("input_mean", "input_std", "output_mean", "output_std")}
+        norm = {
+            k: tensors[f"{prefix}norm.{k}"].astype(np.float64)
+            for k in ("input_mean", "input_std", "output_mean", "output_std")
+        }
         if norm["input_mean"].shape != (widths[0],):
             raise ValueError(f"{prefix}normalisation has {norm['input_mean'].shape[0]} inputs, the columns {widths[0]}")
         return Network(weights, activation, **norm)
@@ -137,8 +144,14 @@ class PoseRegressor:
         layers = [n._layers for n in self.networks]
         shapes = {tuple((w.shape, b.shape, act) for w, b, act in ls) for ls in layers}
         if len(shapes) == 1:
-            self._stacked = [(np.stack([ls[j][0] for ls in layers]), np.stack([ls[j][1] for ls in layers])[:, None, :],
-                              layers[0][j][2]) for j in range(len(layers[0]))]
+            self._stacked = [
+                (
+                    np.stack([ls[j][0] for ls in layers]),
+                    np.stack([ls[j][1] for ls in layers])[:, None, :],
+                    layers[0][j][2],
+                )
+                for j in range(len(layers[0]))
+            ]
 
     @property
     def n_inputs(self) -> int:
@@ -208,8 +221,10 @@ class PoseRegressor:
         for cam, img in sorted(self.reference_images.items()):
             tensors[f"reference_image.{cam}"] = np.ascontiguousarray(img, dtype=np.uint8)
         out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": FORMAT}))
-        out.write_json(prefix.with_suffix(".json"), {"format": FORMAT, "input_columns": self.input_columns,
-                                                      "networks": len(self.networks), **self.info})
+        out.write_json(
+            prefix.with_suffix(".json"),
+            {"format": FORMAT, "input_columns": self.input_columns, "networks": len(self.networks), **self.info},
+        )
 
     @staticmethod
     def load(prefix: Path) -> "PoseRegressor":
@@ -237,8 +252,12 @@ class PoseRegressor:
             widths = [len(columns), *arch["hidden"], 6]
             networks = [Network.from_tensors(tensors, f"member{k}.", widths, arch["activation"]) for k in range(count)]
             known = {key for n in networks for key in n.tensors("")}  # names without the member prefix
-            extra = sorted(key for key in tensors if key.startswith("member")
-                           and (int(key[6:key.index(".")]) >= count or key.split(".", 1)[1] not in known))
+            extra = sorted(
+                key
+                for key in tensors
+                if key.startswith("member")
+                and (int(key[6 : key.index(".")]) >= count or key.split(".", 1)[1] not in known)
+            )
             if extra:
                 raise ValueError(f"unexpected tensors {extra[:4]}")
         except (KeyError, TypeError, ValueError) as err:
@@ -246,8 +265,9 @@ class PoseRegressor:
         refs = {k.split(".", 1)[1]: v for k, v in tensors.items() if k.startswith("reference_image.")}
         domain = tensors.get("domain.train_inputs")
         if domain is not None and (domain.ndim != 2 or domain.shape[1] != len(columns)):
-            raise ModelError(f"{weights_path}: domain.train_inputs has shape {tuple(domain.shape)}, "
-                             f"expected (N, {len(columns)})")
+            raise ModelError(
+                f"{weights_path}: domain.train_inputs has shape {tuple(domain.shape)}, expected (N, {len(columns)})"
+            )
         return PoseRegressor(networks, columns, info=info, reference_images=refs, domain_inputs=domain)
 
 
@@ -262,6 +282,6 @@ def nearest_distances(queries: np.ndarray, points: np.ndarray) -> np.ndarray:
     chunk = max(1, 2_000_000 // max(1, p.size))
     out = np.empty(len(q))
     for i in range(0, len(q), chunk):
-        d2 = ((q[i:i + chunk, None, :] - p[None, :, :]) ** 2).sum(axis=2)
-        out[i:i + chunk] = np.sqrt(d2.min(axis=1))
+        d2 = ((q[i : i + chunk, None, :] - p[None, :, :]) ** 2).sum(axis=2)
+        out[i : i + chunk] = np.sqrt(d2.min(axis=1))
     return out

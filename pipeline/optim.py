@@ -34,8 +34,7 @@ class Quickprop(Optimizer):
     (added to the gradient, per parameter group, as torch's SGD does).
     """
 
-    def __init__(self, params: Iterable, lr: float = 0.5, max_growth: float = 1.75,
-                 weight_decay: float = 0.0) -> None:
+    def __init__(self, params: Iterable, lr: float = 0.5, max_growth: float = 1.75, weight_decay: float = 0.0) -> None:
         if not lr > 0:
             raise ValueError(f"Quickprop: lr must be > 0 (got {lr})")
         if not max_growth > 1:
@@ -47,8 +46,9 @@ class Quickprop(Optimizer):
     @torch.no_grad()
     def step(self, closure: Callable[[], torch.Tensor] | None = None) -> torch.Tensor:  # type: ignore[override]
         if closure is None:
-            raise ValueError("Quickprop is a full-batch method: step() needs a closure that "
-                             "computes the loss and its gradients")
+            raise ValueError(
+                "Quickprop is a full-batch method: step() needs a closure that computes the loss and its gradients"
+            )
         with torch.enable_grad():
             loss = closure()
         for group in self.param_groups:
@@ -68,8 +68,9 @@ class Quickprop(Optimizer):
         return loss
 
 
-def _quickprop_step(g: torch.Tensor, g_prev: torch.Tensor, prev_step: torch.Tensor,
-                    eps: float, mu: float, shrink: float) -> torch.Tensor:
+def _quickprop_step(
+    g: torch.Tensor, g_prev: torch.Tensor, prev_step: torch.Tensor, eps: float, mu: float, shrink: float
+) -> torch.Tensor:
     """One Quickprop step per weight from this and the last gradient and the last step."""
     moved = prev_step != 0
     # Fahlman's test, in gradient terms: the slope is still beyond shrink × the last one on the

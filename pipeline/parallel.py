@@ -87,10 +87,12 @@ def start_server(preload: list[str]) -> None:
     multiprocessing.forkserver.ensure_running()
 
 
-def process_pool(workers: int, preload: list[str], initializer: Callable[..., None] | None = None,
-                 initargs: tuple[Any, ...] = ()) -> ProcessPoolExecutor:
+def process_pool(
+    workers: int, preload: list[str], initializer: Callable[..., None] | None = None, initargs: tuple[Any, ...] = ()
+) -> ProcessPoolExecutor:
     """A pool of ``workers`` processes; ``preload``: the modules its fork server imports once
     (unless :func:`start_server` started it already)."""
     ctx = _context(preload)
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_start_worker,
-                               initargs=(os.getpid(), initializer, initargs))
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_start_worker, initargs=(os.getpid(), initializer, initargs)
+    )

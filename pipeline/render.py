@@ -45,7 +45,7 @@ def pixel_rays(camera) -> np.ndarray:
 
     A point on the ray at ``s · (x, y, 1)`` is at depth ``s`` (mm along the optical axis).
     """
-    v, u = np.mgrid[0:camera.height_px, 0:camera.width_px].astype(np.float64)
+    v, u = np.mgrid[0 : camera.height_px, 0 : camera.width_px].astype(np.float64)
     return np.stack([(u - camera.cx_px) / camera.fx_px, (v - camera.cy_px) / camera.fy_px, np.ones_like(u)], axis=-1)
 
 
@@ -117,8 +117,9 @@ def project(camera, camera_pose, points_mm: np.ndarray, P: np.ndarray | None = N
     return uv, z
 
 
-def plane_homography(camera, camera_pose, origin_mm, u_axis, v_axis, mm_per_px: float,
-                     P: np.ndarray | None = None) -> np.ndarray:
+def plane_homography(
+    camera, camera_pose, origin_mm, u_axis, v_axis, mm_per_px: float, P: np.ndarray | None = None
+) -> np.ndarray:
     """Homography (3, 3) from texture pixels ``(s, t)`` of a plane to image pixels.
 
     The plane's texel ``(s, t)`` sits at ``origin_mm + mm_per_px · (s · u_axis + t · v_axis)``
@@ -142,8 +143,9 @@ def warp_plane(texture: np.ndarray, homography: np.ndarray, shape: tuple[int, in
     Bilinear sampling: textures are stored at about the image's sampling rate, and pre-blurred,
     so minification does not alias.
     """
-    return cv2.warpPerspective(texture, homography, (shape[1], shape[0]), None, cv2.INTER_LINEAR,
-                               cv2.BORDER_CONSTANT, 0.0)
+    return cv2.warpPerspective(
+        texture, homography, (shape[1], shape[0]), None, cv2.INTER_LINEAR, cv2.BORDER_CONSTANT, 0.0
+    )
 
 
 def shifted_homographies(columns: np.ndarray, u0: list[int], v0: list[int]) -> np.ndarray:
@@ -160,8 +162,13 @@ def shifted_homographies(columns: np.ndarray, u0: list[int], v0: list[int]) -> n
     return H
 
 
-def composite_plane(image: np.ndarray, premultiplied: np.ndarray, alpha: np.ndarray, homography: np.ndarray,
-                    box: tuple[int, int, int, int]) -> None:
+def composite_plane(
+    image: np.ndarray,
+    premultiplied: np.ndarray,
+    alpha: np.ndarray,
+    homography: np.ndarray,
+    box: tuple[int, int, int, int],
+) -> None:
     """Draw a textured plane with transparency over ``image`` in place (painter's algorithm).
 
     ``premultiplied`` is value × alpha and ``alpha`` the coverage (0–1), both float32 textures
@@ -182,8 +189,12 @@ def bounding_box(points_px: np.ndarray, margin: int = 2) -> tuple[int, int, int,
     """Integer box ``(u0, v0, u1, v1)`` around points (N, 2), widened by ``margin`` px."""
     u, v = points_px[:, 0], points_px[:, 1]  # column by column: numpy's axis-0 reduction of (N, 2) is slow
     ulo, vlo, uhi, vhi = u.min(), v.min(), u.max(), v.max()
-    return (math.floor(ulo) - margin, math.floor(vlo) - margin,
-            math.ceil(uhi) + margin + 1, math.ceil(vhi) + margin + 1)
+    return (
+        math.floor(ulo) - margin,
+        math.floor(vlo) - margin,
+        math.ceil(uhi) + margin + 1,
+        math.ceil(vhi) + margin + 1,
+    )
 
 
 SUPERSAMPLE = 4  # coverage grid of the polygon fills: exact to 1/16 of a pixel's area
@@ -207,8 +218,9 @@ def fill_convex(image: np.ndarray, polygons_px: list[np.ndarray], value: float, 
     fill_convex_fixed(image, np.round(points * 16.0).astype(np.int32), spans, value, convex)
 
 
-def fill_convex_fixed(image: np.ndarray, points_fx: np.ndarray, spans: list[tuple[int, int]], value: float,
-                      convex: bool = False) -> None:
+def fill_convex_fixed(
+    image: np.ndarray, points_fx: np.ndarray, spans: list[tuple[int, int]], value: float, convex: bool = False
+) -> None:
     """:func:`fill_convex` for the polygons ``points_fx[a:b]``, ``(a, b)`` in ``spans`` (increasing),
     of points in 1/16 px fixed point (int32, (N, 2)).
 
@@ -240,8 +252,14 @@ def fill_convex_fixed(image: np.ndarray, points_fx: np.ndarray, spans: list[tupl
             _blend_coverage(image, points_fx, [(a, b)], box, value, convex)
 
 
-def _blend_coverage(image: np.ndarray, points_fx: np.ndarray, spans: list[tuple[int, int]],
-                    box: tuple[int, int, int, int], value: float, convex: bool) -> None:
+def _blend_coverage(
+    image: np.ndarray,
+    points_fx: np.ndarray,
+    spans: list[tuple[int, int]],
+    box: tuple[int, int, int, int],
+    value: float,
+    convex: bool,
+) -> None:
     """Blend the polygons ``points_fx[a:b]`` (1/16 px, int32) into ``image`` within ``box``: fill,
     area-average, blend."""
     k = SUPERSAMPLE
@@ -251,10 +269,10 @@ def _blend_coverage(image: np.ndarray, points_fx: np.ndarray, spans: list[tuple[
     # OpenCV fills both end pixels of a span: a polygon grows by one fine pixel to the right
     # and down, so we move it back by half of that (4) to keep its centroid exact.
     first = spans[0][0]
-    fine = points_fx[first:spans[-1][1]] * k  # every polygon's points at once
+    fine = points_fx[first : spans[-1][1]] * k  # every polygon's points at once
     fine += (8 * k - 12 - 16 * k * u0, 8 * k - 12 - 16 * k * v0)
     for a, b in spans:
-        pts = fine[a - first:b - first]
+        pts = fine[a - first : b - first]
         cv2.fillConvexPoly(mask, pts if convex else cv2.convexHull(pts), 255, cv2.LINE_8, 4)
     cover = cv2.resize(mask, (u1 - u0, v1 - v0), None, 0.0, 0.0, cv2.INTER_AREA)
     roi = image[v0:v1, u0:u1]
@@ -267,8 +285,12 @@ _FIRST = np.zeros(1, np.intp)  # reduceat's one segment: the whole array
 
 
 def rasterize_convex_parts(
-    points_px: np.ndarray, spans: list[tuple[int, int]], greys: list[int], shape: tuple[int, int],
-    background_shade: float, supersample: int = 4,
+    points_px: np.ndarray,
+    spans: list[tuple[int, int]],
+    greys: list[int],
+    shape: tuple[int, int],
+    background_shade: float,
+    supersample: int = 4,
 ) -> tuple[np.ndarray, np.ndarray, tuple[slice, slice]] | None:
     """Coverage and shade of convex parts, drawn in the order of ``spans`` (far first).
 
@@ -339,8 +361,9 @@ def _block_sums(grid: np.ndarray, k: int) -> np.ndarray:
 # --------------------------------------------------------------------------- textures
 
 
-def smooth_noise(rng: np.random.Generator, shape: tuple[int, int], sigmas_px: tuple[float, ...],
-                 weights: tuple[float, ...]) -> np.ndarray:
+def smooth_noise(
+    rng: np.random.Generator, shape: tuple[int, int], sigmas_px: tuple[float, ...], weights: tuple[float, ...]
+) -> np.ndarray:
     """Zero-mean, unit-std random field (H, W): Gaussian-blurred white noise at several scales."""
     field = np.zeros(shape, np.float32)
     for sigma, weight in zip(sigmas_px, weights):

@@ -19,8 +19,8 @@ from pipeline.camera import StereoRig
 from pipeline.controllers import LoadedModel, load_positioner
 from pipeline.errors import ModelError, RobotError
 from pipeline.parallel import process_pool
-from pipeline.robots import robot_from_params
 from pipeline.perturbations.scene import pushed_starts, scene_for
+from pipeline.robots import robot_from_params
 from pipeline.servo.loop import place_robot, run_stages, step_row
 from pipeline.trials import TrialStart, ratio_key, trial_starts
 from pipeline.viz.trials import TrialLayout, TrialRecorder
@@ -50,24 +50,43 @@ def setup(params: Any, experiment: str) -> Setup:
     names = [exp.model] + ([fine_model] if fine_model else [])
     configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
     stages = ["coarse", "fine"] if fine_model else ["coarse"]
-    models = [load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
-              for m, s, c in zip(names, stages, configs)]
+    models = [
+        load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
+        for m, s, c in zip(names, stages, configs)
+    ]
     for m in models[1:]:
         if m.rotation_center_mm != models[0].rotation_center_mm:
-            raise ModelError(f"two_stage_experiments.{experiment}: models {names[0]} and {m.name} turn about "
-                             f"different centres ({models[0].rotation_center_mm} and {m.rotation_center_mm} mm)")
+            raise ModelError(
+                f"two_stage_experiments.{experiment}: models {names[0]} and {m.name} turn about "
+                f"different centres ({models[0].rotation_center_mm} and {m.rotation_center_mm} mm)"
+            )
     sim = params.robot.backend == "sim"
     scene = scene_for(params, exp.scene, exp.perturbation, f"experiments.{experiment}") if sim else None
     # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
-    return Setup(params, experiment, models, configs, scene, StereoRig.from_config(params.camera),
-                 scene.keypoints_mm() if sim else None)
+    return Setup(
+        params,
+        experiment,
+        models,
+        configs,
+        scene,
+        StereoRig.from_config(params.camera),
+        scene.keypoints_mm() if sim else None,
+    )
 
 
 def stage_summaries(s: Setup) -> list[dict[str, Any]]:
     """Each servo stage's model as its file says: what ran, whatever params.models says now
     (evaluate's metrics ``stages``; the report reads them)."""
-    return [{"stage": m.controller.stage, "model": m.name, "controller": m.info["controller"],
-             "descriptor": m.info.get("descriptor"), "cameras": list(m.info["cameras"])} for m in s.models]
+    return [
+        {
+            "stage": m.controller.stage,
+            "model": m.name,
+            "controller": m.info["controller"],
+            "descriptor": m.info.get("descriptor"),
+            "cameras": list(m.info["cameras"]),
+        }
+        for m in s.models
+    ]
 
 
 def starts(s: Setup) -> list[TrialStart]:
@@ -83,29 +102,49 @@ def starts(s: Setup) -> list[TrialStart]:
 def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> list[dict]:
     """One trial from its start pose: the trials-table rows of its moves (and its recording)."""
     if robot is None:
-        robot = robot_from_params(s.params, s.params.experiment(s.experiment).scene, seed=start.robot_seed,
-                                  scene=s.scene)
+        robot = robot_from_params(
+            s.params, s.params.experiment(s.experiment).scene, seed=start.robot_seed, scene=s.scene
+        )
     if robot.pose() is None:
-        raise RobotError(f"robot backend {s.params.robot.backend!r} does not report its pose (pose() is None); "
-                         f"evaluate needs it to place the trials of experiments.{s.experiment}")
+        raise RobotError(
+            f"robot backend {s.params.robot.backend!r} does not report its pose (pose() is None); "
+            f"evaluate needs it to place the trials of experiments.{s.experiment}"
+        )
     place_robot(robot, start.displacement, s.center_mm)
     if recorder is not None:
         recorder.start_trial(
             index=start.index,
             recording_id=f"{s.experiment}-ratio{ratio_key(start.ratio)}-trial{start.trial:03d}",
-            ratio=start.ratio, ratio_label=ratio_key(start.ratio), trial=start.trial,
+            ratio=start.ratio,
+            ratio_label=ratio_key(start.ratio),
+            trial=start.trial,
             positioners=[m.controller for m in s.models],
             reference_images={m.controller.stage: m.reference_images for m in s.models},
             rotation_center_mm=s.center_mm,
             scene_points_mm=s.scene_points_mm,
         )
-    result = run_stages(robot, [m.controller for m in s.models], s.configs, s.center_mm,
-                        on_step=recorder.log_step if recorder is not None else None)
+    result = run_stages(
+        robot,
+        [m.controller for m in s.models],
+        s.configs,
+        s.center_mm,
+        on_step=recorder.log_step if recorder is not None else None,
+    )
     if recorder is not None:
         recorder.end_trial(result)
-    return [{"experiment": s.experiment, "ratio": start.ratio, "trial": start.trial, **step_row(step),
-             "status": result.status, "reason": result.reason, "settled_move": result.settled_move,
-             "switch_move": result.switch_move} for step in result.steps]
+    return [
+        {
+            "experiment": s.experiment,
+            "ratio": start.ratio,
+            "trial": start.trial,
+            **step_row(step),
+            "status": result.status,
+            "reason": result.reason,
+            "settled_move": result.settled_move,
+            "switch_move": result.switch_move,
+        }
+        for step in result.steps
+    ]
 
 
 # --------------------------------------------------------------------------- worker processes
@@ -116,8 +155,7 @@ _WORKER: dict[str, Any] = {}
 def _init_worker(params: Any, experiment: str, parts_dir: Path | None) -> None:
     s = setup(params, experiment)
     _WORKER["setup"] = s
-    _WORKER["recorder"] = (TrialRecorder(None, layout(s), s.rig, parts=parts_dir) if parts_dir is not None
-                           else None)
+    _WORKER["recorder"] = TrialRecorder(None, layout(s), s.rig, parts=parts_dir) if parts_dir is not None else None
 
 
 def _run_in_worker(start: TrialStart) -> list[dict]:
@@ -150,6 +188,7 @@ def run_trials(s: Setup, workers: int, recorder: Any) -> Iterator[list[dict]]:
                 robot.close()
         return
     parts_dir = recorder.parts if recorder is not None else None
-    with process_pool(min(workers, len(tasks)), ["pipeline.runner"], _init_worker,
-                      (params, experiment, parts_dir)) as pool:
+    with process_pool(
+        min(workers, len(tasks)), ["pipeline.runner"], _init_worker, (params, experiment, parts_dir)
+    ) as pool:
         yield from pool.map(_run_in_worker, tasks, chunksize=max(1, len(tasks) // (8 * workers)))

@@ -54,8 +54,11 @@ def build_mlp(n_inputs: int, hidden: list[int], n_outputs: int, activation: str)
 
 def layer_weights(network: nn.Sequential) -> list[tuple[np.ndarray, np.ndarray]]:
     """The ``(weight (out, in), bias (out,))`` of each linear layer, as float32 arrays."""
-    return [(m.weight.detach().cpu().numpy().copy(), m.bias.detach().cpu().numpy().copy())
-            for m in network if isinstance(m, nn.Linear)]
+    return [
+        (m.weight.detach().cpu().numpy().copy(), m.bias.detach().cpu().numpy().copy())
+        for m in network
+        if isinstance(m, nn.Linear)
+    ]
 
 
 @dataclass
@@ -128,8 +131,9 @@ def train_network(
     net = build_mlp(x_train.shape[1], list(cfg.hidden), 6, cfg.activation)
     if cfg.optimizer == "lbfgsb":  # numpy and scipy from torch's initial weights (pipeline/lbfgsb.py)
         return _train_lbfgsb(cfg, net, splits, norms, progress, label, extra)
-    (xf, yf), (xv, yv), (xt, yt) = [(torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32))
-                                    for x, y in splits]
+    (xf, yf), (xv, yv), (xt, yt) = [
+        (torch.as_tensor(x, dtype=torch.float32), torch.as_tensor(y, dtype=torch.float32)) for x, y in splits
+    ]
     loss_fn = nn.MSELoss()
     # what the optimiser fits: the training part, or it and the extra samples, weighted
     xw, yw, ww = (xf, yf, None) if extra is None else tuple(torch.as_tensor(a, dtype=torch.float32) for a in extra)
@@ -150,19 +154,22 @@ def train_network(
     biases = [p for name, p in net.named_parameters() if not name.endswith("weight")]
     full_batch = cfg.optimizer in ("lbfgs", "quickprop")  # one step a pass over the training set
     if cfg.optimizer == "adam":
-        opt: torch.optim.Optimizer = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate,
-                                                      weight_decay=cfg.weight_decay)
+        opt: torch.optim.Optimizer = torch.optim.Adam(
+            net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay
+        )
     elif cfg.optimizer == "sgd":
-        opt = torch.optim.SGD(net.parameters(), lr=cfg.learning_rate, momentum=0.9,
-                              weight_decay=cfg.weight_decay)
+        opt = torch.optim.SGD(net.parameters(), lr=cfg.learning_rate, momentum=0.9, weight_decay=cfg.weight_decay)
     elif cfg.optimizer == "lbfgs":
-        opt = torch.optim.LBFGS(net.parameters(), lr=cfg.learning_rate, max_iter=20,
-                                history_size=50, line_search_fn="strong_wolfe")
+        opt = torch.optim.LBFGS(
+            net.parameters(), lr=cfg.learning_rate, max_iter=20, history_size=50, line_search_fn="strong_wolfe"
+        )
     elif cfg.optimizer == "quickprop":
         # Weight decay on the weights only, as the L-BFGS penalty: biases are not shrunk.
-        opt = Quickprop([{"params": weights, "weight_decay": cfg.weight_decay},
-                         {"params": biases, "weight_decay": 0.0}],
-                        lr=cfg.learning_rate, max_growth=cfg.max_growth_factor)
+        opt = Quickprop(
+            [{"params": weights, "weight_decay": cfg.weight_decay}, {"params": biases, "weight_decay": 0.0}],
+            lr=cfg.learning_rate,
+            max_growth=cfg.max_growth_factor,
+        )
     else:  # pragma: no cover - config validation forbids it
         raise ValueError(cfg.optimizer)
     sched = None
@@ -174,16 +181,16 @@ def train_network(
     best = (math.inf, 0, None)
     curve: list[dict[str, float]] = []
     log_every = max(1, cfg.epochs // 200)
-    bar = tqdm(range(1, cfg.epochs + 1), desc=label, unit="epoch", disable=not progress,
-               mininterval=0.5, leave=False)
+    bar = tqdm(range(1, cfg.epochs + 1), desc=label, unit="epoch", disable=not progress, mininterval=0.5, leave=False)
     for epoch in bar:
         net.train()
         if full_batch:
+
             def closure() -> torch.Tensor:
                 opt.zero_grad()
                 loss = fit_loss()
                 if cfg.weight_decay and cfg.optimizer == "lbfgs":  # L-BFGS has no weight decay: an L2 penalty
-                    loss = loss + cfg.weight_decay * sum((w ** 2).sum() for w in weights)
+                    loss = loss + cfg.weight_decay * sum((w**2).sum() for w in weights)
                 loss.backward()
                 return loss
 
@@ -191,7 +198,7 @@ def train_network(
         else:
             perm = torch.randperm(len(xw), generator=gen)
             for i in range(0, len(xw), batch):
-                idx = perm[i:i + batch]
+                idx = perm[i : i + batch]
                 opt.zero_grad()
                 loss = fit_loss(idx)
                 loss.backward()
@@ -214,9 +221,15 @@ def train_network(
     return TrainResult(Network(layer_weights(net), cfg.activation, *norms), curve, best[1])
 
 
-def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, splits: list[tuple[np.ndarray, np.ndarray]],
-                  norms: tuple[np.ndarray, ...], progress: bool, label: str,
-                  extra: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> TrainResult:
+def _train_lbfgsb(
+    cfg: ModelConfig,
+    net: nn.Sequential,
+    splits: list[tuple[np.ndarray, np.ndarray]],
+    norms: tuple[np.ndarray, ...],
+    progress: bool,
+    label: str,
+    extra: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> TrainResult:
     """:func:`train_network` with ``optimizer: lbfgsb``: the same splits, normalisation, initial
     weights, penalty, model selection and learning curve, in float64 numpy; ``extra``: the
     fitted rows and their weights, if there are extra samples."""
@@ -236,8 +249,14 @@ def _train_lbfgsb(cfg: ModelConfig, net: nn.Sequential, splits: list[tuple[np.nd
         if val < best[0]:
             best = (val, epoch, theta.copy())
         if epoch % log_every == 0 or epoch == cfg.epochs:
-            curve.append({"epoch": epoch, "train_rms": mlp.rms(theta, xf, yf), "validation_rms": val,
-                          "test_rms": mlp.rms(theta, xt, yt)})
+            curve.append(
+                {
+                    "epoch": epoch,
+                    "train_rms": mlp.rms(theta, xf, yf),
+                    "validation_rms": val,
+                    "test_rms": mlp.rms(theta, xt, yt),
+                }
+            )
             bar.set_postfix(val=f"{val:.4f}", best=f"{best[0]:.4f}@{best[1]}", refresh=False)
         bar.update(epoch - bar.n)
 

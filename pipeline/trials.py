@@ -30,8 +30,9 @@ class TrialStart:
     robot_seed: int
 
 
-def trial_starts(seed: int, trials: int, ratios: list[float], translation_mm: float,
-                 rotation_deg: float) -> list[TrialStart]:
+def trial_starts(
+    seed: int, trials: int, ratios: list[float], translation_mm: float, rotation_deg: float
+) -> list[TrialStart]:
     """Every trial of an experiment, ratio by ratio.
 
     Each trial has a robot seed of its own, so that a trial's outcome does not depend on the

@@ -5,19 +5,27 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.camera import PinholeCamera, SensorModel, StereoRig
-from pipeline.scenes.points4 import Points4Scene
 from pipeline.geometry import pose_to_displacement
 from pipeline.robots.sim import SimRobot
-from pipeline.scenes.points4 import Points4
+from pipeline.scenes.points4 import Points4, Points4Scene
 from pipeline.servo.loop import place_robot
 
 CENTER_MM = 750.0
 
 
 def points4_scene() -> Points4:
-    return Points4.from_config(Points4Scene(kind="points4", distance_mm=750.0, side_mm=100.0,
-                                            depth_offset_mm=100.0, planar=False, dot_radius_mm=10.0,
-                                            background_grey=30.0, dot_grey=220.0))
+    return Points4.from_config(
+        Points4Scene(
+            kind="points4",
+            distance_mm=750.0,
+            side_mm=100.0,
+            depth_offset_mm=100.0,
+            planar=False,
+            dot_radius_mm=10.0,
+            background_grey=30.0,
+            dot_grey=220.0,
+        )
+    )
 
 
 def rig(baseline_mm: float = 100.0) -> StereoRig:

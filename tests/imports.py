@@ -53,7 +53,7 @@ def direct_imports(module: str, top_level_only: bool = False) -> frozenset[str]:
     skip = _type_checking_lines(tree)
     package = module if f.name == "__init__.py" else module.rsplit(".", 1)[0]
     out: set[str] = set()
-    for node in (tree.body if top_level_only else ast.walk(tree)):
+    for node in tree.body if top_level_only else ast.walk(tree):
         if getattr(node, "lineno", None) in skip:
             continue
         if isinstance(node, ast.Import):

@@ -24,6 +24,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 import ros2_bags  # noqa: E402
+
 from pipeline.config import load_params  # noqa: E402
 from pipeline.geometry import AXES, random_displacements  # noqa: E402
 from pipeline.recording import read_recording  # noqa: E402
@@ -41,16 +42,16 @@ def write_foreign(params, name: str) -> Path:
     spec = FOREIGN[name]
     cfg = params.imports[name]
     rng = np.random.default_rng(spec["seed"])
-    views = np.vstack([np.zeros(6), random_displacements(rng, spec["views"] - 1, spec["translation_mm"],
-                                                         spec["rotation_deg"])])
+    views = np.vstack(
+        [np.zeros(6), random_displacements(rng, spec["views"] - 1, spec["translation_mm"], spec["rotation_deg"])]
+    )
     msgs = ros2_bags.simulated_session(params, spec["scene"], views, cfg.rotation_center_mm, seed=spec["seed"])
     return ros2_bags.write_mcap(ROOT / cfg.path, msgs)
 
 
 def show(title: str, values: np.ndarray) -> None:
     print(title)
-    print(np.array2string(values, precision=6, separator=", ", max_line_width=120, threshold=10**6,
-                          floatmode="fixed"))
+    print(np.array2string(values, precision=6, separator=", ", max_line_width=120, threshold=10**6, floatmode="fixed"))
 
 
 def main() -> None:

@@ -23,7 +23,8 @@ if __name__ == "__main__":  # run as a script: this checkout's pipeline, not an 
 
 import cv2
 import numpy as np
-from mcap.writer import CompressionType, Writer as McapWriter
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
 from rosbags.typesys import Stores, get_typestore
 
 from pipeline.geometry import Pose, displacement_to_pose
@@ -47,12 +48,19 @@ class Out:
 
 
 def header(stamp_ns: int, frame_id: str = "") -> Any:
-    return T[HEADER](stamp=T["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9),
-                     frame_id=frame_id)
+    return T[HEADER](
+        stamp=T["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9), frame_id=frame_id
+    )
 
 
-def image(grey: np.ndarray, encoding: str, stamp_ns: int, pad: int = 0, big_endian: bool = False,
-          mono16_full_scale: int = 65535) -> Any:
+def image(
+    grey: np.ndarray,
+    encoding: str,
+    stamp_ns: int,
+    pad: int = 0,
+    big_endian: bool = False,
+    mono16_full_scale: int = 65535,
+) -> Any:
     """A sensor_msgs/msg/Image of an 8-bit grey picture in ``encoding`` (rows padded by ``pad``)."""
     h, w = grey.shape
     if encoding == "mono8":
@@ -70,8 +78,15 @@ def image(grey: np.ndarray, encoding: str, stamp_ns: int, pad: int = 0, big_endi
     step = rows.shape[1] + pad
     data = np.zeros((h, step), dtype=np.uint8)
     data[:, : rows.shape[1]] = rows
-    return T[IMAGE](header=header(stamp_ns, "camera"), height=h, width=w, encoding=encoding,
-                    is_bigendian=int(big_endian), step=step, data=data.reshape(-1))
+    return T[IMAGE](
+        header=header(stamp_ns, "camera"),
+        height=h,
+        width=w,
+        encoding=encoding,
+        is_bigendian=int(big_endian),
+        step=step,
+        data=data.reshape(-1),
+    )
 
 
 def _position_quaternion(pose_mm: Pose) -> tuple[np.ndarray, np.ndarray]:
@@ -84,24 +99,34 @@ def pose_stamped(pose_mm: Pose, stamp_ns: int, frame_id: str = "base") -> Any:
         header=header(stamp_ns, frame_id),
         pose=T["geometry_msgs/msg/Pose"](
             position=T["geometry_msgs/msg/Point"](x=t[0], y=t[1], z=t[2]),
-            orientation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3])))
+            orientation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
+        ),
+    )
 
 
 def transform_stamped(pose_mm: Pose, stamp_ns: int, frame_id: str = "base", child: str = "tool0") -> Any:
     t, q = _position_quaternion(pose_mm)
     return T[TRANSFORM_STAMPED](
-        header=header(stamp_ns, frame_id), child_frame_id=child,
+        header=header(stamp_ns, frame_id),
+        child_frame_id=child,
         transform=T["geometry_msgs/msg/Transform"](
             translation=T["geometry_msgs/msg/Vector3"](x=t[0], y=t[1], z=t[2]),
-            rotation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3])))
+            rotation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
+        ),
+    )
 
 
 def serialize(msg: Any, msgtype: str) -> bytes:
     return bytes(STORE.serialize_cdr(msg, msgtype))
 
 
-def write_mcap(path: Path, messages: list[Out], compression: CompressionType = CompressionType.ZSTD,
-               chunk_size: int = 1 << 20, enable_crcs: bool = True) -> Path:
+def write_mcap(
+    path: Path,
+    messages: list[Out],
+    compression: CompressionType = CompressionType.ZSTD,
+    chunk_size: int = 1 << 20,
+    enable_crcs: bool = True,
+) -> Path:
     """One MCAP file with ROS 2 profile, ros2msg schemas and CDR messages, in log-time order."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as f:
@@ -145,9 +170,17 @@ def rig_in_tool() -> Pose:
 
 
 def simulated_session(
-    params: Any, scene: str, displacements: np.ndarray, center_mm: float, *, seed: int = 0,
-    encoding: str = "bgr8", right_delay_ms: float = 3.0, pose_type: str = TRANSFORM_STAMPED,
-    poses_per_frame: int = 3, start_ns: int = 1_700_000_000_000_000_000,
+    params: Any,
+    scene: str,
+    displacements: np.ndarray,
+    center_mm: float,
+    *,
+    seed: int = 0,
+    encoding: str = "bgr8",
+    right_delay_ms: float = 3.0,
+    pose_type: str = TRANSFORM_STAMPED,
+    poses_per_frame: int = 3,
+    start_ns: int = 1_700_000_000_000_000_000,
 ) -> list[Out]:
     """Messages of a session that visits ``displacements`` (N, 6; row 0 the reference).
 
@@ -158,9 +191,14 @@ def simulated_session(
     from pipeline.robots.sim import SimRobot
     from pipeline.scenes import build_scene
 
-    robot = SimRobot(build_scene(params.scene(scene)), StereoRig.from_config(params.camera),
-                     SensorModel.from_config(params.sensor), params.robot.repeatability_mm,
-                     params.robot.repeatability_deg, seed=seed)
+    robot = SimRobot(
+        build_scene(params.scene(scene)),
+        StereoRig.from_config(params.camera),
+        SensorModel.from_config(params.sensor),
+        params.robot.repeatability_mm,
+        params.robot.repeatability_deg,
+        seed=seed,
+    )
     tool_of_rig = rig_in_tool().inverse()
     out: list[Out] = []
     for i, d in enumerate(np.asarray(displacements, dtype=np.float64)):

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import warnings
 
 from rerun.chunk import RrdReader as _RrdReader
 
@@ -64,5 +63,8 @@ def rows(path: Path, recording_id: str, timeline: str = "move") -> list[Row]:
 
 def verify(path: Path) -> subprocess.CompletedProcess:
     """``rerun rrd verify`` (the files are written without a footer: see pipeline/viz/rrd.py)."""
-    return subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", "--check-footers", "false", str(path)],
-                          capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "rerun", "rrd", "verify", "--check-footers", "false", str(path)],
+        capture_output=True,
+        text=True,
+    )

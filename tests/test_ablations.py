@@ -11,10 +11,21 @@ from conftest import ROOT, default_params_dict
 
 from pipeline.ablations import command
 from pipeline.ablations.definitions import (
-    BASELINE, Condition, build_plan, load_definitions, parse_definitions, parse_override,
+    BASELINE,
+    Condition,
+    build_plan,
+    load_definitions,
+    parse_definitions,
+    parse_override,
 )
 from pipeline.ablations.exps import (
-    Dvc, collect, matches, parse_exp_show, parse_queue_status, round_robin, run_queue,
+    Dvc,
+    collect,
+    matches,
+    parse_exp_show,
+    parse_queue_status,
+    round_robin,
+    run_queue,
 )
 from pipeline.ablations.report import describe, render_markdown, write_plots
 from pipeline.ablations.rules import Measurement, evaluate_condition, judge
@@ -32,21 +43,36 @@ def _plan(ablations: dict, plots: dict | None = None):
 
 
 def _ablation(**kw) -> dict:
-    ab = {"section": "4.6", "claim": "more nodes help little", "experiment": "table3_valve",
-          "variants": {"h10": ["models.valve_moments.hidden=[10]"]},
-          "agree_if": [{"metric": "test_rms", "of": "h10", "over": "baseline", "at_least": 1.0}]}
+    ab = {
+        "section": "4.6",
+        "claim": "more nodes help little",
+        "experiment": "table3_valve",
+        "variants": {"h10": ["models.valve_moments.hidden=[10]"]},
+        "agree_if": [{"metric": "test_rms", "of": "h10", "over": "baseline", "at_least": 1.0}],
+    }
     ab.update(kw)
     return ab
 
 
-def _eval(stds: dict[str, float] | float = 1.0, converged: float = 1.0, t: float = 1.0,
-          ratios: tuple[str, ...] = ("1",)) -> dict:
+def _eval(
+    stds: dict[str, float] | float = 1.0, converged: float = 1.0, t: float = 1.0, ratios: tuple[str, ...] = ("1",)
+) -> dict:
     stds = stds if isinstance(stds, dict) else {a: stds for a in AXES}
-    block = {"converged_fraction": converged, "trials": 100,
-             "outcomes": {"converged": int(100 * converged), "extrapolated": 0, "max_moves": 0, "diverged": 100 - int(100 * converged)},
-             "final_error": {a: {"mean": 0.0, "std": stds[a], "abs_mean": stds[a]} for a in AXES},
-             "translation_error_mm": {"mean": t, "std": 0.1}, "rotation_error_deg": {"mean": t / 10, "std": 0.01},
-             "image_error_px": {"mean": 0.05, "std": 0.01}, "movements": {"mean": 4.0, "std": 1.0}}
+    block = {
+        "converged_fraction": converged,
+        "trials": 100,
+        "outcomes": {
+            "converged": int(100 * converged),
+            "extrapolated": 0,
+            "max_moves": 0,
+            "diverged": 100 - int(100 * converged),
+        },
+        "final_error": {a: {"mean": 0.0, "std": stds[a], "abs_mean": stds[a]} for a in AXES},
+        "translation_error_mm": {"mean": t, "std": 0.1},
+        "rotation_error_deg": {"mean": t / 10, "std": 0.01},
+        "image_error_px": {"mean": 0.05, "std": 0.01},
+        "movements": {"mean": 4.0, "std": 1.0},
+    }
     return {"experiment": "x", "ratios": {r: copy.deepcopy(block) for r in ratios}}
 
 
@@ -70,50 +96,82 @@ def test_the_projects_definitions_are_valid_against_params():
 
 def test_override_syntax():
     o = parse_override("models.valve_moments.hidden=[10, 20]")
-    assert (o.prefix, o.key, o.value, o.arg) == ("", "models.valve_moments.hidden", [10, 20],
-                                                  "models.valve_moments.hidden=[10, 20]")
+    assert (o.prefix, o.key, o.value, o.arg) == (
+        "",
+        "models.valve_moments.hidden",
+        [10, 20],
+        "models.valve_moments.hidden=[10, 20]",
+    )
     assert parse_override("+models.m.train_samples=500").prefix == "+"
     assert parse_override("scenes.points4.planar=true").value is True
     with pytest.raises(ValueError, match="not a `-S` override"):
         parse_override("hidden 10")
 
 
-@pytest.mark.parametrize("ablation, message", [
-    (_ablation(claimm="x"), "ablations.a.claimm: unknown key"),
-    (_ablation(agree_if=[{"metric": "test_rms", "of": "h10", "over": "baseline"}]),
-     "agree_if: needs at least one condition with at_least or at_most"),
-    (_ablation(agree_if=[{"metric": "axis_std", "of": "h10", "at_most": 1}]), "is per axis"),
-    (_ablation(agree_if=[{"metric": "speed", "of": "h10", "at_most": 1}]), "ablations.a.agree_if.0.metric"),
-])
+@pytest.mark.parametrize(
+    "ablation, message",
+    [
+        (_ablation(claimm="x"), "ablations.a.claimm: unknown key"),
+        (
+            _ablation(agree_if=[{"metric": "test_rms", "of": "h10", "over": "baseline"}]),
+            "agree_if: needs at least one condition with at_least or at_most",
+        ),
+        (_ablation(agree_if=[{"metric": "axis_std", "of": "h10", "at_most": 1}]), "is per axis"),
+        (_ablation(agree_if=[{"metric": "speed", "of": "h10", "at_most": 1}]), "ablations.a.agree_if.0.metric"),
+    ],
+)
 def test_schema_errors_name_the_key(ablation, message):
     with pytest.raises(AblationError, match=message):
         parse_definitions({"ablations": {"a": ablation}}, "abl.yaml")
 
 
-@pytest.mark.parametrize("ablation, message", [
-    (_ablation(variants={"h10": ["models.valve_moments.hiddn=[10]"]}),
-     r"ablations.a.variants.h10: models.valve_moments.hiddn=\[10\]: params.yaml has no models.valve_moments.hiddn"),
-    (_ablation(variants={"n5": ["+models.valve_moments.hidden=[10]"]}), "already has models.valve_moments.hidden"),
-    (_ablation(variants={"g": ["+experiments.table3_valve.servo.gain=5"]}),
-     r"variants.g: with its overrides, params.yaml: experiments.table3_valve.servo.gain: Input should be less"),
-    (_ablation(variants={"d": ["models.valve_moments.descriptor=moments_hi"] * 2}), "sets models.valve_moments.descriptor twice"),
-    (_ablation(variants={"same": ["models.valve_moments.hidden=[30]"]}), "leave params.yaml unchanged"),
-    (_ablation(variants={"Bad-Name": ["models.valve_moments.hidden=[10]"]}), "name must match"),
-    (_ablation(experiment="table9"), "ablations.a.experiment: no experiments.table9"),
-    (_ablation(agree_if=[{"metric": "test_rms", "of": "h11", "over": "baseline", "at_least": 1}]),
-     "agree_if.0: 'h11' is not a variant"),
-    (_ablation(experiment="table1", variants={"p": ["scenes.points4.planar=true"]},
-               agree_if=[{"metric": "paper_ratio", "of": "p", "at_most": 1}]), "the paper gives no per-axis std"),
-])
+@pytest.mark.parametrize(
+    "ablation, message",
+    [
+        (
+            _ablation(variants={"h10": ["models.valve_moments.hiddn=[10]"]}),
+            r"ablations.a.variants.h10: models.valve_moments.hiddn=\[10\]: "
+            r"params.yaml has no models.valve_moments.hiddn",
+        ),
+        (_ablation(variants={"n5": ["+models.valve_moments.hidden=[10]"]}), "already has models.valve_moments.hidden"),
+        (
+            _ablation(variants={"g": ["+experiments.table3_valve.servo.gain=5"]}),
+            r"variants.g: with its overrides, params.yaml: experiments.table3_valve.servo.gain: Input should be less",
+        ),
+        (
+            _ablation(variants={"d": ["models.valve_moments.descriptor=moments_hi"] * 2}),
+            "sets models.valve_moments.descriptor twice",
+        ),
+        (_ablation(variants={"same": ["models.valve_moments.hidden=[30]"]}), "leave params.yaml unchanged"),
+        (_ablation(variants={"Bad-Name": ["models.valve_moments.hidden=[10]"]}), "name must match"),
+        (_ablation(experiment="table9"), "ablations.a.experiment: no experiments.table9"),
+        (
+            _ablation(agree_if=[{"metric": "test_rms", "of": "h11", "over": "baseline", "at_least": 1}]),
+            "agree_if.0: 'h11' is not a variant",
+        ),
+        (
+            _ablation(
+                experiment="table1",
+                variants={"p": ["scenes.points4.planar=true"]},
+                agree_if=[{"metric": "paper_ratio", "of": "p", "at_most": 1}],
+            ),
+            "the paper gives no per-axis std",
+        ),
+    ],
+)
 def test_plan_errors_name_ablation_variant_and_key(ablation, message):
     with pytest.raises(AblationError, match=message):
         _plan({"a": ablation})
 
 
 def test_a_reference_has_figures_and_no_verdict():
-    ref = {"section": "–", "experiment": "table3_valve", "why": "retrained",
-           "variants": {"s1": ["models.valve_moments.seed=101"]},
-           "also_show": [{"metric": "test_rms", "of": "s1", "over": "baseline"}]}
+    ref = {
+        "section": "–",
+        "experiment": "table3_valve",
+        "why": "retrained",
+        "variants": {"s1": ["models.valve_moments.seed=101"]},
+        "also_show": [{"metric": "test_rms", "of": "s1", "over": "baseline"}],
+    }
     plan = _plan({"r": ref})
     ab = plan.definitions.ablations["r"]
     assert ab.is_reference
@@ -140,8 +198,15 @@ def test_variant_knows_its_model_and_target():
 
 
 def test_a_two_stage_experiment_is_reproduced_by_its_own_stage():
-    plan = _plan({"a": _ablation(experiment="table4", variants={"n8": ["sensor.noise_std_grey=8.0"]},
-                                 agree_if=[{"metric": "converged", "of": "n8", "at_least": 0.9}])})
+    plan = _plan(
+        {
+            "a": _ablation(
+                experiment="table4",
+                variants={"n8": ["sensor.noise_std_grey=8.0"]},
+                agree_if=[{"metric": "converged", "of": "n8", "at_least": 0.9}],
+            )
+        }
+    )
     (v,) = plan.variants
     assert (v.target, v.model) == ("evaluate_two_stage@table4", "cylinder_head_moments")
     with pytest.raises(AblationError, match="no experiments.table9 or two_stage_experiments.table9"):
@@ -167,8 +232,10 @@ def test_converged_of_those_that_started_and_no_start():
     m = Measurement(evaluate=_eval(converged=0.6), train=None)
     m.evaluate["ratios"]["1"].update(converged_fraction_of_started=0.75)
     m.evaluate["ratios"]["1"]["outcomes"]["no_start"] = 20
-    got = {k: evaluate_condition(Condition(metric=k, of=["v"]), {"v": m}).pairs[0].value
-           for k in ("converged", "converged_started", "no_start")}
+    got = {
+        k: evaluate_condition(Condition(metric=k, of=["v"]), {"v": m}).pairs[0].value
+        for k in ("converged", "converged_started", "no_start")
+    }
     assert got == {"converged": 0.6, "converged_started": 0.75, "no_start": 0.2}
 
 
@@ -206,7 +273,9 @@ def test_at_ratio_and_paper_ratio():
     assert c.at_ratio == "3" and evaluate_condition(c, {"f": far}).holds is False
     paper = {a: (0.0, 2.0) for a in AXES}  # the paper's (mean, std) per axis
     pr = Condition(metric="paper_ratio", of=["v"], at_most=1.0)
-    assert evaluate_condition(pr, {"v": _m({**{a: 1.0 for a in AXES}, "rz": 2.2})}, paper).pairs[0].value == pytest.approx(1.1)
+    assert evaluate_condition(pr, {"v": _m({**{a: 1.0 for a in AXES}, "rz": 2.2})}, paper).pairs[
+        0
+    ].value == pytest.approx(1.1)
 
 
 def test_paper_rms_counts_both_offsets_and_reduces_over_axes():
@@ -239,16 +308,34 @@ def test_no_converged_trial_is_not_measured():
 
 def _exp_show(exps: dict[str, tuple[str, dict, dict]], base_metrics: dict) -> list[dict]:
     """A ``dvc exp show --json`` answer: exps name -> (state, params, metrics)."""
-    def data(params, metrics):
-        return {"params": {"params.yaml": {"data": params}},
-                "metrics": {k: {"data": v} for k, v in metrics.items()}}
 
-    return [{"rev": "workspace", "name": None, "data": data({}, base_metrics), "error": None, "experiments": None},
-            {"rev": HEAD, "name": "main", "data": data({}, base_metrics), "error": None,
-             "experiments": [{"name": n, "executor": {"state": st, "local": {"log": None}},
-                              "revs": [{"rev": n, "name": n, "data": data(p, m),
-                                        "error": {"msg": "Experiment run failed"} if st == "failed" else None}]}
-                             for n, (st, p, m) in exps.items()]}]
+    def data(params, metrics):
+        return {"params": {"params.yaml": {"data": params}}, "metrics": {k: {"data": v} for k, v in metrics.items()}}
+
+    return [
+        {"rev": "workspace", "name": None, "data": data({}, base_metrics), "error": None, "experiments": None},
+        {
+            "rev": HEAD,
+            "name": "main",
+            "data": data({}, base_metrics),
+            "error": None,
+            "experiments": [
+                {
+                    "name": n,
+                    "executor": {"state": st, "local": {"log": None}},
+                    "revs": [
+                        {
+                            "rev": n,
+                            "name": n,
+                            "data": data(p, m),
+                            "error": {"msg": "Experiment run failed"} if st == "failed" else None,
+                        }
+                    ],
+                }
+                for n, (st, p, m) in exps.items()
+            ],
+        },
+    ]
 
 
 def _metrics(m: Measurement, exp: str = "table3_valve", model: str = "valve_moments") -> dict:
@@ -256,19 +343,33 @@ def _metrics(m: Measurement, exp: str = "table3_valve", model: str = "valve_mome
 
 
 def test_collect_reads_experiments_and_baseline_from_exp_show():
-    plan = _plan({"a": _ablation(variants={"h10": ["models.valve_moments.hidden=[10]"],
-                                           "h20": ["models.valve_moments.hidden=[20]"]})})
+    plan = _plan(
+        {
+            "a": _ablation(
+                variants={"h10": ["models.valve_moments.hidden=[10]"], "h20": ["models.valve_moments.hidden=[20]"]}
+            )
+        }
+    )
     params10 = {"models": {"valve_moments": {"hidden": [10]}}}
-    shown = parse_exp_show(_exp_show({"a-h10": ("success", params10, _metrics(_m(test_rms=0.2))),
-                                      "a-h20": ("failed", {"models": {"valve_moments": {"hidden": [20]}}}, {})},
-                                     _metrics(_m(test_rms=0.1))), HEAD)
+    shown = parse_exp_show(
+        _exp_show(
+            {
+                "a-h10": ("success", params10, _metrics(_m(test_rms=0.2))),
+                "a-h20": ("failed", {"models": {"valve_moments": {"hidden": [20]}}}, {}),
+            },
+            _metrics(_m(test_rms=0.1)),
+        ),
+        HEAD,
+    )
     results, failed = collect(plan, shown)
     assert results["a"][BASELINE].train == {"test_rms_normalised": 0.1}
     assert results["a"]["h10"].train == {"test_rms_normalised": 0.2}
     assert results["a"]["h20"] is None and [v.exp_name for v in failed] == ["a-h20"]
     h10 = plan.variants[0]
     assert matches(shown.exps["a-h10"], h10)
-    other = parse_exp_show(_exp_show({"a-h10": ("success", {"models": {"valve_moments": {"hidden": [11]}}}, {})}, {}), HEAD)
+    other = parse_exp_show(
+        _exp_show({"a-h10": ("success", {"models": {"valve_moments": {"hidden": [11]}}}, {})}, {}), HEAD
+    )
     assert not matches(other.exps["a-h10"], h10)  # ablations.yaml changed since it ran
     with pytest.raises(AblationError, match="no entry for HEAD"):
         parse_exp_show(_exp_show({}, {}), "b" * 40)
@@ -277,13 +378,21 @@ def test_collect_reads_experiments_and_baseline_from_exp_show():
 def test_queue_status_parsing_and_round_robin():
     rows, workers = parse_queue_status(
         "Task     Name      Created    Status\n7563a36  a-h10  06:13 AM   Success\n"
-        "fcc8b5c  a-h20  06:13 AM   Running\n8b6bfab           06:22 AM   Queued\n\nWorker status: 1 active, 0 idle\n")
+        "fcc8b5c  a-h20  06:13 AM   Running\n8b6bfab           06:22 AM   Queued\n\nWorker status: 1 active, 0 idle\n"
+    )
     assert rows == [("7563a36", "a-h10", "Success"), ("fcc8b5c", "a-h20", "Running"), ("8b6bfab", "06:22", "Queued")]
     assert workers == 1
-    plan = _plan({"a": _ablation(variants={"h10": ["models.valve_moments.hidden=[10]"],
-                                           "h20": ["models.valve_moments.hidden=[20]"]}),
-                  "b": _ablation(variants={"h40": ["models.valve_moments.hidden=[40]"]},
-                                 agree_if=[{"metric": "test_rms", "of": "h40", "at_most": 1}])})
+    plan = _plan(
+        {
+            "a": _ablation(
+                variants={"h10": ["models.valve_moments.hidden=[10]"], "h20": ["models.valve_moments.hidden=[20]"]}
+            ),
+            "b": _ablation(
+                variants={"h40": ["models.valve_moments.hidden=[40]"]},
+                agree_if=[{"metric": "test_rms", "of": "h40", "at_most": 1}],
+            ),
+        }
+    )
     assert [v.exp_name for v in round_robin(list(plan.variants))] == ["a-h10", "b-h40", "a-h20"]
 
 
@@ -329,14 +438,27 @@ class FakeDvc(Dvc):
 
 
 def test_run_queue_reuses_stored_runs_missing_and_waits():
-    plan = _plan({"a": _ablation(variants={"h10": ["models.valve_moments.hidden=[10]"],
-                                           "h20": ["models.valve_moments.hidden=[20]"]})})
-    dvc = FakeDvc(stored={"a-h10": ("success", {"models": {"valve_moments": {"hidden": [10]}}}, {}),
-                          "a-h20": ("failed", {"models": {"valve_moments": {"hidden": [20]}}}, {})})
+    plan = _plan(
+        {
+            "a": _ablation(
+                variants={"h10": ["models.valve_moments.hidden=[10]"], "h20": ["models.valve_moments.hidden=[20]"]}
+            )
+        }
+    )
+    dvc = FakeDvc(
+        stored={
+            "a-h10": ("success", {"models": {"valve_moments": {"hidden": [10]}}}, {}),
+            "a-h20": ("failed", {"models": {"valve_moments": {"hidden": [20]}}}, {}),
+        }
+    )
     lines: list[str] = []
     run_queue(plan, dvc, jobs=2, rerun=False, echo=lines.append, poll_s=0)
-    assert dvc.calls == [("repro",), ("remove", "a-h20"),
-                         ("queue", "a-h20", "models.valve_moments.hidden=[20]", "evaluate@table3_valve"), ("start", 2)]
+    assert dvc.calls == [
+        ("repro",),
+        ("remove", "a-h20"),
+        ("queue", "a-h20", "models.valve_moments.hidden=[20]", "evaluate@table3_valve"),
+        ("start", 2),
+    ]
     assert any("1 already stored, 1 to run" in s for s in lines)
     assert any("1/1 done" in s for s in lines) and lines[-1].startswith("ablations: queue finished")
 
@@ -352,16 +474,27 @@ def test_run_queue_refuses_uncommitted_sources():
 
 def _synthetic():
     ablations = {
-        "hid": _ablation(variants={"h10": ["models.valve_moments.hidden=[10]"], "h20": ["models.valve_moments.hidden=[20]"]},
-                         also_show=[{"metric": "axis_std", "of": ["h10", "h20"], "over": "baseline"}]),
-        "far": _ablation(variants={"f": ["experiments.table3_valve.ratios=[3]"]},
-                         agree_if=[{"metric": "converged", "of": "f", "at_ratio": 3, "at_least": 0.95}]),
+        "hid": _ablation(
+            variants={"h10": ["models.valve_moments.hidden=[10]"], "h20": ["models.valve_moments.hidden=[20]"]},
+            also_show=[{"metric": "axis_std", "of": ["h10", "h20"], "over": "baseline"}],
+        ),
+        "far": _ablation(
+            variants={"f": ["experiments.table3_valve.ratios=[3]"]},
+            agree_if=[{"metric": "converged", "of": "f", "at_ratio": 3, "at_least": 0.95}],
+        ),
     }
-    plots = {"hidden_units": {"title": "Final error against hidden units", "x_label": "hidden units",
-                              "series": {"hid": {"h10": 10, "h20": 20, "baseline": 30}}}}
+    plots = {
+        "hidden_units": {
+            "title": "Final error against hidden units",
+            "x_label": "hidden units",
+            "series": {"hid": {"h10": 10, "h20": 20, "baseline": 30}},
+        }
+    }
     plan = _plan(ablations, plots)
-    results = {"hid": {BASELINE: _m(1.0, 0.10), "h10": _m(1.5, 0.13), "h20": _m(1.2, 0.11)},
-               "far": {BASELINE: _m(), "f": _m(converged=0.8, ratios=("3",))}}
+    results = {
+        "hid": {BASELINE: _m(1.0, 0.10), "h10": _m(1.5, 0.13), "h20": _m(1.2, 0.11)},
+        "far": {BASELINE: _m(), "f": _m(converged=0.8, ratios=("3",))},
+    }
     return plan, results
 
 
@@ -391,20 +524,31 @@ def test_plots_are_written(tmp_path):
 def test_a_robustness_plot_takes_its_x_from_the_occluded_fraction(tmp_path):
     from pipeline.ablations.report import _series_points
 
-    ab = _ablation(variants={"occ20": ["experiments.table3_valve.perturbation=occluded"]},
-                   agree_if=[{"metric": "converged", "of": "occ20", "at_least": 0.9}])
-    plot = {"title": "t", "x_label": "x", "panels": ["final_t_mm", "converged"], "x_from": "occluded_fraction",
-            "series": {"a": {"baseline": 0.0, "occ20": 0.2}}}
+    ab = _ablation(
+        variants={"occ20": ["experiments.table3_valve.perturbation=occluded"]},
+        agree_if=[{"metric": "converged", "of": "occ20", "at_least": 0.9}],
+    )
+    plot = {
+        "title": "t",
+        "x_label": "x",
+        "panels": ["final_t_mm", "converged"],
+        "x_from": "occluded_fraction",
+        "series": {"a": {"baseline": 0.0, "occ20": 0.2}},
+    }
     plan = _plan({"a": ab}, {"occ": plot})
-    occ = Measurement(evaluate={**_eval(converged=0.5), "perturbation": {"name": "occluded", "occluded_fraction": 0.21}},
-                      train=None)
+    occ = Measurement(
+        evaluate={**_eval(converged=0.5), "perturbation": {"name": "occluded", "occluded_fraction": 0.21}}, train=None
+    )
     for m in (occ,):
         m.evaluate["ratios"]["1"].update(translation_norm_mm={"rms": 2.0}, converged_fraction_of_started=0.8)
     base = Measurement(evaluate=_eval(), train=None)
     base.evaluate["ratios"]["1"].update(translation_norm_mm={"rms": 1.0})
     results = {"a": {BASELINE: base, "occ20": occ}}
     pts = _series_points(plan.definitions.plots["occ"], {"baseline": 0.0, "occ20": 0.2}, results["a"])
-    assert pts == [(0.0, {"final_t_mm": 1.0, "converged": (1.0, 1.0)}), (0.21, {"final_t_mm": 2.0, "converged": (0.5, 0.8)})]
+    assert pts == [
+        (0.0, {"final_t_mm": 1.0, "converged": (1.0, 1.0)}),
+        (0.21, {"final_t_mm": 2.0, "converged": (0.5, 0.8)}),
+    ]
     (out,) = write_plots(plan, results, {"table3_valve": "valve"}, tmp_path)
     assert out.name == "ablations_occ.png"
     results["a"]["occ20"] = None  # a point missing: the plot is not drawn over the old one

@@ -16,24 +16,23 @@ import shutil
 import numpy as np
 import polars as pl
 import pytest
+import ros2_bags as rb
 import yaml
+from conftest import default_params_dict, files_under, tiny_params_dict
+from test_importer import displacements, lab_params
 from typer.testing import CliRunner
 
-import ros2_bags as rb
 from pipeline.camera import StereoRig
 from pipeline.cli import app
 from pipeline.config import Params, parse_params
-from pipeline.servo.settings import ServoConfig
+from pipeline.controllers import NeuralPositioner
 from pipeline.descriptors import DESCRIPTOR_NAMES
 from pipeline.errors import DescriptorError, ModelError
 from pipeline.model import PoseRegressor
 from pipeline.recording import RecordingWriter
 from pipeline.robots import robot_from_params
-from pipeline.controllers import NeuralPositioner
 from pipeline.servo.loop import place_robot, run_trial
-
-from conftest import default_params_dict, files_under, tiny_params_dict
-from test_importer import displacements, lab_params
+from pipeline.servo.settings import ServoConfig
 
 CENTER = 750.0
 
@@ -99,7 +98,7 @@ def test_truncated_mcap(root, session):
 
 def test_corrupt_mcap(root, session):
     data = bytearray(valid_bytes(session))
-    data[len(data) // 3: len(data) // 3 + 64] = bytes(64)  # zero a stretch inside a chunk
+    data[len(data) // 3 : len(data) // 3 + 64] = bytes(64)  # zero a stretch inside a chunk
     err = import_fails(root, bytes(data))
     assert "ext/lab.mcap: not a complete, readable MCAP file" in err
 
@@ -111,32 +110,48 @@ def test_not_an_mcap_at_all(root):
 
 def test_missing_topic(root, session):
     err = import_fails(root, session, topics={**rb.TOPICS, "right": "/stereo/rigth/image_raw"})
-    assert ("error: ext/lab.mcap: missing topic /stereo/rigth/image_raw (imports.lab.topics.right); "
-            "the recording has: /arm/tool_pose (geometry_msgs/msg/TransformStamped), "
-            "/stereo/left/image_raw (sensor_msgs/msg/Image)") in err
+    assert (
+        "error: ext/lab.mcap: missing topic /stereo/rigth/image_raw (imports.lab.topics.right); "
+        "the recording has: /arm/tool_pose (geometry_msgs/msg/TransformStamped), "
+        "/stereo/left/image_raw (sensor_msgs/msg/Image)"
+    ) in err
 
 
 def test_unknown_image_encoding(root, session):
-    msgs = [m if m.topic != rb.TOPICS["left"] or i > 0 else
-            rb.Out(m.topic, m.msgtype, rb.image(np.zeros((128, 128), np.uint8), "yuv422", 1_700_000_000_000_000_000),
-                   m.log_time_ns) for i, m in enumerate(session)]
+    msgs = [
+        m
+        if m.topic != rb.TOPICS["left"] or i > 0
+        else rb.Out(
+            m.topic,
+            m.msgtype,
+            rb.image(np.zeros((128, 128), np.uint8), "yuv422", 1_700_000_000_000_000_000),
+            m.log_time_ns,
+        )
+        for i, m in enumerate(session)
+    ]
     err = import_fails(root, msgs)
-    assert ("ext/lab.mcap: topic /stereo/left/image_raw: message 0 (stamp 1700000000.000000 s): "
-            "image encoding 'yuv422' is not supported (mono8, rgb8, bgr8, mono16)") in err
+    assert (
+        "ext/lab.mcap: topic /stereo/left/image_raw: message 0 (stamp 1700000000.000000 s): "
+        "image encoding 'yuv422' is not supported (mono8, rgb8, bgr8, mono16)"
+    ) in err
 
 
 def test_image_size_differs_from_params(root, session):
     err = import_fails(root, session, params_changes=lambda d: d["camera"].update(width_px=96))
-    assert ("ext/lab.mcap: topic /stereo/left/image_raw: message 0 (stamp 1700000000.000000 s): "
-            "image is 128×128, params camera is 96×128 (camera.width_px, camera.height_px)") in err
+    assert (
+        "ext/lab.mcap: topic /stereo/left/image_raw: message 0 (stamp 1700000000.000000 s): "
+        "image is 128×128, params camera is 96×128 (camera.width_px, camera.height_px)"
+    ) in err
 
 
 def test_unpaired_stereo_frames(root, session):
     right = [m for m in session if m.topic == rb.TOPICS["right"]]
     err = import_fails(root, [m for m in session if m is not right[2]])
-    assert ("ext/lab.mcap: topic /stereo/left/image_raw: message 2 (stamp 1700000000.800000 s): "
-            "no image on /stereo/right/image_raw within 5 ms (unpaired stereo frame; raise "
-            "imports.lab.pair_tolerance_ms (5) or set imports.lab.unpaired: drop)") in err
+    assert (
+        "ext/lab.mcap: topic /stereo/left/image_raw: message 2 (stamp 1700000000.800000 s): "
+        "no image on /stereo/right/image_raw within 5 ms (unpaired stereo frame; raise "
+        "imports.lab.pair_tolerance_ms (5) or set imports.lab.unpaired: drop)"
+    ) in err
 
 
 def test_stereo_frames_further_apart_than_the_tolerance(root, session):
@@ -147,8 +162,9 @@ def test_stereo_frames_further_apart_than_the_tolerance(root, session):
 def test_an_image_without_a_pose(root, session):
     poses = [m for m in session if m.topic == rb.TOPICS["pose"]]
     err = import_fails(root, [m for m in session if m not in poses[3:6]])
-    assert ("topic /stereo/left/image_raw: message 1 (stamp 1700000000.400000 s): no pose on "
-            "/arm/tool_pose within 5 ms") in err
+    assert (
+        "topic /stereo/left/image_raw: message 1 (stamp 1700000000.400000 s): no pose on /arm/tool_pose within 5 ms"
+    ) in err
 
 
 def test_a_pose_that_is_not_a_rotation(root, session):
@@ -159,7 +175,10 @@ def test_a_pose_that_is_not_a_rotation(root, session):
     msgs = list(session)
     msgs[first] = rb.Out(m.topic, m.msgtype, bad, m.log_time_ns)
     err = import_fails(root, msgs)
-    assert "topic /arm/tool_pose: message 0 (stamp 1699999999.990400 s): orientation is not a unit quaternion (norm 0" in err
+    assert (
+        "topic /arm/tool_pose: message 0 (stamp 1699999999.990400 s): orientation is not a unit quaternion (norm 0"
+        in err
+    )
 
 
 def test_a_schema_without_the_fields_of_its_type(root, session, tmp_path_factory):
@@ -169,31 +188,56 @@ def test_a_schema_without_the_fields_of_its_type(root, session, tmp_path_factory
     path = tmp_path_factory.mktemp("schema") / "x.mcap"
     data = rb.write_mcap(path, session, compression=CompressionType.NONE, enable_crcs=False).read_bytes()
     err = import_fails(root, data.replace(b"uint32 step\n", b"uint32 stop\n"))
-    assert ("topic /stereo/left/image_raw: message 0 (stamp 1700000000.000000 s): not a usable "
-            "sensor_msgs/msg/Image message (AttributeError: 'Image' object has no attribute 'step')") in err
+    assert (
+        "topic /stereo/left/image_raw: message 0 (stamp 1700000000.000000 s): not a usable "
+        "sensor_msgs/msg/Image message (AttributeError: 'Image' object has no attribute 'step')"
+    ) in err
 
 
 def test_a_topic_of_the_wrong_type(root, session):
     err = import_fails(root, session, topics={**rb.TOPICS, "pose": rb.TOPICS["right"], "right": None})
-    assert ("topic /stereo/right/image_raw: message 0: type sensor_msgs/msg/Image, but "
-            "imports.lab.topics.pose must be geometry_msgs/msg/PoseStamped or "
-            "geometry_msgs/msg/TransformStamped (imports.lab.pose_type: auto)") in err
+    assert (
+        "topic /stereo/right/image_raw: message 0: type sensor_msgs/msg/Image, but "
+        "imports.lab.topics.pose must be geometry_msgs/msg/PoseStamped or "
+        "geometry_msgs/msg/TransformStamped (imports.lab.pose_type: auto)"
+    ) in err
 
 
 # --------------------------------------------------------------------------- params
 
 
-@pytest.mark.parametrize("mutate,message", [
-    (lambda d: d["imports"]["lab"].update(pair_tolerance_msec=5), "imports.lab.pair_tolerance_msec: unknown key"),
-    (lambda d: d["imports"]["lab"]["topics"].update(left=5), "imports.lab.topics.left: Input should be a valid string (got 5)"),
-    (lambda d: d["imports"]["lab"].update(test_fraction=1.5), "imports.lab.test_fraction: Input should be less than 1 (got 1.5)"),
-    (lambda d: d["imports"]["lab"].update(reference={"index": 0, "topic": "/r"}), "imports.lab.reference: give exactly one of index or topic"),
-    (lambda d: d["imports"]["lab"].update(pose_type="Odometry"), "imports.lab.pose_type: Input should be 'auto', 'PoseStamped' or 'TransformStamped'"),
-    (lambda d: d["robot"].update(backend=""), "robot.backend: String should have at least 1 character"),
-    (lambda d: d["datasets"]["points4"].update(train="many"), "datasets.points4.train: Input should be a valid integer"),
-    (lambda d: d["camera"].update(width_px=8), "camera.width_px: Input should be greater than or equal to 16 (got 8)"),
-    (lambda d: d.update(imports={"points4": d["imports"]["lab"]}), "imports.points4: the name is also a dataset"),
-])
+@pytest.mark.parametrize(
+    "mutate,message",
+    [
+        (lambda d: d["imports"]["lab"].update(pair_tolerance_msec=5), "imports.lab.pair_tolerance_msec: unknown key"),
+        (
+            lambda d: d["imports"]["lab"]["topics"].update(left=5),
+            "imports.lab.topics.left: Input should be a valid string (got 5)",
+        ),
+        (
+            lambda d: d["imports"]["lab"].update(test_fraction=1.5),
+            "imports.lab.test_fraction: Input should be less than 1 (got 1.5)",
+        ),
+        (
+            lambda d: d["imports"]["lab"].update(reference={"index": 0, "topic": "/r"}),
+            "imports.lab.reference: give exactly one of index or topic",
+        ),
+        (
+            lambda d: d["imports"]["lab"].update(pose_type="Odometry"),
+            "imports.lab.pose_type: Input should be 'auto', 'PoseStamped' or 'TransformStamped'",
+        ),
+        (lambda d: d["robot"].update(backend=""), "robot.backend: String should have at least 1 character"),
+        (
+            lambda d: d["datasets"]["points4"].update(train="many"),
+            "datasets.points4.train: Input should be a valid integer",
+        ),
+        (
+            lambda d: d["camera"].update(width_px=8),
+            "camera.width_px: Input should be greater than or equal to 16 (got 8)",
+        ),
+        (lambda d: d.update(imports={"points4": d["imports"]["lab"]}), "imports.points4: the name is also a dataset"),
+    ],
+)
 def test_bad_params_are_named_and_nothing_is_written(root, session, mutate, message):
     (root / "ext").mkdir()
     rb.write_mcap(root / "ext" / "lab.mcap", session)
@@ -252,8 +296,10 @@ def test_truncated_project_recording(root, recording_bytes):
 def test_a_foreign_file_where_a_recording_should_be(root, session):
     place_recording(root, valid_bytes(session))
     err = featurize_fails(root)
-    assert ("recordings/acquire/points4.mcap: no 'pipeline' metadata record; not a pipeline recording "
-            "(a recording made elsewhere is read through imports.<name>)") in err
+    assert (
+        "recordings/acquire/points4.mcap: no 'pipeline' metadata record; not a pipeline recording "
+        "(a recording made elsewhere is read through imports.<name>)"
+    ) in err
 
 
 def test_project_recording_of_another_image_size(root, recording_bytes):
@@ -262,8 +308,10 @@ def test_project_recording_of_another_image_size(root, recording_bytes):
     d["camera"]["height_px"] = 120
     write_params(d)
     err = featurize_fails(root)
-    assert ("recordings/acquire/points4.mcap: sample 0: /camera/left/image_raw is 128×128, params camera "
-            "is 128×120 (camera.width_px, camera.height_px)") in err
+    assert (
+        "recordings/acquire/points4.mcap: sample 0: /camera/left/image_raw is 128×128, params camera "
+        "is 128×120 (camera.width_px, camera.height_px)"
+    ) in err
 
 
 def test_the_object_leaving_the_view_is_a_row_error_not_a_failure(root, recording_bytes):
@@ -286,8 +334,10 @@ def test_the_object_out_of_view_at_the_reference_is_an_error_and_keeps_the_old_o
     (root / "data" / "features" / "points4").mkdir(parents=True)
     (root / "data" / "features" / "points4" / "points.parquet").write_bytes(b"the previous run's table")
     err = featurize_fails(root)
-    assert ("recordings/acquire/points4.mcap: reference sample 0, camera left: points: found 2 of 4 dots in "
-            "the image (object lost)") in err
+    assert (
+        "recordings/acquire/points4.mcap: reference sample 0, camera left: points: found 2 of 4 dots in "
+        "the image (object lost)"
+    ) in err
     assert (root / "data/features/points4/points.parquet").read_bytes() == b"the previous run's table"
 
 
@@ -337,16 +387,21 @@ def texture_leaving_the_view(shape):
 
     field = smooth_noise(np.random.default_rng(5), (shape[0], shape[1] + 64), (1.5, 4.0), (1.0, 0.6))
     img = np.clip(128 + 40 * field, 0, 255).astype(np.uint8)
-    return img[:, :shape[1]].copy(), img[:, 12:12 + shape[1]].copy(), r"correlation: window \d: "
+    return img[:, : shape[1]].copy(), img[:, 12 : 12 + shape[1]].copy(), r"correlation: window \d: "
 
 
 LEAVES_THE_VIEW = {
     "points": points_leaving_the_view,
     "correlation": texture_leaving_the_view,
     "fourier": lambda shape: disc_leaving_the_view(shape, r"fourier: no object in the image \(empty contour\)"),
-    **{name: (lambda shape, name=name: disc_leaving_the_view(
-        shape, rf"{name}: the gradient image is empty \(zero moment mass; object lost\)"))
-       for name in ("moments", "moments_hi", "moments_raw")},
+    **{
+        name: (
+            lambda shape, name=name: disc_leaving_the_view(
+                shape, rf"{name}: the gradient image is empty \(zero moment mass; object lost\)"
+            )
+        )
+        for name in ("moments", "moments_hi", "moments_raw")
+    },
 }
 
 
@@ -419,8 +474,9 @@ def test_non_finite_values_in_a_feature_table_stop_train(root, trained_points4):
     t.write_parquet(path)
     before = files_under(root)
     code, err = cli("train", "points4_points", "--no-progress")
-    assert code == 2 and err == ("error: data/features/points4/points.parquet: non-finite descriptor values "
-                                 "in samples [7]"), err
+    assert code == 2 and err == (
+        "error: data/features/points4/points.parquet: non-finite descriptor values in samples [7]"
+    ), err
     assert files_under(root) == before
 
 
@@ -441,14 +497,25 @@ def test_diverging_trials_are_recorded_and_the_experiment_goes_on(project_with_m
     code, err = cli("evaluate", "table1", "--no-progress")
     assert code == 0, err
     m = json.loads((root / "data/metrics/evaluate/table1.json").read_text())
-    assert m["ratios"]["1"]["outcomes"] == {"converged": 3, "extrapolated": 0, "uncertain": 0, "stalled": 0, "max_moves": 0, "diverged": 0,
-                                            "no_start": 0}
+    assert m["ratios"]["1"]["outcomes"] == {
+        "converged": 3,
+        "extrapolated": 0,
+        "uncertain": 0,
+        "stalled": 0,
+        "max_moves": 0,
+        "diverged": 0,
+        "no_start": 0,
+    }
     r20 = m["ratios"]["20"]
     assert r20["outcomes"]["no_start"] == 2  # started with the dots out of view: counted apart
     assert r20["started"] == 1 and r20["converged_fraction_of_started"] in (0.0, 1.0)
     assert r20["converged_fraction"] == r20["outcomes"]["converged"] / 3
-    final = (pl.read_parquet(root / "data/trials/table1.parquet").filter(pl.col("ratio") == 20.0)
-             .group_by("trial").agg(pl.col("status").last(), pl.col("reason").last(), pl.len()))
+    final = (
+        pl.read_parquet(root / "data/trials/table1.parquet")
+        .filter(pl.col("ratio") == 20.0)
+        .group_by("trial")
+        .agg(pl.col("status").last(), pl.col("reason").last(), pl.len())
+    )
     lost = final.filter(pl.col("status") == "no_start")
     assert all(r.startswith("descriptor failed: points: ") and r.endswith("(object lost)") for r in lost["reason"])
     assert lost["len"].to_list() == [1, 1]  # one row each: the first image had no object
@@ -493,8 +560,10 @@ def test_a_model_trained_with_other_descriptor_settings_is_refused(project_with_
     d["descriptors"]["points"]["window_px"] = 6
     write_params(d)
     err = evaluate_refuses(root)
-    assert err == ("error: data/models/points4_points.json: descriptors.points.window_px is 4 in the model, 6 in "
-                   "params; retrain the model (dvc repro train@points4_points)")
+    assert err == (
+        "error: data/models/points4_points.json: descriptors.points.window_px is 4 in the model, 6 in "
+        "params; retrain the model (dvc repro train@points4_points)"
+    )
 
 
 def test_a_model_of_another_scene_state_is_refused(project_with_model):

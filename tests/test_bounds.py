@@ -7,26 +7,31 @@ import os
 
 import numpy as np
 import pytest
+from conftest import tiny_params_dict
 from scipy import stats
 from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
 from pipeline.bounds import (
-    crlb_std, final_servo_gain, fisher_information, pixel_noise_variance, pose_fisher_information,
-    servo_floor, servo_floor_covariance, twist_to_displacement_jacobian,
+    crlb_std,
+    final_servo_gain,
+    fisher_information,
+    pixel_noise_variance,
+    pose_fisher_information,
+    servo_floor,
+    servo_floor_covariance,
+    twist_to_displacement_jacobian,
 )
 from pipeline.camera import SensorModel, StereoRig
 from pipeline.config import parse_params
+from pipeline.controllers.interface import Command, Measurement
 from pipeline.errors import BoundsError
 from pipeline.geometry import AXES, Pose, pose_to_displacement
 from pipeline.render import draw_disc
 from pipeline.robots.sim import SimRobot
 from pipeline.scenes import build_scene
-from pipeline.controllers.interface import Command, Measurement
 from pipeline.servo.loop import place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
-
-from conftest import tiny_params_dict
 
 NOISE_STD_GREY = 2.0
 BACKGROUND_GREY, DOT_GREY = 30.0, 220.0
@@ -52,7 +57,7 @@ def test_read_noise_plus_a_twelfth_is_the_information_of_the_quantised_pixel():
     for sigma in (1.0, 2.0):
         exact = np.mean([_quantised_gaussian_information(m, sigma) for m in np.linspace(0, 1, 32, endpoint=False)])
         assert exact * pixel_noise_variance(sigma) == pytest.approx(1.0, abs=1e-4)
-    assert 1.0 / NOISE_STD_GREY ** 2 > 1.015 / pixel_noise_variance(NOISE_STD_GREY)
+    assert 1.0 / NOISE_STD_GREY**2 > 1.015 / pixel_noise_variance(NOISE_STD_GREY)
 
 
 # --------------------------------------------------------------------------- a single dot
@@ -68,7 +73,7 @@ def _dot_du(center_px, radius_px) -> tuple[np.ndarray, float]:
     """∂μ/∂u of draw_disc's coverage ``clip(r + ½ − d, 0, 1)``: (value − background) · (u − cu)/d
     on the rim, where the coverage is strictly between 0 and 1; and the distance of the
     nearest pixel from a kink of the profile (where the derivative is not defined)."""
-    v, u = np.mgrid[0:SHAPE[0], 0:SHAPE[1]].astype(float)
+    v, u = np.mgrid[0 : SHAPE[0], 0 : SHAPE[1]].astype(float)
     du, dv = u - center_px[0], v - center_px[1]
     d = np.hypot(du, dv)
     ramp = radius_px + 0.5 - d
@@ -80,8 +85,14 @@ def _dot_du(center_px, radius_px) -> tuple[np.ndarray, float]:
 def _dot_information(center_px, radius_px, step_px, tolerance=0.01, step_factors=(1.0,)):
     return fisher_information(
         lambda theta: {"image": _dot_image((center_px[0] + theta[0], center_px[1]), radius_px)},
-        np.zeros(1), [step_px], NOISE_STD_GREY, configurations=[("image",)], tolerance=tolerance,
-        step_factors=step_factors, names=["u"])
+        np.zeros(1),
+        [step_px],
+        NOISE_STD_GREY,
+        configurations=[("image",)],
+        tolerance=tolerance,
+        step_factors=step_factors,
+        names=["u"],
+    )
 
 
 @pytest.mark.parametrize("center_px, radius_px", [((15.98, 16.49), 3.3), ((1.28, 16.98), 4.1)])
@@ -92,8 +103,8 @@ def test_dot_centroid_bound_is_the_closed_form(center_px, radius_px):
     information (3 %)."""
     du, kink_px = _dot_du(center_px, radius_px)
     assert kink_px > 0.05  # no pixel within the step of a kink: the quotient is exact to O(h²)
-    variance = NOISE_STD_GREY ** 2 + 1.0 / 12.0
-    known_lighting = np.sqrt(variance / np.sum(du ** 2))
+    variance = NOISE_STD_GREY**2 + 1.0 / 12.0
+    known_lighting = np.sqrt(variance / np.sum(du**2))
     mu = _dot_image(center_px, radius_px).astype(float)
     g = np.stack([du.ravel(), mu.ravel(), np.ones(mu.size)])
     j = g @ g.T / variance
@@ -108,6 +119,7 @@ def test_dot_centroid_bound_is_the_closed_form(center_px, radius_px):
 
 def test_saturated_pixels_carry_no_information():
     """A dot at 255 on a background at 0: only the rim pixels strictly between count."""
+
     def render(theta):
         img = np.zeros(SHAPE, np.float32)
         draw_disc(img, (15.98 + theta[0], 16.49), 3.3, 255.0)
@@ -126,8 +138,11 @@ def test_saturated_pixels_carry_no_information():
 
 def test_a_step_beyond_the_linear_regime_fails_with_the_figures():
     """2 px moves the dot's 1-px rim past whole pixels: halving the step changes the bound."""
-    with pytest.raises(BoundsError, match=r"no finite-difference step in the linear regime.*u 2: halving "
-                                          r"changes the bound by \d+%"):
+    with pytest.raises(
+        BoundsError,
+        match=r"no finite-difference step in the linear regime.*u 2: halving "
+        r"changes the bound by \d+%",
+    ):
         _dot_information((15.98, 16.49), 3.3, step_px=2.0, tolerance=0.05)
 
 
@@ -143,7 +158,7 @@ def test_the_step_is_shrunk_until_it_is_linear():
     info = _dot_information((15.98, 16.49), 3.3, step_px=0.8, tolerance=0.01, step_factors=(1.0, 0.5, 0.25))
     assert info.steps[0] == pytest.approx(0.2)
     assert info.linearity[0] <= 0.01
-    closed_form = np.sqrt(pixel_noise_variance(2.0) / np.sum(du ** 2))
+    closed_form = np.sqrt(pixel_noise_variance(2.0) / np.sum(du**2))
     assert info.std(["image"], nuisance=False)[0] == pytest.approx(closed_form, rel=0.01)
 
 
@@ -218,11 +233,17 @@ class OraclePositioner:
         return None
 
 
-def _oracle_final_errors(params, servo: ServoConfig, center_mm: float, trials: int, seed: int,
-                         noise_std=None) -> np.ndarray:
-    robot = SimRobot(build_scene(params.scene("points4")), StereoRig.from_config(params.camera),
-                     SensorModel.from_config(params.sensor), params.robot.repeatability_mm,
-                     params.robot.repeatability_deg, seed=seed)
+def _oracle_final_errors(
+    params, servo: ServoConfig, center_mm: float, trials: int, seed: int, noise_std=None
+) -> np.ndarray:
+    robot = SimRobot(
+        build_scene(params.scene("points4")),
+        StereoRig.from_config(params.camera),
+        SensorModel.from_config(params.sensor),
+        params.robot.repeatability_mm,
+        params.robot.repeatability_deg,
+        seed=seed,
+    )
     oracle = OraclePositioner(robot, center_mm, noise_std, seed=seed + 1)
     starts = np.random.default_rng(seed + 2).uniform(-1, 1, (trials, 6)) * [5, 5, 5, 1, 1, 1]
     finals = []
@@ -252,15 +273,17 @@ def _check_floor(errors: np.ndarray, covariance: np.ndarray) -> None:
 @pytest.mark.slow  # a few thousand servo moves
 def test_servo_floor_matches_the_oracle_servo_at_the_settle_gain(params):
     """table3's schedule: gain 1 until the rule fires, then 0.5 to move 10; centre at 550 mm."""
-    servo = ServoConfig(gain=1.0, max_moves=10, stall_moves=1, run_to_max_moves=True, settle_gain=0.5,
-                        max_input_distance_q99=None)
+    servo = ServoConfig(
+        gain=1.0, max_moves=10, stall_moves=1, run_to_max_moves=True, settle_gain=0.5, max_input_distance_q99=None
+    )
     errors = _oracle_final_errors(params, servo, 550.0, trials=600, seed=21)
     r = params.robot
     gain = final_servo_gain(servo)
     covariance = servo_floor_covariance(r.repeatability_mm, r.repeatability_deg, 550.0, gain)
     _check_floor(errors, covariance)
-    np.testing.assert_allclose(np.sqrt(np.diag(covariance)),
-                               servo_floor(r.repeatability_mm, r.repeatability_deg, 550.0, gain))
+    np.testing.assert_allclose(
+        np.sqrt(np.diag(covariance)), servo_floor(r.repeatability_mm, r.repeatability_deg, 550.0, gain)
+    )
     # the Monte Carlo tells the settle gain's 2σ²/(2 − g) from gain 1's 2σ²: pooled over the
     # uncorrelated axes tz, rx, ry, rz (in units of the prediction) it rejects the latter
     at_gain_one = servo_floor_covariance(r.repeatability_mm, r.repeatability_deg, 550.0, 1.0)
@@ -277,7 +300,7 @@ def test_servo_floor_matches_the_oracle_servo_at_gain_one(params):
     r = params.robot
     covariance = servo_floor_covariance(r.repeatability_mm, r.repeatability_deg, 750.0, 1.0)
     _check_floor(errors, covariance)
-    assert not _variance_consistent(errors[:, 0], 2 * r.repeatability_mm ** 2)  # without r × C
+    assert not _variance_consistent(errors[:, 0], 2 * r.repeatability_mm**2)  # without r × C
 
 
 @pytest.mark.slow  # a few thousand servo moves
@@ -287,8 +310,12 @@ def test_servo_floor_with_a_noisy_estimator(params):
     noise_std = np.array([0.05, 0.08, 0.1, 0.01, 0.02, 0.015])
     errors = _oracle_final_errors(params, servo, 550.0, trials=400, seed=41, noise_std=noise_std)
     r = params.robot
-    _check_floor(errors, servo_floor_covariance(r.repeatability_mm, r.repeatability_deg, 550.0, 0.6,
-                                                estimate_covariance=np.diag(noise_std ** 2)))
+    _check_floor(
+        errors,
+        servo_floor_covariance(
+            r.repeatability_mm, r.repeatability_deg, 550.0, 0.6, estimate_covariance=np.diag(noise_std**2)
+        ),
+    )
 
 
 # --------------------------------------------------------------------------- the stage

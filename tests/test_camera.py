@@ -1,8 +1,7 @@
 import numpy as np
 import pytest
 
-from pipeline.camera import PinholeCamera, SensorModel, StereoRig
-from pipeline.camera import CameraConfig
+from pipeline.camera import CameraConfig, PinholeCamera, SensorModel, StereoRig
 
 
 def test_projection_against_hand_computed_values():

@@ -32,8 +32,9 @@ def test_one_textured_unique_window_per_quadrant():
     assert min(state["uniqueness"]) > 0.2  # the best match elsewhere is clearly weaker
 
 
-@pytest.mark.parametrize("du,dv,tol", [(0.0, 0.0, 1e-9), (3.0, -2.0, 0.02), (0.3, -0.2, 0.15), (2.6, 1.4, 0.15),
-                                        (-5.25, 3.5, 0.15)])
+@pytest.mark.parametrize(
+    "du,dv,tol", [(0.0, 0.0, 1e-9), (3.0, -2.0, 0.02), (0.3, -0.2, 0.15), (2.6, 1.4, 0.15), (-5.25, 3.5, 0.15)]
+)
 def test_offsets_follow_a_known_sub_pixel_shift(du, dv, tol):
     """Whole-pixel shifts come back exactly; fractional ones to the parabola fit's bias.
 
@@ -58,9 +59,9 @@ def test_matches_eq15_by_hand():
     wc = w - w.mean()
     for m in range(r15.shape[0]):
         for n in range(r15.shape[1]):
-            p = area[m:m + 16, n:n + 16]
+            p = area[m : m + 16, n : n + 16]
             pc = p - p.mean()
-            r15[m, n] = (pc * wc).sum() / np.sqrt((pc ** 2).sum())
+            r15[m, n] = (pc * wc).sum() / np.sqrt((pc**2).sum())
     assert np.unravel_index(r_cv.argmax(), r_cv.shape) == np.unravel_index(r15.argmax(), r15.shape) == (9, 6)
 
 

@@ -7,6 +7,7 @@ Each descriptor and scene must give the same bytes for the same input at any ali
 
 import numpy as np
 import pytest
+from conftest import ROOT, default_params_dict
 
 from pipeline.camera import StereoRig
 from pipeline.config import parse_params
@@ -14,8 +15,6 @@ from pipeline.descriptors import DESCRIPTOR_NAMES
 from pipeline.geometry import displacement_to_pose
 from pipeline.recording import read_recording
 from pipeline.scenes import build_scene
-
-from conftest import ROOT, default_params_dict
 
 FIXTURES = ROOT / "recordings" / "fixtures"
 
@@ -25,7 +24,7 @@ def misaligned_copies(image: np.ndarray, offsets=range(0, 64, 4)):
     for off in offsets:
         buf = np.zeros(image.nbytes + 128, np.uint8)
         start = (-buf.ctypes.data) % 64 + off
-        view = buf[start:start + image.nbytes].view(image.dtype).reshape(image.shape)
+        view = buf[start : start + image.nbytes].view(image.dtype).reshape(image.shape)
         view[...] = image
         yield view
 
@@ -82,6 +81,8 @@ def test_descriptors_are_bitwise_stable_across_processes():
     import sys
 
     script = HASH_SCRIPT.format(root=str(ROOT), tests=str(ROOT / "tests"))
-    outputs = {subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout
-               for _ in range(4)}
+    outputs = {
+        subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout
+        for _ in range(4)
+    }
     assert len(outputs) == 1, outputs

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from imports import ROOT, closure, cycles, module_file
 
 DVC = yaml.safe_load((ROOT / "dvc.yaml").read_text())
@@ -78,7 +77,7 @@ def test_the_build_stage_lists_every_analytic_peer_s_files():
     peers = default_params_dict()["analytic_models"]
     want = sorted(f"data/models/{m}.{ext}" for m in peers for ext in ("safetensors", "json"))
     assert sorted(map(str, DVC["stages"]["build"]["outs"])) == want, (
-        "dvc.yaml stage 'build': its outs must be data/models/<peer>.{safetensors,json} for every "
-        "analytic_models entry")
+        "dvc.yaml stage 'build': its outs must be data/models/<peer>.{safetensors,json} for every analytic_models entry"
+    )
     features = {f"data/features/{p['dataset']}" for p in peers.values()}
     assert all(_covered(f, [str(d) for d in DVC["stages"]["build"]["deps"]]) for f in features)

@@ -3,10 +3,15 @@
 import cv2
 import numpy as np
 import pytest
-from scipy.special import ellipeinc
 from scipy.optimize import brentq
+from scipy.special import ellipeinc
 
-from pipeline.descriptors.fourier import FourierDescriptor, FourierDescriptorConfig, normalised_coefficients, resample_closed
+from pipeline.descriptors.fourier import (
+    FourierDescriptor,
+    FourierDescriptorConfig,
+    normalised_coefficients,
+    resample_closed,
+)
 from pipeline.errors import DescriptorError
 from pipeline.render import fill_convex
 
@@ -37,8 +42,7 @@ def test_ellipse_matches_eq1_summed_directly():
     m = 1 - (b / a) ** 2
     # arc length of x = a sin φ, y = b cos φ from φ = 0 is a · E(φ | m)
     total = 4 * a * ellipeinc(np.pi / 2, m)
-    phis = np.array([brentq(lambda p, s=s: a * ellipeinc(p, m) - s, 0, 2 * np.pi)
-                     for s in np.arange(n) * total / n])
+    phis = np.array([brentq(lambda p, s=s: a * ellipeinc(p, m) - s, 0, 2 * np.pi) for s in np.arange(n) * total / n])
     u = (50 + a * np.sin(phis)) + 1j * (60 - b * np.cos(phis))
     # eq. 1 by direct summation, then eq. 5 by hand
     orders = np.arange(-16, 17)
@@ -71,8 +75,13 @@ def test_shifting_the_start_point_leaves_the_descriptor_unchanged(shift):
 
 
 def test_translation_rotation_and_scale_still_move_the_descriptor():
-    pts = np.stack([np.cos(t := np.linspace(0, 2 * np.pi, 300, endpoint=False)) * 20 + 5 * np.cos(2 * t),
-                    np.sin(t) * 12], axis=1) + 60
+    pts = (
+        np.stack(
+            [np.cos(t := np.linspace(0, 2 * np.pi, 300, endpoint=False)) * 20 + 5 * np.cos(2 * t), np.sin(t) * 12],
+            axis=1,
+        )
+        + 60
+    )
     base = coefficients(FD.from_contour(pts))
     moved = coefficients(FD.from_contour(pts + [3.0, -2.0]))
     assert moved[16] - base[16] == pytest.approx(3.0 - 2.0j, abs=1e-6)
@@ -91,7 +100,9 @@ def test_rendered_disc_gives_its_centre_and_radius():
     img = np.full((128, 128), 220.0, np.float32)
     fill_convex(img, [circle(70.3, 58.6, 20.0, n=200)], 40.0, convex=True)
     for up in (1, 2):
-        d = coefficients(FourierDescriptor(FourierDescriptorConfig(upsample=up, contour="pixels")).compute(img.astype(np.uint8), {}))
+        d = coefficients(
+            FourierDescriptor(FourierDescriptorConfig(upsample=up, contour="pixels")).compute(img.astype(np.uint8), {})
+        )
         assert d[16] == pytest.approx(70.3 + 58.6j, abs=0.2 / up)  # whole- or half-pixel contour
         # the adaptive threshold follows the local mean, mostly background: the contour sits
         # a fraction of a pixel outside the rim, the same at every pose
@@ -124,7 +135,10 @@ def test_isoline_contour_follows_a_sub_pixel_shift_where_the_pixel_contour_steps
     is left is the render's own 1/4-pixel coverage grid), the half-pixel contour in steps."""
     shifts = np.linspace(0.0, 1.0, 21)
     wobble = {}
-    for name, fd in (("isoline", ISOLINE), ("pixels", FourierDescriptor(FourierDescriptorConfig(upsample=2, contour="pixels")))):
+    for name, fd in (
+        ("isoline", ISOLINE),
+        ("pixels", FourierDescriptor(FourierDescriptorConfig(upsample=2, contour="pixels"))),
+    ):
         x = np.array([coefficients(fd.compute(disc_image(70.3 + s, 58.6), {}))[16].real for s in shifts])
         wobble[name] = float(np.std(x - shifts))
     assert wobble["isoline"] < 0.03  # px
@@ -170,11 +184,16 @@ def test_isoline_is_the_largest_dark_loop_among_the_noise_loops(seed):
     chosen = threshold_isoline(image, 63, 10.0, 30)
 
     grey = image.astype(np.float32)
-    field = np.pad(grey - cv2.blur(grey, (63, 63), borderType=cv2.BORDER_REPLICATE) + np.float32(10.0), 1,
-                   constant_values=np.float32(255.0))
+    field = np.pad(
+        grey - cv2.blur(grey, (63, 63), borderType=cv2.BORDER_REPLICATE) + np.float32(10.0),
+        1,
+        constant_values=np.float32(255.0),
+    )
     lines = find_contours(field, 0.0, fully_connected="low", positive_orientation="low")
     assert len(lines) > 10  # the noise's loops are there to be skipped
-    areas = [0.5 * (np.dot(l[:-1, 0], np.roll(l[:-1, 1], -1)) - np.dot(l[:-1, 1], np.roll(l[:-1, 0], -1))) for l in lines]
+    areas = [
+        0.5 * (np.dot(l[:-1, 0], np.roll(l[:-1, 1], -1)) - np.dot(l[:-1, 1], np.roll(l[:-1, 0], -1))) for l in lines
+    ]
     np.testing.assert_array_equal(chosen, lines[int(np.argmax(areas))][:-1, ::-1] - 1.0)
 
 

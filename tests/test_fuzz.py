@@ -17,11 +17,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+import ros2_bags as rb
+from conftest import default_params_dict
+from hypothesis import given
+from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from mcap.writer import CompressionType
 
-import ros2_bags as rb
+from pipeline.camera import StereoRig
 from pipeline.config import parse_params
 from pipeline.descriptors import DESCRIPTOR_NAMES, checked_state, checked_values
 from pipeline.errors import PipelineError
@@ -30,10 +33,7 @@ from pipeline.recording import RecordingWriter, read_recording
 from pipeline.recording.importer import read_foreign
 from pipeline.render import draw_disc
 from pipeline.robots import StereoFrame
-from pipeline.camera import StereoRig
 from pipeline.stages.featurize import _check_images, descriptor_table
-
-from conftest import default_params_dict
 
 pytestmark = pytest.mark.fuzz
 
@@ -44,8 +44,15 @@ STAMP0 = 1_700_000_000_000_000_000
 def small_params(**import_changes) -> dict:
     d = copy.deepcopy(default_params_dict())
     d["camera"].update(width_px=SIZE, height_px=SIZE)
-    d["imports"] = {"fz": {"path": "fuzz.mcap", "topics": dict(rb.TOPICS), "rotation_center_mm": 750.0,
-                           "descriptors": ["points"], **import_changes}}
+    d["imports"] = {
+        "fz": {
+            "path": "fuzz.mcap",
+            "topics": dict(rb.TOPICS),
+            "rotation_center_mm": 750.0,
+            "descriptors": ["points"],
+            **import_changes,
+        }
+    }
     return d
 
 
@@ -74,7 +81,9 @@ def valid_messages(n: int = 4) -> list[rb.Out]:
             img = rng.integers(0, 256, (SIZE, SIZE), dtype=np.uint8)
             out.append(rb.Out(rb.TOPICS[cam], rb.IMAGE, rb.image(img, enc, t + dt), t + dt))
         pose = displacement_to_pose(rng.uniform(-50, 50, 6), 750.0)
-        out.append(rb.Out(rb.TOPICS["pose"], rb.TRANSFORM_STAMPED, rb.transform_stamped(pose, t + 1_000_000), t + 1_000_000))
+        out.append(
+            rb.Out(rb.TOPICS["pose"], rb.TRANSFORM_STAMPED, rb.transform_stamped(pose, t + 1_000_000), t + 1_000_000)
+        )
     return out
 
 
@@ -99,8 +108,14 @@ def seeds(work) -> "Seeds":
         for i in range(3):
             imgs = {c: rng.integers(0, 256, (SIZE, SIZE), dtype=np.uint8) for c in ("left", "right")}
             d = np.zeros(6) if i == 0 else rng.uniform(-5, 5, 6)
-            writer.write_sample(i, ("reference", "train", "test")[i], d, 750.0,
-                                StereoFrame(imgs, STAMP0 + i), displacement_to_pose(d, 750.0))
+            writer.write_sample(
+                i,
+                ("reference", "train", "test")[i],
+                d,
+                750.0,
+                StereoFrame(imgs, STAMP0 + i),
+                displacement_to_pose(d, 750.0),
+            )
     return Seeds(crc=crc, nocrc=(work / "nocrc.mcap").read_bytes(), own=(work / "own.mcap").read_bytes())
 
 
@@ -123,7 +138,7 @@ def mutated(draw, data: bytes) -> bytes:
         if kind == "set":
             out[at] = draw(st.integers(0, 255))
         elif kind == "cut":
-            del out[at: at + draw(st.integers(1, 64))]
+            del out[at : at + draw(st.integers(1, 64))]
         elif kind == "insert":
             out[at:at] = draw(st.binary(min_size=1, max_size=16))
         else:
@@ -166,10 +181,20 @@ def image_message(draw, stamp_ns: int):
     bpp = {"rgb8": 3, "bgr8": 3, "mono16": 2}.get(enc, 1)
     step = draw(st.sampled_from([w * bpp, w * bpp + 4, max(w * bpp - 1, 0), 0]))
     size = draw(st.sampled_from([h * step, h * step, 0, h * step + 1, max(h * step - 1, 0)]))
-    data = np.frombuffer(draw(st.binary(min_size=size, max_size=size)), dtype=np.uint8) if size < 64 else \
-        np.random.default_rng(draw(st.integers(0, 2**32 - 1))).integers(0, 256, size, dtype=np.uint8)
-    return rb.T[rb.IMAGE](header=rb.header(stamp_ns, "cam"), height=h, width=w, encoding=enc,
-                          is_bigendian=draw(st.integers(0, 1)), step=step, data=data)
+    data = (
+        np.frombuffer(draw(st.binary(min_size=size, max_size=size)), dtype=np.uint8)
+        if size < 64
+        else np.random.default_rng(draw(st.integers(0, 2**32 - 1))).integers(0, 256, size, dtype=np.uint8)
+    )
+    return rb.T[rb.IMAGE](
+        header=rb.header(stamp_ns, "cam"),
+        height=h,
+        width=w,
+        encoding=enc,
+        is_bigendian=draw(st.integers(0, 1)),
+        step=step,
+        data=data,
+    )
 
 
 @st.composite
@@ -180,8 +205,11 @@ def pose_message(draw, stamp_ns: int):
         n = np.linalg.norm(q) if np.all(np.abs(q) < 1e100) else 0.0
         q = list(np.array(q) / n) if n > 1e-6 else [0.0, 0.0, 0.0, 1.0]
     rot = rb.T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3])
-    return rb.T[rb.TRANSFORM_STAMPED](header=rb.header(stamp_ns, "base"), child_frame_id="tool",
-                                      transform=rb.T["geometry_msgs/msg/Transform"](translation=vec, rotation=rot))
+    return rb.T[rb.TRANSFORM_STAMPED](
+        header=rb.header(stamp_ns, "base"),
+        child_frame_id="tool",
+        transform=rb.T["geometry_msgs/msg/Transform"](translation=vec, rotation=rot),
+    )
 
 
 @st.composite
@@ -192,8 +220,14 @@ def foreign_recording(draw):
         for _ in range(draw(st.integers(0 if role != "left" else 1, 6))):
             t = draw(stamps)
             msg = draw(pose_message(t) if role == "pose" else image_message(t))
-            msgs.append(rb.Out(rb.TOPICS[role], rb.TRANSFORM_STAMPED if role == "pose" else rb.IMAGE, msg,
-                               t + draw(st.integers(0, 3_000_000))))
+            msgs.append(
+                rb.Out(
+                    rb.TOPICS[role],
+                    rb.TRANSFORM_STAMPED if role == "pose" else rb.IMAGE,
+                    msg,
+                    t + draw(st.integers(0, 3_000_000)),
+                )
+            )
     if draw(st.booleans()):
         t = draw(stamps)
         msgs.append(rb.Out("/marker", "std_msgs/msg/String", rb.T["std_msgs/msg/String"](data="ref"), t))

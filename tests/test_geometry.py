@@ -3,8 +3,14 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from pipeline.geometry import (
-    Pose, displacement_to_pose, euler_deg_from_rotation_matrix, move_between, pose_to_displacement,
-    random_displacements, rotation_matrix_from_euler_deg, servo_move,
+    Pose,
+    displacement_to_pose,
+    euler_deg_from_rotation_matrix,
+    move_between,
+    pose_to_displacement,
+    random_displacements,
+    rotation_matrix_from_euler_deg,
+    servo_move,
 )
 
 RNG = np.random.default_rng(0)

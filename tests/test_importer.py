@@ -12,8 +12,9 @@ import json
 import numpy as np
 import polars as pl
 import pytest
-
 import ros2_bags as rb
+from conftest import default_params_dict
+
 from pipeline.config import parse_params
 from pipeline.errors import RecordingError
 from pipeline.geometry import displacement_to_pose, pose_to_displacement, random_displacements
@@ -23,17 +24,24 @@ from pipeline.stages.acquire import acquire
 from pipeline.stages.featurize import featurize
 from pipeline.stages.train import train
 
-from conftest import default_params_dict
-
 CENTER = 750.0
 
 
 def lab_params(path, **changes) -> dict:
     """The project's params plus the README's import edit: ``imports.lab`` and a model of it."""
     d = copy.deepcopy(default_params_dict())
-    d["imports"] = {"lab": {"path": str(path), "topics": dict(rb.TOPICS), "rig_in_tool": rb.RIG_IN_TOOL,
-                            "rotation_center_mm": CENTER, "test_fraction": 0.2, "seed": 4,
-                            "descriptors": ["points"], **changes}}
+    d["imports"] = {
+        "lab": {
+            "path": str(path),
+            "topics": dict(rb.TOPICS),
+            "rig_in_tool": rb.RIG_IN_TOOL,
+            "rotation_center_mm": CENTER,
+            "test_fraction": 0.2,
+            "seed": 4,
+            "descriptors": ["points"],
+            **changes,
+        }
+    }
     d["models"]["lab_points"] = {**d["models"]["points4_points"], "dataset": "lab", "epochs": 40}
     return d
 
@@ -68,7 +76,9 @@ def test_labels_are_the_rig_poses_relative_to_the_reference(tmp_path, session):
     assert rec.dropped == {"left": 0, "right": 0, "pose": 0}
     # bgr8 of a grey picture converts back to exactly that picture.
     left = [m for m in msgs if m.topic == rb.TOPICS["left"]]
-    np.testing.assert_array_equal(rec.samples[3].images["left"], np.asarray(left[3].msg.data).reshape(128, 128, 3)[:, :, 0])
+    np.testing.assert_array_equal(
+        rec.samples[3].images["left"], np.asarray(left[3].msg.data).reshape(128, 128, 3)[:, :, 0]
+    )
 
 
 def test_without_the_hand_eye_transform_the_labels_are_wrong(tmp_path, session):
@@ -79,8 +89,9 @@ def test_without_the_hand_eye_transform_the_labels_are_wrong(tmp_path, session):
     assert np.abs(got - disp).max() > 10.0
 
 
-@pytest.mark.parametrize("encoding,big_endian", [("mono8", False), ("rgb8", False), ("bgr8", False),
-                                                 ("mono16", False), ("mono16", True)])
+@pytest.mark.parametrize(
+    "encoding,big_endian", [("mono8", False), ("rgb8", False), ("bgr8", False), ("mono16", False), ("mono16", True)]
+)
 def test_every_encoding_gives_the_same_grey(encoding, big_endian):
     grey = np.random.default_rng(1).integers(0, 256, (7, 5), dtype=np.uint8)
     msg = rb.image(grey, encoding, 0, pad=3, big_endian=big_endian)
@@ -89,8 +100,15 @@ def test_every_encoding_gives_the_same_grey(encoding, big_endian):
 
 def test_mono16_is_scaled_by_its_full_scale():
     raw = np.array([[0, 1000, 2048, 4095, 65535]], dtype=np.uint16)
-    msg = rb.T[rb.IMAGE](header=rb.header(0), height=1, width=5, encoding="mono16", is_bigendian=0, step=10,
-                         data=raw.astype("<u2").view(np.uint8).reshape(-1))
+    msg = rb.T[rb.IMAGE](
+        header=rb.header(0),
+        height=1,
+        width=5,
+        encoding="mono16",
+        is_bigendian=0,
+        step=10,
+        data=raw.astype("<u2").view(np.uint8).reshape(-1),
+    )
     np.testing.assert_array_equal(image_to_grey(msg, 4095), [[0, 62, 128, 255, 255]])  # 12-bit camera
 
 
@@ -107,7 +125,7 @@ def test_unpaired_frames_can_be_dropped(tmp_path, session, capsys):
     msgs, disp = session
     right = [m for m in msgs if m.topic == rb.TOPICS["right"]]
     pose = [m for m in msgs if m.topic == rb.TOPICS["pose"]]
-    kept = [m for m in msgs if m is not right[4] and m not in pose[3 * 7: 3 * 8]]
+    kept = [m for m in msgs if m is not right[4] and m not in pose[3 * 7 : 3 * 8]]
     rec = read(rb.write_mcap(tmp_path / "lab.mcap", kept), unpaired="drop")
     assert rec.dropped == {"left": 1, "right": 0, "pose": 1}
     got = np.stack([s.displacement for s in rec.samples])
@@ -141,8 +159,10 @@ def test_the_reference_can_be_marked_by_a_topic(tmp_path, session):
 
 def test_a_mono_recording(tmp_path, session):
     msgs, disp = session
-    rec = read(rb.write_mcap(tmp_path / "lab.mcap", [m for m in msgs if m.topic != rb.TOPICS["right"]]),
-               topics={"left": rb.TOPICS["left"], "pose": rb.TOPICS["pose"]})
+    rec = read(
+        rb.write_mcap(tmp_path / "lab.mcap", [m for m in msgs if m.topic != rb.TOPICS["right"]]),
+        topics={"left": rb.TOPICS["left"], "pose": rb.TOPICS["pose"]},
+    )
     assert set(rec.samples[0].images) == {"left"}
     np.testing.assert_allclose(np.stack([s.displacement for s in rec.samples]), disp, atol=1e-9)
 
@@ -158,8 +178,10 @@ def test_the_split_is_seeded(tmp_path, session):
 def test_a_rosbag2_directory_goes_through_featurize_and_train(tmp_path, monkeypatch, params):
     """The acceptance path: a lab's bag, a params edit, then the stages unchanged."""
     disp = displacements(40, seed=3)
-    bag = rb.write_bag_dir(tmp_path / "recordings" / "external" / "lab",
-                           rb.simulated_session(params, "points4", disp, CENTER, encoding="rgb8"))
+    bag = rb.write_bag_dir(
+        tmp_path / "recordings" / "external" / "lab",
+        rb.simulated_session(params, "points4", disp, CENTER, encoding="rgb8"),
+    )
     assert (bag / "metadata.yaml").is_file()
     monkeypatch.chdir(tmp_path)
     p = parse_params(lab_params("recordings/external/lab"))
@@ -195,6 +217,7 @@ def test_topics_mapped_twice_are_refused(tmp_path, session):
 def test_lz4_and_uncompressed_chunks_read_as_zstd_does(tmp_path, session, compression):
     """MCAP writers other than rosbag2's default compress chunks with lz4, or not at all."""
     from mcap.writer import CompressionType
+
     msgs, disp = session
     rec = read(rb.write_mcap(tmp_path / "lab.mcap", msgs, compression=CompressionType[compression]))
     np.testing.assert_allclose(np.stack([s.displacement for s in rec.samples]), disp, atol=1e-9)

@@ -1,10 +1,9 @@
 """Atomic outputs: a failed write leaves the previous output (or none) and no temporary file."""
 
 import pytest
+from conftest import files_under
 
 from pipeline.io import atomic_dir, atomic_path
-
-from conftest import files_under
 
 
 def test_a_failed_file_write_keeps_the_old_file(tmp_path):

@@ -13,7 +13,6 @@ import time
 
 import pytest
 import yaml
-
 from conftest import ROOT, files_under, tiny_params_dict
 
 pytestmark = pytest.mark.slow
@@ -35,9 +34,15 @@ def _run(root, *args, file_size_limit=None, timeout=300):
         resource.setrlimit(resource.RLIMIT_FSIZE, (file_size_limit, file_size_limit))
 
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "pipeline", *args, "--no-progress"], cwd=root, env=env,
-                          capture_output=True, text=True, timeout=timeout,
-                          preexec_fn=limit if file_size_limit else None)
+    return subprocess.run(
+        [sys.executable, "-m", "pipeline", *args, "--no-progress"],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        preexec_fn=limit if file_size_limit else None,
+    )
 
 
 def _strays(root) -> list[str]:
@@ -82,8 +87,14 @@ def test_an_output_directory_that_cannot_be_written(tmp_path, trained_points4):
 def _kill_when(root, args, appears, sig):
     """Start the command, wait until ``appears(root)`` is true, then send ``sig``."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen([sys.executable, "-m", "pipeline", *args, "--no-progress"], cwd=root, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pipeline", *args, "--no-progress"],
+        cwd=root,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 120
     while not appears(root):
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
@@ -114,9 +125,11 @@ def test_a_killed_acquire_is_swept_by_the_next_run(tmp_path):
     assert (tmp_path / "recordings/acquire/points4.mcap").is_file()
 
 
-def test_a_killed_evaluate_keeps_its_trial_files_beside_the_output_and_the_next_run_sweeps_them(tmp_path,
-                                                                                            trained_points4):
+def test_a_killed_evaluate_keeps_its_trial_files_beside_the_output_and_the_next_run_sweeps_them(
+    tmp_path, trained_points4
+):
     _project(tmp_path, trained_points4)
+
     def trial_files(root):  # the trials are running: some have written their recording
         return any(p.suffix == ".parts" and any(p.glob("*.rrd")) for p in (root / "recordings/trials").glob(".*"))
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.optimize
+from conftest import default_params_dict
 
 from pipeline import lbfgsb
 from pipeline.config import ModelConfig, parse_params
 from pipeline.training import build_mlp, layer_weights, train_network
-from conftest import default_params_dict
 
 
 def _layers(rng: np.random.Generator, sizes: list[int]) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -50,7 +50,7 @@ def test_the_penalty_is_on_the_weights_only():
     x, y = rng.normal(size=(10, 2)), rng.normal(size=(10, 1))
     plain, g0 = mlp.loss_and_gradient(theta, x, y, 0.0)
     penalised, g1 = mlp.loss_and_gradient(theta, x, y, 0.5)
-    assert penalised - plain == pytest.approx(0.5 * sum(float((w ** 2).sum()) for w, _ in layers))
+    assert penalised - plain == pytest.approx(0.5 * sum(float((w**2).sum()) for w, _ in layers))
     diff = mlp.unpack(g1 - g0)
     for (w, _), (dw, db) in zip(layers, diff):
         np.testing.assert_allclose(dw, w, rtol=1e-12)  # d(0.5 Σ w²)/dw = w
@@ -66,8 +66,9 @@ def _regression(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
 
 def test_train_network_with_lbfgsb_fits_and_keeps_the_best_validation_epoch():
     x, y = _regression()
-    cfg = ModelConfig(dataset="d", descriptor="points", optimizer="lbfgsb", epochs=40, hidden=[12], seed=4,
-                      weight_decay=1e-4)
+    cfg = ModelConfig(
+        dataset="d", descriptor="points", optimizer="lbfgsb", epochs=40, hidden=[12], seed=4, weight_decay=1e-4
+    )
     r = train_network(cfg, cfg.seed, x[:200], y[:200], x[200:], y[200:], progress=False)
     val = [row["validation_rms"] for row in r.curve]
     assert r.curve[r.best_epoch - 1]["validation_rms"] == min(val)
@@ -95,10 +96,12 @@ def test_train_network_with_lbfgsb_is_deterministic_and_starts_from_torchs_initi
         assert w1.tobytes() == w2.tobytes() and b1.tobytes() == b2.tobytes()
     # the starting point is torch's layer initialisation under the seed, as for lbfgs
     import torch
+
     torch.manual_seed(5)
     init = layer_weights(build_mlp(5, [8], 6, "tanh"))
-    np.testing.assert_array_equal(starts[0], np.concatenate([a.astype(np.float64).ravel() for w, b in init
-                                                             for a in (w, b)]))
+    np.testing.assert_array_equal(
+        starts[0], np.concatenate([a.astype(np.float64).ravel() for w, b in init for a in (w, b)])
+    )
 
 
 def test_params_accept_lbfgsb():
@@ -114,10 +117,12 @@ def test_an_ensemble_trained_with_lbfgsb_has_the_same_bytes_whatever_the_number_
 
     x, y = _regression(2)
     # with captures about the reference fitted too (reference_weight): the weighted path as well
-    data = SimpleNamespace(x_train=x[:200], y_train=y[:200], x_test=x[200:], y_test=y[200:],
-                           x_about=0.1 * x[:40], y_about=0.1 * y[:40])
-    cfg = ModelConfig(dataset="d", descriptor="points", optimizer="lbfgsb", epochs=10, hidden=[8], seed=6,
-                      reference_weight=1.0)
+    data = SimpleNamespace(
+        x_train=x[:200], y_train=y[:200], x_test=x[200:], y_test=y[200:], x_about=0.1 * x[:40], y_about=0.1 * y[:40]
+    )
+    cfg = ModelConfig(
+        dataset="d", descriptor="points", optimizer="lbfgsb", epochs=10, hidden=[8], seed=6, reference_weight=1.0
+    )
     one, two = (_train_networks(cfg, [6, 7, 8], data, workers, False, "t") for workers in (1, 2))
     for a, b in zip(one, two):
         assert a.curve == b.curve and a.best_epoch == b.best_epoch
@@ -153,4 +158,5 @@ def test_a_sample_of_weight_k_counts_as_k_copies_of_it():
     # only the weights' ratios matter, and equal weights are the plain mean
     np.testing.assert_allclose(mlp.loss_and_gradient(theta, x, y, 0.1, 5.0 * w)[1], grad_w, rtol=1e-12)
     assert mlp.loss_and_gradient(theta, x, y, 0.1, np.ones(12))[0] == pytest.approx(
-        mlp.loss_and_gradient(theta, x, y, 0.1)[0], rel=1e-12)
+        mlp.loss_and_gradient(theta, x, y, 0.1)[0], rel=1e-12
+    )

@@ -17,8 +17,14 @@ def network_and_regressor(n_in: int, hidden: list[int], activation: str, seed: i
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     net = build_mlp(n_in, hidden, 6, activation)
-    network = Network(layer_weights(net), activation, rng.normal(size=n_in), rng.uniform(0.2, 3, n_in),
-                      rng.normal(size=6) * 10, rng.uniform(0.5, 20, 6))
+    network = Network(
+        layer_weights(net),
+        activation,
+        rng.normal(size=n_in),
+        rng.uniform(0.2, 3, n_in),
+        rng.normal(size=6) * 10,
+        rng.uniform(0.5, 20, 6),
+    )
     return net, PoseRegressor([network], [f"c{i}" for i in range(n_in)])
 
 
@@ -81,8 +87,9 @@ def test_wrong_input_width_is_a_model_error():
 
 def test_an_ensemble_is_the_mean_of_its_networks_and_round_trips(tmp_path):
     nets = [network_and_regressor(6, [8], "tanh", seed=k)[1].networks[0] for k in range(3)]
-    reg = PoseRegressor(nets, [f"c{i}" for i in range(6)],
-                        info={"architecture": {"hidden": [8], "activation": "tanh", "outputs": 6}})
+    reg = PoseRegressor(
+        nets, [f"c{i}" for i in range(6)], info={"architecture": {"hidden": [8], "activation": "tanh", "outputs": 6}}
+    )
     x = np.random.default_rng(4).normal(size=(7, 6))
     each = reg.predict_members(x)
     assert each.shape == (3, 7, 6)

@@ -3,6 +3,7 @@
 import cv2
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from pipeline.descriptors.moments import (
     MomentsDescriptor,
@@ -16,8 +17,6 @@ from pipeline.descriptors.moments import (
 from pipeline.errors import DescriptorError
 from pipeline.recording import read_recording
 from pipeline.render import fill_convex
-
-from conftest import ROOT
 
 RAW = MomentsDescriptorConfig(noise_floor=0.0)  # the raw Prewitt image, for analytic checks
 MD = MomentsDescriptor(RAW, "moments")
@@ -69,8 +68,10 @@ def test_a_global_gain_leaves_the_normalised_moments_unchanged(name):
     rng = np.random.default_rng(0)
     base = cv2.GaussianBlur(rng.uniform(0, 150, (128, 128)).astype(np.float32), (0, 0), 3)
     d = MomentsDescriptor(RAW, name)
-    vals = [d.compute(np.clip(np.rint(base * g + off), 0, 255).astype(np.uint8), {})
-            for g, off in ((1.0, 0.0), (1.6, 0.0), (1.6, 25.0))]
+    vals = [
+        d.compute(np.clip(np.rint(base * g + off), 0, 255).astype(np.uint8), {})
+        for g, off in ((1.0, 0.0), (1.6, 0.0), (1.6, 25.0))
+    ]
     np.testing.assert_allclose(vals[1], vals[0], rtol=2e-3, atol=2e-3)
     np.testing.assert_allclose(vals[2], vals[0], rtol=2e-3, atol=2e-3)  # offsets vanish in the derivative
 
@@ -91,7 +92,10 @@ def test_noise_floor_removes_flat_region_noise():
     rng = np.random.default_rng(1)
     img = ellipse_image((80.0, 50.0), (20.0, 10.0), 0.0).astype(np.float32)
     noisy = np.clip(img + rng.normal(0, 2, img.shape), 0, 255).astype(np.uint8)
-    plain, floored = MomentsDescriptor(RAW, "moments"), MomentsDescriptor(MomentsDescriptorConfig(noise_floor=3.0), "moments")
+    plain, floored = (
+        MomentsDescriptor(RAW, "moments"),
+        MomentsDescriptor(MomentsDescriptorConfig(noise_floor=3.0), "moments"),
+    )
     # flat-region noise pulls the centroid toward the image centre unless it is removed
     assert abs(plain.compute(noisy, {})[0] - 80.0) > 1.0
     assert floored.compute(noisy, {})[0] == pytest.approx(80.0, abs=0.2)
@@ -103,6 +107,7 @@ def test_flat_image_is_zero_moment_mass():
 
 
 # -- one stack of images, each image's own bits ------------------------------------------------
+
 
 def stereo_pairs(recording: str) -> list[list[np.ndarray]]:
     """The (left, right) images of every sample of a committed fixture recording."""

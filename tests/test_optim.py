@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from conftest import default_params_dict
 
 from pipeline.config import ModelConfig, parse_params
 from pipeline.errors import ParamsError
 from pipeline.optim import Quickprop
 from pipeline.training import train_network
-from conftest import default_params_dict
 
 
 def _quadratic_steps(w0: float, lr: float, n: int, mu: float = 1.75) -> list[float]:
@@ -69,8 +69,7 @@ def _fit(optimizer: str, steps: int = 300) -> tuple[float, float, list[torch.Ten
     y = torch.stack([torch.sin(x[:, 0]) + x[:, 1] * x[:, 2], torch.tanh(x[:, 3] - x[:, 0])], 1)
     torch.manual_seed(1)
     net = torch.nn.Sequential(torch.nn.Linear(4, 16), torch.nn.Tanh(), torch.nn.Linear(16, 2))
-    opt = (Quickprop(net.parameters(), lr=0.1) if optimizer == "quickprop"
-           else torch.optim.SGD(net.parameters(), lr=0.1))
+    opt = Quickprop(net.parameters(), lr=0.1) if optimizer == "quickprop" else torch.optim.SGD(net.parameters(), lr=0.1)
     loss_fn = torch.nn.MSELoss()
 
     def closure() -> torch.Tensor:
@@ -115,8 +114,9 @@ def test_train_network_with_quickprop_is_deterministic():
     rng = np.random.default_rng(0)
     x = rng.normal(size=(200, 5))
     y = np.tanh(x[:, :3]) @ rng.normal(size=(3, 6))
-    cfg = ModelConfig(dataset="d", descriptor="points", optimizer="quickprop", learning_rate=0.03,
-                      epochs=150, hidden=[8], seed=3)
+    cfg = ModelConfig(
+        dataset="d", descriptor="points", optimizer="quickprop", learning_rate=0.03, epochs=150, hidden=[8], seed=3
+    )
     r1 = train_network(cfg, cfg.seed, x[:160], y[:160], x[160:], y[160:], progress=False)
     r2 = train_network(cfg, cfg.seed, x[:160], y[:160], x[160:], y[160:], progress=False)
     assert r1.curve == r2.curve

@@ -19,8 +19,7 @@ with process_pool(1, [sys.argv[1]]) as pool:
 
 
 def _worker_torch(preload: str) -> str:
-    done = subprocess.run([sys.executable, "-c", PROBE, preload], capture_output=True, text=True, cwd=ROOT,
-                          timeout=120)
+    done = subprocess.run([sys.executable, "-c", PROBE, preload], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert done.returncode == 0, done.stderr
     return done.stdout.strip()
 
@@ -43,8 +42,8 @@ with process_pool(1, []) as pool:  # the running server's preload, not this pool
 
 
 def test_a_server_started_early_is_the_one_pools_use_with_its_preload():
-    done = subprocess.run([sys.executable, "-c", STARTED, "pipeline.runner"], capture_output=True, text=True,
-                          cwd=ROOT, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", STARTED, "pipeline.runner"], capture_output=True, text=True, cwd=ROOT, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "True"
-

@@ -2,11 +2,10 @@ import copy
 
 import pytest
 import yaml
+from conftest import ROOT, default_params_dict
 
 from pipeline.config import load_params, parse_params
 from pipeline.errors import ParamsError
-
-from conftest import ROOT, default_params_dict
 
 
 def test_the_project_params_load():
@@ -122,12 +121,15 @@ def test_a_non_finite_servo_default_is_named_where_it_is_used():
     assert "settle_gain" in msg and "finite" in msg
 
 
-@pytest.mark.parametrize("key, value", [
-    (("camera", "width_px"), "128"),  # a string where an int belongs
-    (("camera", "width_px"), 128.0),  # a float where an int belongs
-    (("datasets", "points4", "train"), True),  # a bool where an int belongs
-    (("sensor", "noise_std_grey"), "2.0"),
-])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        (("camera", "width_px"), "128"),  # a string where an int belongs
+        (("camera", "width_px"), 128.0),  # a float where an int belongs
+        (("datasets", "points4", "train"), True),  # a bool where an int belongs
+        (("sensor", "noise_std_grey"), "2.0"),
+    ],
+)
 def test_params_are_not_coerced(key, value):
     msg = _error(lambda d: _set(d, key, value))
     assert ".".join(key) in msg
@@ -193,10 +195,14 @@ def test_bounds_entries_are_checked():
     assert "finite number" in _error(lambda d: d["bounds"]["valve"]["steps"].update(rz=float("nan")))
     assert "bounds.valve.scene: unknown scene 'pump'" in _error(lambda d: d["bounds"]["valve"].update(scene="pump"))
     assert "bounds.valve.experiment: unknown experiment 'table9'" in _error(
-        lambda d: d["bounds"]["valve"].update(experiment="table9"))
+        lambda d: d["bounds"]["valve"].update(experiment="table9")
+    )
     assert "bounds.cylinder_head.experiment: 'table4' is a two_stage_experiments entry" in _error(
-        lambda d: d["bounds"]["cylinder_head"].update(experiment="table4"))
+        lambda d: d["bounds"]["cylinder_head"].update(experiment="table4")
+    )
     assert "bounds.valve.dataset: dataset 'points4' is of scene 'points4', not 'valve'" in _error(
-        lambda d: d["bounds"]["valve"].update(dataset="points4"))
+        lambda d: d["bounds"]["valve"].update(dataset="points4")
+    )
     assert "bounds.valve.experiment: experiment 'table1' is in scene 'points4', not 'valve'" in _error(
-        lambda d: d["bounds"]["valve"].update(experiment="table1"))
+        lambda d: d["bounds"]["valve"].update(experiment="table1")
+    )

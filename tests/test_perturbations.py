@@ -3,9 +3,9 @@ part of the object out of view, each drawn by the renderer and placed by its own
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pytest
+from conftest import default_params_dict
 
 from pipeline.camera import CameraConfig, SensorModel, StereoRig
 from pipeline.config import parse_params
@@ -22,24 +22,40 @@ from pipeline.scenes.cylinder_head import CylinderHead, CylinderHeadScene
 from pipeline.scenes.points4 import Points4, Points4Scene
 from pipeline.scenes.valve import Valve, ValveScene
 
-from conftest import default_params_dict
-
 RIG = StereoRig.from_config(CameraConfig())
 CAM = RIG.camera
 LEFT = RIG.camera_in_rig("left")
-SCENES = {"valve": ValveScene(kind="valve"), "cylinder_head": CylinderHeadScene(kind="cylinder_head"),
-          "points4": Points4Scene(kind="points4")}
+SCENES = {
+    "valve": ValveScene(kind="valve"),
+    "cylinder_head": CylinderHeadScene(kind="cylinder_head"),
+    "points4": Points4Scene(kind="points4"),
+}
 
 
 def occluder_cfg(**kw) -> OccluderConfig:
-    base = dict(seed=31, fraction=0.3, shape="disc", distance_mm=300.0, grey=90.0, motion="fixed",
-                move_start_s=1.0, move_duration_s=2.0)
+    base = dict(
+        seed=31,
+        fraction=0.3,
+        shape="disc",
+        distance_mm=300.0,
+        grey=90.0,
+        motion="fixed",
+        move_start_s=1.0,
+        move_duration_s=2.0,
+    )
     return OccluderConfig(**{**base, **kw})
 
 
 def defects_cfg(items, **kw) -> DefectsConfig:
-    base = dict(seed=3, items=items, scratch_length_mm=60.0, scratch_width_mm=3.0, chip_mm=10.0,
-                stain_diameter_mm=60.0, stain_contrast=0.4)
+    base = dict(
+        seed=3,
+        items=items,
+        scratch_length_mm=60.0,
+        scratch_width_mm=3.0,
+        chip_mm=10.0,
+        stain_diameter_mm=60.0,
+        stain_contrast=0.4,
+    )
     return DefectsConfig(**{**base, **kw})
 
 
@@ -54,8 +70,9 @@ def at(d, camera="left"):
 # --------------------------------------------------------------------------- occluder
 
 
-@pytest.mark.parametrize("scene_name, fraction", [("valve", 0.1), ("valve", 0.5), ("cylinder_head", 0.3),
-                                                  ("points4", 0.25)])
+@pytest.mark.parametrize(
+    "scene_name, fraction", [("valve", 0.1), ("valve", 0.5), ("cylinder_head", 0.3), ("points4", 0.25)]
+)
 def test_occluder_covers_the_chosen_fraction_of_the_objects_image(scene_name, fraction):
     scene = perturbed_scene(SCENES[scene_name], perturbation(occluder=occluder_cfg(fraction=fraction)), RIG, "p")
     base = scene.base.object_mask(CAM, LEFT)
@@ -90,8 +107,9 @@ def test_occluder_seed_places_it_and_a_plate_behind_the_scene_is_refused():
     b = place_occluder(occluder_cfg(seed=2), Valve.from_config(SCENES["valve"]), RIG, "p")
     assert np.linalg.norm(a.center_mm - b.center_mm) > 1.0
     with pytest.raises(ParamsError, match=r"perturbations\.x\.occluder\.distance_mm: 450 mm is not in front"):
-        place_occluder(occluder_cfg(distance_mm=450.0), Valve.from_config(SCENES["valve"]), RIG,
-                       "perturbations.x.occluder")
+        place_occluder(
+            occluder_cfg(distance_mm=450.0), Valve.from_config(SCENES["valve"]), RIG, "perturbations.x.occluder"
+        )
 
 
 def test_entering_occluder_slides_into_view_on_the_robots_clock():
@@ -150,8 +168,9 @@ def test_valve_defects():
         else:  # the table seen where the spoke, or the rim's piece, was
             assert ((img > 150) & (ref < 100)).sum() >= 5, item
     # the scratch is bright metal on the body, seen from close by
-    near = StereoRig.from_config(CameraConfig(width_px=256, height_px=256, focal_length_px=900.0,
-                                              stereo_baseline_mm=0.0)).camera
+    near = StereoRig.from_config(
+        CameraConfig(width_px=256, height_px=256, focal_length_px=900.0, stereo_baseline_mm=0.0)
+    ).camera
     pose = displacement_to_pose(np.array([0, 0, 0, 25.0, 10.0, 0]), 550.0)
     a = plain.render(near, pose)
     b = Valve.from_config(cfg, defects_cfg(["scratch"], seed=3, scratch_length_mm=40.0)).render(near, pose)
@@ -164,8 +183,9 @@ def test_valve_defects():
 
 
 def light(azimuth, elevation=40.0, jitter=0.0, seed=0):
-    return LightingConfig(seed=seed, azimuth_deg=azimuth, elevation_deg=elevation, ambient=0.4, diffuse=0.9,
-                          jitter_deg=jitter)
+    return LightingConfig(
+        seed=seed, azimuth_deg=azimuth, elevation_deg=elevation, ambient=0.4, diffuse=0.9, jitter_deg=jitter
+    )
 
 
 def test_a_directional_light_shades_the_cylinder_heads_relief_not_only_its_gain():
@@ -211,8 +231,9 @@ def test_a_lit_scene_renders_under_each_captures_light():
     p = perturbation(lighting=light(30.0, jitter=5.0, seed=1))
     scene = perturbed_scene(SCENES["cylinder_head"], p, RIG, "p")
     assert isinstance(scene, PerturbedScene)
-    frames = [SimRobot(scene, RIG, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=s).capture().images["left"]
-              for s in (5, 5, 6)]
+    frames = [
+        SimRobot(scene, RIG, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=s).capture().images["left"] for s in (5, 5, 6)
+    ]
     assert np.array_equal(frames[0], frames[1]) and not np.array_equal(frames[0], frames[2])
 
 
@@ -271,8 +292,9 @@ def test_perturbation_references_are_checked():
 def test_nothing_to_perturb_is_the_plain_scene():
     scene = perturbed_scene(SCENES["points4"], perturbation(), RIG, "p")
     assert isinstance(scene, Points4)
-    only_starts = perturbed_scene(SCENES["points4"], perturbation(start=StartConfig(seed=0, outside_fraction=0.2)),
-                                  RIG, "p")
+    only_starts = perturbed_scene(
+        SCENES["points4"], perturbation(start=StartConfig(seed=0, outside_fraction=0.2)), RIG, "p"
+    )
     assert isinstance(only_starts, Points4)
 
 
@@ -283,12 +305,16 @@ def test_a_dataset_is_acquired_under_its_perturbation(tmp_path, monkeypatch):
     """``datasets.<d>.perturbation``: the samples (and the reference) under the occluder, their
     poses pushed out of view; the recording says what it was acquired under."""
     from conftest import tiny_params_dict
+
     from pipeline.recording import read_recording
     from pipeline.stages.acquire import acquire
 
     d = tiny_params_dict()
     d["datasets"]["valve"].update(train=4, test=2, perturbation="both")
-    d["perturbations"]["both"] = {**d["perturbations"]["occluded"], "start": d["perturbations"]["start_outside"]["start"]}
+    d["perturbations"]["both"] = {
+        **d["perturbations"]["occluded"],
+        "start": d["perturbations"]["start_outside"]["start"],
+    }
     monkeypatch.chdir(tmp_path)
     rec = read_recording(acquire(parse_params(d), "valve", progress=False))
     made = rec.metadata["params"]["perturbation"]
@@ -313,6 +339,7 @@ def test_an_experiment_runs_perturbed_with_the_unperturbed_model(trained_points4
     """``experiments.<e>.perturbation``: the model trained without it is not refused; the trials
     see the plate over one dot, and the metrics say what they ran under."""
     from conftest import tiny_params_dict
+
     from pipeline.stages.evaluate import evaluate
 
     d = tiny_params_dict()
@@ -331,7 +358,9 @@ def test_an_experiment_runs_perturbed_with_the_unperturbed_model(trained_points4
 def test_leaving_occluder_hides_the_start_and_is_gone_later():
     cfg = occluder_cfg(motion="leaving", move_start_s=1.0, move_duration_s=2.0, fraction=0.5)
     scene = perturbed_scene(SCENES["valve"], perturbation(occluder=cfg), RIG, "p")
-    hidden = [1.0 - scene.object_mask(CAM, LEFT, Conditions(t, None)).sum() / scene.base.object_mask(CAM, LEFT).sum()
-              for t in (0.0, 0.9, 2.0, 3.0, 10.0)]
+    hidden = [
+        1.0 - scene.object_mask(CAM, LEFT, Conditions(t, None)).sum() / scene.base.object_mask(CAM, LEFT).sum()
+        for t in (0.0, 0.9, 2.0, 3.0, 10.0)
+    ]
     assert hidden[0] == hidden[1] == pytest.approx(scene.occluder.covered_fraction, abs=0.01)  # (the drawn 48-gon)
     assert 0.0 <= hidden[2] < hidden[1] and hidden[3] == hidden[4] == 0.0

@@ -8,7 +8,6 @@ import sys
 
 import pytest
 import yaml
-
 from conftest import ROOT, tiny_params_dict
 
 pytestmark = pytest.mark.slow
@@ -48,16 +47,33 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     # every output is DVC's (git-ignored): a clean checkout stays clean but for the lock file
     assert _git_status(project) == ["?? dvc.lock"]
     p = tiny_params_dict()
-    assert ran_stages(out) == {*(f"acquire@{d}" for d in p["datasets"]), *(f"featurize@{d}" for d in p["datasets"]),
-                               *(f"train@{m}" for m in p["models"]), *(f"evaluate@{e}" for e in p["experiments"]),
-                               *(f"evaluate_two_stage@{e}" for e in p["two_stage_experiments"]),
-                               "bounds", "build", "domain", "report"}
-    for path in ("recordings/acquire/points4.mcap", "data/features/points4/points.parquet",
-                 "data/models/points4_points.safetensors", "data/trials/table1.parquet",
-                 "recordings/trials/table1.rrd", "data/tables/table1.md", "data/tables/table2.md",
-                 "data/tables/table3.md", "data/tables/table4.md", "data/features/valve/fourier.parquet",
-                 "data/features/cylinder_head_fine/correlation.parquet", "recordings/trials/table4.rrd",
-                 "data/features/cylinder_head/moments.parquet", "data/metrics/bounds/valve.json"):
+    assert ran_stages(out) == {
+        *(f"acquire@{d}" for d in p["datasets"]),
+        *(f"featurize@{d}" for d in p["datasets"]),
+        *(f"train@{m}" for m in p["models"]),
+        *(f"evaluate@{e}" for e in p["experiments"]),
+        *(f"evaluate_two_stage@{e}" for e in p["two_stage_experiments"]),
+        "bounds",
+        "build",
+        "domain",
+        "report",
+    }
+    for path in (
+        "recordings/acquire/points4.mcap",
+        "data/features/points4/points.parquet",
+        "data/models/points4_points.safetensors",
+        "data/trials/table1.parquet",
+        "recordings/trials/table1.rrd",
+        "data/tables/table1.md",
+        "data/tables/table2.md",
+        "data/tables/table3.md",
+        "data/tables/table4.md",
+        "data/features/valve/fourier.parquet",
+        "data/features/cylinder_head_fine/correlation.parquet",
+        "recordings/trials/table4.rrd",
+        "data/features/cylinder_head/moments.parquet",
+        "data/metrics/bounds/valve.json",
+    ):
         assert (project / path).is_file(), path
     # the two-stage experiment: every trial has coarse moves, then fine ones
     import polars as pl
@@ -72,10 +88,15 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     assert _git_status(project) == ["?? dvc.lock"]
 
     shown = run(["dvc", "metrics", "show", "--json"], project)
-    metrics = json.loads(shown[shown.index("{"):])
+    metrics = json.loads(shown[shown.index("{") :])
     files = next(iter(metrics.values()))["data"]
     assert set(files["data/metrics/summary/table1/r1.json"]["data"]) == {
-        "converged", "no_start", "T_rms_mm", "R_rms_deg", "moves"}
+        "converged",
+        "no_start",
+        "T_rms_mm",
+        "R_rms_deg",
+        "moves",
+    }
     assert set(files["data/metrics/summary/points4_points.json"]["data"]) == {"T_rms_mm", "R_rms_deg"}
     # a narrow table: every metrics file has a few figures, the full statistics are outputs
     table = run(["dvc", "metrics", "show"], project)
@@ -98,8 +119,12 @@ def test_cli_reports_bad_params_in_one_line(project):
     params = yaml.safe_load((project / "params.yaml").read_text())
     params["datasets"]["points4"]["train"] = -1
     bad.write_text(yaml.safe_dump(params))
-    proc = subprocess.run([sys.executable, "-m", "pipeline", "acquire", "points4", "--params", str(bad)],
-                          cwd=project, capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pipeline", "acquire", "points4", "--params", str(bad)],
+        cwd=project,
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert "datasets.points4.train" in proc.stderr and "Traceback" not in proc.stderr
 
@@ -107,8 +132,8 @@ def test_cli_reports_bad_params_in_one_line(project):
 def test_an_imported_ros2_bag_goes_through_featurize_and_train_with_a_params_edit(project):
     """The README's import recipe: a bag under recordings/external/, two params entries, dvc repro."""
     import numpy as np
-
     import ros2_bags as rb
+
     from pipeline.config import parse_params
     from pipeline.geometry import random_displacements
 
@@ -116,9 +141,15 @@ def test_an_imported_ros2_bag_goes_through_featurize_and_train_with_a_params_edi
     views = np.vstack([np.zeros(6), random_displacements(np.random.default_rng(8), 29, 50.0, 3.0)])
     bag = project / "recordings" / "external" / "lab"
     rb.write_bag_dir(bag, rb.simulated_session(parse_params(params), "points4", views, 750.0))
-    params["imports"] = {"lab": {"path": "recordings/external/lab", "topics": dict(rb.TOPICS),
-                                 "rig_in_tool": rb.RIG_IN_TOOL, "rotation_center_mm": 750.0,
-                                 "descriptors": ["points"]}}
+    params["imports"] = {
+        "lab": {
+            "path": "recordings/external/lab",
+            "topics": dict(rb.TOPICS),
+            "rig_in_tool": rb.RIG_IN_TOOL,
+            "rotation_center_mm": 750.0,
+            "descriptors": ["points"],
+        }
+    }
     params["models"]["lab_points"] = {**params["models"]["points4_points"], "dataset": "lab", "epochs": 30}
     (project / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
 
@@ -132,5 +163,5 @@ def test_an_imported_ros2_bag_goes_through_featurize_and_train_with_a_params_edi
     shutil.rmtree(bag)
     rb.write_bag_dir(bag, rb.simulated_session(parse_params(params), "points4", views, 750.0, seed=1))
     status = run(["dvc", "status", "--json"], project)
-    stale = json.loads(status[status.index("{"):])
+    stale = json.loads(status[status.index("{") :])
     assert set(stale) == {"import@lab"}, stale

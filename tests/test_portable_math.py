@@ -13,11 +13,10 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from pipeline import portable_math
 from pipeline.descriptors.fourier import FourierDescriptor, FourierDescriptorConfig
-
-from conftest import ROOT
 
 WITHOUT_AVX512 = "X86_V4 AVX512_ICL AVX512_SPR"
 
@@ -57,7 +56,9 @@ def ellipses(n: int = 100) -> list[np.ndarray]:
     out = []
     for cx, cy, a, b, turn, phase in rng.uniform([30, 30, 15, 5, 0, 0], [90, 90, 40, 14, np.pi, 2 * np.pi], (n, 6)):
         u, v = a * np.cos(t + phase), b * np.sin(t + phase)
-        out.append(np.stack([cx + u * np.cos(turn) - v * np.sin(turn), cy + u * np.sin(turn) + v * np.cos(turn)], axis=1))
+        out.append(
+            np.stack([cx + u * np.cos(turn) - v * np.sin(turn), cy + u * np.sin(turn) + v * np.cos(turn)], axis=1)
+        )
     return out
 
 

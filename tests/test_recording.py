@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from pipeline.camera import StereoRig
-from pipeline.camera import CameraConfig
+from pipeline.camera import CameraConfig, StereoRig
 from pipeline.errors import RecordingError
 from pipeline.geometry import displacement_to_pose
 from pipeline.recording import RecordingWriter, read_recording
@@ -80,8 +79,9 @@ def test_a_ros2_reader_sees_the_standard_types(tmp_path):
     assert info.k[0] == 150.0 and info.p[3] == pytest.approx(-150.0 * 0.1)  # Tx = -fx·B (m)
     pose = store.deserialize_cdr(seen["/rig/pose"][2][1], "geometry_msgs/msg/PoseStamped")
     expected = displacement_to_pose(written[2][1], 750.0)
-    np.testing.assert_allclose([pose.pose.position.x, pose.pose.position.y, pose.pose.position.z],
-                               expected.translation_mm / 1000.0)
+    np.testing.assert_allclose(
+        [pose.pose.position.x, pose.pose.position.y, pose.pose.position.z], expected.translation_mm / 1000.0
+    )
     assert pose.header.frame_id == "reference"
     # the transform tree: rig → camera_<name> once, reference → rig at every sample
     (static,) = seen["/tf_static"]
@@ -91,10 +91,14 @@ def test_a_ros2_reader_sees_the_standard_types(tmp_path):
     assert len(seen["/tf"]) == len(written)
     tf = store.deserialize_cdr(seen["/tf"][2][1], "tf2_msgs/msg/TFMessage").transforms[0]
     assert (tf.header.frame_id, tf.child_frame_id) == ("reference", "rig")
-    np.testing.assert_allclose([tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z],
-                               expected.translation_mm / 1000.0)
-    np.testing.assert_allclose([tf.transform.rotation.x, tf.transform.rotation.y, tf.transform.rotation.z,
-                                tf.transform.rotation.w], expected.quaternion_xyzw())
+    np.testing.assert_allclose(
+        [tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z],
+        expected.translation_mm / 1000.0,
+    )
+    np.testing.assert_allclose(
+        [tf.transform.rotation.x, tf.transform.rotation.y, tf.transform.rotation.z, tf.transform.rotation.w],
+        expected.quaternion_xyzw(),
+    )
     img_header = store.deserialize_cdr(seen["/camera/left/image_raw"][0][1], "sensor_msgs/msg/Image").header
     assert img_header.frame_id == "camera_left"  # the image sits in the tree
 
@@ -103,8 +107,9 @@ def test_rerun_opens_the_recording(tmp_path):
     path = tmp_path / "demo.mcap"
     write_small(path)
     out = tmp_path / "demo.rrd"
-    run = subprocess.run([sys.executable, "-m", "rerun", "mcap", "convert", str(path), "-o", str(out)],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "rerun", "mcap", "convert", str(path), "-o", str(out)], capture_output=True, text=True
+    )
     assert run.returncode == 0, run.stderr
     verify = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", str(out)], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr

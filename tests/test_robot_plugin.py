@@ -18,6 +18,7 @@ import numpy as np
 import polars as pl
 import pytest
 import yaml
+from conftest import ROOT, files_under, tiny_params_dict
 
 from pipeline.config import parse_params
 from pipeline.errors import RobotError
@@ -27,8 +28,6 @@ from pipeline.robots import ENTRY_POINT_GROUP, StereoFrame, load_robot, robot_fr
 from pipeline.robots.checked import CheckedRobot
 from pipeline.stages.acquire import acquire
 from pipeline.stages.evaluate import evaluate
-
-from conftest import ROOT, files_under, tiny_params_dict
 
 EXAMPLE = ROOT / "docs" / "examples" / "pipeline_robot_example"
 
@@ -191,16 +190,22 @@ class Fake:
         return self._pose
 
 
-@pytest.mark.parametrize("fake,call,message", [
-    (Fake(image=np.zeros((128, 128, 3), np.uint8)), "capture",
-     r"camera 'left' gave uint8 \(128, 128, 3\); expected an 8-bit grey image of shape \(128, 128\)"),
-    (Fake(image=np.zeros((64, 64), np.uint8)), "capture", r"gave uint8 \(64, 64\)"),
-    (Fake(image=np.zeros((128, 128), np.float32)), "capture", r"gave float32"),
-    (Fake(stamps=(5, 5)), "capture_twice", r"stamp_ns 5 does not follow the previous frame's 5"),
-    (Fake(pose=np.eye(4)), "pose", r"pose\(\) returned ndarray, expected a pipeline.geometry.Pose"),
-    (Fake(pose=Pose.from_translation([np.nan, 0, 0])), "pose", r"pose\(\) is not finite"),
-    (Fake(fail="controller unreachable"), "move", r"move_relative failed: ConnectionError: controller unreachable"),
-])
+@pytest.mark.parametrize(
+    "fake,call,message",
+    [
+        (
+            Fake(image=np.zeros((128, 128, 3), np.uint8)),
+            "capture",
+            r"camera 'left' gave uint8 \(128, 128, 3\); expected an 8-bit grey image of shape \(128, 128\)",
+        ),
+        (Fake(image=np.zeros((64, 64), np.uint8)), "capture", r"gave uint8 \(64, 64\)"),
+        (Fake(image=np.zeros((128, 128), np.float32)), "capture", r"gave float32"),
+        (Fake(stamps=(5, 5)), "capture_twice", r"stamp_ns 5 does not follow the previous frame's 5"),
+        (Fake(pose=np.eye(4)), "pose", r"pose\(\) returned ndarray, expected a pipeline.geometry.Pose"),
+        (Fake(pose=Pose.from_translation([np.nan, 0, 0])), "pose", r"pose\(\) is not finite"),
+        (Fake(fail="controller unreachable"), "move", r"move_relative failed: ConnectionError: controller unreachable"),
+    ],
+)
 def test_a_misbehaving_driver_is_a_clear_robot_error(fake, call, message):
     robot = CheckedRobot(fake, "lab", (128, 128))
     with pytest.raises(RobotError, match=r"robot backend 'lab': .*" + message):
@@ -232,8 +237,9 @@ def test_a_robot_failing_mid_stage_leaves_no_output(flaky_backend, project, stag
     d["robot"] = {**d["robot"], "backend": "flaky", "options": {**d["robot"]["options"], "moves_before_failure": 6}}
     before = files_under(root)
     run = acquire if stage == "acquire" else evaluate
-    with pytest.raises(RobotError, match="robot backend 'flaky': move_relative failed: ConnectionError: "
-                                         "controller connection lost"):
+    with pytest.raises(
+        RobotError, match="robot backend 'flaky': move_relative failed: ConnectionError: controller connection lost"
+    ):
         run(parse_params(d), "points4" if stage == "acquire" else "table1", progress=False)
     assert files_under(root) == before
     assert files_under(tmp_path / "systmp") == []

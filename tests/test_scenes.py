@@ -4,16 +4,13 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.camera import StereoRig
-from pipeline.camera import CameraConfig
-from pipeline.scenes.cylinder_head import CylinderHeadScene
-from pipeline.scenes.valve import ValveScene
+from pipeline.camera import CameraConfig, StereoRig
 from pipeline.descriptors.fourier import FourierDescriptor
 from pipeline.descriptors.moments import MomentsDescriptor
 from pipeline.geometry import displacement_to_pose
 from pipeline.render import plane_homography
-from pipeline.scenes.cylinder_head import CylinderHead
-from pipeline.scenes.valve import Valve
+from pipeline.scenes.cylinder_head import CylinderHead, CylinderHeadScene
+from pipeline.scenes.valve import Valve, ValveScene
 
 RIG = StereoRig.from_config(CameraConfig())
 CAM = RIG.camera
@@ -38,8 +35,9 @@ def silhouette(img, level=130.0):
 def test_valve_silhouette_is_not_a_flat_cut_out():
     """A homography explains a flat object between two views; the valve's silhouette it does not."""
     valve = Valve.from_config(ValveScene(kind="valve"))
-    flat = Valve.from_config(ValveScene(kind="valve", wheel_height_mm=1.0, pipe_height_mm=1.0,
-                                        body_diameter_mm=1.0, scale=1.0))
+    flat = Valve.from_config(
+        ValveScene(kind="valve", wheel_height_mm=1.0, pipe_height_mm=1.0, body_diameter_mm=1.0, scale=1.0)
+    )
     d = [0, 0, 0, 14.0, -12.0, 0]
     residual = {}
     for name, scene in (("valve", valve), ("flattened", flat)):
@@ -64,16 +62,19 @@ def test_valve_finer_coverage_is_closer_to_the_continuous_image_and_smoother_in_
     error = {k: float(np.abs(images[k] - images[32]).mean()) for k in (4, 16)}
     assert error[16] < 0.5 * error[4]
     # roughness along the sweep: the image's second difference, over its first
-    rough = {k: float(np.abs(np.diff(images[k], 2, axis=0)).sum() / np.abs(np.diff(images[k], 1, axis=0)).sum())
-             for k in (4, 16)}
+    rough = {
+        k: float(np.abs(np.diff(images[k], 2, axis=0)).sum() / np.abs(np.diff(images[k], 1, axis=0)).sum())
+        for k in (4, 16)
+    }
     assert rough[16] < rough[4]
 
 
 def test_cylinder_head_has_parallax_between_depths():
     """Warping by the deck plane's homography explains the deck, not the raised ribs or the chambers."""
     relief = CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head"))
-    flat = CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head", rib_heights_mm=[0.01, 0.01, 0.01],
-                                                      chamber_depth_mm=0.01))
+    flat = CylinderHead.from_config(
+        CylinderHeadScene(kind="cylinder_head", rib_heights_mm=[0.01, 0.01, 0.01], chamber_depth_mm=0.01)
+    )
     d = [0, 0, 0, 12.0, 10.0, 0]
     err = {}
     for name, scene in (("relief", relief), ("flat", flat)):
@@ -221,11 +222,13 @@ def test_cylinder_head_depth_deck_chamber_floor_and_rib_tops():
     _, pose = view(ch, np.zeros(6))
     depth = ch.depth_mm(CAM, pose)
     d = cfg.distance_mm
-    cases = [((-50.0, 100.0), d),  # the deck between a chamber and the rib beside it
-             ((-50.0, -15.0), d + cfg.chamber_depth_mm),  # a chamber's floor
-             ((0.0, 152.0), d - cfg.rib_heights_mm[0]),  # the long rib's top
-             ((-231.0, 20.0), d - cfg.rib_heights_mm[1]),  # the short cross rib's
-             ((-210.0, 105.0), d - cfg.rib_heights_mm[2])]  # a boss
+    cases = [
+        ((-50.0, 100.0), d),  # the deck between a chamber and the rib beside it
+        ((-50.0, -15.0), d + cfg.chamber_depth_mm),  # a chamber's floor
+        ((0.0, 152.0), d - cfg.rib_heights_mm[0]),  # the long rib's top
+        ((-231.0, 20.0), d - cfg.rib_heights_mm[1]),  # the short cross rib's
+        ((-210.0, 105.0), d - cfg.rib_heights_mm[2]),
+    ]  # a boss
     for (x, y), z in cases:
         u, v, _ = _pixel([x, y, z], pose)
         assert depth[v, u] == pytest.approx(z, abs=1e-3), (x, y, z)
@@ -279,8 +282,11 @@ def test_depth_predicts_where_each_pixel_moves(scene_name):
     other image sampled there matches the reference where the surface is seen in both views,
     far better than a single plane at 550 mm predicts it (the relief's parallax).
     """
-    scene = (Valve.from_config(ValveScene(kind="valve")) if scene_name == "valve"
-             else CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head")))
+    scene = (
+        Valve.from_config(ValveScene(kind="valve"))
+        if scene_name == "valve"
+        else CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head"))
+    )
     ref, pose_ref = view(scene, np.zeros(6))
     cur, pose_cur = view(scene, [15.0, -10.0, 10.0, 10.0, 12.0, 4.0])
     depth = scene.depth_mm(CAM, pose_ref)

@@ -1,8 +1,8 @@
 import json
-import os
 
 import numpy as np
 import pytest
+from conftest import tiny_params_dict
 
 from pipeline.config import parse_params
 from pipeline.controllers import NeuralPositioner
@@ -10,8 +10,6 @@ from pipeline.model import PoseRegressor
 from pipeline.robots import robot_from_params
 from pipeline.servo.loop import place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
-
-from conftest import tiny_params_dict
 
 
 @pytest.fixture(scope="module")
@@ -84,16 +82,20 @@ def test_losing_the_object_after_a_move_is_divergence(positioner):
     assert [s.move for s in result.steps] == [0, 1, 2]
 
 
-@pytest.mark.parametrize("scene, displacement", [
-    ("valve", [0.0, 0, 600, 0, 0, 0]),          # the camera under the table
-    ("valve", [0.0, 0, 450, 0, 0, 0]),          # the camera inside the valve's hand wheel
-    ("cylinder_head", [0.0, 0, 540, 0, 0, 0]),  # ribs behind the camera
-])
+@pytest.mark.parametrize(
+    "scene, displacement",
+    [
+        ("valve", [0.0, 0, 600, 0, 0, 0]),  # the camera under the table
+        ("valve", [0.0, 0, 450, 0, 0, 0]),  # the camera inside the valve's hand wheel
+        ("cylinder_head", [0.0, 0, 540, 0, 0, 0]),  # ribs behind the camera
+    ],
+)
 def test_scenes_refuse_a_view_they_cannot_render(scene, displacement):
     from pipeline.camera import StereoRig
     from pipeline.errors import NoViewError
     from pipeline.geometry import displacement_to_pose
     from pipeline.scenes import build_scene
+
     params = parse_params(tiny_params_dict())
     rig = StereoRig.from_config(params.camera)
     pose = displacement_to_pose(np.array(displacement), 550.0) @ rig.camera_in_rig("left")
@@ -186,7 +188,7 @@ def test_frames_per_move_averages_the_commands_of_frames_at_one_pose(positioner)
     assert len(captures) == 3 * len(result.steps)
     assert len(spy.vectors) == 3 * len(result.steps)
     for i, step in enumerate(result.steps):
-        np.testing.assert_allclose(step.estimate, np.mean(spy.vectors[3 * i:3 * i + 3], axis=0))
+        np.testing.assert_allclose(step.estimate, np.mean(spy.vectors[3 * i : 3 * i + 3], axis=0))
     # three frames of one pose differ only by their noise: their commands nearly agree
     first = np.array(spy.vectors[:3])
     assert np.abs(first - first.mean(axis=0)).max() < 0.05 * np.abs(first.mean(axis=0)).max()

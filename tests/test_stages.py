@@ -5,16 +5,15 @@ import os
 
 import numpy as np
 import polars as pl
-import yaml
 import pytest
+import yaml
+from conftest import tiny_params_dict
 
 from pipeline.config import parse_params
 from pipeline.errors import ModelError
 from pipeline.model import PoseRegressor
 from pipeline.stages.evaluate import evaluate
 from pipeline.stages.report import report
-
-from conftest import tiny_params_dict
 
 
 @pytest.fixture
@@ -30,8 +29,11 @@ def test_feature_table_layout(in_project):
     assert t.columns[:9] == ["sample", "split", "tx", "ty", "tz", "rx", "ry", "rz", "error"]
     assert t.columns[9:] == [f"{cam}_{c}{i}" for cam in ("left", "right") for i in range(4) for c in "uv"]
     assert t["split"].value_counts().sort("split").to_dicts() == [
-        {"split": "reference", "count": 1}, {"split": "reference_repeat", "count": 128}, {"split": "test", "count": 60},
-        {"split": "train", "count": 300}]
+        {"split": "reference", "count": 1},
+        {"split": "reference_repeat", "count": 128},
+        {"split": "test", "count": 60},
+        {"split": "train", "count": 300},
+    ]
     ref = t.filter(pl.col("split") == "reference")
     assert ref.select(["tx", "ty", "tz", "rx", "ry", "rz"]).to_numpy().tolist() == [[0.0] * 6]
     assert t["error"].null_count() == t.height
@@ -52,7 +54,7 @@ def test_measured_offsets_match_exact_projections(in_project):
     cols = [c for c in measured.columns if c.startswith("left_")]
     diff = measured.select(cols).to_numpy() - exact.select(cols).to_numpy()
     assert np.abs(diff).max() < 0.1
-    assert np.sqrt(np.mean(diff ** 2)) < 0.03
+    assert np.sqrt(np.mean(diff**2)) < 0.03
 
 
 def test_train_metrics_and_curve(in_project):
@@ -74,8 +76,15 @@ def test_evaluate_writes_the_design_metrics_shape_and_is_deterministic(in_projec
     assert bytes1 == bytes2 and m1 == m2
     assert m1["experiment"] == "table1" and set(m1["ratios"]) == {"1", "2"}
     r1 = m1["ratios"]["1"]
-    for key in ("trials", "converged_fraction", "final_error", "translation_error_mm", "rotation_error_deg",
-                "image_error_px", "movements"):
+    for key in (
+        "trials",
+        "converged_fraction",
+        "final_error",
+        "translation_error_mm",
+        "rotation_error_deg",
+        "image_error_px",
+        "movements",
+    ):
         assert key in r1
     assert set(r1["final_error"]["tx"]) == {"mean", "std", "abs_mean", "rms"}
     tx = r1["final_error"]["tx"]
@@ -101,8 +110,9 @@ def test_rrd_verifies_and_holds_one_recording_per_trial_in_trial_order(in_projec
     run = verify("recordings/trials/table1.rrd")
     assert run.returncode == 0, run.stderr
     assert blueprints("recordings/trials/table1.rrd") == ["table1.layout"]
-    assert recordings("recordings/trials/table1.rrd") == [f"table1-ratio{r}-trial{t:03d}" for r in (1, 2)
-                                                          for t in range(5)]
+    assert recordings("recordings/trials/table1.rrd") == [
+        f"table1-ratio{r}-trial{t:03d}" for r in (1, 2) for t in range(5)
+    ]
 
 
 def test_model_with_mismatched_columns_is_refused(in_project):
@@ -122,8 +132,16 @@ def test_figures_show_reference_initial_and_final(in_project):
     from pipeline.figures import write_figures
 
     params = parse_params(tiny_params_dict())
-    lock = {"schema": "2.0", "stages": {"evaluate@table1": {"cmd": "python -m pipeline evaluate table1", "deps": [
-        {"path": "data/models/points4_points.json", "md5": "0" * 32}], "params": {"params.yaml": {"seed": 3}}}}}
+    lock = {
+        "schema": "2.0",
+        "stages": {
+            "evaluate@table1": {
+                "cmd": "python -m pipeline evaluate table1",
+                "deps": [{"path": "data/models/points4_points.json", "md5": "0" * 32}],
+                "params": {"params.yaml": {"seed": 3}},
+            }
+        },
+    }
     open("dvc.lock", "w").write(yaml.safe_dump(lock))
     (out,) = write_figures(params, ["table1"])
     from pipeline import images
@@ -143,9 +161,16 @@ def test_evaluate_gives_the_same_bytes_whatever_the_number_of_workers(in_project
     outs = []
     for workers in (1, 2):
         evaluate(params, "table1", progress=False, workers=workers)
-        outs.append(tuple(open(p, "rb").read() for p in ("data/trials/table1.parquet",
-                                                          "data/metrics/evaluate/table1.json",
-                                                          "recordings/trials/table1.rrd")))
+        outs.append(
+            tuple(
+                open(p, "rb").read()
+                for p in (
+                    "data/trials/table1.parquet",
+                    "data/metrics/evaluate/table1.json",
+                    "recordings/trials/table1.rrd",
+                )
+            )
+        )
     assert outs[0] == outs[1]
 
 
@@ -162,4 +187,5 @@ def test_report_removes_the_tables_it_no_longer_writes(in_project):
     Path("data/tables/ablations.md").write_text("written by the ablations command\n")
     written = report(parse_params(params))
     assert sorted(p.name for p in Path("data/tables").glob("*.md")) == sorted(
-        [p.name for p in written] + ["ablations.md"])
+        [p.name for p in written] + ["ablations.md"]
+    )

@@ -27,8 +27,9 @@ def test_extra_samples_of_weight_zero_leave_the_training_bit_for_bit(optimizer):
     x, y, xe, ye = _task()
     cfg = ModelConfig(dataset="d", descriptor="points", optimizer=optimizer, epochs=12, hidden=[10], seed=3)
     plain = train_network(cfg, 3, x[:200], y[:200], x[200:], y[200:], progress=False)
-    zero = train_network(cfg, 3, x[:200], y[:200], x[200:], y[200:], progress=False,
-                         x_extra=xe, y_extra=ye, extra_weight=0.0)
+    zero = train_network(
+        cfg, 3, x[:200], y[:200], x[200:], y[200:], progress=False, x_extra=xe, y_extra=ye, extra_weight=0.0
+    )
     assert plain.curve == zero.curve and plain.best_epoch == zero.best_epoch
     for (w1, b1), (w2, b2) in zip(plain.network.weights, zero.network.weights):
         assert w1.tobytes() == w2.tobytes() and b1.tobytes() == b2.tobytes()
@@ -39,11 +40,19 @@ def test_weighted_extra_samples_are_fitted_with_the_training_part_s_normalisatio
     # the full-batch optimisers fit the extra samples' local feature; Adam's minibatches, drawn
     # over the weighted rows, at least come closer to it
     x, y, xe, ye = _task(1)
-    cfg = ModelConfig(dataset="d", descriptor="points", optimizer=optimizer, epochs=epochs, hidden=[16], seed=2,
-                      learning_rate=1e-2 if optimizer == "adam" else 1.0)
+    cfg = ModelConfig(
+        dataset="d",
+        descriptor="points",
+        optimizer=optimizer,
+        epochs=epochs,
+        hidden=[16],
+        seed=2,
+        learning_rate=1e-2 if optimizer == "adam" else 1.0,
+    )
     plain = train_network(cfg, 2, x[:200], y[:200], x[200:], y[200:], progress=False)
-    weighted = train_network(cfg, 2, x[:200], y[:200], x[200:], y[200:], progress=False,
-                             x_extra=xe, y_extra=ye, extra_weight=2.0)
+    weighted = train_network(
+        cfg, 2, x[:200], y[:200], x[200:], y[200:], progress=False, x_extra=xe, y_extra=ye, extra_weight=2.0
+    )
     assert _rms(weighted.network, xe, ye) < at_most * _rms(plain.network, xe, ye)
     # the normalisation is the training part's either way
     np.testing.assert_array_equal(weighted.network.input_mean, plain.network.input_mean)

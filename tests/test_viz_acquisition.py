@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import default_params_dict
+from rrd_contents import blueprints, recordings, rows, verify
+from test_recording import write_small
 
 from pipeline.config import parse_params
 from pipeline.errors import RecordingError
 from pipeline.viz.acquisition import write_acquisition_rrd
-
-from conftest import default_params_dict
-from rrd_contents import blueprints, recordings, rows, verify
-from test_recording import write_small
 
 
 @pytest.fixture
@@ -39,8 +38,14 @@ def test_grey_images_cameras_poses_and_labels(project):
     assert cv2.imdecode(png, cv2.IMREAD_UNCHANGED).ndim == 2  # one channel
     poses = [r for r in data if r.entity == "/world/rig" and r.time is not None]
     assert len(poses) == 4
-    assert {r.entity for r in data} >= {"/world/rig/left", "/world/rig/right", "/world/sampled_rig_positions",
-                                        "/displacement/T_mm", "/displacement/R_deg", "/samples"}
+    assert {r.entity for r in data} >= {
+        "/world/rig/left",
+        "/world/rig/right",
+        "/world/sampled_rig_positions",
+        "/displacement/T_mm",
+        "/displacement/R_deg",
+        "/samples",
+    }
     t = [r.one("TextLog:text") for r in data if r.entity == "/samples"]
     assert t[0].startswith("reference · tx +0.00") and t[1].startswith("train · tx +1.00")
     props = {k: v for r in data if r.entity == "/__properties/acquisition" for k, v in r.components.items()}

@@ -57,5 +57,10 @@ def test_a_mono_layout_gives_its_camera_the_whole_image_column():
 def test_the_acquisition_layout_shows_images_poses_and_labels():
     views = layout.views(layout.acquisition_blueprint("acquisition points4", ("left", "right"), (128, 128)))
     assert {(v.class_identifier, str(v.origin)) for v in views} == {
-        ("2D", "world/rig/left"), ("2D", "world/rig/right"), ("3D", "world"), ("TextLog", layout.SAMPLES_LOG),
-        ("TimeSeries", layout.DISPLACEMENT_T), ("TimeSeries", layout.DISPLACEMENT_R)}
+        ("2D", "world/rig/left"),
+        ("2D", "world/rig/right"),
+        ("3D", "world"),
+        ("TextLog", layout.SAMPLES_LOG),
+        ("TimeSeries", layout.DISPLACEMENT_T),
+        ("TimeSeries", layout.DISPLACEMENT_R),
+    }

@@ -29,8 +29,8 @@ def test_circles_are_open_rings_and_dots_filled():
 def test_a_closed_polyline_returns_to_its_start_and_colours_say_whose():
     (line,) = _strips(archetype(Polyline(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), closed=True), (1, 2, 3)))
     assert line.tolist() == [[0, 0], [1, 0], [1, 1], [0, 0]]
-    (_, ref), = overlay([("p", Dots(np.zeros((1, 2)), 1.0))], reference=True)
-    (_, cur), = overlay([("p", Dots(np.zeros((1, 2)), 1.0))], reference=False)
+    ((_, ref),) = overlay([("p", Dots(np.zeros((1, 2)), 1.0))], reference=True)
+    ((_, cur),) = overlay([("p", Dots(np.zeros((1, 2)), 1.0))], reference=False)
     rgba = lambda a: a.colors.as_arrow_array().to_pylist()[0]  # noqa: E731
     assert rgba(ref) == int.from_bytes(bytes((*REFERENCE_COLOR, 255)), "big")
     assert rgba(cur) == int.from_bytes(bytes((*CURRENT_COLOR, 255)), "big")

@@ -11,10 +11,9 @@ from pathlib import Path
 import pytest
 import rerun as rr
 import rerun.blueprint as rrb
+from rrd_contents import RrdReader, blueprints, recordings, rows, verify
 
 from pipeline.viz import layout, rrd
-
-from rrd_contents import RrdReader, blueprints, recordings, rows, verify
 
 TESTS = Path(__file__).resolve().parent
 
@@ -31,8 +30,12 @@ def log_demo_start(rec) -> None:
     rec.log("x", rr.SeriesLines(names=["a", "b"]), static=True)
     rec.log("note", rr.TextDocument("first"), static=True)
     rec.log("note", rr.TextDocument("second"), static=True)  # the later row wins
-    rec.log("cam", rr.Transform3D(translation=[1.0, 2.0, 3.0]), rr.Pinhole(focal_length=100.0, resolution=[64, 48]),
-            static=True)
+    rec.log(
+        "cam",
+        rr.Transform3D(translation=[1.0, 2.0, 3.0]),
+        rr.Pinhole(focal_length=100.0, resolution=[64, 48]),
+        static=True,
+    )
 
 
 def log_demo_rest(rec, i: int) -> None:
@@ -44,8 +47,9 @@ def log_demo_rest(rec, i: int) -> None:
             rec.log("y", rr.Points2D([[t, i], [i, t]], radii=2.0))  # more components: a chunk of its own
             rec.log("x", rr.TextDocument(f"at move {t}"))
             rec.log("x", rr.Scalars([-1.0, float(i)]))  # a second row at this move: the later one wins
-    rec.send_columns("z", indexes=[rr.TimeColumn("move", sequence=[0, 3])],
-                     columns=rr.Scalars.columns(scalars=[1.0, 2.0]))
+    rec.send_columns(
+        "z", indexes=[rr.TimeColumn("move", sequence=[0, 3])], columns=rr.Scalars.columns(scalars=[1.0, 2.0])
+    )
     rec.send_property("p", rr.AnyValues(value=i))
     rec.send_recording_name(f"run {i}")
 
@@ -132,8 +136,9 @@ def test_a_store_writer_refuses_rows_out_of_time_order():
     with pytest.raises(ValueError, match="entity w: a row at {'move': 1} logged after one at {'move': 3}"):
         memory.log("w", rr.Scalars(1.0))
     with pytest.raises(ValueError, match="entity z: the move column is not in time order"):
-        memory.send_columns("z", indexes=[rr.TimeColumn("move", sequence=[3, 1])],
-                            columns=rr.Scalars.columns(scalars=[1.0, 2.0]))
+        memory.send_columns(
+            "z", indexes=[rr.TimeColumn("move", sequence=[3, 1])], columns=rr.Scalars.columns(scalars=[1.0, 2.0])
+        )
 
 
 def test_ids_are_renumbered_in_logging_order_and_the_wall_clock_is_gone(demo):

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rrd_contents import Row, RrdReader, blueprints, recordings, rows, verify
 
 from pipeline.camera import CameraConfig, StereoRig
 from pipeline.controllers.interface import Measurement
@@ -19,8 +20,6 @@ from pipeline.servo.loop import Step, TrialResult
 from pipeline.viz import layout
 from pipeline.viz.style import AXIS_COLORS
 from pipeline.viz.trials import TrialLayout, TrialRecorder, TrialRecording, recording_name
-
-from rrd_contents import Row, RrdReader, blueprints, recordings, rows, verify
 
 RIG = StereoRig.from_config(CameraConfig())
 TESTS = Path(__file__).resolve().parent
@@ -47,23 +46,51 @@ def _step(move: int, stage: str, error_mm: float, cameras=("left", "right")) -> 
     images = {c: rng.integers(0, 256, (128, 128), dtype=np.uint8) for c in ("left", "right")}
     truth = np.array([error_mm, -error_mm / 2, error_mm / 3, error_mm / 50, 0.0, -error_mm / 40])
     points = {c: np.array([[40.0, 40.0], [80.0, 80.0]]) + error_mm for c in cameras}
-    meas = Measurement(np.zeros(4), image_error=10 * error_mm, image_error_unit="px", mean_offset=error_mm,
-                       points_px=points)
-    return Step(move, stage, truth, -truth, -0.5 * truth, 10 * error_mm, error_mm, 0.1, 1.0,
-                StereoFrame(images, 1_000 + move, {}), meas, spread=np.full(6, error_mm / 10))
+    meas = Measurement(
+        np.zeros(4), image_error=10 * error_mm, image_error_unit="px", mean_offset=error_mm, points_px=points
+    )
+    return Step(
+        move,
+        stage,
+        truth,
+        -truth,
+        -0.5 * truth,
+        10 * error_mm,
+        error_mm,
+        0.1,
+        1.0,
+        StereoFrame(images, 1_000 + move, {}),
+        meas,
+        spread=np.full(6, error_mm / 10),
+    )
 
 
 def record_two_stage(out: Path) -> None:
     """Two trials of a coarse → fine experiment (stereo), the hand-over at move 2."""
     stages = [FakeStage("coarse", ("left", "right"), 0.0, ensemble_size=3), FakeStage("fine", ("left", "right"), 5.0)]
-    images = {s.stage: {c: np.full((128, 128), 100 + i, np.uint8) for c in ("left", "right")}
-              for i, s in enumerate(stages)}
+    images = {
+        s.stage: {c: np.full((128, 128), 100 + i, np.uint8) for c in ("left", "right")} for i, s in enumerate(stages)
+    }
     recorder = TrialRecorder(out, TrialLayout.of("demo", stages, RIG), RIG)
     for index in (1, 0):  # any order: the merge puts them in trial order
-        recorder.start_trial(index=index, recording_id=f"demo-ratio1-trial{index:03d}", ratio=1.0, ratio_label="1",
-                             trial=index, positioners=stages, reference_images=images, rotation_center_mm=750.0)
-        steps = [_step(0, "coarse", 20.0), _step(1, "coarse", 5.0), _step(2, "coarse", 2.0),
-                 _step(2, "fine", 2.0), _step(3, "fine", 0.1), _step(4, "fine", 0.003)]
+        recorder.start_trial(
+            index=index,
+            recording_id=f"demo-ratio1-trial{index:03d}",
+            ratio=1.0,
+            ratio_label="1",
+            trial=index,
+            positioners=stages,
+            reference_images=images,
+            rotation_center_mm=750.0,
+        )
+        steps = [
+            _step(0, "coarse", 20.0),
+            _step(1, "coarse", 5.0),
+            _step(2, "coarse", 2.0),
+            _step(2, "fine", 2.0),
+            _step(3, "fine", 0.1),
+            _step(4, "fine", 0.003),
+        ]
         for step in steps:
             recorder.log_step(step)
         recorder.end_trial(TrialResult(steps, "converged", "coarse stage settled at move 2; fine stage: settled", 4, 2))
@@ -75,9 +102,16 @@ def record_two_stage(out: Path) -> None:
 def record_mono(out: Path) -> None:
     stage = FakeStage("coarse", ("left",), 0.0)
     recorder = TrialRecorder(out, TrialLayout.of("mono", [stage], RIG), RIG)
-    recorder.start_trial(index=0, recording_id="mono-ratio1-trial000", ratio=1.0, ratio_label="1", trial=0,
-                         positioners=[stage], reference_images={"coarse": {"left": np.zeros((128, 128), np.uint8)}},
-                         rotation_center_mm=750.0)
+    recorder.start_trial(
+        index=0,
+        recording_id="mono-ratio1-trial000",
+        ratio=1.0,
+        ratio_label="1",
+        trial=0,
+        positioners=[stage],
+        reference_images={"coarse": {"left": np.zeros((128, 128), np.uint8)}},
+        rotation_center_mm=750.0,
+    )
     steps = [_step(m, "coarse", e, cameras=("left",)) for m, e in enumerate((10.0, 1.0, 0.01))]
     for step in steps:
         recorder.log_step(step)
@@ -110,8 +144,16 @@ def test_two_processes_write_the_same_bytes(tmp_path):
     for run in ("a", "b"):
         out = tmp_path / run / "demo.rrd"
         out.parent.mkdir()
-        subprocess.run([sys.executable, "-c", f"import test_viz_trials as t; t.record_two_stage(__import__('pathlib')"
-                        f".Path({str(out)!r}))"], check=True, env=env, cwd=tmp_path)
+        subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                f"import test_viz_trials as t; t.record_two_stage(__import__('pathlib').Path({str(out)!r}))",
+            ],
+            check=True,
+            env=env,
+            cwd=tmp_path,
+        )
         outs.append(out.read_bytes())
     assert outs[0] == outs[1]
 
@@ -141,24 +183,29 @@ VIEW_DRAWS = {
 NOT_DRAWN = {"Clear", "RecordingInfo"}  # a clear removes, properties are the catalogue's
 
 
-@pytest.mark.parametrize("record, recording_id", [(record_two_stage, "demo-ratio1-trial000"),
-                                                  (record_mono, "mono-ratio1-trial000")])
+@pytest.mark.parametrize(
+    "record, recording_id", [(record_two_stage, "demo-ratio1-trial000"), (record_mono, "mono-ratio1-trial000")]
+)
 def test_every_entity_a_trial_logs_appears_in_some_view(tmp_path, record, recording_id):
     out = tmp_path / "t.rrd"
     record(out)
     app = recording_id.split("-")[0]
     stages = ("coarse", "fine") if app == "demo" else ("coarse",)
     cameras = ("left", "right") if app == "demo" else ("left",)
-    views = layout.views(layout.trial_blueprint(app, stages, cameras, ("image_error_px",), (128, 128),
-                                                spread=app == "demo"))
+    views = layout.views(
+        layout.trial_blueprint(app, stages, cameras, ("image_error_px",), (128, 128), spread=app == "demo")
+    )
     logged: dict[str, set[str]] = {}
     for row in rows(out, recording_id):
         if not row.entity.startswith("/__properties"):
             logged.setdefault(row.entity, set()).update(row.archetypes())
     assert len(logged) > 15
-    unseen = {entity: sorted(archetypes - NOT_DRAWN - set().union(*(VIEW_DRAWS[v.class_identifier] for v in views
-                                                                     if _shown(v, entity))))
-              for entity, archetypes in logged.items()}
+    unseen = {
+        entity: sorted(
+            archetypes - NOT_DRAWN - set().union(*(VIEW_DRAWS[v.class_identifier] for v in views if _shown(v, entity)))
+        )
+        for entity, archetypes in logged.items()
+    }
     assert {e: a for e, a in unseen.items() if a} == {}
 
 
@@ -174,21 +221,24 @@ def test_a_file_gets_the_rows_a_live_stream_gets(two_stage, tmp_path, monkeypatc
     """A file recording sends its time series at the trial's end (one call an entity); logging
     every row as it comes, as a live viewer gets them, gives the same rows at the same times."""
     to_file = TrialRecording.to_file
-    monkeypatch.setattr(TrialRecording, "to_file",
-                        staticmethod(lambda *args, **kwargs: to_file(*args, batched=False, **kwargs)))
+    monkeypatch.setattr(
+        TrialRecording, "to_file", staticmethod(lambda *args, **kwargs: to_file(*args, batched=False, **kwargs))
+    )
     unbatched = tmp_path / "demo.rrd"
     record_two_stage(unbatched)
     for rid in ("demo-ratio1-trial000", "demo-ratio1-trial001"):
         assert _rows_by_entity(two_stage, rid) == _rows_by_entity(unbatched, rid)
 
 
-def test_trials_started_from_the_recorders_static_rows_are_the_trials_that_log_their_own(two_stage, tmp_path,
-                                                                                         monkeypatch):
+def test_trials_started_from_the_recorders_static_rows_are_the_trials_that_log_their_own(
+    two_stage, tmp_path, monkeypatch
+):
     """The recorder logs a trial's static rows once and starts each trial from a copy: the same
     bytes as each trial logging them itself."""
     to_file = TrialRecording.to_file
-    monkeypatch.setattr(TrialRecording, "to_file", staticmethod(
-        lambda *args, static=None, **kwargs: to_file(*args, **kwargs)))
+    monkeypatch.setattr(
+        TrialRecording, "to_file", staticmethod(lambda *args, static=None, **kwargs: to_file(*args, **kwargs))
+    )
     own = tmp_path / "demo.rrd"
     record_two_stage(own)
     assert own.read_bytes() == two_stage.read_bytes()
@@ -200,8 +250,11 @@ def test_the_hand_over_clears_what_was_drawn_at_its_move(two_stage):
     order = [(r.entity, r.time, "Clear:is_recursive" in r.components) for r in rows(two_stage, "demo-ratio1-trial000")]
     for parent in ("/world/rig/left", "/world/rig/right"):
         clear = order.index((f"{parent}/marks/coarse", 2, True))
-        drawn = [i for i, (e, t, is_clear) in enumerate(order)
-                 if e.startswith(f"{parent}/marks/coarse/current/") and t == 2 and not is_clear]
+        drawn = [
+            i
+            for i, (e, t, is_clear) in enumerate(order)
+            if e.startswith(f"{parent}/marks/coarse/current/") and t == 2 and not is_clear
+        ]
         assert drawn and max(drawn) < clear
 
 
@@ -212,16 +265,19 @@ def test_a_mono_layout_has_no_view_of_the_unused_camera():
 
 
 def test_only_the_active_stage_reference_marks_are_drawn_and_the_hand_over_is_logged(two_stage):
-    log = [(r.time, r.one("TextLog:text")) for r in rows(two_stage, "demo-ratio1-trial000")
-           if r.entity == "/moves"]
+    log = [(r.time, r.one("TextLog:text")) for r in rows(two_stage, "demo-ratio1-trial000") if r.entity == "/moves"]
     assert (2, "HAND-OVER: coarse stage → fine stage") in log
     assert all(("coarse · " in text) == (t < 2 or (t == 2 and i < 3)) for i, (t, text) in enumerate(log[:6]))
     marks = [r for r in rows(two_stage, "demo-ratio1-trial000") if "/marks/" in r.entity]
     cleared = {(r.entity, r.time) for r in marks if "Clear:is_recursive" in r.components}
     for parent in ("/world/rig/left", "/reference/left", "/world/rig/right", "/reference/right"):
         assert (f"{parent}/marks/coarse", 2) in cleared  # the coarse marks go at the hand-over …
-        fine = [r.time for r in marks if r.entity == f"{parent}/marks/fine/reference/points" and r.components.get(
-            "LineStrips2D:strips") is not None]
+        fine = [
+            r.time
+            for r in marks
+            if r.entity == f"{parent}/marks/fine/reference/points"
+            and r.components.get("LineStrips2D:strips") is not None
+        ]
         assert fine == [2]  # … and the fine stage's reference marks come then, not before
     assert not [r for r in marks if r.entity.endswith("/reference/points") and r.time is None]  # none static
 
@@ -261,8 +317,11 @@ def test_each_axis_has_one_colour_in_every_plot_and_the_stages_their_markers(two
 
 
 def test_log_plots_show_the_sub_millimetre_convergence(two_stage):
-    log_t = [r for r in rows(two_stage, "demo-ratio1-trial000")
-             if r.entity == f"/{layout.plot_entity(layout.LOG_ERROR_T, 'fine')}" and r.time is not None]
+    log_t = [
+        r
+        for r in rows(two_stage, "demo-ratio1-trial000")
+        if r.entity == f"/{layout.plot_entity(layout.LOG_ERROR_T, 'fine')}" and r.time is not None
+    ]
     last = log_t[-1]
     assert last.time == 4 and last.components["Scalars:scalars"][0] == pytest.approx(np.log10(0.003))
 
@@ -279,8 +338,16 @@ def test_a_mono_trial_logs_only_its_camera(tmp_path):
 def test_a_discarded_recorder_leaves_nothing(tmp_path):
     stage = FakeStage("coarse", ("left",), 0.0)
     recorder = TrialRecorder(tmp_path / "x.rrd", TrialLayout.of("x", [stage], RIG), RIG)
-    recorder.start_trial(index=0, recording_id="x-ratio1-trial000", ratio=1.0, ratio_label="1", trial=0,
-                         positioners=[stage], reference_images={}, rotation_center_mm=750.0)
+    recorder.start_trial(
+        index=0,
+        recording_id="x-ratio1-trial000",
+        ratio=1.0,
+        ratio_label="1",
+        trial=0,
+        positioners=[stage],
+        reference_images={},
+        rotation_center_mm=750.0,
+    )
     recorder.log_step(_step(0, "coarse", 1.0, cameras=("left",)))
     recorder.discard()
     assert list(tmp_path.iterdir()) == []
@@ -291,8 +358,11 @@ def test_rows_helper_sees_static_rows(two_stage):
 
 
 def test_an_ensembles_spread_is_plotted_per_move_and_only_for_an_ensemble(two_stage, tmp_path):
-    spread = [r for r in rows(two_stage, "demo-ratio1-trial000")
-              if r.entity == f"/{layout.plot_entity(layout.SPREAD_T, 'coarse')}" and r.time is not None]
+    spread = [
+        r
+        for r in rows(two_stage, "demo-ratio1-trial000")
+        if r.entity == f"/{layout.plot_entity(layout.SPREAD_T, 'coarse')}" and r.time is not None
+    ]
     assert [r.time for r in spread] == [0, 1, 2]
     mono = tmp_path / "m.rrd"
     record_mono(mono)  # one network: no spread plot, nothing logged there

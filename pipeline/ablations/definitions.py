@@ -32,20 +32,20 @@ _OVERRIDE = re.compile(r"^(\+{0,2})([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z0-9_]+)*)=
 
 # Figures a condition can use (pipeline/ablations/rules.py computes them).
 Metric = Literal[
-    "axis_std",        # final error std per axis (mm, deg): the paper's tables 2-4 measure
-    "axis_rms",        # final error RMS per axis, sqrt(mean² + std²) (mm, deg): what a robot is off by
-    "paper_ratio",     # max over axes of our std / the paper's std (≤ 1: every axis within the paper's)
-    "paper_rms",       # per axis our RMS / the paper's √(mean² + std²), reduced by `axes` (no `over`)
+    "axis_std",  # final error std per axis (mm, deg): the paper's tables 2-4 measure
+    "axis_rms",  # final error RMS per axis, sqrt(mean² + std²) (mm, deg): what a robot is off by
+    "paper_ratio",  # max over axes of our std / the paper's std (≤ 1: every axis within the paper's)
+    "paper_rms",  # per axis our RMS / the paper's √(mean² + std²), reduced by `axes` (no `over`)
     "translation_mm",  # mean |final error| over tx, ty, tz (table 1's 3D T error)
-    "rotation_deg",    # the same over rx, ry, rz (table 1's 3D R error)
-    "image_px",        # final image error (table 1's 2D error)
-    "converged",       # fraction of trials converged, of all
+    "rotation_deg",  # the same over rx, ry, rz (table 1's 3D R error)
+    "image_px",  # final image error (table 1's 2D error)
+    "converged",  # fraction of trials converged, of all
     "converged_started",  # fraction converged of the trials that could start (no_start left out)
-    "no_start",        # fraction of trials that could not start (no view, no measurement at the start pose)
-    "final_t_mm",      # RMS over the converged trials of the final translation's length (mm): offset and spread
-    "final_r_deg",     # the same of the final rotation's angle (deg)
-    "moves",           # mean moves of the converged trials
-    "test_rms",        # the network's test-set RMS (standardised outputs, train metrics)
+    "no_start",  # fraction of trials that could not start (no view, no measurement at the start pose)
+    "final_t_mm",  # RMS over the converged trials of the final translation's length (mm): offset and spread
+    "final_r_deg",  # the same of the final rotation's angle (deg)
+    "moves",  # mean moves of the converged trials
+    "test_rms",  # the network's test-set RMS (standardised outputs, train metrics)
 ]
 PER_AXIS: frozenset[str] = frozenset({"axis_std", "axis_rms"})  # compared with `over`, axis by axis
 PAPER_AXES: frozenset[str] = frozenset({"paper_ratio", "paper_rms"})  # need the paper's per-axis table
@@ -267,21 +267,22 @@ def apply_overrides(params: dict, overrides: list[Override]) -> dict:
         node: Any = out
         for i, part in enumerate(parents):
             if not isinstance(node, dict) or part not in node:
-                raise ValueError(f"{o.arg}: params.yaml has no {'.'.join(parents[:i + 1])}")
+                raise ValueError(f"{o.arg}: params.yaml has no {'.'.join(parents[: i + 1])}")
             node = node[part]
         if not isinstance(node, dict):
             raise ValueError(f"{o.arg}: params.yaml's {'.'.join(parents)} is not a mapping")
         if o.prefix == "" and leaf not in node:
-            raise ValueError(f"{o.arg}: params.yaml has no {o.key} (dvc exp run -S can only change an "
-                             f"existing key; write +{o.key}=… to add it)")
+            raise ValueError(
+                f"{o.arg}: params.yaml has no {o.key} (dvc exp run -S can only change an "
+                f"existing key; write +{o.key}=… to add it)"
+            )
         if o.prefix == "+" and leaf in node:
             raise ValueError(f"{o.arg}: params.yaml already has {o.key} (write {o.key}=… to change it)")
         node[leaf] = copy.deepcopy(o.value)
     return out
 
 
-def build_plan(defs: Definitions, params_data: dict, params: Params,
-               path: Path | str = DEFAULT_DEFINITIONS) -> Plan:
+def build_plan(defs: Definitions, params_data: dict, params: Params, path: Path | str = DEFAULT_DEFINITIONS) -> Plan:
     """Check the definitions against params and expand them into variants (DVC experiments).
 
     Every problem is collected and raised together, each naming the ablation, variant and key.
@@ -296,8 +297,10 @@ def build_plan(defs: Definitions, params_data: dict, params: Params,
         every = params.all_experiments()
         if ab.experiment not in every:
             known = ", ".join(sorted(every)) or "none"
-            problems.append(f"{where}.experiment: no experiments.{ab.experiment} or two_stage_experiments."
-                            f"{ab.experiment} in params (known: {known})")
+            problems.append(
+                f"{where}.experiment: no experiments.{ab.experiment} or two_stage_experiments."
+                f"{ab.experiment} in params (known: {known})"
+            )
             continue
         two_stage = ab.experiment in params.two_stage_experiments
         models[a_name] = every[ab.experiment].model
@@ -328,18 +331,27 @@ def build_plan(defs: Definitions, params_data: dict, params: Params,
             if ab.experiment not in v_params.all_experiments():
                 problems.append(f"{vwhere}: removes the experiment {ab.experiment}")
                 continue
-            variants.append(Variant(a_name, v_name, ab.experiment, v_params.all_experiments()[ab.experiment].model,
-                                    tuple(overrides), two_stage))
+            variants.append(
+                Variant(
+                    a_name,
+                    v_name,
+                    ab.experiment,
+                    v_params.all_experiments()[ab.experiment].model,
+                    tuple(overrides),
+                    two_stage,
+                )
+            )
         names = set(ab.variants) | {BASELINE}
         for kind, conds in (("agree_if", ab.agree_if), ("also_show", ab.also_show)):
             for i, c in enumerate(conds):
                 for n in [*c.of, *(c.over or [])]:
                     if n not in names:
-                        problems.append(f"{where}.{kind}.{i}: {n!r} is not a variant "
-                                        f"({', '.join(sorted(names))})")
+                        problems.append(f"{where}.{kind}.{i}: {n!r} is not a variant ({', '.join(sorted(names))})")
                 if c.metric in PAPER_AXES and not _paper_axis_table(exp_cfg.paper_table, exp_cfg.scene):
-                    problems.append(f"{where}.{kind}.{i}: {c.metric}: the paper gives no per-axis std "
-                                    f"for experiment {ab.experiment} ({exp_cfg.paper_table}, {exp_cfg.scene})")
+                    problems.append(
+                        f"{where}.{kind}.{i}: {c.metric}: the paper gives no per-axis std "
+                        f"for experiment {ab.experiment} ({exp_cfg.paper_table}, {exp_cfg.scene})"
+                    )
     for p_name, plot in defs.plots.items():
         for a_name, xs in plot.series.items():
             if a_name not in defs.ablations:
@@ -367,7 +379,9 @@ def paper_axis_table(params: Params, experiment: str) -> dict[str, tuple[float, 
     return _paper_axis_table(e.paper_table, e.scene)
 
 
-def load_plan(definitions: Path | str = DEFAULT_DEFINITIONS, params_path: Path | str = "params.yaml") -> tuple[Plan, Params]:
+def load_plan(
+    definitions: Path | str = DEFAULT_DEFINITIONS, params_path: Path | str = "params.yaml"
+) -> tuple[Plan, Params]:
     from pipeline.config import load_params
 
     params = load_params(params_path)

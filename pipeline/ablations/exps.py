@@ -97,9 +97,13 @@ def parse_exp_show(data: list[dict], head: str, cache_dir: Path | None = None) -
             err = rev.get("error")
             rdata = rev.get("data") or {}
             exps[name] = StoredExp(
-                name=name, state=state, error=(err or {}).get("msg") if err else None,
+                name=name,
+                state=state,
+                error=(err or {}).get("msg") if err else None,
                 params=((rdata.get("params") or {}).get("params.yaml") or {}).get("data") or {},
-                metrics=_metrics_of(rdata, cache_dir), log=(executor.get("local") or {}).get("log"))
+                metrics=_metrics_of(rdata, cache_dir),
+                log=(executor.get("local") or {}).get("log"),
+            )
         return ExpShow(head, _metrics_of(entry.get("data"), cache_dir), exps)
     raise AblationError(f"dvc exp show: no entry for HEAD ({head[:7]})")
 
@@ -125,8 +129,10 @@ def matches(exp: StoredExp, variant: Variant) -> bool:
 
 
 def measurement(metrics: dict[str, dict | None], experiment: str, model: str) -> Measurement:
-    return Measurement(evaluate=metrics.get(paths.evaluate_metrics(experiment).as_posix()),
-                       train=metrics.get(paths.train_metrics(model).as_posix()))
+    return Measurement(
+        evaluate=metrics.get(paths.evaluate_metrics(experiment).as_posix()),
+        train=metrics.get(paths.train_metrics(model).as_posix()),
+    )
 
 
 def collect(plan: Plan, shown: ExpShow) -> tuple[dict[str, dict[str, Measurement | None]], list[Variant]]:
@@ -135,7 +141,8 @@ def collect(plan: Plan, shown: ExpShow) -> tuple[dict[str, dict[str, Measurement
     failed: list[Variant] = []
     for a_name, ab in plan.definitions.ablations.items():
         res: dict[str, Measurement | None] = {
-            BASELINE: measurement(shown.baseline_metrics, ab.experiment, plan.models[a_name])}
+            BASELINE: measurement(shown.baseline_metrics, ab.experiment, plan.models[a_name])
+        }
         for v in plan.of(a_name):
             exp = shown.exps.get(v.exp_name)
             if exp is not None and matches(exp, v):
@@ -228,13 +235,16 @@ def _fmt_s(seconds: float) -> str:
     return f"{m} min {s:02d} s" if m else f"{s} s"
 
 
-def run_queue(plan: Plan, dvc: Dvc, jobs: int, rerun: bool, echo: Echo,
-              only: set[str] | None = None, poll_s: float = POLL_S) -> None:
+def run_queue(
+    plan: Plan, dvc: Dvc, jobs: int, rerun: bool, echo: Echo, only: set[str] | None = None, poll_s: float = POLL_S
+) -> None:
     """Bring the workspace to HEAD's params (``dvc repro``), queue what is missing, run, wait."""
     dirty = dvc.dirty()
     if dirty:
-        raise AblationError("uncommitted changes in " + ", ".join(dirty) + ": the ablations are measured "
-                            "against HEAD; commit or stash them first")
+        raise AblationError(
+            "uncommitted changes in " + ", ".join(dirty) + ": the ablations are measured "
+            "against HEAD; commit or stash them first"
+        )
     echo("ablations: dvc repro (the baseline, and the cache every experiment starts from)")
     dvc.repro()
     head = dvc.head()
@@ -250,8 +260,10 @@ def run_queue(plan: Plan, dvc: Dvc, jobs: int, rerun: bool, echo: Echo,
             if exp is not None:
                 stale.append(v.exp_name)
     dvc.remove(stale)
-    echo(f"ablations: {len(wanted)} variants at {head[:7]}: {len(reuse)} already stored, "
-         f"{len(todo)} to run" + (f" ({len(stale)} stale or failed removed)" if stale else ""))
+    echo(
+        f"ablations: {len(wanted)} variants at {head[:7]}: {len(reuse)} already stored, "
+        f"{len(todo)} to run" + (f" ({len(stale)} stale or failed removed)" if stale else "")
+    )
     if not todo:
         return
     before = {task for task, _, _ in dvc.status()[0]}
@@ -260,8 +272,10 @@ def run_queue(plan: Plan, dvc: Dvc, jobs: int, rerun: bool, echo: Echo,
         echo(f"  queued {v.exp_name}: {' '.join('-S ' + o.arg for o in v.overrides)} {v.target}")
     t0 = time.monotonic()
     dvc.start(jobs)
-    echo(f"ablations: dvc queue start -j {jobs}; waiting (Ctrl-C stops waiting, not the queue: "
-         "`dvc queue status`, `dvc queue kill <name>`)")
+    echo(
+        f"ablations: dvc queue start -j {jobs}; waiting (Ctrl-C stops waiting, not the queue: "
+        "`dvc queue status`, `dvc queue kill <name>`)"
+    )
     names = {v.exp_name for v in todo}
     last: tuple = ()
     idle_polls = 0
@@ -274,9 +288,11 @@ def run_queue(plan: Plan, dvc: Dvc, jobs: int, rerun: bool, echo: Echo,
         finished = len(names) - len(queued) - len(running)
         state = (finished, tuple(failed), tuple(running))
         if state != last:  # a line whenever something starts, ends or fails
-            echo(f"  [{_fmt_s(time.monotonic() - t0)}] {finished}/{len(names)} done"
-                 + (f", {len(failed)} failed ({', '.join(failed)})" if failed else "")
-                 + (f"; running {', '.join(running)}" if running else ""))
+            echo(
+                f"  [{_fmt_s(time.monotonic() - t0)}] {finished}/{len(names)} done"
+                + (f", {len(failed)} failed ({', '.join(failed)})" if failed else "")
+                + (f"; running {', '.join(running)}" if running else "")
+            )
             last = state
         if not queued and not running:
             break

@@ -15,12 +15,22 @@ from pipeline.geometry import AXES
 from pipeline.io import write_bytes, write_text
 
 IMAGES_DIR = Path("docs/images")
-LABELS = {"axis_std": "std", "axis_rms": "RMS", "paper_ratio": "max std / paper's std",
-          "paper_rms": "RMS / paper's RMS", "translation_mm": "T error",
-          "rotation_deg": "R error", "image_px": "2D error", "converged": "converged",
-          "converged_started": "converged of those that started", "no_start": "could not start",
-          "final_t_mm": "final T RMS", "final_r_deg": "final R RMS",
-          "moves": "moves", "test_rms": "test RMS"}
+LABELS = {
+    "axis_std": "std",
+    "axis_rms": "RMS",
+    "paper_ratio": "max std / paper's std",
+    "paper_rms": "RMS / paper's RMS",
+    "translation_mm": "T error",
+    "rotation_deg": "R error",
+    "image_px": "2D error",
+    "converged": "converged",
+    "converged_started": "converged of those that started",
+    "no_start": "could not start",
+    "final_t_mm": "final T RMS",
+    "final_r_deg": "final R RMS",
+    "moves": "moves",
+    "test_rms": "test RMS",
+}
 UNITS = {"translation_mm": " mm", "rotation_deg": "°", "image_px": " px", "final_t_mm": " mm", "final_r_deg": "°"}
 FRACTIONS = ("converged", "converged_started", "no_start")
 
@@ -103,14 +113,24 @@ def _variant_row(name: str, overrides: str, m: Measurement | None, base: Measure
     if isinstance(stds, dict) and isinstance(base_stds, dict) and name != BASELINE:
         rel = f"{sum(stds[a] / base_stds[a] if base_stds[a] else 1.0 for a in AXES) / 6:.2f}"
     conv = figure("converged", m, at)
-    cells += [rel, _num(figure("translation_mm", m, at)), _num(figure("rotation_deg", m, at), 3),
-              _num(figure("test_rms", m, at), 4), "–" if conv is None else f"{conv:.0%}",
-              _num(figure("moves", m, at), 1)]
+    cells += [
+        rel,
+        _num(figure("translation_mm", m, at)),
+        _num(figure("rotation_deg", m, at), 3),
+        _num(figure("test_rms", m, at), 4),
+        "–" if conv is None else f"{conv:.0%}",
+        _num(figure("moves", m, at), 1),
+    ]
     return f"| {label} | {overrides} | " + " | ".join(cells) + " |"
 
 
-def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]],
-                    verdicts: dict[str, Verdict], head: str, scenes: dict[str, str]) -> str:
+def render_markdown(
+    plan: Plan,
+    results: dict[str, dict[str, Measurement | None]],
+    verdicts: dict[str, Verdict],
+    head: str,
+    scenes: dict[str, str],
+) -> str:
     """The whole ``ablations.md``; ``scenes`` maps each ablation's experiment to its scene."""
     defs = plan.definitions
     counts = {k: sum(v.verdict == k for v in verdicts.values()) for k in ("agree", "disagree", "not measured")}
@@ -130,8 +150,13 @@ def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]
         "",
         f"{counts['agree']} agree, {counts['disagree']} disagree"
         + (f", {counts['not measured']} not measured" if counts["not measured"] else "")
-        + (f"; {', '.join(f'`{a}`' for a in refs)} are references, not claims: figures "
-           "without a verdict, each described in its row" if refs else "") + ".",
+        + (
+            f"; {', '.join(f'`{a}`' for a in refs)} are references, not claims: figures "
+            "without a verdict, each described in its row"
+            if refs
+            else ""
+        )
+        + ".",
         "",
         "| ablation | § | the paper's claim | our figure | verdict |",
         "|---|---|---|---|---|",
@@ -141,8 +166,10 @@ def render_markdown(plan: Plan, results: dict[str, dict[str, Measurement | None]
         figs = "; ".join(_result_text(r) for r in [*v.judged, *v.shown])
         verdict = {"not measured": "not measured", "reference": "–"}.get(v.verdict, f"**{v.verdict}**")
         claim = ab.claim if ab.claim is not None else f"*(reference, no claim)* {ab.why}"
-        lines.append(f"| `{a_name}` ({scenes[ab.experiment]}, `{ab.experiment}`) | {ab.section} | "
-                     f"{_cell(claim)} | {_cell(figs)} | {verdict} |")
+        lines.append(
+            f"| `{a_name}` ({scenes[ab.experiment]}, `{ab.experiment}`) | {ab.section} | "
+            f"{_cell(claim)} | {_cell(figs)} | {verdict} |"
+        )
     lines += ["", "## Per variant", ""]
     for a_name, ab in defs.ablations.items():
         lines += _details(a_name, ab, plan, results[a_name], verdicts[a_name])
@@ -154,14 +181,21 @@ def _details(a_name: str, ab: Ablation, plan: Plan, res: dict[str, Measurement |
         out = [f"### `{a_name}` — `{ab.experiment}`: reference (no claim)", "", " ".join((ab.why or "").split())]
     else:
         rule = " and ".join(describe(c) for c in ab.agree_if if c.bounded)
-        out = [f"### `{a_name}` — §{ab.section}, `{ab.experiment}`: {v.verdict}", "",
-               f"> {' '.join((ab.claim or '').split())}", "", f"Agree if {rule}."]
+        out = [
+            f"### `{a_name}` — §{ab.section}, `{ab.experiment}`: {v.verdict}",
+            "",
+            f"> {' '.join((ab.claim or '').split())}",
+            "",
+            f"Agree if {rule}.",
+        ]
         if ab.why:
             out[-1] += f" {' '.join(ab.why.split())}"
-    out += ["",
-            "| variant | overrides | std Tx (mm) | Ty | Tz | std Rx (deg) | Ry | Rz | std / baseline | "
-            "T error (mm) | R error (deg) | test RMS | converged | moves |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    out += [
+        "",
+        "| variant | overrides | std Tx (mm) | Ty | Tz | std Rx (deg) | Ry | Rz | std / baseline | "
+        "T error (mm) | R error (deg) | test RMS | converged | moves |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     base = res.get(BASELINE)
     out.append(_variant_row(BASELINE, "(params.yaml)", base, base))
     for var in plan.of(a_name):
@@ -249,8 +283,14 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
                 for j, style in ((0, "-"), (1, "--")):
                     p = [(x, v[panel][j]) for x, v in pts if v[panel] is not None and v[panel][j] is not None]
                     if p:
-                        ax.plot([q[0] for q in p], [q[1] for q in p], style, marker="o", color=colour,
-                                label=label if j == 0 else None)
+                        ax.plot(
+                            [q[0] for q in p],
+                            [q[1] for q in p],
+                            style,
+                            marker="o",
+                            color=colour,
+                            label=label if j == 0 else None,
+                        )
                 continue
             p = [(x, v[panel]) for x, v in pts if v[panel] is not None]
             if p:
@@ -266,8 +306,16 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
             ax.set_xlim(lo - pad, hi + pad)
         if unplotted[panel] and panel != "converged":  # a std or RMS needs converged trials
             shown = sorted({round(x, 2) for x in unplotted[panel]})
-            ax.text(0.5, 0.5, "no converged trial at\n" + ", ".join(f"{x:g}" for x in shown),
-                    transform=ax.transAxes, ha="center", va="center", fontsize=8, color="0.4")
+            ax.text(
+                0.5,
+                0.5,
+                "no converged trial at\n" + ", ".join(f"{x:g}" for x in shown),
+                transform=ax.transAxes,
+                ha="center",
+                va="center",
+                fontsize=8,
+                color="0.4",
+            )
         ax.set_ylim(bottom=0, top=1.05 if panel == "converged" else None)
         ax.grid(True, alpha=0.3)
         if plot.log_x:
@@ -279,13 +327,16 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
     fig.supxlabel(plot.x_label, fontsize=10)
     if axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(fontsize=8)
-    fig.suptitle(plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values())
-                               else ""), fontsize=11)
+    fig.suptitle(
+        plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values()) else ""),
+        fontsize=11,
+    )
     return fig
 
 
-def write_plots(plan: Plan, results: dict[str, dict[str, Measurement | None]], scenes: dict[str, str],
-                out_dir: Path = IMAGES_DIR) -> list[Path]:
+def write_plots(
+    plan: Plan, results: dict[str, dict[str, Measurement | None]], scenes: dict[str, str], out_dir: Path = IMAGES_DIR
+) -> list[Path]:
     import matplotlib.pyplot as plt
 
     written = []
@@ -293,8 +344,10 @@ def write_plots(plan: Plan, results: dict[str, dict[str, Measurement | None]], s
         out = Path(out_dir) / f"ablations_{p_name}.png"
         missing = [f"{a}.{v}" for a, xs in plot.series.items() for v in xs if _missing(plot, a, v, results.get(a, {}))]
         if missing:  # a committed image is never replaced by a plot with points missing
-            print(f"ablations: {out} not drawn, {len(missing)} point(s) not measured ({', '.join(missing[:4])}"
-                  f"{', …' if len(missing) > 4 else ''}); the existing image is kept")
+            print(
+                f"ablations: {out} not drawn, {len(missing)} point(s) not measured ({', '.join(missing[:4])}"
+                f"{', …' if len(missing) > 4 else ''}); the existing image is kept"
+            )
             continue
         fig = plot_figure(plot, plan, results, scenes)
         buf = io.BytesIO()

@@ -64,8 +64,7 @@ def _ratio_block(m: Measurement, at_ratio: str) -> dict | None:
     return m.evaluate.get("ratios", {}).get(at_ratio)
 
 
-def figure(metric: str, m: Measurement | None, at_ratio: str = "1",
-           paper: PaperTable | None = None) -> Figure | None:
+def figure(metric: str, m: Measurement | None, at_ratio: str = "1", paper: PaperTable | None = None) -> Figure | None:
     """One figure of a measurement; None when it was not measured (or needs ``paper`` and has none)."""
     if m is None:
         return None
@@ -149,26 +148,28 @@ def within(c: Condition, value: float) -> bool:
     return (c.at_least is None or value >= c.at_least) and (c.at_most is None or value <= c.at_most)
 
 
-def evaluate_condition(c: Condition, results: dict[str, Measurement | None],
-                       paper: PaperTable | None = None) -> ConditionResult:
+def evaluate_condition(
+    c: Condition, results: dict[str, Measurement | None], paper: PaperTable | None = None
+) -> ConditionResult:
     def fig(name: str, at: str) -> Figure | None:
         return figure(c.metric, results.get(name), at, paper)
 
     pairs = []
     for a in c.of:
-        for b in (c.over or [None]):
+        for b in c.over or [None]:
             v = pair_value(c, fig(a, c.at_ratio), fig(b, c.over_ratio) if b else None, b is not None)
             holds = None if (v is None or not c.bounded) else within(c, v)
             pairs.append(PairValue(a, b, v, holds))
     return ConditionResult(c, pairs)
 
 
-def judge(ablation: Ablation, results: dict[str, Measurement | None],
-          paper: PaperTable | None = None) -> Verdict:
+def judge(ablation: Ablation, results: dict[str, Measurement | None], paper: PaperTable | None = None) -> Verdict:
     """The verdict of one ablation from its variants' measurements (``baseline`` included)."""
     judged = [evaluate_condition(c, results, paper) for c in ablation.agree_if if c.bounded]
-    shown = [evaluate_condition(c, results, paper) for c in
-             [*(c for c in ablation.agree_if if not c.bounded), *ablation.also_show]]
+    shown = [
+        evaluate_condition(c, results, paper)
+        for c in [*(c for c in ablation.agree_if if not c.bounded), *ablation.also_show]
+    ]
     states = [r.holds for r in judged]
     if ablation.is_reference:
         verdict: VerdictName = "reference"

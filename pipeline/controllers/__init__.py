@@ -34,8 +34,19 @@ from pipeline.errors import ModelError
 from pipeline.model import PoseRegressor
 from pipeline.provenance import differences
 
-__all__ = ["CONTROLLERS", "Command", "Controller", "Measurement", "NeuralPositioner", "PhotometricServo", "PointIBVS",
-           "PointPBVS", "LoadedModel", "load_positioner", "stage_label"]
+__all__ = [
+    "CONTROLLERS",
+    "Command",
+    "Controller",
+    "Measurement",
+    "NeuralPositioner",
+    "PhotometricServo",
+    "PointIBVS",
+    "PointPBVS",
+    "LoadedModel",
+    "load_positioner",
+    "stage_label",
+]
 
 
 def stage_label(stage: dict[str, Any]) -> str:
@@ -43,6 +54,8 @@ def stage_label(stage: dict[str, Any]) -> str:
     names), a peer by its law. ``stage``: an evaluate metrics ``stages`` entry (or a model
     file's info), with ``controller`` and, for a network, ``descriptor``."""
     return stage["descriptor"] if stage["controller"] == "neural" else stage["controller"]
+
+
 @dataclass(frozen=True)
 class LoadedModel:
     """A model file as the servo uses it: the controller, and what the file says about its data."""
@@ -62,8 +75,9 @@ class LoadedModel:
         return float(self.info["ranges"]["translation_mm"]), float(self.info["ranges"]["rotation_deg"])
 
 
-def load_positioner(params: Any, model: str, scene: str, stage: str = "coarse",
-                    subtract_reference: bool = False) -> LoadedModel:
+def load_positioner(
+    params: Any, model: str, scene: str, stage: str = "coarse", subtract_reference: bool = False
+) -> LoadedModel:
     """The model ``data/models/<model>.*`` as a controller for trials in ``scene``.
 
     The model file carries everything the controller needs (its settings, the descriptor and
@@ -79,8 +93,10 @@ def load_positioner(params: Any, model: str, scene: str, stage: str = "coarse",
     if kind not in CONTROLLERS:
         raise ModelError(f"{meta}: controller {kind!r} is not one of {', '.join(CONTROLLERS.names())}")
     if kind != params.model(model).controller:
-        raise ModelError(f"{meta}: the controller is {kind!r} in the model, {params.model(model).controller!r} in "
-                         f"params; rebuild the model (dvc repro train@{model})")
+        raise ModelError(
+            f"{meta}: the controller is {kind!r} in the model, {params.model(model).controller!r} in "
+            f"params; rebuild the model (dvc repro train@{model})"
+        )
     cls = CONTROLLERS[kind].target
     if kind == "neural":
         reg = PoseRegressor.load(prefix)
@@ -93,8 +109,9 @@ def load_positioner(params: Any, model: str, scene: str, stage: str = "coarse",
         ctl = cls.from_model(info, arrays, descriptor, stage)
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
     except (KeyError, TypeError, ValueError) as err:
-        raise ModelError(f"{meta}: incomplete model file ({type(err).__name__}: {err}); rebuild the model "
-                         f"(dvc repro build)") from None
+        raise ModelError(
+            f"{meta}: incomplete model file ({type(err).__name__}: {err}); rebuild the model (dvc repro build)"
+        ) from None
     return LoadedModel(model, ctl, info, images)
 
 
@@ -126,8 +143,9 @@ def _check_model(info: dict, input_columns: list[str] | None, params: Any, model
         if trained_scene != scene:
             problems.append(f"the scene is {trained_scene!r} in the model, {scene!r} in the experiment")
         else:
-            problems += differences(info.get("scene_settings"), params.scene(scene).model_dump(mode="json"),
-                                    f"scenes.{scene}")
+            problems += differences(
+                info.get("scene_settings"), params.scene(scene).model_dump(mode="json"), f"scenes.{scene}"
+            )
     if name is None:
         if problems:
             more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
@@ -137,15 +155,23 @@ def _check_model(info: dict, input_columns: list[str] | None, params: Any, model
         raise ModelError(f"{meta}: descriptor {name!r} is not one of {', '.join(DESCRIPTOR_NAMES)}")
     key = settings_key(name)
     if recorded_key != key:
-        raise ModelError(f"{meta}: descriptor settings are for descriptors.{recorded_key}, {name} reads "
-                         f"descriptors.{key}; {retrain}")
+        raise ModelError(
+            f"{meta}: descriptor settings are for descriptors.{recorded_key}, {name} reads descriptors.{key}; {retrain}"
+        )
     try:
         settings = settings_class(name).model_validate(recorded_values)
     except Exception as err:
-        raise ModelError(f"{meta}: descriptor settings do not validate ({' '.join(str(err).split())[:300]}); "
-                         f"{retrain}") from None
-    problems = differences(settings.model_dump(mode="json"),
-                           getattr(params.descriptors, key).model_dump(mode="json"), f"descriptors.{key}") + problems
+        raise ModelError(
+            f"{meta}: descriptor settings do not validate ({' '.join(str(err).split())[:300]}); {retrain}"
+        ) from None
+    problems = (
+        differences(
+            settings.model_dump(mode="json"),
+            getattr(params.descriptors, key).model_dump(mode="json"),
+            f"descriptors.{key}",
+        )
+        + problems
+    )
     if problems:
         more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
         raise ModelError(f"{meta}: {problems[0]}{more}; {retrain}")
@@ -154,10 +180,14 @@ def _check_model(info: dict, input_columns: list[str] | None, params: Any, model
         return descriptor
     expected = feature_columns(descriptor.columns, cameras)
     if input_columns != expected:
-        raise ModelError(f"{meta}: input columns {input_columns} do not match the {name} features of "
-                         f"cameras {cameras} ({expected}); {retrain}")
+        raise ModelError(
+            f"{meta}: input columns {input_columns} do not match the {name} features of "
+            f"cameras {cameras} ({expected}); {retrain}"
+        )
     for c in cameras:
         if len(info["reference"][c]["values"]) != len(descriptor.columns):
-            raise ModelError(f"{meta}: reference values of camera {c} have {len(info['reference'][c]['values'])} "
-                             f"entries, the {name} descriptor {len(descriptor.columns)}; {retrain}")
+            raise ModelError(
+                f"{meta}: reference values of camera {c} have {len(info['reference'][c]['values'])} "
+                f"entries, the {name} descriptor {len(descriptor.columns)}; {retrain}"
+            )
     return descriptor

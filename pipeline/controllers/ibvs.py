@@ -93,8 +93,12 @@ class PointIBVS(PointMarks):
         tracked = self.cameras
         if interaction != "desired" and current_depth == "triangulation":
             tracked = tuple(dict.fromkeys(("left", "right") + self.cameras))
-        self._trackers = {c: PointTracker(c, checked_image(reference_images, c, rig, "ibvs reference"), rig,
-                                          self.points_mm, descriptor) for c in tracked}
+        self._trackers = {
+            c: PointTracker(
+                c, checked_image(reference_images, c, rig, "ibvs reference"), rig, self.points_mm, descriptor
+            )
+            for c in tracked
+        }
         self._cam_rig = {c: rig.camera_in_rig(c).inverse() for c in tracked}  # T_cam_rig
         self._twist = {c: velocity_twist_matrix(self._cam_rig[c]) for c in self.cameras}
         self._desired_xy = {c: normalised_coordinates(self._trackers[c].reference_px, self._k) for c in tracked}
@@ -108,28 +112,49 @@ class PointIBVS(PointMarks):
         """The model files: the reference images, the 3-D layout, the points descriptor's settings."""
         ref = reference_material(cfg.dataset, cfg.cameras)
         points_mm = scene_keypoints_mm(ref, f"models.{model}")
-        info = {**peer_info("ibvs", cfg, params, ref), "points_mm": points_mm.tolist(), "descriptor": "points",
-                "descriptor_settings": {"key": "points", "values": params.descriptors.points.model_dump(mode="json")}}
-        cls(ref.images, _rig(ref.camera), points_mm, tuple(cfg.cameras), cfg.interaction, cfg.current_depth,
-            params.descriptor("points"))  # refuse a reference the law cannot work from, now
+        info = {
+            **peer_info("ibvs", cfg, params, ref),
+            "points_mm": points_mm.tolist(),
+            "descriptor": "points",
+            "descriptor_settings": {"key": "points", "values": params.descriptors.points.model_dump(mode="json")},
+        }
+        cls(
+            ref.images,
+            _rig(ref.camera),
+            points_mm,
+            tuple(cfg.cameras),
+            cfg.interaction,
+            cfg.current_depth,
+            params.descriptor("points"),
+        )  # refuse a reference the law cannot work from, now
         save_controller(out, model, info, ref.images)
         return {"model": model, "controller": "ibvs"}
 
     @classmethod
-    def from_model(cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any,
-                   stage: str) -> "PointIBVS":
+    def from_model(
+        cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
+    ) -> "PointIBVS":
         cfg = IbvsModelConfig.model_validate(info["settings"])
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
-        return cls(images, _rig(info["camera"]), np.asarray(info["points_mm"]), tuple(cfg.cameras), cfg.interaction,
-                   cfg.current_depth, descriptor, stage)
+        return cls(
+            images,
+            _rig(info["camera"]),
+            np.asarray(info["points_mm"]),
+            tuple(cfg.cameras),
+            cfg.interaction,
+            cfg.current_depth,
+            descriptor,
+            stage,
+        )
 
     def _stacked(self, xy_depth: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
         """``L̂`` (2N·cameras, 6) in the rig frame from each camera's features and depths."""
         return np.vstack([point_interaction_matrix(*xy_depth[c]) @ self._twist[c] for c in self.cameras])
 
     def measure(self, frame: StereoFrame) -> Measurement:
-        points = {c: t.detect(checked_image(frame.images, c, self.rig, "ibvs frame"))
-                  for c, t in self._trackers.items()}
+        points = {
+            c: t.detect(checked_image(frame.images, c, self.rig, "ibvs frame")) for c, t in self._trackers.items()
+        }
         xy = {c: normalised_coordinates(points[c], self._k) for c in points}
         error = np.concatenate([(xy[c] - self._desired_xy[c]).ravel() for c in self.cameras])
         offsets_px = np.concatenate([points[c] - self._trackers[c].reference_px for c in self.cameras])
@@ -147,8 +172,12 @@ class PointIBVS(PointMarks):
 
     def _current_depths(self, points: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         if self.current_depth == "pnp":
-            obj_rig = rig_pose_from_points(self.points_mm, {c: points[c] for c in self.cameras}, self._k,
-                                           {c: self.rig.camera_in_rig(c) for c in self.cameras})
+            obj_rig = rig_pose_from_points(
+                self.points_mm,
+                {c: points[c] for c in self.cameras},
+                self._k,
+                {c: self.rig.camera_in_rig(c) for c in self.cameras},
+            )
             in_rig = obj_rig.inverse().apply(self.points_mm)
         else:
             proj = {c: self._k @ self._cam_rig[c].as_matrix()[:3] for c in ("left", "right")}
@@ -157,15 +186,19 @@ class PointIBVS(PointMarks):
         depths = {c: self._cam_rig[c].apply(in_rig)[:, 2] for c in self.cameras}
         for c, z in depths.items():
             if not (np.all(np.isfinite(z)) and np.all(z > 0)):
-                raise DescriptorError(f"ibvs: camera {c!r}: current depths {np.round(z, 1).tolist()} mm "
-                                      f"({self.current_depth}) are not all in front of the camera")
+                raise DescriptorError(
+                    f"ibvs: camera {c!r}: current depths {np.round(z, 1).tolist()} mm "
+                    f"({self.current_depth}) are not all in front of the camera"
+                )
         return depths
 
     def command(self, measurement: Measurement) -> Command:
         e = np.asarray(measurement.feature_error, dtype=np.float64)
         if e.shape != (self._desired_l.shape[0],):
-            raise ControllerError(f"ibvs: the feature error has {e.size} entries, the law "
-                                  f"{self._desired_l.shape[0]} ({len(self.cameras)} camera(s))")
+            raise ControllerError(
+                f"ibvs: the feature error has {e.size} entries, the law "
+                f"{self._desired_l.shape[0]} ({len(self.cameras)} camera(s))"
+            )
         if self.interaction == "desired":
             pinv = self._desired_pinv
         else:
@@ -182,8 +215,9 @@ class PointIBVS(PointMarks):
 def _checked_pinv(l_hat: np.ndarray, where: str) -> np.ndarray:
     s = np.linalg.svd(l_hat, compute_uv=False)
     if s.size < 6 or s[-1] <= MIN_SINGULAR_RATIO * s[0]:
-        raise ControllerError(f"ibvs: the interaction matrix {where} has rank < 6 "
-                              f"(singular values {np.array2string(s, precision=3)})")
+        raise ControllerError(
+            f"ibvs: the interaction matrix {where} has rank < 6 (singular values {np.array2string(s, precision=3)})"
+        )
     return np.linalg.pinv(l_hat)
 
 

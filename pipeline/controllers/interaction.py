@@ -46,8 +46,9 @@ def point_interaction_matrix(points_xy: ArrayLike, depths_mm: ArrayLike) -> np.n
     if z.shape != (xy.shape[0],):
         raise ControllerError(f"{xy.shape[0]} points need {xy.shape[0]} depths, got {z.size}")
     if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(z)) and np.all(z > 0)):
-        raise ControllerError(f"point interaction matrix: points must be finite and in front of the "
-                              f"camera (depths {z.tolist()} mm)")
+        raise ControllerError(
+            f"point interaction matrix: points must be finite and in front of the camera (depths {z.tolist()} mm)"
+        )
     x, y, zi = xy[:, 0], xy[:, 1], 1.0 / z
     n = xy.shape[0]
     lx = np.stack([-zi, np.zeros(n), x * zi, x * y, -(1.0 + x * x), y], axis=1)

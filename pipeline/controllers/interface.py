@@ -119,11 +119,9 @@ class Controller(Protocol):
     stage: str  # "coarse" or "fine" in a two-stage trial
     image_error_name: str  # the trials table's column for its image error: image_error_px, image_error_rms_grey
 
-    def measure(self, frame: StereoFrame) -> Measurement:
-        ...
+    def measure(self, frame: StereoFrame) -> Measurement: ...
 
-    def command(self, measurement: Measurement) -> Command:
-        ...
+    def command(self, measurement: Measurement) -> Command: ...
 
     def input_distance_q99(self, measurement: Measurement) -> float | None:
         """How far the input lies from training data (the extrapolation check); None: no check."""
@@ -161,8 +159,9 @@ def checked_image(images: Mapping[str, np.ndarray], camera: str, rig: StereoRig,
         raise ControllerError(f"{what}: no image from camera {camera!r} (have {sorted(images)})")
     img = np.asarray(images[camera])
     if img.shape != rig.camera.shape:
-        raise ControllerError(f"{what}: camera {camera!r} image has shape {img.shape}, the rig's "
-                              f"camera {rig.camera.shape}")
+        raise ControllerError(
+            f"{what}: camera {camera!r} image has shape {img.shape}, the rig's camera {rig.camera.shape}"
+        )
     return img
 
 

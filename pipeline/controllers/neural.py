@@ -98,12 +98,12 @@ class NeuralPositioner:
 
     def __post_init__(self) -> None:
         self._states = [self.reference_states[c] for c in self.cameras]
-        self._reference_rows = np.stack([np.asarray(self.reference_values[c], dtype=np.float64)
-                                         for c in self.cameras])
+        self._reference_rows = np.stack([np.asarray(self.reference_values[c], dtype=np.float64) for c in self.cameras])
 
     @staticmethod
-    def from_regressor(regressor: PoseRegressor, descriptor: Descriptor, stage: str = "coarse",
-                       subtract_reference: bool = False) -> "NeuralPositioner":
+    def from_regressor(
+        regressor: PoseRegressor, descriptor: Descriptor, stage: str = "coarse", subtract_reference: bool = False
+    ) -> "NeuralPositioner":
         info = regressor.info
         ref = info["reference"]
         cams = tuple(info["cameras"])
@@ -123,8 +123,12 @@ class NeuralPositioner:
             for cam in self.cameras:
                 if cam not in frame.keypoints_px:
                     raise DescriptorError(f"camera {cam}: no exact projections in this frame")
-            values = np.stack([checked_values(self.descriptor, self.descriptor.compute_from_points(
-                frame.keypoints_px[cam], state)) for cam, state in zip(self.cameras, self._states)])
+            values = np.stack(
+                [
+                    checked_values(self.descriptor, self.descriptor.compute_from_points(frame.keypoints_px[cam], state))
+                    for cam, state in zip(self.cameras, self._states)
+                ]
+            )
         else:  # every camera's image in one call: moments computes them in one pass
             values = checked_values_of(self.descriptor, [frame.images[c] for c in self.cameras], self._states)
         offsets = (values - self._reference_rows).reshape(-1)  # the cameras' offsets, concatenated
@@ -133,8 +137,13 @@ class NeuralPositioner:
             raise DescriptorError("descriptor offsets are not finite")
         errors = [self.descriptor.image_error_px(v, r) for v, r in zip(values, self._reference_rows)]
         # sum / len is np.mean's arithmetic for one or two cameras, total / size is .mean()'s
-        return Measurement(feature_error=offsets, image_error=sum(errors) / len(errors), image_error_unit="px",
-                           mean_offset=total / offsets.size, details={"values": dict(zip(self.cameras, values))})
+        return Measurement(
+            feature_error=offsets,
+            image_error=sum(errors) / len(errors),
+            image_error_unit="px",
+            mean_offset=total / offsets.size,
+            details={"values": dict(zip(self.cameras, values))},
+        )
 
     @property
     def ensemble_size(self) -> int:
@@ -200,16 +209,25 @@ class NeuralPositioner:
         return self.descriptor.marks(measurement.details["values"][camera], reference=False)
 
     @classmethod
-    def fit(cls, model: str, cfg: NeuralModelConfig, params: Any, out: Outputs, progress: bool = True,
-            workers: int | None = None) -> dict:
+    def fit(
+        cls,
+        model: str,
+        cfg: NeuralModelConfig,
+        params: Any,
+        out: Outputs,
+        progress: bool = True,
+        workers: int | None = None,
+    ) -> dict:
         """Train ``cfg.networks`` networks on the dataset's descriptor table (a process each) and
         stage the model files, the metrics and the learning curve in ``out``."""
         from pipeline.training import rms_per_axis  # torch: only where a network is trained
 
         data = _TrainingData.of(model, cfg, params)
         if cfg.reference_weight > 0 and not len(data.x_about):
-            raise PipelineError(f"models.{model}.reference_weight is {cfg.reference_weight:g}, but dataset "
-                                f"{cfg.dataset!r} has no usable captures about the reference (its reference_repeats)")
+            raise PipelineError(
+                f"models.{model}.reference_weight is {cfg.reference_weight:g}, but dataset "
+                f"{cfg.dataset!r} has no usable captures about the reference (its reference_repeats)"
+            )
         seeds = [cfg.seed + k for k in range(cfg.networks)]
         # Fitted captures cannot tell how much the networks disagree near the reference (they were
         # pulled to the same targets): with reference_weight, every fourth mirrored pair is held
@@ -238,8 +256,10 @@ class NeuralPositioner:
             "rotation_center_mm": data.reference["rotation_center_mm"],
             "ranges": data.ranges(params),
             "reference": {c: data.reference["cameras"][c] for c in cfg.cameras},
-            "members": [{"seed": seed, "best_epoch": f.best_epoch, "reference_bias": [round(float(b), 9) for b in bias]}
-                        for seed, f, bias in zip(seeds, fits, about["biases"])],
+            "members": [
+                {"seed": seed, "best_epoch": f.best_epoch, "reference_bias": [round(float(b), 9) for b in bias]}
+                for seed, f, bias in zip(seeds, fits, about["biases"])
+            ],
             "reference_captures": about["captures"],
             "spread_captures": about["spread_captures"],
             "spread_q99": about["spread_q99"],
@@ -251,8 +271,11 @@ class NeuralPositioner:
         # inside the domain by definition).
         reg.domain_inputs = reg.standardise(np.concatenate([data.x_train, data.x_about])).astype(np.float32)
         test_distances = nearest_distances(reg.standardise(data.x_test), reg.domain_inputs)
-        reg.info["domain"] = {"train_inputs": len(data.x_train), "reference_captures": len(data.x_about),
-                              "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6)}
+        reg.info["domain"] = {
+            "train_inputs": len(data.x_train),
+            "reference_captures": len(data.x_about),
+            "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6),
+        }
         pred_test, pred_train = reg.predict(data.x_test), reg.predict(data.x_train)
         out_std = reg.networks[0].output_std
         n_val = int(round(cfg.validation_fraction * len(data.x_train)))
@@ -261,12 +284,21 @@ class NeuralPositioner:
             "test_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_test, data.y_test).items()},
             "train_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_train, data.y_train).items()},
             "test_rms_normalised": round(float(np.sqrt(np.mean(((pred_test - data.y_test) / out_std) ** 2))), 6),
-            "networks": [{"seed": seed, "best_epoch": f.best_epoch, "test_rms": {
-                k: round(v, 6) for k, v in rms_per_axis(n.predict(data.x_test), data.y_test).items()}}
-                for seed, f, n in zip(seeds, fits, reg.networks)],
-            "samples": {"fit": len(data.x_train) - n_val, "validation": n_val, "test": len(data.x_test),
-                        "reference_captures": len(data.x_about),
-                        "unusable": int(data.table.filter(pl.col("error").is_not_null()).height)},
+            "networks": [
+                {
+                    "seed": seed,
+                    "best_epoch": f.best_epoch,
+                    "test_rms": {k: round(v, 6) for k, v in rms_per_axis(n.predict(data.x_test), data.y_test).items()},
+                }
+                for seed, f, n in zip(seeds, fits, reg.networks)
+            ],
+            "samples": {
+                "fit": len(data.x_train) - n_val,
+                "validation": n_val,
+                "test": len(data.x_test),
+                "reference_captures": len(data.x_about),
+                "unusable": int(data.table.filter(pl.col("error").is_not_null()).height),
+            },
         }
         # Everything is computed: only now is anything written.
         # the first network's learning curve (the others' best epochs and test RMS are in the metrics)
@@ -274,15 +306,20 @@ class NeuralPositioner:
         reg.save(paths.model_prefix(model), out)
         out.write_json(paths.train_metrics(model), metrics)
         # the test split's pose error, under the names the trials' summaries use (one narrow table)
-        out.write_json(paths.train_summary(model), {
-            "T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
-            "R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6)})
+        out.write_json(
+            paths.train_summary(model),
+            {
+                "T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
+                "R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6),
+            },
+        )
         out.write_text(paths.learning_curve(model), curve.write_csv(float_precision=6))
         return metrics
 
     @classmethod
-    def from_model(cls, regressor: PoseRegressor, descriptor: Descriptor, stage: str,
-                   subtract_reference: bool) -> "NeuralPositioner":
+    def from_model(
+        cls, regressor: PoseRegressor, descriptor: Descriptor, stage: str, subtract_reference: bool
+    ) -> "NeuralPositioner":
         return cls.from_regressor(regressor, descriptor, stage, subtract_reference)
 
 
@@ -322,12 +359,17 @@ class _TrainingData:
             raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
         key = settings_key(cfg.descriptor)
         desc = params.descriptor(cfg.descriptor)
-        stale = differences(reference.get("descriptor_settings", {}).get("values"),
-                            desc.settings.model_dump(mode="json"), f"descriptors.{key}")
+        stale = differences(
+            reference.get("descriptor_settings", {}).get("values"),
+            desc.settings.model_dump(mode="json"),
+            f"descriptors.{key}",
+        )
         if stale:
-            raise PipelineError(f"{ref_path}: the features were computed with other settings: "
-                                f"{stale[0].replace('in the model', 'in the features')}; run featurize "
-                                f"(dvc repro featurize@{cfg.dataset})")
+            raise PipelineError(
+                f"{ref_path}: the features were computed with other settings: "
+                f"{stale[0].replace('in the model', 'in the features')}; run featurize "
+                f"(dvc repro featurize@{cfg.dataset})"
+            )
         images = {}
         for cam in cfg.cameras:
             png = paths.features_dir(cfg.dataset) / f"reference_{cam}.png"
@@ -341,15 +383,29 @@ class _TrainingData:
         x_about, y_about, about_samples = network_arrays(table, columns, "reference_repeat", None, table_path)
         if len(x_train) < 10 or len(x_test) < 1:
             raise PipelineError(f"{table_path}: too few usable samples ({len(x_train)} train, {len(x_test)} test)")
-        return _TrainingData(table, reference, images, columns, x_train, y_train, x_test, y_test, x_about, y_about,
-                             cfg.dataset, np.asarray(about_samples))
+        return _TrainingData(
+            table,
+            reference,
+            images,
+            columns,
+            x_train,
+            y_train,
+            x_test,
+            y_test,
+            x_about,
+            y_about,
+            cfg.dataset,
+            np.asarray(about_samples),
+        )
 
     def ranges(self, params: Any) -> dict[str, float]:
         """The pose ranges the trials' start poses scale: the dataset's, or for an import the
         range its training labels cover."""
         if self.dataset in params.imports:
-            return {"translation_mm": round(float(np.abs(self.y_train[:, :3]).max()), 6),
-                    "rotation_deg": round(float(np.abs(self.y_train[:, 3:]).max()), 6)}
+            return {
+                "translation_mm": round(float(np.abs(self.y_train[:, :3]).max()), 6),
+                "rotation_deg": round(float(np.abs(self.y_train[:, 3:]).max()), 6),
+            }
         ds = params.datasets[self.dataset]
         return {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg}
 
@@ -357,18 +413,33 @@ class _TrainingData:
 def _train_one(cfg: NeuralModelConfig, seed: int, data: _TrainingData, progress: bool, label: str):
     from pipeline.training import train_network
 
-    return train_network(cfg, seed, data.x_train, data.y_train, data.x_test, data.y_test, progress=progress,
-                         label=label, x_extra=data.x_about, y_extra=data.y_about, extra_weight=cfg.reference_weight)
+    return train_network(
+        cfg,
+        seed,
+        data.x_train,
+        data.y_train,
+        data.x_test,
+        data.y_test,
+        progress=progress,
+        label=label,
+        x_extra=data.x_about,
+        y_extra=data.y_about,
+        extra_weight=cfg.reference_weight,
+    )
 
 
-def _train_networks(cfg: NeuralModelConfig, seeds: list[int], data: _TrainingData, workers: int, progress: bool,
-                    label: str) -> list:
+def _train_networks(
+    cfg: NeuralModelConfig, seeds: list[int], data: _TrainingData, workers: int, progress: bool, label: str
+) -> list:
     """One network a seed, in worker processes when there are several (the same weights either way)."""
     if workers <= 1 or len(seeds) == 1:
         return [_train_one(cfg, seed, data, progress, f"{label} #{k}") for k, seed in enumerate(seeds)]
     with process_pool(min(workers, len(seeds)), ["pipeline.training"]) as pool:
-        return list(pool.map(_train_one, [cfg] * len(seeds), seeds, [data] * len(seeds), [False] * len(seeds),
-                             [label] * len(seeds)))
+        return list(
+            pool.map(
+                _train_one, [cfg] * len(seeds), seeds, [data] * len(seeds), [False] * len(seeds), [label] * len(seeds)
+            )
+        )
 
 
 def held_out_pairs(samples: np.ndarray, every: int = 4) -> np.ndarray:
@@ -396,8 +467,9 @@ def error_at_reference(errors: np.ndarray, displacements: np.ndarray) -> np.ndar
     return coef[0].reshape(k, -1)
 
 
-def _about_reference(reg: PoseRegressor, data: _TrainingData, spread_rows: np.ndarray | None = None,
-                     bias: str = "mean") -> dict[str, Any]:
+def _about_reference(
+    reg: PoseRegressor, data: _TrainingData, spread_rows: np.ndarray | None = None, bias: str = "mean"
+) -> dict[str, Any]:
     """Each network's error at the reference from the captures about it (what the servo
     subtracts to settle at the reference: their ``mean`` error or the ``intercept`` of
     :func:`error_at_reference`), and the 99th percentile of the networks' disagreement there
@@ -408,8 +480,12 @@ def _about_reference(reg: PoseRegressor, data: _TrainingData, spread_rows: np.nd
     were fitted too, so this is their fit's residual mean.
     """
     if not len(data.x_about):
-        return {"biases": reg.predict_members(np.zeros(reg.n_inputs)), "captures": 0, "spread_captures": 0,
-                "spread_q99": None}
+        return {
+            "biases": reg.predict_members(np.zeros(reg.n_inputs)),
+            "captures": 0,
+            "spread_captures": 0,
+            "spread_q99": None,
+        }
     errors = reg.predict_members(data.x_about) - data.y_about[None]  # (K, N, 6)
     biases = errors.mean(axis=1) if bias == "mean" else error_at_reference(errors, data.y_about)
     rows = np.ones(len(data.x_about), dtype=bool) if spread_rows is None else np.asarray(spread_rows, dtype=bool)

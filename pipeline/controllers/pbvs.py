@@ -71,8 +71,12 @@ class PointPBVS(PointMarks):
         self.rotation_center_mm = float(rotation_center_mm)
         self.points_mm = np.asarray(points_mm, dtype=np.float64)
         self._k = rig.camera.intrinsic_matrix()
-        self._trackers = {c: PointTracker(c, checked_image(reference_images, c, rig, "pbvs reference"), rig,
-                                          self.points_mm, descriptor) for c in self.cameras}
+        self._trackers = {
+            c: PointTracker(
+                c, checked_image(reference_images, c, rig, "pbvs reference"), rig, self.points_mm, descriptor
+            )
+            for c in self.cameras
+        }
         self._cameras_in_rig = {c: rig.camera_in_rig(c) for c in self.cameras}
         self.reference_pose = self._rig_pose({c: t.reference_px for c, t in self._trackers.items()})
 
@@ -81,20 +85,38 @@ class PointPBVS(PointMarks):
         """The model files: the reference images, the 3-D layout, the points descriptor's settings."""
         ref = reference_material(cfg.dataset, cfg.cameras)
         points_mm = scene_keypoints_mm(ref, f"models.{model}")
-        info = {**peer_info("pbvs", cfg, params, ref), "points_mm": points_mm.tolist(), "descriptor": "points",
-                "descriptor_settings": {"key": "points", "values": params.descriptors.points.model_dump(mode="json")}}
-        cls(ref.images, _rig(ref.camera), points_mm, ref.rotation_center_mm, tuple(cfg.cameras),
-            params.descriptor("points"))  # refuse a reference the law cannot work from, now
+        info = {
+            **peer_info("pbvs", cfg, params, ref),
+            "points_mm": points_mm.tolist(),
+            "descriptor": "points",
+            "descriptor_settings": {"key": "points", "values": params.descriptors.points.model_dump(mode="json")},
+        }
+        cls(
+            ref.images,
+            _rig(ref.camera),
+            points_mm,
+            ref.rotation_center_mm,
+            tuple(cfg.cameras),
+            params.descriptor("points"),
+        )  # refuse a reference the law cannot work from, now
         save_controller(out, model, info, ref.images)
         return {"model": model, "controller": "pbvs"}
 
     @classmethod
-    def from_model(cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any,
-                   stage: str) -> "PointPBVS":
+    def from_model(
+        cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
+    ) -> "PointPBVS":
         cfg = PbvsModelConfig.model_validate(info["settings"])
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
-        return cls(images, _rig(info["camera"]), np.asarray(info["points_mm"]), float(info["rotation_center_mm"]),
-                   tuple(cfg.cameras), descriptor, stage)
+        return cls(
+            images,
+            _rig(info["camera"]),
+            np.asarray(info["points_mm"]),
+            float(info["rotation_center_mm"]),
+            tuple(cfg.cameras),
+            descriptor,
+            stage,
+        )
 
     def _rig_pose(self, points_px: Mapping[str, np.ndarray]) -> Pose:
         return rig_pose_from_points(self.points_mm, points_px, self._k, self._cameras_in_rig)
@@ -111,8 +133,9 @@ class PointPBVS(PointMarks):
         return pose_to_displacement(self.reference_pose.inverse() @ current, self.rotation_center_mm), current
 
     def measure(self, frame: StereoFrame) -> Measurement:
-        points = {c: t.detect(checked_image(frame.images, c, self.rig, "pbvs frame"))
-                  for c, t in self._trackers.items()}
+        points = {
+            c: t.detect(checked_image(frame.images, c, self.rig, "pbvs frame")) for c, t in self._trackers.items()
+        }
         estimate, current = self.displacement_from_points(points)
         offsets_px = np.concatenate([points[c] - self._trackers[c].reference_px for c in self.cameras])
         return Measurement(

@@ -64,25 +64,37 @@ DEFAULT_MU = 0.01
 def image_gradient(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(∂I/∂u, ∂I/∂v)`` (grey levels per px) by ViSP's derivative filter; edges replicate."""
     img = np.asarray(image, dtype=np.float64)
-    return (correlate1d(img, VISP_DERIVATIVE_WEIGHTS, axis=1, mode="nearest"),
-            correlate1d(img, VISP_DERIVATIVE_WEIGHTS, axis=0, mode="nearest"))
+    return (
+        correlate1d(img, VISP_DERIVATIVE_WEIGHTS, axis=1, mode="nearest"),
+        correlate1d(img, VISP_DERIVATIVE_WEIGHTS, axis=0, mode="nearest"),
+    )
 
 
-def luminance_interaction_matrix(gradient_u: np.ndarray, gradient_v: np.ndarray, x: np.ndarray, y: np.ndarray,
-                                 inverse_depth_per_mm: np.ndarray, fx_px: float, fy_px: float) -> np.ndarray:
+def luminance_interaction_matrix(
+    gradient_u: np.ndarray,
+    gradient_v: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    inverse_depth_per_mm: np.ndarray,
+    fx_px: float,
+    fy_px: float,
+) -> np.ndarray:
     """``L_I`` (N, 6) of N pixels: image gradients (grey/px), normalised coordinates, 1/Z (1/mm).
 
     ``1/Z = 0`` is a pixel at infinity (only rotations move it). Columns per mm and per rad.
     """
     ix, iy = fx_px * gradient_u, fy_px * gradient_v  # gradients in grey levels per normalised unit
-    return np.stack([
-        ix * inverse_depth_per_mm,
-        iy * inverse_depth_per_mm,
-        -(x * ix + y * iy) * inverse_depth_per_mm,
-        -ix * x * y - (1.0 + y * y) * iy,
-        (1.0 + x * x) * ix + iy * x * y,
-        iy * x - ix * y,
-    ], axis=1)
+    return np.stack(
+        [
+            ix * inverse_depth_per_mm,
+            iy * inverse_depth_per_mm,
+            -(x * ix + y * iy) * inverse_depth_per_mm,
+            -ix * x * y - (1.0 + y * y) * iy,
+            (1.0 + x * x) * ix + iy * x * y,
+            iy * x - ix * y,
+        ],
+        axis=1,
+    )
 
 
 class PhotometricModelConfig(Section):
@@ -124,13 +136,15 @@ class PhotometricServo:
         if not (np.isfinite(mu) and mu >= 0):
             raise ControllerError(f"photometric: mu must be ≥ 0, got {mu}")
         if not (DERIVATIVE_FILTER_RADIUS_PX <= int(border_px) and 2 * int(border_px) < min(h, w)):
-            raise ControllerError(f"photometric: border_px must be in [{DERIVATIVE_FILTER_RADIUS_PX}, "
-                                  f"{(min(h, w) - 1) // 2}] for {w} × {h} images (the derivative filter "
-                                  f"reaches {DERIVATIVE_FILTER_RADIUS_PX} px), got {border_px}")
+            raise ControllerError(
+                f"photometric: border_px must be in [{DERIVATIVE_FILTER_RADIUS_PX}, "
+                f"{(min(h, w) - 1) // 2}] for {w} × {h} images (the derivative filter "
+                f"reaches {DERIVATIVE_FILTER_RADIUS_PX} px), got {border_px}"
+            )
         self.rig, self.mu, self.border_px = rig, float(mu), int(border_px)
         cam = rig.camera
         b = self.border_px
-        v_idx, u_idx = np.mgrid[b:h - b, b:w - b]
+        v_idx, u_idx = np.mgrid[b : h - b, b : w - b]
         k = cam.intrinsic_matrix()
         x = ((u_idx - k[0, 2]) / k[0, 0]).ravel()
         y = ((v_idx - k[1, 2]) / k[1, 1]).ravel()
@@ -142,27 +156,39 @@ class PhotometricServo:
                 raise ControllerError(f"photometric: no depth map for camera {c!r} (have {sorted(depth_maps_mm)})")
             depth = np.asarray(depth_maps_mm[c], dtype=np.float64)
             if depth.shape != (h, w):
-                raise ControllerError(f"photometric: camera {c!r} depth map has shape {depth.shape}, the "
-                                      f"images {(h, w)}")
-            inner = depth[b:h - b, b:w - b].ravel()
+                raise ControllerError(
+                    f"photometric: camera {c!r} depth map has shape {depth.shape}, the images {(h, w)}"
+                )
+            inner = depth[b : h - b, b : w - b].ravel()
             if np.isnan(inner).any() or (inner <= 0).any():
                 bad = int(np.isnan(inner).sum() + (inner <= 0).sum())
-                raise ControllerError(f"photometric: camera {c!r} depth map has {bad} NaN or non-positive "
-                                      f"depths inside the {b}-px border (use inf for a pixel at infinity)")
+                raise ControllerError(
+                    f"photometric: camera {c!r} depth map has {bad} NaN or non-positive "
+                    f"depths inside the {b}-px border (use inf for a pixel at infinity)"
+                )
             gu, gv = image_gradient(ref)
-            l_cam = luminance_interaction_matrix(gu[b:h - b, b:w - b].ravel(), gv[b:h - b, b:w - b].ravel(),
-                                                 x, y, 1.0 / inner, cam.fx_px, cam.fy_px)
+            l_cam = luminance_interaction_matrix(
+                gu[b : h - b, b : w - b].ravel(),
+                gv[b : h - b, b : w - b].ravel(),
+                x,
+                y,
+                1.0 / inner,
+                cam.fx_px,
+                cam.fy_px,
+            )
             rows.append(l_cam @ velocity_twist_matrix(rig.camera_in_rig(c).inverse()))
-            self._reference[c] = ref[b:h - b, b:w - b].ravel()
+            self._reference[c] = ref[b : h - b, b : w - b].ravel()
         self._reference_stack = np.concatenate([self._reference[c] for c in self.cameras])  # I*, camera order
         l_i = np.vstack(rows)
         hessian = l_i.T @ l_i
         damped = hessian + self.mu * np.diag(np.diag(hessian))
         s = np.linalg.svd(damped, compute_uv=False)
         if s[-1] <= 1e-12 * s[0]:
-            raise ControllerError(f"photometric: the reference images do not constrain all six axes "
-                                  f"(singular values of H + μ diag H: {np.array2string(s, precision=3)}); "
-                                  f"is the reference textured?")
+            raise ControllerError(
+                f"photometric: the reference images do not constrain all six axes "
+                f"(singular values of H + μ diag H: {np.array2string(s, precision=3)}); "
+                f"is the reference textured?"
+            )
         self.interaction_matrix = l_i
         self._gain_matrix = np.linalg.solve(damped, l_i.T)  # (6, N): (H + μ diag H)⁻¹ L_Iᵀ
 
@@ -176,8 +202,10 @@ class PhotometricServo:
 
         ref = reference_material(cfg.dataset, cfg.cameras)
         if not ref.scene_settings:
-            raise ControllerError(f"models.{model}: dataset {cfg.dataset!r} has no simulated scene to take the "
-                                  f"depth at the reference from")
+            raise ControllerError(
+                f"models.{model}: dataset {cfg.dataset!r} has no simulated scene to take the "
+                f"depth at the reference from"
+            )
         rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
         if ref.perturbation:  # the scene as it was acquired: an occluder or a flaw has its own depth
             from pipeline.perturbations import PerturbationConfig
@@ -192,22 +220,42 @@ class PhotometricServo:
             raise ControllerError(f"models.{model}: scene {ref.scene!r} cannot render its depth")
         depths = {c: scene.depth_mm(rig.camera, rig.camera_in_rig(c)) for c in cfg.cameras}
         cls(ref.images, rig, depths, tuple(cfg.cameras), cfg.mu, cfg.border_px)  # refuse a degenerate law now
-        residual = reference_residual_q99(scene, rig, ref.images, cfg.cameras, cfg.border_px, ref.rotation_center_mm,
-                                          SensorModel.from_config(params.sensor))
-        save_controller(out, model, {**peer_info("photometric", cfg, params, ref), "residual_q99": residual},
-                        ref.images, {f"depth_mm.{c}": d for c, d in depths.items()})
+        residual = reference_residual_q99(
+            scene,
+            rig,
+            ref.images,
+            cfg.cameras,
+            cfg.border_px,
+            ref.rotation_center_mm,
+            SensorModel.from_config(params.sensor),
+        )
+        save_controller(
+            out,
+            model,
+            {**peer_info("photometric", cfg, params, ref), "residual_q99": residual},
+            ref.images,
+            {f"depth_mm.{c}": d for c, d in depths.items()},
+        )
         return {"model": model, "controller": "photometric"}
 
     @classmethod
-    def from_model(cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any,
-                   stage: str) -> "PhotometricServo":
+    def from_model(
+        cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
+    ) -> "PhotometricServo":
         from pipeline.camera import CameraConfig
 
         cfg = PhotometricModelConfig.model_validate(info["settings"])
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
         depths = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info["cameras"]}
-        servo = cls(images, StereoRig.from_config(CameraConfig.model_validate(info["camera"])), depths,
-                    tuple(cfg.cameras), cfg.mu, cfg.border_px, stage)
+        servo = cls(
+            images,
+            StereoRig.from_config(CameraConfig.model_validate(info["camera"])),
+            depths,
+            tuple(cfg.cameras),
+            cfg.mu,
+            cfg.border_px,
+            stage,
+        )
         servo.reference_residual_q99 = info.get("residual_q99")
         return servo
 
@@ -221,8 +269,9 @@ class PhotometricServo:
         if not self.reference_residual_q99:
             return None
         # computed here, at the settle decision only: a least-squares fit over every pixel
-        residual = lighting_compensated_rms(np.asarray(measurement.feature_error, dtype=np.float64),
-                                            self._reference_stack)
+        residual = lighting_compensated_rms(
+            np.asarray(measurement.feature_error, dtype=np.float64), self._reference_stack
+        )
         return residual / self.reference_residual_q99
 
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
@@ -234,9 +283,15 @@ class PhotometricServo:
     def measure(self, frame: StereoFrame) -> Measurement:
         h, w = self.rig.camera.shape
         b = self.border_px
-        error = np.concatenate([
-            checked_image(frame.images, c, self.rig, "photometric frame")[b:h - b, b:w - b].astype(np.float64).ravel()
-            - self._reference[c] for c in self.cameras])
+        error = np.concatenate(
+            [
+                checked_image(frame.images, c, self.rig, "photometric frame")[b : h - b, b : w - b]
+                .astype(np.float64)
+                .ravel()
+                - self._reference[c]
+                for c in self.cameras
+            ]
+        )
         return Measurement(
             feature_error=error,
             image_error=float(np.sqrt(np.mean(error**2))),
@@ -247,17 +302,25 @@ class PhotometricServo:
     def command(self, measurement: Measurement) -> Command:
         e = np.asarray(measurement.feature_error, dtype=np.float64)
         if e.shape != (self._gain_matrix.shape[1],):
-            raise ControllerError(f"photometric: the feature error has {e.size} entries, the law "
-                                  f"{self._gain_matrix.shape[1]} pixels")
+            raise ControllerError(
+                f"photometric: the feature error has {e.size} entries, the law {self._gain_matrix.shape[1]} pixels"
+            )
         return Command("velocity", screw_rad_to_deg(-self._gain_matrix @ e))
 
 
 REFERENCE_CAPTURES = 64  # simulated captures at the reference for the residual's 99th percentile
 
 
-def reference_residual_q99(scene: Any, rig: StereoRig, images: Mapping[str, np.ndarray], cameras: list[str],
-                           border_px: int, rotation_center_mm: float, sensor: SensorModel,
-                           seed: int = 0) -> float:
+def reference_residual_q99(
+    scene: Any,
+    rig: StereoRig,
+    images: Mapping[str, np.ndarray],
+    cameras: list[str],
+    border_px: int,
+    rotation_center_mm: float,
+    sensor: SensorModel,
+    seed: int = 0,
+) -> float:
     """The 99th percentile (grey levels) of the lighting-compensated RMS residual of captures at
     the reference pose (:func:`lighting_compensated_rms`), over the pixels the law uses: what
     the residual is where the law should end (read noise and lighting of ``sensor``;
@@ -267,12 +330,19 @@ def reference_residual_q99(scene: Any, rig: StereoRig, images: Mapping[str, np.n
     radiance = {c: scene.render(rig.camera, pose @ rig.camera_in_rig(c)) for c in cameras}
     h, w = rig.camera.shape
     b = border_px
-    reference = np.concatenate([images[c][b:h - b, b:w - b].astype(np.float64).ravel() for c in cameras])
+    reference = np.concatenate([images[c][b : h - b, b : w - b].astype(np.float64).ravel() for c in cameras])
     rms = []
     for _ in range(REFERENCE_CAPTURES):
         lighting = sensor.draw_lighting(rng)
-        e = np.concatenate([sensor.expose(radiance[c], lighting, rng)[b:h - b, b:w - b].astype(np.float64).ravel()
-                            for c in cameras]) - reference
+        e = (
+            np.concatenate(
+                [
+                    sensor.expose(radiance[c], lighting, rng)[b : h - b, b : w - b].astype(np.float64).ravel()
+                    for c in cameras
+                ]
+            )
+            - reference
+        )
         rms.append(lighting_compensated_rms(e, reference))
     return round(float(np.quantile(rms, 0.99)), 6)
 

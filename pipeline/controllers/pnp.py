@@ -27,8 +27,9 @@ def camera_pose_from_points(points_mm: np.ndarray, image_px: np.ndarray, intrins
     obj = np.ascontiguousarray(points_mm, dtype=np.float64).reshape(-1, 1, 3)
     img = np.ascontiguousarray(image_px, dtype=np.float64).reshape(-1, 1, 2)
     if obj.shape[0] != img.shape[0] or obj.shape[0] < 4:
-        raise ControllerError(f"PnP needs the same number (≥ 4) of 3-D and image points, got "
-                              f"{obj.shape[0]} and {img.shape[0]}")
+        raise ControllerError(
+            f"PnP needs the same number (≥ 4) of 3-D and image points, got {obj.shape[0]} and {img.shape[0]}"
+        )
     if not np.all(np.isfinite(img)):
         raise DescriptorError("PnP: image points are not finite")
     k = np.asarray(intrinsic_matrix, dtype=np.float64)
@@ -74,15 +75,15 @@ def rig_pose_from_points(
     observed = {c: np.asarray(image_px[c], dtype=np.float64) for c in names}
     for c in names:
         if observed[c].shape != (pts.shape[0], 2):
-            raise ControllerError(f"rig pose: camera {c!r} gives {observed[c].shape} image points for "
-                                  f"{pts.shape[0]} 3-D points")
+            raise ControllerError(
+                f"rig pose: camera {c!r} gives {observed[c].shape} image points for {pts.shape[0]} 3-D points"
+            )
         if not np.all(np.isfinite(observed[c])):
             raise DescriptorError(f"rig pose: camera {c!r} image points are not finite")
 
     def residuals(x: np.ndarray) -> np.ndarray:
         rig_obj = Pose(Rotation.from_rotvec(x[:3]), x[3:])
-        return np.concatenate([(_project(k, (cam_rig[c] @ rig_obj).apply(pts)) - observed[c]).ravel()
-                               for c in names])
+        return np.concatenate([(_project(k, (cam_rig[c] @ rig_obj).apply(pts)) - observed[c]).ravel() for c in names])
 
     start = obj_rig.inverse()
     x0 = np.concatenate([start.rotation.as_rotvec(), start.translation_mm])

@@ -24,15 +24,23 @@ from pipeline.errors import ControllerError
 class PointTracker:
     """Numbered dot positions (px) in one camera's images, in the order of ``points_mm``."""
 
-    def __init__(self, camera: str, reference_image: np.ndarray, rig: StereoRig, points_mm: np.ndarray,
-                 descriptor: PointsDescriptor | None = None) -> None:
+    def __init__(
+        self,
+        camera: str,
+        reference_image: np.ndarray,
+        rig: StereoRig,
+        points_mm: np.ndarray,
+        descriptor: PointsDescriptor | None = None,
+    ) -> None:
         pts = np.asarray(points_mm, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 4 or not np.all(np.isfinite(pts)):
             raise ControllerError(f"points_mm must be at least 4 finite 3-D points (N, 3), got shape {pts.shape}")
         self.descriptor = descriptor or PointsDescriptor(n_points=pts.shape[0])
         if self.descriptor.n_points != pts.shape[0]:
-            raise ControllerError(f"the points descriptor looks for {self.descriptor.n_points} dots, the "
-                                  f"scene has {pts.shape[0]} 3-D points")
+            raise ControllerError(
+                f"the points descriptor looks for {self.descriptor.n_points} dots, the "
+                f"scene has {pts.shape[0]} 3-D points"
+            )
         self.camera = camera
         self.points_mm = pts
         self.state: dict[str, Any] = self.descriptor.reference(reference_image)
@@ -46,9 +54,11 @@ class PointTracker:
         gaps = np.linalg.norm(projected[:, None] - projected[None], axis=2)[np.triu_indices(len(pts), 1)]
         worst = float(np.sqrt(cost[rows, cols].max()))
         if worst > gaps.min() / 3.0:
-            raise ControllerError(f"camera {camera!r}: the reference dots do not match the 3-D points' "
-                                  f"projections at the reference pose (a dot is {worst:.1f} px from its "
-                                  f"point, the points are {gaps.min():.1f} px apart)")
+            raise ControllerError(
+                f"camera {camera!r}: the reference dots do not match the 3-D points' "
+                f"projections at the reference pose (a dot is {worst:.1f} px from its "
+                f"point, the points are {gaps.min():.1f} px apart)"
+            )
         self.reference_px = found[self._order]
 
     def detect(self, image: np.ndarray) -> np.ndarray:

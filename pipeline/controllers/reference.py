@@ -58,12 +58,24 @@ def reference_material(dataset: str, cameras: list[str]) -> ReferenceMaterial:
         if img is None:
             raise PipelineError(f"{png}: reference image not found (the recording has no camera {cam!r}?)")
         images[cam] = img
-    return ReferenceMaterial(dataset, images, ref.get("scene"), ref.get("scene_settings"), ref["camera"],
-                             float(ref["rotation_center_mm"]), ref.get("perturbation"))
+    return ReferenceMaterial(
+        dataset,
+        images,
+        ref.get("scene"),
+        ref.get("scene_settings"),
+        ref["camera"],
+        float(ref["rotation_center_mm"]),
+        ref.get("perturbation"),
+    )
 
 
-def save_controller(out: Outputs, model: str, info: dict[str, Any], images: dict[str, np.ndarray],
-                    arrays: dict[str, np.ndarray] | None = None) -> None:
+def save_controller(
+    out: Outputs,
+    model: str,
+    info: dict[str, Any],
+    images: dict[str, np.ndarray],
+    arrays: dict[str, np.ndarray] | None = None,
+) -> None:
     """Stage ``data/models/<model>.{safetensors,json}`` of a peer controller in ``out``."""
     prefix = paths.model_prefix(model)
     tensors = {f"reference_image.{c}": np.ascontiguousarray(img, dtype=np.uint8) for c, img in sorted(images.items())}
@@ -94,8 +106,9 @@ def peer_info(controller: str, cfg: Any, params: Any, ref: ReferenceMaterial) ->
     """What every peer controller's model file records: its settings and what it was made from."""
     ds = params.datasets.get(cfg.dataset)
     if ds is None:
-        raise PipelineError(f"models: a {controller} controller needs a simulated dataset's pose ranges; "
-                            f"{cfg.dataset!r} is an import")
+        raise PipelineError(
+            f"models: a {controller} controller needs a simulated dataset's pose ranges; {cfg.dataset!r} is an import"
+        )
     return {
         "controller": controller,
         "settings": cfg.model_dump(mode="json"),

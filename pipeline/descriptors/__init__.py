@@ -21,5 +21,14 @@ from pipeline.descriptors.base import (
 
 DESCRIPTOR_NAMES: tuple[str, ...] = DESCRIPTORS.names()
 
-__all__ = ["DESCRIPTORS", "DESCRIPTOR_NAMES", "Descriptor", "build_descriptor", "checked_state", "checked_values",
-           "checked_values_of", "settings_class", "settings_key"]
+__all__ = [
+    "DESCRIPTORS",
+    "DESCRIPTOR_NAMES",
+    "Descriptor",
+    "build_descriptor",
+    "checked_state",
+    "checked_values",
+    "checked_values_of",
+    "settings_class",
+    "settings_key",
+]

@@ -101,8 +101,7 @@ def checked_values(descriptor: Descriptor, values: Any) -> np.ndarray:
     return v
 
 
-def checked_values_of(descriptor: Descriptor, images: list[np.ndarray],
-                      references: list[dict[str, Any]]) -> np.ndarray:
+def checked_values_of(descriptor: Descriptor, images: list[np.ndarray], references: list[dict[str, Any]]) -> np.ndarray:
     """The checked vectors ``float64 (n, len(columns))`` of ``n`` images, each with its reference.
 
     Through the descriptor's ``compute_many`` if it has one (one pass for all the images), else
@@ -110,14 +109,20 @@ def checked_values_of(descriptor: Descriptor, images: list[np.ndarray],
     """
     many = getattr(descriptor, "compute_many", None)
     if many is None:
-        return np.stack([checked_values(descriptor, descriptor.compute(image, reference))
-                         for image, reference in zip(images, references)])
+        return np.stack(
+            [
+                checked_values(descriptor, descriptor.compute(image, reference))
+                for image, reference in zip(images, references)
+            ]
+        )
     v = np.asarray(many(images, references), dtype=np.float64)
     if v.shape == (len(images), len(descriptor.columns)) and np.isfinite(v).all():
         return v
     if v.ndim != 2 or len(v) != len(images):
-        raise DescriptorError(f"{descriptor.name}: gave {v.shape} values for {len(images)} images, "
-                              f"expected ({len(images)}, {len(descriptor.columns)})")
+        raise DescriptorError(
+            f"{descriptor.name}: gave {v.shape} values for {len(images)} images, "
+            f"expected ({len(images)}, {len(descriptor.columns)})"
+        )
     return np.stack([checked_values(descriptor, row) for row in v])  # raises, naming the row's columns
 
 

@@ -87,17 +87,20 @@ class CorrelationDescriptor:
         xs = np.arange(m, w - s - m + 1, self.settings.grid_step_px)
         ys = np.arange(m, h - s - m + 1, self.settings.grid_step_px)
         if not len(xs) or not len(ys):
-            raise DescriptorError(f"correlation: a {w}×{h} image has no room for {s}px windows "
-                                  f"in {self.search_px}px search areas")
+            raise DescriptorError(
+                f"correlation: a {w}×{h} image has no room for {s}px windows in {self.search_px}px search areas"
+            )
         best: dict[int, tuple[float, int, int]] = {}
         for y in ys:
             for x in xs:
-                window = img[y:y + s, x:x + s]
+                window = img[y : y + s, x : x + s]
                 if float(window.std()) < self.settings.min_texture_grey:
                     continue
-                area = img[y - m:y + s + m, x - m:x + s + m]
+                area = img[y - m : y + s + m, x - m : x + s + m]
                 r = cv2.matchTemplate(area, window, cv2.TM_CCOEFF_NORMED)
-                r[max(m - EXCLUSION_PX, 0):m + EXCLUSION_PX + 1, max(m - EXCLUSION_PX, 0):m + EXCLUSION_PX + 1] = -1.0
+                r[
+                    max(m - EXCLUSION_PX, 0) : m + EXCLUSION_PX + 1, max(m - EXCLUSION_PX, 0) : m + EXCLUSION_PX + 1
+                ] = -1.0
                 second = float(r.max())
                 # quadrant of the window centre about the image centre
                 q = int(x + s / 2 >= w / 2) + 2 * int(y + s / 2 >= h / 2)
@@ -106,11 +109,12 @@ class CorrelationDescriptor:
         if len(best) < N_WINDOWS:
             raise DescriptorError(
                 f"correlation: found textured windows in {len(best)} of 4 image quadrants "
-                f"(std < {self.settings.min_texture_grey:g} grey levels elsewhere; object lost or featureless)")
+                f"(std < {self.settings.min_texture_grey:g} grey levels elsewhere; object lost or featureless)"
+            )
         corners = [best[q][1:] for q in range(N_WINDOWS)]
         return {
             "windows_px": [list(c) for c in corners],  # top-left (x, y) of each window
-            "templates": [img[y:y + s, x:x + s].tolist() for x, y in corners],
+            "templates": [img[y : y + s, x : x + s].tolist() for x, y in corners],
             "uniqueness": [round(1.0 - best[q][0], 6) for q in range(N_WINDOWS)],
         }
 
@@ -124,9 +128,10 @@ class CorrelationDescriptor:
         for k, ((x, y), tmpl) in enumerate(zip(reference["windows_px"], reference["templates"])):
             x0, y0 = x - m, y - m
             if x0 < 0 or y0 < 0 or x0 + self.search_px > w or y0 + self.search_px > h:
-                raise DescriptorError(f"correlation: window {k}: its search area at ({x0}, {y0}) is off the "
-                                      f"{w}×{h} image")
-            area = img[y0:y0 + self.search_px, x0:x0 + self.search_px]
+                raise DescriptorError(
+                    f"correlation: window {k}: its search area at ({x0}, {y0}) is off the {w}×{h} image"
+                )
+            area = img[y0 : y0 + self.search_px, x0 : x0 + self.search_px]
             template = np.asarray(tmpl, dtype=np.uint8)
             r = cv2.matchTemplate(area, template, cv2.TM_CCOEFF_NORMED)
             if not np.all(np.isfinite(r)):
@@ -134,11 +139,13 @@ class CorrelationDescriptor:
             i, j = np.unravel_index(int(np.argmax(r)), r.shape)
             peak = float(r[i, j])
             if peak < self.settings.min_correlation:
-                raise DescriptorError(f"correlation: window {k}: best match {peak:.2f} < "
-                                      f"{self.settings.min_correlation:g} (object lost)")
+                raise DescriptorError(
+                    f"correlation: window {k}: best match {peak:.2f} < {self.settings.min_correlation:g} (object lost)"
+                )
             if i in (0, r.shape[0] - 1) or j in (0, r.shape[1] - 1):
-                raise DescriptorError(f"correlation: window {k}: best match at the edge of its search area "
-                                      f"(moved more than {m} px; lost)")
+                raise DescriptorError(
+                    f"correlation: window {k}: best match at the edge of its search area (moved more than {m} px; lost)"
+                )
             di = _parabola_peak(r[i - 1, j], r[i, j], r[i + 1, j])
             dj = _parabola_peak(r[i, j - 1], r[i, j], r[i, j + 1])
             out[2 * k] = x0 + j + dj + (s - 1) / 2.0

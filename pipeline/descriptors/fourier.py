@@ -95,7 +95,7 @@ class FourierDescriptor:
     def image_error_px(self, values: np.ndarray, reference_values: np.ndarray) -> float:
         """Distance (px) between the contours' centroids, D₀ of the two vectors."""
         k = 2 * self.n_harmonics
-        dv = np.asarray(values)[k:k + 2] - np.asarray(reference_values)[k:k + 2]
+        dv = np.asarray(values)[k : k + 2] - np.asarray(reference_values)[k : k + 2]
         return float(np.hypot(*dv))
 
     def contour_from_values(self, values: np.ndarray, n_points: int = 128) -> np.ndarray:
@@ -111,8 +111,9 @@ class FourierDescriptor:
         return [("contour", Polyline(self.contour_from_values(values), closed=True))]
 
 
-def outer_contour(image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int,
-                  upsample: int = 1, contour: str = "pixels") -> np.ndarray:
+def outer_contour(
+    image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int, upsample: int = 1, contour: str = "pixels"
+) -> np.ndarray:
     """Outer contour (K, 2) (px) of the largest dark object of a uint8 grey image.
 
     ``upsample > 1`` thresholds a bilinear ``upsample``× enlargement of the image, which
@@ -127,16 +128,15 @@ def outer_contour(image: np.ndarray, block_px: int, offset_grey: float, min_area
     if upsample > 1:
         image = cv2.resize(image, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_LINEAR)
     block = (block_px * upsample) | 1  # odd, as OpenCV wants
-    binary = cv2.adaptiveThreshold(image, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
-                                   block, offset_grey)
+    binary = cv2.adaptiveThreshold(image, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, block, offset_grey)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
     if count < 2:
         raise DescriptorError("fourier: no object in the image (empty contour)")
     largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     if stats[largest, cv2.CC_STAT_AREA] < min_area_px * upsample**2:
         raise DescriptorError(
-            f"fourier: the largest object has {stats[largest, cv2.CC_STAT_AREA]} px (< {min_area_px}); "
-            f"object lost")
+            f"fourier: the largest object has {stats[largest, cv2.CC_STAT_AREA]} px (< {min_area_px}); object lost"
+        )
     mask = (labels == largest).astype(np.uint8)
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     return _in_image_px(max(contours, key=len).reshape(-1, 2).astype(np.float64), upsample)
@@ -152,8 +152,9 @@ def _in_image_px(contour: np.ndarray, upsample: int) -> np.ndarray:
     return contour
 
 
-def threshold_isoline(image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int,
-                      upsample: int = 1) -> np.ndarray:
+def threshold_isoline(
+    image: np.ndarray, block_px: int, offset_grey: float, min_area_px: int, upsample: int = 1
+) -> np.ndarray:
     """The outer iso-line (K, 2) (px) of the largest dark object: where ``image`` crosses
     ``mean − offset_grey`` (the mean over a ``block_px`` square, as ``cv2.adaptiveThreshold``
     takes it, but unrounded), by marching squares with linear interpolation between pixel
@@ -187,8 +188,9 @@ def threshold_isoline(image: np.ndarray, block_px: int, offset_grey: float, min_
     if best is None:
         raise DescriptorError("fourier: no object in the image (empty contour)")
     if best_area < min_area_px * upsample**2:
-        raise DescriptorError(f"fourier: the largest object has {best_area / upsample**2:.0f} px (< {min_area_px}); "
-                              f"object lost")
+        raise DescriptorError(
+            f"fourier: the largest object has {best_area / upsample**2:.0f} px (< {min_area_px}); object lost"
+        )
     return _in_image_px(best[:-1, ::-1] - 1.0, upsample)  # (x, y) without the padding
 
 
@@ -215,5 +217,7 @@ def normalised_coefficients(samples_px: np.ndarray, n_harmonics: int) -> np.ndar
         # Clockwise on screen: reverse so that D₁ dominates and its phase is meaningful.
         return normalised_coefficients(samples_px[::-1], n_harmonics)
     d1 = complex(d[n_harmonics + 1])
-    phi1 = math.atan2(d1.imag, d1.real)  # np.angle's value, but the C library's on every CPU (pipeline/portable_math.py)
+    phi1 = math.atan2(
+        d1.imag, d1.real
+    )  # np.angle's value, but the C library's on every CPU (pipeline/portable_math.py)
     return d * np.exp(-1j * orders * phi1)

@@ -359,8 +359,11 @@ def _shape(s: list[list[float]], m00: float, h: int, w: int, reference_axis: Any
     if reference_axis is None:
         flip = v1 < 0
     else:  # the reference state's [v1, v2] (JSON), or any array of two values
-        ref1, ref2 = (reference_axis if len(reference_axis) == 2
-                      else np.asarray(reference_axis, dtype=np.float64).reshape(2).tolist())
+        ref1, ref2 = (
+            reference_axis
+            if len(reference_axis) == 2
+            else np.asarray(reference_axis, dtype=np.float64).reshape(2).tolist()
+        )
         flip = v1 * float(ref1) + v2 * float(ref2) < 0
     if flip:
         v1, v2 = -v1, -v2

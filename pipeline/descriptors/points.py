@@ -139,8 +139,6 @@ def detect_dots(image: np.ndarray, n_points: int, min_area_px: int = 2, window_p
             continue
         blobs.append((m["m00"], u0 + m["m10"] / m["m00"], v0 + m["m01"] / m["m00"]))
     if len(blobs) < n_points:
-        raise DescriptorError(
-            f"points: found {len(blobs)} of {n_points} dots in the image (object lost)"
-        )
+        raise DescriptorError(f"points: found {len(blobs)} of {n_points} dots in the image (object lost)")
     blobs.sort(key=lambda b: -b[0])  # keep the n most massive; the rest is noise or clutter
     return np.array([[u, v] for _, u, v in blobs[:n_points]], dtype=np.float64)

@@ -91,8 +91,14 @@ class Occluder:
         return np.where((cover >= 0.5) & (depth > 0), depth, np.inf)
 
 
-def _covered(cfg: OccluderConfig, camera: PinholeCamera, center_px: np.ndarray, half_size_px: float,
-             v_px: np.ndarray, u_px: np.ndarray) -> np.ndarray:
+def _covered(
+    cfg: OccluderConfig,
+    camera: PinholeCamera,
+    center_px: np.ndarray,
+    half_size_px: float,
+    v_px: np.ndarray,
+    u_px: np.ndarray,
+) -> np.ndarray:
     """Pixel centres inside the plate's image in the reference view (the plate faces the camera there)."""
     du, dv = u_px - center_px[0], v_px - center_px[1]
     if cfg.shape == "disc":
@@ -109,8 +115,10 @@ def place_occluder(cfg: OccluderConfig, scene, rig: StereoRig, where: str) -> Oc
     camera = rig.camera
     nearest = min(float(np.min(scene.depth_mm(camera, rig.camera_in_rig(c)))) for c in ("left", "right"))
     if cfg.distance_mm >= nearest:
-        raise ParamsError(f"{where}.distance_mm: {cfg.distance_mm:g} mm is not in front of the scene (its nearest "
-                          f"surface is {nearest:.0f} mm from the reference pose); the plate must be nearer")
+        raise ParamsError(
+            f"{where}.distance_mm: {cfg.distance_mm:g} mm is not in front of the scene (its nearest "
+            f"surface is {nearest:.0f} mm from the reference pose); the plate must be nearer"
+        )
     left = rig.camera_in_rig("left")
     mask = scene.object_mask(camera, left)
     total = int(mask.sum())

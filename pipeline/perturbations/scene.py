@@ -81,8 +81,9 @@ class PerturbedScene:
         """The object's pixels still seen past the occluder."""
         mask = self.base.object_mask(camera, camera_pose)
         if self.occluder is not None:
-            mask &= ~np.isfinite(self.occluder.depth_mm(camera, camera_pose,
-                                                        None if conditions is None else conditions.time_s))
+            mask &= ~np.isfinite(
+                self.occluder.depth_mm(camera, camera_pose, None if conditions is None else conditions.time_s)
+            )
         return mask
 
 
@@ -94,23 +95,32 @@ def perturbed_scene(scene_cfg: Any, perturbation: PerturbationConfig | None, rig
     """
     from pipeline.scenes import build_scene
 
-    if perturbation is None or (perturbation.occluder is None and perturbation.defects is None
-                                and perturbation.lighting is None):
+    if perturbation is None or (
+        perturbation.occluder is None and perturbation.defects is None and perturbation.lighting is None
+    ):
         return build_scene(scene_cfg)
     base = build_scene(scene_cfg, defects=perturbation.defects)
-    occluder = (place_occluder(perturbation.occluder, base, rig, f"{where}.occluder")
-                if perturbation.occluder is not None else None)
+    occluder = (
+        place_occluder(perturbation.occluder, base, rig, f"{where}.occluder")
+        if perturbation.occluder is not None
+        else None
+    )
     return PerturbedScene(base, perturbation, occluder)
 
 
 def scene_for(params: Any, scene: str, perturbation: str, where: str) -> Any:
     """The simulator's ``scenes.<scene>`` under ``perturbations.<perturbation>`` (``where``: the key naming it)."""
-    return perturbed_scene(params.scene(scene), params.perturbation(perturbation), StereoRig.from_config(params.camera),
-                           f"perturbations.{perturbation} ({where})")
+    return perturbed_scene(
+        params.scene(scene),
+        params.perturbation(perturbation),
+        StereoRig.from_config(params.camera),
+        f"perturbations.{perturbation} ({where})",
+    )
 
 
-def pushed_starts(params: Any, perturbation: str, scene: Any, displacements: list[np.ndarray],
-                  center_mm: float) -> list[np.ndarray]:
+def pushed_starts(
+    params: Any, perturbation: str, scene: Any, displacements: list[np.ndarray], center_mm: float
+) -> list[np.ndarray]:
     """``displacements`` with part of the object pushed out of view, if the perturbation moves starts."""
     from pipeline.perturbations.starts import push_out_all
 

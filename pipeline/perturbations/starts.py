@@ -53,8 +53,9 @@ class ObjectPoints:
         return float(1.0 - inside.mean())
 
 
-def pushed_out(points: ObjectPoints, displacement: np.ndarray, direction_rad: float, fraction: float,
-               center_mm: float) -> np.ndarray:
+def pushed_out(
+    points: ObjectPoints, displacement: np.ndarray, direction_rad: float, fraction: float, center_mm: float
+) -> np.ndarray:
     """``displacement`` moved sideways along ``direction_rad`` until ``fraction`` of the object is out of view.
 
     The first distance on a 2 mm grid that reaches it, refined by bisection to 0.01 mm; the
@@ -83,8 +84,9 @@ def pushed_out(points: ObjectPoints, displacement: np.ndarray, direction_rad: fl
     return d + hi * step
 
 
-def push_out_all(cfg: StartConfig, scene, rig: StereoRig, displacements: list[np.ndarray],
-                 center_mm: float) -> list[np.ndarray]:
+def push_out_all(
+    cfg: StartConfig, scene, rig: StereoRig, displacements: list[np.ndarray], center_mm: float
+) -> list[np.ndarray]:
     """Every displacement pushed out (:func:`pushed_out`), each along its own direction from ``cfg.seed``."""
     points = ObjectPoints(scene, rig)
     angles = np.random.default_rng(cfg.seed).uniform(0.0, 2.0 * np.pi, len(displacements))

@@ -75,8 +75,10 @@ def image_to_grey(msg: Any, mono16_full_scale: int) -> np.ndarray:
     if h < 1 or w < 1:
         raise _Bad(f"image is {w}×{h}")
     if step < row_bytes or data.size != h * step:
-        raise _Bad(f"{encoding} image data has {data.size} bytes, expected {h} rows × step {step} "
-                   f"(≥ {row_bytes}) for a {w}×{h} image")
+        raise _Bad(
+            f"{encoding} image data has {data.size} bytes, expected {h} rows × step {step} "
+            f"(≥ {row_bytes}) for a {w}×{h} image"
+        )
     rows = data.reshape(h, step)[:, :row_bytes]
     if encoding == "mono8":
         return rows.copy()
@@ -90,8 +92,7 @@ def image_to_grey(msg: Any, mono16_full_scale: int) -> np.ndarray:
 def ros_pose(position_m: Any, quaternion_xyzw: Any) -> Pose:
     """The :class:`Pose` (mm) of a ROS position (m) and unit quaternion (x, y, z, w)."""
     t = np.array([position_m.x, position_m.y, position_m.z], dtype=np.float64)
-    q = np.array([quaternion_xyzw.x, quaternion_xyzw.y, quaternion_xyzw.z, quaternion_xyzw.w],
-                 dtype=np.float64)
+    q = np.array([quaternion_xyzw.x, quaternion_xyzw.y, quaternion_xyzw.z, quaternion_xyzw.w], dtype=np.float64)
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
         raise _Bad(f"pose is not finite (position {t.tolist()} m, quaternion {q.tolist()})")
     if np.abs(t).max() > MAX_POSITION_M:
@@ -192,16 +193,22 @@ def mcap_files(path: Path) -> list[Path]:
     except Exception as err:  # not YAML, not a mapping, no rosbag2 key
         raise RecordingError(f"{meta_path}: not a rosbag2 metadata file ({type(err).__name__}: {err})") from None
     if storage != "mcap":
-        raise RecordingError(f"{meta_path}: storage {storage!r}; only MCAP bags can be imported "
-                             f"(convert with `ros2 bag convert`)")
+        raise RecordingError(
+            f"{meta_path}: storage {storage!r}; only MCAP bags can be imported (convert with `ros2 bag convert`)"
+        )
     if compression and compression.upper() != "NONE":
-        raise RecordingError(f"{meta_path}: file-level compression {compression!r} is not supported; "
-                             f"decompress the bag first (MCAP chunk compression is fine)")
+        raise RecordingError(
+            f"{meta_path}: file-level compression {compression!r} is not supported; "
+            f"decompress the bag first (MCAP chunk compression is fine)"
+        )
     files = [path / n for n in names]
     missing = [str(f) for f in files if not f.is_file()]
     if not files or missing:
-        raise RecordingError(f"{meta_path}: lists no MCAP file" if not files
-                             else f"{meta_path}: listed files are missing: {', '.join(missing)}")
+        raise RecordingError(
+            f"{meta_path}: lists no MCAP file"
+            if not files
+            else f"{meta_path}: listed files are missing: {', '.join(missing)}"
+        )
     return files
 
 
@@ -228,8 +235,10 @@ def _records(file: Path) -> Iterator[Any]:
         raise
     except Exception as err:  # bad magic, truncation, CRC mismatch, bad compression, ...
         reason = f"{type(err).__name__}: {err}" if str(err) else type(err).__name__
-        raise RecordingError(f"{file}: not a complete, readable MCAP file (read {count} "
-                             f"record{'' if count == 1 else 's'}, then {reason})") from None
+        raise RecordingError(
+            f"{file}: not a complete, readable MCAP file (read {count} "
+            f"record{'' if count == 1 else 's'}, then {reason})"
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -277,16 +286,22 @@ def read_foreign(cfg: ImportConfig, camera: CameraConfig, name: str) -> Imported
         if topic not in topics:
             present = ", ".join(f"{t} ({'/'.join(sorted(i.types))})" for t, i in sorted(topics.items()))
             where = f"{key}.reference.topic" if role == "reference" else f"{key}.topics.{role}"
-            raise RecordingError(f"{path}: missing topic {topic} ({where}); the recording has: "
-                                 f"{present or 'no topics'}")
+            raise RecordingError(
+                f"{path}: missing topic {topic} ({where}); the recording has: {present or 'no topics'}"
+            )
         if not timed[role]:
             raise RecordingError(f"{path}: topic {topic} has no messages")
     return _pair_and_label(cfg, key, path, files, roles, timed)
 
 
 def _read_file(
-    file: Path, roles: dict[str, str], cfg: ImportConfig, key: str, shape: tuple[int, int],
-    topics: dict[str, _TopicInfo], timed: dict[str, list[_Timed]],
+    file: Path,
+    roles: dict[str, str],
+    cfg: ImportConfig,
+    key: str,
+    shape: tuple[int, int],
+    topics: dict[str, _TopicInfo],
+    timed: dict[str, list[_Timed]],
 ) -> None:
     """One streaming pass over ``file``: note every topic, convert the mapped ones into ``timed``."""
     role_of = {t: r for r, t in roles.items()}
@@ -304,8 +319,9 @@ def _read_file(
         elif isinstance(record, Message):
             channel = channels.get(record.channel_id)
             if channel is None:
-                raise RecordingError(f"{file}: message on channel {record.channel_id}, "
-                                     f"which no channel record declares")
+                raise RecordingError(
+                    f"{file}: message on channel {record.channel_id}, which no channel record declares"
+                )
             info = topics[channel.topic]
             index, info.count = info.count, info.count + 1
             role = role_of.get(channel.topic)
@@ -322,30 +338,32 @@ def _read_file(
                 msg = decoder(record.data)
                 stamp = _stamp_ns(msg, record.log_time, cfg.stamp, marker=role == "reference")
             except Exception as err:  # truncated CDR, wrong layout for the schema
-                raise RecordingError(f"{where}: cannot decode the {type_name} message "
-                                     f"({type(err).__name__}: {err})") from None
+                raise RecordingError(
+                    f"{where}: cannot decode the {type_name} message ({type(err).__name__}: {err})"
+                ) from None
             where = f"{where} (stamp {_seconds(stamp)})"
             try:
                 value = _convert(role, msg, type_name, cfg, shape)
             except _Bad as err:
                 raise RecordingError(f"{where}: {err}") from None
             except (AttributeError, TypeError, ValueError) as err:  # a schema without the fields
-                raise RecordingError(f"{where}: not a usable {type_name} message "
-                                     f"({type(err).__name__}: {err})") from None
+                raise RecordingError(
+                    f"{where}: not a usable {type_name} message ({type(err).__name__}: {err})"
+                ) from None
             timed[role].append(_Timed(file, index, stamp, value))
 
 
-def _decoder(where: str, factory: DecoderFactory, channel: Channel, schema: Schema | None,
-             type_name: str) -> Any:
+def _decoder(where: str, factory: DecoderFactory, channel: Channel, schema: Schema | None, type_name: str) -> Any:
     try:
         decoder = factory.decoder_for(channel.message_encoding, schema)
     except Exception as err:
-        raise RecordingError(f"{where}: cannot parse the {type_name} schema "
-                             f"({type(err).__name__}: {err})") from None
+        raise RecordingError(f"{where}: cannot parse the {type_name} schema ({type(err).__name__}: {err})") from None
     if decoder is None:
-        raise RecordingError(f"{where}: message encoding {channel.message_encoding!r} with schema "
-                             f"encoding {schema.encoding if schema else None!r}; expected ROS 2 "
-                             f"'cdr' with 'ros2msg' schemas")
+        raise RecordingError(
+            f"{where}: message encoding {channel.message_encoding!r} with schema "
+            f"encoding {schema.encoding if schema else None!r}; expected ROS 2 "
+            f"'cdr' with 'ros2msg' schemas"
+        )
     return decoder
 
 
@@ -354,8 +372,10 @@ def _convert(role: str, msg: Any, type_name: str, cfg: ImportConfig, shape: tupl
     if role in ("left", "right"):
         grey = image_to_grey(msg, cfg.mono16_full_scale)
         if grey.shape != shape:
-            raise _Bad(f"image is {grey.shape[1]}×{grey.shape[0]}, params camera is "
-                       f"{shape[1]}×{shape[0]} (camera.width_px, camera.height_px)")
+            raise _Bad(
+                f"image is {grey.shape[1]}×{grey.shape[0]}, params camera is "
+                f"{shape[1]}×{shape[0]} (camera.width_px, camera.height_px)"
+            )
         return grey
     if role == "pose":
         return pose_of_message(msg, _canonical(type_name))
@@ -375,8 +395,10 @@ def _check_type(where: str, role: str, type_name: str, cfg: ImportConfig, key: s
     if role == "pose":
         allowed = POSE_TYPES if cfg.pose_type == "auto" else (f"geometry_msgs/msg/{cfg.pose_type}",)
         if name not in allowed:
-            raise RecordingError(f"{where}: type {type_name}, but {key}.topics.pose must be "
-                                 f"{' or '.join(allowed)} ({key}.pose_type: {cfg.pose_type})")
+            raise RecordingError(
+                f"{where}: type {type_name}, but {key}.topics.pose must be "
+                f"{' or '.join(allowed)} ({key}.pose_type: {cfg.pose_type})"
+            )
 
 
 def _sorted_unique(items: list[_Timed], topic: str) -> list[_Timed]:
@@ -388,7 +410,11 @@ def _sorted_unique(items: list[_Timed], topic: str) -> list[_Timed]:
 
 
 def _pair_and_label(
-    cfg: ImportConfig, key: str, path: Path, files: list[Path], roles: dict[str, str],
+    cfg: ImportConfig,
+    key: str,
+    path: Path,
+    files: list[Path],
+    roles: dict[str, str],
     timed: dict[str, list[_Timed]],
 ) -> ImportedRecording:
     tol = int(round(cfg.pair_tolerance_ms * 1e6))
@@ -407,12 +433,16 @@ def _pair_and_label(
         if cfg.unpaired == "error":
             if np.any(right_of < 0):
                 m = left[int(np.flatnonzero(right_of < 0)[0])]
-                raise RecordingError(f"{m.where(roles['left'])}: no image on {roles['right']} within "
-                                     f"{cfg.pair_tolerance_ms:g} ms (unpaired stereo frame; {hint})")
+                raise RecordingError(
+                    f"{m.where(roles['left'])}: no image on {roles['right']} within "
+                    f"{cfg.pair_tolerance_ms:g} ms (unpaired stereo frame; {hint})"
+                )
             if lonely_right:
                 m = right[lonely_right[0]]
-                raise RecordingError(f"{m.where(roles['right'])}: no image on {roles['left']} within "
-                                     f"{cfg.pair_tolerance_ms:g} ms (unpaired stereo frame; {hint})")
+                raise RecordingError(
+                    f"{m.where(roles['right'])}: no image on {roles['left']} within "
+                    f"{cfg.pair_tolerance_ms:g} ms (unpaired stereo frame; {hint})"
+                )
         keep &= right_of >= 0
         dropped["left"] = int(np.sum(right_of < 0))
         dropped["right"] = len(lonely_right)
@@ -423,36 +453,45 @@ def _pair_and_label(
     no_pose = np.abs(pose_ns[pose_of] - left_ns) > tol
     if cfg.unpaired == "error" and np.any(no_pose & keep):
         m = left[int(np.flatnonzero(no_pose & keep)[0])]
-        raise RecordingError(f"{m.where(roles['left'])}: no pose on {roles['pose']} within "
-                             f"{cfg.pair_tolerance_ms:g} ms ({hint})")
+        raise RecordingError(
+            f"{m.where(roles['left'])}: no pose on {roles['pose']} within {cfg.pair_tolerance_ms:g} ms ({hint})"
+        )
     dropped["pose"] = int(np.sum(no_pose & keep))
     keep &= ~no_pose
     chosen = np.flatnonzero(keep)
     if len(chosen) == 0:
-        raise RecordingError(f"{path}: no image has a partner and a pose within "
-                             f"{cfg.pair_tolerance_ms:g} ms ({key}.pair_tolerance_ms)")
+        raise RecordingError(
+            f"{path}: no image has a partner and a pose within {cfg.pair_tolerance_ms:g} ms ({key}.pair_tolerance_ms)"
+        )
 
     if cfg.reference.index is not None:
         ref = cfg.reference.index
         if ref >= len(chosen):
-            raise RecordingError(f"{path}: {key}.reference.index is {ref}, but the recording has "
-                                 f"{len(chosen)} stereo pairs")
+            raise RecordingError(
+                f"{path}: {key}.reference.index is {ref}, but the recording has {len(chosen)} stereo pairs"
+            )
     else:
         markers = timed["reference"]
         if len(markers) != 1:
-            raise RecordingError(f"{path}: topic {roles['reference']} ({key}.reference.topic) has "
-                                 f"{len(markers)} messages; the reference marker must be one")
+            raise RecordingError(
+                f"{path}: topic {roles['reference']} ({key}.reference.topic) has "
+                f"{len(markers)} messages; the reference marker must be one"
+            )
         mark = markers[0].stamp_ns
         ref = int(nearest(left_ns[chosen], np.array([mark]))[0])
         if abs(int(left_ns[chosen[ref]]) - mark) > tol:
-            raise RecordingError(f"{markers[0].where(roles['reference'])}: no stereo pair within "
-                                 f"{cfg.pair_tolerance_ms:g} ms of the reference marker")
+            raise RecordingError(
+                f"{markers[0].where(roles['reference'])}: no stereo pair within "
+                f"{cfg.pair_tolerance_ms:g} ms of the reference marker"
+            )
     n_other = len(chosen) - 1
     n_test = int(round(cfg.test_fraction * n_other))
     if n_test < 1 or n_other - n_test < 1:
-        raise RecordingError(f"{path}: {len(chosen)} stereo pairs leave {n_other - n_test} train and "
-                             f"{n_test} test samples at {key}.test_fraction {cfg.test_fraction:g}; "
-                             f"need at least one of each")
+        raise RecordingError(
+            f"{path}: {len(chosen)} stereo pairs leave {n_other - n_test} train and "
+            f"{n_test} test samples at {key}.test_fraction {cfg.test_fraction:g}; "
+            f"need at least one of each"
+        )
     splits = split_labels(n_other, cfg.test_fraction, cfg.seed)
     splits.insert(ref, "reference")
 

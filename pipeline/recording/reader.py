@@ -69,8 +69,7 @@ def _decode_image(path: Path, topic: str, msg: Any) -> np.ndarray:
 def _mono8(path: Path, topic: str, msg: Any) -> np.ndarray:
     if msg.encoding != "mono8":
         raise RecordingError(
-            f"{path}: topic {topic}: image encoding {msg.encoding!r} is not supported here "
-            f"(expected 'mono8')"
+            f"{path}: topic {topic}: image encoding {msg.encoding!r} is not supported here (expected 'mono8')"
         )
     h, w, step = int(msg.height), int(msg.width), int(msg.step)
     data = np.frombuffer(bytes(msg.data), dtype=np.uint8)
@@ -107,9 +106,7 @@ def read_recording(path: Path | str) -> Recording:
                     channel = channels[record.channel_id]
                     dec = decoders.get(record.channel_id)
                     if dec is None:
-                        dec = factory.decoder_for(
-                            channel.message_encoding, schemas.get(channel.schema_id)
-                        )
+                        dec = factory.decoder_for(channel.message_encoding, schemas.get(channel.schema_id))
                         if dec is None:
                             raise RecordingError(
                                 f"{path}: topic {channel.topic}: cannot decode message encoding "
@@ -118,8 +115,9 @@ def read_recording(path: Path | str) -> Recording:
                         decoders[record.channel_id] = dec
                     messages = by_topic.setdefault(channel.topic, {})
                     if record.log_time in messages:  # samples are keyed by stamp
-                        raise RecordingError(f"{path}: topic {channel.topic}: two messages at "
-                                             f"stamp {record.log_time} ns")
+                        raise RecordingError(
+                            f"{path}: topic {channel.topic}: two messages at stamp {record.log_time} ns"
+                        )
                     messages[record.log_time] = dec(record.data)
                     n_messages += 1
     except RecordingError:
@@ -131,8 +129,10 @@ def read_recording(path: Path | str) -> Recording:
         ) from None
 
     if metadata is None:
-        raise RecordingError(f"{path}: no '{METADATA_NAME}' metadata record; not a pipeline recording "
-                             f"(a recording made elsewhere is read through imports.<name>)")
+        raise RecordingError(
+            f"{path}: no '{METADATA_NAME}' metadata record; not a pipeline recording "
+            f"(a recording made elsewhere is read through imports.<name>)"
+        )
     samples_by_stamp = by_topic.get(TOPIC_SAMPLE)
     if not samples_by_stamp:
         raise RecordingError(f"{path}: missing topic {TOPIC_SAMPLE} (the sample labels)")
@@ -147,12 +147,11 @@ def read_recording(path: Path | str) -> Recording:
             d = np.array([s.tx_mm, s.ty_mm, s.tz_mm, s.rx_deg, s.ry_deg, s.rz_deg], dtype=np.float64)
             index, split, center = int(s.index), str(s.split), float(s.rotation_center_mm)
         except (AttributeError, TypeError, ValueError) as err:
-            raise RecordingError(f"{path}: topic {TOPIC_SAMPLE} at stamp {stamp} ns: not a sample "
-                                 f"label ({err})") from None
-        if split not in SPLITS:
             raise RecordingError(
-                f"{path}: sample {index}: split {split!r} is not one of {SPLITS}"
-            )
+                f"{path}: topic {TOPIC_SAMPLE} at stamp {stamp} ns: not a sample label ({err})"
+            ) from None
+        if split not in SPLITS:
+            raise RecordingError(f"{path}: sample {index}: split {split!r} is not one of {SPLITS}")
         if not (np.all(np.isfinite(d)) and np.isfinite(center)):
             raise RecordingError(f"{path}: sample {index}: displacement {d.tolist()} is not finite")
         images = {}
@@ -161,9 +160,7 @@ def read_recording(path: Path | str) -> Recording:
             topic = TOPIC_IMAGE.format(camera=cam)
             msg = by_topic[topic].get(stamp)
             if msg is None:
-                raise RecordingError(
-                    f"{path}: sample {index}: no {topic} message at stamp {stamp} ns"
-                )
+                raise RecordingError(f"{path}: sample {index}: no {topic} message at stamp {stamp} ns")
             images[cam] = _decode_image(path, f"{topic} (sample {index})", msg)
             kp = by_topic.get(TOPIC_KEYPOINTS.format(camera=cam), {}).get(stamp)
             if kp is not None:

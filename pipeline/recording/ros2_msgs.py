@@ -45,8 +45,7 @@ MSGDEFS: dict[str, str] = {
         "std_msgs/Header header\ngeometry_msgs/Pose pose\n",
         _HEADER,
         _TIME,
-        "MSG: geometry_msgs/Pose\ngeometry_msgs/Point position\n"
-        "geometry_msgs/Quaternion orientation\n",
+        "MSG: geometry_msgs/Pose\ngeometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
         "MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n",
         "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n",
     ),

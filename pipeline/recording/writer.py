@@ -47,9 +47,14 @@ def _transform(parent: str, child: str, pose: Pose, ns: int) -> dict[str, Any]:
     """A geometry_msgs/TransformStamped: ``pose`` is T_parent_child (mm), written in metres."""
     t = pose.translation_mm / 1000.0
     q = pose.quaternion_xyzw()
-    return {"header": {"stamp": _stamp(ns), "frame_id": parent}, "child_frame_id": child,
-            "transform": {"translation": {"x": t[0], "y": t[1], "z": t[2]},
-                          "rotation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}}}
+    return {
+        "header": {"stamp": _stamp(ns), "frame_id": parent},
+        "child_frame_id": child,
+        "transform": {
+            "translation": {"x": t[0], "y": t[1], "z": t[2]},
+            "rotation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]},
+        },
+    }
 
 
 class RecordingWriter:
@@ -107,7 +112,11 @@ class RecordingWriter:
     def _write(self, topic: str, schema: str, msg: dict[str, Any], stamp_ns: int) -> None:
         assert self._writer is not None
         self._writer.write_message(
-            topic, self._schemas[schema], msg, log_time=stamp_ns, publish_time=stamp_ns,
+            topic,
+            self._schemas[schema],
+            msg,
+            log_time=stamp_ns,
+            publish_time=stamp_ns,
             sequence=self._sequence,
         )
 
@@ -124,61 +133,101 @@ class RecordingWriter:
         ns = int(frame.stamp_ns)
         cam = self.rig.camera
         if not self._tf_static_written:
-            self._write(TOPIC_TF_STATIC, ros2_msgs.TF_MESSAGE,
-                        {"transforms": [_transform(FRAME_RIG, CAMERA_FRAME.format(camera=name),
-                                                   self.rig.camera_in_rig(name), ns) for name in frame.images]}, ns)
+            self._write(
+                TOPIC_TF_STATIC,
+                ros2_msgs.TF_MESSAGE,
+                {
+                    "transforms": [
+                        _transform(FRAME_RIG, CAMERA_FRAME.format(camera=name), self.rig.camera_in_rig(name), ns)
+                        for name in frame.images
+                    ]
+                },
+                ns,
+            )
             self._tf_static_written = True
         for name, img in frame.images.items():
             header = {"stamp": _stamp(ns), "frame_id": CAMERA_FRAME.format(camera=name)}
             img = np.ascontiguousarray(img, dtype=np.uint8)
             self._write(
-                TOPIC_IMAGE.format(camera=name), ros2_msgs.IMAGE,
-                {"header": header, "height": img.shape[0], "width": img.shape[1],
-                 "encoding": "mono8", "is_bigendian": 0, "step": img.shape[1],
-                 "data": img.tobytes()},
+                TOPIC_IMAGE.format(camera=name),
+                ros2_msgs.IMAGE,
+                {
+                    "header": header,
+                    "height": img.shape[0],
+                    "width": img.shape[1],
+                    "encoding": "mono8",
+                    "is_bigendian": 0,
+                    "step": img.shape[1],
+                    "data": img.tobytes(),
+                },
                 ns,
             )
             # ROS stereo convention: P of the right camera carries Tx = -fx * baseline (m).
             tx = -cam.fx_px * self.rig.baseline_mm / 1000.0 if name == "right" else 0.0
             self._write(
-                TOPIC_CAMERA_INFO.format(camera=name), ros2_msgs.CAMERA_INFO,
-                {"header": header, "height": cam.height_px, "width": cam.width_px,
-                 "distortion_model": "plumb_bob", "d": [0.0] * 5,
-                 "k": cam.intrinsic_matrix().reshape(-1).tolist(),
-                 "r": np.eye(3).reshape(-1).tolist(),
-                 "p": [cam.fx_px, 0.0, cam.cx_px, tx, 0.0, cam.fy_px, cam.cy_px, 0.0,
-                       0.0, 0.0, 1.0, 0.0],
-                 "binning_x": 0, "binning_y": 0,
-                 "roi": {"x_offset": 0, "y_offset": 0, "height": 0, "width": 0,
-                         "do_rectify": False}},
+                TOPIC_CAMERA_INFO.format(camera=name),
+                ros2_msgs.CAMERA_INFO,
+                {
+                    "header": header,
+                    "height": cam.height_px,
+                    "width": cam.width_px,
+                    "distortion_model": "plumb_bob",
+                    "d": [0.0] * 5,
+                    "k": cam.intrinsic_matrix().reshape(-1).tolist(),
+                    "r": np.eye(3).reshape(-1).tolist(),
+                    "p": [cam.fx_px, 0.0, cam.cx_px, tx, 0.0, cam.fy_px, cam.cy_px, 0.0, 0.0, 0.0, 1.0, 0.0],
+                    "binning_x": 0,
+                    "binning_y": 0,
+                    "roi": {"x_offset": 0, "y_offset": 0, "height": 0, "width": 0, "do_rectify": False},
+                },
                 ns,
             )
             if name in frame.keypoints_px:
                 kp = np.asarray(frame.keypoints_px[name], dtype=np.float64)
                 self._write(
-                    TOPIC_KEYPOINTS.format(camera=name), ros2_msgs.KEYPOINTS,
-                    {"header": header, "u": kp[:, 0].tolist(), "v": kp[:, 1].tolist()}, ns,
+                    TOPIC_KEYPOINTS.format(camera=name),
+                    ros2_msgs.KEYPOINTS,
+                    {"header": header, "u": kp[:, 0].tolist(), "v": kp[:, 1].tolist()},
+                    ns,
                 )
         rig_header = {"stamp": _stamp(ns), "frame_id": FRAME_REFERENCE}
         if rig_pose is not None:
-            self._write(TOPIC_TF, ros2_msgs.TF_MESSAGE, {"transforms": [_transform(FRAME_REFERENCE, FRAME_RIG,
-                                                                                   rig_pose, ns)]}, ns)
+            self._write(
+                TOPIC_TF,
+                ros2_msgs.TF_MESSAGE,
+                {"transforms": [_transform(FRAME_REFERENCE, FRAME_RIG, rig_pose, ns)]},
+                ns,
+            )
             t = rig_pose.translation_mm / 1000.0
             q = rig_pose.quaternion_xyzw()
             self._write(
-                TOPIC_POSE, ros2_msgs.POSE_STAMPED,
-                {"header": rig_header,
-                 "pose": {"position": {"x": t[0], "y": t[1], "z": t[2]},
-                          "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}}},
+                TOPIC_POSE,
+                ros2_msgs.POSE_STAMPED,
+                {
+                    "header": rig_header,
+                    "pose": {
+                        "position": {"x": t[0], "y": t[1], "z": t[2]},
+                        "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]},
+                    },
+                },
                 ns,
             )
         d = np.asarray(displacement, dtype=np.float64).reshape(6)
         self._write(
-            TOPIC_SAMPLE, ros2_msgs.SAMPLE,
-            {"header": rig_header, "index": int(index), "split": split,
-             "tx_mm": d[0], "ty_mm": d[1], "tz_mm": d[2],
-             "rx_deg": d[3], "ry_deg": d[4], "rz_deg": d[5],
-             "rotation_center_mm": float(rotation_center_mm)},
+            TOPIC_SAMPLE,
+            ros2_msgs.SAMPLE,
+            {
+                "header": rig_header,
+                "index": int(index),
+                "split": split,
+                "tx_mm": d[0],
+                "ty_mm": d[1],
+                "tz_mm": d[2],
+                "rx_deg": d[3],
+                "ry_deg": d[4],
+                "rz_deg": d[5],
+                "rotation_center_mm": float(rotation_center_mm),
+            },
             ns,
         )
         self._sequence += 1

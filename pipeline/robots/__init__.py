@@ -63,8 +63,10 @@ def load_robot(name: str, **kwargs: Any) -> Robot:
     except RobotError:
         raise
     except Exception as err:  # e.g. an option the factory does not take, a robot not reachable
-        raise RobotError(f"robot.options: backend {name!r} could not start with options "
-                         f"{sorted(kwargs)}: {type(err).__name__}: {err}") from err
+        raise RobotError(
+            f"robot.options: backend {name!r} could not start with options "
+            f"{sorted(kwargs)}: {type(err).__name__}: {err}"
+        ) from err
     missing = [m for m in ("move_relative", "capture", "pose") if not callable(getattr(robot, m, None))]
     if missing:
         raise RobotError(f"robot.backend: backend {name!r} lacks {', '.join(missing)}")

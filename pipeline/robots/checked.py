@@ -36,8 +36,7 @@ class CheckedRobot:
         except PipelineError:
             raise
         except Exception as err:  # a driver's own failure: say whose and where
-            raise RobotError(f"robot backend {self.backend!r}: {what} failed: "
-                             f"{type(err).__name__}: {err}") from err
+            raise RobotError(f"robot backend {self.backend!r}: {what} failed: {type(err).__name__}: {err}") from err
 
     def move_relative(self, motion: Pose) -> None:
         self._call("move_relative", self.robot.move_relative, motion)
@@ -48,29 +47,35 @@ class CheckedRobot:
         images = getattr(frame, "images", None)
         stamp = getattr(frame, "stamp_ns", None)
         if not isinstance(images, dict) or not isinstance(stamp, (int, np.integer)):
-            raise RobotError(f"{where} returned {type(frame).__name__}, expected a StereoFrame "
-                             f"(images by camera, integer stamp_ns)")
+            raise RobotError(
+                f"{where} returned {type(frame).__name__}, expected a StereoFrame (images by camera, integer stamp_ns)"
+            )
         for cam in cameras:
             img = images.get(cam)
             if not isinstance(img, np.ndarray) or img.dtype != np.uint8 or img.shape != self.image_shape:
-                got = (f"{img.dtype} {img.shape}" if isinstance(img, np.ndarray)
-                       else type(img).__name__)
+                got = f"{img.dtype} {img.shape}" if isinstance(img, np.ndarray) else type(img).__name__
                 raise RobotError(
                     f"{where}: camera {cam!r} gave {got}; expected an 8-bit grey image of shape "
-                    f"{self.image_shape} (camera.height_px, camera.width_px)")
+                    f"{self.image_shape} (camera.height_px, camera.width_px)"
+                )
         if self._last_stamp_ns is not None and int(stamp) <= self._last_stamp_ns:
-            raise RobotError(f"{where}: stamp_ns {int(stamp)} does not follow the previous "
-                             f"frame's {self._last_stamp_ns}; stamps must increase")
+            raise RobotError(
+                f"{where}: stamp_ns {int(stamp)} does not follow the previous "
+                f"frame's {self._last_stamp_ns}; stamps must increase"
+            )
         self._last_stamp_ns = int(stamp)
         return frame
 
     def pose(self) -> Pose | None:
         pose = self._call("pose", self.robot.pose)
         if pose is not None and not isinstance(pose, Pose):
-            raise RobotError(f"robot backend {self.backend!r}: pose() returned "
-                             f"{type(pose).__name__}, expected a pipeline.geometry.Pose or None")
-        if pose is not None and not (np.all(np.isfinite(pose.translation_mm))
-                                     and np.all(np.isfinite(pose.rotation_matrix))):
+            raise RobotError(
+                f"robot backend {self.backend!r}: pose() returned "
+                f"{type(pose).__name__}, expected a pipeline.geometry.Pose or None"
+            )
+        if pose is not None and not (
+            np.all(np.isfinite(pose.translation_mm)) and np.all(np.isfinite(pose.rotation_matrix))
+        ):
             raise RobotError(f"robot backend {self.backend!r}: pose() is not finite")
         return pose
 

@@ -10,7 +10,8 @@ Rendering is exact painter's-algorithm compositing of planar layers, far to near
 background → chamber walls → chamber floors → deck → for each rib height, the ribs' side
 walls (the convex hull of their projected bottom and top outlines) and then their tops.
 Narrow deep holes (valve seats, bolt holes, water ports) are dark down to their bottom, walls
-included, and only a few pixels wide, so they are painted dark into the surface they open in. Every planar surface is a texture warped by its own homography
+included, and only a few pixels wide, so they are painted dark into the surface they open in.
+Every planar surface is a texture warped by its own homography
 (:func:`pipeline.render.plane_homography`), so surfaces at different depths move against
 each other with true parallax and the nearer ones occlude the farther ones; holes and
 edges are anti-aliased through the layers' alpha masks and OpenCV's anti-aliased fills.
@@ -108,15 +109,26 @@ def _layout(cfg: CylinderHeadScene):
             seats.append(Hole((x + sx * rc, y + sy * rc), r * cfg.valve_seat_diameter_mm, deep_floor, DEEP_GREY))
         seats.append(Hole((x + 0.05 * rc, y + 0.02 * rc), 6.0, deep_floor, DEEP_GREY))
     bolt_y = rc + 26.0
-    bolts = [Hole((float(x), s * bolt_y), cfg.bolt_hole_diameter_mm / 2, d, DEEP_GREY - 4)
-             for x in (np.arange(n + 1) - n / 2) * cfg.chamber_pitch_mm for s in (-1, 1)]
+    bolts = [
+        Hole((float(x), s * bolt_y), cfg.bolt_hole_diameter_mm / 2, d, DEEP_GREY - 4)
+        for x in (np.arange(n + 1) - n / 2) * cfg.chamber_pitch_mm
+        for s in (-1, 1)
+    ]
     port_r = cfg.port_diameter_mm / 2
     # Water ports and ribs sit around the chambers, inside the view of the reference pose
     # (±235 mm at 550 mm), so that every depth of the relief is seen; positions in units of
     # the chamber pitch p, asymmetric about both axes.
     p = cfg.chamber_pitch_mm
-    port_xy = [(-2.9, -1.9), (-2.0, 1.95), (-1.05, -2.0), (0.1, 2.05), (0.95, -1.95), (1.9, 1.9),
-               (2.75, -1.8), (-0.45, -2.35)]
+    port_xy = [
+        (-2.9, -1.9),
+        (-2.0, 1.95),
+        (-1.05, -2.0),
+        (0.1, 2.05),
+        (0.95, -1.95),
+        (1.9, 1.9),
+        (2.75, -1.8),
+        (-0.45, -2.35),
+    ]
     ports = [Hole((fx * p, fy * p), port_r * (1.0 + 0.15 * (i % 3)), d, 34.0) for i, (fx, fy) in enumerate(port_xy)]
 
     def rect(x0, x1, y0, y1):
@@ -182,8 +194,13 @@ class _Flaws:
         rng = np.random.default_rng(defects.seed)
         bolt = int(rng.integers(len(bolts)))
         # a corner of a straight rib (a 4-sided outline) near the view: within 250 × 200 mm of the centre
-        corners = [(i, k) for i, r in enumerate(ribs) if len(r.outline_mm) == 4 for k, (x, y) in enumerate(r.outline_mm)
-                   if abs(x) < 250.0 and abs(y) < 200.0]
+        corners = [
+            (i, k)
+            for i, r in enumerate(ribs)
+            if len(r.outline_mm) == 4
+            for k, (x, y) in enumerate(r.outline_mm)
+            if abs(x) < 250.0 and abs(y) < 200.0
+        ]
         corner = corners[int(rng.integers(len(corners)))] if corners else (-1, -1)
         middle = rng.uniform(-DEFECT_AREA_MM, DEFECT_AREA_MM, 2)
         angle = rng.uniform(0.0, np.pi)
@@ -200,7 +217,7 @@ def _chipped(outline: np.ndarray, corner: int, chip_mm: float) -> np.ndarray:
     cut = min(chip_mm, 0.45 * np.linalg.norm(before - p), 0.45 * np.linalg.norm(after - p))
     a = p + cut * (before - p) / np.linalg.norm(before - p)
     b = p + cut * (after - p) / np.linalg.norm(after - p)
-    return np.concatenate([outline[:corner], [a, b], outline[corner + 1:]])
+    return np.concatenate([outline[:corner], [a, b], outline[corner + 1 :]])
 
 
 def _pixel_box(points_px: np.ndarray, shape: tuple[int, int]) -> tuple[slice, slice] | None:
@@ -220,14 +237,20 @@ class CylinderHead:
         kinds = set(defects.items) if defects is not None else set()
         unknown = kinds - set(DEFECT_KINDS)
         if unknown:
-            raise ParamsError(f"defects.items: the cylinder head has no {', '.join(sorted(unknown))} "
-                              f"(its defects: {', '.join(DEFECT_KINDS)})")
+            raise ParamsError(
+                f"defects.items: the cylinder head has no {', '.join(sorted(unknown))} "
+                f"(its defects: {', '.join(DEFECT_KINDS)})"
+            )
         flaws = _Flaws.draw(defects, bolts, ribs) if defects is not None else None
         if flaws is not None and "missing_bolt_hole" in kinds:
             bolts = [b for i, b in enumerate(bolts) if i != flaws.bolt]
         if flaws is not None and "chipped_rim" in kinds:
-            ribs = [Rib(_chipped(r.outline_mm, flaws.corner[1], defects.chip_mm), r.height_mm, r.grey)
-                    if i == flaws.corner[0] else r for i, r in enumerate(ribs)]
+            ribs = [
+                Rib(_chipped(r.outline_mm, flaws.corner[1], defects.chip_mm), r.height_mm, r.grey)
+                if i == flaws.corner[0]
+                else r
+                for i, r in enumerate(ribs)
+            ]
         self.rc = rc
         self.chambers = chambers
         self.seats, self.through = seats, bolts + ports
@@ -295,16 +318,18 @@ class CylinderHead:
                 xs = self.origin_xy[0] + (np.arange(self.shape_px[1]) + 0.5) * MM_PER_PX
                 ys = self.origin_xy[1] + (np.arange(self.shape_px[0]) + 0.5) * MM_PER_PX
                 sig = defects.stain_diameter_mm / 4.0
-                blot = portable_math.exp(-((xs[None, :] - flaws.stain[0]) ** 2 + (ys[:, None] - flaws.stain[1]) ** 2)
-                                         / (2.0 * sig * sig))
+                blot = portable_math.exp(
+                    -((xs[None, :] - flaws.stain[0]) ** 2 + (ys[:, None] - flaws.stain[1]) ** 2) / (2.0 * sig * sig)
+                )
                 tex = tex * (1.0 - defects.stain_contrast * blot)
             return tex
 
         # what the lit textures are made with (_lit_layers): the texture-space drawers, the flaws
         self._texture_tools = (px, circle, holes, mask, deck_flaws)
-        layers = [Layer(d + cfg.chamber_depth_mm, *self._premult(holes(albedo(FLOOR_SHADE), seats),
-                                                                 mask(chamber_floor))),
-                  Layer(d, *self._premult(holes(deck_flaws(albedo(1.0)), self.through), mask(deck)))]
+        layers = [
+            Layer(d + cfg.chamber_depth_mm, *self._premult(holes(albedo(FLOOR_SHADE), seats), mask(chamber_floor))),
+            Layer(d, *self._premult(holes(deck_flaws(albedo(1.0)), self.through), mask(deck))),
+        ]
         self.below_deck, self.deck = layers
         self.tops: list[tuple[float, list[Rib], Layer]] = []
         self._top_pieces: list[list[tuple[Layer, tuple[int, int]]] | None] = []
@@ -408,8 +433,9 @@ class CylinderHead:
         ops.append(("plane", self.deck, None, (0, 0)))
         sources.append(("deck",))
         for k, ((height, group, layer), pieces) in enumerate(zip(self.tops, self._top_pieces)):
-            walls = [np.concatenate([self._to_ref(r.outline_mm, d), self._to_ref(r.outline_mm, d - height)])
-                     for r in group]
+            walls = [
+                np.concatenate([self._to_ref(r.outline_mm, d), self._to_ref(r.outline_mm, d - height)]) for r in group
+            ]
             fill(walls, WALL_SHADE * float(np.mean([r.grey for r in group])), False)
             quads.append([q for r in group for q in self._rib_wall_faces(r, d, height)])
             if pieces is None:
@@ -430,11 +456,21 @@ class CylinderHead:
         self._lit_cache: tuple | None = None
         self._fill_solids = solids  # the chamber openings' fill has none: its walls are the holes' insides
         # texel (0, 0) of every layer (a piece: its texel offset in the layer), in the reference frame, once
-        self._ops = [op if op[0] == "fill" else
-                     ("plane", Layer(op[1].depth_mm, op[1].premult, op[1].alpha,
-                                     self._to_ref(self.origin_xy + MM_PER_PX * np.asarray(op[3]), op[1].depth_mm)[0]),
-                      op[2])
-                     for op in ops]
+        self._ops = [
+            op
+            if op[0] == "fill"
+            else (
+                "plane",
+                Layer(
+                    op[1].depth_mm,
+                    op[1].premult,
+                    op[1].alpha,
+                    self._to_ref(self.origin_xy + MM_PER_PX * np.asarray(op[3]), op[1].depth_mm)[0],
+                ),
+                op[2],
+            )
+            for op in ops
+        ]
         # The point spans that bound the planes, as np.minimum.reduceat takes them: a, b, a, b, …
         # (entry 2k reduces span k; a last b at the end of the points is left out, as reduceat wants).
         planes = [op for op in self._ops if op[0] == "plane"]
@@ -444,8 +480,14 @@ class CylinderHead:
         index = iter(range(0, 2 * len(bounded), 2))
         self._plane_bounds = [None if op[2] is None else next(index) for op in planes]  # each plane's reduceat entry
         # columns u · mm, v · mm, then each plane's origin, in draw order
-        self._plane_basis = np.stack([self.u_axis * MM_PER_PX, self.v_axis * MM_PER_PX,
-                                      *[op[1].origin_mm for op in self._ops if op[0] == "plane"]], axis=1)
+        self._plane_basis = np.stack(
+            [
+                self.u_axis * MM_PER_PX,
+                self.v_axis * MM_PER_PX,
+                *[op[1].origin_mm for op in self._ops if op[0] == "plane"],
+            ],
+            axis=1,
+        )
 
     def _chamber_wall_faces(self, center, deck_mm: float, depth_mm: float):
         """The chamber's wall as CIRCLE_POINTS faces: corners (4, 3), the normal into the chamber, albedo."""
@@ -471,8 +513,9 @@ class CylinderHead:
             normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
             if normal @ (0.5 * (p0 + p1) - centre) < 0:
                 normal = -normal
-            corners = np.concatenate([self._to_ref(np.stack([p0, p1]), deck_mm),
-                                      self._to_ref(np.stack([p1, p0]), deck_mm - height_mm)])
+            corners = np.concatenate(
+                [self._to_ref(np.stack([p0, p1]), deck_mm), self._to_ref(np.stack([p1, p0]), deck_mm - height_mm)]
+            )
             faces.append((corners, normal[0] * self.u_axis + normal[1] * self.v_axis, rib.grey))
         return faces
 
@@ -489,7 +532,7 @@ class CylinderHead:
             return self._lit_cache[1]
         px, circle, holes, mask, deck_flaws = self._texture_tools
         cfg = self.cfg
-        d, g, c = cfg.distance_mm, cfg.surface_grey, cfg.texture_contrast
+        g, c = cfg.surface_grey, cfg.texture_contrast
         direct = light.diffuse * max(-float(light.direction[2]), 0.0)  # on a face turned up (−z)
         ref_shift = light.shadow_shift()
         shift = np.array([ref_shift @ self.u_axis[:2], ref_shift @ self.v_axis[:2]])  # object plane, mm per mm up
@@ -502,14 +545,18 @@ class CylinderHead:
                 for outline, rise in casters:
                     hull = cv2.convexHull(px(np.concatenate([outline, outline + rise * shift])))
                     cv2.fillConvexPoly(m, hull, 255, cv2.LINE_AA, shift=4)
+
             return mask(draw)
 
         # the floor is lit where the way to the light leaves through the opening above it
-        opening = mask(lambda m: [circle(m, np.asarray(ch) + cfg.chamber_depth_mm * shift, self.rc, 255)
-                                  for ch in self.chambers])
+        opening = mask(
+            lambda m: [circle(m, np.asarray(ch) + cfg.chamber_depth_mm * shift, self.rc, 255) for ch in self.chambers]
+        )
         albedo, light_map = lit_texture(self._fields[0], 1.0, 1.0 - opening)
         floor = holes(np.clip(albedo * light_map, 0, 255), self.seats)
-        albedo, light_map = lit_texture(self._fields[1], 1.0, shadow_of([(r.outline_mm, r.height_mm) for r in self.ribs]))
+        albedo, light_map = lit_texture(
+            self._fields[1], 1.0, shadow_of([(r.outline_mm, r.height_mm) for r in self.ribs])
+        )
         deck = holes(np.clip(deck_flaws(albedo) * light_map, 0, 255), self.through)
         tops = []
         for k, (height, _group, _layer) in enumerate(self.tops):
@@ -529,7 +576,7 @@ class CylinderHead:
                 if source[2] is not None:  # a piece: the same texels as the default piece's
                     (_, (s0, t0)) = self._top_pieces[source[1]][source[2]]
                     h, w = layer.alpha.shape
-                    tex, alpha = tex[t0:t0 + h, s0:s0 + w], alpha[t0:t0 + h, s0:s0 + w]
+                    tex, alpha = tex[t0 : t0 + h, s0 : s0 + w], alpha[t0 : t0 + h, s0 : s0 + w]
             premult, alpha = self._premult(tex, alpha)
             layers.append(Layer(layer.depth_mm, premult, alpha, layer.origin_mm))
         fills = [light.ambient * float(op[2]) / WALL_SHADE for op in self._ops if op[0] == "fill"]
@@ -589,7 +636,7 @@ class CylinderHead:
                     a, b = self._quads_of_fill[fill]
                     for q in range(a, b):
                         if facing[q]:
-                            fill_convex(img, [face_uv[4 * q:4 * q + 4]], float(face_greys[q]))
+                            fill_convex(img, [face_uv[4 * q : 4 * q + 4]], float(face_greys[q]))
                 fill += 1
             else:
                 box = boxes[plane]

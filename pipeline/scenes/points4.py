@@ -58,8 +58,11 @@ class Points4:
         """The dots in view as ``(u, v, radius_px, depth_mm)``, far first (nearer dots drawn over farther)."""
         in_cam = camera_pose.inverse().apply(self.points_mm)
         uv = camera.project(in_cam)
-        discs = [(float(u), float(v), camera.fx_px * self.dot_radius_mm / z, float(z))
-                 for (u, v), z in zip(uv, in_cam[:, 2]) if z > 0 and np.isfinite(u)]
+        discs = [
+            (float(u), float(v), camera.fx_px * self.dot_radius_mm / z, float(z))
+            for (u, v), z in zip(uv, in_cam[:, 2])
+            if z > 0 and np.isfinite(u)
+        ]
         return sorted(discs, key=lambda d: -d[3])
 
     def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
@@ -75,7 +78,7 @@ class Points4:
         covers (``draw_disc``'s coverage ≥ ½, distance ≤ radius); ``inf`` on the background.
         """
         depth = np.full(camera.shape, np.inf, dtype=np.float32)
-        v_px, u_px = np.mgrid[0:camera.height_px, 0:camera.width_px]
+        v_px, u_px = np.mgrid[0 : camera.height_px, 0 : camera.width_px]
         for u, v, radius_px, z in self._discs(camera, camera_pose):
             depth[(u_px - u) ** 2 + (v_px - v) ** 2 <= radius_px**2] = z
         return depth

@@ -101,8 +101,9 @@ def _without_arc(arcs: list[tuple[float, float]], start: float, length: float) -
     return [(a0, a1) for a0, a1 in out if a1 - a0 > 1e-6]
 
 
-def _scratch_strips(center: np.ndarray, radius: float, azimuth: float, length_mm: float,
-                    width_mm: float) -> list[np.ndarray]:
+def _scratch_strips(
+    center: np.ndarray, radius: float, azimuth: float, length_mm: float, width_mm: float
+) -> list[np.ndarray]:
     """Thin solids (each (8, 3), object frame) along the body's parallel at SCRATCH_POLAR_DEG from
     its top, from ``azimuth``: ``length_mm`` of a ``width_mm`` wide scratch, a piece per 4 mm."""
     polar = np.radians(SCRATCH_POLAR_DEG)
@@ -118,7 +119,9 @@ def _scratch_strips(center: np.ndarray, radius: float, azimuth: float, length_mm
         a0 = azimuth + k * length_mm / pieces / ring
         a1 = azimuth + (k + 1) * length_mm / pieces / ring
         # just proud of the sphere's facets (its hull lies within 1.5 mm inside it), a solid 0.3 mm thick
-        corners = [at(a, polar + d, r) for r in (radius + 0.2, radius + 0.5) for a in (a0, a1) for d in (-half_w, half_w)]
+        corners = [
+            at(a, polar + d, r) for r in (radius + 0.2, radius + 0.5) for a in (a0, a1) for d in (-half_w, half_w)
+        ]
         strips.append(np.array(corners))
     return strips
 
@@ -191,8 +194,9 @@ class Valve:
         kinds = set(defects.items) if defects is not None else set()
         unknown = kinds - set(DEFECT_KINDS)
         if unknown:
-            raise ParamsError(f"defects.items: the valve has no {', '.join(sorted(unknown))} "
-                              f"(its defects: {', '.join(DEFECT_KINDS)})")
+            raise ParamsError(
+                f"defects.items: the valve has no {', '.join(sorted(unknown))} (its defects: {', '.join(DEFECT_KINDS)})"
+            )
         rng = np.random.default_rng(defects.seed) if defects is not None else None
         s = cfg.scale
         body_r, pipe_r = s * cfg.body_diameter_mm / 2, s * cfg.pipe_diameter_mm / 2
@@ -208,7 +212,10 @@ class Valve:
 
         parts: list[tuple[np.ndarray, float]] = [
             (sphere(p(0, 0, pipe_h), body_r), cfg.object_grey),
-            (cylinder(p(-half_len + nut_len, 0, pipe_h), p(half_len - nut_len, 0, pipe_h), pipe_r), cfg.object_grey + 8),
+            (
+                cylinder(p(-half_len + nut_len, 0, pipe_h), p(half_len - nut_len, 0, pipe_h), pipe_r),
+                cfg.object_grey + 8,
+            ),
             (cylinder(p(-half_len, 0, pipe_h), p(-half_len + nut_len, 0, pipe_h), nut_r, n=6), cfg.object_grey + 16),
             (cylinder(p(half_len - nut_len, 0, pipe_h), p(half_len, 0, pipe_h), nut_r, n=6), cfg.object_grey + 16),
             (cylinder(p(0, 0, pipe_h), p(0, 0, bonnet_top), bonnet_r), cfg.object_grey - 4),
@@ -216,8 +223,9 @@ class Valve:
             (cylinder(p(0, 0, wheel_h - 6 * s), p(0, 0, wheel_h + 6 * s), 2.0 * stem_r), cfg.object_grey + 24),
         ]
         if cfg.drain_plug:
-            parts.append((cylinder(p(0, 0, 0.6 * pipe_h), p(0, body_r + 18 * s, 0.6 * pipe_h), 9 * s, n=6),
-                          cfg.object_grey + 12))
+            parts.append(
+                (cylinder(p(0, 0, 0.6 * pipe_h), p(0, body_r + 18 * s, 0.6 * pipe_h), 9 * s, n=6), cfg.object_grey + 12)
+            )
         # The defects draw from their seed in a fixed order (each kind always draws, so one
         # kind's flaw does not move when another is added or removed).
         missing_spoke = int(rng.integers(max(cfg.spokes, 1))) if rng is not None else -1
@@ -228,8 +236,12 @@ class Valve:
             if "missing_spoke" in kinds and k == missing_spoke:
                 continue
             a = 2 * np.pi * k / cfg.spokes + np.pi / 4
-            parts.append((cylinder(p(0, 0, wheel_h), p(wheel_r * np.cos(a), wheel_r * np.sin(a), wheel_h),
-                                   0.7 * rim_r, n=8), cfg.object_grey + 4))
+            parts.append(
+                (
+                    cylinder(p(0, 0, wheel_h), p(wheel_r * np.cos(a), wheel_r * np.sin(a), wheel_h), 0.7 * rim_r, n=8),
+                    cfg.object_grey + 4,
+                )
+            )
         segments = 18
         arcs = [(2 * np.pi * k / segments, 2 * np.pi * (k + 1) / segments) for k in range(segments)]
         if "chipped_rim" in kinds:  # the rim's arc from chip_start, chip_mm long, is gone
@@ -238,9 +250,12 @@ class Valve:
             a, b = wheel_r * np.array([np.cos(a0), np.sin(a0)]), wheel_r * np.array([np.cos(a1), np.sin(a1)])
             parts.append((cylinder(p(a[0], a[1], wheel_h), p(b[0], b[1], wheel_h), rim_r, n=8), cfg.object_grey - 8))
         if "scratch" in kinds:  # bright metal through the paint, along a parallel of the body's upper half
-            parts += [(strip, min(cfg.object_grey + 90, 255.0))
-                      for strip in _scratch_strips(p(0, 0, pipe_h), body_r, scratch_azimuth, defects.scratch_length_mm,
-                                                   defects.scratch_width_mm)]
+            parts += [
+                (strip, min(cfg.object_grey + 90, 255.0))
+                for strip in _scratch_strips(
+                    p(0, 0, pipe_h), body_r, scratch_azimuth, defects.scratch_length_mm, defects.scratch_width_mm
+                )
+            ]
 
         # Place on the table: turn by yaw, then height h above the table → depth distance - h.
         c, s_ = np.cos(np.radians(cfg.yaw_deg)), np.sin(np.radians(cfg.yaw_deg))
@@ -270,7 +285,9 @@ class Valve:
     def keypoints_mm(self) -> None:
         return None
 
-    def _projected(self, camera: PinholeCamera, camera_pose: Pose) -> tuple[np.ndarray, np.ndarray, list[int], np.ndarray]:
+    def _projected(
+        self, camera: PinholeCamera, camera_pose: Pose
+    ) -> tuple[np.ndarray, np.ndarray, list[int], np.ndarray]:
         """Every part's points in pixels (N, 2) and depths (N,), the parts' draw order (far
         first), and the projection matrix."""
         if camera_pose.translation_mm[2] >= self.table_origin_mm[2]:
@@ -297,9 +314,14 @@ class Valve:
         H = P[:, :3] @ self.table_basis  # plane_homography of the table
         H[:, 2] += P[:, 3]
         img = warp_plane(self.table, H, camera.shape)  # the table fills the view
-        drawn = rasterize_convex_parts(uv, [self.spans[i] for i in order], [self.greys[i] for i in order],
-                                       camera.shape, background_shade=self.parts[0].shade_grey,
-                                       supersample=self.supersample)
+        drawn = rasterize_convex_parts(
+            uv,
+            [self.spans[i] for i in order],
+            [self.greys[i] for i in order],
+            camera.shape,
+            background_shade=self.parts[0].shade_grey,
+            supersample=self.supersample,
+        )
         if drawn is not None:
             cover, shade, box = drawn
             if light is not None:
@@ -310,8 +332,9 @@ class Valve:
             roi += shade
         return img
 
-    def _light_factor(self, camera: PinholeCamera, camera_pose: Pose, light: Light,
-                      box: tuple[slice, slice]) -> np.ndarray:
+    def _light_factor(
+        self, camera: PinholeCamera, camera_pose: Pose, light: Light, box: tuple[slice, slice]
+    ) -> np.ndarray:
         """``ambient + diffuse · max(0, n · l)`` (box-sized) with ``n`` the normal of the face each
         pixel centre sees; a rim pixel whose centre misses the valve takes an upward face's."""
         _, _, normals = self.parts_depth_mm(camera, camera_pose, normals=True)
@@ -344,8 +367,9 @@ class Valve:
             if u0 >= u1 or v0 >= v1:
                 continue
             box = (slice(v0, v1), slice(u0, u1))
-            s_in, face = convex_entry_depth_mm(halfspaces_in_camera(self.hulls[i], camera_pose),
-                                                rays[box].reshape(-1, 3))
+            s_in, face = convex_entry_depth_mm(
+                halfspaces_in_camera(self.hulls[i], camera_pose), rays[box].reshape(-1, 3)
+            )
             s_in, face = s_in.reshape(v1 - v0, u1 - u0), face.reshape(v1 - v0, u1 - u0)
             hit = np.isfinite(s_in)
             depth[box][hit] = s_in[hit]

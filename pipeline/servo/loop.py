@@ -81,8 +81,10 @@ def place_robot(robot: Robot, displacement: np.ndarray, center_mm: float) -> Non
     """Move the robot to an absolute displacement from the reference (it must report its pose)."""
     current = robot.pose()
     if current is None:
-        raise RobotError("the robot does not report its pose (pose() is None); evaluate needs it "
-                         "to place each trial at its initial displacement")
+        raise RobotError(
+            "the robot does not report its pose (pose() is None); evaluate needs it "
+            "to place each trial at its initial displacement"
+        )
     robot.move_relative(move_between(current, displacement_to_pose(displacement, center_mm)))
 
 
@@ -110,23 +112,62 @@ def run_trial(
             try:
                 frame = robot.capture()  # the stereo pair: Rerun shows both cameras even for mono models
             except NoViewError as err:  # e.g. the last move put part of the scene behind the camera
-                return _ended_without_command(result, Step(move, positioner.stage, truth, None, None, np.nan,
-                                                           np.nan, np.nan, compute_ms, image_error_name=error_name),
-                                              f"no view: {err}", on_step, at_start)
+                return _ended_without_command(
+                    result,
+                    Step(
+                        move,
+                        positioner.stage,
+                        truth,
+                        None,
+                        None,
+                        np.nan,
+                        np.nan,
+                        np.nan,
+                        compute_ms,
+                        image_error_name=error_name,
+                    ),
+                    f"no view: {err}",
+                    on_step,
+                    at_start,
+                )
             t0 = time.perf_counter()
             try:
                 meas = positioner.measure(frame)
                 looks.append((meas, positioner.command(meas)))
             except DescriptorError as err:
-                step = Step(move, positioner.stage, truth, None, None, np.nan, np.nan, np.nan,
-                            compute_ms + (time.perf_counter() - t0) * 1e3, frame, image_error_name=error_name)
+                step = Step(
+                    move,
+                    positioner.stage,
+                    truth,
+                    None,
+                    None,
+                    np.nan,
+                    np.nan,
+                    np.nan,
+                    compute_ms + (time.perf_counter() - t0) * 1e3,
+                    frame,
+                    image_error_name=error_name,
+                )
                 return _ended_without_command(result, step, f"descriptor failed: {err}", on_step, at_start)
             compute_ms += (time.perf_counter() - t0) * 1e3
         meas, command = averaged(looks)
         change = rule.change(meas.mean_offset)
         settled = rule.update(meas.mean_offset)
-        step = Step(move, positioner.stage, truth, command.vector, None, meas.image_error, meas.mean_offset,
-                    change, compute_ms, frame, meas, command.spread, error_name)
+        step = Step(
+            move,
+            positioner.stage,
+            truth,
+            command.vector,
+            None,
+            meas.image_error,
+            meas.mean_offset,
+            change,
+            compute_ms,
+            frame,
+            meas,
+            command.spread,
+            error_name,
+        )
         result.steps.append(step)
         if initial_error is None:
             initial_error = meas.image_error
@@ -162,13 +203,24 @@ def averaged(looks: Sequence[tuple[Measurement, Command]]) -> tuple[Measurement,
     spreads = [c.spread for c in commands]
     spread = None if any(s is None for s in spreads) else np.mean(spreads, axis=0)
     command = Command(commands[-1].kind, np.mean([c.vector for c in commands], axis=0), spread)
-    last = replace(meas[-1], image_error=float(np.mean([m.image_error for m in meas])),
-                   mean_offset=float(np.mean([m.mean_offset for m in meas])))
+    last = replace(
+        meas[-1],
+        image_error=float(np.mean([m.image_error for m in meas])),
+        mean_offset=float(np.mean([m.mean_offset for m in meas])),
+    )
     return last, command
 
 
-def _decide(positioner: Controller, meas: Measurement, command: Command, cfg: ServoConfig, moves_made: int,
-            initial_error: float, settled: str | None, result: TrialResult) -> tuple[str | None, str | None]:
+def _decide(
+    positioner: Controller,
+    meas: Measurement,
+    command: Command,
+    cfg: ServoConfig,
+    moves_made: int,
+    initial_error: float,
+    settled: str | None,
+    result: TrialResult,
+) -> tuple[str | None, str | None]:
     """The outcome at this image, or (None, None) to make another move."""
     if not np.all(np.isfinite(command.vector)):
         return outcome.DIVERGED, "the positioner's command is not finite"
@@ -176,20 +228,29 @@ def _decide(positioner: Controller, meas: Measurement, command: Command, cfg: Se
     if grown:
         return outcome.DIVERGED, grown
     if settled and not cfg.run_to_max_moves:
-        return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas), settled,
-                                       positioner.spread_q99(command), positioner.residual_q99(meas))
+        return outcome.settled_outcome(
+            cfg,
+            positioner.input_distance_q99(meas),
+            settled,
+            positioner.spread_q99(command),
+            positioner.residual_q99(meas),
+        )
     if moves_made >= cfg.max_moves:
         if result.settled_move is not None:
-            return outcome.settled_outcome(cfg, positioner.input_distance_q99(meas),
-                                           f"{result.reason} at move {result.settled_move}; "
-                                           f"ran on to {cfg.max_moves} moves", positioner.spread_q99(command),
-                                           positioner.residual_q99(meas))
+            return outcome.settled_outcome(
+                cfg,
+                positioner.input_distance_q99(meas),
+                f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves",
+                positioner.spread_q99(command),
+                positioner.residual_q99(meas),
+            )
         return outcome.MAX_MOVES, f"stopped after {cfg.max_moves} moves"
     return None, None
 
 
-def _ended_without_command(result: TrialResult, step: Step, reason: str,
-                           on_step: Callable[[Step], None] | None, at_start: bool) -> TrialResult:
+def _ended_without_command(
+    result: TrialResult, step: Step, reason: str, on_step: Callable[[Step], None] | None, at_start: bool
+) -> TrialResult:
     """End a trial at an image that gave no command (no view, or no descriptor): ``no_start``
     at the trial's first image, ``diverged`` after a move."""
     result.steps.append(step)
@@ -225,8 +286,13 @@ def run_stages(
             result.switch_move = first
             result.reason += f"{positioner.stage} stage: {part.reason}"
             return result
-        if part.status in (outcome.DIVERGED, outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED,
-                           outcome.NO_START):
+        if part.status in (
+            outcome.DIVERGED,
+            outcome.EXTRAPOLATED,
+            outcome.UNCERTAIN,
+            outcome.STALLED,
+            outcome.NO_START,
+        ):
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
             result.switch_move = part.movements
             return result

@@ -24,13 +24,20 @@ import math
 from pipeline.servo.settings import ServoConfig
 
 CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, MAX_MOVES, DIVERGED = (
-    "converged", "extrapolated", "uncertain", "stalled", "max_moves", "diverged")
+    "converged",
+    "extrapolated",
+    "uncertain",
+    "stalled",
+    "max_moves",
+    "diverged",
+)
 NO_START = "no_start"
 OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, MAX_MOVES, DIVERGED, NO_START)
 
 
-def growth_reason(cfg: ServoConfig, moves_made: int, image_error: float, initial_error: float,
-                  unit: str = "px") -> str | None:
+def growth_reason(
+    cfg: ServoConfig, moves_made: int, image_error: float, initial_error: float, unit: str = "px"
+) -> str | None:
     """Why the trial diverged by image-error growth, or None (checked from the second move on).
 
     An initial error below 1 (px, or grey level) counts as 1, so noise at the reference is not
@@ -40,8 +47,13 @@ def growth_reason(cfg: ServoConfig, moves_made: int, image_error: float, initial
     return None
 
 
-def settled_outcome(cfg: ServoConfig, input_distance_q99: float | None, settled: str,
-                    spread_q99: float | None = None, residual_q99: float | None = None) -> tuple[str, str]:
+def settled_outcome(
+    cfg: ServoConfig,
+    input_distance_q99: float | None,
+    settled: str,
+    spread_q99: float | None = None,
+    residual_q99: float | None = None,
+) -> tuple[str, str]:
     """A settled trial's outcome: converged, unless the network's input is off its training data
     or its networks disagree.
 
@@ -51,17 +63,23 @@ def settled_outcome(cfg: ServoConfig, input_distance_q99: float | None, settled:
     """
     limit = cfg.max_input_distance_q99
     if limit is not None and input_distance_q99 is not None and input_distance_q99 > limit:
-        return EXTRAPOLATED, (f"settled where the network extrapolates: its input is {input_distance_q99:.2f} × "
-                              f"the test split's 99th-percentile distance from the training inputs "
-                              f"(limit {limit:g}); {settled}")
+        return EXTRAPOLATED, (
+            f"settled where the network extrapolates: its input is {input_distance_q99:.2f} × "
+            f"the test split's 99th-percentile distance from the training inputs "
+            f"(limit {limit:g}); {settled}"
+        )
     limit = cfg.max_spread_q99
     if limit is not None and spread_q99 is not None and spread_q99 > limit:
-        return UNCERTAIN, (f"settled where the networks disagree: {spread_q99:.2f} × their 99th-percentile "
-                           f"disagreement about the reference (limit {limit:g}); {settled}")
+        return UNCERTAIN, (
+            f"settled where the networks disagree: {spread_q99:.2f} × their 99th-percentile "
+            f"disagreement about the reference (limit {limit:g}); {settled}"
+        )
     limit = cfg.max_residual_q99
     if limit is not None and residual_q99 is not None and residual_q99 > limit:
-        return STALLED, (f"settled far from the reference image: its residual is {residual_q99:.2f} × its "
-                         f"99th percentile at the reference (limit {limit:g}); {settled}")
+        return STALLED, (
+            f"settled far from the reference image: its residual is {residual_q99:.2f} × its "
+            f"99th percentile at the reference (limit {limit:g}); {settled}"
+        )
     return CONVERGED, settled
 
 

@@ -2,7 +2,8 @@
 
 - ``datasets.<name>``: drive the robot (``robot.backend``) to random poses around the
   reference and record each view: the reference frame (sample 0), ``reference_repeats``
-  captures about the reference (split ``reference_repeat``), then ``train`` and ``test`` samples at displacements uniform within ``±translation_mm`` and ``±rotation_deg``
+  captures about the reference (split ``reference_repeat``), then ``train`` and ``test``
+  samples at displacements uniform within ``±translation_mm`` and ``±rotation_deg``
   per axis (paper section 2.2: 1000 / 250 within ±50 mm, ±3°). Each sample is labelled with
   the pose the robot reports, or with the commanded displacement if it reports none.
 - ``imports.<name>``: convert a ROS 2 recording made elsewhere
@@ -43,9 +44,13 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     scene = scene_for(params, ds.scene, ds.perturbation, f"datasets.{dataset}") if sim else None
     if sim:  # a perturbation may push part of the object out of view in every sample (not the reference)
         moved = pushed_starts(params, ds.perturbation, scene, [*train, *test], ds.rotation_center_mm)
-        train, test = moved[:len(train)], moved[len(train):]
-    plan = ([("reference", np.zeros(6))] + [("reference_repeat", d) for d in reference_repeats(ds, repeat_seq)]
-            + [("train", d) for d in train] + [("test", d) for d in test])
+        train, test = moved[: len(train)], moved[len(train) :]
+    plan = (
+        [("reference", np.zeros(6))]
+        + [("reference_repeat", d) for d in reference_repeats(ds, repeat_seq)]
+        + [("train", d) for d in train]
+        + [("test", d) for d in test]
+    )
 
     robot_seed = int(robot_seq.generate_state(1)[0])
     rig = StereoRig.from_config(params.camera)
@@ -62,13 +67,18 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         },
     }
     if not params.perturbation(ds.perturbation).empty:  # (unperturbed recordings stay as they were)
-        metadata["params"]["perturbation"] = {**summary(scene, ds.perturbation),
-                                              **params.perturbation(ds.perturbation).model_dump(mode="json")}
+        metadata["params"]["perturbation"] = {
+            **summary(scene, ds.perturbation),
+            **params.perturbation(ds.perturbation).model_dump(mode="json"),
+        }
     commanded = displacement_to_pose(np.zeros(6), center)
-    with closing(robot_from_params(params, ds.scene, seed=robot_seed, scene=scene)) as robot, \
-            RecordingWriter(out, rig, metadata) as writer:
-        for index, (split, d) in enumerate(tqdm(plan, desc=f"acquire {dataset}", unit="pose",
-                                                disable=not progress, mininterval=0.5)):
+    with (
+        closing(robot_from_params(params, ds.scene, seed=robot_seed, scene=scene)) as robot,
+        RecordingWriter(out, rig, metadata) as writer,
+    ):
+        for index, (split, d) in enumerate(
+            tqdm(plan, desc=f"acquire {dataset}", unit="pose", disable=not progress, mininterval=0.5)
+        ):
             target = displacement_to_pose(d, center)
             if split != "reference" and np.any(d):  # a repeat at the reference itself: standing still
                 reported = robot.pose()
@@ -90,8 +100,9 @@ def reference_repeats(ds, seq: np.random.SeedSequence) -> list[np.ndarray]:
     n = ds.reference_repeats
     if not (ds.reference_jitter_mm or ds.reference_jitter_deg):
         return [np.zeros(6)] * n
-    half = random_displacements(np.random.default_rng(seq), (n + 1) // 2, ds.reference_jitter_mm,
-                                ds.reference_jitter_deg)
+    half = random_displacements(
+        np.random.default_rng(seq), (n + 1) // 2, ds.reference_jitter_mm, ds.reference_jitter_deg
+    )
     return [x for d in half for x in (d, -d)][:n]
 
 
@@ -114,6 +125,7 @@ def import_recording(params: Params, name: str, out: Path | None = None) -> Path
     }
     with RecordingWriter(out, StereoRig.from_config(params.camera), metadata) as writer:
         for s in foreign.samples:
-            writer.write_sample(s.index, s.split, s.displacement, cfg.rotation_center_mm,
-                                StereoFrame(s.images, s.stamp_ns), s.rig_pose)
+            writer.write_sample(
+                s.index, s.split, s.displacement, cfg.rotation_center_mm, StereoFrame(s.images, s.stamp_ns), s.rig_pose
+            )
     return out

@@ -37,9 +37,13 @@ def bounds(params: Params, name: str, out: Outputs | None = None) -> dict:
         raise BoundsError(f"bounds.{name}: experiments.{cfg.experiment}.{err}") from None
     try:
         info = pose_fisher_information(
-            build_scene(params.scene(cfg.scene)), StereoRig.from_config(params.camera),
-            params.sensor.noise_std_grey, center_mm, [getattr(cfg.steps, a) for a in AXES],
-            cfg.linearity_tolerance)
+            build_scene(params.scene(cfg.scene)),
+            StereoRig.from_config(params.camera),
+            params.sensor.noise_std_grey,
+            center_mm,
+            [getattr(cfg.steps, a) for a in AXES],
+            cfg.linearity_tolerance,
+        )
     except BoundsError as err:
         raise BoundsError(f"bounds.{name} (scene {cfg.scene!r}): {err}") from None
     result = {

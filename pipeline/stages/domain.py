@@ -43,32 +43,49 @@ def _with_starts(params: Params, experiment: str, ratios: list[float], trials: i
 
 
 def _figures(stats: dict[str, Any]) -> dict[str, Any]:
-    return {"trials": stats["trials"], "started": stats["started"],
-            "converged_fraction": stats["converged_fraction"],
-            "converged_fraction_of_started": stats["converged_fraction_of_started"],
-            "outcomes": stats["outcomes"],
-            "T_rms_mm": stats["translation_norm_mm"]["rms"], "R_rms_deg": stats["rotation_angle_deg"]["rms"],
-            "moves": stats["movements"]["mean"]}
+    return {
+        "trials": stats["trials"],
+        "started": stats["started"],
+        "converged_fraction": stats["converged_fraction"],
+        "converged_fraction_of_started": stats["converged_fraction_of_started"],
+        "outcomes": stats["outcomes"],
+        "T_rms_mm": stats["translation_norm_mm"]["rms"],
+        "R_rms_deg": stats["rotation_angle_deg"]["rms"],
+        "moves": stats["movements"]["mean"],
+    }
 
 
-def domain(params: Params, name: str, progress: bool = True, workers: int | None = None,
-           out: Outputs | None = None) -> dict[str, Any]:
+def domain(
+    params: Params, name: str, progress: bool = True, workers: int | None = None, out: Outputs | None = None
+) -> dict[str, Any]:
     """Run ``convergence_domains.<name>``; its JSON goes into ``out`` (a caller's transaction) or on its own."""
     cfg = params.convergence_domain(name)
-    result: dict[str, Any] = {"name": name, "scene": params.experiment(cfg.experiments[0]).scene,
-                              "ratios": [float(r) for r in cfg.ratios], "trials": cfg.trials, "seed": cfg.seed,
-                              "experiments": {}}
+    result: dict[str, Any] = {
+        "name": name,
+        "scene": params.experiment(cfg.experiments[0]).scene,
+        "ratios": [float(r) for r in cfg.ratios],
+        "trials": cfg.trials,
+        "seed": cfg.seed,
+        "experiments": {},
+    }
     ranges = None
-    with tqdm(total=len(cfg.experiments) * len(cfg.ratios) * cfg.trials, desc=f"domain {name}", unit="trial",
-              disable=not progress, mininterval=0.5) as bar:
+    with tqdm(
+        total=len(cfg.experiments) * len(cfg.ratios) * cfg.trials,
+        desc=f"domain {name}",
+        unit="trial",
+        disable=not progress,
+        mininterval=0.5,
+    ) as bar:
         for experiment in cfg.experiments:
             p = _with_starts(params, experiment, cfg.ratios, cfg.trials, cfg.seed)
             s = runner.setup(p, experiment)
             if ranges is None:
                 ranges = s.models[0].ranges
             elif s.models[0].ranges != ranges:  # else "the same start poses" would not hold
-                raise ParamsError(f"convergence_domains.{name}: {experiment}'s model {s.models[0].name} has pose "
-                                  f"ranges {s.models[0].ranges}, the first experiment's {ranges}")
+                raise ParamsError(
+                    f"convergence_domains.{name}: {experiment}'s model {s.models[0].name} has pose "
+                    f"ranges {s.models[0].ranges}, the first experiment's {ranges}"
+                )
             rows: list[dict] = []
             for trial_rows in runner.run_trials(s, workers or default_workers(), None):
                 rows += trial_rows
@@ -76,8 +93,10 @@ def domain(params: Params, name: str, progress: bool = True, workers: int | None
             table = pl.DataFrame(rows, infer_schema_length=None)
             result["experiments"][experiment] = {
                 "positioner": " → ".join(stage_label(st) for st in runner.stage_summaries(s)),
-                "ratios": {ratio_key(r): _figures(summarise_trials(table.filter(pl.col("ratio") == float(r))))
-                           for r in cfg.ratios},
+                "ratios": {
+                    ratio_key(r): _figures(summarise_trials(table.filter(pl.col("ratio") == float(r))))
+                    for r in cfg.ratios
+                },
             }
     with outputs(out) as out:
         out.write_json(paths.domain_metrics(name), result)

@@ -26,17 +26,29 @@ from pipeline.trials import ratio_key
 from pipeline.viz.trials import TrialRecorder
 
 
-def evaluate(params: Params, experiment: str, live: bool = False, progress: bool = True,
-             connect_url: str | None = None, workers: int | None = None) -> dict:
+def evaluate(
+    params: Params,
+    experiment: str,
+    live: bool = False,
+    progress: bool = True,
+    connect_url: str | None = None,
+    workers: int | None = None,
+) -> dict:
     exp = params.experiment(experiment)
     live = live or connect_url is not None
     s = runner.setup(params, experiment)
-    recorder = TrialRecorder(None if live else paths.trials_rrd(experiment), runner.layout(s), s.rig, live=live,
-                             connect_url=connect_url)
+    recorder = TrialRecorder(
+        None if live else paths.trials_rrd(experiment), runner.layout(s), s.rig, live=live, connect_url=connect_url
+    )
     try:
         rows: list[dict] = []
-        with tqdm(total=exp.trials * len(exp.ratios), desc=f"evaluate {experiment}", unit="trial",
-                  disable=not progress, mininterval=0.5) as bar:
+        with tqdm(
+            total=exp.trials * len(exp.ratios),
+            desc=f"evaluate {experiment}",
+            unit="trial",
+            disable=not progress,
+            mininterval=0.5,
+        ) as bar:
             for trial_rows in runner.run_trials(s, workers or default_workers(), recorder):
                 rows += trial_rows
                 bar.update(1)
@@ -45,8 +57,9 @@ def evaluate(params: Params, experiment: str, live: bool = False, progress: bool
             "experiment": experiment,
             "stages": runner.stage_summaries(s),
             # the networks behind the figure: each neural model's training seeds
-            "training_seeds": {m.name: [n["seed"] for n in m.info["members"]] for m in s.models
-                               if m.info.get("controller") == "neural"},
+            "training_seeds": {
+                m.name: [n["seed"] for n in m.info["members"]] for m in s.models if m.info.get("controller") == "neural"
+            },
             "perturbation": perturbation_summary(s.scene, exp.perturbation),
             "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios},
         }

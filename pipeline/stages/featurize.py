@@ -63,8 +63,9 @@ def _compute(desc: Any, name: str, rec_path: Path, sample: Any, cam: str, state:
     return checked_values(desc, desc.compute(sample.images[cam], state))
 
 
-def _values(descs: dict[str, Any], states: dict[str, dict[str, Any]], cams: tuple[str, ...], rec_path: Path,
-            samples: list) -> dict[str, tuple[np.ndarray, list[str | None]]]:
+def _values(
+    descs: dict[str, Any], states: dict[str, dict[str, Any]], cams: tuple[str, ...], rec_path: Path, samples: list
+) -> dict[str, tuple[np.ndarray, list[str | None]]]:
     """Each descriptor's values ``(len(samples), D)`` of ``samples`` (NaN where it failed) and
     the reasons it failed (None where it did not)."""
     out = {}
@@ -95,15 +96,17 @@ def _values_in_worker(samples: list) -> dict[str, tuple[np.ndarray, list[str | N
     return _values(w["descs"], w["states"], w["cams"], w["rec_path"], samples)
 
 
-def descriptor_table(rec: Recording, name: str, params: Params, progress: bool = True,
-                     workers: int = 1) -> tuple[pl.DataFrame, dict[str, Any]]:
+def descriptor_table(
+    rec: Recording, name: str, params: Params, progress: bool = True, workers: int = 1
+) -> tuple[pl.DataFrame, dict[str, Any]]:
     """The descriptor table of one recording, and the reference state per camera (see
     :func:`descriptor_tables`)."""
     return descriptor_tables(rec, [name], params, progress, workers)[name]
 
 
-def descriptor_tables(rec: Recording, names: list[str], params: Params, progress: bool = True,
-                      workers: int = 1) -> dict[str, tuple[pl.DataFrame, dict[str, Any]]]:
+def descriptor_tables(
+    rec: Recording, names: list[str], params: Params, progress: bool = True, workers: int = 1
+) -> dict[str, tuple[pl.DataFrame, dict[str, Any]]]:
     """Each descriptor's table of one recording, and its reference state per camera.
 
     The state comes from the reference image. If the recording has captures about the
@@ -129,13 +132,27 @@ def descriptor_tables(rec: Recording, names: list[str], params: Params, progress
 
     samples = rec.samples
     size = -(-len(samples) // (8 * max(1, workers)))
-    chunks = [samples[i:i + size] for i in range(0, len(samples), size)]
+    chunks = [samples[i : i + size] for i in range(0, len(samples), size)]
     parts = []
-    with tqdm(total=len(samples), desc=f"featurize {', '.join(names)}", unit="sample", disable=not progress,
-              mininterval=0.5) as bar, ExitStack() as stack:
+    with (
+        tqdm(
+            total=len(samples),
+            desc=f"featurize {', '.join(names)}",
+            unit="sample",
+            disable=not progress,
+            mininterval=0.5,
+        ) as bar,
+        ExitStack() as stack,
+    ):
         if workers > 1 and len(samples) >= MIN_SAMPLES_PER_POOL:
-            pool = stack.enter_context(process_pool(min(workers, len(chunks)), ["pipeline.stages.featurize"],
-                                                    _init_worker, (params, list(names), states, cams, rec.path)))
+            pool = stack.enter_context(
+                process_pool(
+                    min(workers, len(chunks)),
+                    ["pipeline.stages.featurize"],
+                    _init_worker,
+                    (params, list(names), states, cams, rec.path),
+                )
+            )
             results = pool.map(_values_in_worker, chunks)
         else:
             results = (_values(descs, states, cams, rec.path, chunk) for chunk in chunks)
@@ -150,8 +167,15 @@ def descriptor_tables(rec: Recording, names: list[str], params: Params, progress
     return out
 
 
-def _table(rec: Recording, name: str, desc: Any, states: dict[str, Any], ref_values: dict[str, list[float]],
-           values: np.ndarray, errors: list[str | None]) -> tuple[pl.DataFrame, dict[str, Any]]:
+def _table(
+    rec: Recording,
+    name: str,
+    desc: Any,
+    states: dict[str, Any],
+    ref_values: dict[str, list[float]],
+    values: np.ndarray,
+    errors: list[str | None],
+) -> tuple[pl.DataFrame, dict[str, Any]]:
     """One descriptor's table and reference JSON from its values and errors of every sample."""
     cams = rec.cameras
     columns = feature_columns(desc.columns, cams)
@@ -187,9 +211,14 @@ def _table(rec: Recording, name: str, desc: Any, states: dict[str, Any], ref_val
     return pl.DataFrame(data), reference
 
 
-def _average_reference(rec: Recording, values: np.ndarray, errors: list[str | None], cams: tuple[str, ...],
-                       n_columns: int, ref_values: dict[str, list[float]]
-                       ) -> tuple[np.ndarray, dict[str, list[float]], int]:
+def _average_reference(
+    rec: Recording,
+    values: np.ndarray,
+    errors: list[str | None],
+    cams: tuple[str, ...],
+    n_columns: int,
+    ref_values: dict[str, list[float]],
+) -> tuple[np.ndarray, dict[str, list[float]], int]:
     """Put the mean over the captures about the reference into the reference row of ``values (N, D)``.
 
     Returns the values, the reference vector per camera, and how many captures it averages
@@ -203,12 +232,13 @@ def _average_reference(rec: Recording, values: np.ndarray, errors: list[str | No
             raise PipelineError(f"{rec.path}: capture about the reference (sample {rec.samples[i].index}): {errors[i]}")
     row = next(i for i, s in enumerate(rec.samples) if s.split == "reference")
     values[row] = values[repeats].mean(axis=0)
-    per_camera = {cam: values[row, k * n_columns:(k + 1) * n_columns].tolist() for k, cam in enumerate(cams)}
+    per_camera = {cam: values[row, k * n_columns : (k + 1) * n_columns].tolist() for k, cam in enumerate(cams)}
     return values, per_camera, len(repeats)
 
 
-def featurize(params: Params, dataset: str, recording: Path | None = None, progress: bool = True,
-              workers: int | None = None) -> list[Path]:
+def featurize(
+    params: Params, dataset: str, recording: Path | None = None, progress: bool = True, workers: int | None = None
+) -> list[Path]:
     ds = params.source(dataset)
     rec = read_recording(recording or paths.recording(dataset))
     _check_images(rec, params)
@@ -222,8 +252,10 @@ def featurize(params: Params, dataset: str, recording: Path | None = None, progr
     for name, (table, _) in tables.items():
         bad = table.filter(pl.col("error").is_not_null())
         if bad.height:
-            print(f"featurize {dataset}/{name}: {bad.height} of {table.height} samples have no "
-                  f"descriptor (first: sample {bad['sample'][0]}: {bad['error'][0]})")
+            print(
+                f"featurize {dataset}/{name}: {bad.height} of {table.height} samples have no "
+                f"descriptor (first: sample {bad['sample'][0]}: {bad['error'][0]})"
+            )
     out_dir = paths.features_dir(dataset)
     with atomic_dir(out_dir) as tmp:
         for cam, png in pngs.items():

@@ -119,15 +119,23 @@ def _outcomes(r: dict) -> str:
 def _settings(params: Params, run: Run) -> list[str]:
     servo, sensor, robot = run.exp.servo, params.sensor, params.robot
     lines = []
-    for m, c, cfg in zip(run.models, run.controllers, [run.exp.servo, run.final_servo][:len(run.models)]):
-        lines.append(f"- `{run.name}`: `{m}` ({c}), at most {cfg.max_moves} moves, gain "
-                     f"{cfg.gain:g}" + (f" ({cfg.settle_gain:g} once settled, every trial making its "
-                                         f"{cfg.max_moves} moves)" if cfg.run_to_max_moves else "")
-                     + f"; stopping rule: {_stop_rule(cfg)}.")
+    for m, c, cfg in zip(run.models, run.controllers, [run.exp.servo, run.final_servo][: len(run.models)]):
+        lines.append(
+            f"- `{run.name}`: `{m}` ({c}), at most {cfg.max_moves} moves, gain "
+            f"{cfg.gain:g}"
+            + (
+                f" ({cfg.settle_gain:g} once settled, every trial making its {cfg.max_moves} moves)"
+                if cfg.run_to_max_moves
+                else ""
+            )
+            + f"; stopping rule: {_stop_rule(cfg)}."
+        )
     del servo
-    lines.append(f"- Sensor: read noise σ = {sensor.noise_std_grey:g} grey levels, lighting gain σ = "
-                 f"{sensor.gain_std:g}, offset σ = {sensor.offset_std_grey:g}; robot repeatability σ = "
-                 f"{robot.repeatability_mm:g} mm, {robot.repeatability_deg:g}° per axis.")
+    lines.append(
+        f"- Sensor: read noise σ = {sensor.noise_std_grey:g} grey levels, lighting gain σ = "
+        f"{sensor.gain_std:g}, offset σ = {sensor.offset_std_grey:g}; robot repeatability σ = "
+        f"{robot.repeatability_mm:g} mm, {robot.repeatability_deg:g}° per axis."
+    )
     return lines
 
 
@@ -139,8 +147,12 @@ def table1(params: Params, runs: list[Run]) -> str:
     ratios = list(main.metrics["ratios"])
     head = "| Generalisation ratio | " + " | ".join(f"{r} paper | {r} ours" for r in ratios) + " |"
     rows = [head, "|---|" + "---|---|" * len(ratios)]
-    labels = [("2D error (pixels)", "image_error_px", 2), ("3D T error (mm)", "translation_error_mm", 2),
-              ("3D R error (deg)", "rotation_error_deg", 3), ("Movements", "movements", 1)]
+    labels = [
+        ("2D error (pixels)", "image_error_px", 2),
+        ("3D T error (mm)", "translation_error_mm", 2),
+        ("3D R error (deg)", "rotation_error_deg", 3),
+        ("Movements", "movements", 1),
+    ]
     for label, key, digits in labels:
         cells = []
         for r in ratios:
@@ -155,32 +167,56 @@ def table1(params: Params, runs: list[Run]) -> str:
     rows.append("| Converged | " + " | ".join(cells) + " |")
 
     peers = [r for r in runs if r is not main]
-    per_axis = ["| Axis, ratio 1 | ours mean | std | RMS | " + " | ".join(f"{p.label} RMS" for p in peers)
-                + " | bound | ours × bound |", "|---|" + "---|" * (5 + len(peers))]
+    per_axis = [
+        "| Axis, ratio 1 | ours mean | std | RMS | "
+        + " | ".join(f"{p.label} RMS" for p in peers)
+        + " | bound | ours × bound |",
+        "|---|" + "---|" * (5 + len(peers)),
+    ]
     for a, label in AXIS_LABELS.items():
         e = main.axis(a)
-        per_axis.append(f"| {label} | {_fmt(e['mean'], 3)} | {_fmt(e['std'], 3)} | {_fmt(e['rms'], 3)} | "
-                        + " | ".join(_fmt(p.axis(a)["rms"], 3) for p in peers)
-                        + f" | {_fmt(main.bound[a] if main.bound else None, 3)} | {_fmt(main.times_bound(a), 1)} |")
-    compare = ["| Controller | experiment | " + " | ".join(f"ratio {r}: T, R error, converged" for r in ratios) + " |",
-               "|---|---|" + "---|" * len(ratios)]
+        per_axis.append(
+            f"| {label} | {_fmt(e['mean'], 3)} | {_fmt(e['std'], 3)} | {_fmt(e['rms'], 3)} | "
+            + " | ".join(_fmt(p.axis(a)["rms"], 3) for p in peers)
+            + f" | {_fmt(main.bound[a] if main.bound else None, 3)} | {_fmt(main.times_bound(a), 1)} |"
+        )
+    compare = [
+        "| Controller | experiment | " + " | ".join(f"ratio {r}: T, R error, converged" for r in ratios) + " |",
+        "|---|---|" + "---|" * len(ratios),
+    ]
     for run in [main, *peers]:
         cells = []
         for r in ratios:
             m = run.ratio(r) if r in run.metrics["ratios"] else None
-            cells.append("–" if m is None else f"{_fmt(m['translation_error_mm']['mean'], 3)} mm, "
-                         f"{_fmt(m['rotation_error_deg']['mean'], 3)}°, {m['converged_fraction']:.0%}")
+            cells.append(
+                "–"
+                if m is None
+                else f"{_fmt(m['translation_error_mm']['mean'], 3)} mm, "
+                f"{_fmt(m['rotation_error_deg']['mean'], 3)}°, {m['converged_fraction']:.0%}"
+            )
         compare.append(f"| {run.label} | `{run.name}` | " + " | ".join(cells) + " |")
-    return "\n".join([
-        f"# Table 1 — generalisation test results for 4-point images (`{main.name}`)", "",
-        "Mean ± std over the converged trials; the paper's values from its Table 1 (100 trials per column, "
-        "noise-free simulated points). T and R error: per trial the mean over the three axes of the absolute "
-        "final error (our reading of the paper's \"averages for the three coordinate axes\").", "",
-        *rows, "",
-        "## Per axis (RMS = √(mean² + std²), the offset counted as error)", "", *per_axis, "",
-        "## The network and its analytic peers, on the same start poses and robot", "", *compare, "",
-        *_settings(params, main), "",
-    ])
+    return "\n".join(
+        [
+            f"# Table 1 — generalisation test results for 4-point images (`{main.name}`)",
+            "",
+            "Mean ± std over the converged trials; the paper's values from its Table 1 (100 trials per column, "
+            "noise-free simulated points). T and R error: per trial the mean over the three axes of the absolute "
+            'final error (our reading of the paper\'s "averages for the three coordinate axes").',
+            "",
+            *rows,
+            "",
+            "## Per axis (RMS = √(mean² + std²), the offset counted as error)",
+            "",
+            *per_axis,
+            "",
+            "## The network and its analytic peers, on the same start poses and robot",
+            "",
+            *compare,
+            "",
+            *_settings(params, main),
+            "",
+        ]
+    )
 
 
 # --------------------------------------------------------------------------- tables 2–4
@@ -201,7 +237,12 @@ def axis_table(params: Params, table: str, runs: list[Run]) -> str:
             e = run.axis(a)
             ratio = e["rms"] / _rms(*p) if p and e["rms"] is not None else None
             cells += ([f"{p[0]:.1f}", f"{p[1]:.1f}", f"{_rms(*p):.2f}"] if p else ["–"] * 3) + [
-                _fmt(e["mean"]), _fmt(e["std"]), _fmt(e["rms"]), _fmt(ratio), _fmt(run.times_bound(a), 0)]
+                _fmt(e["mean"]),
+                _fmt(e["std"]),
+                _fmt(e["rms"]),
+                _fmt(ratio),
+                _fmt(run.times_bound(a), 0),
+            ]
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
     notes = []
     for run in runs:
@@ -209,43 +250,76 @@ def axis_table(params: Params, table: str, runs: list[Run]) -> str:
         r = run.ratio()
         ratios = {a: run.axis(a)["rms"] / _rms(*p[a]) for a in AXES if a in p and run.axis(a)["rms"] is not None}
         behind = [f"{a} ({v:.2f} ×)" for a, v in ratios.items() if v > 1]
-        verdict = (f"ahead of the paper's RMS on every axis (worst {max(ratios, key=ratios.get)}: "
-                   f"{max(ratios.values()):.2f} ×, median {sorted(ratios.values())[len(ratios) // 2]:.2f} ×)"
-                   if ratios and not behind else f"behind the paper's RMS on {', '.join(behind)}" if behind else "")
-        notes.append(f"- `{run.name}` ({run.exp.scene}, {run.label}): {_outcomes(r)}"
-                     + (f"; {verdict}" if verdict else "") + ".")
+        verdict = (
+            f"ahead of the paper's RMS on every axis (worst {max(ratios, key=ratios.get)}: "
+            f"{max(ratios.values()):.2f} ×, median {sorted(ratios.values())[len(ratios) // 2]:.2f} ×)"
+            if ratios and not behind
+            else f"behind the paper's RMS on {', '.join(behind)}"
+            if behind
+            else ""
+        )
+        notes.append(
+            f"- `{run.name}` ({run.exp.scene}, {run.label}): {_outcomes(r)}" + (f"; {verdict}" if verdict else "") + "."
+        )
         if "coarse_final_error" in r:
             c = r["coarse_final_error"]
-            notes.append("  Where the coarse stage handed over (move "
-                         f"{_fmt(r.get('switch_move', {}).get('mean'), 1)} on average), RMS per axis: "
-                         + ", ".join(f"{a} {_fmt(c[a]['rms'])}" for a in AXES) + ".")
+            notes.append(
+                "  Where the coarse stage handed over (move "
+                f"{_fmt(r.get('switch_move', {}).get('mean'), 1)} on average), RMS per axis: "
+                + ", ".join(f"{a} {_fmt(c[a]['rms'])}" for a in AXES)
+                + "."
+            )
     settings = [line for run in runs for line in _settings(params, run)[:-1]] + _settings(params, runs[0])[-1:]
-    return "\n".join([f"# {paper.AXIS_TABLE_TITLES[table]}", "",
-                      "Final pose minus the reference, per axis, over the converged trials. The paper gives the signed "
-                      "mean and the std over its trials; RMS = √(mean² + std²) is what a robot is off by, the offset "
-                      "that is the same in every trial counted as error. × bound: our RMS over the floor the robot's "
-                      "repeatability and the images set (see data/metrics/bounds).", "",
-                      *rows, "", *notes, "", *settings, ""])
+    return "\n".join(
+        [
+            f"# {paper.AXIS_TABLE_TITLES[table]}",
+            "",
+            "Final pose minus the reference, per axis, over the converged trials. The paper gives the signed "
+            "mean and the std over its trials; RMS = √(mean² + std²) is what a robot is off by, the offset "
+            "that is the same in every trial counted as error. × bound: our RMS over the floor the robot's "
+            "repeatability and the images set (see data/metrics/bounds).",
+            "",
+            *rows,
+            "",
+            *notes,
+            "",
+            *settings,
+            "",
+        ]
+    )
 
 
 # --------------------------------------------------------------------------- every experiment
 
 
 def controllers_table(runs: list[Run]) -> str:
-    rows = ["| experiment | scene | positioner | ratio | converged | T RMS (mm) | R RMS (deg) | worst axis × bound | "
-            "moves |", "|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| experiment | scene | positioner | ratio | converged | T RMS (mm) | R RMS (deg) | worst axis × bound | "
+        "moves |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for run in runs:
         for r, m in run.metrics["ratios"].items():
             tb = [run.times_bound(a, r) for a in AXES]
             worst = max((v for v in tb if v is not None), default=None)
             worst_axis = AXES[tb.index(worst)] if worst is not None else ""
-            rows.append(f"| `{run.name}` | {run.exp.scene} | {run.label} | {r} | {m['converged_fraction']:.0%} | "
-                        f"{_fmt(m['translation_norm_mm']['rms'], 3)} | {_fmt(m['rotation_angle_deg']['rms'], 3)} | "
-                        f"{_fmt(worst, 0)} {worst_axis} | {_fmt(m['movements']['mean'], 1)} |")
-    return "\n".join(["# Every experiment side by side", "",
-                      "The same start poses and robot for every positioner of a scene (each experiment's seed); "
-                      "T RMS and R RMS: the root mean square of the final translation's length and rotation's angle "
-                      "over the converged trials.", "", *rows, ""])
+            rows.append(
+                f"| `{run.name}` | {run.exp.scene} | {run.label} | {r} | {m['converged_fraction']:.0%} | "
+                f"{_fmt(m['translation_norm_mm']['rms'], 3)} | {_fmt(m['rotation_angle_deg']['rms'], 3)} | "
+                f"{_fmt(worst, 0)} {worst_axis} | {_fmt(m['movements']['mean'], 1)} |"
+            )
+    return "\n".join(
+        [
+            "# Every experiment side by side",
+            "",
+            "The same start poses and robot for every positioner of a scene (each experiment's seed); "
+            "T RMS and R RMS: the root mean square of the final translation's length and rotation's angle "
+            "over the converged trials.",
+            "",
+            *rows,
+            "",
+        ]
+    )
 
 
 def report(params: Params) -> list[Path]:

@@ -60,8 +60,10 @@ def write_acquisition_rrd(params, dataset: str, out: Path | None = None) -> Path
     cameras = recording.cameras
     shape = recording.samples[0].images[cameras[0]].shape
     if shape != rig.camera.shape:
-        raise RecordingError(f"{source}: images are {shape[1]}×{shape[0]} px, params camera is "
-                             f"{rig.camera.width_px}×{rig.camera.height_px} (camera.width_px, camera.height_px)")
+        raise RecordingError(
+            f"{source}: images are {shape[1]}×{shape[0]} px, params camera is "
+            f"{rig.camera.width_px}×{rig.camera.height_px} (camera.width_px, camera.height_px)"
+        )
     application_id = f"acquisition {dataset}"
     parts = temporary_beside(out, suffix=".parts", directory=True)
     try:
@@ -85,22 +87,40 @@ def _log(rec: rr.RecordingStream, recording, rig: StereoRig, dataset: str) -> No
     cam = rig.camera
     center = recording.rotation_center_mm
     rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
-    rec.log(layout.REFERENCE_POSE, rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]],
-                                               colors=REFERENCE_POSE_COLOR), static=True)
+    rec.log(
+        layout.REFERENCE_POSE,
+        rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]], colors=REFERENCE_POSE_COLOR),
+        static=True,
+    )
     for c in recording.cameras:
         entity = layout.camera_entity(c)
         rec.log(entity, rr.Transform3D(translation=rig.camera_in_rig(c).translation_mm), static=True)
-        rec.log(entity, rr.Pinhole(image_from_camera=cam.intrinsic_matrix(), resolution=[cam.width_px, cam.height_px],
-                                   image_plane_distance=100.0), static=True)
+        rec.log(
+            entity,
+            rr.Pinhole(
+                image_from_camera=cam.intrinsic_matrix(),
+                resolution=[cam.width_px, cam.height_px],
+                image_plane_distance=100.0,
+            ),
+            static=True,
+        )
     for entity, axes in ((layout.DISPLACEMENT_T, ("tx", "ty", "tz")), (layout.DISPLACEMENT_R, ("rx", "ry", "rz"))):
-        rec.log(entity, rr.SeriesPoints(names=list(axes), colors=[AXIS_COLORS[a] for a in axes],
-                                        markers=["Circle"] * 3, marker_sizes=2.0), static=True)
+        rec.log(
+            entity,
+            rr.SeriesPoints(
+                names=list(axes), colors=[AXIS_COLORS[a] for a in axes], markers=["Circle"] * 3, marker_sizes=2.0
+            ),
+            static=True,
+        )
     positions = []
     for s in recording.samples:
         pose = displacement_to_pose(s.displacement, center).as_matrix()
         positions.append((pose[:3, 3], SPLIT_COLORS.get(s.split, (200, 200, 200))))
-    rec.log("world/sampled_rig_positions", rr.Points3D([p for p, _ in positions], colors=[c for _, c in positions],
-                                                        radii=rr.Radius.ui_points(3.0)), static=True)
+    rec.log(
+        "world/sampled_rig_positions",
+        rr.Points3D([p for p, _ in positions], colors=[c for _, c in positions], radii=rr.Radius.ui_points(3.0)),
+        static=True,
+    )
     for s in recording.samples:
         rec.set_time("sample", sequence=s.index)
         pose = displacement_to_pose(s.displacement, center).as_matrix()
@@ -108,15 +128,24 @@ def _log(rec: rr.RecordingStream, recording, rig: StereoRig, dataset: str) -> No
         for c in recording.cameras:
             rec.log(f"{layout.camera_entity(c)}/image", _png(s.images[c]))
             if c in s.keypoints_px:
-                rec.log(f"{layout.camera_entity(c)}/keypoints", rr.Points2D(s.keypoints_px[c], colors=KEYPOINT_COLOR,
-                                                                            radii=1.0))
+                rec.log(
+                    f"{layout.camera_entity(c)}/keypoints",
+                    rr.Points2D(s.keypoints_px[c], colors=KEYPOINT_COLOR, radii=1.0),
+                )
         d = s.displacement
         rec.log(layout.DISPLACEMENT_T, rr.Scalars(d[:3]))
         rec.log(layout.DISPLACEMENT_R, rr.Scalars(d[3:]))
         label = ", ".join(f"{a} {v:+.2f}" for a, v in zip(("tx", "ty", "tz", "rx", "ry", "rz"), d))
         rec.log(layout.SAMPLES_LOG, rr.TextLog(f"{s.split} · {label} (mm, deg)", level="INFO"))
     counts = {split: sum(s.split == split for s in recording.samples) for split in SPLIT_COLORS}
-    rec.send_property("acquisition", rr.AnyValues(dataset=dataset, scene=str(recording.metadata.get("scene", "")),
-                                                  rotation_center_mm=float(center), cameras=" ".join(recording.cameras),
-                                                  **{f"{k}_samples": int(v) for k, v in counts.items()}))
+    rec.send_property(
+        "acquisition",
+        rr.AnyValues(
+            dataset=dataset,
+            scene=str(recording.metadata.get("scene", "")),
+            rotation_center_mm=float(center),
+            cameras=" ".join(recording.cameras),
+            **{f"{k}_samples": int(v) for k, v in counts.items()},
+        ),
+    )
     rec.send_recording_name(dataset)

@@ -118,41 +118,60 @@ def _log_columns(timeline: str) -> rrb.TextLogColumns:
     """The time, the level (coloured: a hand-over WARN, a divergence ERROR) and the text; not
     the entity path, the same on every line."""
     enc = rrb.encodings
-    return rrb.TextLogColumns(timeline_columns=[enc.TimelineColumn(timeline)],
-                              text_log_columns=[enc.TextLogColumn("EntityPath", visible=False),
-                                                enc.TextLogColumn("LogLevel"), enc.TextLogColumn("Body")])
+    return rrb.TextLogColumns(
+        timeline_columns=[enc.TimelineColumn(timeline)],
+        text_log_columns=[
+            enc.TextLogColumn("EntityPath", visible=False),
+            enc.TextLogColumn("LogLevel"),
+            enc.TextLogColumn("Body"),
+        ],
+    )
 
 
 def _time_series(plot: Plot) -> rrb.TimeSeriesView:
-    return rrb.TimeSeriesView(origin=f"{PLOTS}/{plot.key}", name=plot.title,
-                              axis_x=rrb.TimeAxis(link="LinkToGlobal"),
-                              plot_legend=rrb.PlotLegend("LeftBottom" if plot.key.startswith("log10") else "RightTop"))
+    return rrb.TimeSeriesView(
+        origin=f"{PLOTS}/{plot.key}",
+        name=plot.title,
+        axis_x=rrb.TimeAxis(link="LinkToGlobal"),
+        plot_legend=rrb.PlotLegend("LeftBottom" if plot.key.startswith("log10") else "RightTop"),
+    )
 
 
 def _image(origin: str, name: str, size_px: tuple[int, int]) -> rrb.Spatial2DView:
     w, h = size_px
-    return rrb.Spatial2DView(origin=origin, name=name,
-                             visual_bounds=rrb.VisualBounds2D(x_range=[0, w], y_range=[0, h]))
+    return rrb.Spatial2DView(origin=origin, name=name, visual_bounds=rrb.VisualBounds2D(x_range=[0, w], y_range=[0, h]))
 
 
-def trial_blueprint(application_id: str, stages: tuple[str, ...], cameras: tuple[str, ...],
-                    image_error_names: tuple[str, ...], image_size_px: tuple[int, int],
-                    spread: bool = False) -> rrb.Blueprint:
+def trial_blueprint(
+    application_id: str,
+    stages: tuple[str, ...],
+    cameras: tuple[str, ...],
+    image_error_names: tuple[str, ...],
+    image_size_px: tuple[int, int],
+    spread: bool = False,
+) -> rrb.Blueprint:
     """The default layout of the trials of ``application_id`` (an experiment).
 
     ``stages``: the servo stages (coarse, fine); ``cameras``: those the experiment's controllers
     use (a mono model: one); ``image_error_names``: their image-error columns (one plot each);
     ``image_size_px``: (width, height); ``spread``: a stage is an ensemble (its spread plots).
     """
-    columns = [rrb.Vertical(_image(camera_entity(c), f"current {c}", image_size_px),
-                            _image(reference_entity(c), f"reference {c}", image_size_px), name=f"{c} camera")
-               for c in cameras]
+    columns = [
+        rrb.Vertical(
+            _image(camera_entity(c), f"current {c}", image_size_px),
+            _image(reference_entity(c), f"reference {c}", image_size_px),
+            name=f"{c} camera",
+        )
+        for c in cameras
+    ]
     images = columns[0] if len(columns) == 1 else rrb.Horizontal(*columns, name="cameras")
     middle = rrb.Vertical(
         rrb.TextDocumentView(origin=OUTCOME, name="outcome"),
-        rrb.TextLogView(origin=MOVES_LOG,
-                        name="moves: " + ("stage, " if len(stages) > 1 else "") + "image error, error",
-                        columns=_log_columns("move")),
+        rrb.TextLogView(
+            origin=MOVES_LOG,
+            name="moves: " + ("stage, " if len(stages) > 1 else "") + "image error, error",
+            columns=_log_columns("move"),
+        ),
         rrb.Spatial3DView(origin=WORLD, name="rig in 3-D (reference frame, mm)"),
         row_shares=[1.4, 2.0, 2.0],
     )
@@ -163,25 +182,36 @@ def trial_blueprint(application_id: str, stages: tuple[str, ...], cameras: tuple
         name="plots",
     )
     image_share = 0.9 * len(cameras)
-    blueprint = rrb.Blueprint(rrb.Horizontal(images, middle, plots, column_shares=[image_share, 1.5, 1.9]),
-                              rrb.TimePanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
-                              collapse_panels=False)
+    blueprint = rrb.Blueprint(
+        rrb.Horizontal(images, middle, plots, column_shares=[image_share, 1.5, 1.9]),
+        rrb.TimePanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        collapse_panels=False,
+    )
     return fix_ids(blueprint, f"trials/{application_id}")
 
 
-def acquisition_blueprint(application_id: str, cameras: tuple[str, ...], image_size_px: tuple[int, int]
-                          ) -> rrb.Blueprint:
+def acquisition_blueprint(
+    application_id: str, cameras: tuple[str, ...], image_size_px: tuple[int, int]
+) -> rrb.Blueprint:
     """The default layout of an acquisition: its images, the rig in 3-D, the sampled displacements."""
     images = [_image(camera_entity(c), f"{c} camera", image_size_px) for c in cameras]
     blueprint = rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(*images),
-            rrb.Vertical(rrb.Spatial3DView(origin=WORLD, name="sampled rig poses (reference frame, mm)"),
-                         rrb.TextLogView(origin=SAMPLES_LOG, name="samples: split, displacement",
-                                         columns=_log_columns("sample")), row_shares=[2.0, 1.0]),
-            rrb.Vertical(*(rrb.TimeSeriesView(origin=p, name=t, axis_x=rrb.TimeAxis(link="LinkToGlobal"))
-                           for p, t in ((DISPLACEMENT_T, "displacement T (mm)"),
-                                        (DISPLACEMENT_R, "displacement R (deg)")))),
+            rrb.Vertical(
+                rrb.Spatial3DView(origin=WORLD, name="sampled rig poses (reference frame, mm)"),
+                rrb.TextLogView(
+                    origin=SAMPLES_LOG, name="samples: split, displacement", columns=_log_columns("sample")
+                ),
+                row_shares=[2.0, 1.0],
+            ),
+            rrb.Vertical(
+                *(
+                    rrb.TimeSeriesView(origin=p, name=t, axis_x=rrb.TimeAxis(link="LinkToGlobal"))
+                    for p, t in ((DISPLACEMENT_T, "displacement T (mm)"), (DISPLACEMENT_R, "displacement R (deg)"))
+                )
+            ),
             column_shares=[1.0, 1.4, 1.4],
         ),
         rrb.SelectionPanel(state="collapsed"),

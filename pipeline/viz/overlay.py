@@ -47,12 +47,16 @@ def marks_columns(marks: Sequence[Mark], color: tuple[int, int, int]) -> list[An
     n = len(marks)
     if isinstance(marks[0], Dots):
         positions = [np.asarray(m.centers_px, dtype=np.float64).reshape(-1, 2) for m in marks]
-        return [*rr.Points2D.columns(positions=np.concatenate(positions)).partition([len(p) for p in positions]),
-                *rr.Points2D.columns(colors=[color] * n, radii=[m.radius_px for m in marks])]
+        return [
+            *rr.Points2D.columns(positions=np.concatenate(positions)).partition([len(p) for p in positions]),
+            *rr.Points2D.columns(colors=[color] * n, radii=[m.radius_px for m in marks]),
+        ]
     drawn = [_strips(m) for m in marks]
     strips = [strip for row, _ in drawn for strip in row]
-    return [*rr.LineStrips2D.columns(strips=strips).partition([len(row) for row, _ in drawn]),
-            *rr.LineStrips2D.columns(colors=[color] * n, radii=[radius for _, radius in drawn])]
+    return [
+        *rr.LineStrips2D.columns(strips=strips).partition([len(row) for row, _ in drawn]),
+        *rr.LineStrips2D.columns(colors=[color] * n, radii=[radius for _, radius in drawn]),
+    ]
 
 
 def overlay(marks: list[tuple[str, Mark]], reference: bool) -> list[tuple[str, Any]]:

@@ -68,8 +68,14 @@ def recording_stream(application_id: str, recording_id: str) -> rr.RecordingStre
     """A recording stream whose chunks depend on what is logged, not on when (see the module doc)."""
     batcher = rr.ChunkBatcherConfig(flush_tick=1e9, flush_num_bytes=1 << 62, flush_num_rows=1 << 62)
     # send_properties=False: no RecordingInfo with the wall-clock start time.
-    return rr.RecordingStream(application_id, recording_id=recording_id, make_default=False,
-                              make_thread_default=False, send_properties=False, batcher_config=batcher)
+    return rr.RecordingStream(
+        application_id,
+        recording_id=recording_id,
+        make_default=False,
+        make_thread_default=False,
+        send_properties=False,
+        batcher_config=batcher,
+    )
 
 
 def tuid(time_ns: int, inc: int) -> bytes:
@@ -96,8 +102,9 @@ def normalised_chunks(chunks: Iterable[Chunk], store_index: int) -> list[Chunk]:
     row_rank = {r: i + 1 for i, r in enumerate(rows)}
     if len(row_rank) != len(rows):
         raise ValueError("two rows share a row id")
-    return _renumbered([(b, [row_rank[bytes(r)] for r in b.column(ROW_ID_COLUMN).to_pylist()]) for b in batches],
-                       store_index)
+    return _renumbered(
+        [(b, [row_rank[bytes(r)] for r in b.column(ROW_ID_COLUMN).to_pylist()]) for b in batches], store_index
+    )
 
 
 def _renumbered(batches: list[tuple[pa.RecordBatch, list[int]]], store_index: int) -> list[Chunk]:
@@ -217,12 +224,17 @@ class StoreWriter:
         if not static and not self._times:
             raise ValueError(f"entity {entity_path} was logged on no timeline but the wall clock")
         times = None if static else dict(self._times)
-        key = (entity_path, None if times is None else tuple(times),
-               frozenset((d, a.type) for d, a in components.items()))
+        key = (
+            entity_path,
+            None if times is None else tuple(times),
+            frozenset((d, a.type) for d, a in components.items()),
+        )
         rows = self._rows.setdefault(key, [])
         if times is not None and rows and any(times[t] < rows[-1].times[t] for t in times):
-            raise ValueError(f"entity {entity_path}: a row at {times} logged after one at {rows[-1].times}: "
-                             f"a StoreWriter takes each entity's rows in time order")
+            raise ValueError(
+                f"entity {entity_path}: a row at {times} logged after one at {rows[-1].times}: "
+                f"a StoreWriter takes each entity's rows in time order"
+            )
         rows.append(_Row(self._ranks(1), times, components))
 
     def send_columns(self, entity_path: str, indexes: Iterable[Any], columns: Iterable[Any]) -> None:
@@ -230,8 +242,10 @@ class StoreWriter:
         for index in indexes:
             times = index.as_arrow_array().to_numpy()
             if (times[1:] < times[:-1]).any():
-                raise ValueError(f"entity {entity_path}: the {index.timeline_name()} column is not in time order: "
-                                 f"a StoreWriter takes columns in time order")
+                raise ValueError(
+                    f"entity {entity_path}: the {index.timeline_name()} column is not in time order: "
+                    f"a StoreWriter takes columns in time order"
+                )
         chunk = Chunk.from_columns(entity_path, indexes=indexes, columns=columns)
         self._chunks.append((self._ranks(chunk.num_rows), chunk))
 
@@ -244,8 +258,9 @@ class StoreWriter:
 
     def chunks(self, store_index: int) -> list[Chunk]:
         """The store's chunks, normalised for its place ``store_index`` in the file."""
-        batches = [(chunk.to_record_batch(), list(range(first, first + chunk.num_rows)))
-                   for first, chunk in self._chunks]
+        batches = [
+            (chunk.to_record_batch(), list(range(first, first + chunk.num_rows))) for first, chunk in self._chunks
+        ]
         for (entity_path, timelines, _), rows in self._rows.items():
             descriptors = list(rows[0].components)
             indexes = [rr.TimeColumn(t, sequence=[r.times[t] for r in rows]) for t in timelines or ()]
@@ -260,8 +275,9 @@ class StoreWriter:
 
     def write(self, out: Path, application_id: str, recording_id: str, store_index: int) -> None:
         """Write the store to ``out`` (a part for :func:`merge`), its chunks numbered from ``store_index``."""
-        LazyChunkStream.from_iter(self.chunks(store_index)).write_rrd(out, application_id=application_id,
-                                                                      recording_id=recording_id)
+        LazyChunkStream.from_iter(self.chunks(store_index)).write_rrd(
+            out, application_id=application_id, recording_id=recording_id
+        )
 
 
 def write_blueprint(blueprint: rrb.Blueprint, application_id: str, out: Path) -> None:
@@ -278,14 +294,16 @@ def write_blueprint(blueprint: rrb.Blueprint, application_id: str, out: Path) ->
         chunks = normalised_chunks(reader.stream(store=entry).to_chunks(), store_index=0)
         # The SDK offers no public way to send chunks to a blueprint store; these are the calls
         # rr.Blueprint.save makes (rerun-sdk is pinned, and tests/test_viz_rrd.py checks the result).
-        stream = RecordingStream._from_native(rerun_bindings.new_blueprint(
-            application_id=application_id, make_default=False, make_thread_default=False, default_enabled=True))
+        stream = RecordingStream._from_native(
+            rerun_bindings.new_blueprint(
+                application_id=application_id, make_default=False, make_thread_default=False, default_enabled=True
+            )
+        )
         rr.send_chunks(chunks, recording=stream)
         rerun_bindings.save_blueprint(str(normalised), stream.to_native())  # then the activation command
         stream.flush()
         stream.disconnect()  # closes the file: writes its footer
-        _rerun("rrd", "route", "--recording-id", f"{application_id}.layout", "-o", str(out), str(normalised),
-               what=out)
+        _rerun("rrd", "route", "--recording-id", f"{application_id}.layout", "-o", str(out), str(normalised), what=out)
 
 
 def merge(parts: list[Path], out: Path, name: Path | None = None) -> None:
@@ -380,7 +398,7 @@ def _message_field(data: bytes, number: int) -> bytes:
         elif wire == 2:
             length, i = _varint(data, i)
             if key >> 3 == number:
-                return data[i:i + length]
+                return data[i : i + length]
             i += length
         else:
             raise ValueError(f"protobuf wire type {wire} in a SetStoreInfo message")

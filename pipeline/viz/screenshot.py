@@ -45,11 +45,14 @@ def headless_viewer(path: Path, timeout_s: float = 60.0) -> Iterator[tuple[objec
     if not Path(path).is_file():
         raise PipelineError(f"{path}: file not found")
     try:
-        viewer = ViewerClient.spawn(headless=True, port=_free_port(), hide_welcome_screen=True,
-                                    executable_path=_viewer_executable())
+        viewer = ViewerClient.spawn(
+            headless=True, port=_free_port(), hide_welcome_screen=True, executable_path=_viewer_executable()
+        )
     except Exception as err:  # no graphics adapter (install mesa-vulkan-drivers), or the binary failed
-        raise PipelineError(f"the Rerun viewer did not start headless ({err}); without a GPU it needs "
-                            f"Mesa's software Vulkan driver (Debian: apt-get install mesa-vulkan-drivers)") from None
+        raise PipelineError(
+            f"the Rerun viewer did not start headless ({err}); without a GPU it needs "
+            f"Mesa's software Vulkan driver (Debian: apt-get install mesa-vulkan-drivers)"
+        ) from None
     try:
         viewer.open(str(Path(path).resolve()))
         deadline = time.monotonic() + timeout_s
@@ -76,8 +79,14 @@ def _go_to(viewer, catalog_url: str, dataset: str, recording: str) -> None:
         time.sleep(0.25)
 
 
-def screenshot(path: Path, out: Path, recording: str | None = None, at: int | None = None,
-               catalogue: bool = False, settle_s: float = 3.0) -> str:
+def screenshot(
+    path: Path,
+    out: Path,
+    recording: str | None = None,
+    at: int | None = None,
+    catalogue: bool = False,
+    settle_s: float = 3.0,
+) -> str:
     """Save the viewer's picture of ``path`` to ``out`` (PNG, 1920 × 1080); returns what it showed.
 
     ``recording``: a recording id (default: the one the viewer opens); ``at``: a value of the

@@ -8,8 +8,12 @@ from pipeline.servo import outcome
 # x red, y green, z blue, as the 3-D view draws its axes; rotation about an axis takes the
 # axis's colour (translation and rotation are never in the same plot).
 AXIS_COLORS: dict[str, tuple[int, int, int]] = {
-    "tx": (235, 87, 87), "ty": (72, 190, 96), "tz": (86, 146, 255),
-    "rx": (235, 87, 87), "ry": (72, 190, 96), "rz": (86, 146, 255),
+    "tx": (235, 87, 87),
+    "ty": (72, 190, 96),
+    "tz": (86, 146, 255),
+    "rx": (235, 87, 87),
+    "ry": (72, 190, 96),
+    "rz": (86, 146, 255),
 }
 TRANSLATION_AXES = ("tx", "ty", "tz")
 ROTATION_AXES = ("rx", "ry", "rz")
@@ -24,13 +28,25 @@ SCENE_COLOR = (255, 255, 255)
 STAGE_MARKERS = {"coarse": "Circle", "fine": "Diamond"}
 
 # The TextLog level of a trial's last line: the viewer colours WARN yellow and ERROR red.
-OUTCOME_LEVEL = {outcome.CONVERGED: "INFO", outcome.EXTRAPOLATED: "WARN", outcome.UNCERTAIN: "WARN",
-                 outcome.STALLED: "WARN", outcome.MAX_MOVES: "WARN",
-                 outcome.DIVERGED: "ERROR", outcome.NO_START: "ERROR"}
+OUTCOME_LEVEL = {
+    outcome.CONVERGED: "INFO",
+    outcome.EXTRAPOLATED: "WARN",
+    outcome.UNCERTAIN: "WARN",
+    outcome.STALLED: "WARN",
+    outcome.MAX_MOVES: "WARN",
+    outcome.DIVERGED: "ERROR",
+    outcome.NO_START: "ERROR",
+}
 HANDOVER_LEVEL = "WARN"
 
 IMAGE_ERROR_UNITS = {"image_error_px": "px", "image_error_rms_grey": "grey levels, RMS"}
 # A trial's outcome in its name in the viewer's list of recordings.
-OUTCOME_MARKS = {outcome.CONVERGED: "✓", outcome.EXTRAPOLATED: "≈", outcome.UNCERTAIN: "?",
-                 outcome.STALLED: "∼", outcome.MAX_MOVES: "…",
-                 outcome.DIVERGED: "✗", outcome.NO_START: "∅"}
+OUTCOME_MARKS = {
+    outcome.CONVERGED: "✓",
+    outcome.EXTRAPOLATED: "≈",
+    outcome.UNCERTAIN: "?",
+    outcome.STALLED: "∼",
+    outcome.MAX_MOVES: "…",
+    outcome.DIVERGED: "✗",
+    outcome.NO_START: "∅",
+}

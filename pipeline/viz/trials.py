@@ -79,12 +79,19 @@ class TrialLayout:
         cameras = tuple(c for c in ("left", "right") if any(c in p.cameras for p in positioners))
         names = tuple(dict.fromkeys(p.image_error_name for p in positioners))
         spread = any(getattr(p, "ensemble_size", 1) > 1 for p in positioners)
-        return TrialLayout(application_id, tuple(p.stage for p in positioners), cameras, names,
-                           (rig.camera.width_px, rig.camera.height_px), spread)
+        return TrialLayout(
+            application_id,
+            tuple(p.stage for p in positioners),
+            cameras,
+            names,
+            (rig.camera.width_px, rig.camera.height_px),
+            spread,
+        )
 
     def blueprint(self) -> rrb.Blueprint:
-        return layout.trial_blueprint(self.application_id, self.stages, self.cameras, self.image_error_names,
-                                      self.image_size_px, self.spread)
+        return layout.trial_blueprint(
+            self.application_id, self.stages, self.cameras, self.image_error_names, self.image_size_px, self.spread
+        )
 
     def series_name(self, axis: str, stage: str) -> str:
         return axis if len(self.stages) == 1 else f"{axis} {stage}"
@@ -115,33 +122,51 @@ def _png_of(raw: bytes, shape: tuple[int, ...], dtype: str) -> bytes:
     return _png_bytes(np.frombuffer(raw, dtype=dtype).reshape(shape))
 
 
-def _log_static(rec: rr.RecordingStream | rrd.StoreWriter, trial_layout: TrialLayout, rig: StereoRig,
-                stages: dict[str, Any], scene_points_mm: np.ndarray | None) -> None:
+def _log_static(
+    rec: rr.RecordingStream | rrd.StoreWriter,
+    trial_layout: TrialLayout,
+    rig: StereoRig,
+    stages: dict[str, Any],
+    scene_points_mm: np.ndarray | None,
+) -> None:
     """What every trial logs first, static: the rig's cameras, the scene, the plots' styles."""
     cam = rig.camera
     rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
     for c in trial_layout.cameras:
         entity = layout.camera_entity(c)
         rec.log(entity, rr.Transform3D(translation=rig.camera_in_rig(c).translation_mm), static=True)
-        pinhole = rr.Pinhole(image_from_camera=cam.intrinsic_matrix(), resolution=[cam.width_px, cam.height_px],
-                             image_plane_distance=100.0)
+        pinhole = rr.Pinhole(
+            image_from_camera=cam.intrinsic_matrix(),
+            resolution=[cam.width_px, cam.height_px],
+            image_plane_distance=100.0,
+        )
         rec.log(entity, pinhole, static=True)
     if scene_points_mm is not None:
         rec.log(layout.SCENE, rr.Points3D(scene_points_mm, radii=4.0, colors=SCENE_COLOR), static=True)
-    rec.log(layout.REFERENCE_POSE, rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]],
-                                              colors=REFERENCE_POSE_COLOR), static=True)
+    rec.log(
+        layout.REFERENCE_POSE,
+        rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]], colors=REFERENCE_POSE_COLOR),
+        static=True,
+    )
     for stage in trial_layout.stages:
         marker = STAGE_MARKERS.get(stage, "Circle")
         for plot in layout.AXIS_PLOTS + (layout.SPREAD_PLOTS if trial_layout.spread else ()):
             names = [trial_layout.series_name(a, stage) for a in plot.axes]
             colors = [AXIS_COLORS[a] for a in plot.axes]
-            rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=names, colors=colors, widths=1.5),
-                    rr.SeriesPoints(names=names, colors=colors, markers=[marker] * len(names), marker_sizes=3.0),
-                    static=True)
+            rec.log(
+                layout.plot_entity(plot, stage),
+                rr.SeriesLines(names=names, colors=colors, widths=1.5),
+                rr.SeriesPoints(names=names, colors=colors, markers=[marker] * len(names), marker_sizes=3.0),
+                static=True,
+            )
         name = trial_layout.series_name("image error", stage)
         plot = layout.image_error_plot(stages[stage].image_error_name)
-        rec.log(layout.plot_entity(plot, stage), rr.SeriesLines(names=name, colors=(220, 220, 220), widths=1.5),
-                rr.SeriesPoints(names=name, colors=(220, 220, 220), markers=marker, marker_sizes=3.0), static=True)
+        rec.log(
+            layout.plot_entity(plot, stage),
+            rr.SeriesLines(names=name, colors=(220, 220, 220), widths=1.5),
+            rr.SeriesPoints(names=name, colors=(220, 220, 220), markers=marker, marker_sizes=3.0),
+            static=True,
+        )
 
 
 def _fmt(x: float, digits: int = 3) -> str:
@@ -220,10 +245,20 @@ class TrialRecording:
     stream gets every row as it happens; a file gets the time series at the end (:class:`_Rows`).
     """
 
-    def __init__(self, stream: rr.RecordingStream | rrd.StoreWriter, trial_layout: TrialLayout, rig: StereoRig,
-                 positioners: Sequence[Any], reference_images: dict[str, dict[str, np.ndarray]],
-                 rotation_center_mm: float, ratio: float, trial: int, ratio_label: str,
-                 scene_points_mm: np.ndarray | None = None, static_logged: bool = False) -> None:
+    def __init__(
+        self,
+        stream: rr.RecordingStream | rrd.StoreWriter,
+        trial_layout: TrialLayout,
+        rig: StereoRig,
+        positioners: Sequence[Any],
+        reference_images: dict[str, dict[str, np.ndarray]],
+        rotation_center_mm: float,
+        ratio: float,
+        trial: int,
+        ratio_label: str,
+        scene_points_mm: np.ndarray | None = None,
+        static_logged: bool = False,
+    ) -> None:
         self.rec = stream
         self.layout = trial_layout
         self.rig = rig
@@ -244,8 +279,14 @@ class TrialRecording:
             _log_static(stream, trial_layout, rig, self.stages, scene_points_mm)
 
     @staticmethod
-    def to_file(part: Path, store_index: int, recording_id: str, batched: bool = True,
-                static: rrd.StoreWriter | None = None, **kwargs: Any) -> "TrialRecording":
+    def to_file(
+        part: Path,
+        store_index: int,
+        recording_id: str,
+        batched: bool = True,
+        static: rrd.StoreWriter | None = None,
+        **kwargs: Any,
+    ) -> "TrialRecording":
         """A trial recorded to ``part`` (normalised at :meth:`finish`); ``store_index`` ≥ 1 is its
         place in the merged file (0 is the layout). ``batched=False`` logs every row as it comes,
         as a live stream does (the same rows). ``static``: :meth:`static_rows` of the same
@@ -275,14 +316,16 @@ class TrialRecording:
         keys = sorted(self._rows, key=lambda key: key[1] == "stage_clear")  # stable: first-use order
         for entity, kind in keys:
             rows = self._rows[(entity, kind)]
-            self.rec.send_columns(entity, indexes=[rr.TimeColumn("move", sequence=rows.moves)],
-                                  columns=rows.columns(kind))
+            self.rec.send_columns(
+                entity, indexes=[rr.TimeColumn("move", sequence=rows.moves)], columns=rows.columns(kind)
+            )
         self._rows = {}
 
     # --- what every trial logs ------------------------------------------------------------
     @staticmethod
-    def static_rows(trial_layout: TrialLayout, rig: StereoRig, positioners: Sequence[Any],
-                    scene_points_mm: np.ndarray | None = None) -> rrd.StoreWriter:
+    def static_rows(
+        trial_layout: TrialLayout, rig: StereoRig, positioners: Sequence[Any], scene_points_mm: np.ndarray | None = None
+    ) -> rrd.StoreWriter:
         """A writer that has logged what a trial of these arguments logs first, for :meth:`to_file`'s ``static``."""
         writer = rrd.StoreWriter()
         _log_static(writer, trial_layout, rig, {p.stage: p for p in positioners}, scene_points_mm)
@@ -295,8 +338,9 @@ class TrialRecording:
         if previous is not None:
             for c in self.layout.cameras:
                 for parent in (layout.camera_entity(c), layout.reference_entity(c)):
-                    self._put(layout.marks_entity(parent, previous), "stage_clear", True,
-                              lambda: rr.Clear(recursive=True))
+                    self._put(
+                        layout.marks_entity(parent, previous), "stage_clear", True, lambda: rr.Clear(recursive=True)
+                    )
             text = f"HAND-OVER: {previous} stage → {stage} stage"
             self._put(layout.MOVES_LOG, "text", (text, HANDOVER_LEVEL), lambda: rr.TextLog(text, level=HANDOVER_LEVEL))
         self._stage = stage
@@ -322,15 +366,23 @@ class TrialRecording:
         if np.all(np.isfinite(truth)):
             pose = displacement_to_pose(truth, self.center_mm).as_matrix()
             translation, rotation = pose[:3, 3].copy(), pose[:3, :3].copy()
-            self._put(layout.RIG, "rig", (translation, rotation),
-                      lambda: rr.Transform3D(translation=translation, mat3x3=rotation))
+            self._put(
+                layout.RIG,
+                "rig",
+                (translation, rotation),
+                lambda: rr.Transform3D(translation=translation, mat3x3=rotation),
+            )
             self._trajectory.append(pose[:3, 3].copy())
         if step.frame is not None:
             for c in self.layout.cameras:
                 if c in step.frame.images:
                     png = _png_bytes(step.frame.images[c])
-                    self._put(f"{layout.camera_entity(c)}/image", "image", png,
-                              lambda: rr.EncodedImage(contents=png, media_type="image/png"))
+                    self._put(
+                        f"{layout.camera_entity(c)}/image",
+                        "image",
+                        png,
+                        lambda: rr.EncodedImage(contents=png, media_type="image/png"),
+                    )
         positioner = self.stages[step.stage]
         for c in positioner.cameras:
             current = f"{layout.marks_entity(layout.camera_entity(c), step.stage)}/current"
@@ -338,17 +390,27 @@ class TrialRecording:
             for part in self._drawn.get(c, set()) - {part for part, _ in marks}:  # not measured here: not drawn
                 self._put(f"{current}/{part}", "clear", False, lambda: rr.Clear(recursive=False))
             for part, mark in marks:
-                self._put(f"{current}/{part}", f"marks:{type(mark).__name__}", mark,
-                          lambda m=mark: archetype(m, CURRENT_COLOR))
+                self._put(
+                    f"{current}/{part}",
+                    f"marks:{type(mark).__name__}",
+                    mark,
+                    lambda m=mark: archetype(m, CURRENT_COLOR),
+                )
             self._drawn[c] = {part for part, _ in marks}
-        for plot, values in ((layout.MOVE_T, step.commanded), (layout.MOVE_R, step.commanded),
-                             (layout.ERROR_T, truth), (layout.ERROR_R, truth),
-                             (layout.LOG_ERROR_T, truth), (layout.LOG_ERROR_R, truth)):
+        for plot, values in (
+            (layout.MOVE_T, step.commanded),
+            (layout.MOVE_R, step.commanded),
+            (layout.ERROR_T, truth),
+            (layout.ERROR_R, truth),
+            (layout.LOG_ERROR_T, truth),
+            (layout.LOG_ERROR_R, truth),
+        ):
             if values is None or not np.all(np.isfinite(values)):
                 continue
             part = np.asarray(values[:3] if plot.axes == layout.TRANSLATION else values[3:], dtype=np.float64)
-            self._put_scalars(layout.plot_entity(plot, step.stage), _log10_abs(part) if plot.key.startswith("log10")
-                              else part)
+            self._put_scalars(
+                layout.plot_entity(plot, step.stage), _log10_abs(part) if plot.key.startswith("log10") else part
+            )
         if self.layout.spread and step.spread is not None and np.all(np.isfinite(step.spread)):
             for plot in layout.SPREAD_PLOTS:
                 part = step.spread[:3] if plot.axes == layout.TRANSLATION else step.spread[3:]
@@ -358,8 +420,7 @@ class TrialRecording:
             self._put_scalars(layout.plot_entity(plot, step.stage), _log10_abs(np.array([step.image_error])))
         t_mm, r_deg = _norms(truth)
         unit = IMAGE_ERROR_UNITS.get(step.image_error_name, step.image_error_name)
-        seen = (f"image error {_fmt(step.image_error)} {unit}" if np.isfinite(step.image_error)
-                else "no measurement")
+        seen = f"image error {_fmt(step.image_error)} {unit}" if np.isfinite(step.image_error) else "no measurement"
         stage = f"{step.stage} · " if len(self.layout.stages) > 1 else ""
         text = f"{stage}{seen} · |T| {_fmt(t_mm)} mm · |R| {_fmt(r_deg)}°"
         self._put(layout.MOVES_LOG, "text", (text, "INFO"), lambda: rr.TextLog(text, level="INFO"))
@@ -378,15 +439,25 @@ class TrialRecording:
             self._put(layout.MOVES_LOG, "text", (text, level), lambda: rr.TextLog(text, level=level))
         self._send_rows()
         if self._trajectory:
-            rec.log(layout.TRAJECTORY, rr.LineStrips3D([np.array(self._trajectory)], colors=TRAJECTORY_COLOR),
-                    static=True)
+            rec.log(
+                layout.TRAJECTORY, rr.LineStrips3D([np.array(self._trajectory)], colors=TRAJECTORY_COLOR), static=True
+            )
         final = last.true_displacement if last is not None else np.full(6, np.nan)
         t_mm, r_deg = _norms(final)
-        rec.log(layout.OUTCOME, rr.TextDocument(self._summary(result, final, t_mm, r_deg), media_type="text/markdown"),
-                static=True)
-        props: dict[str, Any] = {"outcome": result.status, "ratio": float(self.ratio), "trial": int(self.trial),
-                                 "moves": int(result.movements), "translation_error_mm": _significant(t_mm),
-                                 "rotation_error_deg": _significant(r_deg), "reason": result.reason}
+        rec.log(
+            layout.OUTCOME,
+            rr.TextDocument(self._summary(result, final, t_mm, r_deg), media_type="text/markdown"),
+            static=True,
+        )
+        props: dict[str, Any] = {
+            "outcome": result.status,
+            "ratio": float(self.ratio),
+            "trial": int(self.trial),
+            "moves": int(result.movements),
+            "translation_error_mm": _significant(t_mm),
+            "rotation_error_deg": _significant(r_deg),
+            "reason": result.reason,
+        }
         if len(self.layout.stages) > 1:
             props["handover_move"] = -1 if result.switch_move is None else int(result.switch_move)
         rec.send_property(PROPERTY, rr.AnyValues(**props))
@@ -395,17 +466,22 @@ class TrialRecording:
     def _summary(self, result: TrialResult, final: np.ndarray, t_mm: float, r_deg: float) -> str:
         axes = ", ".join(f"{a} {_fmt(v, 3)}" for a, v in zip(("tx", "ty", "tz"), final[:3]))
         rot = ", ".join(f"{a} {_fmt(v, 3)}" for a, v in zip(("rx", "ry", "rz"), final[3:]))
-        lines = [f"## {result.status} after {result.movements} moves",
-                 f"ratio {self.ratio_label}, trial {self.trial:03d}",
-                 "",
-                 f"**why:** {result.reason}",
-                 "",
-                 f"**final true error:** |T| {_fmt(t_mm)} mm ({axes}); |R| {_fmt(r_deg)}° ({rot})"]
+        lines = [
+            f"## {result.status} after {result.movements} moves",
+            f"ratio {self.ratio_label}, trial {self.trial:03d}",
+            "",
+            f"**why:** {result.reason}",
+            "",
+            f"**final true error:** |T| {_fmt(t_mm)} mm ({axes}); |R| {_fmt(r_deg)}° ({rot})",
+        ]
         if len(self.layout.stages) > 1:
             first, last = self.layout.stages[0], self.layout.stages[-1]
             if result.switch_move is not None and any(s.stage == last for s in result.steps):
-                lines += ["", f"**stages:** {first} moves 0–{result.switch_move}, {last} moves "
-                              f"{result.switch_move}–{result.movements}"]
+                lines += [
+                    "",
+                    f"**stages:** {first} moves 0–{result.switch_move}, {last} moves "
+                    f"{result.switch_move}–{result.movements}",
+                ]
             else:
                 lines += ["", f"**stages:** {first} only (the {last} stage never started)"]
         return "\n".join(lines)
@@ -430,8 +506,15 @@ class TrialRecorder:
     part in index order.
     """
 
-    def __init__(self, out_path: Path | None, trial_layout: TrialLayout, rig: StereoRig, live: bool = False,
-                 connect_url: str | None = None, parts: Path | None = None) -> None:
+    def __init__(
+        self,
+        out_path: Path | None,
+        trial_layout: TrialLayout,
+        rig: StereoRig,
+        live: bool = False,
+        connect_url: str | None = None,
+        parts: Path | None = None,
+    ) -> None:
         self.out_path = out_path
         self.layout = trial_layout
         self.rig = rig
@@ -457,14 +540,31 @@ class TrialRecorder:
     def part_path(parts: Path, index: int) -> Path:
         return parts / f"{index:06d}.rrd"
 
-    def start_trial(self, index: int, recording_id: str, ratio: float, ratio_label: str, trial: int,
-                    positioners: Sequence[Any], reference_images: dict[str, dict[str, np.ndarray]],
-                    rotation_center_mm: float, scene_points_mm: np.ndarray | None = None) -> None:
+    def start_trial(
+        self,
+        index: int,
+        recording_id: str,
+        ratio: float,
+        ratio_label: str,
+        trial: int,
+        positioners: Sequence[Any],
+        reference_images: dict[str, dict[str, np.ndarray]],
+        rotation_center_mm: float,
+        scene_points_mm: np.ndarray | None = None,
+    ) -> None:
         """Open the recording of trial ``index`` (0, 1, … in the experiment's order);
         ``positioners``: one per servo stage; ``reference_images``: by stage, then camera."""
-        kwargs = dict(trial_layout=self.layout, rig=self.rig, positioners=positioners,
-                      reference_images=reference_images, rotation_center_mm=rotation_center_mm, ratio=ratio,
-                      trial=trial, ratio_label=ratio_label, scene_points_mm=scene_points_mm)
+        kwargs = dict(
+            trial_layout=self.layout,
+            rig=self.rig,
+            positioners=positioners,
+            reference_images=reference_images,
+            rotation_center_mm=rotation_center_mm,
+            ratio=ratio,
+            trial=trial,
+            ratio_label=ratio_label,
+            scene_points_mm=scene_points_mm,
+        )
         if self.live:
             stream = rr.RecordingStream(self.layout.application_id, recording_id=recording_id, send_properties=False)
             blueprint = None if self._blueprint_sent else self.layout.blueprint()
@@ -476,15 +576,20 @@ class TrialRecorder:
             self._current = TrialRecording(stream, **kwargs)
         else:
             assert self.parts is not None
-            key = (tuple((p.stage, p.image_error_name) for p in positioners),
-                   None if scene_points_mm is None else (np.shape(scene_points_mm),
-                                                         np.asarray(scene_points_mm, dtype=np.float64).tobytes()))
+            key = (
+                tuple((p.stage, p.image_error_name) for p in positioners),
+                None
+                if scene_points_mm is None
+                else (np.shape(scene_points_mm), np.asarray(scene_points_mm, dtype=np.float64).tobytes()),
+            )
             static = self._static.get(key)
             if static is None:
-                static = self._static[key] = TrialRecording.static_rows(self.layout, self.rig, positioners,
-                                                                        scene_points_mm)
-            self._current = TrialRecording.to_file(self.part_path(self.parts, index), index + 1, recording_id,
-                                                   static=static, **kwargs)
+                static = self._static[key] = TrialRecording.static_rows(
+                    self.layout, self.rig, positioners, scene_points_mm
+                )
+            self._current = TrialRecording.to_file(
+                self.part_path(self.parts, index), index + 1, recording_id, static=static, **kwargs
+            )
 
     def log_step(self, step: Step) -> None:
         assert self._current is not None
@@ -504,7 +609,8 @@ class TrialRecorder:
             raise PipelineError(
                 f"could not stream the trial to {target} ({err}); a spawned viewer needs a display — "
                 f"on a headless machine run `rerun --serve-grpc` (or `rerun --serve-web`) and pass "
-                f"--connect rerun+http://127.0.0.1:9876/proxy, or leave out --live to write the .rrd") from None
+                f"--connect rerun+http://127.0.0.1:9876/proxy, or leave out --live to write the .rrd"
+            ) from None
 
     def discard(self) -> None:
         """Drop what was recorded (the stage failed): nothing is written to ``out_path``."""

@@ -7,6 +7,7 @@ import os
 import numpy as np
 import polars as pl
 import pytest
+from conftest import tiny_params_dict
 
 from pipeline.config import parse_params
 from pipeline.controllers import NeuralPositioner
@@ -20,16 +21,18 @@ from pipeline.stages.acquire import acquire
 from pipeline.stages.featurize import featurize
 from pipeline.stages.train import train
 
-from conftest import tiny_params_dict
-
 REPEATS = 6
 
 
 def _params(jitter: bool):
     d = tiny_params_dict()
-    d["datasets"]["points4"].update(train=120, test=30, reference_repeats=REPEATS,
-                                    reference_jitter_mm=0.5 if jitter else 0.0,
-                                    reference_jitter_deg=0.05 if jitter else 0.0)
+    d["datasets"]["points4"].update(
+        train=120,
+        test=30,
+        reference_repeats=REPEATS,
+        reference_jitter_mm=0.5 if jitter else 0.0,
+        reference_jitter_deg=0.05 if jitter else 0.0,
+    )
     d["models"]["points4_points"].update(epochs=20, networks=3)
     return parse_params(d)
 
@@ -52,8 +55,8 @@ def project(request, tmp_path_factory):
 def test_captures_about_the_reference_are_recorded(project):
     root, params, jittered = project
     rec = read_recording(root / "recordings/acquire/points4.mcap")
-    assert [s.split for s in rec.samples[:1 + REPEATS]] == ["reference"] + ["reference_repeat"] * REPEATS
-    labels = np.stack([s.displacement for s in rec.samples[1:1 + REPEATS]])
+    assert [s.split for s in rec.samples[: 1 + REPEATS]] == ["reference"] + ["reference_repeat"] * REPEATS
+    labels = np.stack([s.displacement for s in rec.samples[1 : 1 + REPEATS]])
     if jittered:
         assert np.all(np.abs(labels[:, :3]) <= 0.5 + 0.1) and np.all(np.abs(labels[:, 3:]) <= 0.05 + 0.02)
         assert np.abs(labels).max() > 0.05  # they moved (labels: the reported, i.e. commanded, pose)
@@ -69,8 +72,9 @@ def test_the_captures_leave_the_training_poses_alone(project, tmp_path):
     out = tmp_path / "plain.mcap"
     acquire(parse_params(d), "points4", out=out, progress=False)
     plain = np.stack([s.displacement for s in read_recording(out).samples if s.split == "train"])
-    rep = np.stack([s.displacement for s in read_recording(root / "recordings/acquire/points4.mcap").samples
-                    if s.split == "train"])
+    rep = np.stack(
+        [s.displacement for s in read_recording(root / "recordings/acquire/points4.mcap").samples if s.split == "train"]
+    )
     np.testing.assert_allclose(plain, rep, atol=1e-9)
 
 

@@ -2,13 +2,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from controllers_helpers import noise_free_robot, place, points4_scene, rig, servo
 
 from pipeline.controllers import PointIBVS
 from pipeline.controllers.interaction import normalised_coordinates
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.robots import StereoFrame
-
-from controllers_helpers import noise_free_robot, place, points4_scene, rig, servo
 
 SCENE = points4_scene()
 
@@ -34,7 +33,8 @@ def test_small_displacement_gives_the_opposite_velocity(reference):
     # renderer's centroid errors (~0.01 px) would dominate
     k = the_rig.camera.intrinsic_matrix()
     exact = normalised_coordinates(frame.keypoints_px["left"], k) - normalised_coordinates(
-        noise_free_robot(SCENE, the_rig).capture().keypoints_px["left"], k)
+        noise_free_robot(SCENE, the_rig).capture().keypoints_px["left"], k
+    )
     command = ibvs.command(replace(ibvs.measure(frame), feature_error=exact.ravel()))
     assert command.kind == "velocity"
     np.testing.assert_allclose(command.vector, -d, atol=0.01 * np.abs(d).max())
@@ -52,8 +52,9 @@ def test_one_move_cuts_the_image_error_tenfold(reference):
     assert ibvs.measure(robot.capture()).image_error < 0.1 * before.image_error
 
 
-@pytest.mark.parametrize("interaction, depth", [("desired", "pnp"), ("current", "pnp"), ("mean", "pnp"),
-                                                ("current", "triangulation")])
+@pytest.mark.parametrize(
+    "interaction, depth", [("desired", "pnp"), ("current", "pnp"), ("mean", "pnp"), ("current", "triangulation")]
+)
 def test_ibvs_drives_a_known_displacement_to_zero_in_a_few_moves(reference, interaction, depth):
     the_rig, images = reference
     robot = noise_free_robot(SCENE, the_rig)

@@ -10,10 +10,12 @@ def test_point_interaction_matrix_of_a_known_point():
     # x = 0.1, y = -0.2, Z = 500 mm, worked by hand from L_x = [[-1/Z, 0, x/Z, xy, -(1+x²), y],
     # [0, -1/Z, y/Z, 1+y², -xy, -x]]
     l = point_interaction_matrix([[0.1, -0.2]], [500.0])
-    expected = np.array([
-        [-0.002, 0.0, 0.0002, -0.02, -1.01, -0.2],
-        [0.0, -0.002, -0.0004, 1.04, 0.02, -0.1],
-    ])
+    expected = np.array(
+        [
+            [-0.002, 0.0, 0.0002, -0.02, -1.01, -0.2],
+            [0.0, -0.002, -0.0004, 1.04, 0.02, -0.1],
+        ]
+    )
     np.testing.assert_allclose(l, expected, rtol=0, atol=1e-15)
 
 
@@ -37,7 +39,7 @@ def test_rows_alternate_x_and_y_per_point():
     l = point_interaction_matrix(xy, z)
     assert l.shape == (6, 6)
     for i in range(3):
-        np.testing.assert_array_equal(l[2 * i: 2 * i + 2], point_interaction_matrix(xy[i:i + 1], z[i:i + 1]))
+        np.testing.assert_array_equal(l[2 * i : 2 * i + 2], point_interaction_matrix(xy[i : i + 1], z[i : i + 1]))
 
 
 def test_normalised_coordinates_invert_the_intrinsics():
@@ -46,12 +48,15 @@ def test_normalised_coordinates_invert_the_intrinsics():
     np.testing.assert_allclose(xy, [[0.0, 0.0], [1.0, 1.0]])
 
 
-@pytest.mark.parametrize("xy, z, message", [
-    ([[0.1, 0.2]], [-10.0], "in front of the camera"),
-    ([[0.1, 0.2]], [np.nan], "in front of the camera"),
-    ([[0.1, 0.2], [0.0, 0.0]], [500.0], "need 2 depths"),
-    ([0.1, 0.2], [500.0], "shape"),
-])
+@pytest.mark.parametrize(
+    "xy, z, message",
+    [
+        ([[0.1, 0.2]], [-10.0], "in front of the camera"),
+        ([[0.1, 0.2]], [np.nan], "in front of the camera"),
+        ([[0.1, 0.2], [0.0, 0.0]], [500.0], "need 2 depths"),
+        ([0.1, 0.2], [500.0], "shape"),
+    ],
+)
 def test_bad_points_or_depths_are_clear_errors(xy, z, message):
     with pytest.raises(ControllerError, match=message):
         point_interaction_matrix(xy, z)

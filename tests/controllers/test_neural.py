@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import ROOT, default_params_dict
 
 from pipeline.config import parse_params
 from pipeline.controllers import NeuralPositioner
@@ -9,8 +10,6 @@ from pipeline.descriptors import checked_values
 from pipeline.model import Network, PoseRegressor
 from pipeline.recording import read_recording
 from pipeline.robots import StereoFrame
-
-from conftest import ROOT, default_params_dict
 
 FIXTURES = ROOT / "recordings" / "fixtures"
 
@@ -26,24 +25,31 @@ def positioner_on(recording: str, descriptor_name: str) -> tuple[NeuralPositione
     values = {c: checked_values(desc, desc.compute(frames[0].images[c], states[c])) for c in rec.cameras}
     n_in = len(desc.columns) * len(rec.cameras)
     rng = np.random.default_rng(0)
-    weights = [(rng.normal(size=(8, n_in)).astype(np.float32), np.zeros(8, np.float32)),
-               (rng.normal(size=(6, 8)).astype(np.float32), np.zeros(6, np.float32))]
-    reg = PoseRegressor([Network(weights, "tanh", rng.normal(size=n_in), np.ones(n_in), np.zeros(6), np.ones(6))],
-                        input_columns=[str(i) for i in range(n_in)])
+    weights = [
+        (rng.normal(size=(8, n_in)).astype(np.float32), np.zeros(8, np.float32)),
+        (rng.normal(size=(6, 8)).astype(np.float32), np.zeros(6, np.float32)),
+    ]
+    reg = PoseRegressor(
+        [Network(weights, "tanh", rng.normal(size=n_in), np.ones(n_in), np.zeros(6), np.ones(6))],
+        input_columns=[str(i) for i in range(n_in)],
+    )
     return NeuralPositioner(reg, desc, tuple(rec.cameras), states, values), frames
 
 
-@pytest.mark.parametrize("recording,descriptor_name", [("cylinder_head_fixture", "moments"),
-                                                       ("valve_fixture", "moments_hi"),
-                                                       ("points4_fixture", "points")])
+@pytest.mark.parametrize(
+    "recording,descriptor_name",
+    [("cylinder_head_fixture", "moments"), ("valve_fixture", "moments_hi"), ("points4_fixture", "points")],
+)
 def test_a_stereo_measure_is_each_cameras_descriptor_bit_for_bit(recording, descriptor_name):
     """One call for both cameras (moments) or one per camera (points): the same bits as each
     camera's descriptor alone, concatenated; the image error and mean offset as np.mean gives them."""
     pos, frames = positioner_on(recording, descriptor_name)
     for frame in frames[1:]:
         m = pos.measure(frame)
-        alone = {c: checked_values(pos.descriptor, pos.descriptor.compute(frame.images[c], pos.reference_states[c]))
-                 for c in pos.cameras}
+        alone = {
+            c: checked_values(pos.descriptor, pos.descriptor.compute(frame.images[c], pos.reference_states[c]))
+            for c in pos.cameras
+        }
         offsets = np.concatenate([alone[c] - pos.reference_values[c] for c in pos.cameras])
         assert m.feature_error.tobytes() == offsets.tobytes()
         assert m.mean_offset == float(offsets.mean())
@@ -143,9 +149,9 @@ def test_reference_bias_intercept_is_what_the_model_subtracts():
 
     rng = np.random.default_rng(2)
     y = rng.uniform(-0.5, 0.5, size=(40, 6))
-    data = SimpleNamespace(x_about=np.hstack([y, y ** 2]), y_about=y)
+    data = SimpleNamespace(x_about=np.hstack([y, y**2]), y_about=y)
     reg = SimpleNamespace(predict_members=lambda x: np.stack([0.9 * x[:, :6] + 0.3 * x[:, 6:] + 0.01]), networks=[0])
     mean = neural._about_reference(reg, data, None, "mean")["biases"]
     intercept = neural._about_reference(reg, data, None, "intercept")["biases"]
     np.testing.assert_allclose(intercept, np.full((1, 6), 0.01), atol=1e-12)
-    np.testing.assert_allclose(mean, 0.01 + (0.3 * y ** 2 - 0.1 * y).mean(axis=0)[None], atol=1e-12)
+    np.testing.assert_allclose(mean, 0.01 + (0.3 * y**2 - 0.1 * y).mean(axis=0)[None], atol=1e-12)

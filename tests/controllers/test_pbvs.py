@@ -1,13 +1,12 @@
 import numpy as np
 import pytest
+from controllers_helpers import CENTER_MM, noise_free_robot, place, points4_scene, rig, servo
 
 from pipeline.camera import PinholeCamera, StereoRig
 from pipeline.controllers import PointPBVS
 from pipeline.errors import ControllerError
 from pipeline.geometry import displacement_to_pose, pose_to_displacement
 from pipeline.robots import StereoFrame
-
-from controllers_helpers import CENTER_MM, noise_free_robot, place, points4_scene, rig, servo
 
 SCENE = points4_scene()
 POINTS = SCENE.keypoints_mm()
@@ -21,8 +20,10 @@ def reference():
 
 def exact_points(the_rig: StereoRig, d) -> dict[str, np.ndarray]:
     obj_rig = displacement_to_pose(d, CENTER_MM)
-    return {c: the_rig.camera.project((obj_rig @ the_rig.camera_in_rig(c)).inverse().apply(POINTS))
-            for c in ("left", "right")}
+    return {
+        c: the_rig.camera.project((obj_rig @ the_rig.camera_in_rig(c)).inverse().apply(POINTS))
+        for c in ("left", "right")
+    }
 
 
 @pytest.mark.parametrize("cameras", [("left",), ("left", "right")])
@@ -58,8 +59,10 @@ def test_reference_relative_error_cancels_a_systematic_pnp_error():
     true_rig = rig()
     images = noise_free_robot(SCENE, true_rig).capture().images
     c = true_rig.camera
-    wrong = StereoRig(PinholeCamera(c.width_px, c.height_px, 1.01 * c.fx_px, 1.01 * c.fy_px,
-                                    c.cx_px + 2.0, c.cy_px - 1.5), true_rig.baseline_mm)
+    wrong = StereoRig(
+        PinholeCamera(c.width_px, c.height_px, 1.01 * c.fx_px, 1.01 * c.fy_px, c.cx_px + 2.0, c.cy_px - 1.5),
+        true_rig.baseline_mm,
+    )
     pbvs = PointPBVS(images, wrong, POINTS, CENTER_MM)
     reference_error = pose_to_displacement(pbvs.reference_pose, CENTER_MM)
     assert np.abs(reference_error[:3]).max() > 5.0  # mm: the absolute PnP pose is far off

@@ -2,6 +2,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from controllers_helpers import place, rig
 from scipy.spatial.transform import Rotation
 
 from pipeline.camera import PinholeCamera, SensorModel, StereoRig
@@ -12,8 +13,6 @@ from pipeline.geometry import Pose, pose_to_displacement
 from pipeline.robots import StereoFrame
 from pipeline.robots.sim import SimRobot
 
-from controllers_helpers import place, rig
-
 PLANE_MM = 500.0  # a fronto-parallel textured plane at this depth in the reference frame
 
 
@@ -22,14 +21,18 @@ class TexturedPlane:
     """A smooth albedo on the plane z = PLANE_MM, rendered by ray casting (a Scene for SimRobot)."""
 
     def albedo(self, x_mm: np.ndarray, y_mm: np.ndarray) -> np.ndarray:
-        return (120.0 + 45.0 * np.sin(2 * np.pi * x_mm / 70.0 + 0.4) * np.cos(2 * np.pi * y_mm / 55.0)
-                + 30.0 * np.sin(2 * np.pi * (0.6 * x_mm - 0.8 * y_mm) / 90.0)
-                + 25.0 * np.cos(2 * np.pi * (0.9 * x_mm + 0.44 * y_mm) / 40.0))
+        return (
+            120.0
+            + 45.0 * np.sin(2 * np.pi * x_mm / 70.0 + 0.4) * np.cos(2 * np.pi * y_mm / 55.0)
+            + 30.0 * np.sin(2 * np.pi * (0.6 * x_mm - 0.8 * y_mm) / 90.0)
+            + 25.0 * np.cos(2 * np.pi * (0.9 * x_mm + 0.44 * y_mm) / 40.0)
+        )
 
     def render(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
-        v, u = np.mgrid[0:camera.height_px, 0:camera.width_px].astype(np.float64)
-        rays = np.stack([(u - camera.cx_px) / camera.fx_px, (v - camera.cy_px) / camera.fy_px,
-                         np.ones_like(u)], axis=-1).reshape(-1, 3)
+        v, u = np.mgrid[0 : camera.height_px, 0 : camera.width_px].astype(np.float64)
+        rays = np.stack(
+            [(u - camera.cx_px) / camera.fx_px, (v - camera.cy_px) / camera.fy_px, np.ones_like(u)], axis=-1
+        ).reshape(-1, 3)
         d = camera_pose.rotation.apply(rays)
         o = camera_pose.translation_mm
         s = (PLANE_MM - o[2]) / d[:, 2]
@@ -54,13 +57,18 @@ def reference():
     return the_rig, plane_robot(the_rig).capture().images
 
 
-@pytest.mark.parametrize("d, mu", [
-    ([0.0, 0.0, 4.0, 0.0, 0.0, 0.0], 0.01), ([0.0, 0.0, 0.0, 0.0, 0.0, 0.3], 0.01),
-    # a sideways shift of a fronto-parallel plane is nearly a turn (the Tx/Ry, Ty/Rx ambiguity:
-    # only the (1 + x²) factor of the rotation's flow tells them apart), so the damping of
-    # μ = 0.01 shortens that step; ViSP's late μ = 1e-4 is close to Gauss–Newton
-    ([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-4), ([0.0, -1.0, 0.0, 0.0, 0.0, 0.0], 1e-4),
-])
+@pytest.mark.parametrize(
+    "d, mu",
+    [
+        ([0.0, 0.0, 4.0, 0.0, 0.0, 0.0], 0.01),
+        ([0.0, 0.0, 0.0, 0.0, 0.0, 0.3], 0.01),
+        # a sideways shift of a fronto-parallel plane is nearly a turn (the Tx/Ry, Ty/Rx ambiguity:
+        # only the (1 + x²) factor of the rotation's flow tells them apart), so the damping of
+        # μ = 0.01 shortens that step; ViSP's late μ = 1e-4 is close to Gauss–Newton
+        ([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-4),
+        ([0.0, -1.0, 0.0, 0.0, 0.0, 0.0], 1e-4),
+    ],
+)
 def test_one_step_on_a_shifted_textured_plane(reference, d, mu):
     the_rig, images = reference
     robot = plane_robot(the_rig)
@@ -117,8 +125,9 @@ def test_stereo_stacking_equals_mono_at_zero_baseline():
     frame = robot.capture()
     mono = PhotometricServo(images, the_rig, depth_maps(the_rig), cameras=("left",))
     stereo = PhotometricServo(images, the_rig, depth_maps(the_rig), cameras=("left", "right"))
-    np.testing.assert_allclose(stereo.command(stereo.measure(frame)).vector,
-                               mono.command(mono.measure(frame)).vector, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        stereo.command(stereo.measure(frame)).vector, mono.command(mono.measure(frame)).vector, rtol=1e-9, atol=1e-12
+    )
 
 
 def test_gradient_is_visps_derivative_filter():
@@ -128,8 +137,11 @@ def test_gradient_is_visps_derivative_filter():
     np.testing.assert_allclose(gv[3:-3, 3:-3], 3.0)
     img = np.random.default_rng(0).uniform(0, 255, (12, 12))
     r, c = 6, 5
-    visp = (2047 * (img[r, c + 1] - img[r, c - 1]) + 913 * (img[r, c + 2] - img[r, c - 2])
-            + 112 * (img[r, c + 3] - img[r, c - 3])) / 8418
+    visp = (
+        2047 * (img[r, c + 1] - img[r, c - 1])
+        + 913 * (img[r, c + 2] - img[r, c - 2])
+        + 112 * (img[r, c + 3] - img[r, c - 3])
+    ) / 8418
     assert image_gradient(img)[0][r, c] == pytest.approx(visp)
 
 
@@ -138,8 +150,10 @@ def test_mu_damps_the_step(reference):
     robot = plane_robot(the_rig)
     robot.move_relative(Pose.from_translation([1.0, 0.0, 0.0]))
     frame = robot.capture()
-    steps = [np.linalg.norm(s.command(s.measure(frame)).vector[:3])
-             for s in (PhotometricServo(images, the_rig, depth_maps(the_rig), mu=mu) for mu in (0.0, 0.01, 1.0))]
+    steps = [
+        np.linalg.norm(s.command(s.measure(frame)).vector[:3])
+        for s in (PhotometricServo(images, the_rig, depth_maps(the_rig), mu=mu) for mu in (0.0, 0.01, 1.0))
+    ]
     assert steps[0] > steps[1] > steps[2] > 0  # μ → ∞ shrinks towards a small gradient step
 
 
@@ -190,8 +204,11 @@ def test_photometric_servo_with_the_scenes_depth_converges_on_the_relief(scene_n
     from pipeline.scenes.valve import Valve, ValveScene
     from pipeline.servo.loop import place_robot
 
-    scene = (CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head")) if scene_name == "cylinder_head"
-             else Valve.from_config(ValveScene(kind="valve")))
+    scene = (
+        CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head"))
+        if scene_name == "cylinder_head"
+        else Valve.from_config(ValveScene(kind="valve"))
+    )
     the_rig = StereoRig.from_config(CameraConfig())
     images = SimRobot(scene, the_rig, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=0).capture().images
     cams = ("left", "right")
@@ -212,7 +229,6 @@ def test_the_residual_at_the_reference_is_the_sensors_and_a_far_settle_is_stalle
     """The stored residual percentile is what read noise leaves at the reference; a trial that
     settles with a residual several times it is ``stalled``, not converged."""
     from pipeline.controllers.photometric import reference_residual_q99
-    from pipeline.controllers.interface import Measurement
     from pipeline.servo import outcome
     from pipeline.servo.settings import ServoConfig
 
@@ -220,7 +236,7 @@ def test_the_residual_at_the_reference_is_the_sensors_and_a_far_settle_is_stalle
     sigma = 2.0
     q99 = reference_residual_q99(TexturedPlane(), the_rig, images, ["left"], 10, 550.0, SensorModel(sigma, 0.0, 0.0))
     # the noise-free reference against noisy captures: σ and the quantisation's 1/12 grey²
-    assert np.sqrt(sigma ** 2 + 1 / 12) * 0.98 < q99 < np.sqrt(sigma ** 2 + 1 / 12) * 1.1
+    assert np.sqrt(sigma**2 + 1 / 12) * 0.98 < q99 < np.sqrt(sigma**2 + 1 / 12) * 1.1
     # a global lighting gain and offset leave it alone: the law's residual is judged without them
     lit = reference_residual_q99(TexturedPlane(), the_rig, images, ["left"], 10, 550.0, SensorModel(sigma, 0.05, 5.0))
     assert lit == pytest.approx(q99, rel=0.05)
@@ -236,5 +252,7 @@ def test_the_residual_at_the_reference_is_the_sensors_and_a_far_settle_is_stalle
     cfg = ServoConfig()
     assert outcome.settled_outcome(cfg, None, "r", None, servo.residual_q99(far))[0] == outcome.STALLED
     assert outcome.settled_outcome(cfg, None, "r", None, servo.residual_q99(near))[0] == outcome.CONVERGED
-    assert outcome.settled_outcome(ServoConfig(max_residual_q99=None), None, "r", None,
-                                   servo.residual_q99(far))[0] == outcome.CONVERGED
+    assert (
+        outcome.settled_outcome(ServoConfig(max_residual_q99=None), None, "r", None, servo.residual_q99(far))[0]
+        == outcome.CONVERGED
+    )

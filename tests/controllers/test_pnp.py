@@ -1,11 +1,10 @@
 import numpy as np
 import pytest
+from controllers_helpers import points4_scene, rig
 
 from pipeline.controllers.pnp import camera_pose_from_points, rig_pose_from_points
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.geometry import Pose, displacement_to_pose
-
-from controllers_helpers import points4_scene, rig
 
 POINTS = points4_scene().keypoints_mm()
 RIG = rig()
@@ -24,8 +23,7 @@ def test_pnp_recovers_a_known_pose_from_exact_projections(d):
     found = camera_pose_from_points(POINTS, projections(obj_rig, "left"), K)
     np.testing.assert_allclose(found.translation_mm, cam_obj.translation_mm, atol=1e-6)
     assert (found.rotation.inv() * cam_obj.rotation).magnitude() < 1e-9
-    mono = rig_pose_from_points(POINTS, {"left": projections(obj_rig, "left")}, K,
-                                {"left": RIG.camera_in_rig("left")})
+    mono = rig_pose_from_points(POINTS, {"left": projections(obj_rig, "left")}, K, {"left": RIG.camera_in_rig("left")})
     np.testing.assert_allclose(mono.as_matrix(), obj_rig.as_matrix(), atol=1e-6)
 
 
@@ -39,8 +37,9 @@ def test_joint_stereo_fit_recovers_the_rig_pose_and_beats_one_camera_under_noise
     mono_err, stereo_err = [], []
     for _ in range(40):
         noisy = {c: exact[c] + rng.normal(0, 0.05, exact[c].shape) for c in cams}
-        mono_err.append(rig_pose_from_points(POINTS, {"left": noisy["left"]}, K, cams).translation_mm
-                        - obj_rig.translation_mm)
+        mono_err.append(
+            rig_pose_from_points(POINTS, {"left": noisy["left"]}, K, cams).translation_mm - obj_rig.translation_mm
+        )
         stereo_err.append(rig_pose_from_points(POINTS, noisy, K, cams).translation_mm - obj_rig.translation_mm)
     # twice the views: the joint fit's translation scatter is clearly the smaller
     assert np.sqrt(np.mean(np.square(stereo_err))) < 0.85 * np.sqrt(np.mean(np.square(mono_err)))
@@ -55,5 +54,6 @@ def test_pnp_bad_inputs():
         rig_pose_from_points(POINTS, {"left": np.zeros((4, 2))}, K, {})
     good = projections(Pose.identity(), "left")
     with pytest.raises(ControllerError, match="image points for 4"):
-        rig_pose_from_points(POINTS, {"left": good, "right": good[:3]}, K,
-                             {c: RIG.camera_in_rig(c) for c in ("left", "right")})
+        rig_pose_from_points(
+            POINTS, {"left": good, "right": good[:3]}, K, {c: RIG.camera_in_rig(c) for c in ("left", "right")}
+        )

@@ -4,7 +4,11 @@ from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 
 from pipeline.controllers.twist import (
-    screw_deg_to_rad, screw_rad_to_deg, screw_to_move, skew, velocity_twist_matrix,
+    screw_deg_to_rad,
+    screw_rad_to_deg,
+    screw_to_move,
+    skew,
+    velocity_twist_matrix,
 )
 from pipeline.errors import ControllerError
 from pipeline.geometry import Pose
@@ -33,8 +37,9 @@ def test_velocity_twist_matrix_carries_a_motion_between_frames():
         a_b = Pose(Rotation.random(random_state=RNG), RNG.uniform(-200, 200, 3))
         screw_b = np.concatenate([RNG.normal(0, 5.0, 3), RNG.normal(0, 0.05, 3)])
         conjugated = a_b @ screw_to_move(screw_b) @ a_b.inverse()
-        np.testing.assert_allclose(screw_to_move(velocity_twist_matrix(a_b) @ screw_b).as_matrix(),
-                                   conjugated.as_matrix(), atol=1e-9)
+        np.testing.assert_allclose(
+            screw_to_move(velocity_twist_matrix(a_b) @ screw_b).as_matrix(), conjugated.as_matrix(), atol=1e-9
+        )
 
 
 def test_velocity_twist_matrix_of_a_translated_camera():

@@ -29,8 +29,12 @@ def test_build_writes_each_peer_and_the_same_bytes_again(project):
     assert {m: b["controller"] for m, b in built.items()} == {"points4_ibvs": "ibvs", "points4_pbvs": "pbvs"}
     models = project / "data/models"
     files = {f: (models / f).read_bytes() for f in files_under(models) if "_ibvs" in f or "_pbvs" in f}
-    assert sorted(files) == ["points4_ibvs.json", "points4_ibvs.safetensors", "points4_pbvs.json",
-                             "points4_pbvs.safetensors"]
+    assert sorted(files) == [
+        "points4_ibvs.json",
+        "points4_ibvs.safetensors",
+        "points4_pbvs.json",
+        "points4_pbvs.safetensors",
+    ]
     build(PARAMS, ["points4_pbvs"])
     assert all((models / f).read_bytes() == b for f, b in files.items())
 

@@ -5,19 +5,19 @@ import json
 import os
 
 import pytest
+from conftest import tiny_params_dict
 
 from pipeline.config import parse_params
 from pipeline.errors import ParamsError
 from pipeline.stages.domain import domain
 from pipeline.stages.train import train
 
-from conftest import tiny_params_dict
-
 
 def _params(**entry):
     d = tiny_params_dict()
-    d["convergence_domains"] = {"points4": {"experiments": ["table1", "table1_ibvs"], "ratios": [1, 4],
-                                            "trials": 3, "seed": 5, **entry}}
+    d["convergence_domains"] = {
+        "points4": {"experiments": ["table1", "table1_ibvs"], "ratios": [1, 4], "trials": 3, "seed": 5, **entry}
+    }
     return parse_params(d)
 
 

@@ -37,9 +37,14 @@ class SimulatedController:
 
         params = load_params(params_file)
         self._sim = load_robot(
-            "sim", scene=build_scene(params.scene(scene)), rig=StereoRig.from_config(params.camera),
-            sensor=SensorModel.from_config(params.sensor), repeatability_mm=params.robot.repeatability_mm,
-            repeatability_deg=params.robot.repeatability_deg, seed=seed)
+            "sim",
+            scene=build_scene(params.scene(scene)),
+            rig=StereoRig.from_config(params.camera),
+            sensor=SensorModel.from_config(params.sensor),
+            repeatability_mm=params.robot.repeatability_mm,
+            repeatability_deg=params.robot.repeatability_deg,
+            seed=seed,
+        )
         self._rig_in_tool = rig_in_tool
         self.connected = True
 
