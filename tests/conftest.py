@@ -15,6 +15,7 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, settings
 
+import pipeline  # noqa: F401  (before numpy: it pins the BLAS kernels, pipeline/kernels.py)
 from pipeline.config import Params, parse_params
 
 ROOT = Path(__file__).resolve().parents[1]
