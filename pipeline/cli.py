@@ -253,6 +253,31 @@ def screenshot(
     typer.echo(f"wrote {out} ({shown})")
 
 
+@app.command("check-recordings")
+@_user_errors
+def check_recordings(
+    paths: list[Path] = typer.Argument(None, help=".rrd files or folders (default: recordings/)"),
+) -> None:
+    """Check that every .rrd opens in the Rerun viewer: text its fonts draw, no view in error (headless)."""
+    from tqdm import tqdm
+
+    from pipeline.viz.check import check_file, rrd_files
+
+    files = list(rrd_files(paths or [Path("recordings")]))
+    if not files:
+        raise PipelineError(f"no .rrd files under {', '.join(map(str, paths or ['recordings']))}")
+    failed = 0
+    for path in tqdm(files, desc="check-recordings", unit="file", leave=False):
+        problems = check_file(path)
+        failed += bool(problems)
+        tqdm.write(f"{'FAIL' if problems else 'ok  '} {path}")
+        for problem in problems:
+            tqdm.write(f"     {problem}")
+    if failed:
+        raise PipelineError(f"{failed} of {len(files)} recordings would not open cleanly in the viewer (above)")
+    typer.echo(f"all {len(files)} recordings open in the viewer with no view in error")
+
+
 ablations_app = typer.Typer(
     no_args_is_help=True, help="The paper's ablations as DVC experiments (ablations.yaml → data/tables/ablations.md)."
 )

@@ -89,3 +89,28 @@ def trained_points4(tmp_path_factory) -> Path:
     finally:
         os.chdir(cwd)
     return root
+
+
+def viewer_required() -> bool:
+    """True where a Rerun viewer test must run, not skip (``PIPELINE_REQUIRE_VIEWER=1``: CI)."""
+    return os.environ.get("PIPELINE_REQUIRE_VIEWER") == "1"
+
+
+@pytest.fixture(scope="session")
+def viewer(tmp_path_factory) -> bool:
+    """A headless Rerun viewer starts here; the test skips where none can (fails if required)."""
+    from test_recording import write_small
+
+    from pipeline.errors import PipelineError
+    from pipeline.viz import screenshot as shot
+
+    path = tmp_path_factory.mktemp("viewer_probe") / "demo.mcap"
+    write_small(path, n=2)
+    try:
+        with shot.headless_viewer(path):
+            pass
+    except PipelineError as err:
+        if "did not start headless" in str(err) and not viewer_required():
+            pytest.skip(str(err))
+        raise
+    return True

@@ -1,6 +1,7 @@
 """The viewer's own account (pipeline/viz/screenshot.py): files open at their first trial, with
 no view reporting an error, and screenshots are written. Needs a Vulkan adapter (a GPU, or
-Mesa's lavapipe: apt-get install mesa-vulkan-drivers); skipped where the viewer cannot start."""
+Mesa's lavapipe: apt-get install mesa-vulkan-drivers); skipped where the viewer cannot start,
+except under PIPELINE_REQUIRE_VIEWER=1 (CI), where that fails."""
 
 from __future__ import annotations
 
@@ -17,18 +18,9 @@ from pipeline.viz import screenshot as shot
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def viewer_works(tmp_path_factory):
-    path = tmp_path_factory.mktemp("probe") / "demo.mcap"
-    write_small(path, n=2)
-    try:
-        with shot.headless_viewer(path):
-            pass
-    except PipelineError as err:
-        if "did not start headless" in str(err):
-            pytest.skip(str(err))
-        raise
-    return True
+@pytest.fixture
+def viewer_works(viewer):  # conftest's: skips where no viewer starts, unless PIPELINE_REQUIRE_VIEWER=1
+    return viewer
 
 
 def test_a_trial_file_opens_at_its_first_trial_with_no_view_in_error(viewer_works, tmp_path):

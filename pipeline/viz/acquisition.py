@@ -32,6 +32,7 @@ from pipeline.geometry import displacement_to_pose
 from pipeline.io import outputs, temporary_beside
 from pipeline.recording import read_recording
 from pipeline.viz import layout, rrd
+from pipeline.viz.glyphs import drawable
 from pipeline.viz.style import AXIS_COLORS, REFERENCE_POSE_COLOR
 
 SPLIT_COLORS = {"reference": (255, 64, 64), "train": (90, 150, 255), "test": (255, 170, 60)}
@@ -141,11 +142,11 @@ def _log(rec: rr.RecordingStream, recording, rig: StereoRig, dataset: str) -> No
     rec.send_property(
         "acquisition",
         rr.AnyValues(
-            dataset=dataset,
-            scene=str(recording.metadata.get("scene", "")),
+            dataset=drawable(dataset),
+            scene=drawable(str(recording.metadata.get("scene", ""))),
             rotation_center_mm=float(center),
             cameras=" ".join(recording.cameras),
             **{f"{k}_samples": int(v) for k, v in counts.items()},
         ),
     )
-    rec.send_recording_name(dataset)
+    rec.send_recording_name(drawable(dataset))

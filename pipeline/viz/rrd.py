@@ -55,6 +55,7 @@ from rerun.chunk import Chunk, LazyChunkStream, RrdReader
 from rerun.recording_stream import RecordingStream
 
 from pipeline.errors import OutputError
+from pipeline.viz.glyphs import check_drawable
 
 ROW_ID_COLUMN = "rerun.controls.RowId"
 WALL_CLOCK_TIMELINES = ("log_time",)  # the SDK's own timeline: when a row was logged, not data
@@ -114,6 +115,7 @@ def _renumbered(batches: list[tuple[pa.RecordBatch, list[int]]], store_index: in
     time_ns = store_index + 1
     out: list[tuple[int, dict, list, list]] = []
     for batch, ranks in batches:
+        check_drawable(batch)
         first_row = min(ranks)
         fields, columns = [], []
         for field, column in zip(batch.schema, batch.columns):

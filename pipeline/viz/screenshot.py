@@ -13,11 +13,17 @@ view (:func:`view_reports`), e.g. the 3-D view's "no transform path" errors.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import re
 import socket
+import sys
+import tempfile
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import IO, Any
 
 from pipeline.errors import PipelineError
 
@@ -38,35 +44,78 @@ def _viewer_executable() -> str:
 
 
 @contextmanager
-def headless_viewer(path: Path, timeout_s: float = 60.0) -> Iterator[tuple[object, str]]:
-    """A headless viewer with ``path`` open and loaded; yields ``(client, dataset id)``."""
+def _child_io(log: IO[bytes], tmpdir: str) -> Iterator[None]:
+    """A process spawned meanwhile writes its stderr to ``log`` and its temporaries under ``tmpdir``."""
+    sys.stderr.flush()
+    saved, saved_tmp = os.dup(2), os.environ.get("TMPDIR")
+    try:
+        os.dup2(log.fileno(), 2)
+        os.environ["TMPDIR"] = tmpdir
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        if saved_tmp is None:
+            os.environ.pop("TMPDIR", None)
+        else:
+            os.environ["TMPDIR"] = saved_tmp
+
+
+def _panic(log: IO[bytes]) -> str | None:
+    """The viewer's panic message in its log, if it panicked (``thread 'main' panicked at '…'``)."""
+    log.seek(0)
+    text = log.read().decode("utf-8", "replace")
+    m = re.search(r"panicked at (.*)", text)
+    return " ".join(m.group(1).split())[:300] if m else None
+
+
+@contextmanager
+def headless_viewer(path: Path, timeout_s: float = 60.0) -> Iterator[tuple[Any, str]]:
+    """A headless viewer with ``path`` open and loaded; yields ``(client, dataset id)``.
+
+    The viewer's log and its temporaries (``rerun-data-*``) go to a directory of this call's
+    that is removed at the end, so nothing is left behind, its start-up chatter stays off the
+    terminal, and a panic can be named: a viewer that crashes on the file raises
+    :class:`PipelineError` with the panic's message."""
     from rerun.experimental import ViewerClient
 
     if not Path(path).is_file():
         raise PipelineError(f"{path}: file not found")
-    try:
-        viewer = ViewerClient.spawn(
-            headless=True, port=_free_port(), hide_welcome_screen=True, executable_path=_viewer_executable()
-        )
-    except Exception as err:  # no graphics adapter (install mesa-vulkan-drivers), or the binary failed
-        raise PipelineError(
-            f"the Rerun viewer did not start headless ({err}); without a GPU it needs "
-            f"Mesa's software Vulkan driver (Debian: apt-get install mesa-vulkan-drivers)"
-        ) from None
-    try:
-        viewer.open(str(Path(path).resolve()))
-        deadline = time.monotonic() + timeout_s
-        while True:
-            state = viewer.get_state()
-            if state.active_recording and not state.loading:
-                break
-            if time.monotonic() > deadline:
-                raise PipelineError(f"{path}: the viewer did not finish loading within {timeout_s:.0f} s")
-            time.sleep(0.25)
-        # A store id is Recording:<application or dataset id>:<recording id>.
-        yield viewer, state.active_recording.split(":")[1]
-    finally:
-        viewer.quit()
+    with (
+        tempfile.TemporaryDirectory(prefix="pipeline-viewer-") as tmpdir,
+        open(Path(tmpdir) / "viewer.log", "w+b") as log,
+    ):
+        try:
+            with _child_io(log, tmpdir):
+                viewer = ViewerClient.spawn(
+                    headless=True, port=_free_port(), hide_welcome_screen=True, executable_path=_viewer_executable()
+                )
+        except Exception as err:  # no graphics adapter (install mesa-vulkan-drivers), or the binary failed
+            raise PipelineError(
+                f"the Rerun viewer did not start headless ({_panic(log) or err}); without a GPU it needs "
+                f"Mesa's software Vulkan driver (Debian: apt-get install mesa-vulkan-drivers)"
+            ) from None
+        try:
+            viewer.open(str(Path(path).resolve()))
+            deadline = time.monotonic() + timeout_s
+            while True:
+                state = viewer.get_state()
+                if state.active_recording and not state.loading:
+                    break
+                if time.monotonic() > deadline:
+                    raise PipelineError(f"{path}: the viewer did not finish loading within {timeout_s:.0f} s")
+                time.sleep(0.25)
+            # A store id is Recording:<application or dataset id>:<recording id>.
+            yield viewer, state.active_recording.split(":")[1]
+        except (ConnectionError, OSError) as err:
+            time.sleep(0.5)  # let the dying viewer finish its log
+            panic = _panic(log)
+            if panic is None:
+                raise PipelineError(f"{path}: the Rerun viewer stopped answering ({type(err).__name__})") from None
+            raise PipelineError(f"{path}: the Rerun viewer crashed on the file: panicked at {panic}") from None
+        finally:
+            with contextlib.suppress(Exception):
+                viewer.quit()
 
 
 def _go_to(viewer, catalog_url: str, dataset: str, recording: str) -> None:
@@ -133,8 +182,18 @@ def _write_png(out: Path, png: bytes) -> None:
 
 def view_reports(path: Path, recording: str | None = None) -> dict[str, list[str]]:
     """The viewer's warnings and errors per view of ``path`` (view name → reports)."""
+    return views_reports(path, [recording])[recording]
+
+
+def views_reports(path: Path, recordings: list[str | None]) -> dict[str | None, dict[str, list[str]]]:
+    """:func:`view_reports` of each of ``recordings`` (``None``: the one the viewer opens first), in one viewer."""
+    out: dict[str | None, dict[str, list[str]]] = {}
     with headless_viewer(path) as (viewer, dataset):
-        if recording is not None:
-            _go_to(viewer, viewer.get_state().catalog_url, dataset, recording)
-        time.sleep(2.0)
-        return {v.name: [f"{r.severity}: {r.summary}" for r in v.reports] for v in viewer.get_state().views}
+        for recording in recordings:
+            if recording is not None:
+                _go_to(viewer, viewer.get_state().catalog_url, dataset, recording)
+            time.sleep(2.0)
+            out[recording] = {
+                v.name: [f"{r.severity}: {r.summary}" for r in v.reports] for v in viewer.get_state().views
+            }
+    return out

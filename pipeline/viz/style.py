@@ -40,12 +40,13 @@ OUTCOME_LEVEL = {
 HANDOVER_LEVEL = "WARN"
 
 IMAGE_ERROR_UNITS = {"image_error_px": "px", "image_error_rms_grey": "grey levels, RMS"}
-# A trial's outcome in its name in the viewer's list of recordings.
+# A trial's outcome in its name in the viewer's list of recordings: marks the viewer's fonts
+# draw (pipeline/viz/glyphs.py), one a kind of ending.
 OUTCOME_MARKS = {
     outcome.CONVERGED: "✓",
     outcome.EXTRAPOLATED: "≈",
     outcome.UNCERTAIN: "?",
-    outcome.STALLED: "∼",
+    outcome.STALLED: "~",
     outcome.MAX_MOVES: "…",
     outcome.DIVERGED: "✗",
     outcome.NO_START: "∅",

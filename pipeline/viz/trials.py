@@ -46,6 +46,7 @@ from pipeline.io import temporary_beside
 from pipeline.metrics import rotation_angles_deg
 from pipeline.servo.loop import Step, TrialResult
 from pipeline.viz import layout, rrd
+from pipeline.viz.glyphs import drawable
 from pipeline.viz.overlay import archetype, marks_columns, overlay
 from pipeline.viz.style import (
     AXIS_COLORS,
@@ -187,7 +188,7 @@ def _significant(x: float, digits: int = 4) -> float:
 
 def recording_name(ratio_label: str, trial: int, status: str) -> str:
     """A trial's name in the viewer's list: short enough to fit (``r2 017 ✓``)."""
-    return f"r{ratio_label} {trial:03d} {OUTCOME_MARKS.get(status, status)}"
+    return drawable(f"r{ratio_label} {trial:03d} {OUTCOME_MARKS.get(status, status)}")
 
 
 def _log10_abs(values: np.ndarray) -> np.ndarray:
@@ -341,7 +342,7 @@ class TrialRecording:
                     self._put(
                         layout.marks_entity(parent, previous), "stage_clear", True, lambda: rr.Clear(recursive=True)
                     )
-            text = f"HAND-OVER: {previous} stage → {stage} stage"
+            text = drawable(f"HAND-OVER: {previous} stage → {stage} stage")
             self._put(layout.MOVES_LOG, "text", (text, HANDOVER_LEVEL), lambda: rr.TextLog(text, level=HANDOVER_LEVEL))
         self._stage = stage
         self._drawn = {}
@@ -422,7 +423,7 @@ class TrialRecording:
         unit = IMAGE_ERROR_UNITS.get(step.image_error_name, step.image_error_name)
         seen = f"image error {_fmt(step.image_error)} {unit}" if np.isfinite(step.image_error) else "no measurement"
         stage = f"{step.stage} · " if len(self.layout.stages) > 1 else ""
-        text = f"{stage}{seen} · |T| {_fmt(t_mm)} mm · |R| {_fmt(r_deg)}°"
+        text = drawable(f"{stage}{seen} · |T| {_fmt(t_mm)} mm · |R| {_fmt(r_deg)}°")
         self._put(layout.MOVES_LOG, "text", (text, "INFO"), lambda: rr.TextLog(text, level="INFO"))
 
     def _put_scalars(self, entity: str, values: np.ndarray) -> None:
@@ -435,7 +436,8 @@ class TrialRecording:
         if last is not None:
             rec.set_time("move", sequence=last.move)
             self._move = last.move
-            text, level = f"{result.status.upper()}: {result.reason}", OUTCOME_LEVEL.get(result.status, "WARN")
+            text = drawable(f"{result.status.upper()}: {result.reason}")
+            level = OUTCOME_LEVEL.get(result.status, "WARN")
             self._put(layout.MOVES_LOG, "text", (text, level), lambda: rr.TextLog(text, level=level))
         self._send_rows()
         if self._trajectory:
@@ -446,7 +448,7 @@ class TrialRecording:
         t_mm, r_deg = _norms(final)
         rec.log(
             layout.OUTCOME,
-            rr.TextDocument(self._summary(result, final, t_mm, r_deg), media_type="text/markdown"),
+            rr.TextDocument(drawable(self._summary(result, final, t_mm, r_deg)), media_type="text/markdown"),
             static=True,
         )
         props: dict[str, Any] = {
@@ -456,7 +458,7 @@ class TrialRecording:
             "moves": int(result.movements),
             "translation_error_mm": _significant(t_mm),
             "rotation_error_deg": _significant(r_deg),
-            "reason": result.reason,
+            "reason": drawable(result.reason),
         }
         if len(self.layout.stages) > 1:
             props["handover_move"] = -1 if result.switch_move is None else int(result.switch_move)
