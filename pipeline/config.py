@@ -31,6 +31,7 @@ from pipeline.controllers import CONTROLLERS
 from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor, settings_key
 from pipeline.errors import ParamsError
 from pipeline.perturbations import UNPERTURBED, PerturbationConfig
+from pipeline.perturbations.augment import NO_AUGMENTATION, AugmentationConfig
 from pipeline.robots import RobotConfig
 from pipeline.scenes import SCENES, defect_kinds, lit, settings_union
 from pipeline.servo.settings import ServoConfig
@@ -83,6 +84,9 @@ class DatasetConfig(Section):
     reference_jitter_mm: float = Field(0.0, ge=0, le=100)
     reference_jitter_deg: float = Field(0.0, ge=0, le=10)
     perturbation: str = Field(UNPERTURBED, min_length=1)  # perturbations.<name> the samples are acquired under
+    # augmentations.<name>: each train and test sample under a perturbation drawn for it
+    # (pipeline/perturbations/augment.py); the reference and its captures stay under `perturbation`
+    augment: str = Field(NO_AUGMENTATION, min_length=1)
 
 
 class ImportTopics(Section):
@@ -171,6 +175,10 @@ class ExperimentConfig(Section):
     trials: int = Field(100, ge=1, le=100_000)
     seed: int = Field(0, ge=0)
     perturbation: str = Field(UNPERTURBED, min_length=1)  # perturbations.<name> the trials run under
+    # model: the positioners' references are their models' (the dataset's reference frame);
+    # scene: taken again before the trials, from captures at the reference pose in the trials'
+    # scene (perturbation and all: clutter that is already there when the reference is taken)
+    reference: Literal["model", "scene"] = "model"
     servo: ServoConfig = ServoConfig()  # the top-level servo section, with this experiment's overrides
 
 
@@ -184,6 +192,9 @@ class TwoStageExperimentConfig(ExperimentConfig):
 
     fine_model: str
     fine_servo: ServoConfig = ServoConfig()
+    # the coarse stage also hands over at the first image where the fine stage sees this share of
+    # its reference features agree (a windows law's; null: only when the coarse stage settles)
+    hand_over_agreement: float | None = Field(None, gt=0, le=1)
 
     @model_validator(mode="after")
     def _coarse_hands_over(self) -> "TwoStageExperimentConfig":
@@ -252,6 +263,8 @@ class Params(Section):
     descriptors: DescriptorsConfig = DescriptorsConfig()
     # the simulator's perturbations (pipeline/perturbations): a dataset's or an experiment's own, by name
     perturbations: dict[str, PerturbationConfig] = Field(default_factory=dict)
+    # randomised perturbations of a dataset's samples, one draw a sample (datasets.<d>.augment)
+    augmentations: dict[str, AugmentationConfig] = Field(default_factory=dict)
     models: dict[str, ModelConfig]
     # the analytic peers (ibvs, pbvs, photometric): no learning, built from a dataset's reference
     # frame by a stage of their own, build, since they have no learning curve
@@ -275,6 +288,18 @@ class Params(Section):
             **data,
             "perturbations": {UNPERTURBED: dict.fromkeys(("occluder", "defects", "lighting", "start")), **table},
         }
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_augmentation(cls, data: Any) -> Any:
+        """``augmentations.none`` (no sample drawn apart) exists even where a params file leaves it out."""
+        if not isinstance(data, dict) or not isinstance(data.get("augmentations", {}), dict):
+            return data
+        table = data.get("augmentations", {})
+        if NO_AUGMENTATION in table:
+            return data
+        empty = {"seed": 0, **dict.fromkeys(("occluder", "defects", "lighting", "start"))}
+        return {**data, "augmentations": {NO_AUGMENTATION: empty, **table}}
 
     @model_validator(mode="before")
     @classmethod
@@ -396,12 +421,34 @@ class Params(Section):
                     f"{where}: perturbations.{perturbation}.lighting: the {kind} scene has no relief "
                     f"to light (its dots shine by themselves)"
                 )
+        for name, d in self.datasets.items():
+            where = f"datasets.{name}.augment"
+            a = self.augmentations.get(d.augment)
+            if a is None:
+                known = ", ".join(sorted(self.augmentations)) or "none"
+                problems.append(f"{where}: unknown augmentation {d.augment!r} (known: {known})")
+                continue
+            kind = self.scenes[d.scene].kind if d.scene in self.scenes else None
+            if kind is None:
+                continue
+            if a.defects is not None:
+                missing = [k for k in a.defects.items if k not in defect_kinds(kind)]
+                if missing:
+                    problems.append(
+                        f"{where}: augmentations.{d.augment}.defects.items: the {kind} scene has no "
+                        f"{', '.join(missing)} (its defects: {', '.join(defect_kinds(kind)) or 'none'})"
+                    )
+            if a.lighting is not None and not lit(kind):
+                problems.append(f"{where}: augmentations.{d.augment}.lighting: the {kind} scene has no relief to light")
         if problems:
             raise ValueError("; ".join(problems))
         return self
 
     def perturbation(self, name: str) -> PerturbationConfig:
         return _lookup(self.perturbations, name, "perturbations")
+
+    def augmentation(self, name: str) -> AugmentationConfig:
+        return _lookup(self.augmentations, name, "augmentations")
 
     @model_validator(mode="after")
     def _bounds_resolve(self) -> "Params":

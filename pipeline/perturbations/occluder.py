@@ -106,21 +106,40 @@ def _covered(
     return (np.abs(du) <= half_size_px) & (np.abs(dv) <= half_size_px)
 
 
-def place_occluder(cfg: OccluderConfig, scene, rig: StereoRig, where: str) -> Occluder:
+@dataclass(frozen=True)
+class ReferenceView:
+    """What placing a plate needs of a scene: its nearest surface (mm, both cameras' reference
+    views) and its object's image in the left camera's (bool (H, W))."""
+
+    nearest_mm: float
+    mask: np.ndarray
+
+    @staticmethod
+    def of(scene, rig: StereoRig) -> "ReferenceView":
+        camera = rig.camera
+        nearest = min(float(np.min(scene.depth_mm(camera, rig.camera_in_rig(c)))) for c in ("left", "right"))
+        return ReferenceView(nearest, scene.object_mask(camera, rig.camera_in_rig("left")))
+
+
+def place_occluder(
+    cfg: OccluderConfig, scene, rig: StereoRig, where: str, view: ReferenceView | None = None
+) -> Occluder:
     """Place the plate of ``cfg`` for ``scene`` (its object's image and depth at the reference view).
 
     ``where`` names the params key in errors. The plate must be nearer than the scene's nearest
     surface in both cameras' reference views, so that drawing it last is what the camera sees.
+    ``view``: the scene's :class:`ReferenceView`, if already taken (many plates in one scene).
     """
     camera = rig.camera
-    nearest = min(float(np.min(scene.depth_mm(camera, rig.camera_in_rig(c)))) for c in ("left", "right"))
+    view = view if view is not None else ReferenceView.of(scene, rig)
+    nearest = view.nearest_mm
     if cfg.distance_mm >= nearest:
         raise ParamsError(
             f"{where}.distance_mm: {cfg.distance_mm:g} mm is not in front of the scene (its nearest "
             f"surface is {nearest:.0f} mm from the reference pose); the plate must be nearer"
         )
     left = rig.camera_in_rig("left")
-    mask = scene.object_mask(camera, left)
+    mask = view.mask
     total = int(mask.sum())
     if total == 0:
         raise ParamsError(f"{where}: the scene shows no object at the reference pose to occlude")

@@ -23,7 +23,9 @@ from pipeline import paths
 from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.geometry import displacement_to_pose, move_between, pose_to_displacement, random_displacements
-from pipeline.perturbations.scene import pushed_starts, scene_for, summary
+from pipeline.perturbations.augment import AugmentedScene, augmented_scene, draw_plan
+from pipeline.perturbations.scene import PerturbedScene, pushed_starts, scene_for, summary
+from pipeline.perturbations.starts import ObjectPoints, pushed_out
 from pipeline.recording import RecordingWriter
 from pipeline.recording.importer import read_foreign
 from pipeline.robots import StereoFrame, robot_from_params
@@ -45,12 +47,29 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     if sim:  # a perturbation may push part of the object out of view in every sample (not the reference)
         moved = pushed_starts(params, ds.perturbation, scene, [*train, *test], ds.rotation_center_mm)
         train, test = moved[: len(train)], moved[len(train) :]
+    augmentation = params.augmentation(ds.augment)
+    draws: list = []
+    if sim and not augmentation.empty:  # each train and test sample under a draw of its own
+        rig = StereoRig.from_config(params.camera)
+        plain = scene.base if isinstance(scene, PerturbedScene) else scene
+        drawn = draw_plan(augmentation, ds.seed, len(train) + len(test), plain, rig, f"augmentations.{ds.augment}")
+        points = ObjectPoints(plain, rig) if augmentation.start is not None else None
+        moved = [
+            d
+            if a.outside_fraction is None
+            else pushed_out(points, d, a.push_direction_rad, a.outside_fraction, ds.rotation_center_mm)
+            for d, a in zip([*train, *test], drawn.draws)
+        ]
+        train, test = moved[: len(train)], moved[len(train) :]
+        scene = augmented_scene(params, ds.scene, scene, drawn)
+        draws = drawn.draws
     plan = (
         [("reference", np.zeros(6))]
         + [("reference_repeat", d) for d in reference_repeats(ds, repeat_seq)]
         + [("train", d) for d in train]
         + [("test", d) for d in test]
     )
+    first_drawn = len(plan) - len(draws)  # the samples with a draw: train and test
 
     robot_seed = int(robot_seq.generate_state(1)[0])
     rig = StereoRig.from_config(params.camera)
@@ -68,9 +87,11 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     }
     if not params.perturbation(ds.perturbation).empty:  # (unperturbed recordings stay as they were)
         metadata["params"]["perturbation"] = {
-            **summary(scene, ds.perturbation),
+            **summary(scene.base if isinstance(scene, AugmentedScene) else scene, ds.perturbation),
             **params.perturbation(ds.perturbation).model_dump(mode="json"),
         }
+    if draws:  # (and recordings without augmentation too)
+        metadata["params"]["augmentation"] = {"name": ds.augment, **augmentation.model_dump(mode="json")}
     commanded = displacement_to_pose(np.zeros(6), center)
     with (
         closing(robot_from_params(params, ds.scene, seed=robot_seed, scene=scene)) as robot,
@@ -79,6 +100,8 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         for index, (split, d) in enumerate(
             tqdm(plan, desc=f"acquire {dataset}", unit="pose", disable=not progress, mininterval=0.5)
         ):
+            if draws:
+                scene.select(draws[index - first_drawn] if index >= first_drawn else None)
             target = displacement_to_pose(d, center)
             if split != "reference" and np.any(d):  # a repeat at the reference itself: standing still
                 reported = robot.pose()
