@@ -4,7 +4,8 @@
 - :mod:`.neural`: the paper's trained network on descriptor offsets (a displacement command);
 - :mod:`.ibvs`: point IBVS, ``v = −L̂⁺ (s − s*)`` (a velocity command);
 - :mod:`.pbvs`: PnP pose relative to the reference image's (a displacement command);
-- :mod:`.photometric`: Collewet & Marchand's photometric law (a velocity command).
+- :mod:`.photometric`: Collewet & Marchand's photometric law (a velocity command);
+- :mod:`.windows`: robust point IBVS on many correlation windows, M-estimator weights (a velocity command).
 
 Shared pieces: :mod:`.interaction` (the point interaction matrix), :mod:`.twist` (twist
 transformation, screw → move), :mod:`.pnp` (pose from points), :mod:`.point_features` (dots
@@ -28,6 +29,7 @@ from pipeline.controllers.neural import NeuralPositioner  # registration order: 
 from pipeline.controllers.pbvs import PointPBVS
 from pipeline.controllers.photometric import PhotometricServo
 from pipeline.controllers.reference import load_controller_files
+from pipeline.controllers.windows import RobustWindows
 from pipeline.dataset import feature_columns
 from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor, settings_class, settings_key
 from pipeline.errors import ModelError
@@ -43,6 +45,7 @@ __all__ = [
     "PhotometricServo",
     "PointIBVS",
     "PointPBVS",
+    "RobustWindows",
     "LoadedModel",
     "load_positioner",
     "stage_label",

@@ -1,0 +1,132 @@
+"""The robust windows law: IRLS against outliers, windows' looks, stereo depths, and servoing the
+cylinder head back to its reference with and without a plate over part of it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.camera import CameraConfig, SensorModel, StereoRig
+from pipeline.controllers.windows import (
+    MIN_DISSIMILARITY,
+    RobustWindows,
+    WindowsModelConfig,
+    appearance_weights,
+    robust_screw,
+)
+from pipeline.errors import DescriptorError
+from pipeline.geometry import displacement_to_pose, pose_to_displacement
+from pipeline.perturbations import OccluderConfig, PerturbationConfig
+from pipeline.perturbations.scene import perturbed_scene
+from pipeline.robots.sim import SimRobot
+from pipeline.scenes.cylinder_head import CylinderHead, CylinderHeadScene
+from pipeline.servo.loop import run_trial
+from pipeline.servo.settings import ServoConfig
+
+RIG = StereoRig.from_config(CameraConfig())
+CENTER_MM = 550.0
+SCENE_CFG = CylinderHeadScene(kind="cylinder_head")
+QUIET = SensorModel(noise_std_grey=0.0, gain_std=0.0, offset_std_grey=0.0)
+
+
+def _cfg(**kw) -> WindowsModelConfig:
+    base = dict(controller="windows", dataset="x", highpass_px=3.0, interaction="mean", light_variants=0)
+    return WindowsModelConfig(**{**base, **kw})
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return CylinderHead(SCENE_CFG)
+
+
+@pytest.fixture(scope="module")
+def law(scene):
+    reference = displacement_to_pose(np.zeros(6), CENTER_MM)
+    robot = SimRobot(scene, RIG, SensorModel(2.0, 0.02, 2.0), 0.0, 0.0, seed=5)
+    frames = [dict(robot.capture().images) for _ in range(8)]
+    depths = {c: scene.depth_mm(RIG.camera, reference @ RIG.camera_in_rig(c)) for c in ("left", "right")}
+    return RobustWindows.from_reference(frames, RIG, depths, _cfg(), stage="fine")
+
+
+def test_irls_recovers_the_motion_under_a_third_of_outliers():
+    rng = np.random.default_rng(0)
+    big_l = rng.normal(size=(60, 2, 6))
+    delta = np.array([0.5, -0.3, 0.2, 0.01, -0.02, 0.005])
+    e = big_l @ delta + rng.normal(scale=0.01, size=(60, 2))
+    bad = rng.choice(60, 20, replace=False)
+    e[bad] += rng.normal(scale=3.0, size=(20, 2))  # windows that matched something else
+    plain = np.linalg.lstsq(big_l.reshape(-1, 6), e.ravel(), rcond=None)[0]
+    robust, w, scale, residual = robust_screw(e, big_l, min_scale_px=0.01)
+    assert np.abs(robust - delta).max() < 0.01 < np.abs(plain - delta).max()
+    assert (w[bad] == 0).all() and (w[np.setdiff1d(np.arange(60), bad)] > 0).all()
+    assert scale == pytest.approx(0.01 * 1.4826, rel=0.6)
+
+
+def test_too_few_windows_that_agree_end_the_measurement():
+    big_l = np.random.default_rng(1).normal(size=(3, 2, 6))
+    with pytest.raises(DescriptorError, match="windows"):
+        robust_screw(np.zeros((3, 2)), big_l, 0.1)
+
+
+def test_a_window_that_no_longer_looks_like_its_template_loses_its_weight():
+    dissimilarity = np.full(6, 0.001)
+    w = appearance_weights(np.array([0.999, 0.998, 0.999, 0.997, 0.95, 0.80]), dissimilarity, 6.0)
+    assert (w[:4] > 0.8).all() and (w[4:] == 0).all()
+    # when every window changed alike (a light), the lower quartile sets the scale
+    w = appearance_weights(np.full(6, 0.97), dissimilarity, 6.0)
+    assert (w > 0.9).all()
+    assert (appearance_weights(np.array([0.5]), dissimilarity[:1], 0.0) == 1).all()
+    assert MIN_DISSIMILARITY > 0
+
+
+def test_windows_depths_come_from_the_stereo_pair(law, scene):
+    reference = displacement_to_pose(np.zeros(6), CENTER_MM)
+    for c in law.cameras:
+        win = law._windows[c]
+        depth = scene.depth_mm(RIG.camera, reference @ RIG.camera_in_rig(c))
+        at = np.rint(win.desired_px).astype(int)
+        truth = depth[at[:, 1], at[:, 0]]
+        assert len(win.depths_mm) >= 20
+        assert np.median(np.abs(win.depths_mm / truth - 1)) < 0.05
+
+
+def _servo(law, scene, start, moves=25, seed=3):
+    robot = SimRobot(scene, RIG, QUIET, 0.0, 0.0, seed=seed)
+    robot.move_relative(displacement_to_pose(start, CENTER_MM))
+    cfg = ServoConfig(max_moves=moves, run_to_max_moves=True, min_agreement=0.4)
+    result = run_trial(robot, law, cfg, CENTER_MM)
+    return result, pose_to_displacement(robot.true_pose, CENTER_MM), law.agreement(result.steps[-1].measurement)
+
+
+def test_the_law_brings_the_rig_back_to_the_reference(law, scene):
+    result, final, agreement = _servo(law, scene, np.array([3.0, -2.0, 2.5, 1.5, -1.0, 1.2]))
+    assert result.status == "converged"
+    assert np.abs(final[:3]).max() < 0.1 and np.abs(final[3:]).max() < 0.05
+    assert agreement > 0.9
+
+
+def test_a_plate_over_a_third_of_the_view_does_not_move_the_end(law, scene):
+    plate = OccluderConfig(
+        seed=31,
+        fraction=0.3,
+        shape="disc",
+        distance_mm=300.0,
+        grey=90.0,
+        motion="fixed",
+        move_start_s=1,
+        move_duration_s=2,
+    )
+    occluded = perturbed_scene(
+        SCENE_CFG, PerturbationConfig(occluder=plate, defects=None, lighting=None, start=None), RIG, "t"
+    )
+    result, final, agreement = _servo(law, occluded, np.array([3.0, -2.0, 2.5, 1.5, -1.0, 1.2]))
+    assert result.status == "converged"
+    assert np.abs(final[:3]).max() < 0.15 and np.abs(final[3:]).max() < 0.08
+    assert 0.4 < agreement < 0.9  # the windows under the plate are lost or weigh nothing
+    # and with the plate already in the reference the law drops the windows it hides
+    robot = SimRobot(occluded, RIG, SensorModel(2.0, 0.02, 2.0), 0.0, 0.0, seed=7)
+    seen = law.with_reference([dict(robot.capture().images) for _ in range(4)])
+    assert sum(seen.window_counts.values()) < sum(law.window_counts.values())
+    result, final, agreement = _servo(seen, occluded, np.array([3.0, -2.0, 2.5, 1.5, -1.0, 1.2]))
+    assert result.status == "converged" and agreement > 0.9
+    assert np.abs(final[:3]).max() < 0.15 and np.abs(final[3:]).max() < 0.08
