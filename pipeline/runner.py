@@ -62,6 +62,9 @@ def setup(params: Any, experiment: str) -> Setup:
             )
     sim = params.robot.backend == "sim"
     scene = scene_for(params, exp.scene, exp.perturbation, f"experiments.{experiment}") if sim else None
+    if exp.reference == "scene":
+        frames = scene_reference_frames(params, exp, scene, experiment)
+        models = [_with_scene_reference(m, frames, experiment) for m in models]
     # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
     return Setup(
         params,
@@ -72,6 +75,33 @@ def setup(params: Any, experiment: str) -> Setup:
         StereoRig.from_config(params.camera),
         scene.keypoints_mm() if sim else None,
     )
+
+
+REFERENCE_FRAMES = 16  # captures at the reference pose an experiment's scene reference is taken from
+
+
+def scene_reference_frames(params: Any, exp: Any, scene: Any, experiment: str) -> list[dict[str, np.ndarray]]:
+    """``REFERENCE_FRAMES`` stereo captures at the reference pose in the trials' scene, by a robot
+    of their own (a third stream of the experiment's seed): what ``reference: scene`` takes the
+    positioners' references from."""
+    if params.robot.backend != "sim":
+        raise ModelError(
+            f"experiments.{experiment}.reference: 'scene' is taken by the simulator; a real robot's "
+            f"reference is its dataset's (reference: model)"
+        )
+    seed = int(np.random.SeedSequence(exp.seed).spawn(3)[2].generate_state(1)[0])
+    robot = robot_from_params(params, exp.scene, seed=seed, scene=scene)
+    return [dict(robot.capture().images) for _ in range(REFERENCE_FRAMES)]
+
+
+def _with_scene_reference(m: LoadedModel, frames: list[dict[str, np.ndarray]], experiment: str) -> LoadedModel:
+    take = getattr(m.controller, "with_reference", None)
+    if take is None:
+        raise ModelError(
+            f"experiments.{experiment}.reference: the {m.info['controller']} controller of {m.name} "
+            f"cannot take its reference from the scene"
+        )
+    return replace(m, controller=take(frames), reference_images={c: frames[0][c] for c in m.reference_images})
 
 
 def stage_summaries(s: Setup) -> list[dict[str, Any]]:
@@ -129,6 +159,7 @@ def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> li
         s.configs,
         s.center_mm,
         on_step=recorder.log_step if recorder is not None else None,
+        hand_over_agreement=getattr(s.params.experiment(s.experiment), "hand_over_agreement", None),
     )
     if recorder is not None:
         recorder.end_trial(result)

@@ -192,3 +192,49 @@ def test_frames_per_move_averages_the_commands_of_frames_at_one_pose(positioner)
     # three frames of one pose differ only by their noise: their commands nearly agree
     first = np.array(spy.vectors[:3])
     assert np.abs(first - first.mean(axis=0)).max() < 0.05 * np.abs(first.mean(axis=0)).max()
+
+
+def test_a_reference_taken_in_the_scene_replaces_the_model_s(positioner):
+    """``reference: scene``: the positioner's reference state and values from captures at the
+    reference in the trials' scene, the networks the model's."""
+    params, pos = positioner
+    robot = robot_from_params(params, "points4", seed=21)
+    frames = [dict(robot.capture().images) for _ in range(4)]
+    seen = pos.with_reference(frames)
+    values = np.mean([pos.descriptor.compute(f["left"], seen.reference_states["left"]) for f in frames], axis=0)
+    np.testing.assert_allclose(seen.reference_values["left"], values)
+    assert seen.regressor is pos.regressor and pos.reference_values is not seen.reference_values
+    # at the reference itself its input is the captures' noise about their mean, near zero
+    from pipeline.robots import StereoFrame
+
+    assert np.abs(seen.measure(StereoFrame(images=frames[0], stamp_ns=0)).feature_error).max() < 0.5
+
+
+class _Agrees:
+    """A next stage that sees its reference once the rig is within ``radius_mm`` of it."""
+
+    stage = "fine"
+
+    def __init__(self, robot, radius_mm):
+        self.robot, self.radius_mm = robot, radius_mm
+
+    def measure(self, frame):
+        return np.linalg.norm(place_robot.__globals__["true_displacement"](self.robot, 750.0)[:3])
+
+    def agreement(self, distance_mm):
+        return 1.0 if distance_mm < self.radius_mm else 0.1
+
+
+def test_a_stage_hands_over_once_the_next_one_sees_its_reference(positioner):
+    from pipeline.servo.loop import _ready
+
+    params, pos = positioner
+    robot = robot_from_params(params, "points4", seed=11)
+    place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
+    full = run_trial(robot, pos, ServoConfig(), 750.0)
+    robot = robot_from_params(params, "points4", seed=11)
+    place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
+    early = run_trial(robot, pos, ServoConfig(), 750.0, ready=_ready(_Agrees(robot, 10.0), 0.5))
+    assert early.status == "converged" and early.reason.startswith("handed over: the fine stage sees 100%")
+    assert early.movements < full.movements
+    assert np.linalg.norm(early.final_error[:3]) < 10.0

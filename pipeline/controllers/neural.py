@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field, replace
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Mapping, Sequence
 
 import cv2
 import numpy as np
@@ -117,6 +117,20 @@ class NeuralPositioner:
             stage=stage,
             subtract_reference=subtract_reference,
         )
+
+    def with_reference(self, frames: Sequence[Mapping[str, np.ndarray]]) -> "NeuralPositioner":
+        """The positioner for trials whose reference is ``frames`` (captures at the reference
+        pose in the trials' scene): the descriptor's reference state taken from the first, its
+        reference values the mean over all (as featurize takes them over the captures about the
+        reference). The networks and their error at the reference stay the model's."""
+        if self.source == "projection":
+            raise PipelineError("a reference from the trials' scene needs image descriptors, not exact projections")
+        states, values = {}, {}
+        for cam in self.cameras:
+            states[cam] = self.descriptor.reference(np.asarray(frames[0][cam]))
+            rows = checked_values_of(self.descriptor, [np.asarray(f[cam]) for f in frames], [states[cam]] * len(frames))
+            values[cam] = rows.mean(axis=0)
+        return replace(self, reference_states=states, reference_values=values)
 
     def measure(self, frame: StereoFrame) -> Measurement:
         if self.source == "projection":

@@ -17,7 +17,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from pipeline.controllers.interface import Command, Controller, Measurement
-from pipeline.errors import DescriptorError, NoViewError, RobotError
+from pipeline.errors import ControllerError, DescriptorError, NoViewError, RobotError
 from pipeline.geometry import AXES, displacement_to_pose, move_between, pose_to_displacement
 from pipeline.robots import Robot, StereoFrame
 from pipeline.servo import outcome  # noqa: I001
@@ -95,8 +95,11 @@ def run_trial(
     rotation_center_mm: float,
     on_step: Callable[[Step], None] | None = None,
     first_move: int = 0,
+    ready: Callable[[StereoFrame], str | None] | None = None,
 ) -> TrialResult:
-    """Servo from wherever the robot is until the stopping rule, the move limit or divergence."""
+    """Servo from wherever the robot is until the stopping rule, the move limit or divergence;
+    ``ready``: at each image, a reason to end the stage there (the next stage can take over)
+    or None."""
     result = TrialResult()
     rule = StoppingRule(cfg)
     error_name = positioner.image_error_name
@@ -151,6 +154,7 @@ def run_trial(
                 return _ended_without_command(result, step, f"descriptor failed: {err}", on_step, at_start)
             compute_ms += (time.perf_counter() - t0) * 1e3
         meas, command = averaged(looks)
+        handed = ready(frame) if ready is not None and frame is not None else None
         change = rule.change(meas.mean_offset)
         settled = rule.update(meas.mean_offset)
         step = Step(
@@ -175,6 +179,8 @@ def run_trial(
             result.settled_move, result.reason = move, settled
 
         status, reason = _decide(positioner, meas, command, cfg, move - first_move, initial_error, settled, result)
+        if status is None and handed:
+            status, reason = outcome.CONVERGED, handed
         gain = gain_at(cfg, move, result.settled_move)
         if status is None:
             commanded = command.commanded(gain)
@@ -234,6 +240,7 @@ def _decide(
             settled,
             positioner.spread_q99(command),
             positioner.residual_q99(meas),
+            _agreement(positioner, meas),
         )
     if moves_made >= cfg.max_moves:
         if result.settled_move is not None:
@@ -243,9 +250,42 @@ def _decide(
                 f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves",
                 positioner.spread_q99(command),
                 positioner.residual_q99(meas),
+                _agreement(positioner, meas),
             )
         return outcome.MAX_MOVES, f"stopped after {cfg.max_moves} moves"
     return None, None
+
+
+def _ready(nxt: Controller, share: float) -> Callable[[StereoFrame], str | None]:
+    """Whether ``nxt`` sees at least ``share`` of its reference features agree in a frame."""
+    agreement = getattr(nxt, "agreement", None)
+    if agreement is None:
+        raise ControllerError(f"hand_over_agreement: the {nxt.stage} stage's positioner counts no features that agree")
+
+    best = [0.0]
+
+    def ready(frame: StereoFrame) -> str | None:
+        try:
+            seen = agreement(nxt.measure(frame))
+        except DescriptorError:
+            seen = 0.0
+        if seen >= share:
+            return f"handed over: the {nxt.stage} stage sees {seen:.0%} of its features agree"
+        if best[0] >= share / 2 and seen < best[0]:
+            return (
+                f"handed over: the {nxt.stage} stage sees {seen:.0%} of its features agree, fewer than "
+                f"the {best[0]:.0%} of the image before (the stage leads away from the reference)"
+            )
+        best[0] = max(best[0], seen)
+        return None
+
+    return ready
+
+
+def _agreement(positioner: Controller, meas: Measurement) -> float | None:
+    """The share of the positioner's reference features that agree, if it counts them (a windows law)."""
+    agreement = getattr(positioner, "agreement", None)
+    return None if agreement is None else agreement(meas)
 
 
 def _ended_without_command(
@@ -266,8 +306,14 @@ def run_stages(
     configs: Sequence[ServoConfig],
     rotation_center_mm: float,
     on_step: Callable[[Step], None] | None = None,
+    hand_over_agreement: float | None = None,
 ) -> TrialResult:
     """Controllers in turn (section 5: coarse, then fine), each until its moves settle or its limit.
+
+    ``hand_over_agreement``: a stage also hands over at the first image where the next stage's
+    positioner sees at least this share of its reference features agree (its ``agreement``):
+    the next law can take over from there, and the stage would only carry on to its own fixed
+    point (under an occluder, a biased one).
 
     A stage hands over when it converged or reached its move limit; a stage that diverged or
     extrapolated ends the trial. Each step carries its stage; the result's status and settled
@@ -278,7 +324,10 @@ def run_stages(
     result = TrialResult()
     first = 0
     for i, (positioner, cfg) in enumerate(zip(positioners, configs)):
-        part = run_trial(robot, positioner, cfg, rotation_center_mm, on_step, first_move=first)
+        ready = None
+        if hand_over_agreement is not None and i + 1 < len(positioners):
+            ready = _ready(positioners[i + 1], hand_over_agreement)
+        part = run_trial(robot, positioner, cfg, rotation_center_mm, on_step, first_move=first, ready=ready)
         result.steps += part.steps
         last = i == len(positioners) - 1
         if last:
@@ -291,6 +340,7 @@ def run_stages(
             outcome.EXTRAPOLATED,
             outcome.UNCERTAIN,
             outcome.STALLED,
+            outcome.CHANGED,
             outcome.NO_START,
         ):
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"

@@ -8,6 +8,10 @@
   there far more than they do about the reference: images like none they were shown;
 - ``stalled``: the rule fired, but the image is still far from the reference image (the
   residual several times what it is at the reference): a local minimum of an analytic law;
+- ``changed``: the rule fired, but too few of the positioner's reference features (its
+  correlation windows) are still seen alike and agree with the others: the scene is not the
+  one the reference shows (an occluder over most of it, a part changed), so the positioner
+  cannot vouch for the pose it settled at;
 - ``max_moves``: the rule never fired;
 - ``diverged``: the object was lost, the estimate was not finite, a step exceeded the safety
   limits, the image error grew past ``divergence_factor`` × its initial value, or the robot
@@ -32,7 +36,8 @@ CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, MAX_MOVES, DIVERGED = (
     "diverged",
 )
 NO_START = "no_start"
-OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, MAX_MOVES, DIVERGED, NO_START)
+CHANGED = "changed"
+OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, CHANGED, MAX_MOVES, DIVERGED, NO_START)
 
 
 def growth_reason(
@@ -53,13 +58,16 @@ def settled_outcome(
     settled: str,
     spread_q99: float | None = None,
     residual_q99: float | None = None,
+    agreement: float | None = None,
 ) -> tuple[str, str]:
     """A settled trial's outcome: converged, unless the network's input is off its training data
     or its networks disagree.
 
     ``input_distance_q99`` is the positioner's distance from its training inputs in units of
     the test split's 99th percentile; ``spread_q99`` its networks' disagreement in units of its
-    99th percentile about the reference (either None: a positioner without one).
+    99th percentile about the reference (either None: a positioner without one);
+    ``residual_q99`` an analytic law's image residual over its 99th percentile at the
+    reference; ``agreement`` the share of its reference features still seen alike and agreeing.
     """
     limit = cfg.max_input_distance_q99
     if limit is not None and input_distance_q99 is not None and input_distance_q99 > limit:
@@ -79,6 +87,12 @@ def settled_outcome(
         return STALLED, (
             f"settled far from the reference image: its residual is {residual_q99:.2f} × its "
             f"99th percentile at the reference (limit {limit:g}); {settled}"
+        )
+    limit = cfg.min_agreement
+    if limit is not None and agreement is not None and agreement < limit:
+        return CHANGED, (
+            f"settled where {agreement:.0%} of the reference's features are seen alike and agree "
+            f"(at least {limit:.0%}): the scene is not the reference's; {settled}"
         )
     return CONVERGED, settled
 

@@ -53,5 +53,10 @@ class ServoConfig(Section):
     # reference (a photometric law, stored by build) is "stalled": a local minimum of the law,
     # not the reference. null: no check.
     max_residual_q99: float | None = Field(3.0, gt=0)
+    # A settled trial is "changed", not converged, when less than this share of the positioner's
+    # reference features (a windows law's correlation windows) are still found, look like their
+    # templates and agree with the others' motion: the scene no longer is the reference's, and
+    # the positioner cannot say it reached it. null: no check.
+    min_agreement: float | None = Field(None, gt=0, le=1)
     max_step_mm: float = Field(400.0, gt=0)  # a commanded step beyond these is refused
     max_step_deg: float = Field(45.0, gt=0)

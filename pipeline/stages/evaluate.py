@@ -60,7 +60,8 @@ def evaluate(
             "training_seeds": {
                 m.name: [n["seed"] for n in m.info["members"]] for m in s.models if m.info.get("controller") == "neural"
             },
-            "perturbation": perturbation_summary(s.scene, exp.perturbation),
+            "perturbation": perturbation_summary(s.scene, exp.perturbation)
+            | ({"reference": "scene"} if exp.reference == "scene" else {}),
             "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios},
         }
         # Everything is computed: only now is anything written, all of it or nothing.

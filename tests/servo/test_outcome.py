@@ -33,3 +33,13 @@ def test_the_safety_limits_refuse_a_large_step():
     assert step_limit_reason(cfg, np.array([99.0, -99, 0, 9.9, 0, -9.9])) is None
     assert "exceeds the safety limits" in step_limit_reason(cfg, np.array([0, -101.0, 0, 0, 0, 0]))
     assert "exceeds the safety limits" in step_limit_reason(cfg, np.array([0, 0, 0, 0, 10.5, 0]))
+
+
+def test_a_settled_trial_whose_features_no_longer_agree_is_changed():
+    cfg = ServoConfig(min_agreement=0.4)
+    assert outcome.settled_outcome(cfg, None, "r", agreement=0.41) == (outcome.CONVERGED, "r")
+    status, reason = outcome.settled_outcome(cfg, None, "r", agreement=0.15)
+    assert status == outcome.CHANGED and "15%" in reason and reason.endswith("; r")
+    # off by default, and for a positioner that counts no features
+    assert outcome.settled_outcome(ServoConfig(), None, "r", agreement=0.0)[0] == outcome.CONVERGED
+    assert outcome.settled_outcome(cfg, None, "r", agreement=None)[0] == outcome.CONVERGED
