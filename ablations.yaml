@@ -1840,6 +1840,525 @@ ablations:
       As coverage_table2, for the moments network (the moments need no contour). The seeds
       entries measure the spread across seeds at the defaults.
 
+  # Issue 29: every section-6 entry again for the robust positioners (table3_valve_robust,
+  # table3_cylinder_head_robust, table4_robust: a network trained on augmented samples, then robust
+  # IBVS on correlation windows; docs/robustness.md). The rules are the entries' own, unchanged;
+  # the occlusion sweeps add that 95 % converge at 10 % and 20 % too. Their `baseline` is the robust
+  # experiment's own unperturbed trials.
+  light_direction_valve_robust:
+    section: "6"
+    claim: >-
+      "[…] both the geometric-moment and fine-correction steps of the positioning method have shown to be very robust with respect to different perturbations such as lighting variations […]"
+    experiment: table3_valve_robust
+    variants:
+      same_light: [datasets.valve_robust.perturbation=light_train, two_stage_experiments.table3_valve_robust.perturbation=light_train]
+      moved_light: [datasets.valve_robust.perturbation=light_train, two_stage_experiments.table3_valve_robust.perturbation=light_moved]
+    agree_if:
+      - {metric: converged, of: moved_light, at_least: 0.95}
+      - {metric: final_t_mm, of: moved_light, over: same_light, at_most: 2.0}
+      - {metric: final_r_deg, of: moved_light, over: same_light, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: same_light}
+      - {metric: final_t_mm, of: [same_light, moved_light, baseline]}
+      - {metric: final_r_deg, of: [same_light, moved_light, baseline]}
+    why: >-
+      As light_direction_valve, for the robust positioner: its reference and captures under the training light (the augmented samples under lights drawn 15° clear of it and of the moved light), trials under the training light and under the moved one.
+  generalisation_valve_robust:
+    section: "6"
+    claim: >-
+      "[…] very robust with respect to different perturbations such as […] generalization outside the range of training poses […]"
+    experiment: table3_valve_robust
+    variants:
+      wide: ["two_stage_experiments.table3_valve_robust.ratios=[1,2,3]"]
+    agree_if:
+      - {metric: converged, of: wide, at_ratio: 2, at_least: 0.95}
+      - {metric: final_t_mm, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+      - {metric: final_r_deg, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: wide, at_ratio: 3}
+      - {metric: final_t_mm, of: wide, at_ratio: 3}
+    why: >-
+      As generalisation_valve: starts within 2 × the coarse network's training ranges (±50 mm, ±30°); its partly out-of-view training samples reach farther sideways only.
+  noise_valve_robust:
+    section: "6"
+    claim: >-
+      "In subsequent tests [43], both the geometric-moment and fine-correction steps of the positioning method have shown to be very robust with respect to different perturbations such as lighting variations, […] image noise and object defects."
+    experiment: table3_valve_robust
+    variants:
+      noise4: [sensor.noise_std_grey=4.0]
+      noise8: [sensor.noise_std_grey=8.0]
+    agree_if:
+      - {metric: converged, of: noise8, at_least: 0.95}
+      - {metric: paper_ratio, of: noise8, at_most: 1.0}
+    also_show:
+      - {metric: axis_std, of: [noise4, noise8], over: baseline}
+    why: >-
+      As noise_valve: at 4 × the read noise 95 % converge and every axis stays within the paper's table-3 std.
+  defects_valve_robust:
+    section: "6"
+    claim: >-
+      "[…] very robust with respect to different perturbations such as […] image noise and object defects."
+    experiment: table3_valve_robust
+    variants:
+      flawed: [two_stage_experiments.table3_valve_robust.perturbation=defects_valve]
+    agree_if:
+      - {metric: converged, of: flawed, at_least: 0.95}
+      - {metric: final_t_mm, of: flawed, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: flawed, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: paper_ratio, of: flawed}
+    why: >-
+      As defects_valve: the flaws of perturbations.defects_valve on the part the robust positioner's reference shows whole (its augmented samples drew other flaws, from other seeds).
+  occlusion_start_valve_robust:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion, converging to the desired pose from initial poses in which large portions of the object were not visible […]"
+    experiment: table3_valve_robust
+    variants:
+      half_hidden: [two_stage_experiments.table3_valve_robust.perturbation=occluded_leaving]
+    agree_if:
+      - {metric: converged_started, of: half_hidden, at_least: 0.95}
+      - {metric: final_t_mm, of: half_hidden, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: half_hidden, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: half_hidden}
+      - {metric: converged, of: half_hidden}
+    why: >-
+      As occlusion_start_valve: half the object hidden at the start, the plate sliding out of view from the third image on.
+  occlusion_valve_robust:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table3_valve_robust
+    variants:
+      occ10: [two_stage_experiments.table3_valve_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.1]
+      occ20: [two_stage_experiments.table3_valve_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.2]
+      occ30: [two_stage_experiments.table3_valve_robust.perturbation=occluded]
+      occ40: [two_stage_experiments.table3_valve_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.4]
+      occ50: [two_stage_experiments.table3_valve_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.5]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: converged, of: [occ10, occ20], at_least: 0.95}
+    also_show:
+      - {metric: converged, of: [occ40, occ50]}
+      - {metric: final_t_mm, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: final_r_deg, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: no_start, of: [occ40, occ50]}
+    why: >-
+      As occlusion_valve: the plate appears after the reference was taken and stays (fixed in the world, 300 mm away, over 10–50 % of the object's image at the reference); issue 29 adds 95 % converged at 10 % and 20 %.
+  outside_valve_robust:
+    section: "6"
+    claim: >-
+      "[…] converging to the desired pose from initial poses in which large portions of the object were not visible, either because they were occluded […] or else fell outside the image boundary."
+    experiment: table3_valve_robust
+    variants:
+      out30: [two_stage_experiments.table3_valve_robust.perturbation=start_outside]
+    agree_if:
+      - {metric: converged_started, of: out30, at_least: 0.95}
+      - {metric: final_t_mm, of: out30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: out30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: out30}
+      - {metric: converged, of: out30}
+    why: >-
+      As outside_valve: each start pushed sideways until 30 % of the object's image at the reference is out of view.
+  clutter_valve_robust:
+    section: "6"
+    claim: >-
+      "The method has proven to be particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table3_valve_robust
+    variants:
+      occ30: [two_stage_experiments.table3_valve_robust.perturbation=clutter, two_stage_experiments.table3_valve_robust.reference=scene]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    why: >-
+      Issue 29's second reading of the claim: the plate (perturbations.clutter, a square over 30 % of the object's image, 300 mm away) is already in the reference image and stays; the reference is taken again in the trials' scene (reference: scene), the networks never saw it. The rule is the occlusion entries'.
+  clutter_valve:
+    section: "6"
+    claim: >-
+      "The method has proven to be particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table3_valve
+    variants:
+      occ30: [experiments.table3_valve.perturbation=clutter, experiments.table3_valve.reference=scene]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    why: >-
+      clutter_valve_robust's trials for the paper's positioner (table3_valve): the clutter already in its reference.
+  heldout_valve_robust:
+    section: "issue 29"
+    claim: >-
+      The robust positioner's section-6 figures hold on perturbations no entry drew and nobody tuned for: other plates (seeds, shapes, sizes, greys), other flaws, another light; within 1.5 × the entries' figures, at least 90 % converged.
+    experiment: table3_valve_robust
+    variants:
+      occ30: [two_stage_experiments.table3_valve_robust.perturbation=occluded]
+      plate_a: [two_stage_experiments.table3_valve_robust.perturbation=heldout_plate_a]
+      plate_b: [two_stage_experiments.table3_valve_robust.perturbation=heldout_plate_b]
+      plate_c: [two_stage_experiments.table3_valve_robust.perturbation=heldout_plate_c]
+      flawed: [two_stage_experiments.table3_valve_robust.perturbation=defects_valve]
+      other_flaws: [two_stage_experiments.table3_valve_robust.perturbation=heldout_defects_valve]
+      moved_light: [datasets.valve_robust.perturbation=light_train, two_stage_experiments.table3_valve_robust.perturbation=light_moved]
+      other_light: [datasets.valve_robust.perturbation=light_train, two_stage_experiments.table3_valve_robust.perturbation=heldout_light]
+    agree_if:
+      - {metric: converged, of: [plate_a, plate_b, plate_c, other_flaws, other_light], at_least: 0.9}
+      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: final_t_mm, of: other_flaws, over: flawed, at_most: 1.5}
+      - {metric: final_r_deg, of: other_flaws, over: flawed, at_most: 1.5}
+      - {metric: final_t_mm, of: other_light, over: moved_light, at_most: 1.5}
+      - {metric: final_r_deg, of: other_light, over: moved_light, at_most: 1.5}
+    also_show:
+      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, flawed, other_flaws, moved_light, other_light], over: baseline}
+    why: >-
+      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
+  light_direction_cylinder_head_robust:
+    section: "6"
+    claim: >-
+      "[…] both the geometric-moment and fine-correction steps of the positioning method have shown to be very robust with respect to different perturbations such as lighting variations […]"
+    experiment: table3_cylinder_head_robust
+    variants:
+      same_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table3_cylinder_head_robust.perturbation=light_train]
+      moved_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table3_cylinder_head_robust.perturbation=light_moved]
+    agree_if:
+      - {metric: converged, of: moved_light, at_least: 0.95}
+      - {metric: final_t_mm, of: moved_light, over: same_light, at_most: 2.0}
+      - {metric: final_r_deg, of: moved_light, over: same_light, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: same_light}
+      - {metric: final_t_mm, of: [same_light, moved_light, baseline]}
+      - {metric: final_r_deg, of: [same_light, moved_light, baseline]}
+    why: >-
+      As light_direction_cylinder_head, for the robust positioner: its reference and captures under the training light (the augmented samples under lights drawn 15° clear of it and of the moved light), trials under the training light and under the moved one.
+  generalisation_cylinder_head_robust:
+    section: "6"
+    claim: >-
+      "[…] very robust with respect to different perturbations such as […] generalization outside the range of training poses […]"
+    experiment: table3_cylinder_head_robust
+    variants:
+      wide: ["two_stage_experiments.table3_cylinder_head_robust.ratios=[1,2,3]"]
+    agree_if:
+      - {metric: converged, of: wide, at_ratio: 2, at_least: 0.95}
+      - {metric: final_t_mm, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+      - {metric: final_r_deg, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: wide, at_ratio: 3}
+      - {metric: final_t_mm, of: wide, at_ratio: 3}
+    why: >-
+      As generalisation_cylinder_head: starts within 2 × the coarse network's training ranges (±50 mm, ±30°); its partly out-of-view training samples reach farther sideways only.
+  noise_cylinder_head_robust:
+    section: "6"
+    claim: >-
+      "In subsequent tests [43], both the geometric-moment and fine-correction steps of the positioning method have shown to be very robust with respect to different perturbations such as lighting variations, […] image noise and object defects."
+    experiment: table3_cylinder_head_robust
+    variants:
+      noise4: [sensor.noise_std_grey=4.0]
+      noise8: [sensor.noise_std_grey=8.0]
+    agree_if:
+      - {metric: converged, of: noise8, at_least: 0.95}
+      - {metric: paper_ratio, of: noise8, at_most: 1.0}
+    also_show:
+      - {metric: axis_std, of: [noise4, noise8], over: baseline}
+    why: >-
+      As noise_cylinder_head: at 4 × the read noise 95 % converge and every axis stays within the paper's table-3 std.
+  defects_cylinder_head_robust:
+    section: "6"
+    claim: >-
+      "[…] very robust with respect to different perturbations such as […] image noise and object defects."
+    experiment: table3_cylinder_head_robust
+    variants:
+      flawed: [two_stage_experiments.table3_cylinder_head_robust.perturbation=defects_cylinder_head]
+    agree_if:
+      - {metric: converged, of: flawed, at_least: 0.95}
+      - {metric: final_t_mm, of: flawed, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: flawed, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: paper_ratio, of: flawed}
+    why: >-
+      As defects_cylinder_head: the flaws of perturbations.defects_cylinder_head on the part the robust positioner's reference shows whole (its augmented samples drew other flaws, from other seeds).
+  occlusion_start_cylinder_head_robust:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion, converging to the desired pose from initial poses in which large portions of the object were not visible […]"
+    experiment: table3_cylinder_head_robust
+    variants:
+      half_hidden: [two_stage_experiments.table3_cylinder_head_robust.perturbation=occluded_leaving]
+    agree_if:
+      - {metric: converged_started, of: half_hidden, at_least: 0.95}
+      - {metric: final_t_mm, of: half_hidden, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: half_hidden, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: half_hidden}
+      - {metric: converged, of: half_hidden}
+    why: >-
+      As occlusion_start_cylinder_head: half the object hidden at the start, the plate sliding out of view from the third image on.
+  occlusion_cylinder_head_robust:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table3_cylinder_head_robust
+    variants:
+      occ10: [two_stage_experiments.table3_cylinder_head_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.1]
+      occ20: [two_stage_experiments.table3_cylinder_head_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.2]
+      occ30: [two_stage_experiments.table3_cylinder_head_robust.perturbation=occluded]
+      occ40: [two_stage_experiments.table3_cylinder_head_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.4]
+      occ50: [two_stage_experiments.table3_cylinder_head_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.5]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: converged, of: [occ10, occ20], at_least: 0.95}
+    also_show:
+      - {metric: converged, of: [occ40, occ50]}
+      - {metric: final_t_mm, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: final_r_deg, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: no_start, of: [occ40, occ50]}
+    why: >-
+      As occlusion_cylinder_head: the plate appears after the reference was taken and stays (fixed in the world, 300 mm away, over 10–50 % of the object's image at the reference); issue 29 adds 95 % converged at 10 % and 20 %.
+  outside_cylinder_head_robust:
+    section: "6"
+    claim: >-
+      "[…] converging to the desired pose from initial poses in which large portions of the object were not visible, either because they were occluded […] or else fell outside the image boundary."
+    experiment: table3_cylinder_head_robust
+    variants:
+      out30: [two_stage_experiments.table3_cylinder_head_robust.perturbation=start_outside]
+    agree_if:
+      - {metric: converged_started, of: out30, at_least: 0.95}
+      - {metric: final_t_mm, of: out30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: out30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: out30}
+      - {metric: converged, of: out30}
+    why: >-
+      As outside_cylinder_head: each start pushed sideways until 30 % of the object's image at the reference is out of view.
+  clutter_cylinder_head_robust:
+    section: "6"
+    claim: >-
+      "The method has proven to be particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table3_cylinder_head_robust
+    variants:
+      occ30: [two_stage_experiments.table3_cylinder_head_robust.perturbation=clutter, two_stage_experiments.table3_cylinder_head_robust.reference=scene]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    why: >-
+      Issue 29's second reading of the claim: the plate (perturbations.clutter, a square over 30 % of the object's image, 300 mm away) is already in the reference image and stays; the reference is taken again in the trials' scene (reference: scene), the networks never saw it. The rule is the occlusion entries'.
+  clutter_cylinder_head:
+    section: "6"
+    claim: >-
+      "The method has proven to be particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table3_cylinder_head
+    variants:
+      occ30: [experiments.table3_cylinder_head.perturbation=clutter, experiments.table3_cylinder_head.reference=scene]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    why: >-
+      clutter_cylinder_head_robust's trials for the paper's positioner (table3_cylinder_head): the clutter already in its reference.
+  heldout_cylinder_head_robust:
+    section: "issue 29"
+    claim: >-
+      The robust positioner's section-6 figures hold on perturbations no entry drew and nobody tuned for: other plates (seeds, shapes, sizes, greys), other flaws, another light; within 1.5 × the entries' figures, at least 90 % converged.
+    experiment: table3_cylinder_head_robust
+    variants:
+      occ30: [two_stage_experiments.table3_cylinder_head_robust.perturbation=occluded]
+      plate_a: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_plate_a]
+      plate_b: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_plate_b]
+      plate_c: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_plate_c]
+      flawed: [two_stage_experiments.table3_cylinder_head_robust.perturbation=defects_cylinder_head]
+      other_flaws: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_defects_cylinder_head]
+      moved_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table3_cylinder_head_robust.perturbation=light_moved]
+      other_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_light]
+    agree_if:
+      - {metric: converged, of: [plate_a, plate_b, plate_c, other_flaws, other_light], at_least: 0.9}
+      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: final_t_mm, of: other_flaws, over: flawed, at_most: 1.5}
+      - {metric: final_r_deg, of: other_flaws, over: flawed, at_most: 1.5}
+      - {metric: final_t_mm, of: other_light, over: moved_light, at_most: 1.5}
+      - {metric: final_r_deg, of: other_light, over: moved_light, at_most: 1.5}
+    also_show:
+      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, flawed, other_flaws, moved_light, other_light], over: baseline}
+    why: >-
+      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
+  light_direction_table4_robust:
+    section: "6"
+    claim: >-
+      "[…] both the geometric-moment and fine-correction steps of the positioning method have shown to be very robust with respect to different perturbations such as lighting variations […]"
+    experiment: table4_robust
+    variants:
+      same_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table4_robust.perturbation=light_train]
+      moved_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table4_robust.perturbation=light_moved]
+    agree_if:
+      - {metric: converged, of: moved_light, at_least: 0.95}
+      - {metric: final_t_mm, of: moved_light, over: same_light, at_most: 2.0}
+      - {metric: final_r_deg, of: moved_light, over: same_light, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: same_light}
+      - {metric: final_t_mm, of: [same_light, moved_light, baseline]}
+      - {metric: final_r_deg, of: [same_light, moved_light, baseline]}
+    why: >-
+      As light_direction_table4, for the robust positioner: its reference and captures under the training light (the augmented samples under lights drawn 15° clear of it and of the moved light), trials under the training light and under the moved one.
+  generalisation_table4_robust:
+    section: "6"
+    claim: >-
+      "[…] very robust with respect to different perturbations such as […] generalization outside the range of training poses […]"
+    experiment: table4_robust
+    variants:
+      wide: ["two_stage_experiments.table4_robust.ratios=[1,2,3]"]
+    agree_if:
+      - {metric: converged, of: wide, at_ratio: 2, at_least: 0.95}
+      - {metric: final_t_mm, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+      - {metric: final_r_deg, of: wide, over: baseline, at_ratio: 2, over_at_ratio: 1, at_most: 2.0}
+    also_show:
+      - {metric: converged, of: wide, at_ratio: 3}
+      - {metric: final_t_mm, of: wide, at_ratio: 3}
+    why: >-
+      As generalisation_table4: starts within 2 × the coarse network's training ranges (±50 mm, ±30°); its partly out-of-view training samples reach farther sideways only.
+  noise_table4_robust:
+    section: "6"
+    claim: >-
+      "[…] both the geometric-moment and fine-correction steps of the positioning method have shown to be very robust with respect to different perturbations such as […] image noise […]"
+    experiment: table4_robust
+    variants:
+      noise8: [sensor.noise_std_grey=8.0]
+    agree_if:
+      - {metric: converged, of: noise8, at_least: 0.95}
+      - {metric: final_t_mm, of: noise8, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: noise8, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: paper_ratio, of: noise8}
+    why: >-
+      As noise_table4: 4 × the read noise, every dataset acquired at it, the networks retrained and the windows chosen again.
+  defects_table4_robust:
+    section: "6"
+    claim: >-
+      "[…] very robust with respect to different perturbations such as […] image noise and object defects."
+    experiment: table4_robust
+    variants:
+      flawed: [two_stage_experiments.table4_robust.perturbation=defects_cylinder_head]
+    agree_if:
+      - {metric: converged, of: flawed, at_least: 0.95}
+      - {metric: final_t_mm, of: flawed, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: flawed, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: paper_ratio, of: flawed}
+    why: >-
+      As defects_table4: the flaws of perturbations.defects_cylinder_head on the part the robust positioner's reference shows whole (its augmented samples drew other flaws, from other seeds).
+  occlusion_start_table4_robust:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion, converging to the desired pose from initial poses in which large portions of the object were not visible […]"
+    experiment: table4_robust
+    variants:
+      half_hidden: [two_stage_experiments.table4_robust.perturbation=occluded_leaving]
+    agree_if:
+      - {metric: converged_started, of: half_hidden, at_least: 0.95}
+      - {metric: final_t_mm, of: half_hidden, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: half_hidden, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: half_hidden}
+      - {metric: converged, of: half_hidden}
+    why: >-
+      As occlusion_start_table4: half the object hidden at the start, the plate sliding out of view from the third image on.
+  occlusion_table4_robust:
+    section: "6"
+    claim: >-
+      "[…] particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table4_robust
+    variants:
+      occ10: [two_stage_experiments.table4_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.1]
+      occ20: [two_stage_experiments.table4_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.2]
+      occ30: [two_stage_experiments.table4_robust.perturbation=occluded]
+      occ40: [two_stage_experiments.table4_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.4]
+      occ50: [two_stage_experiments.table4_robust.perturbation=occluded, perturbations.occluded.occluder.fraction=0.5]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: converged, of: [occ10, occ20], at_least: 0.95}
+    also_show:
+      - {metric: converged, of: [occ40, occ50]}
+      - {metric: final_t_mm, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: final_r_deg, of: [occ10, occ20, occ30, occ40, occ50], over: baseline}
+      - {metric: no_start, of: [occ40, occ50]}
+    why: >-
+      As occlusion_table4: the plate appears after the reference was taken and stays (fixed in the world, 300 mm away, over 10–50 % of the object's image at the reference); issue 29 adds 95 % converged at 10 % and 20 %.
+  outside_table4_robust:
+    section: "6"
+    claim: >-
+      "[…] converging to the desired pose from initial poses in which large portions of the object were not visible, either because they were occluded […] or else fell outside the image boundary."
+    experiment: table4_robust
+    variants:
+      out30: [two_stage_experiments.table4_robust.perturbation=start_outside]
+    agree_if:
+      - {metric: converged_started, of: out30, at_least: 0.95}
+      - {metric: final_t_mm, of: out30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: out30, over: baseline, at_most: 2.0}
+    also_show:
+      - {metric: no_start, of: out30}
+      - {metric: converged, of: out30}
+    why: >-
+      As outside_table4: each start pushed sideways until 30 % of the object's image at the reference is out of view.
+  clutter_table4_robust:
+    section: "6"
+    claim: >-
+      "The method has proven to be particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table4_robust
+    variants:
+      occ30: [two_stage_experiments.table4_robust.perturbation=clutter, two_stage_experiments.table4_robust.reference=scene]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    why: >-
+      Issue 29's second reading of the claim: the plate (perturbations.clutter, a square over 30 % of the object's image, 300 mm away) is already in the reference image and stays; the reference is taken again in the trials' scene (reference: scene), the networks never saw it. The rule is the occlusion entries'.
+  clutter_table4:
+    section: "6"
+    claim: >-
+      "The method has proven to be particularly robust to even severe cases of partial occlusion […] In fact, occlusion is basically unimportant […]"
+    experiment: table4
+    variants:
+      occ30: [two_stage_experiments.table4.perturbation=clutter, two_stage_experiments.table4.reference=scene]
+    agree_if:
+      - {metric: converged, of: occ30, at_least: 0.95}
+      - {metric: final_t_mm, of: occ30, over: baseline, at_most: 2.0}
+      - {metric: final_r_deg, of: occ30, over: baseline, at_most: 2.0}
+    why: >-
+      clutter_table4_robust's trials for the paper's positioner (table4): the clutter already in its reference.
+  heldout_table4_robust:
+    section: "issue 29"
+    claim: >-
+      The robust positioner's section-6 figures hold on perturbations no entry drew and nobody tuned for: other plates (seeds, shapes, sizes, greys), other flaws, another light; within 1.5 × the entries' figures, at least 90 % converged.
+    experiment: table4_robust
+    variants:
+      occ30: [two_stage_experiments.table4_robust.perturbation=occluded]
+      plate_a: [two_stage_experiments.table4_robust.perturbation=heldout_plate_a]
+      plate_b: [two_stage_experiments.table4_robust.perturbation=heldout_plate_b]
+      plate_c: [two_stage_experiments.table4_robust.perturbation=heldout_plate_c]
+      flawed: [two_stage_experiments.table4_robust.perturbation=defects_cylinder_head]
+      other_flaws: [two_stage_experiments.table4_robust.perturbation=heldout_defects_cylinder_head]
+      moved_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table4_robust.perturbation=light_moved]
+      other_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table4_robust.perturbation=heldout_light]
+    agree_if:
+      - {metric: converged, of: [plate_a, plate_b, plate_c, other_flaws, other_light], at_least: 0.9}
+      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: final_t_mm, of: other_flaws, over: flawed, at_most: 1.5}
+      - {metric: final_r_deg, of: other_flaws, over: flawed, at_most: 1.5}
+      - {metric: final_t_mm, of: other_light, over: moved_light, at_most: 1.5}
+      - {metric: final_r_deg, of: other_light, over: moved_light, at_most: 1.5}
+    also_show:
+      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, flawed, other_flaws, moved_light, other_light], over: baseline}
+    why: >-
+      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
+
 plots:
   training_set:
     title: Final error against training-set size (one 10 000-pose acquisition per scene)
@@ -1865,3 +2384,6 @@ plots:
       occlusion_cylinder_head: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}
       occlusion_table4: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}
       occlusion_valve_fourier: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}
+      occlusion_valve_robust: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}
+      occlusion_cylinder_head_robust: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}
+      occlusion_table4_robust: {baseline: 0.0, occ10: 0.1, occ20: 0.2, occ30: 0.3, occ40: 0.4, occ50: 0.5}

@@ -26,6 +26,7 @@ stages:
         - scenes.${item.scene}
         - datasets.${key}
         - perturbations.${item.perturbation}
+        - augmentations.${item.augment}
       outs:
         - recordings/acquire/${key}.mcap
 
@@ -89,11 +90,16 @@ stages:
   build:
     cmd: python -m pipeline build
     deps: [data/features/points4, data/features/valve, data/features/cylinder_head, data/features/cylinder_head_fine,
-           pipeline]
+           data/features/valve_robust, data/features/cylinder_head_robust,
+           # the windows laws average their windows' places over the captures about the reference
+           recordings/acquire/valve_robust.mcap, recordings/acquire/cylinder_head_robust.mcap, pipeline]
     params:
       - descriptors.points
       - sensor
       - analytic_models
+      - datasets.valve_robust  # the windows laws' light variants: drawn as their dataset's augmentation draws
+      - datasets.cylinder_head_robust
+      - augmentations
     outs:
       - data/models/points4_ibvs.safetensors
       - data/models/points4_ibvs.json
@@ -109,6 +115,10 @@ stages:
       - data/models/cylinder_head_photometric_mono.json
       - data/models/cylinder_head_fine_photometric.safetensors
       - data/models/cylinder_head_fine_photometric.json
+      - data/models/valve_windows.safetensors
+      - data/models/valve_windows.json
+      - data/models/cylinder_head_windows.safetensors
+      - data/models/cylinder_head_windows.json
 
   evaluate:
     foreach: ${experiments}

@@ -84,6 +84,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_jitter_mm: 2.0  # ± 4 % of the range, in mirrored pairs
     reference_jitter_deg: 0.12
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
+    augment: none            # augmentations.<name>: each train and test sample under a draw of its own (none: the paper's)
   valve:                     # sections 3.3 and 4.5: ±25 mm, ±15° about a point 550 mm ahead
     scene: valve
     seed: 4
@@ -97,6 +98,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_jitter_mm: 0.25  # ± 1 % of the range, in mirrored pairs: where valve trials end
     reference_jitter_deg: 0.15
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
+    augment: none
   cylinder_head:
     scene: cylinder_head
     seed: 5
@@ -110,6 +112,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_jitter_mm: 1.0  # ± 4 % of the range, in mirrored pairs: where its trials end (1–2 mm out)
     reference_jitter_deg: 0.6
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
+    augment: none
   cylinder_head_fine:        # section 5.1: the fine network's data, 20 % of the moments' range
     scene: cylinder_head
     seed: 13
@@ -123,6 +126,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_jitter_mm: 0.1  # ± 2 % of the range, in mirrored pairs
     reference_jitter_deg: 0.06
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
+    augment: none
   cylinder_head_fine_moments:  # the cylinder head's refined network: cylinder_head_fine's poses (its seed),
     scene: cylinder_head       # and 1 024 captures about the reference, fitted, where its trials end
     seed: 13
@@ -136,6 +140,7 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_jitter_mm: 0.5  # ± 10 % of the range, in mirrored pairs: where its trials end (0.1–0.3 mm out)
     reference_jitter_deg: 0.3
     perturbation: unperturbed
+    augment: none
   valve_fine:                # sections 4.8 and 6: the refined networks' data, ±5 mm, ±3° (1/5 of the range)
     scene: valve
     seed: 15
@@ -149,6 +154,36 @@ datasets:                    # acquire@<dataset> → recordings/acquire/<dataset
     reference_jitter_mm: 0.1   # ± 2 % of the range
     reference_jitter_deg: 0.06
     perturbation: unperturbed  # perturbations.<name> the samples are acquired under
+    augment: none
+
+  valve_robust:              # issue 29: the valve's samples each under a perturbation drawn for it (augmentations.robust_valve)
+    scene: valve
+    seed: 41
+    train: 3000
+    test: 500
+    translation_mm: 25.0
+    rotation_deg: 15.0
+    rotation_center_mm: 550.0
+    descriptors: [moments]
+    reference_repeats: 256   # captures about the reference, clean: the networks' error there, the windows' places
+    reference_jitter_mm: 0.25
+    reference_jitter_deg: 0.15
+    perturbation: unperturbed  # the reference and its captures
+    augment: robust_valve
+  cylinder_head_robust:      # and the cylinder head's
+    scene: cylinder_head
+    seed: 42
+    train: 3000
+    test: 500
+    translation_mm: 25.0
+    rotation_deg: 15.0
+    rotation_center_mm: 550.0
+    descriptors: [moments]
+    reference_repeats: 256
+    reference_jitter_mm: 0.1
+    reference_jitter_deg: 0.06
+    perturbation: unperturbed
+    augment: robust_cylinder_head
 
 imports: {}                  # import@<name>: a ROS 2 MCAP recorded elsewhere → recordings/acquire/<name>.mcap
 # e.g. (README, "Importing a ROS 2 recording"; every key in pipeline/config.py, ImportConfig):
@@ -292,6 +327,158 @@ perturbations:               # the simulator's perturbations (pipeline/perturbat
     start:
       seed: 37
       outside_fraction: 0.3  # of the object's image in the reference view
+  clutter:                   # issue 29: a plate already in the reference image, staying (experiments with reference: scene)
+    occluder:
+      seed: 51
+      fraction: 0.3
+      shape: square
+      distance_mm: 300.0
+      grey: 90.0
+      motion: fixed
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  heldout_plate_a:           # issue 29, held out: plates and flaws and a light no entry of section 6 draws,
+    occluder:                # run once to check the robust positioners' figures (never tuned on)
+      seed: 61
+      fraction: 0.3
+      shape: square
+      distance_mm: 300.0
+      grey: 90.0
+      motion: fixed
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  heldout_plate_b:
+    occluder:
+      seed: 62
+      fraction: 0.25
+      shape: disc
+      distance_mm: 310.0
+      grey: 80.0
+      motion: fixed
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  heldout_plate_c:
+    occluder:
+      seed: 63
+      fraction: 0.35
+      shape: square
+      distance_mm: 290.0
+      grey: 100.0
+      motion: fixed
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  heldout_defects_valve:
+    occluder: null
+    defects:
+      seed: 71
+      items: [missing_spoke, scratch, chipped_rim, stain]
+      scratch_length_mm: 40.0
+      scratch_width_mm: 3.0
+      chip_mm: 30.0
+      stain_diameter_mm: 60.0
+      stain_contrast: 0.4
+    lighting: null
+    start: null
+  heldout_defects_cylinder_head:
+    occluder: null
+    defects:
+      seed: 72
+      items: [missing_bolt_hole, scratch, chipped_rim, stain]
+      scratch_length_mm: 60.0
+      scratch_width_mm: 3.0
+      chip_mm: 10.0
+      stain_diameter_mm: 60.0
+      stain_contrast: 0.4
+    lighting: null
+    start: null
+  heldout_light:             # another moved light (the training light is light_train's)
+    occluder: null
+    defects: null
+    lighting:
+      seed: 73
+      azimuth_deg: -60.0
+      elevation_deg: 55.0
+      ambient: 0.4
+      diffuse: 0.9
+      jitter_deg: 0.0
+    start: null
+
+augmentations:               # randomised perturbations of a dataset's train and test samples, one draw a sample
+                             # (datasets.<d>.augment; pipeline/perturbations/augment.py). Spans [[lo, hi], …]
+                             # leave out what the entries test: their plates stand 290-310 mm away and are
+                             # grey 80-100 (occluded*, clutter, heldout_plate_*), their lights at azimuth 30°,
+                             # 150° and -60° (light_train, light_moved, heldout_light); a test checks every
+                             # draw against the perturbations the entries name
+  none:                      # the default: the paper's data
+    seed: 0
+    occluder: null
+    defects: null
+    lighting: null
+    start: null
+  robust_valve:
+    seed: 43
+    occluder:
+      probability: 0.5
+      fraction: [[0.05, 0.6]]
+      shapes: [disc, square]
+      distance_mm: [[120.0, 270.0], [330.0, 390.0]]  # the valve's nearest surface is 404 mm away
+      grey: [[0.0, 65.0], [115.0, 255.0]]
+    defects:
+      probability: 0.3
+      draws: 16
+      items: [missing_spoke, scratch, chipped_rim, stain]
+      scratch_length_mm: [[10.0, 80.0]]
+      scratch_width_mm: [[1.0, 6.0]]
+      chip_mm: [[5.0, 50.0]]
+      stain_diameter_mm: [[20.0, 120.0]]
+      stain_contrast: [[0.1, 0.7]]
+    lighting:
+      probability: 0.3
+      azimuth_deg: [[-180.0, -75.0], [-45.0, 15.0], [45.0, 135.0], [165.0, 180.0]]
+      elevation_deg: [[20.0, 80.0]]
+      ambient: [[0.3, 0.5]]
+      diffuse: [[0.7, 1.1]]
+    start:
+      probability: 0.15
+      outside_fraction: [[0.05, 0.5]]
+  robust_cylinder_head:
+    seed: 44
+    occluder:
+      probability: 0.5
+      fraction: [[0.05, 0.6]]
+      shapes: [disc, square]
+      distance_mm: [[120.0, 270.0], [330.0, 480.0]]  # the part's nearest surface is 510 mm away
+      grey: [[0.0, 65.0], [115.0, 255.0]]
+    defects:
+      probability: 0.3
+      draws: 16
+      items: [missing_bolt_hole, scratch, chipped_rim, stain]
+      scratch_length_mm: [[10.0, 120.0]]
+      scratch_width_mm: [[1.0, 6.0]]
+      chip_mm: [[3.0, 20.0]]
+      stain_diameter_mm: [[20.0, 120.0]]
+      stain_contrast: [[0.1, 0.7]]
+    lighting:
+      probability: 0.3
+      azimuth_deg: [[-180.0, -75.0], [-45.0, 15.0], [45.0, 135.0], [165.0, 180.0]]
+      elevation_deg: [[20.0, 80.0]]
+      ambient: [[0.3, 0.5]]
+      diffuse: [[0.7, 1.1]]
+    start:
+      probability: 0.15
+      outside_fraction: [[0.05, 0.5]]
 
 models:                      # train@<model> → data/models/<model>.*
   points4_points:
@@ -456,6 +643,47 @@ models:                      # train@<model> → data/models/<model>.*
     reference_weight: 1.0  # its captures about the reference fitted too, as much as the training split
     reference_bias: intercept # the quadratic intercept over its captures: their mean is off by the curvature (ablations)
 
+  valve_moments_robust:      # issue 29: the robust valve positioner's coarse stage, on valve_robust's drawn samples
+    controller: neural
+    dataset: valve_robust
+    descriptor: moments
+    cameras: [left, right]
+    hidden: [50]
+    activation: tanh
+    optimizer: lbfgsb
+    learning_rate: 1.0
+    max_growth_factor: 1.75
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001
+    validation_fraction: 0.1
+    train_samples: null
+    test_samples: null
+    seed: 45
+    networks: 3
+    reference_weight: 0.0    # its precision at the reference is the fine stage's business
+    reference_bias: mean
+  cylinder_head_moments_robust:  # and the robust cylinder head's (table3_cylinder_head_robust, table4_robust)
+    controller: neural
+    dataset: cylinder_head_robust
+    descriptor: moments
+    cameras: [left, right]
+    hidden: [50]
+    activation: tanh
+    optimizer: lbfgsb
+    learning_rate: 1.0
+    max_growth_factor: 1.75
+    epochs: 300
+    batch_size: 64
+    weight_decay: 0.0001
+    validation_fraction: 0.1
+    train_samples: null
+    test_samples: null
+    seed: 48
+    networks: 3
+    reference_weight: 0.0
+    reference_bias: mean
+
 analytic_models:             # the build stage → data/models/<model>.* (every entry): the analytic peers the method is compared with
   points4_ibvs:              # table1's peers (no learning: the reference frame and the 3-D layout)
     controller: ibvs
@@ -498,6 +726,45 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     mu: 0.01
     border_px: 10
 
+  valve_windows:             # issue 29: the robust valve positioner's fine stage, robust IBVS on correlation windows
+    controller: windows
+    dataset: valve_robust    # its reference frame and captures, the lights its augmentation draws
+    cameras: [left, right]
+    windows: 48              # a camera, at most
+    window_px: 16
+    search_px: 48
+    grid_step_px: 4
+    min_texture_grey: 6.0
+    max_similarity: 0.9
+    min_spacing_px: 6
+    min_correlation: 0.7
+    min_scale_px: 0.1
+    highpass_px: 3.0         # a smooth change of the background (a stain) moves no edge
+    appearance_scale: 6.0
+    depth: stereo
+    interaction: mean
+    light_variants: 10
+    max_captures: 256
+  cylinder_head_windows:     # the robust cylinder head's fine stage (table3_cylinder_head_robust, table4_robust)
+    controller: windows
+    dataset: cylinder_head_robust
+    cameras: [left, right]
+    windows: 48
+    window_px: 16
+    search_px: 48
+    grid_step_px: 4
+    min_texture_grey: 6.0
+    max_similarity: 0.9
+    min_spacing_px: 6
+    min_correlation: 0.7
+    min_scale_px: 0.1
+    highpass_px: 3.0
+    appearance_scale: 6.0
+    depth: stereo
+    interaction: mean
+    light_variants: 10
+    max_captures: 256
+
 servo:                       # every experiment's servo defaults; an experiment's own servo overrides keys
   gain: 1.0                  # the move corrects this fraction of the estimate (the paper: 1)
   frames_per_move: 1         # frames at each pose, their commands averaged (the paper: 1)
@@ -513,6 +780,7 @@ servo:                       # every experiment's servo defaults; an experiment'
   max_input_distance_q99: 1.0  # "converged" only on the training data, else "extrapolated" (null: no check)
   max_spread_q99: 2.0        # ... and where the networks agree, else "uncertain" (null: no check)
   max_residual_q99: 3.0      # ... and near the reference image (photometric), else "stalled" (null: no check)
+  min_agreement: null        # ... and where this share of a windows law's windows agree, else "changed" (null: no check)
   max_step_mm: 400.0         # safety limits of one commanded step
   max_step_deg: 45.0
 
@@ -525,6 +793,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 3
     perturbation: unperturbed
+    reference: model
     servo: {}                # the defaults above
   table2:                    # valve, Fourier descriptors; 10 moves a trial as in section 3.4
     model: valve_fourier
@@ -534,6 +803,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 9
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
@@ -546,6 +816,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
@@ -558,6 +829,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true # report when the rule fires, but make the paper's 10 moves
@@ -570,6 +842,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     perturbation: occluded
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -582,6 +855,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     perturbation: occluded
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -594,6 +868,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 3
     perturbation: unperturbed
+    reference: model
     servo: {}
   table1_pbvs:               # and with PnP PBVS
     model: points4_pbvs
@@ -603,6 +878,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 3
     perturbation: unperturbed
+    reference: model
     servo: {}
   table3_valve_photometric:  # table3_valve's trials (same seed, starts, robot, servo) with photometric servoing
     model: valve_photometric
@@ -612,6 +888,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -624,6 +901,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -636,6 +914,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -648,6 +927,7 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
       run_to_max_moves: true
@@ -657,12 +937,14 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table4:
     model: cylinder_head_moments       # coarse stage, from the table3 ranges
     fine_model: cylinder_head_correlation
+    hand_over_agreement: null
     scene: cylinder_head
     paper_table: table4
     ratios: [1]
     trials: 100
     seed: 12
     perturbation: unperturbed
+    reference: model
     servo:                   # coarse: until its moves settle, at most 10
       max_moves: 10
     fine_servo:              # fine: the paper's fine trials took 5.9 ± 6.7 moves
@@ -672,12 +954,14 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table4_photometric:        # table4's trials, with photometric servoing as the fine stage
     model: cylinder_head_moments
     fine_model: cylinder_head_fine_photometric
+    hand_over_agreement: null
     scene: cylinder_head
     paper_table: null
     ratios: [1]
     trials: 100
     seed: 12
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
     fine_servo:
@@ -687,12 +971,14 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table2_refined:            # sections 4.8 and 6: table2's network, then the same descriptor's fine network
     model: valve_fourier
     fine_model: valve_fourier_fine
+    hand_over_agreement: null
     scene: valve
     paper_table: table2
     ratios: [1]
     trials: 100
     seed: 9                  # table2's trials
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
     fine_servo:              # 20 moves, the last ones averaging the estimates (harmonic gains)
@@ -703,12 +989,14 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table3_valve_refined:
     model: valve_moments
     fine_model: valve_moments_fine
+    hand_over_agreement: null
     scene: valve
     paper_table: table3
     ratios: [1]
     trials: 100
     seed: 10
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
     fine_servo:
@@ -719,12 +1007,14 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table3_cylinder_head_refined:
     model: cylinder_head_moments
     fine_model: cylinder_head_moments_hi_fine
+    hand_over_agreement: null
     scene: cylinder_head
     paper_table: table3
     ratios: [1]
     trials: 100
     seed: 11
     perturbation: unperturbed
+    reference: model
     servo:
       max_moves: 10
     fine_servo:
@@ -732,6 +1022,68 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       run_to_max_moves: true
       settle_gain: 1.0
       settle_schedule: harmonic
+
+  table3_valve_robust:      # issue 29: the robust valve positioner (docs/robustness.md)
+    model: valve_moments_robust
+    fine_model: valve_windows
+    hand_over_agreement: 0.5  # hand over once half the fine stage's windows agree
+    scene: valve
+    paper_table: table3
+    ratios: [1]
+    trials: 100
+    seed: 10
+    perturbation: unperturbed
+    reference: model
+    servo:                   # the coarse stage brings the view within the windows' reach; the fine stage judges
+      max_moves: 10
+      max_input_distance_q99: null
+      max_spread_q99: null
+    fine_servo:              # gain 1.3: the valve's weakest direction (Ty with Rx about the centre) moves its
+      gain: 1.3              # windows least, and at gain 1 closes only a third of its error a move
+      max_moves: 30
+      run_to_max_moves: true
+      settle_gain: 1.3
+      min_agreement: 0.4
+  table3_cylinder_head_robust:
+    model: cylinder_head_moments_robust
+    fine_model: cylinder_head_windows
+    hand_over_agreement: 0.5  # hand over once half the fine stage's windows agree
+    scene: cylinder_head
+    paper_table: table3
+    ratios: [1]
+    trials: 100
+    seed: 11
+    perturbation: unperturbed
+    reference: model
+    servo:                   # the coarse stage brings the view within the windows' reach; the fine stage judges
+      max_moves: 10
+      max_input_distance_q99: null
+      max_spread_q99: null
+    fine_servo:
+      max_moves: 30
+      run_to_max_moves: true
+      settle_gain: 1.0
+      min_agreement: 0.4
+  table4_robust:
+    model: cylinder_head_moments_robust
+    fine_model: cylinder_head_windows
+    hand_over_agreement: 0.5  # hand over once half the fine stage's windows agree
+    scene: cylinder_head
+    paper_table: table4
+    ratios: [1]
+    trials: 100
+    seed: 12
+    perturbation: unperturbed
+    reference: model
+    servo:                   # the coarse stage brings the view within the windows' reach; the fine stage judges
+      max_moves: 10
+      max_input_distance_q99: null
+      max_spread_q99: null
+    fine_servo:
+      max_moves: 30
+      run_to_max_moves: true
+      settle_gain: 1.0
+      min_agreement: 0.4
 
 convergence_domains:         # the domain stage → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
   points4:                   # the network against point IBVS and PnP PBVS, from the same starts
