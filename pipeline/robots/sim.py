@@ -61,13 +61,22 @@ class SimRobot:
         self._clock_ns += MOVE_DURATION_NS
 
     def capture(self, cameras: Sequence[str] = ("left", "right")) -> StereoFrame:
+        images, keypoints = self._exposed(cameras, self._true)
+        self._clock_ns += FRAME_PERIOD_NS
+        return StereoFrame(images=images, stamp_ns=self._clock_ns, keypoints_px=keypoints)
+
+    def _exposed(
+        self, cameras: Sequence[str], rig_in_scene: Pose
+    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """The images (and exact keypoint projections) of the rig at ``rig_in_scene``, the rig's
+        pose in the scene's frame, at the robot's clock: one capture's sensor noise and lighting."""
         lighting = self.sensor.draw_lighting(self._sensor_rng)
         images: dict[str, np.ndarray] = {}
         keypoints: dict[str, np.ndarray] = {}
         pts = self.scene.keypoints_mm()
         conditions = self._conditions.at(self._clock_ns * 1e-9) if self._conditions is not None else None
         for name in cameras:
-            cam_pose = self._true @ self.rig.camera_in_rig(name)
+            cam_pose = rig_in_scene @ self.rig.camera_in_rig(name)
             if conditions is None:
                 radiance = self.scene.render(self.rig.camera, cam_pose)
             else:
@@ -75,8 +84,7 @@ class SimRobot:
             images[name] = self.sensor.expose(radiance, lighting, self._sensor_rng)
             if pts is not None:
                 keypoints[name] = self.rig.camera.project(cam_pose.inverse().apply(pts))
-        self._clock_ns += FRAME_PERIOD_NS
-        return StereoFrame(images=images, stamp_ns=self._clock_ns, keypoints_px=keypoints)
+        return images, keypoints
 
     def pose(self) -> Pose:
         return self._commanded
