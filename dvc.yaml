@@ -153,6 +153,40 @@ stages:
       metrics:
         - data/metrics/summary/${key}
 
+  # track: the tracking experiments (docs/tracking.md), a stage an entry. deps: every model file
+  # (DVC cannot list a foreach item's positioners) and, as code, the modules its command imports
+  # (the import closure of pipeline/stages/track.py; tests/test_dvc_deps.py checks it).
+  track:
+    foreach: ${tracking_experiments}
+    do:
+      cmd: python -m pipeline track ${key}
+      deps: [data/models, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
+             pipeline/config.py, pipeline/dataset.py, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
+             pipeline/kernels.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py, pipeline/model.py,
+             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/portable_math.py,
+             pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/settings.py,
+             pipeline/training.py, pipeline/controllers, pipeline/descriptors, pipeline/perturbations,
+             pipeline/robots, pipeline/scenes, pipeline/servo, pipeline/tracking, pipeline/stages/__init__.py,
+             pipeline/stages/track.py, pipeline/viz/__init__.py, pipeline/viz/layout.py, pipeline/viz/overlay.py,
+             pipeline/viz/rrd.py, pipeline/viz/style.py, pipeline/viz/tracking.py, pipeline/viz/trials.py]
+      params:
+        - camera
+        - sensor
+        - robot
+        - descriptors
+        - velocity_robot
+        - tracking
+        - scenes.${item.scene}
+        - targets.${item.target}
+        - tracking_experiments.${key}
+      outs:
+        - data/tracking/${key}.parquet
+        - recordings/tracking/${key}.rrd
+        - data/metrics/tracking/${key}.json
+        - data/plots/tracking/${key}.png
+      metrics:
+        - data/metrics/summary/${key}.json
+
   # bounds: every entry in one stage (a few seconds in all)
   bounds:
     cmd: python -m pipeline bounds

@@ -765,3 +765,94 @@ bounds:                      # the bounds stage → data/metrics/bounds/<name>.j
     experiment: table3_cylinder_head
     steps: {tx: 1.0, ty: 1.0, tz: 4.0, rx: 1.0, ry: 1.0, rz: 1.0}
     linearity_tolerance: 0.25
+
+# Dynamic tracking (docs/tracking.md): the object moves, the rig follows it by a twist at camera rate.
+velocity_robot:              # the simulator's velocity interface (pipeline/robots/velocity.py, sim_velocity.py)
+  rate_hz: 25.0              # camera frames a second, one command each (the paper's 40 ms digitiser)
+  latency_frames: 2          # frames from an image to its command taking effect
+  max_speed_mm_s: 500.0      # the twist is scaled down to keep its translational norm within this ...
+  max_speed_deg_s: 90.0      # ... and its angular one within this
+  max_accel_mm_s2: 2000.0    # the twist's change a second, scaled likewise
+  max_accel_deg_s2: 360.0
+  substeps: 4                # integration steps a frame period
+
+targets:                     # how the object moves (pipeline/tracking/target.py); its speed is the experiment's
+  conveyor:                  # a part on a running belt: constant velocity in the table plane
+    kind: conveyor
+    seed: 41
+    heading_deg: 0.0         # along +x (image right) ...
+    heading_spread_deg: 30.0 # ... each trial's heading uniform within ± this
+  sinusoid:                  # to and fro along a random direction, turning about a random axis
+    kind: sinusoid
+    seed: 42
+    period_s: 2.0
+    rotation_deg_per_mm: 0.1 # rotation amplitude per mm of translation amplitude
+  stop_and_go:               # a belt that starts and stops
+    kind: stop_and_go
+    seed: 43
+    heading_deg: 90.0        # along +y (image down)
+    heading_spread_deg: 30.0
+    accel_mm_s2: 200.0
+    go_s: [1.0, 2.0]         # cruising, each time uniform within
+    stop_s: [0.5, 1.0]       # standing, each time uniform within
+
+tracking:                    # every tracking experiment's defaults; an experiment's tracking overrides keys (parts too)
+  duration_s: 6.0            # a trial: 151 frames at 25 frames/s
+  subtract_reference_estimate: true  # the networks' error at the reference subtracted (as servo's)
+  gain:                      # λ of the continuous law (pipeline/tracking/gain.py)
+    kind: constant           # or adaptive (ViSP's vpAdaptiveGain): lambda_per_s at zero error, at_infinity_per_s far
+    lambda_per_s: 3.0        # 1/s: λ Δ = 0.12 a frame, well inside the 2-frame latency's stability limit (0.62)
+    at_infinity_per_s: 1.0
+    slope_at_zero_per_s: 5.0
+    error_scale_mm: 1.0
+    error_scale_deg: 1.0
+  filter:                    # the constant-velocity Kalman filter of the target's pose (pipeline/tracking/filter.py)
+    process_noise_mm_s2: 2.0 # σ_Q of the white acceleration: a belt's steady speed, averaged over many frames
+    process_noise_deg_s2: 0.2
+    measurement_noise_mm: 1.0  # σ_R of one estimate
+    measurement_noise_deg: 0.3
+    initial_speed_mm_s: 200.0  # the prior on the target's velocity at the first image
+    initial_speed_deg_s: 20.0
+  lock:                      # when a trial has locked on, and lost the object (pipeline/tracking/lock.py)
+    transient_s: 2.0         # the steady window (steady_rms, lag) starts here
+    lock_mm: 3.0             # the lock band, per axis
+    lock_deg: 1.5
+    lost_ratio: 3.0          # lost once the error leaves this × the positioner's training ranges on an axis
+  image_every_frames: 5      # the recordings' images: 5 a second
+
+tracking_experiments:        # track@<experiment> → data/tracking, data/metrics/tracking, recordings/tracking
+  tracking_cylinder_head:    # the cylinder head on a conveyor: its refined and coarse networks, photometric servoing
+    scene: cylinder_head
+    positioners: [cylinder_head_moments_hi_fine, cylinder_head_moments, cylinder_head_photometric]
+    compensations: [kalman, none]
+    target: conveyor
+    speeds_mm_s: [0, 10, 20, 40, 80, 160]
+    trials: 3
+    seed: 51
+    start_mm: 2.0            # each trial starts uniform within ± these of the reference (the same for every positioner)
+    start_deg: 1.0
+    tracking: {}             # the defaults above
+  tracking_valve:            # the valve swinging to and fro: its networks and photometric servoing
+    scene: valve
+    positioners: [valve_moments_fine, valve_moments, valve_photometric]
+    compensations: [kalman, none]
+    target: sinusoid
+    speeds_mm_s: [0, 10, 20, 40, 80]
+    trials: 2
+    seed: 52
+    start_mm: 2.0
+    start_deg: 1.0
+    tracking:
+      filter: {process_noise_mm_s2: 50.0, process_noise_deg_s2: 5.0}  # a swinging part changes its velocity
+  tracking_points4:          # the four dots on a stop-and-go belt: the network, IBVS and PBVS
+    scene: points4
+    positioners: [points4_points, points4_ibvs, points4_pbvs]
+    compensations: [kalman, none]
+    target: stop_and_go
+    speeds_mm_s: [0, 40, 80, 160, 320, 640]
+    trials: 2
+    seed: 53
+    start_mm: 5.0
+    start_deg: 0.5
+    tracking:
+      filter: {process_noise_mm_s2: 100.0}  # the belt starts and stops: its velocity changes fast

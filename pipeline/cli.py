@@ -132,6 +132,31 @@ def evaluate(
 
 @app.command()
 @_user_errors
+def track(
+    experiment: str,
+    params: Path = ParamsOpt,
+    progress: bool = ProgressOpt,
+    workers: int = typer.Option(
+        0, "--workers", "-j", min=0, help="processes running trials (0: one a core); the results are the same"
+    ),
+) -> None:
+    """Run the tracking trials of EXPERIMENT (tracking_experiments.EXPERIMENT): follow a moving object."""
+    from pipeline.stages.track import track as run
+
+    m = run(load_params(params), experiment, progress=progress, workers=workers or None)
+    for name, r in m["runs"].items():
+        figures = ", ".join(
+            f"{v} mm/s {s['converged_fraction']:.0%} locked, "
+            f"{'–' if s['steady_rms_worst']['mm'] is None else format(s['steady_rms_worst']['mm'], '.2f')} mm / "
+            f"{'–' if s['steady_rms_worst']['deg'] is None else format(s['steady_rms_worst']['deg'], '.2f')}°"
+            for v, s in r["speeds"].items()
+        )
+        lost = "never lost" if r["lost_at_mm_s"] is None else f"lost from {r['lost_at_mm_s']:g} mm/s"
+        typer.echo(f"{experiment} {name}: {figures}; {lost}")
+
+
+@app.command()
+@_user_errors
 def report(params: Path = ParamsOpt) -> None:
     """Write the paper tables with our figures beside them."""
     from pipeline.stages.report import report as run

@@ -32,9 +32,12 @@ from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor
 from pipeline.errors import ParamsError
 from pipeline.perturbations import UNPERTURBED, PerturbationConfig
 from pipeline.robots import RobotConfig
+from pipeline.robots.velocity import VelocityRobotConfig
 from pipeline.scenes import SCENES, defect_kinds, lit, settings_union
 from pipeline.servo.settings import ServoConfig
 from pipeline.settings import Section
+from pipeline.tracking.settings import TrackingConfig, TrackingExperimentConfig, merged_tracking
+from pipeline.tracking.target import TARGET_KINDS, TargetConfig
 
 DEFAULT_PARAMS = Path("params.yaml")
 
@@ -260,6 +263,12 @@ class Params(Section):
     two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
     bounds: dict[str, BoundConfig] = Field(default_factory=dict)
     convergence_domains: dict[str, ConvergenceDomainConfig] = Field(default_factory=dict)
+    # dynamic tracking (pipeline/tracking, docs/tracking.md): the simulator's velocity interface,
+    # how the object moves, the continuous loop's defaults and the experiments
+    velocity_robot: VelocityRobotConfig = VelocityRobotConfig()
+    targets: dict[str, TargetConfig] = Field(default_factory=dict)
+    tracking: TrackingConfig = TrackingConfig()  # every tracking experiment's defaults
+    tracking_experiments: dict[str, TrackingExperimentConfig] = Field(default_factory=dict)
 
     @model_validator(mode="before")
     @classmethod
@@ -298,6 +307,43 @@ class Params(Section):
                 merged[name] = e
             out[section] = merged
         return out
+
+    @model_validator(mode="before")
+    @classmethod
+    def _tracking_defaults(cls, data: Any) -> Any:
+        """Every tracking experiment's ``tracking`` starts from the top-level tracking section
+        (:func:`pipeline.tracking.settings.merged_tracking`: keys one by one, parts too)."""
+        if not isinstance(data, dict) or not isinstance(data.get("tracking_experiments"), dict):
+            return data
+        base = data.get("tracking", {})
+        table = {}
+        for name, e in data["tracking_experiments"].items():
+            if isinstance(e, dict):
+                e = {**e, "tracking": merged_tracking(base, e.get("tracking", {}))}
+            table[name] = e
+        return {**data, "tracking_experiments": table}
+
+    @model_validator(mode="after")
+    def _tracking_resolve(self) -> "Params":
+        problems: list[str] = []
+        for name in sorted(set(self.tracking_experiments) & set(self.all_experiments())):
+            problems.append(f"tracking_experiments.{name}: also an experiments entry (names must differ)")
+        for name, e in self.tracking_experiments.items():
+            where = f"tracking_experiments.{name}"
+            if e.scene not in self.scenes:
+                problems.append(f"{where}.scene: unknown scene {e.scene!r}")
+            if e.target not in self.targets:
+                known = ", ".join(sorted(self.targets)) or "none"
+                problems.append(f"{where}.target: unknown target {e.target!r} (known: {known})")
+            for m in e.positioners:
+                if m not in self.models and m not in self.analytic_models:
+                    problems.append(f"{where}.positioners: unknown model {m!r}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+    def tracking_experiment(self, name: str) -> TrackingExperimentConfig:
+        return _lookup(self.tracking_experiments, name, "tracking_experiments")
 
     @model_validator(mode="after")
     def _references_resolve(self) -> "Params":
@@ -532,7 +578,11 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
 
 def _union_tags() -> dict[str, set[str]]:
     """The tags of the sections whose entries are tagged unions (a scene's kind, a peer's controller)."""
-    return {"scenes": set(SCENES.names()), "analytic_models": set(CONTROLLERS.names()) - {"neural"}}
+    return {
+        "scenes": set(SCENES.names()),
+        "analytic_models": set(CONTROLLERS.names()) - {"neural"},
+        "targets": set(TARGET_KINDS),
+    }
 
 
 def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:

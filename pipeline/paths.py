@@ -65,3 +65,26 @@ def bounds_metrics(name: str) -> Path:
 
 def domain_metrics(name: str) -> Path:
     return Path("data/metrics/domain") / f"{name}.json"
+
+
+def tracking_trials(experiment: str) -> Path:
+    """A tracking experiment's frames: one row a trial a frame."""
+    return Path("data/tracking") / f"{experiment}.parquet"
+
+
+def tracking_metrics(experiment: str) -> Path:
+    return Path("data/metrics/tracking") / f"{experiment}.json"
+
+
+def tracking_summary(experiment: str) -> Path:
+    """The few figures ``dvc metrics show`` lists of a tracking experiment."""
+    return Path("data/metrics/summary") / f"{experiment}.json"
+
+
+def tracking_plot(experiment: str) -> Path:
+    """The experiment's figure: tracking error and converged fraction against the target's speed."""
+    return Path("data/plots/tracking") / f"{experiment}.png"
+
+
+def tracking_rrd(experiment: str) -> Path:
+    return Path("recordings/tracking") / f"{experiment}.rrd"
