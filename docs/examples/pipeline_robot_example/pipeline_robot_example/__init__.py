@@ -13,11 +13,19 @@ A driver implements three methods (``pipeline.robots.Robot``) and ships a factor
 A real driver would talk to the vendor's controller and the cameras. So that the example
 runs anywhere, its "controller" is :class:`SimulatedController`, the pipeline's simulator
 placed somewhere in a robot base frame; replace that class with your SDK calls.
+
+For tracking experiments a driver also offers the velocity interface
+(``pipeline.robots.velocity``): the camera's period and the latency, switching velocity
+control on and off, and a rig twist each period, which it turns into a flange twist by the
+same hand-eye transform; and ``set_target_motion``, which a cell's driver maps to its conveyor
+(here the simulated world's).
 """
 
 from __future__ import annotations
 
 from typing import Sequence
+
+import numpy as np
 
 from pipeline.geometry import Pose, displacement_to_pose
 from pipeline.robots import StereoFrame
@@ -32,18 +40,19 @@ class SimulatedController:
     def __init__(self, params_file: str, scene: str, seed: int, rig_in_tool: Pose) -> None:
         from pipeline.camera import SensorModel, StereoRig
         from pipeline.config import load_params
-        from pipeline.robots import load_robot
+        from pipeline.robots.sim_velocity import SimVelocityRobot
         from pipeline.scenes import build_scene
 
         params = load_params(params_file)
-        self._sim = load_robot(
-            "sim",
+        # the simulator with its velocity interface (in position control, the plain simulator)
+        self._sim = SimVelocityRobot(
             scene=build_scene(params.scene(scene)),
             rig=StereoRig.from_config(params.camera),
             sensor=SensorModel.from_config(params.sensor),
             repeatability_mm=params.robot.repeatability_mm,
             repeatability_deg=params.robot.repeatability_deg,
             seed=seed,
+            velocity=params.velocity_robot,
         )
         self._rig_in_tool = rig_in_tool
         self.connected = True
@@ -57,6 +66,29 @@ class SimulatedController:
 
     def grab(self) -> StereoFrame:
         return self._sim.capture(("left", "right"))
+
+    # -- velocity control (a vendor's "speed" commands, e.g. a UR's speedl) ------------------
+    @property
+    def camera_period_s(self) -> float:
+        return self._sim.frame_period_s
+
+    @property
+    def latency_frames(self) -> int:
+        return self._sim.latency_frames
+
+    def start_velocity(self) -> None:
+        self._sim.start_velocity_control()
+
+    def set_flange_twist(self, twist_mm_deg_s: np.ndarray) -> None:
+        """The flange's twist in its own frame (mm/s, deg/s), held until the next."""
+        self._sim.set_velocity(_twist_in(self._rig_in_tool.inverse(), twist_mm_deg_s))
+
+    def stop_velocity(self) -> None:
+        self._sim.stop_velocity_control()
+
+    def run_conveyor(self, trajectory) -> None:
+        """The simulated cell's conveyor: the part at its start, moving from the next start of velocity control."""
+        self._sim.set_target_motion(trajectory)
 
     def disconnect(self) -> None:
         self.connected = False
@@ -90,6 +122,41 @@ class ExampleRobot:
 
     def close(self) -> None:
         self.controller.disconnect()
+
+    # -- the velocity interface (tracking experiments) ---------------------------------------
+    @property
+    def frame_period_s(self) -> float:
+        return self.controller.camera_period_s
+
+    @property
+    def latency_frames(self) -> int:
+        return self.controller.latency_frames
+
+    def start_velocity_control(self) -> None:
+        self.controller.start_velocity()
+
+    def set_velocity(self, twist_mm_deg_s: np.ndarray) -> None:
+        """The rig's twist (its frame; mm/s, deg/s) as the flange's, by the hand-eye transform."""
+        self.controller.set_flange_twist(_twist_in(self.rig_in_tool, twist_mm_deg_s))
+
+    def stop_velocity_control(self) -> None:
+        self.controller.stop_velocity()
+
+    def set_target_motion(self, trajectory) -> None:
+        """What the cell's conveyor is to do (``trajectory.describe()``: its kind and speed)."""
+        self.controller.run_conveyor(trajectory)
+
+
+def _twist_in(frame_b_in_a: Pose, twist_mm_deg_s: np.ndarray) -> np.ndarray:
+    """A body twist of frame b (mm/s, deg/s) as frame a's, for ``frame_b_in_a = T_a_b`` of one rigid
+    body: ``ξ_a = Ad(T_a_b) ξ_b`` with ``Ad = [[R, [t]× R], [0, R]]``."""
+    from pipeline.controllers.twist import velocity_twist_matrix
+
+    xi = np.asarray(twist_mm_deg_s, dtype=np.float64).copy()
+    xi[3:] = np.radians(xi[3:])
+    out = velocity_twist_matrix(frame_b_in_a) @ xi
+    out[3:] = np.degrees(out[3:])
+    return out
 
 
 def make_robot(
