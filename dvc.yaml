@@ -184,8 +184,6 @@ stages:
         - recordings/tracking/${key}.rrd
         - data/metrics/tracking/${key}.json
         - data/plots/tracking/${key}.png
-      metrics:
-        - data/metrics/summary/${key}.json
 
   # bounds: every entry in one stage (a few seconds in all)
   bounds:

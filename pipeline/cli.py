@@ -222,9 +222,9 @@ def figures(
     experiments: list[str] = typer.Argument(None, help="experiments (default: all)"), params: Path = ParamsOpt
 ) -> None:
     """Write docs/images/<experiment>.png (the first trial: reference, initial and final images) and,
-    for all experiments, docs/images/learning_curves.png and convergence_domain_<name>.png; each
-    noted in docs/images/manifest.json."""
-    from pipeline.figures import write_domain_figures, write_figures, write_learning_curves
+    for all experiments, docs/images/learning_curves.png, convergence_domain_<name>.png and
+    tracking.png; each noted in docs/images/manifest.json."""
+    from pipeline.figures import write_domain_figures, write_figures, write_learning_curves, write_tracking_figure
 
     p = load_params(params)
     for out in write_figures(p, experiments or None):
@@ -233,6 +233,9 @@ def figures(
         typer.echo(f"wrote {write_learning_curves(p)}")
         for out in write_domain_figures(p):
             typer.echo(f"wrote {out}")
+        tracking = write_tracking_figure(p)
+        if tracking is not None:
+            typer.echo(f"wrote {tracking}")
 
 
 @app.command("acquisition-rrd")

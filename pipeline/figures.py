@@ -203,3 +203,31 @@ def write_domain_figures(params: Params) -> list[Path]:
         images.record(out, "python -m pipeline figures", ["domain"], ["pipeline/figures.py"])
         written.append(out)
     return written
+
+
+TRACKING_FIGURE = OUT_DIR / "tracking.png"
+
+
+def write_tracking_figure(params: Params) -> Path | None:
+    """``docs/images/tracking.png``: every tracking experiment's error and locked fraction against
+    the target's speed (:mod:`pipeline.tracking.figure`), a column each; None without any."""
+    import json
+
+    from pipeline.tracking.figure import tracking_figure
+
+    if not params.tracking_experiments:
+        return None
+    results = []
+    for name in params.tracking_experiments:
+        path = paths.tracking_metrics(name)
+        if not path.is_file():
+            raise PipelineError(f"{path}: not found (run dvc repro track@{name})")
+        results.append(json.loads(path.read_text()))
+    write_bytes(TRACKING_FIGURE, tracking_figure(results))
+    images.record(
+        TRACKING_FIGURE,
+        "python -m pipeline figures",
+        [f"track@{name}" for name in params.tracking_experiments],
+        ["pipeline/figures.py", "pipeline/tracking/figure.py"],
+    )
+    return TRACKING_FIGURE

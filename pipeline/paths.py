@@ -76,11 +76,6 @@ def tracking_metrics(experiment: str) -> Path:
     return Path("data/metrics/tracking") / f"{experiment}.json"
 
 
-def tracking_summary(experiment: str) -> Path:
-    """The few figures ``dvc metrics show`` lists of a tracking experiment."""
-    return Path("data/metrics/summary") / f"{experiment}.json"
-
-
 def tracking_plot(experiment: str) -> Path:
     """The experiment's figure: tracking error and converged fraction against the target's speed."""
     return Path("data/plots/tracking") / f"{experiment}.png"

@@ -61,6 +61,10 @@ def tiny_params_dict() -> dict:
     d["experiments"]["table1"].update(trials=5, ratios=[1, 2])
     for dom in d.get("convergence_domains", {}).values():
         dom.update(trials=2, ratios=[1, 3])
+    for e in d.get("tracking_experiments", {}).values():  # a second a trial, two speeds
+        e.update(trials=1, speeds_mm_s=[0.0, 40.0])
+        own = e.get("tracking") or {}
+        e["tracking"] = {**own, "duration_s": 1.0, "lock": {**own.get("lock", {}), "transient_s": 0.4}}
     return d
 
 

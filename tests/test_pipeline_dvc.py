@@ -53,6 +53,7 @@ def test_dvc_repro_builds_everything_then_nothing(project):
         *(f"train@{m}" for m in p["models"]),
         *(f"evaluate@{e}" for e in p["experiments"]),
         *(f"evaluate_two_stage@{e}" for e in p["two_stage_experiments"]),
+        *(f"track@{e}" for e in p["tracking_experiments"]),
         "bounds",
         "build",
         "domain",
@@ -73,6 +74,9 @@ def test_dvc_repro_builds_everything_then_nothing(project):
         "recordings/trials/table4.rrd",
         "data/features/cylinder_head/moments.parquet",
         "data/metrics/bounds/valve.json",
+        "data/tracking/tracking_cylinder_head.parquet",
+        "data/metrics/tracking/tracking_valve.json",
+        "recordings/tracking/tracking_points4.rrd",
     ):
         assert (project / path).is_file(), path
     # the two-stage experiment: every trial has coarse moves, then fine ones
@@ -108,8 +112,10 @@ def test_editing_a_model_param_reruns_only_what_depends_on_it(project):
     params["models"]["points4_points"]["hidden"] = [20]
     (project / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     out = run(["dvc", "repro"], project)
-    # the convergence domains depend on every model file (dvc.yaml cannot list an entry's own)
-    assert ran_stages(out) == {"train@points4_points", "evaluate@table1", "report", "domain"}
+    # the convergence domains and the tracking experiments depend on every model file (dvc.yaml
+    # cannot list an entry's own)
+    tracking = {f"track@{e}" for e in params["tracking_experiments"]}
+    assert ran_stages(out) == {"train@points4_points", "evaluate@table1", "report", "domain", *tracking}
     meta = json.loads((project / "data/models/points4_points.json").read_text())
     assert meta["architecture"]["hidden"] == [20]
 
@@ -154,8 +160,9 @@ def test_an_imported_ros2_bag_goes_through_featurize_and_train_with_a_params_edi
     (project / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
 
     out = run(["dvc", "repro"], project)
-    # the domain stage: a new model file in data/models
-    assert ran_stages(out) == {"import@lab", "featurize_import@lab", "train@lab_points", "domain"}
+    # the domain and tracking stages: a new model file in data/models
+    tracking = {f"track@{e}" for e in params["tracking_experiments"]}
+    assert ran_stages(out) == {"import@lab", "featurize_import@lab", "train@lab_points", "domain", *tracking}
     assert (project / "data/models/lab_points.safetensors").is_file()
     assert json.loads((project / "data/metrics/train/lab_points.json").read_text())["samples"]["test"] == 6
 

@@ -243,3 +243,42 @@ def test_a_robot_failing_mid_stage_leaves_no_output(flaky_backend, project, stag
         run(parse_params(d), "points4" if stage == "acquire" else "table1", progress=False)
     assert files_under(root) == before
     assert files_under(tmp_path / "systmp") == []
+
+
+def tracking_params(d: dict) -> dict:
+    d = copy.deepcopy(d)
+    e = d["tracking_experiments"]["tracking_points4"]
+    e.update(positioners=["points4_points"], speeds_mm_s=[0.0, 40.0], trials=1, compensations=["kalman"])
+    e["tracking"] = {**e.get("tracking", {}), "duration_s": 1.0, "lock": {"transient_s": 0.4}}
+    return d
+
+
+def test_tracking_trials_run_through_the_plugin_s_velocity_interface(example_backend, project):
+    from pipeline.stages.track import track
+
+    root, d = project
+    d = tracking_params(d)
+    (root / "params.yaml").write_text(yaml.safe_dump(d, sort_keys=False))  # the driver's simulated cell reads it
+    m = track(parse_params(d), "tracking_points4", progress=False)
+    assert m["robot"] == {"backend": "example", "rate_hz": 25.0, "latency_frames": 2}
+    assert m["scored_against"] == ["estimate"]  # a driver has no ground truth
+    speeds = m["runs"]["points4_points/kalman"]["speeds"]
+    assert [s["outcomes"]["lost"] for s in speeds.values()] == [0, 0]
+    frames = pl.read_parquet(root / "data/tracking/tracking_points4.parquet")
+    # the rig followed the belt: its twist, through the hand-eye transform, is the belt's speed
+    moving = frames.filter((pl.col("speed_mm_s") == 40.0) & (pl.col("time_s") >= 0.6))
+    speed = np.hypot(moving["twist_tx"].to_numpy(), moving["twist_ty"].to_numpy())
+    assert np.all(np.abs(speed - 40.0) < 15.0), speed
+
+
+def test_tracking_refuses_a_backend_without_the_velocity_interface(flaky_backend, project):
+    from pipeline.stages.track import track
+
+    root, d = project
+    d = tracking_params(d)
+    d["robot"].update(backend="flaky", options={**d["robot"]["options"], "moves_before_failure": 100})
+    with pytest.raises(
+        RobotError, match=r"^robot backend 'flaky' has no velocity interface \(lacks start_velocity_control"
+    ):
+        track(parse_params(d), "tracking_points4", progress=False)
+    assert not (root / "data/tracking").exists() and not (root / "recordings/tracking").exists()

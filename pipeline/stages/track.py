@@ -9,8 +9,8 @@ on every core. Writes
   feed-forward part, the outcome);
 - ``data/metrics/tracking/<experiment>.json``: per positioner and compensation, per speed:
   ``converged_fraction``, ``steady_rms`` per axis, ``lag_s``, ``lock_time_s``; and the speed at
-  which tracking is lost (:mod:`pipeline.tracking.metrics`); ``data/metrics/summary/<experiment>.json``
-  its few figures for ``dvc metrics show``;
+  which tracking is lost (:mod:`pipeline.tracking.metrics`) — per speed too many figures for
+  ``dvc metrics show``'s one table, so not a DVC metric;
 - ``data/plots/tracking/<experiment>.png``: the figure (:mod:`pipeline.tracking.figure`);
 - ``recordings/tracking/<experiment>.rrd``: a Rerun recording a trial (:mod:`pipeline.viz.tracking`).
 """
@@ -51,7 +51,6 @@ def track(params: Params, experiment: str, progress: bool = True, workers: int |
             recorder.close(out.path(paths.tracking_rrd(experiment)))
             out.write_bytes(paths.tracking_trials(experiment), parquet_bytes(table))
             out.write_json(paths.tracking_metrics(experiment), result)
-            out.write_json(paths.tracking_summary(experiment), tracking_metrics.summary(result["runs"]))
             out.write_bytes(paths.tracking_plot(experiment), figure)
     except BaseException:
         recorder.discard()  # a failed stage leaves no partial .rrd

@@ -23,19 +23,20 @@ def tracking_figure(experiments: list[dict[str, Any]]) -> bytes:
     import matplotlib.pyplot as plt
 
     cols = len(experiments)
-    fig, axes = plt.subplots(3, cols, figsize=(4.6 * cols, 8.4), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(3, cols, figsize=(max(5.2 * cols, 7.0), 9.0), squeeze=False, constrained_layout=True)
     for col, m in enumerate(experiments):
         t_ax, r_ax, c_ax = axes[:, col]
         positioners = list(dict.fromkeys(run["positioner"] for run in m["runs"].values()))
         colours = {p: f"C{i}" for i, p in enumerate(positioners)}
         for name, run in m["runs"].items():
-            speeds = [float(k) for k in run["speeds"]]
+            ordered = sorted(run["speeds"].items(), key=lambda item: float(item[0]))  # JSON keys sort as text
+            speeds = [float(k) for k, _ in ordered]
             lost = run["lost_at_mm_s"]
-            shown = [(v, s) for v, s in zip(speeds, run["speeds"].values()) if lost is None or v < lost]
+            shown = [(v, s) for v, (_, s) in zip(speeds, ordered) if lost is None or v < lost]
             style = dict(
                 color=colours[run["positioner"]], linestyle=LINESTYLES.get(run["compensation"], ":"), marker="o"
             )
-            label = f"{run['label']}, {run['compensation']}"
+            label = f"{run['positioner']}, {run['compensation']}"
             for ax, unit in ((t_ax, "mm"), (r_ax, "deg")):
                 xs = [v for v, s in shown if s["steady_rms_worst"][unit] is not None]
                 ys = [s["steady_rms_worst"][unit] for v, s in shown if s["steady_rms_worst"][unit] is not None]
@@ -68,27 +69,29 @@ def tracking_figure(experiments: list[dict[str, Any]]) -> bytes:
                         transform=ax.get_xaxis_transform(),
                         clip_on=False,
                     )
-            c_ax.plot(speeds, [100 * s["converged_fraction"] for s in run["speeds"].values()], markersize=4, **style)
+            c_ax.plot(speeds, [100 * s["converged_fraction"] for _, s in ordered], markersize=4, **style)
         target = m["target"]
         t_ax.set_title(
-            f"{m['experiment']}: {target['kind']}, {m['robot']['rate_hz']:g} frames/s, "
-            f"latency {m['robot']['latency_frames']} frames",
+            f"{m['experiment']}: {target['kind']}\n{m['robot']['rate_hz']:g} frames/s, "
+            f"latency {m['robot']['latency_frames']} frames, {m['trials']} trials a speed",
             fontsize=9,
         )
-        t_ax.set_ylabel("steady RMS, worst translation axis (mm)")
-        r_ax.set_ylabel("steady RMS, worst rotation axis (deg)")
-        c_ax.set_ylabel(f"locked (% of {m['trials']} trials a speed)")
+        t_ax.set_ylabel("worst T axis, steady RMS (mm)")
+        r_ax.set_ylabel("worst R axis, steady RMS (deg)")
+        c_ax.set_ylabel("locked (% of the trials)")
         c_ax.set_ylim(-3, 103)
         for ax in (t_ax, r_ax):
             ax.set_yscale("log")
+        top = max(float(k) for run in m["runs"].values() for k in run["speeds"])
         for ax in (t_ax, r_ax, c_ax):
             ax.set_xscale("symlog", linthresh=10.0)
+            ax.set_xlim(-1.0, 1.4 * max(top, 10.0))
             ax.set_xlabel("target speed (mm/s)")
             ax.grid(True, alpha=0.3, which="both")
         t_ax.legend(fontsize=7, loc="upper left")
     fig.suptitle(
-        "tracking a moving object: steady error after the transient and locked trials against the "
-        "target's speed (solid: target-motion compensation, dashed: none; ✗: lost)",
+        "tracking a moving object: error after the transient, and locked trials, against the target's speed\n"
+        "solid: target-motion compensation (kalman), dashed: none; bars: the trials' spread; ✗: lost from there",
         fontsize=10,
     )
     buf = io.BytesIO()

@@ -13,7 +13,8 @@ reference as a body screw ``ε̂ = log(T_ref_rig)`` (mm, rad; :func:`estimate_sc
 at a constant speed it trails by ``v/λ`` and more with latency. ``compensation: kalman`` adds
 target-motion compensation in the scheme of ViSP's ``servoViper850Point2DCamVelocityKalman``
 (the error's rate not explained by the robot's own motion, Kalman-filtered with a constant
-velocity model, fed forward: ``v = −λ L⁺ e − L⁺ ∂ê/∂t``, Part I §VIII), here on the pose, so that
+velocity model, fed forward: ``v = −λ L⁺ e − L⁺ ∂ê/∂t``; Chaumette & Hutchinson, Part II, IEEE RAM
+2007, "Target tracking"), here on the pose, so that
 one filter serves every positioner:
 
 1. the target's measured pose is the robot's reported pose composed with the estimate,

@@ -9,8 +9,8 @@ the steady window and the band, :mod:`.lock`):
   window's frames of every trial not lost, pooled — the offset counts as error,
   ``√(mean² + std²)``; ``steady_mean`` and ``steady_std`` are its two parts;
   ``steady_rms_worst``: the worst translation axis (mm) and rotation axis (deg), and
-  ``steady_rms_worst_trials`` the lowest and highest of each trial's own worst axes (the
-  spread across trials);
+  ``steady_rms_worst_trials`` the lowest and highest of the trials' own RMS on those two axes
+  (the spread across trials, about the pooled figure);
 - ``lag_s``: per trial the time shift ``τ`` that best lays the rig's path on the reference's,
   ``min_τ Σ |o_rig(t) − o_ref(t − τ)|²`` over the steady window (o: the frames' origins in W;
   none for a target at rest); mean and std over the trials not lost;
@@ -68,10 +68,6 @@ def _stats(values: list[float]) -> dict[str, float | None]:
     return {"mean": round(float(x.mean()), 6), "std": round(float(x.std(ddof=1)) if x.size > 1 else 0.0, 6)}
 
 
-def _worst(rms: np.ndarray) -> dict[str, float]:
-    return {"mm": round(float(np.max(rms[:3])), 6), "deg": round(float(np.max(rms[3:])), 6)}
-
-
 def summarise_speed(frames: pl.DataFrame, trials: pl.DataFrame, cfg: LockConfig) -> dict[str, Any]:
     """One speed of one run: ``frames`` its per-frame rows, ``trials`` one row a trial
     (``trial, status, lock_time_s, lag_s``)."""
@@ -92,18 +88,27 @@ def summarise_speed(frames: pl.DataFrame, trials: pl.DataFrame, cfg: LockConfig)
         out["steady_rms"] = {a: round(float(v), 6) for a, v in zip(AXES, rms)}
         out["steady_mean"] = {a: round(float(v), 6) for a, v in zip(AXES, mean)}
         out["steady_std"] = {a: round(float(v), 6) for a, v in zip(AXES, std)}
-        out["steady_rms_worst"] = _worst(rms)
+        worst = (int(np.argmax(rms[:3])), 3 + int(np.argmax(rms[3:])))
+        out["steady_rms_worst"] = {
+            "mm": round(float(rms[worst[0]]), 6),
+            "deg": round(float(rms[worst[1]]), 6),
+            "axes": [AXES[worst[0]], AXES[worst[1]]],
+        }
+        # each trial's RMS on those two axes: the spread of the trials about the pooled figure
         per_trial = [
-            _worst(np.sqrt(np.mean(g.select([f"error_{a}" for a in AXES]).to_numpy() ** 2, axis=0)))
+            np.sqrt(np.mean(g.select([f"error_{AXES[i]}" for i in worst]).to_numpy() ** 2, axis=0))
             for _, g in steady.group_by("trial", maintain_order=True)
         ]
         out["steady_rms_worst_trials"] = {
-            unit: {"min": min(w[unit] for w in per_trial), "max": max(w[unit] for w in per_trial)}
-            for unit in ("mm", "deg")
+            unit: {
+                "min": round(float(min(t[j] for t in per_trial)), 6),
+                "max": round(float(max(t[j] for t in per_trial)), 6),
+            }
+            for j, unit in enumerate(("mm", "deg"))
         }
     else:
         out["steady_rms"] = out["steady_mean"] = out["steady_std"] = {a: None for a in AXES}
-        out["steady_rms_worst"] = {"mm": None, "deg": None}
+        out["steady_rms_worst"] = {"mm": None, "deg": None, "axes": None}
         out["steady_rms_worst_trials"] = {u: {"min": None, "max": None} for u in ("mm", "deg")}
     kept_trials = trials.filter(pl.col("status") != lock.LOST)
     out["lag_s"] = _stats(kept_trials["lag_s"].to_list())
@@ -114,26 +119,7 @@ def summarise_speed(frames: pl.DataFrame, trials: pl.DataFrame, cfg: LockConfig)
 
 def lost_at(speeds: dict[str, dict[str, Any]]) -> float | None:
     """The lowest speed (mm/s) at which more than half the trials were lost, or None."""
-    for key, s in speeds.items():
+    for key, s in sorted(speeds.items(), key=lambda item: float(item[0])):
         if s["outcomes"][lock.LOST] * 2 > s["trials"]:
             return float(key)
     return None
-
-
-def summary(runs: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """What ``dvc metrics show`` lists of an experiment: per run and speed, the converged
-    fraction and the worst axes' steady RMS; per run the speed at which tracking is lost."""
-    return {
-        name: {
-            "lost_at_mm_s": run["lost_at_mm_s"],
-            **{
-                f"v{key}": {
-                    "converged": s["converged_fraction"],
-                    "T_rms_mm": s["steady_rms_worst"]["mm"],
-                    "R_rms_deg": s["steady_rms_worst"]["deg"],
-                }
-                for key, s in run["speeds"].items()
-            },
-        }
-        for name, run in runs.items()
-    }
