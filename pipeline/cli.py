@@ -132,6 +132,31 @@ def evaluate(
 
 @app.command()
 @_user_errors
+def track(
+    experiment: str,
+    params: Path = ParamsOpt,
+    progress: bool = ProgressOpt,
+    workers: int = typer.Option(
+        0, "--workers", "-j", min=0, help="processes running trials (0: one a core); the results are the same"
+    ),
+) -> None:
+    """Run the tracking trials of EXPERIMENT (tracking_experiments.EXPERIMENT): follow a moving object."""
+    from pipeline.stages.track import track as run
+
+    m = run(load_params(params), experiment, progress=progress, workers=workers or None)
+    for name, r in m["runs"].items():
+        figures = ", ".join(
+            f"{v} mm/s {s['converged_fraction']:.0%} locked, "
+            f"{'–' if s['steady_rms_worst']['mm'] is None else format(s['steady_rms_worst']['mm'], '.2f')} mm / "
+            f"{'–' if s['steady_rms_worst']['deg'] is None else format(s['steady_rms_worst']['deg'], '.2f')}°"
+            for v, s in r["speeds"].items()
+        )
+        lost = "never lost" if r["lost_at_mm_s"] is None else f"lost from {r['lost_at_mm_s']:g} mm/s"
+        typer.echo(f"{experiment} {name}: {figures}; {lost}")
+
+
+@app.command()
+@_user_errors
 def report(params: Path = ParamsOpt) -> None:
     """Write the paper tables with our figures beside them."""
     from pipeline.stages.report import report as run
@@ -197,9 +222,9 @@ def figures(
     experiments: list[str] = typer.Argument(None, help="experiments (default: all)"), params: Path = ParamsOpt
 ) -> None:
     """Write docs/images/<experiment>.png (the first trial: reference, initial and final images) and,
-    for all experiments, docs/images/learning_curves.png and convergence_domain_<name>.png; each
-    noted in docs/images/manifest.json."""
-    from pipeline.figures import write_domain_figures, write_figures, write_learning_curves
+    for all experiments, docs/images/learning_curves.png, convergence_domain_<name>.png and
+    tracking.png; each noted in docs/images/manifest.json."""
+    from pipeline.figures import write_domain_figures, write_figures, write_learning_curves, write_tracking_figure
 
     p = load_params(params)
     for out in write_figures(p, experiments or None):
@@ -208,6 +233,9 @@ def figures(
         typer.echo(f"wrote {write_learning_curves(p)}")
         for out in write_domain_figures(p):
             typer.echo(f"wrote {out}")
+        tracking = write_tracking_figure(p)
+        if tracking is not None:
+            typer.echo(f"wrote {tracking}")
 
 
 @app.command("acquisition-rrd")
