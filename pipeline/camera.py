@@ -25,8 +25,8 @@ class CameraConfig(Section):
 
     width_px: int = Field(128, ge=16, le=4096)
     height_px: int = Field(128, ge=16, le=4096)
-    focal_length_px: float = Field(150.0, gt=0)
-    stereo_baseline_mm: float = Field(100.0, ge=0)
+    focal_length_px: float = Field(150.0, gt=0, le=100_000)
+    stereo_baseline_mm: float = Field(100.0, ge=0, le=10_000)
 
 
 class SensorConfig(Section):

@@ -34,11 +34,14 @@ from pipeline.perturbations import UNPERTURBED, PerturbationConfig
 from pipeline.robots import RobotConfig
 from pipeline.scenes import SCENES, defect_kinds, lit, settings_union
 from pipeline.servo.settings import ServoConfig
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, NAME_PATTERN, Name, Section
 
 DEFAULT_PARAMS = Path("params.yaml")
 
 CameraName = Literal["left", "right"]
+
+MIN_FIT_SAMPLES = 10  # training samples a network is fitted on, at least (pipeline/training.py)
+MAX_RIG_OFFSET_MM = 5000.0  # imports.<name>.rig_in_tool.translation_mm, per axis
 
 SceneConfig = settings_union()
 
@@ -65,7 +68,7 @@ class DatasetConfig(Section):
     """One acquisition: a scene, a pose range and sample counts (``acquire@<dataset>``)."""
 
     scene: str
-    seed: int = Field(ge=0)
+    seed: int = Field(ge=0, le=MAX_SEED)
     train: int = Field(ge=1, le=1_000_000)
     test: int = Field(ge=1, le=1_000_000)
     translation_mm: float = Field(gt=0, le=1000)
@@ -98,7 +101,7 @@ class ReferenceSelector(Section):
     the pair nearest the stamp of the one message on ``topic`` (a marker published when the
     robot was at the reference pose)."""
 
-    index: int | None = Field(None, ge=0)
+    index: int | None = Field(None, ge=0, le=100_000_000)
     topic: str | None = Field(None, min_length=1)
 
     @model_validator(mode="after")
@@ -112,8 +115,14 @@ class RigInTool(Section):
     """The rig frame (OpenCV axes, midway between the cameras) in the frame the pose topic
     reports, as ``Trans(translation_mm) · R(rotation_deg)`` with the displacement's Euler order."""
 
-    translation_mm: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
-    rotation_deg: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    # A hand-eye transform within physical bounds: the rig is mounted within MAX_RIG_OFFSET_MM of
+    # the tool frame (a value beyond is a unit mistake, metres for millimetres, or garbage).
+    translation_mm: list[Annotated[float, Field(ge=-MAX_RIG_OFFSET_MM, le=MAX_RIG_OFFSET_MM)]] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3
+    )
+    rotation_deg: list[Annotated[float, Field(ge=-360, le=360)]] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3
+    )
 
 
 class ImportConfig(Section):
@@ -134,7 +143,7 @@ class ImportConfig(Section):
     rig_in_tool: RigInTool = RigInTool()
     rotation_center_mm: float = Field(ge=0, le=10_000)
     test_fraction: float = Field(0.2, gt=0, lt=1)
-    seed: int = Field(0, ge=0)  # of the random train/test split
+    seed: int = Field(0, ge=0, le=MAX_SEED)  # of the random train/test split
     scene: str | None = None  # what the camera looked at, if it is also a simulated scene
     descriptors: list[str] = Field(min_length=1)
 
@@ -169,7 +178,7 @@ class ExperimentConfig(Section):
     paper_table: Literal["table1", "table2", "table3", "table4"] | None = None
     ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(default_factory=lambda: [1.0])
     trials: int = Field(100, ge=1, le=100_000)
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
     perturbation: str = Field(UNPERTURBED, min_length=1)  # perturbations.<name> the trials run under
     servo: ServoConfig = ServoConfig()  # the top-level servo section, with this experiment's overrides
 
@@ -236,7 +245,7 @@ class ConvergenceDomainConfig(Section):
     experiments: list[str] = Field(min_length=1)
     ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(min_length=1)
     trials: int = Field(40, ge=1, le=100_000)
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
 
 
 class Params(Section):
@@ -246,20 +255,20 @@ class Params(Section):
     sensor: SensorConfig = SensorConfig()
     robot: RobotConfig = RobotConfig()
     servo: ServoConfig = ServoConfig()  # every experiment's defaults
-    scenes: dict[str, SceneConfig]
-    datasets: dict[str, DatasetConfig]
-    imports: dict[str, ImportConfig] = Field(default_factory=dict)
+    scenes: dict[Name, SceneConfig]
+    datasets: dict[Name, DatasetConfig]
+    imports: dict[Name, ImportConfig] = Field(default_factory=dict)
     descriptors: DescriptorsConfig = DescriptorsConfig()
     # the simulator's perturbations (pipeline/perturbations): a dataset's or an experiment's own, by name
-    perturbations: dict[str, PerturbationConfig] = Field(default_factory=dict)
-    models: dict[str, ModelConfig]
+    perturbations: dict[Name, PerturbationConfig] = Field(default_factory=dict)
+    models: dict[Name, ModelConfig]
     # the analytic peers (ibvs, pbvs, photometric): no learning, built from a dataset's reference
     # frame by a stage of their own, build, since they have no learning curve
-    analytic_models: dict[str, AnalyticModelConfig] = Field(default_factory=dict)
-    experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
-    two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
-    bounds: dict[str, BoundConfig] = Field(default_factory=dict)
-    convergence_domains: dict[str, ConvergenceDomainConfig] = Field(default_factory=dict)
+    analytic_models: dict[Name, AnalyticModelConfig] = Field(default_factory=dict)
+    experiments: dict[Name, ExperimentConfig] = Field(default_factory=dict)
+    two_stage_experiments: dict[Name, TwoStageExperimentConfig] = Field(default_factory=dict)
+    bounds: dict[Name, BoundConfig] = Field(default_factory=dict)
+    convergence_domains: dict[Name, ConvergenceDomainConfig] = Field(default_factory=dict)
 
     @model_validator(mode="before")
     @classmethod
@@ -342,6 +351,14 @@ class Params(Section):
                 problems.append(
                     f"models.{name}.train_samples: {m.train_samples} > datasets.{m.dataset}.train ({ds.train})"
                 )
+            if ds is not None:
+                n = min(m.train_samples or ds.train, ds.train)
+                fit = n - int(round(m.validation_fraction * n))
+                if fit < MIN_FIT_SAMPLES:
+                    problems.append(
+                        f"models.{name}.validation_fraction: {m.validation_fraction:g} of the {n} training "
+                        f"samples leaves {fit} to fit (at least {MIN_FIT_SAMPLES})"
+                    )
             if ds is not None and m.test_samples is not None and m.test_samples > ds.test:
                 problems.append(f"models.{name}.test_samples: {m.test_samples} > datasets.{m.dataset}.test ({ds.test})")
         for section, table in (
@@ -513,6 +530,11 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
         msg = e["msg"]
         if e["type"] == "extra_forbidden":
             msg = "unknown key"
+        elif loc and loc[-1] == "[key]" and e["type"] == "string_pattern_mismatch":
+            # a name that becomes a file name and a DVC stage name
+            loc = loc[:-2] + [repr(loc[-2])]
+            key = ".".join(loc)
+            msg = f"not a name (letters, digits, '_' and '-', from a letter or digit: {NAME_PATTERN}); it names files"
         elif e["type"] == "missing":
             msg = "required key is missing"
         elif "input" in e and e["type"] != "value_error":
@@ -557,10 +579,41 @@ def read_yaml(path: Path, what: str = "params file") -> Any:
     except (OSError, UnicodeDecodeError) as err:
         raise ParamsError(f"{path}: cannot be read ({type(err).__name__}: {err})") from None
     try:
-        return YAML(typ="safe", pure=True).load(text)
+        data = YAML(typ="safe", pure=True).load(text)
     except YAMLError as err:
         problem = " ".join(str(err).split())  # one line
         raise ParamsError(f"{path}: not valid YAML: {problem}") from None
+    except RecursionError:
+        raise ParamsError(f"{path}: not valid YAML: nested too deeply") from None
+    _check_plain(data, path)
+    return data
+
+
+MAX_YAML_DEPTH = 64  # nesting levels: params.yaml has 6
+MAX_YAML_VALUES = 1_000_000  # values, counting each use of an alias: params.yaml has about 2 000
+
+
+def _check_plain(data: Any, path: Path) -> None:
+    """Refuse YAML that is no plain tree: an alias that refers to itself (``a: &x [*x]``), aliases
+    that expand to more than ``MAX_YAML_VALUES`` values (a "billion laughs"), or nesting beyond
+    ``MAX_YAML_DEPTH``. Each names where it happens."""
+    stack: list[tuple[Any, tuple[str, ...], frozenset[int]]] = [(data, (), frozenset())]
+    count = 0
+    while stack:
+        node, where, above = stack.pop()
+        count += 1
+        key = ".".join(where) or "<top level>"
+        if count > MAX_YAML_VALUES:
+            raise ParamsError(f"{path}: its aliases expand to more than {MAX_YAML_VALUES:,} values (at {key})")
+        if not isinstance(node, (dict, list)):
+            continue
+        if id(node) in above:
+            raise ParamsError(f"{path}: {key}: a YAML alias that refers to itself (a value cannot contain itself)")
+        if len(where) >= MAX_YAML_DEPTH:
+            raise ParamsError(f"{path}: {key}: nested deeper than {MAX_YAML_DEPTH} levels")
+        inner = above | {id(node)}
+        items = node.items() if isinstance(node, dict) else enumerate(node)
+        stack.extend((v, (*where, str(k)), inner) for k, v in items)
 
 
 def load_params(path: Path | str = DEFAULT_PARAMS) -> Params:

@@ -45,7 +45,7 @@ class CorrelationDescriptorConfig(Section):
     window_px: int = Field(16, ge=4, le=64)  # reference windows, 16 × 16 in the paper
     search_px: int = Field(32, ge=6, le=128)  # searched in 32 × 32 areas
     grid_step_px: int = Field(4, ge=1, le=32)  # where candidate windows are tried
-    min_texture_grey: float = Field(4.0, ge=0)  # a window's grey-level std, at least
+    min_texture_grey: float = Field(4.0, ge=0, le=255)  # a window's grey-level std, at least
     min_correlation: float = Field(0.5, ge=-1, le=1)  # below this a match is lost
 
     @model_validator(mode="after")

@@ -49,7 +49,7 @@ class FourierDescriptorConfig(Section):
     samples: int = Field(512, ge=16, le=8192)  # equidistant contour points
     block_px: int = Field(63, ge=3, le=1023)  # adaptive-threshold neighbourhood (made odd)
     offset_grey: float = Field(10.0, ge=0, le=255)  # how much darker than its surround
-    min_area_px: int = Field(30, ge=1)
+    min_area_px: int = Field(30, ge=1, le=16_777_216)
     upsample: int = Field(1, ge=1, le=8)  # trace a k× enlargement: the pixels contour to 1/k px (1: the paper)
     # pixels: the boundary pixels of the thresholded object (the paper); isoline: where the
     # image crosses the threshold, interpolated between pixels (continuous in the image)

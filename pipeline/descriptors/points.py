@@ -37,7 +37,7 @@ class PointsDescriptorConfig(Section):
     # image: blob centroids; projection: the simulator's exact projections (recorded as
     # /camera/*/keypoints_gt), the paper's noise-free section-2 simulator
     source: Literal["image", "projection"] = "image"
-    min_area_px: int = Field(2, ge=1)  # smaller blobs are noise
+    min_area_px: int = Field(2, ge=1, le=16_777_216)  # smaller blobs are noise
     window_px: int = Field(4, ge=1, le=32)  # margin around a blob for its centroid
 
 

@@ -21,7 +21,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
 DefectKind = Literal["missing_bolt_hole", "missing_spoke", "scratch", "chipped_rim", "stain"]
 
@@ -29,7 +29,7 @@ DefectKind = Literal["missing_bolt_hole", "missing_spoke", "scratch", "chipped_r
 class DefectsConfig(Section):
     """Flaws of the object (see the module's docstring), placed by ``seed``."""
 
-    seed: int = Field(ge=0)
+    seed: int = Field(ge=0, le=MAX_SEED)
     items: list[DefectKind] = Field(min_length=1)
     scratch_length_mm: float = Field(gt=0, le=500)
     scratch_width_mm: float = Field(gt=0, le=20)

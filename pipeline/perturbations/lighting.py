@@ -22,13 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
 
 class LightingConfig(Section):
     """A directional light on the scene's relief (see the module's docstring)."""
 
-    seed: int = Field(ge=0)  # of the per-capture jitter of the light's direction
+    seed: int = Field(ge=0, le=MAX_SEED)  # of the per-capture jitter of the light's direction
     azimuth_deg: float = Field(ge=-180, le=180)
     elevation_deg: float = Field(ge=5, le=90)  # above the object's plane; 90: from the camera's side, straight on
     ambient: float = Field(ge=0, le=2)  # the share of the albedo every surface gets

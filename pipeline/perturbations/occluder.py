@@ -26,7 +26,7 @@ from pipeline.camera import PinholeCamera, StereoRig
 from pipeline.errors import ParamsError
 from pipeline.geometry import Pose
 from pipeline.render import fill_convex, pixel_rays, project
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
 OUTLINE_POINTS = 48  # a disc's outline
 
@@ -34,7 +34,7 @@ OUTLINE_POINTS = 48  # a disc's outline
 class OccluderConfig(Section):
     """An opaque plate in front of the object (see the module's docstring)."""
 
-    seed: int = Field(ge=0)
+    seed: int = Field(ge=0, le=MAX_SEED)
     fraction: float = Field(gt=0, le=0.95)  # of the object's image (left camera, reference pose)
     shape: Literal["disc", "square"]
     distance_mm: float = Field(gt=10, le=10_000)  # from the reference pose, along its optical axis

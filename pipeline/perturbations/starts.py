@@ -16,7 +16,7 @@ from pydantic import Field
 from pipeline.camera import StereoRig
 from pipeline.geometry import displacement_to_pose
 from pipeline.render import pixel_rays
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
 SEARCH_STEP_MM = 2.0
 SEARCH_LIMIT_MM = 1000.0
@@ -25,7 +25,7 @@ SEARCH_LIMIT_MM = 1000.0
 class StartConfig(Section):
     """Starts with part of the object outside the image (see the module's docstring)."""
 
-    seed: int = Field(ge=0)
+    seed: int = Field(ge=0, le=MAX_SEED)
     outside_fraction: float = Field(gt=0, le=0.95)
 
 

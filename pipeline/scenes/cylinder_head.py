@@ -52,7 +52,7 @@ from pipeline.render import (
     warp_plane,
 )
 from pipeline.scenes.base import SCENES
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
 MM_PER_PX = 2.0  # texture sampling: about half the image's 3.7 mm pixel at 550 mm
 MARGIN_PX = 8
@@ -160,23 +160,23 @@ class CylinderHeadScene(Section):
     """Section 4: the deck face of a cylinder head seen from close range, coarsely textured."""
 
     kind: Literal["cylinder_head"]
-    distance_mm: float = Field(550.0, gt=0)  # deck face, from the reference pose
+    distance_mm: float = Field(550.0, gt=0, le=10_000)  # deck face, from the reference pose
     yaw_deg: float = Field(0.0, ge=-180, le=180)
-    length_mm: float = Field(900.0, gt=0)
-    width_mm: float = Field(760.0, gt=0)
+    length_mm: float = Field(900.0, gt=0, le=10_000)
+    width_mm: float = Field(760.0, gt=0, le=10_000)
     chambers: int = Field(4, ge=1, le=8)
-    chamber_pitch_mm: float = Field(100.0, gt=0)
-    chamber_diameter_mm: float = Field(80.0, gt=0)
-    chamber_depth_mm: float = Field(22.0, gt=0)
-    valve_seat_diameter_mm: float = Field(28.0, gt=0)
-    bolt_hole_diameter_mm: float = Field(14.0, gt=0)
-    port_diameter_mm: float = Field(20.0, gt=0)
+    chamber_pitch_mm: float = Field(100.0, gt=0, le=10_000)
+    chamber_diameter_mm: float = Field(80.0, gt=0, le=10_000)
+    chamber_depth_mm: float = Field(22.0, gt=0, le=10_000)
+    valve_seat_diameter_mm: float = Field(28.0, gt=0, le=10_000)
+    bolt_hole_diameter_mm: float = Field(14.0, gt=0, le=10_000)
+    port_diameter_mm: float = Field(20.0, gt=0, le=10_000)
     rib_heights_mm: list[Annotated[float, Field(gt=0, le=200)]] = Field(default_factory=lambda: [16.0, 28.0, 40.0])
     surface_grey: float = Field(135.0, ge=0, le=255)
     background_grey: float = Field(25.0, ge=0, le=255)
-    texture_seed: int = Field(7, ge=0)
+    texture_seed: int = Field(7, ge=0, le=MAX_SEED)
     texture_contrast: float = Field(0.2, ge=0, le=1)  # relative std of the surface albedo
-    texture_scale_mm: float = Field(25.0, gt=0)  # size of the coarse texture blobs
+    texture_scale_mm: float = Field(25.0, gt=0, le=10_000)  # size of the coarse texture blobs
 
 
 @dataclass(frozen=True)

@@ -25,11 +25,11 @@ class Points4Scene(Section):
     """The paper's section 2 scene: four bright dots, a square in front of the camera."""
 
     kind: Literal["points4"]
-    distance_mm: float = Field(750.0, gt=0)
-    side_mm: float = Field(100.0, gt=0)
-    depth_offset_mm: float = Field(100.0, ge=0)
+    distance_mm: float = Field(750.0, gt=0, le=10_000)
+    side_mm: float = Field(100.0, gt=0, le=10_000)
+    depth_offset_mm: float = Field(100.0, ge=0, le=10_000)
     planar: bool = False
-    dot_radius_mm: float = Field(10.0, gt=0)
+    dot_radius_mm: float = Field(10.0, gt=0, le=10_000)
     background_grey: float = Field(30.0, ge=0, le=255)
     dot_grey: float = Field(220.0, ge=0, le=255)
 

@@ -48,7 +48,7 @@ from pipeline.render import (
     warp_plane,
 )
 from pipeline.scenes.base import SCENES
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
 TABLE_HALF_MM = 700.0
 TABLE_MM_PER_PX = 3.0
@@ -136,25 +136,25 @@ class ValveScene(Section):
     """Sections 3–4: a dark water valve on a bright back-lit table (dimensions at scale 1)."""
 
     kind: Literal["valve"]
-    distance_mm: float = Field(550.0, gt=0)  # table surface, from the reference pose
+    distance_mm: float = Field(550.0, gt=0, le=10_000)  # table surface, from the reference pose
     scale: float = Field(1.0, gt=0.1, le=5)  # resizes the whole valve
     yaw_deg: float = Field(0.0, ge=-180, le=180)  # the valve's turn on the table
-    body_diameter_mm: float = Field(70.0, gt=0)
-    pipe_diameter_mm: float = Field(36.0, gt=0)
-    pipe_length_mm: float = Field(230.0, gt=0)  # tip to tip
-    pipe_height_mm: float = Field(40.0, gt=0)  # pipe axis above the table
-    nut_diameter_mm: float = Field(54.0, gt=0)  # hexagon across corners
-    nut_length_mm: float = Field(22.0, gt=0)
-    stem_diameter_mm: float = Field(16.0, gt=0)
-    wheel_height_mm: float = Field(140.0, gt=0)
-    wheel_diameter_mm: float = Field(120.0, gt=0)
-    wheel_rim_mm: float = Field(10.0, gt=0)
+    body_diameter_mm: float = Field(70.0, gt=0, le=10_000)
+    pipe_diameter_mm: float = Field(36.0, gt=0, le=10_000)
+    pipe_length_mm: float = Field(230.0, gt=0, le=10_000)  # tip to tip
+    pipe_height_mm: float = Field(40.0, gt=0, le=10_000)  # pipe axis above the table
+    nut_diameter_mm: float = Field(54.0, gt=0, le=10_000)  # hexagon across corners
+    nut_length_mm: float = Field(22.0, gt=0, le=10_000)
+    stem_diameter_mm: float = Field(16.0, gt=0, le=10_000)
+    wheel_height_mm: float = Field(140.0, gt=0, le=10_000)
+    wheel_diameter_mm: float = Field(120.0, gt=0, le=10_000)
+    wheel_rim_mm: float = Field(10.0, gt=0, le=10_000)
     spokes: int = Field(4, ge=0, le=12)
     drain_plug: bool = True
     object_grey: float = Field(40.0, ge=0, le=255)
     table_grey: float = Field(225.0, ge=0, le=255)
     backlight_falloff: float = Field(0.12, ge=0, lt=1)  # relative drop at 300 mm from the centre
-    table_seed: int = Field(0, ge=0)
+    table_seed: int = Field(0, ge=0, le=MAX_SEED)
     # sub-pixel samples per pixel side of the parts' coverage (16: exact to 1/256 of a pixel's
     # area); more is closer to a real sensor's continuous integration, and slower to render
     coverage_supersample: int = Field(16, ge=1, le=32)

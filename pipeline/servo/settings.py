@@ -19,7 +19,7 @@ class ServoConfig(Section):
     frames_per_move: int = Field(1, ge=1, le=64)
     max_moves: int = Field(50, ge=1, le=10_000)
     stop_rule: Literal["mean_offset_change", "max_moves"] = "mean_offset_change"
-    stop_threshold: float = Field(0.001, gt=0)  # the paper's 0.001 px
+    stop_threshold: float = Field(0.001, gt=0, le=1000)  # the paper's 0.001 px
     # Under sensor noise the change of the mean offset never settles below the paper's
     # 0.001 px; a trial also stops once that change has not decreased for stall_moves
     # consecutive moves ("no further convergence could be observed", paper §3.4).
@@ -38,20 +38,20 @@ class ServoConfig(Section):
     # point is where the descriptors equal the reference's, not wherever the network happens
     # to output zero (false: the paper's servo).
     subtract_reference_estimate: bool = False
-    divergence_factor: float = Field(4.0, gt=1)  # image error growth that counts as divergence
+    divergence_factor: float = Field(4.0, gt=1, le=1e6)  # image error growth that counts as divergence
     # A settled trial is only "converged" if the network's final input lies among the inputs
     # it was trained on: its distance to the nearest training input (standardised inputs), in
     # units of the 99th percentile of that distance over the test split, is at most this.
     # Beyond, the network extrapolates and the loop has stalled at a false fixed point: the
     # trial ends as "extrapolated". null: no check (the paper's servo).
-    max_input_distance_q99: float | None = Field(1.0, gt=0)
+    max_input_distance_q99: float | None = Field(1.0, gt=0, le=1e6)
     # A settled trial whose positioner disagrees with itself (an ensemble's networks) more than
     # this × their usual disagreement about the reference (its 99th percentile, stored by train)
     # is "uncertain", not converged: the networks were not shown such images. null: no check.
-    max_spread_q99: float | None = Field(2.0, gt=0)
+    max_spread_q99: float | None = Field(2.0, gt=0, le=1e6)
     # A settled trial whose image residual is more than this × its 99th percentile at the
     # reference (a photometric law, stored by build) is "stalled": a local minimum of the law,
     # not the reference. null: no check.
-    max_residual_q99: float | None = Field(3.0, gt=0)
-    max_step_mm: float = Field(400.0, gt=0)  # a commanded step beyond these is refused
-    max_step_deg: float = Field(45.0, gt=0)
+    max_residual_q99: float | None = Field(3.0, gt=0, le=1e6)
+    max_step_mm: float = Field(400.0, gt=0, le=10_000)  # a commanded step beyond these is refused
+    max_step_deg: float = Field(45.0, gt=0, le=180)
