@@ -21,8 +21,10 @@ from pathlib import Path
 
 import numpy as np
 import polars as pl
+from pydantic import BaseModel, ConfigDict, Field
 
 from pipeline.errors import ModelError, PipelineError
+from pipeline.files import read_json, validated
 from pipeline.geometry import AXES
 
 LABEL_COLUMNS = ("sample", "split", *AXES, "error")
@@ -37,20 +39,92 @@ def features_path(dataset: str, descriptor: str, root: Path = Path("data/feature
     return root / dataset / f"{descriptor}.parquet"
 
 
-def read_features(path: Path) -> pl.DataFrame:
-    """Read and check a descriptor table."""
+SPLITS = ("reference", "reference_repeat", "train", "test")
+
+
+class _Lenient(BaseModel):
+    """What a reader relies on in a file the pipeline wrote; other keys are left alone."""
+
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+
+
+class CameraReference(_Lenient):
+    state: dict
+    values: list[float] = Field(min_length=1)
+
+
+class DescriptorSettingsRecord(_Lenient):
+    key: str
+    values: dict
+
+
+class FeatureReference(_Lenient):
+    """``<descriptor>.reference.json``, as train, build and evaluate read it."""
+
+    descriptor: str
+    source: str
+    columns: list[str] = Field(min_length=1)
+    cameras: dict[str, CameraReference] = Field(min_length=1)
+    reference_repeats: int = Field(ge=0)
+    rotation_center_mm: float = Field(ge=0, le=10_000)
+    recording: str
+    dataset: dict
+    scene: str | None
+    scene_settings: dict | None
+    camera: dict | None
+    descriptor_settings: DescriptorSettingsRecord
+
+
+def read_reference(path: Path, dataset: str) -> dict:
+    """A feature table's reference state (``<descriptor>.reference.json``), checked."""
+    rerun = f"featurize it again (python -m pipeline featurize {dataset})"
+    data = read_json(path, rerun)
+    validated(FeatureReference, data, path, rerun)
+    return data
+
+
+def read_features(path: Path, splits: dict[str, int] | None = None, said_by: str = "the dataset") -> pl.DataFrame:
+    """Read and check a descriptor table: its columns' types, one row a sample, finite labels,
+    and (``splits``) the rows of each split that ``said_by`` (a params key) says it has."""
     if not path.is_file():
         raise PipelineError(f"{path}: feature table not found (run featurize first)")
     try:
         table = pl.read_parquet(path)
     except Exception as err:
-        raise PipelineError(f"{path}: not a readable parquet file ({err})") from None
+        raise PipelineError(f"{path}: not a readable parquet file ({' '.join(str(err).split())[:300]})") from None
     missing = [c for c in LABEL_COLUMNS if c not in table.columns]
     if missing:
         raise PipelineError(f"{path}: missing columns {missing}")
+    kinds = {
+        "sample": lambda d: d.is_integer(),
+        "split": lambda d: d == pl.String,
+        "error": lambda d: d in (pl.String, pl.Null),
+        **{a: lambda d: d.is_float() for a in AXES},
+    }
+    for c in table.columns:
+        if not kinds.get(c, lambda d: d.is_float() or d == pl.Null)(table.schema[c]):
+            want = {"sample": "integers", "split": "strings", "error": "strings"}.get(c, "floats")
+            raise PipelineError(f"{path}: column {c} holds {table.schema[c]}, not {want}")
+    unknown = sorted(set(table["split"].drop_nulls().unique().to_list()) - set(SPLITS))
+    if unknown or table["split"].null_count():
+        raise PipelineError(f"{path}: unknown split {unknown[:3] or [None]} (known: {', '.join(SPLITS)})")
+    if table["sample"].null_count() or table["sample"].n_unique() != table.height:
+        raise PipelineError(f"{path}: the sample column is not one distinct number a row")
+    labels = table.select(AXES).to_numpy().astype(np.float64)
+    bad = ~np.all(np.isfinite(labels), axis=1)  # null is NaN here
+    if bad.any():
+        samples = table["sample"].to_numpy()[bad][:10].tolist()
+        raise PipelineError(f"{path}: non-finite or missing labels ({', '.join(AXES)}) in samples {samples}")
     n_ref = table.filter(pl.col("split") == "reference").height
     if n_ref != 1:
         raise PipelineError(f"{path}: expected one reference row, found {n_ref}")
+    for split, n in (splits or {}).items():
+        have = table.filter(pl.col("split") == split).height
+        if have != n:
+            raise PipelineError(
+                f"{path}: {have} {split} rows, {said_by} says {n} (a table of another recording, or cut "
+                f"short): acquire and featurize it again"
+            )
     return table
 
 

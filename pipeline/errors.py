@@ -54,3 +54,12 @@ class NoViewError(RobotError):
 
 class OutputError(PipelineError):
     """An output cannot be written (a full disk, a file where a directory should be, …)."""
+
+
+class TrainingError(PipelineError):
+    """A network cannot be trained with its settings: too few samples to fit, or a loss that
+    diverged (a learning rate or weight decay too large for the data)."""
+
+
+class BusyError(PipelineError):
+    """Another run of the same stage is writing the same outputs (it holds the stage's lock)."""

@@ -16,19 +16,110 @@ So a model file is everything a servo needs on a live robot besides the descript
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import scipy.special
+from pydantic import BaseModel, ConfigDict, Field
 from safetensors.numpy import load_file, save
 
 from pipeline.errors import ModelError
+from pipeline.files import read_json, validated
 from pipeline.io import Outputs
 
 FORMAT = "pipeline-mlp/2"
+
+
+# --------------------------------------------------------------------------- what a model file's JSON must hold
+#
+# The numbers a servo relies on, each finite and within bounds that keep its arithmetic finite,
+# and consistent with the shapes they go with. Extra keys are allowed: other checks (against
+# params, pipeline/controllers/__init__.py) read the rest. A network's file is a NetworkRecord,
+# a peer controller's (pipeline/controllers/reference.py) a ModelRecord.
+
+
+class _Record(BaseModel):
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False, frozen=True)
+
+
+Axes6 = Annotated[list[float], Field(min_length=6, max_length=6)]  # tx ty tz (mm) rx ry rz (deg)
+Coordinate = Annotated[float, Field(ge=-1e6, le=1e6)]  # mm
+
+
+class Ranges(_Record):
+    """The pose ranges (mm, deg) the trials' start poses scale (a dataset's, or what an import's labels span)."""
+
+    translation_mm: float = Field(ge=0, le=10_000)
+    rotation_deg: float = Field(ge=0, le=180)
+
+
+class ModelRecord(_Record):
+    """What every model file's JSON holds, network or peer."""
+
+    model: str
+    controller: str
+    cameras: list[Literal["left", "right"]] = Field(min_length=1, max_length=2)
+    rotation_center_mm: float = Field(ge=0, le=10_000)
+    ranges: Ranges
+    camera: dict | None
+    settings: dict
+    points_mm: list[Annotated[list[Coordinate], Field(min_length=3, max_length=3)]] | None = None  # a point law's
+
+
+class Architecture(_Record):
+    hidden: list[Annotated[int, Field(ge=1, le=4096)]]
+    activation: Literal["tanh", "relu", "sigmoid", "sine"]
+    outputs: Literal[6]
+
+
+class MemberRecord(_Record):
+    seed: int = Field(ge=0)
+    best_epoch: int = Field(ge=0)
+    reference_bias: Axes6 | None = None
+
+
+class DomainRecord(_Record):
+    nearest_distance_q99: float = Field(ge=0)
+
+
+class CameraReferenceRecord(_Record):
+    state: dict
+    values: list[float] = Field(min_length=1)
+
+
+class NetworkRecord(_Record):
+    """A network's JSON (``pipeline-mlp/2``) as :meth:`PoseRegressor.load` reads it; a model
+    file's is also a :class:`ModelRecord` (checked where it is loaded as a model)."""
+
+    input_columns: list[str] = Field(min_length=1)
+    networks: int = Field(ge=1, le=64)
+    architecture: Architecture
+    members: list[MemberRecord] | None = None
+    cameras: list[Literal["left", "right"]] | None = None
+    reference: dict[str, CameraReferenceRecord] | None = None
+    spread_q99: Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=6, max_length=6)] | None = None
+    domain: DomainRecord | None = None
+
+    def consistent(self) -> str | None:
+        """What in the file disagrees with itself (None: nothing)."""
+        if len(set(self.input_columns)) != len(self.input_columns):
+            return "input_columns: a column is listed twice"
+        if self.members is not None and len(self.members) != self.networks:
+            return f"members: {len(self.members)} entries for {self.networks} networks"
+        missing = [c for c in self.cameras or () if c not in (self.reference or {})]
+        if missing and self.reference is not None:
+            return f"reference: no reference of camera {missing[0]}"
+        return None
+
+
+def check_finite(tensors: dict[str, np.ndarray], path: Path) -> None:
+    """Every float tensor of a model file is finite (a NaN weight turns every estimate into NaN)."""
+    for key, a in tensors.items():
+        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            raise ModelError(f"{path}: {key} has non-finite values; retrain the model")
+
 
 # The hidden layers' activations (the output layer is linear), in numpy: the servo's forward
 # pass needs no torch, which is the training library only (pipeline/training.py).
@@ -233,17 +324,18 @@ class PoseRegressor:
         for p in (meta_path, weights_path):
             if not p.is_file():
                 raise ModelError(f"{p}: model file not found (run train first)")
-        try:
-            info = json.loads(meta_path.read_text())
-        except ValueError as err:
-            raise ModelError(f"{meta_path}: not valid JSON ({err})") from None
-        if not isinstance(info, dict) or info.get("format") != FORMAT:
-            found = info.get("format") if isinstance(info, dict) else None
-            raise ModelError(f"{meta_path}: format {found!r}, expected {FORMAT!r}")
+        info = read_json(meta_path, "retrain the model", ModelError)
+        if info.get("format") != FORMAT:
+            raise ModelError(f"{meta_path}: format {info.get('format')!r}, expected {FORMAT!r}")
+        record = validated(NetworkRecord, info, meta_path, "retrain the model", ModelError)
+        problem = record.consistent()
+        if problem:
+            raise ModelError(f"{meta_path}: {problem}; retrain the model")
         try:
             tensors = load_file(str(weights_path))
         except Exception as err:
             raise ModelError(f"{weights_path}: not a readable safetensors file ({err})") from None
+        check_finite(tensors, weights_path)
         try:
             columns = list(info.pop("input_columns"))
             info.pop("format")
@@ -262,7 +354,15 @@ class PoseRegressor:
                 raise ValueError(f"unexpected tensors {extra[:4]}")
         except (KeyError, TypeError, ValueError) as err:
             raise ModelError(f"{prefix}: model files do not match each other ({err})") from None
+        for n in networks:
+            if np.any(n.input_std <= 0) or np.any(n.output_std <= 0):
+                raise ModelError(f"{weights_path}: a normalisation std is not positive; retrain the model")
         refs = {k.split(".", 1)[1]: v for k, v in tensors.items() if k.startswith("reference_image.")}
+        for cam, img in refs.items():
+            if img.dtype != np.uint8 or img.ndim != 2:
+                raise ModelError(
+                    f"{weights_path}: reference_image.{cam} is {img.dtype} {tuple(img.shape)}, not an 8-bit grey image"
+                )
         domain = tensors.get("domain.train_inputs")
         if domain is not None and (domain.ndim != 2 or domain.shape[1] != len(columns)):
             raise ModelError(

@@ -25,12 +25,16 @@ from torch import nn
 from tqdm import tqdm
 
 from pipeline import lbfgsb
+from pipeline.errors import TrainingError
 from pipeline.geometry import AXES
 from pipeline.model import Network
 from pipeline.optim import Quickprop
 
 if TYPE_CHECKING:
     from pipeline.controllers.neural import NeuralModelConfig as ModelConfig
+
+
+LOWER = "; lower its learning_rate or weight_decay"
 
 
 class Sine(nn.Module):
@@ -107,7 +111,10 @@ def train_network(
     n_val = int(round(cfg.validation_fraction * n))
     val_idx, fit_idx = order[:n_val], order[n_val:]
     if len(fit_idx) < 2:
-        raise ValueError(f"{label}: too few training samples ({n})")
+        raise TrainingError(
+            f"{label}: validation_fraction {cfg.validation_fraction:g} of {n} usable training samples "
+            f"leaves {len(fit_idx)} to fit"
+        )
     x_fit, y_fit = x_train[fit_idx], y_train[fit_idx]
 
     in_mean, in_std = x_fit.mean(axis=0), _std(x_fit)
@@ -208,7 +215,7 @@ def train_network(
         net.eval()
         val = rms(xv, yv)
         if not math.isfinite(val):
-            raise FloatingPointError(f"{label}: training diverged at epoch {epoch} (validation RMS {val})")
+            raise TrainingError(f"{label}: training diverged at epoch {epoch} (validation RMS {val}){LOWER}")
         if val < best[0]:
             best = (val, epoch, {k: v.clone() for k, v in net.state_dict().items()})
         if epoch % log_every == 0 or epoch == cfg.epochs:
@@ -245,7 +252,7 @@ def _train_lbfgsb(
         nonlocal best
         val = mlp.rms(theta, xv, yv)
         if not math.isfinite(val):
-            raise FloatingPointError(f"{label}: training diverged at epoch {epoch} (validation RMS {val})")
+            raise TrainingError(f"{label}: training diverged at epoch {epoch} (validation RMS {val}){LOWER}")
         if val < best[0]:
             best = (val, epoch, theta.copy())
         if epoch % log_every == 0 or epoch == cfg.epochs:
@@ -266,6 +273,6 @@ def _train_lbfgsb(
     finally:
         bar.close()
     if best[2] is None:  # converged within the first epoch's iterations: nothing was judged
-        raise FloatingPointError(f"{label}: L-BFGS-B stopped before its first epoch")
+        raise TrainingError(f"{label}: L-BFGS-B stopped before its first epoch{LOWER}")
     weights = [(w.astype(np.float32), b.astype(np.float32)) for w, b in mlp.unpack(best[2])]
     return TrainResult(Network(weights, cfg.activation, *norms), curve, best[1])

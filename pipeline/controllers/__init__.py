@@ -14,7 +14,6 @@ and checks the file against params.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,7 +30,8 @@ from pipeline.controllers.reference import load_controller_files
 from pipeline.dataset import feature_columns
 from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor, settings_class, settings_key
 from pipeline.errors import ModelError
-from pipeline.model import PoseRegressor
+from pipeline.files import read_json, validated
+from pipeline.model import ModelRecord, PoseRegressor
 from pipeline.provenance import differences
 
 __all__ = [
@@ -86,10 +86,11 @@ def load_positioner(
     """
     prefix = paths.model_prefix(model)
     meta = prefix.with_suffix(".json")
-    try:
-        kind = json.loads(meta.read_text()).get("controller", "neural") if meta.is_file() else "neural"
-    except ValueError as err:
-        raise ModelError(f"{meta}: not valid JSON ({err})") from None
+    kind = (
+        read_json(meta, f"rebuild the model (dvc repro train@{model})", ModelError).get("controller", "neural")
+        if meta.is_file()
+        else "neural"
+    )
     if kind not in CONTROLLERS:
         raise ModelError(f"{meta}: controller {kind!r} is not one of {', '.join(CONTROLLERS.names())}")
     if kind != params.model(model).controller:
@@ -121,6 +122,7 @@ def _check_model(info: dict, input_columns: list[str] | None, params: Any, model
     if info.get("model") != model:
         raise ModelError(f"{meta}: model file is for {info.get('model')!r}, not {model!r}")
     network = input_columns is not None
+    validated(ModelRecord, info, meta, retrain, ModelError)  # its numbers: finite, in bounds
     try:
         cameras = [str(c) for c in info["cameras"]]
         float(info["rotation_center_mm"]), float(info["ranges"]["translation_mm"])

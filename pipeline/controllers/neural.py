@@ -9,7 +9,6 @@ subtracted, so that the loop's fixed point is where the descriptors equal the re
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field, replace
 from typing import Annotated, Any, Literal
@@ -21,16 +20,16 @@ from pydantic import Field, model_validator
 
 from pipeline import paths
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement
-from pipeline.dataset import feature_columns, network_arrays, read_features
+from pipeline.dataset import feature_columns, network_arrays, read_features, read_reference
 from pipeline.descriptors import Descriptor, checked_values, checked_values_of, settings_key
-from pipeline.errors import DescriptorError, PipelineError
+from pipeline.errors import DescriptorError, PipelineError, TrainingError
 from pipeline.io import Outputs
 from pipeline.marks import Mark
 from pipeline.model import PoseRegressor, nearest_distances
 from pipeline.parallel import process_pool
 from pipeline.provenance import differences
 from pipeline.robots import StereoFrame
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
 CameraName = Literal["left", "right"]
 
@@ -51,12 +50,12 @@ class NeuralModelConfig(Section):
     learning_rate: float = Field(3e-3, gt=0, le=10)
     max_growth_factor: float = Field(1.75, gt=1, le=10)  # Quickprop's μ (Fahlman 1988); others ignore it
     epochs: int = Field(2000, ge=1, le=1_000_000)
-    batch_size: int = Field(64, ge=1)
-    weight_decay: float = Field(0.0, ge=0)
+    batch_size: int = Field(64, ge=1, le=1_000_000)
+    weight_decay: float = Field(0.0, ge=0, le=10)
     validation_fraction: float = Field(0.1, ge=0, lt=1)
-    train_samples: int | None = Field(None, ge=1)
-    test_samples: int | None = Field(None, ge=1)
-    seed: int = Field(0, ge=0)
+    train_samples: int | None = Field(None, ge=1, le=1_000_000)
+    test_samples: int | None = Field(None, ge=1, le=1_000_000)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
     # networks trained from seeds seed, seed + 1, …: the estimate is their mean (an ensemble),
     # their disagreement the servo's own uncertainty
     networks: int = Field(3, ge=1, le=64)
@@ -236,7 +235,10 @@ class NeuralPositioner:
         fitted = data if held is None else replace(data, x_about=data.x_about[~held], y_about=data.y_about[~held])
         # one process a network, even beyond the cores: three networks on two cores finish in
         # 1.5 networks' time where two at a time take two (each network's bits are its own)
-        fits = _train_networks(cfg, seeds, fitted, workers or len(seeds), progress, f"train {model}")
+        try:
+            fits = _train_networks(cfg, seeds, fitted, workers or len(seeds), progress, f"train {model}")
+        except TrainingError as err:
+            raise TrainingError(f"models.{model}: {err}") from None
         reg = PoseRegressor([f.network for f in fits], data.columns)
         about = _about_reference(reg, data, held, cfg.reference_bias)
         ds = params.source(cfg.dataset)
@@ -346,14 +348,9 @@ class _TrainingData:
     @staticmethod
     def of(model: str, cfg: NeuralModelConfig, params: Any) -> "_TrainingData":
         table_path = paths.features(cfg.dataset, cfg.descriptor)
-        table = read_features(table_path)
+        table = read_features(table_path, *expected_splits(params, cfg.dataset, table_path))
         ref_path = paths.feature_reference(cfg.dataset, cfg.descriptor)
-        try:
-            reference = json.loads(ref_path.read_text())
-        except FileNotFoundError:
-            raise PipelineError(f"{ref_path}: reference state not found (run featurize first)") from None
-        except ValueError as err:
-            raise PipelineError(f"{ref_path}: not valid JSON ({err})") from None
+        reference = read_reference(ref_path, cfg.dataset)
         missing = [c for c in cfg.cameras if c not in reference["cameras"]]
         if missing:
             raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
@@ -408,6 +405,27 @@ class _TrainingData:
             }
         ds = params.datasets[self.dataset]
         return {"translation_mm": ds.translation_mm, "rotation_deg": ds.rotation_deg}
+
+
+def expected_splits(params: Any, dataset: str, table_path: Any) -> tuple[dict[str, int], str]:
+    """The rows of each split a dataset's feature table has, and the params key that says so.
+
+    A simulated dataset's counts are its params' (one reference, ``reference_repeats``,
+    ``train``, ``test``). An import's depend on its recording; only the split between train and
+    test is its params' (``test_fraction`` of the pairs besides the reference).
+    """
+    if dataset in params.datasets:
+        ds = params.datasets[dataset]
+        counts = {"reference": 1, "reference_repeat": ds.reference_repeats, "train": ds.train, "test": ds.test}
+        return counts, f"datasets.{dataset}"
+    cfg = params.imports[dataset]
+    try:
+        table = pl.read_parquet(table_path, columns=["split"])
+    except Exception:
+        return {}, f"imports.{dataset}"  # read_features names what is wrong with the file
+    others = int((table["split"] != "reference").sum())
+    n_test = int(round(cfg.test_fraction * others))
+    return {"reference": 1, "train": others - n_test, "test": n_test}, f"imports.{dataset}.test_fraction"
 
 
 def _train_one(cfg: NeuralModelConfig, seed: int, data: _TrainingData, progress: bool, label: str):

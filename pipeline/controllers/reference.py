@@ -12,7 +12,6 @@ against params as it does for a network.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,8 +21,11 @@ import numpy as np
 from safetensors.numpy import load_file, save
 
 from pipeline import paths
+from pipeline.dataset import read_reference
 from pipeline.errors import ModelError, PipelineError
+from pipeline.files import read_json
 from pipeline.io import Outputs
+from pipeline.model import check_finite
 
 FORMAT = "pipeline-controller/1"
 
@@ -47,10 +49,7 @@ def reference_material(dataset: str, cameras: list[str]) -> ReferenceMaterial:
     refs = sorted(folder.glob("*.reference.json"))
     if not refs:
         raise PipelineError(f"{folder}: no reference state (run featurize first: dvc repro featurize@{dataset})")
-    try:
-        ref = json.loads(refs[0].read_text())
-    except ValueError as err:
-        raise PipelineError(f"{refs[0]}: not valid JSON ({err})") from None
+    ref = read_reference(refs[0], dataset)
     images = {}
     for cam in cameras:
         png = folder / f"reference_{cam}.png"
@@ -91,14 +90,12 @@ def load_controller_files(prefix: Path) -> tuple[dict[str, Any], dict[str, np.nd
     for p in (meta, weights):
         if not p.is_file():
             raise ModelError(f"{p}: model file not found (run train first)")
-    try:
-        info = json.loads(meta.read_text())
-    except ValueError as err:
-        raise ModelError(f"{meta}: not valid JSON ({err})") from None
+    info = read_json(meta, "rebuild the model (dvc repro build)", ModelError)
     try:
         tensors = load_file(str(weights))
     except Exception as err:
         raise ModelError(f"{weights}: not a readable safetensors file ({err})") from None
+    check_finite(tensors, weights)
     return info, tensors
 
 
