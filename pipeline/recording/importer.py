@@ -16,6 +16,9 @@ messages and ``ros2msg`` schemas:
   in the frame the pose is of.
 
 Pairing: every message is timed by its header stamp (or its log time, ``stamp: log_time``).
+Header stamps must increase along each topic in the order the messages were logged: a stamp
+that goes back (a clock reset) is an error naming the message, since it would reorder the
+views (``stamp: log_time`` avoids it).
 A left image and a right image form a pair when each is the other's nearest in time and they
 are at most ``pair_tolerance_ms`` apart; each pair takes the pose nearest to its left stamp
 within the same tolerance. An image without a partner or a pose is an error naming it, or is
@@ -158,6 +161,7 @@ class _Timed:
     index: int  # position on its topic, from 0, across the files of a bag
     stamp_ns: int
     value: Any  # grey image (H, W) uint8, tool Pose, or None for the reference marker
+    log_ns: int = 0  # when the recorder logged it
 
     def where(self, topic: str) -> str:
         return f"{self.file}: topic {topic}: message {self.index} (stamp {_seconds(self.stamp_ns)})"
@@ -291,7 +295,26 @@ def read_foreign(cfg: ImportConfig, camera: CameraConfig, name: str) -> Imported
             )
         if not timed[role]:
             raise RecordingError(f"{path}: topic {topic} has no messages")
+        if cfg.stamp == "header" and role != "reference":
+            _check_monotonic(timed[role], topic, key)
     return _pair_and_label(cfg, key, path, files, roles, timed)
+
+
+def _check_monotonic(items: list[_Timed], topic: str, key: str) -> None:
+    """Header stamps must increase in the order the messages were logged.
+
+    Pairs are numbered in stamp order (``reference.index``), so a stamp that goes back (a
+    camera clock reset or stepped by NTP) would silently reorder the views and make a later
+    view the reference. Such a bag is refused, naming the message; ``stamp: log_time`` times
+    every message by when it was logged instead.
+    """
+    logged = sorted(items, key=lambda m: (m.log_ns, m.index))
+    for a, b in zip(logged, logged[1:]):
+        if b.stamp_ns < a.stamp_ns:
+            raise RecordingError(
+                f"{b.where(topic)}: header stamp goes back {(a.stamp_ns - b.stamp_ns) / 1e9:.6g} s from message "
+                f"{a.index}, logged before it (a clock jump?); fix the stamps, or set {key}.stamp: log_time"
+            )
 
 
 def _read_file(
@@ -350,7 +373,7 @@ def _read_file(
                 raise RecordingError(
                     f"{where}: not a usable {type_name} message ({type(err).__name__}: {err})"
                 ) from None
-            timed[role].append(_Timed(file, index, stamp, value))
+            timed[role].append(_Timed(file, index, stamp, value, int(record.log_time)))
 
 
 def _decoder(where: str, factory: DecoderFactory, channel: Channel, schema: Schema | None, type_name: str) -> Any:
