@@ -13,6 +13,9 @@ POOL_MODULES = {
     "domain": ["pipeline.runner"],
 }
 if len(sys.argv) > 1 and sys.argv[1] in POOL_MODULES:
+    from pipeline import runs
+
+    runs.enter()  # the server and its workers keep their temporary files in the run's directory
     start_server(POOL_MODULES[sys.argv[1]])
 
 from pipeline.cli import main  # noqa: E402

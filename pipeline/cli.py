@@ -1,25 +1,28 @@
 """Command line: ``python -m pipeline <stage> <name>`` (what ``dvc.yaml`` runs).
 
 Every stage reads ``params.yaml`` (or ``--params``) and writes the outputs DESIGN.md fixes.
-Errors caused by input print one line naming the file, key, topic or sample, and exit 2.
+Every error prints one line naming the file, key, topic or sample, and exits 2; a bug says so
+and where its traceback is (:mod:`pipeline.boundary`). A stage holds the lock of the outputs it
+writes while it runs (:func:`pipeline.runs.stage_lock`): a second run of it refuses at once.
 """
 
 from __future__ import annotations
 
-import signal
+import os
 import sys
-from functools import wraps
 from pathlib import Path
-from typing import Callable
 
 import typer
 
+from pipeline.boundary import OneLineGroup, command
 from pipeline.config import load_params
-from pipeline.errors import PipelineError
+from pipeline.runs import stage_lock
 
 app = typer.Typer(
+    cls=OneLineGroup,
     add_completion=False,
     no_args_is_help=True,
+    pretty_exceptions_enable=False,
     help="Neural visual robot positioning: acquire → featurize → train → evaluate → report.",
 )
 
@@ -27,41 +30,28 @@ ParamsOpt = typer.Option(Path("params.yaml"), "--params", "-p", help="params fil
 ProgressOpt = typer.Option(True, "--progress/--no-progress", help="show progress bars")
 
 
-def _terminate(signum: int, frame: object) -> None:
-    # SIGTERM (dvc, a timeout, kill) unwinds like Ctrl-C, so every output in progress is
-    # discarded and its temporary files removed.
-    raise SystemExit(128 + signum)
-
-
-def _user_errors(fn: Callable) -> Callable:
-    @wraps(fn)
-    def run(*args, **kwargs):
-        signal.signal(signal.SIGTERM, _terminate)
-        try:
-            return fn(*args, **kwargs)
-        except PipelineError as err:
-            typer.echo(f"error: {' '.join(str(err).split()) if chr(10) in str(err) else err}", err=True)
-            raise typer.Exit(2) from None
-        except OSError as err:  # an input that cannot be read: name it
-            where = err.filename or "input/output"
-            typer.echo(f"error: {where}: {err.strerror or type(err).__name__}", err=True)
-            raise typer.Exit(2) from None
-
-    return run
+@app.callback()
+def _options(
+    debug: bool = typer.Option(False, "--debug", help="print a bug's traceback (also PIPELINE_DEBUG=1)"),
+) -> None:
+    if debug:
+        os.environ["PIPELINE_DEBUG"] = "1"
 
 
 @app.command()
-@_user_errors
+@command()
 def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
     """Record DATASET to MCAP: drive the robot (datasets.DATASET) or convert a ROS 2 recording (imports.DATASET)."""
     from pipeline.stages.acquire import acquire as run
 
-    out = run(load_params(params), dataset, progress=progress)
+    p = load_params(params)
+    with stage_lock(f"acquire@{dataset}"):
+        out = run(p, dataset, progress=progress)
     typer.echo(f"wrote {out}")
 
 
 @app.command()
-@_user_errors
+@command()
 def featurize(
     dataset: str,
     params: Path = ParamsOpt,
@@ -73,17 +63,22 @@ def featurize(
     """Compute the descriptor tables of DATASET's recording."""
     from pipeline.stages.featurize import featurize as run
 
-    for out in run(load_params(params), dataset, progress=progress, workers=workers or None):
+    p = load_params(params)
+    with stage_lock(f"featurize@{dataset}"):
+        written = run(p, dataset, progress=progress, workers=workers or None)
+    for out in written:
         typer.echo(f"wrote {out}")
 
 
 @app.command()
-@_user_errors
+@command()
 def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
     """Build MODEL: train a network (models.MODEL), or take a peer controller's reference (analytic_models.MODEL)."""
     from pipeline.stages.train import train as run
 
-    m = run(load_params(params), model, progress=progress)
+    p = load_params(params)
+    with stage_lock(f"train@{model}"):
+        m = run(p, model, progress=progress)
     if "test_rms" in m:
         rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
         epochs = ", ".join(str(n["best_epoch"]) for n in m["networks"])
@@ -93,7 +88,7 @@ def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) ->
 
 
 @app.command()
-@_user_errors
+@command()
 def evaluate(
     experiment: str,
     params: Path = ParamsOpt,
@@ -113,7 +108,9 @@ def evaluate(
     """Run the servo trials of EXPERIMENT."""
     from pipeline.stages.evaluate import evaluate as run
 
-    m = run(load_params(params), experiment, live=live, progress=progress, connect_url=connect, workers=workers or None)
+    p = load_params(params)
+    with stage_lock(f"evaluate@{experiment}"):
+        m = run(p, experiment, live=live, progress=progress, connect_url=connect, workers=workers or None)
     for r, s in m["ratios"].items():
         t, rot = s["translation_error_mm"]["mean"], s["rotation_error_deg"]["mean"]
         converged = f"converged {s['converged_fraction']:.0%}"
@@ -131,29 +128,35 @@ def evaluate(
 
 
 @app.command()
-@_user_errors
+@command()
 def report(params: Path = ParamsOpt) -> None:
     """Write the paper tables with our figures beside them."""
     from pipeline.stages.report import report as run
 
-    for out in run(load_params(params)):
+    p = load_params(params)
+    with stage_lock("report"):
+        written = run(p)
+    for out in written:
         typer.echo(f"wrote {out}")
 
 
 @app.command()
-@_user_errors
+@command()
 def build(
     models: list[str] = typer.Argument(None, help="analytic_models entries (default: all)"), params: Path = ParamsOpt
 ) -> None:
     """Build the analytic peers' model files from their datasets' reference frames (analytic_models), all or none."""
     from pipeline.stages.build import build as run
 
-    for model, m in run(load_params(params), models or None).items():
+    p = load_params(params)
+    with stage_lock(*(f"train@{m}" for m in models or p.analytic_models)):
+        built = run(p, models or None)
+    for model, m in built.items():
         typer.echo(f"{model}: {m['controller']} controller built from its dataset's reference frame")
 
 
 @app.command()
-@_user_errors
+@command()
 def bounds(
     names: list[str] = typer.Argument(None, help="bounds entries (default: all)"), params: Path = ParamsOpt
 ) -> None:
@@ -163,7 +166,7 @@ def bounds(
     from pipeline.stages.bounds import bounds as run
 
     p = load_params(params)
-    with outputs() as out:
+    with stage_lock(*(f"bounds@{n}" for n in names or p.bounds)), outputs() as out:
         for name in names or sorted(p.bounds):
             m = run(p, name, out)
             rows = (*((f"CRLB {k}", v) for k, v in m["crlb"].items()), ("servo floor", m["servo_floor"]))
@@ -172,7 +175,7 @@ def bounds(
 
 
 @app.command()
-@_user_errors
+@command()
 def domain(
     names: list[str] = typer.Argument(None, help="convergence_domains entries (default: all)"),
     params: Path = ParamsOpt,
@@ -183,7 +186,7 @@ def domain(
     from pipeline.stages.domain import domain as run
 
     p = load_params(params)
-    with outputs() as out:
+    with stage_lock(*(f"domain@{n}" for n in names or p.convergence_domains)), outputs() as out:
         for name in names or sorted(p.convergence_domains):
             m = run(p, name, progress=progress, out=out)
             for experiment, e in m["experiments"].items():
@@ -192,7 +195,7 @@ def domain(
 
 
 @app.command()
-@_user_errors
+@command()
 def figures(
     experiments: list[str] = typer.Argument(None, help="experiments (default: all)"), params: Path = ParamsOpt
 ) -> None:
@@ -202,16 +205,17 @@ def figures(
     from pipeline.figures import write_domain_figures, write_figures, write_learning_curves
 
     p = load_params(params)
-    for out in write_figures(p, experiments or None):
-        typer.echo(f"wrote {out}")
-    if not experiments:
-        typer.echo(f"wrote {write_learning_curves(p)}")
-        for out in write_domain_figures(p):
+    with stage_lock("figures"):  # docs/images and its manifest
+        for out in write_figures(p, experiments or None):
             typer.echo(f"wrote {out}")
+        if not experiments:
+            typer.echo(f"wrote {write_learning_curves(p)}")
+            for out in write_domain_figures(p):
+                typer.echo(f"wrote {out}")
 
 
 @app.command("acquisition-rrd")
-@_user_errors
+@command()
 def acquisition_rrd(
     dataset: str,
     params: Path = ParamsOpt,
@@ -220,11 +224,14 @@ def acquisition_rrd(
     """Write DATASET's acquisition as a Rerun recording (grey images, camera models, sampled rig poses)."""
     from pipeline.viz.acquisition import write_acquisition_rrd
 
-    typer.echo(f"wrote {write_acquisition_rrd(load_params(params), dataset, out)}")
+    p = load_params(params)
+    with stage_lock(f"acquisition-rrd@{dataset}"):
+        written = write_acquisition_rrd(p, dataset, out)
+    typer.echo(f"wrote {written}")
 
 
 @app.command()
-@_user_errors
+@command()
 def screenshot(
     rrd: Path = typer.Argument(..., help="a Rerun file (.rrd, .mcap)"),
     out: Path = typer.Argument(..., help="the PNG to write"),
@@ -241,16 +248,24 @@ def screenshot(
     from pipeline.viz.screenshot import screenshot as shoot
 
     stages = images.producing_stages(rrd) if out.parent.resolve() == images.IMAGES_DIR.resolve() else None
-    shown = shoot(rrd, out, recording=recording, at=at, catalogue=catalogue)
-    if stages is not None:  # a docs image: noted in the manifest with what it shows
-        command = " ".join(
-            ["python -m pipeline screenshot", str(rrd), str(out)]
-            + ([f"--recording {recording}"] if recording else [])
-            + ([f"--at {at}"] if at is not None else [])
-            + (["--catalogue"] if catalogue else [])
-        )
-        images.record(out, command, stages, ["pipeline/viz/screenshot.py"])
+    with stage_lock("figures" if stages is not None else "screenshot"):
+        shown = shoot(rrd, out, recording=recording, at=at, catalogue=catalogue)
+        if stages is not None:  # a docs image: noted in the manifest with what it shows
+            _record(rrd, out, recording, at, catalogue, stages)
     typer.echo(f"wrote {out} ({shown})")
+
+
+def _record(rrd: Path, out: Path, recording: str | None, at: int | None, catalogue: bool, stages: list[str]) -> None:
+    """Note a docs image in the manifest with the command that made it and what it shows."""
+    from pipeline import images
+
+    line = " ".join(
+        ["python -m pipeline screenshot", str(rrd), str(out)]
+        + ([f"--recording {recording}"] if recording else [])
+        + ([f"--at {at}"] if at is not None else [])
+        + (["--catalogue"] if catalogue else [])
+    )
+    images.record(out, line, stages, ["pipeline/viz/screenshot.py"])
 
 
 ablations_app = typer.Typer(
@@ -262,7 +277,7 @@ OnlyOpt = typer.Option(None, "--only", help="run only this ablation (repeatable)
 
 
 @ablations_app.command("run")
-@_user_errors
+@command(isolate=False)
 def ablations_run(
     jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="experiments run in parallel (dvc queue start -j)"),
     rerun: bool = typer.Option(False, "--rerun", help="run every variant again, even one already stored for HEAD"),
@@ -271,28 +286,30 @@ def ablations_run(
     definitions: Path = DefinitionsOpt,
 ) -> None:
     """dvc repro, queue every ablation variant (dvc exp run --queue -S …), run the queue, write the report."""
-    from pipeline.ablations import command
+    from pipeline.ablations import command as ablations
 
     if dry_run:
-        command.dry_run(definitions, only, echo=typer.echo)
+        ablations.dry_run(definitions, only, echo=typer.echo)
     else:
-        command.run(definitions, jobs=jobs, rerun=rerun, only=only, echo=typer.echo)
+        with stage_lock("ablations"):
+            ablations.run(definitions, jobs=jobs, rerun=rerun, only=only, echo=typer.echo)
 
 
 @ablations_app.command("report")
-@_user_errors
+@command(isolate=False)
 def ablations_report(
     definitions: Path = DefinitionsOpt,
     rev: str = typer.Option(None, "--rev", help="baseline commit the experiments ran from (default: HEAD)"),
 ) -> None:
     """Write data/tables/ablations.md and docs/images/ablations_*.png from the stored experiments."""
-    from pipeline.ablations import command
+    from pipeline.ablations import command as ablations
 
-    command.report(definitions, echo=typer.echo, rev=rev)
+    with stage_lock("ablations"):
+        ablations.report(definitions, echo=typer.echo, rev=rev)
 
 
 def main() -> None:  # pragma: no cover
-    app(prog_name="pipeline")
+    app(prog_name="python -m pipeline")
 
 
 if __name__ == "__main__":  # pragma: no cover

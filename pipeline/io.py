@@ -3,8 +3,10 @@
 - Every output is written to a temporary file *beside* its target (``.<name>.<random>.tmp``)
   and renamed over it only once complete; on any error (an exception, Ctrl-C, a SIGTERM from
   ``dvc`` or a timeout) the temporary file is removed and the old target, if any, is kept.
-- A run that was killed outright (SIGKILL) cannot clean up: its temporaries are swept by the
-  next write of the same target.
+- A temporary's name says which run owns it (``.<name>.<pid>-<start>.<random>.tmp``,
+  :func:`pipeline.runs.run_id`). A run that was killed outright (SIGKILL) cannot clean up: its
+  temporaries are swept by the next write of the same target, once their owner is gone; a
+  concurrent run's are left alone.
 - :func:`outputs` makes a stage's outputs one transaction: every file is staged first, and
   only when all are written are they renamed into place, so a failure on the third file
   leaves the first two untouched too.
@@ -26,6 +28,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from pipeline.errors import OutputError
+from pipeline.runs import owner_alive, run_id
 
 
 def _umask() -> int:
@@ -38,11 +41,17 @@ def _failed(path: Path, err: OSError) -> OutputError:
     return OutputError(f"{path}: cannot be written ({err.strerror or type(err).__name__})")
 
 
-_SWEPT: set[Path] = set()  # targets swept by this process: its own temporaries are not stale
+_SWEPT: set[Path] = set()  # targets swept by this process (once is enough: owners do not come back)
+
+
+def _owner(temporary: str, target: str) -> str:
+    """The run id in a temporary's name (``.<target>.<run>.<random><suffix>``; '' if none)."""
+    return temporary[len(target) + 2 :].split(".", 1)[0]
 
 
 def sweep_stale_temporaries(path: Path) -> None:
-    """Remove what an earlier, killed write of ``path`` left beside it (once per process and target)."""
+    """Remove what earlier, killed writes of ``path`` left beside it: the temporaries whose owner
+    is gone (once per process and target). A running stage's temporaries stay."""
     key = path.resolve()
     if key in _SWEPT:
         return
@@ -51,7 +60,7 @@ def sweep_stale_temporaries(path: Path) -> None:
     if not parent.is_dir():
         return
     for stale in parent.glob(f".{path.name}.*"):
-        if stale.suffix in (".tmp", ".old", ".parts"):
+        if stale.suffix in (".tmp", ".old", ".parts") and not owner_alive(_owner(stale.name, path.name)):
             if stale.is_dir() and not stale.is_symlink():
                 shutil.rmtree(stale, ignore_errors=True)
             else:
@@ -64,10 +73,10 @@ def temporary_beside(path: Path, suffix: str = ".tmp", directory: bool = False) 
         path.parent.mkdir(parents=True, exist_ok=True)
         sweep_stale_temporaries(path)
         if directory:
-            tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent))
+            tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.{run_id()}.", suffix=suffix, dir=path.parent))
             os.chmod(tmp, 0o777 & ~_umask())
         else:
-            fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+            fd, name = tempfile.mkstemp(prefix=f".{path.name}.{run_id()}.", suffix=suffix, dir=path.parent)
             os.close(fd)
             tmp = Path(name)
             os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary files
