@@ -30,6 +30,7 @@ from pipeline.camera import CameraConfig, SensorConfig
 from pipeline.controllers import CONTROLLERS
 from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor, settings_key
 from pipeline.errors import ParamsError
+from pipeline.files import check_tree
 from pipeline.perturbations import UNPERTURBED, PerturbationConfig
 from pipeline.robots import RobotConfig
 from pipeline.scenes import SCENES, defect_kinds, lit, settings_union
@@ -585,35 +586,8 @@ def read_yaml(path: Path, what: str = "params file") -> Any:
         raise ParamsError(f"{path}: not valid YAML: {problem}") from None
     except RecursionError:
         raise ParamsError(f"{path}: not valid YAML: nested too deeply") from None
-    _check_plain(data, path)
+    check_tree(data, path, ParamsError)
     return data
-
-
-MAX_YAML_DEPTH = 64  # nesting levels: params.yaml has 6
-MAX_YAML_VALUES = 1_000_000  # values, counting each use of an alias: params.yaml has about 2 000
-
-
-def _check_plain(data: Any, path: Path) -> None:
-    """Refuse YAML that is no plain tree: an alias that refers to itself (``a: &x [*x]``), aliases
-    that expand to more than ``MAX_YAML_VALUES`` values (a "billion laughs"), or nesting beyond
-    ``MAX_YAML_DEPTH``. Each names where it happens."""
-    stack: list[tuple[Any, tuple[str, ...], frozenset[int]]] = [(data, (), frozenset())]
-    count = 0
-    while stack:
-        node, where, above = stack.pop()
-        count += 1
-        key = ".".join(where) or "<top level>"
-        if count > MAX_YAML_VALUES:
-            raise ParamsError(f"{path}: its aliases expand to more than {MAX_YAML_VALUES:,} values (at {key})")
-        if not isinstance(node, (dict, list)):
-            continue
-        if id(node) in above:
-            raise ParamsError(f"{path}: {key}: a YAML alias that refers to itself (a value cannot contain itself)")
-        if len(where) >= MAX_YAML_DEPTH:
-            raise ParamsError(f"{path}: {key}: nested deeper than {MAX_YAML_DEPTH} levels")
-        inner = above | {id(node)}
-        items = node.items() if isinstance(node, dict) else enumerate(node)
-        stack.extend((v, (*where, str(k)), inner) for k, v in items)
 
 
 def load_params(path: Path | str = DEFAULT_PARAMS) -> Params:

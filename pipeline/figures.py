@@ -19,6 +19,7 @@ import numpy as np
 from pipeline import images, paths, runner
 from pipeline.config import Params
 from pipeline.errors import PipelineError
+from pipeline.files import Named, interpreting, read_json
 from pipeline.io import write_bytes
 from pipeline.marks import Circles, Crosses, Dots, Polyline
 from pipeline.robots import robot_from_params
@@ -126,9 +127,10 @@ def learning_curves_figure(params: Params) -> bytes:
         path = paths.learning_curve(model)
         if not path.is_file():
             raise PipelineError(f"{path}: not found (run train first: dvc repro train@{model})")
-        curve = pl.read_csv(path)
-        for column, style in (("train_rms", "-"), ("validation_rms", "--"), ("test_rms", ":")):
-            ax.plot(curve["epoch"], curve[column], style, label=column.removesuffix("_rms"))
+        with interpreting(path, f"train it again: dvc repro train@{model}", also=(pl.exceptions.PolarsError,)):
+            curve = pl.read_csv(path)
+            for column, style in (("train_rms", "-"), ("validation_rms", "--"), ("test_rms", ":")):
+                ax.plot(curve["epoch"], curve[column].cast(pl.Float64), style, label=column.removesuffix("_rms"))
         ax.set_yscale("log")
         ax.set_title(f"{model} ({params.models[model].descriptor}, {params.models[model].optimizer})", fontsize=9)
         ax.set_xlabel("epoch")
@@ -191,15 +193,14 @@ def domain_figure(result: dict) -> bytes:
 
 def write_domain_figures(params: Params) -> list[Path]:
     """``docs/images/convergence_domain_<name>.png`` for each ``convergence_domains`` entry."""
-    import json
-
     written = []
     for name in params.convergence_domains:
         path = paths.domain_metrics(name)
-        if not path.is_file():
-            raise PipelineError(f"{path}: not found (run dvc repro domain)")
+        rerun = "run dvc repro domain"
         out = OUT_DIR / f"convergence_domain_{name}.png"
-        write_bytes(out, domain_figure(json.loads(path.read_text())))
+        with interpreting(path, rerun):
+            png = domain_figure(Named(read_json(path, rerun), path, rerun))
+        write_bytes(out, png)
         images.record(out, "python -m pipeline figures", ["domain"], ["pipeline/figures.py"])
         written.append(out)
     return written

@@ -79,14 +79,102 @@ def validated(
 
 @contextmanager
 def interpreting(
-    path: Path | str, rerun: str | None = None, error: type[PipelineError] = PipelineError
+    path: Path | str,
+    rerun: str | None = None,
+    error: type[PipelineError] = PipelineError,
+    also: tuple[type[Exception], ...] = (),
 ) -> Iterator[None]:
-    """Name ``path`` in whatever goes wrong while its content is taken apart in the block."""
+    """Name ``path`` in whatever goes wrong while its content is taken apart in the block
+    (``also``: a reading library's own errors, e.g. polars')."""
     try:
         yield
     except PipelineError:
         raise
     except KeyError as err:
         raise error(f"{path}: missing key {err.args[0]!r}{_hint(rerun)}") from None
-    except (IndexError, TypeError, ValueError) as err:
-        raise error(f"{path}: unexpected content ({type(err).__name__}: {err}){_hint(rerun)}") from None
+    except (IndexError, TypeError, ValueError, *also) as err:
+        text = " ".join(str(err).split())[:300]
+        raise error(f"{path}: unexpected content ({type(err).__name__}: {text}){_hint(rerun)}") from None
+
+
+class Named(dict):
+    """A JSON object read from ``path`` whose missing keys are named: ``m["ratios"]["1"]``
+    raises a PipelineError ``<path>: missing key ratios.1`` (nested objects and lists too), for
+    readers that take a file apart key by key (the report, the figures)."""
+
+    def __init__(self, data: dict, path: Path | str, rerun: str | None = None, where: str = "") -> None:
+        super().__init__(data)
+        self._path, self._rerun, self._where = path, rerun, where
+
+    def _wrap(self, key: Any, value: Any) -> Any:
+        where = f"{self._where}.{key}" if self._where else str(key)
+        if isinstance(value, dict):
+            return Named(value, self._path, self._rerun, where)
+        if isinstance(value, list):
+            return NamedList(value, self._path, self._rerun, where)
+        return value
+
+    def __getitem__(self, key: Any) -> Any:
+        try:
+            value = super().__getitem__(key)
+        except KeyError:
+            where = f"{self._where}.{key}" if self._where else str(key)
+            raise PipelineError(f"{self._path}: missing key {where}{_hint(self._rerun)}") from None
+        return self._wrap(key, value)
+
+    def get(self, key: Any, default: Any = None) -> Any:
+        return self[key] if key in self else default
+
+    def items(self):  # type: ignore[override]
+        return [(k, self._wrap(k, v)) for k, v in super().items()]
+
+    def values(self):  # type: ignore[override]
+        return [self._wrap(k, v) for k, v in super().items()]
+
+
+class NamedList(list):
+    """A JSON array of a :class:`Named` object: its items' keys are named too."""
+
+    def __init__(self, data: list, path: Path | str, rerun: str | None, where: str) -> None:
+        super().__init__(data)
+        self._path, self._rerun, self._where = path, rerun, where
+
+    def _wrap(self, i: int, value: Any) -> Any:
+        return Named._wrap(self, i, value)  # type: ignore[arg-type]
+
+    def __getitem__(self, i: Any) -> Any:
+        try:
+            value = super().__getitem__(i)
+        except IndexError:
+            raise PipelineError(f"{self._path}: {self._where} has no item {i}{_hint(self._rerun)}") from None
+        return value if isinstance(i, slice) else self._wrap(i, value)
+
+    def __iter__(self):
+        return (self._wrap(i, v) for i, v in enumerate(super().__iter__()))
+
+
+MAX_YAML_DEPTH = 64  # nesting levels: params.yaml has 6
+MAX_YAML_VALUES = 1_000_000  # values, counting each use of an alias: params.yaml has about 2 000
+
+
+def check_tree(data: Any, path: Path | str, error: type[PipelineError] = PipelineError) -> None:
+    """Refuse parsed YAML (or JSON) that is no plain tree: an alias that refers to itself (``a: &x [*x]``), aliases
+    that expand to more than ``MAX_YAML_VALUES`` values (a "billion laughs"), or nesting beyond
+    ``MAX_YAML_DEPTH``. Each names where it happens."""
+    stack: list[tuple[Any, tuple[str, ...], frozenset[int]]] = [(data, (), frozenset())]
+    count = 0
+    while stack:
+        node, where, above = stack.pop()
+        count += 1
+        key = ".".join(where) or "<top level>"
+        if count > MAX_YAML_VALUES:
+            raise error(f"{path}: its aliases expand to more than {MAX_YAML_VALUES:,} values (at {key})")
+        if not isinstance(node, (dict, list)):
+            continue
+        if id(node) in above:
+            raise error(f"{path}: {key}: a YAML alias that refers to itself (a value cannot contain itself)")
+        if len(where) >= MAX_YAML_DEPTH:
+            raise error(f"{path}: {key}: nested deeper than {MAX_YAML_DEPTH} levels")
+        inner = above | {id(node)}
+        items = node.items() if isinstance(node, dict) else enumerate(node)
+        stack.extend((v, (*where, str(k)), inner) for k, v in items)

@@ -24,6 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from pipeline.config import Params, parse_params
 from pipeline.errors import AblationError, ParamsError
+from pipeline.files import check_tree
 
 DEFAULT_DEFINITIONS = Path("ablations.yaml")
 BASELINE = "baseline"  # the metrics at HEAD, the reference every ablation may compare with
@@ -218,6 +219,7 @@ def load_definitions(path: Path | str = DEFAULT_DEFINITIONS) -> Definitions:
         raise AblationError(f"{path}: ablation definitions not found") from None
     except yaml.YAMLError as err:
         raise AblationError(f"{path}: not valid YAML: {err}") from None
+    check_tree(data, path, AblationError)  # an alias that refers to itself, say
     return parse_definitions(data, path)
 
 
@@ -353,6 +355,8 @@ def build_plan(defs: Definitions, params_data: dict, params: Params, path: Path 
                         f"for experiment {ab.experiment} ({exp_cfg.paper_table}, {exp_cfg.scene})"
                     )
     for p_name, plot in defs.plots.items():
+        if not _NAME.match(p_name):
+            problems.append(f"{path}: plots.{p_name}: name must match {_NAME.pattern} (it names a file)")
         for a_name, xs in plot.series.items():
             if a_name not in defs.ablations:
                 problems.append(f"{path}: plots.{p_name}.series.{a_name}: no such ablation")

@@ -16,7 +16,6 @@ the floor that the robot's repeatability and the images set at the experiment's 
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -24,7 +23,7 @@ from typing import Any
 from pipeline import paper, paths
 from pipeline.config import Params
 from pipeline.controllers import stage_label
-from pipeline.errors import PipelineError
+from pipeline.files import Named, interpreting, read_json
 from pipeline.geometry import AXES
 from pipeline.io import outputs
 
@@ -32,12 +31,8 @@ AXIS_LABELS = {"tx": "Tx (mm)", "ty": "Ty (mm)", "tz": "Tz (mm)", "rx": "Rx (deg
 
 
 def _load(path: Path) -> dict:
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise PipelineError(f"{path}: not found (run its stage first: dvc repro)") from None
-    except ValueError as err:
-        raise PipelineError(f"{path}: not valid JSON ({err})") from None
+    """A stage's metrics; a missing key is named with the file when the report reaches it."""
+    return Named(read_json(path, "run its stage first: dvc repro"), path, "run its stage again: dvc repro")
 
 
 def _fmt(x: float | None, digits: int = 2) -> str:
@@ -330,9 +325,13 @@ def report(params: Params) -> list[Path]:
         if run.exp.paper_table:
             groups.setdefault(run.exp.paper_table, []).append(run)
     texts: dict[Path, str] = {}
-    for table, members in groups.items():
-        texts[paths.table(table)] = table1(params, members) if table == "table1" else axis_table(params, table, members)
-    texts[paths.table("controllers")] = controllers_table(list(runs.values()))
+    # a value of the wrong kind (a string for a number, say) in one of the metrics they read
+    with interpreting("data/metrics/evaluate/*.json", "run evaluate again: dvc repro"):
+        for table, members in groups.items():
+            texts[paths.table(table)] = (
+                table1(params, members) if table == "table1" else axis_table(params, table, members)
+            )
+        texts[paths.table("controllers")] = controllers_table(list(runs.values()))
     with outputs() as out:
         for path, text in texts.items():
             out.write_text(path, text)
