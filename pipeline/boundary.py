@@ -118,21 +118,23 @@ def command(isolate: bool = True) -> Callable[[Callable], Callable]:
         @wraps(fn)
         def run(*args: Any, **kwargs: Any) -> Any:
             signal.signal(signal.SIGTERM, _terminate)
-            if _ENTRY and isolate:
-                from pipeline import runs
-
-                runs.enter()
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("default")
                 try:
+                    if _ENTRY and isolate:
+                        from pipeline import runs
+
+                        runs.enter()
                     result = fn(*args, **kwargs)
                 except (typer.Exit, typer.TyperException):
                     raise  # the command line's own: an exit status, a usage error
                 except PipelineError as err:
                     message = _one_line(err)
                 except OSError as err:  # a file that cannot be read or written: name it
-                    where = err.filename or "input/output"
-                    message = f"{where}: {err.strerror or type(err).__name__}"
+                    if err.filename is not None:
+                        message = f"{err.filename}: {err.strerror or type(err).__name__}"
+                    else:
+                        message = f"{type(err).__name__}: {_one_line(err) or 'input/output error'}"
                 except MemoryError:
                     message = "out of memory (a count or size in params too large for this machine?)"
                 except KeyboardInterrupt:
@@ -143,7 +145,9 @@ def command(isolate: bool = True) -> Callable[[Callable], Callable]:
                         name = signal.Signals(err.code - 128).name if err.code - 128 in signal.valid_signals() else ""
                         typer.echo(f"error: `{_what(fn)}` stopped by {name or err.code}; no output written", err=True)
                     raise
-                except Exception as err:
+                except BaseException as err:  # any other: a bug (a Rust panic is no Exception)
+                    if isinstance(err, GeneratorExit):
+                        raise
                     message = _bug(fn, err, caught)
                 else:
                     for w in caught:  # nothing failed: the warnings are worth seeing
@@ -152,6 +156,7 @@ def command(isolate: bool = True) -> Callable[[Callable], Callable]:
             typer.echo(f"error: {message}", err=True)
             raise typer.Exit(2)
 
+        run.inside_boundary = True  # type: ignore[attr-defined]  (tests/test_faults.py checks every command)
         return run
 
     return wrap

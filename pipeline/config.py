@@ -41,7 +41,7 @@ DEFAULT_PARAMS = Path("params.yaml")
 
 CameraName = Literal["left", "right"]
 
-MIN_FIT_SAMPLES = 10  # training samples a network is fitted on, at least (pipeline/training.py)
+MIN_FIT_SAMPLES = 2  # training samples a network is fitted on, at least (pipeline/training.py)
 MAX_RIG_OFFSET_MM = 5000.0  # imports.<name>.rig_in_tool.translation_mm, per axis
 
 SceneConfig = settings_union()

@@ -18,13 +18,14 @@ camera (what the servo needs to compute the same descriptor on a live image).
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
 import polars as pl
 from pydantic import BaseModel, ConfigDict, Field
 
 from pipeline.errors import ModelError, PipelineError
-from pipeline.files import read_json, validated
+from pipeline.files import control_flow, read_json, validated
 from pipeline.geometry import AXES
 
 LABEL_COLUMNS = ("sample", "split", *AXES, "error")
@@ -45,12 +46,15 @@ SPLITS = ("reference", "reference_repeat", "train", "test")
 class _Lenient(BaseModel):
     """What a reader relies on in a file the pipeline wrote; other keys are left alone."""
 
-    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False, strict=True)
+
+
+DescriptorValue = Annotated[float, Field(ge=-1e9, le=1e9)]  # px, grey levels, normalised moments: far below
 
 
 class CameraReference(_Lenient):
     state: dict
-    values: list[float] = Field(min_length=1)
+    values: list[DescriptorValue] = Field(min_length=1)
 
 
 class DescriptorSettingsRecord(_Lenient):
@@ -90,7 +94,9 @@ def read_features(path: Path, splits: dict[str, int] | None = None, said_by: str
         raise PipelineError(f"{path}: feature table not found (run featurize first)")
     try:
         table = pl.read_parquet(path)
-    except Exception as err:
+    except BaseException as err:  # polars' errors, and its panics on some corrupt files
+        if control_flow(err):
+            raise
         raise PipelineError(f"{path}: not a readable parquet file ({' '.join(str(err).split())[:300]})") from None
     missing = [c for c in LABEL_COLUMNS if c not in table.columns]
     if missing:

@@ -28,6 +28,16 @@ from pipeline.errors import PipelineError
 M = TypeVar("M", bound=BaseModel)
 
 
+def control_flow(err: BaseException) -> bool:
+    """Whether ``err`` is Ctrl-C, an exit or a generator's close, which no reader may swallow.
+
+    Readers catch ``BaseException`` and then re-raise these: a Rust library's panic (polars',
+    safetensors', through pyo3: ``PanicException``) is a ``BaseException`` but no ``Exception``,
+    and a file can provoke one.
+    """
+    return isinstance(err, (KeyboardInterrupt, SystemExit, GeneratorExit))
+
+
 def _no_constant(name: str) -> float:
     raise ValueError(f"{name} is not a JSON number")
 

@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from safetensors.numpy import load_file, save
 
 from pipeline.errors import ModelError
-from pipeline.files import read_json, validated
+from pipeline.files import control_flow, read_json, validated
 from pipeline.io import Outputs
 
 FORMAT = "pipeline-mlp/2"
@@ -41,10 +41,11 @@ FORMAT = "pipeline-mlp/2"
 
 
 class _Record(BaseModel):
-    model_config = ConfigDict(extra="allow", allow_inf_nan=False, frozen=True)
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False, frozen=True, strict=True)
 
 
-Axes6 = Annotated[list[float], Field(min_length=6, max_length=6)]  # tx ty tz (mm) rx ry rz (deg)
+Bounded = Annotated[float, Field(ge=-1e9, le=1e9)]  # a descriptor value, an error (mm, deg): far below
+Axes6 = Annotated[list[Bounded], Field(min_length=6, max_length=6)]  # tx ty tz (mm) rx ry rz (deg)
 Coordinate = Annotated[float, Field(ge=-1e6, le=1e6)]  # mm
 
 
@@ -81,12 +82,12 @@ class MemberRecord(_Record):
 
 
 class DomainRecord(_Record):
-    nearest_distance_q99: float = Field(ge=0)
+    nearest_distance_q99: float = Field(ge=0, le=1e9)
 
 
 class CameraReferenceRecord(_Record):
     state: dict
-    values: list[float] = Field(min_length=1)
+    values: list[Bounded] = Field(min_length=1)
 
 
 class NetworkRecord(_Record):
@@ -99,7 +100,7 @@ class NetworkRecord(_Record):
     members: list[MemberRecord] | None = None
     cameras: list[Literal["left", "right"]] | None = None
     reference: dict[str, CameraReferenceRecord] | None = None
-    spread_q99: Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=6, max_length=6)] | None = None
+    spread_q99: Annotated[list[Annotated[float, Field(ge=0, le=1e9)]], Field(min_length=6, max_length=6)] | None = None
     domain: DomainRecord | None = None
 
     def consistent(self) -> str | None:
@@ -114,11 +115,22 @@ class NetworkRecord(_Record):
         return None
 
 
+MAX_TENSOR_VALUE = 1e30  # no trained weight or normalisation comes near; products of two stay finite
+
+
 def check_finite(tensors: dict[str, np.ndarray], path: Path) -> None:
-    """Every float tensor of a model file is finite (a NaN weight turns every estimate into NaN)."""
+    """Every float tensor of a model file is finite and below ``MAX_TENSOR_VALUE`` (a NaN weight
+    turns every estimate into NaN; a huge one overflows the forward pass), every normalisation
+    std positive."""
     for key, a in tensors.items():
-        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+        if a.dtype.kind != "f":
+            continue
+        if not np.all(np.isfinite(a)):
             raise ModelError(f"{path}: {key} has non-finite values; retrain the model")
+        if a.size and np.abs(a).max() > MAX_TENSOR_VALUE:
+            raise ModelError(f"{path}: {key} has values beyond {MAX_TENSOR_VALUE:g}; retrain the model")
+        if key.endswith("_std") and np.any(a <= 0):
+            raise ModelError(f"{path}: {key} is not positive everywhere; retrain the model")
 
 
 # The hidden layers' activations (the output layer is linear), in numpy: the servo's forward
@@ -333,7 +345,9 @@ class PoseRegressor:
             raise ModelError(f"{meta_path}: {problem}; retrain the model")
         try:
             tensors = load_file(str(weights_path))
-        except Exception as err:
+        except BaseException as err:  # its errors, and its panics on some corrupt files
+            if control_flow(err):
+                raise
             raise ModelError(f"{weights_path}: not a readable safetensors file ({err})") from None
         check_finite(tensors, weights_path)
         try:
@@ -354,9 +368,6 @@ class PoseRegressor:
                 raise ValueError(f"unexpected tensors {extra[:4]}")
         except (KeyError, TypeError, ValueError) as err:
             raise ModelError(f"{prefix}: model files do not match each other ({err})") from None
-        for n in networks:
-            if np.any(n.input_std <= 0) or np.any(n.output_std <= 0):
-                raise ModelError(f"{weights_path}: a normalisation std is not positive; retrain the model")
         refs = {k.split(".", 1)[1]: v for k, v in tensors.items() if k.startswith("reference_image.")}
         for cam, img in refs.items():
             if img.dtype != np.uint8 or img.ndim != 2:

@@ -5,7 +5,7 @@
   file beside an output, its temporary directory) says who owns it, and :func:`owner_alive`
   tells whether the owner still runs. A worker process works for its stage: it inherits the
   stage's id (``PIPELINE_RUN_ID``).
-- **A run's temporary directory**, ``<tmp>/pipeline-run-<id>/`` (:func:`enter`), is the
+- **A run's temporary directory**, ``<tmp>/pipeline-<id>/`` (:func:`enter`), is the
   ``TMPDIR`` of the command and every process it starts: the worker pools' ``pymp-*``
   folders and torch's ``torchinductor_<user>`` cache go there. It is removed when the command
   ends, however it ends (an error, Ctrl-C, SIGTERM); one left by a run killed outright
@@ -31,9 +31,13 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from pipeline.errors import BusyError
+from pipeline.errors import BusyError, OutputError
 
-RUN_PREFIX = "pipeline-run-"
+RUN_PREFIX = "pipeline-"
+# A fork server listens on <run dir>/pymp-xxxxxxxx/listener-xxxxxxxx, and a Unix socket's path
+# has at most 107 bytes: under a longer temporary directory the run's goes to /tmp instead.
+SOCKET_ROOM = len("/pymp-xxxxxxxx/listener-xxxxxxxx")
+MAX_SOCKET_PATH = 107
 LOCK_DIR = Path(".pipeline/locks")
 _RUN_ID = re.compile(r"^(\d+)-(\d+)$")
 
@@ -94,7 +98,8 @@ def sweep_stale_runs(tmp: Path) -> None:
     except OSError:
         return
     for entry in entries:
-        if entry.name.startswith(RUN_PREFIX) and not owner_alive(entry.name[len(RUN_PREFIX) :]):
+        owner = entry.name[len(RUN_PREFIX) :]
+        if entry.name.startswith(RUN_PREFIX) and _RUN_ID.match(owner) and not owner_alive(owner):
             shutil.rmtree(entry.path, ignore_errors=True)
 
 
@@ -111,9 +116,17 @@ def enter() -> Path:
     import multiprocessing.util
 
     tmp = Path(tempfile.gettempdir())
-    sweep_stale_runs(tmp)
     own = tmp / f"{RUN_PREFIX}{run_id()}"
-    own.mkdir(mode=0o700, exist_ok=True)
+    if len(str(own)) + SOCKET_ROOM > MAX_SOCKET_PATH and os.access("/tmp", os.W_OK):
+        tmp = Path("/tmp")
+        own = tmp / f"{RUN_PREFIX}{run_id()}"
+    sweep_stale_runs(tmp)
+    try:
+        own.mkdir(mode=0o700, exist_ok=True)
+    except OSError as err:
+        raise OutputError(
+            f"{own}: the run's temporary directory cannot be made ({err.strerror}); check TMPDIR"
+        ) from None
     os.environ["PIPELINE_RUN_ID"] = run_id()
     for var in ("TMPDIR", "TEMP", "TMP"):
         os.environ[var] = str(own)

@@ -23,7 +23,7 @@ from safetensors.numpy import load_file, save
 from pipeline import paths
 from pipeline.dataset import read_reference
 from pipeline.errors import ModelError, PipelineError
-from pipeline.files import read_json
+from pipeline.files import control_flow, read_json
 from pipeline.io import Outputs
 from pipeline.model import check_finite
 
@@ -93,7 +93,9 @@ def load_controller_files(prefix: Path) -> tuple[dict[str, Any], dict[str, np.nd
     info = read_json(meta, "rebuild the model (dvc repro build)", ModelError)
     try:
         tensors = load_file(str(weights))
-    except Exception as err:
+    except BaseException as err:  # its errors, and its panics on some corrupt files
+        if control_flow(err):
+            raise
         raise ModelError(f"{weights}: not a readable safetensors file ({err})") from None
     check_finite(tensors, weights)
     return info, tensors
