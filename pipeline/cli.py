@@ -57,7 +57,7 @@ def featurize(
     params: Path = ParamsOpt,
     progress: bool = ProgressOpt,
     workers: int = typer.Option(
-        0, "--workers", "-j", min=0, help="processes computing descriptors (0: one a core): the same tables"
+        0, "--workers", "-j", min=0, max=256, help="processes computing descriptors (0: one a core): the same tables"
     ),
 ) -> None:
     """Compute the descriptor tables of DATASET's recording."""
@@ -102,7 +102,7 @@ def evaluate(
         "rerun+http://127.0.0.1:9876/proxy (implies --live)",
     ),
     workers: int = typer.Option(
-        0, "--workers", "-j", min=0, help="processes running trials (0: one a core); the results are the same"
+        0, "--workers", "-j", min=0, max=256, help="processes running trials (0: one a core); the results are the same"
     ),
 ) -> None:
     """Run the servo trials of EXPERIMENT."""
@@ -239,7 +239,7 @@ def screenshot(
         None, "--recording", help="recording id, e.g. table4-ratio1-trial000 (default: the one the viewer opens)"
     ),
     at: int = typer.Option(
-        None, "--at", help="put the time cursor here: a move of a trial, a sample of an acquisition"
+        None, "--at", min=0, max=10**9, help="put the time cursor here: a move of a trial, a sample of an acquisition"
     ),
     catalogue: bool = typer.Option(False, "--catalogue", help="show the catalogue of the file's recordings"),
 ) -> None:
@@ -279,7 +279,7 @@ OnlyOpt = typer.Option(None, "--only", help="run only this ablation (repeatable)
 @ablations_app.command("run")
 @command(isolate=False)
 def ablations_run(
-    jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="experiments run in parallel (dvc queue start -j)"),
+    jobs: int = typer.Option(1, "--jobs", "-j", min=1, max=64, help="experiments run in parallel (dvc queue start -j)"),
     rerun: bool = typer.Option(False, "--rerun", help="run every variant again, even one already stored for HEAD"),
     only: list[str] = OnlyOpt,
     dry_run: bool = typer.Option(False, "--dry-run", help="print the dvc exp run commands, run nothing"),

@@ -75,7 +75,7 @@ class DatasetConfig(Section):
     translation_mm: float = Field(gt=0, le=1000)
     rotation_deg: float = Field(gt=0, le=45)
     rotation_center_mm: float = Field(ge=0, le=10_000)
-    descriptors: list[str] = Field(min_length=1)
+    descriptors: list[str] = Field(min_length=1, max_length=64)
     # Further captures about the reference after the reference image (split reference_repeat),
     # in mirrored pairs of small known moves (d, −d), d uniform within ±reference_jitter_*:
     # featurize averages their descriptors into the reference, and train stores the network's
@@ -146,7 +146,7 @@ class ImportConfig(Section):
     test_fraction: float = Field(0.2, gt=0, lt=1)
     seed: int = Field(0, ge=0, le=MAX_SEED)  # of the random train/test split
     scene: str | None = None  # what the camera looked at, if it is also a simulated scene
-    descriptors: list[str] = Field(min_length=1)
+    descriptors: list[str] = Field(min_length=1, max_length=64)
 
 
 # --------------------------------------------------------------------------- learning
@@ -177,7 +177,9 @@ class ExperimentConfig(Section):
     model: str
     scene: str
     paper_table: Literal["table1", "table2", "table3", "table4"] | None = None
-    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(default_factory=lambda: [1.0])
+    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(
+        default_factory=lambda: [1.0], min_length=1, max_length=100
+    )
     trials: int = Field(100, ge=1, le=100_000)
     seed: int = Field(0, ge=0, le=MAX_SEED)
     perturbation: str = Field(UNPERTURBED, min_length=1)  # perturbations.<name> the trials run under
@@ -243,8 +245,8 @@ class ConvergenceDomainConfig(Section):
     same ``seed``: the same start poses for every controller, its own servo settings.
     """
 
-    experiments: list[str] = Field(min_length=1)
-    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(min_length=1)
+    experiments: list[str] = Field(min_length=1, max_length=100)
+    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(min_length=1, max_length=100)
     trials: int = Field(40, ge=1, le=100_000)
     seed: int = Field(0, ge=0, le=MAX_SEED)
 
@@ -568,12 +570,19 @@ def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:
         raise ParamsError(_format_validation_error(path, err)) from None
 
 
+MAX_YAML_BYTES = 16 * 2**20  # params.yaml has 20 kB; dvc.lock 140 kB
+
+
 def read_yaml(path: Path, what: str = "params file") -> Any:
     """A YAML file as plain data, read as DVC reads params (ruamel.yaml, YAML 1.2, no duplicate keys)."""
     from ruamel.yaml import YAML
     from ruamel.yaml.error import YAMLError
 
     try:
+        if path.exists() and not path.is_file():  # a directory, a FIFO, /dev/zero: never read
+            raise ParamsError(f"{path}: {what} is not a regular file")
+        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:
+            raise ParamsError(f"{path}: {what} of {path.stat().st_size:,} bytes (at most {MAX_YAML_BYTES:,})")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ParamsError(f"{path}: {what} not found") from None

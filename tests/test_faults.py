@@ -132,11 +132,52 @@ def test_every_command_without_its_input_is_one_line(root, command):
         ["ablations", "frobnicate"],
         ["ablations", "run", "--jobs", "0"],
         ["screenshot", "a.rrd"],
+        ["featurize", "points4", "--workers", "100000"],
+        ["evaluate", "table1", "--workers", str(2**64)],
+        ["screenshot", "a.rrd", "b.png", "--at", "-1"],
     ],
 )
 def test_usage_errors_are_one_line(root, argv):
     err = one_line_error(*cli(*argv))
     assert "--help" in err
+
+
+TOKENS = [
+    *(args[0] for args in COMMAND_ARGS.values()),
+    "run",
+    "report",
+    "points4",
+    "table1",
+    "--params",
+    "-p",
+    "--workers",
+    "-j",
+    "--no-progress",
+    "--live",
+    "--debug",
+    "--at",
+    "-1",
+    "0",
+    "999999999999999999999",
+    "../x",
+    "",
+    "ä",
+    "--",
+]
+
+
+@given(argv=st.lists(st.one_of(st.sampled_from(TOKENS), st.text(max_size=8)), max_size=5))
+@settings(max_examples=60)
+def test_any_command_line_ends_in_at_most_one_error_line(tmp_path_factory, monkeypatch, argv):
+    """Whatever is typed (in a folder without params.yaml): its help, or one error line, status 2."""
+    monkeypatch.chdir(tmp_path_factory.mktemp("argv"))
+    result = CliRunner().invoke(app, argv)
+    monkeypatch.delenv("PIPELINE_DEBUG", raising=False)
+    assert "Traceback" not in result.output
+    assert result.exit_code in (0, 2), (argv, result.exit_code, result.output)
+    if result.exit_code:
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: "), (argv, result.stderr)
 
 
 def test_an_unknown_command_is_one_line_from_the_shell(tmp_path):
@@ -255,6 +296,38 @@ def _numeric_fields(cls: type[BaseModel], seen: set) -> typing.Iterator[tuple[st
         yield from walk(f.annotation, f"{cls.__name__}.{name}", list(f.metadata))
 
 
+def _list_fields(cls: type[BaseModel], seen: set) -> typing.Iterator[tuple[str, list]]:
+    """(where, metadata) of every list field of a section, recursively."""
+    if cls in seen:
+        return
+    seen.add(cls)
+
+    def walk(tp, where, metadata):
+        origin, args = typing.get_origin(tp), typing.get_args(tp)
+        if origin is typing.Annotated:
+            yield from walk(args[0], where, [*metadata, *[m for a in args[1:] for m in getattr(a, "metadata", [a])]])
+        elif isinstance(tp, type) and issubclass(tp, BaseModel):
+            yield from _list_fields(tp, seen)
+        elif origin in (list, tuple):
+            yield where, metadata
+            for a in args:
+                yield from walk(a, f"{where}[]", [])
+        else:
+            for a in args:
+                yield from walk(a, where, [] if origin is dict else metadata)
+
+    for name, f in cls.model_fields.items():
+        yield from walk(f.annotation, f"{cls.__name__}.{name}", list(f.metadata))
+
+
+def test_every_list_of_params_has_a_longest_length():
+    """A list is a count too (hidden layers, ratios): none without a maximum length."""
+    fields = list(_list_fields(Params, set()))
+    assert len(fields) > 10
+    unbounded = [w for w, meta in fields if not any(isinstance(m, annotated_types.MaxLen) for m in meta)]
+    assert not unbounded, f"lists without a max_length: {unbounded}"
+
+
 def test_every_number_field_of_params_has_bounds_on_both_sides():
     """What keeps the arithmetic finite: no int or float in params without a lower and an upper bound."""
     lower = (annotated_types.Ge, annotated_types.Gt)
@@ -363,6 +436,19 @@ def test_yaml_that_expands_without_end_is_one_line(tmp_path):
     (tmp_path / "params.yaml").write_text("\n".join(lines) + "\n")
     with pytest.raises(ParamsError, match="expand to more than"):
         load_params(tmp_path / "params.yaml")
+
+
+@pytest.mark.parametrize("where", ["/dev/zero", "/dev/null", "a directory", "a fifo"])
+def test_a_params_path_that_is_no_file_is_one_line(tmp_path, where):
+    if where == "a directory":
+        where = str(tmp_path)
+    elif where == "a fifo":
+        where = str(tmp_path / "fifo")
+        os.mkfifo(where)
+    elif not os.path.exists(where):
+        pytest.skip(f"no {where}")
+    with pytest.raises(ParamsError, match="is not a regular file"):
+        load_params(where)
 
 
 def test_yaml_nested_without_end_is_one_line(tmp_path):
@@ -617,6 +703,20 @@ def test_a_bag_whose_stamps_go_back_is_refused_naming_the_message(tmp_path_facto
     rec = read_foreign(p.imports["lab"], p.camera, "lab")
     assert rec.samples[0].split == "reference"
     np.testing.assert_allclose(rec.samples[0].displacement, 0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("optimizer", ["adam", "lbfgsb", "quickprop"])
+@pytest.mark.parametrize("key", ["learning_rate", "weight_decay"])
+def test_training_at_the_bounds_of_its_settings_trains_or_says_why_not(root, trained_points4, optimizer, key):
+    shutil.copytree(trained_points4 / "data/features", root / "data/features")
+    d = tiny_params_dict()
+    d["models"]["points4_points"].update(optimizer=optimizer, networks=1, epochs=5, **{key: 10.0})
+    write_params(d)
+    code, err = cli("train", "points4_points", "--no-progress")
+    if code:
+        assert one_line_error(code, err).startswith("error: models.points4_points: train points4_points"), err
+        assert [f for f in files_under(root) if not f.startswith("data/features/")] == ["params.yaml"]
 
 
 # =========================================================================== 3. runs that cannot break each other

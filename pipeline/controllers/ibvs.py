@@ -52,7 +52,7 @@ class IbvsModelConfig(Section):
 
     controller: Literal["ibvs"]
     dataset: str  # the reference frame, the pose ranges of the trials, the scene's 3-D layout
-    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1)
+    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1, max_length=2)
     interaction: InteractionAt = "desired"  # where L̂ is taken
     current_depth: DepthSource = "pnp"  # how current depths are estimated (interaction current or mean)
 

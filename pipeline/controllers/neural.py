@@ -40,8 +40,8 @@ class NeuralModelConfig(Section):
     controller: Literal["neural"] = "neural"  # the paper's; or ibvs, pbvs, photometric (pipeline/controllers)
     dataset: str
     descriptor: str
-    cameras: list[CameraName] = Field(default_factory=lambda: ["left"], min_length=1)
-    hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30])
+    cameras: list[CameraName] = Field(default_factory=lambda: ["left"], min_length=1, max_length=2)
+    hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30], max_length=16)
     activation: Literal["tanh", "relu", "sigmoid", "sine"] = "tanh"
     # quickprop: the paper's optimiser (section 4.6; pipeline/optim.py), full batch like lbfgs;
     # learning_rate is its gradient-descent ε, max_growth_factor its μ. lbfgsb: scipy's L-BFGS-B

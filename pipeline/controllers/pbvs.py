@@ -39,7 +39,7 @@ class PbvsModelConfig(Section):
 
     controller: Literal["pbvs"]
     dataset: str  # the reference frame, the pose ranges of the trials, the scene's 3-D layout
-    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1)
+    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1, max_length=2)
 
 
 @CONTROLLERS.register("pbvs", settings=PbvsModelConfig)

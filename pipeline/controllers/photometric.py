@@ -102,7 +102,7 @@ class PhotometricModelConfig(Section):
 
     controller: Literal["photometric"]
     dataset: str  # the reference frame, the pose ranges of the trials, the scene's depth at the reference
-    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1)
+    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1, max_length=2)
     mu: float = Field(DEFAULT_MU, ge=0, le=1e6)  # the Levenberg–Marquardt damping of H
     # pixels left out at the image edge
     border_px: int = Field(DEFAULT_BORDER_PX, ge=DERIVATIVE_FILTER_RADIUS_PX, le=2048)

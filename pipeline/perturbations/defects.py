@@ -30,7 +30,7 @@ class DefectsConfig(Section):
     """Flaws of the object (see the module's docstring), placed by ``seed``."""
 
     seed: int = Field(ge=0, le=MAX_SEED)
-    items: list[DefectKind] = Field(min_length=1)
+    items: list[DefectKind] = Field(min_length=1, max_length=64)
     scratch_length_mm: float = Field(gt=0, le=500)
     scratch_width_mm: float = Field(gt=0, le=20)
     chip_mm: float = Field(gt=0, le=100)

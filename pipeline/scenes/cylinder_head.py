@@ -171,7 +171,9 @@ class CylinderHeadScene(Section):
     valve_seat_diameter_mm: float = Field(28.0, gt=0, le=10_000)
     bolt_hole_diameter_mm: float = Field(14.0, gt=0, le=10_000)
     port_diameter_mm: float = Field(20.0, gt=0, le=10_000)
-    rib_heights_mm: list[Annotated[float, Field(gt=0, le=200)]] = Field(default_factory=lambda: [16.0, 28.0, 40.0])
+    rib_heights_mm: list[Annotated[float, Field(gt=0, le=200)]] = Field(
+        default_factory=lambda: [16.0, 28.0, 40.0], max_length=64
+    )
     surface_grey: float = Field(135.0, ge=0, le=255)
     background_grey: float = Field(25.0, ge=0, le=255)
     texture_seed: int = Field(7, ge=0, le=MAX_SEED)
