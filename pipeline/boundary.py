@@ -52,6 +52,10 @@ class OneLineGroup(TyperGroup):
     def main(self, args: Any = None, prog_name: str | None = None, *a: Any, standalone_mode: bool = True, **kw: Any):
         global _ENTRY
         _ENTRY = _ENTRY or (args is None and standalone_mode)  # the real command line, not a test's runner
+        if _ENTRY:
+            from pipeline import runs
+
+            runs.forget_inherited()
         try:
             rv = super().main(args, prog_name, *a, standalone_mode=False, **kw)
             code = rv if isinstance(rv, int) else 0
@@ -141,9 +145,14 @@ def command(isolate: bool = True) -> Callable[[Callable], Callable]:
                     typer.echo(f"error: `{_what(fn)}` interrupted (Ctrl-C); no output written", err=True)
                     raise typer.Exit(128 + signal.SIGINT) from None
                 except SystemExit as err:
-                    if isinstance(err.code, int) and err.code > 128:
-                        name = signal.Signals(err.code - 128).name if err.code - 128 in signal.valid_signals() else ""
-                        typer.echo(f"error: `{_what(fn)}` stopped by {name or err.code}; no output written", err=True)
+                    if err.code in (None, 0):
+                        raise
+                    if not (isinstance(err.code, int) and err.code > 128):  # a library that called sys.exit
+                        message = _bug(fn, err, caught)
+                        typer.echo(f"error: {message}", err=True)
+                        raise typer.Exit(2) from None
+                    name = signal.Signals(err.code - 128).name if err.code - 128 in signal.valid_signals() else ""
+                    typer.echo(f"error: `{_what(fn)}` stopped by {name or err.code}; no output written", err=True)
                     raise
                 except BaseException as err:  # any other: a bug (a Rust panic is no Exception)
                     if isinstance(err, GeneratorExit):

@@ -66,15 +66,28 @@ def _start_ticks(pid: int) -> int | None:
 _OWN_ID: str | None = None
 
 
-def run_id() -> str:
-    """This run's ``<pid>-<start>`` (a worker's: its stage's)."""
+def _own_id() -> str:
     global _OWN_ID
-    inherited = os.environ.get("PIPELINE_RUN_ID")
-    if inherited and _RUN_ID.match(inherited):
-        return inherited
     if _OWN_ID is None:
         _OWN_ID = f"{os.getpid()}-{_start_ticks(os.getpid()) or 0}"
     return _OWN_ID
+
+
+def run_id() -> str:
+    """This run's ``<pid>-<start>``; a worker's is its stage's (``PIPELINE_RUN_ID``, set by :func:`enter`)."""
+    if _ENTERED is not None:
+        return _own_id()
+    inherited = os.environ.get("PIPELINE_RUN_ID")
+    if inherited and _RUN_ID.match(inherited):
+        return inherited
+    return _own_id()
+
+
+def forget_inherited() -> None:
+    """A command line started by another run (``dvc repro`` inside ``ablations run``, say) is a
+    run of its own, not a worker of that one."""
+    if _ENTERED is None:
+        os.environ.pop("PIPELINE_RUN_ID", None)
 
 
 def owner_alive(owner: str) -> bool:
@@ -116,10 +129,10 @@ def enter() -> Path:
     import multiprocessing.util
 
     tmp = Path(tempfile.gettempdir())
-    own = tmp / f"{RUN_PREFIX}{run_id()}"
+    own = tmp / f"{RUN_PREFIX}{_own_id()}"
     if len(str(own)) + SOCKET_ROOM > MAX_SOCKET_PATH and os.access("/tmp", os.W_OK):
         tmp = Path("/tmp")
-        own = tmp / f"{RUN_PREFIX}{run_id()}"
+        own = tmp / f"{RUN_PREFIX}{_own_id()}"
     sweep_stale_runs(tmp)
     try:
         own.mkdir(mode=0o700, exist_ok=True)
@@ -127,7 +140,7 @@ def enter() -> Path:
         raise OutputError(
             f"{own}: the run's temporary directory cannot be made ({err.strerror}); check TMPDIR"
         ) from None
-    os.environ["PIPELINE_RUN_ID"] = run_id()
+    os.environ["PIPELINE_RUN_ID"] = _own_id()
     for var in ("TMPDIR", "TEMP", "TMP"):
         os.environ[var] = str(own)
     tempfile.tempdir = str(own)
@@ -180,7 +193,8 @@ def _one_lock(key: str) -> Iterator[None]:
             break
         os.close(fd)
     try:
-        command = " ".join(["python -m pipeline", *sys.argv[1:]]) if sys.argv[0].endswith("__main__.py") else key
+        program = "python -m pipeline" if sys.argv[0].endswith("__main__.py") else Path(sys.argv[0]).name
+        command = " ".join([program, *sys.argv[1:]]) if program in ("python -m pipeline", "pipeline") else key
         info = {"pid": os.getpid(), "command": command, "since": time.time()}
         os.ftruncate(fd, 0)
         os.write(fd, json.dumps(info).encode())

@@ -225,6 +225,29 @@ def test_a_bug_is_one_line_naming_the_command_and_its_log(tmp_path_factory, monk
     assert [f for f in files_under(root) if not f.startswith(".pipeline/logs/")] == ["params.yaml"]
 
 
+def test_a_library_that_exits_is_a_bug_not_a_silent_exit(root, monkeypatch):
+    write_params(tiny_params_dict())
+
+    def exits(params):
+        sys.exit(3)
+
+    monkeypatch.setattr("pipeline.stages.report.report", exits)
+    code, err = cli("report")
+    assert one_line_error(code, err).startswith("error: bug: `report` failed with SystemExit: 3")
+
+
+@pytest.mark.parametrize(
+    "content",
+    [b"", b"garbage" * 100, b"RRF", b"\x89MCA", b"PK\x03\x04zipped"],
+    ids=["empty", "text", "cut", "mcap?", "zip"],
+)
+def test_a_file_to_screenshot_that_is_no_recording_is_one_line(root, content):
+    (root / "x.rrd").write_bytes(content)
+    err = one_line_error(*cli("screenshot", "x.rrd", "out.png"))
+    assert "x.rrd: not a Rerun recording (.rrd) or an MCAP file" in err
+    assert files_under(root) == ["x.rrd"]
+
+
 def test_a_warning_of_a_failed_command_is_kept_back(root, monkeypatch):
     write_params(tiny_params_dict())
 
@@ -795,6 +818,30 @@ def test_temporaries_are_swept_only_when_their_owner_is_gone(tmp_path_factory, o
     pio._SWEPT.discard(target.resolve())
     sweep_stale_temporaries(target)
     assert not stray.exists()
+
+
+@pytest.mark.slow
+def test_a_command_started_by_another_run_is_a_run_of_its_own(tmp_path, tmp, trained_points4):
+    """``dvc repro`` inside ``ablations run`` starts commands that inherit its environment: each
+    still makes (and removes) a run directory of its own, and names its temporaries by itself."""
+    root = tmp_path / "p"
+    root.mkdir()
+    _project(root, trained_points4)
+    parent = f"{os.getpid()}-{runs._start_ticks(os.getpid())}"
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(tmp), "PIPELINE_RUN_ID": parent}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pipeline", "evaluate", "table1", "--no-progress"],
+        cwd=root,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_for(lambda: any(tmp.glob("pipeline-*")), proc)
+    assert [p.name for p in tmp.glob("pipeline-*")] != [f"pipeline-{parent}"]
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    assert os.listdir(tmp) == []
 
 
 def test_run_ids_tell_a_reused_pid_from_its_first_owner():

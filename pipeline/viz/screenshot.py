@@ -13,6 +13,7 @@ view (:func:`view_reports`), e.g. the 3-D view's "no transform path" errors.
 
 from __future__ import annotations
 
+import shutil
 import socket
 import time
 from contextlib import contextmanager
@@ -37,20 +38,67 @@ def _viewer_executable() -> str:
     return str(exe)
 
 
+# What a file the viewer opens begins with: a Rerun recording, or an MCAP file.
+MAGIC = (b"RRF0", b"RRF1", b"RRF2", b"\x89MCAP")
+
+
+@contextmanager
+def _stderr_to(log: Path) -> Iterator[None]:
+    """Point this process's stderr (file descriptor 2) at ``log`` for the block, so that a
+    process started in it (the viewer, which logs every step) writes there, not to the terminal."""
+    import os
+    import sys
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(log, "ab") as f:
+            os.dup2(f.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def _viewer_said(log: Path) -> str:
+    """The viewer's last error line in its log ('' if none), without its colour codes."""
+    import re
+
+    try:
+        text = re.sub(r"\x1b\[[0-9;]*m", "", log.read_text(errors="replace"))
+    except OSError:
+        return ""
+    errors = [line.split("ERROR", 1)[1].strip(" :") for line in text.splitlines() if "ERROR" in line]
+    return f" (the viewer: {errors[-1][:200]})" if errors else ""
+
+
 @contextmanager
 def headless_viewer(path: Path, timeout_s: float = 60.0) -> Iterator[tuple[object, str]]:
-    """A headless viewer with ``path`` open and loaded; yields ``(client, dataset id)``."""
+    """A headless viewer with ``path`` open and loaded; yields ``(client, dataset id)``.
+
+    The viewer's own log goes to a file in the temporary directory (the run's), not to the
+    terminal; its last error is part of the message if it cannot load the file."""
+    import tempfile
+
     from rerun.experimental import ViewerClient
 
     if not Path(path).is_file():
         raise PipelineError(f"{path}: file not found")
+    with open(path, "rb") as f:
+        head = f.read(8)
+    if not head.startswith(MAGIC):
+        raise PipelineError(f"{path}: not a Rerun recording (.rrd) or an MCAP file (it begins {head[:4]!r})")
+    log = Path(tempfile.mkdtemp(prefix="rerun-viewer-")) / "viewer.log"
     try:
-        viewer = ViewerClient.spawn(
-            headless=True, port=_free_port(), hide_welcome_screen=True, executable_path=_viewer_executable()
-        )
+        with _stderr_to(log):
+            viewer = ViewerClient.spawn(
+                headless=True, port=_free_port(), hide_welcome_screen=True, executable_path=_viewer_executable()
+            )
     except Exception as err:  # no graphics adapter (install mesa-vulkan-drivers), or the binary failed
+        said = _viewer_said(log)
+        shutil.rmtree(log.parent, ignore_errors=True)
         raise PipelineError(
-            f"the Rerun viewer did not start headless ({err}); without a GPU it needs "
+            f"the Rerun viewer did not start headless ({err}){said}; without a GPU it needs "
             f"Mesa's software Vulkan driver (Debian: apt-get install mesa-vulkan-drivers)"
         ) from None
     try:
@@ -60,13 +108,17 @@ def headless_viewer(path: Path, timeout_s: float = 60.0) -> Iterator[tuple[objec
             state = viewer.get_state()
             if state.active_recording and not state.loading:
                 break
+            said = _viewer_said(log)
+            if "Failed to load" in said:  # a truncated or corrupt file: no use waiting
+                raise PipelineError(f"{path}: the viewer cannot load it{said}")
             if time.monotonic() > deadline:
-                raise PipelineError(f"{path}: the viewer did not finish loading within {timeout_s:.0f} s")
+                raise PipelineError(f"{path}: the viewer did not finish loading within {timeout_s:.0f} s{said}")
             time.sleep(0.25)
         # A store id is Recording:<application or dataset id>:<recording id>.
         yield viewer, state.active_recording.split(":")[1]
     finally:
         viewer.quit()
+        shutil.rmtree(log.parent, ignore_errors=True)
 
 
 def _go_to(viewer, catalog_url: str, dataset: str, recording: str) -> None:
