@@ -158,3 +158,24 @@ def network_arrays(
         bad = rows["sample"].to_numpy()[~np.all(np.isfinite(x), axis=1)]
         raise PipelineError(f"{where}: non-finite descriptor values in samples {bad[:10].tolist()}")
     return x, y, rows["sample"].to_numpy()
+
+
+def read_reference_image(path: Path, camera: dict | None, dataset: str) -> np.ndarray:
+    """A reference image featurize wrote (``reference_<camera>.png``): 8-bit grey, of the size of
+    the camera the recording was made with (``camera``: its recorded settings, if known)."""
+    import cv2
+
+    rerun = f"featurize it again (python -m pipeline featurize {dataset})"
+    if not path.is_file():
+        raise PipelineError(f"{path}: reference image not found; {rerun}")
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise PipelineError(f"{path}: not a readable PNG image; {rerun}")
+    if img.dtype != np.uint8 or img.ndim != 2:
+        raise PipelineError(f"{path}: {img.dtype} image of shape {img.shape}, not 8-bit grey; {rerun}")
+    if camera and (img.shape[1], img.shape[0]) != (camera.get("width_px"), camera.get("height_px")):
+        raise PipelineError(
+            f"{path}: {img.shape[1]}×{img.shape[0]} px, the recording's camera "
+            f"{camera.get('width_px')}×{camera.get('height_px')}; {rerun}"
+        )
+    return img

@@ -593,6 +593,35 @@ def test_a_reference_state_that_is_not_what_featurize_writes_is_refused(
         read_reference(path, "points4")
 
 
+@given(kind=st.sampled_from(["truncated", "garbage", "smaller", "colour", "16-bit", "empty"]), cut=st.floats(0.0, 0.95))
+@settings(max_examples=20)
+def test_a_reference_image_that_is_not_the_cameras_is_refused(tmp_path_factory, trained_points4, kind, cut):
+    import cv2
+
+    from pipeline.dataset import read_reference_image
+
+    good = trained_points4 / "data/features/points4/reference_left.png"
+    camera = json.loads((trained_points4 / "data/features/points4/points.reference.json").read_text())["camera"]
+    img = cv2.imread(str(good), cv2.IMREAD_UNCHANGED)
+    path = tmp_path_factory.mktemp("png") / "reference_left.png"
+    data = good.read_bytes()
+    if kind == "truncated":
+        path.write_bytes(data[: int(len(data) * cut)])
+    elif kind == "garbage":
+        path.write_bytes(bytes(range(256)) * 4)
+    elif kind == "empty":
+        path.write_bytes(b"")
+    else:
+        other = {
+            "smaller": img[: img.shape[0] // 2],
+            "colour": cv2.cvtColor(img, cv2.COLOR_GRAY2BGR),
+            "16-bit": img.astype(np.uint16) * 256,
+        }[kind]
+        cv2.imwrite(str(path), other)
+    with pytest.raises(PipelineError, match=str(path)):
+        read_reference_image(path, camera, "points4")
+
+
 # --------------------------------------------------------------------------- model files
 
 

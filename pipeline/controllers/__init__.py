@@ -102,10 +102,13 @@ def load_positioner(
     if kind == "neural":
         reg = PoseRegressor.load(prefix)
         descriptor = _check_model(reg.info, reg.input_columns, params, model, scene, meta)
+        _check_images(reg.reference_images, reg.info["cameras"], params, prefix.with_suffix(".safetensors"), model)
         ctl = cls.from_model(reg, descriptor, stage, subtract_reference)
         return LoadedModel(model, ctl, reg.info, dict(reg.reference_images))
     info, arrays = load_controller_files(prefix)
     descriptor = _check_model(info, None, params, model, scene, meta)
+    refs = {k.split(".", 1)[1]: v for k, v in arrays.items() if k.startswith("reference_image.")}
+    _check_images(refs, info["cameras"], params, prefix.with_suffix(".safetensors"), model)
     try:
         ctl = cls.from_model(info, arrays, descriptor, stage)
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
@@ -114,6 +117,20 @@ def load_positioner(
             f"{meta}: incomplete model file ({type(err).__name__}: {err}); rebuild the model (dvc repro build)"
         ) from None
     return LoadedModel(model, ctl, info, images)
+
+
+def _check_images(images: dict[str, np.ndarray], cameras: list[str], params: Any, path: Path, model: str) -> None:
+    """A model's reference images: one a camera it uses, 8-bit grey of the params camera's size."""
+    want = (params.camera.height_px, params.camera.width_px)
+    for cam in cameras:
+        img = images.get(cam)
+        if img is None:
+            raise ModelError(f"{path}: no reference_image.{cam}; retrain the model (dvc repro train@{model})")
+        if img.dtype != np.uint8 or img.shape != want:
+            raise ModelError(
+                f"{path}: reference_image.{cam} is {img.dtype} {tuple(img.shape)}, the camera's is uint8 {want}; "
+                f"retrain the model (dvc repro train@{model})"
+            )
 
 
 def _check_model(info: dict, input_columns: list[str] | None, params: Any, model: str, scene: str, meta: Path):

@@ -13,14 +13,13 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Annotated, Any, Literal
 
-import cv2
 import numpy as np
 import polars as pl
 from pydantic import Field, model_validator
 
 from pipeline import paths
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement
-from pipeline.dataset import feature_columns, network_arrays, read_features, read_reference
+from pipeline.dataset import feature_columns, network_arrays, read_features, read_reference, read_reference_image
 from pipeline.descriptors import Descriptor, checked_values, checked_values_of, settings_key
 from pipeline.errors import DescriptorError, PipelineError, TrainingError
 from pipeline.io import Outputs
@@ -370,10 +369,7 @@ class _TrainingData:
         images = {}
         for cam in cfg.cameras:
             png = paths.features_dir(cfg.dataset) / f"reference_{cam}.png"
-            img = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
-            if img is None:
-                raise PipelineError(f"{png}: reference image not found (run featurize first)")
-            images[cam] = img
+            images[cam] = read_reference_image(png, reference["camera"], cfg.dataset)
         columns = feature_columns(desc.columns, cfg.cameras)
         x_train, y_train, _ = network_arrays(table, columns, "train", cfg.train_samples, table_path)
         x_test, y_test, _ = network_arrays(table, columns, "test", cfg.test_samples, table_path)

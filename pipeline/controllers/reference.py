@@ -16,12 +16,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 from safetensors.numpy import load_file, save
 
 from pipeline import paths
-from pipeline.dataset import read_reference
+from pipeline.dataset import read_reference, read_reference_image
 from pipeline.errors import ModelError, PipelineError
 from pipeline.files import control_flow, read_json
 from pipeline.io import Outputs
@@ -53,10 +52,9 @@ def reference_material(dataset: str, cameras: list[str]) -> ReferenceMaterial:
     images = {}
     for cam in cameras:
         png = folder / f"reference_{cam}.png"
-        img = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
-        if img is None:
+        if not png.is_file():
             raise PipelineError(f"{png}: reference image not found (the recording has no camera {cam!r}?)")
-        images[cam] = img
+        images[cam] = read_reference_image(png, ref["camera"], dataset)
     return ReferenceMaterial(
         dataset,
         images,
