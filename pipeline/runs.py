@@ -167,7 +167,7 @@ def _holder(fd: int) -> str:
 @contextmanager
 def _one_lock(key: str) -> Iterator[None]:
     path = LOCK_DIR / f"{key}.lock"
-    while True:
+    for attempt in range(1000):
         try:
             LOCK_DIR.mkdir(parents=True, exist_ok=True)
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
@@ -192,6 +192,8 @@ def _one_lock(key: str) -> Iterator[None]:
         if same:
             break
         os.close(fd)
+    else:
+        raise BusyError(f"{key}: its lock file {path} keeps being replaced; is the project folder being removed?")
     try:
         program = "python -m pipeline" if sys.argv[0].endswith("__main__.py") else Path(sys.argv[0]).name
         command = " ".join([program, *sys.argv[1:]]) if program in ("python -m pipeline", "pipeline") else key
