@@ -167,7 +167,7 @@ def _holder(fd: int) -> str:
 @contextmanager
 def _one_lock(key: str) -> Iterator[None]:
     path = LOCK_DIR / f"{key}.lock"
-    for attempt in range(1000):
+    for _ in range(1000):
         try:
             LOCK_DIR.mkdir(parents=True, exist_ok=True)
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
