@@ -171,8 +171,9 @@ TOKENS = [
 def test_any_command_line_ends_in_at_most_one_error_line(tmp_path_factory, monkeypatch, argv):
     """Whatever is typed (in a folder without params.yaml): its help, or one error line, status 2."""
     monkeypatch.chdir(tmp_path_factory.mktemp("argv"))
+    monkeypatch.setenv("PIPELINE_DEBUG", "0")  # --debug sets it; restored after the test
     result = CliRunner().invoke(app, argv)
-    monkeypatch.delenv("PIPELINE_DEBUG", raising=False)
+    os.environ["PIPELINE_DEBUG"] = "0"  # for the next example
     assert "Traceback" not in result.output
     assert result.exit_code in (0, 2), (argv, result.exit_code, result.output)
     if result.exit_code:
@@ -207,6 +208,7 @@ BUGS = [
 def test_a_bug_is_one_line_naming_the_command_and_its_log(tmp_path_factory, monkeypatch, bug, debug):
     root = tmp_path_factory.mktemp("bug")
     monkeypatch.chdir(root)
+    monkeypatch.setenv("PIPELINE_DEBUG", "0")  # --debug sets it; restored after the test
     write_params(tiny_params_dict())
 
     def broken(params):
@@ -214,7 +216,7 @@ def test_a_bug_is_one_line_naming_the_command_and_its_log(tmp_path_factory, monk
 
     monkeypatch.setattr("pipeline.stages.report.report", broken)
     result = CliRunner().invoke(app, [*(["--debug"] if debug else []), "report"])
-    monkeypatch.delenv("PIPELINE_DEBUG", raising=False)
+    os.environ["PIPELINE_DEBUG"] = "0"  # for the next example
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     line = lines[-1]
