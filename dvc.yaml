@@ -160,10 +160,10 @@ stages:
     foreach: ${tracking_experiments}
     do:
       cmd: python -m pipeline track ${key}
-      deps: [data/models, pipeline/__init__.py, pipeline/__main__.py, pipeline/camera.py, pipeline/cli.py,
-             pipeline/config.py, pipeline/dataset.py, pipeline/errors.py, pipeline/geometry.py, pipeline/io.py,
+      deps: [data/models, pipeline/__init__.py, pipeline/__main__.py, pipeline/boundary.py, pipeline/camera.py, pipeline/cli.py,
+             pipeline/config.py, pipeline/dataset.py, pipeline/errors.py, pipeline/files.py, pipeline/geometry.py, pipeline/io.py,
              pipeline/kernels.py, pipeline/lbfgsb.py, pipeline/marks.py, pipeline/metrics.py, pipeline/model.py,
-             pipeline/optim.py, pipeline/parallel.py, pipeline/paths.py, pipeline/portable_math.py,
+             pipeline/optim.py, pipeline/parallel.py, pipeline/runs.py, pipeline/paths.py, pipeline/portable_math.py,
              pipeline/provenance.py, pipeline/registry.py, pipeline/render.py, pipeline/settings.py,
              pipeline/training.py, pipeline/controllers, pipeline/descriptors, pipeline/perturbations,
              pipeline/robots, pipeline/scenes, pipeline/servo, pipeline/tracking, pipeline/stages/__init__.py,

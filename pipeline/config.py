@@ -30,18 +30,22 @@ from pipeline.camera import CameraConfig, SensorConfig
 from pipeline.controllers import CONTROLLERS
 from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor, settings_key
 from pipeline.errors import ParamsError
+from pipeline.files import check_tree
 from pipeline.perturbations import UNPERTURBED, PerturbationConfig
 from pipeline.robots import RobotConfig
 from pipeline.robots.velocity import VelocityRobotConfig
 from pipeline.scenes import SCENES, defect_kinds, lit, settings_union
 from pipeline.servo.settings import ServoConfig
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, NAME_PATTERN, Name, Section
 from pipeline.tracking.settings import TrackingConfig, TrackingExperimentConfig, merged_tracking
 from pipeline.tracking.target import TARGET_KINDS, TargetConfig
 
 DEFAULT_PARAMS = Path("params.yaml")
 
 CameraName = Literal["left", "right"]
+
+MIN_FIT_SAMPLES = 2  # training samples a network is fitted on, at least (pipeline/training.py)
+MAX_RIG_OFFSET_MM = 5000.0  # imports.<name>.rig_in_tool.translation_mm, per axis
 
 SceneConfig = settings_union()
 
@@ -68,13 +72,13 @@ class DatasetConfig(Section):
     """One acquisition: a scene, a pose range and sample counts (``acquire@<dataset>``)."""
 
     scene: str
-    seed: int = Field(ge=0)
+    seed: int = Field(ge=0, le=MAX_SEED)
     train: int = Field(ge=1, le=1_000_000)
     test: int = Field(ge=1, le=1_000_000)
     translation_mm: float = Field(gt=0, le=1000)
     rotation_deg: float = Field(gt=0, le=45)
     rotation_center_mm: float = Field(ge=0, le=10_000)
-    descriptors: list[str] = Field(min_length=1)
+    descriptors: list[str] = Field(min_length=1, max_length=64)
     # Further captures about the reference after the reference image (split reference_repeat),
     # in mirrored pairs of small known moves (d, −d), d uniform within ±reference_jitter_*:
     # featurize averages their descriptors into the reference, and train stores the network's
@@ -101,7 +105,7 @@ class ReferenceSelector(Section):
     the pair nearest the stamp of the one message on ``topic`` (a marker published when the
     robot was at the reference pose)."""
 
-    index: int | None = Field(None, ge=0)
+    index: int | None = Field(None, ge=0, le=100_000_000)
     topic: str | None = Field(None, min_length=1)
 
     @model_validator(mode="after")
@@ -115,8 +119,14 @@ class RigInTool(Section):
     """The rig frame (OpenCV axes, midway between the cameras) in the frame the pose topic
     reports, as ``Trans(translation_mm) · R(rotation_deg)`` with the displacement's Euler order."""
 
-    translation_mm: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
-    rotation_deg: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3)
+    # A hand-eye transform within physical bounds: the rig is mounted within MAX_RIG_OFFSET_MM of
+    # the tool frame (a value beyond is a unit mistake, metres for millimetres, or garbage).
+    translation_mm: list[Annotated[float, Field(ge=-MAX_RIG_OFFSET_MM, le=MAX_RIG_OFFSET_MM)]] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3
+    )
+    rotation_deg: list[Annotated[float, Field(ge=-360, le=360)]] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3
+    )
 
 
 class ImportConfig(Section):
@@ -137,9 +147,9 @@ class ImportConfig(Section):
     rig_in_tool: RigInTool = RigInTool()
     rotation_center_mm: float = Field(ge=0, le=10_000)
     test_fraction: float = Field(0.2, gt=0, lt=1)
-    seed: int = Field(0, ge=0)  # of the random train/test split
+    seed: int = Field(0, ge=0, le=MAX_SEED)  # of the random train/test split
     scene: str | None = None  # what the camera looked at, if it is also a simulated scene
-    descriptors: list[str] = Field(min_length=1)
+    descriptors: list[str] = Field(min_length=1, max_length=64)
 
 
 # --------------------------------------------------------------------------- learning
@@ -170,9 +180,11 @@ class ExperimentConfig(Section):
     model: str
     scene: str
     paper_table: Literal["table1", "table2", "table3", "table4"] | None = None
-    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(default_factory=lambda: [1.0])
+    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(
+        default_factory=lambda: [1.0], min_length=1, max_length=100
+    )
     trials: int = Field(100, ge=1, le=100_000)
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
     perturbation: str = Field(UNPERTURBED, min_length=1)  # perturbations.<name> the trials run under
     servo: ServoConfig = ServoConfig()  # the top-level servo section, with this experiment's overrides
 
@@ -236,10 +248,10 @@ class ConvergenceDomainConfig(Section):
     same ``seed``: the same start poses for every controller, its own servo settings.
     """
 
-    experiments: list[str] = Field(min_length=1)
-    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(min_length=1)
+    experiments: list[str] = Field(min_length=1, max_length=100)
+    ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(min_length=1, max_length=100)
     trials: int = Field(40, ge=1, le=100_000)
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
 
 
 class Params(Section):
@@ -249,26 +261,26 @@ class Params(Section):
     sensor: SensorConfig = SensorConfig()
     robot: RobotConfig = RobotConfig()
     servo: ServoConfig = ServoConfig()  # every experiment's defaults
-    scenes: dict[str, SceneConfig]
-    datasets: dict[str, DatasetConfig]
-    imports: dict[str, ImportConfig] = Field(default_factory=dict)
+    scenes: dict[Name, SceneConfig]
+    datasets: dict[Name, DatasetConfig]
+    imports: dict[Name, ImportConfig] = Field(default_factory=dict)
     descriptors: DescriptorsConfig = DescriptorsConfig()
     # the simulator's perturbations (pipeline/perturbations): a dataset's or an experiment's own, by name
-    perturbations: dict[str, PerturbationConfig] = Field(default_factory=dict)
-    models: dict[str, ModelConfig]
+    perturbations: dict[Name, PerturbationConfig] = Field(default_factory=dict)
+    models: dict[Name, ModelConfig]
     # the analytic peers (ibvs, pbvs, photometric): no learning, built from a dataset's reference
     # frame by a stage of their own, build, since they have no learning curve
-    analytic_models: dict[str, AnalyticModelConfig] = Field(default_factory=dict)
-    experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
-    two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
-    bounds: dict[str, BoundConfig] = Field(default_factory=dict)
-    convergence_domains: dict[str, ConvergenceDomainConfig] = Field(default_factory=dict)
+    analytic_models: dict[Name, AnalyticModelConfig] = Field(default_factory=dict)
+    experiments: dict[Name, ExperimentConfig] = Field(default_factory=dict)
+    two_stage_experiments: dict[Name, TwoStageExperimentConfig] = Field(default_factory=dict)
+    bounds: dict[Name, BoundConfig] = Field(default_factory=dict)
+    convergence_domains: dict[Name, ConvergenceDomainConfig] = Field(default_factory=dict)
     # dynamic tracking (pipeline/tracking, docs/tracking.md): the simulator's velocity interface,
     # how the object moves, the continuous loop's defaults and the experiments
     velocity_robot: VelocityRobotConfig = VelocityRobotConfig()
-    targets: dict[str, TargetConfig] = Field(default_factory=dict)
+    targets: dict[Name, TargetConfig] = Field(default_factory=dict)
     tracking: TrackingConfig = TrackingConfig()  # every tracking experiment's defaults
-    tracking_experiments: dict[str, TrackingExperimentConfig] = Field(default_factory=dict)
+    tracking_experiments: dict[Name, TrackingExperimentConfig] = Field(default_factory=dict)
 
     @model_validator(mode="before")
     @classmethod
@@ -388,6 +400,14 @@ class Params(Section):
                 problems.append(
                     f"models.{name}.train_samples: {m.train_samples} > datasets.{m.dataset}.train ({ds.train})"
                 )
+            if ds is not None:
+                n = min(m.train_samples or ds.train, ds.train)
+                fit = n - int(round(m.validation_fraction * n))
+                if fit < MIN_FIT_SAMPLES:
+                    problems.append(
+                        f"models.{name}.validation_fraction: {m.validation_fraction:g} of the {n} training "
+                        f"samples leaves {fit} to fit (at least {MIN_FIT_SAMPLES})"
+                    )
             if ds is not None and m.test_samples is not None and m.test_samples > ds.test:
                 problems.append(f"models.{name}.test_samples: {m.test_samples} > datasets.{m.dataset}.test ({ds.test})")
         for section, table in (
@@ -559,6 +579,11 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
         msg = e["msg"]
         if e["type"] == "extra_forbidden":
             msg = "unknown key"
+        elif loc and loc[-1] == "[key]" and e["type"] == "string_pattern_mismatch":
+            # a name that becomes a file name and a DVC stage name
+            loc = loc[:-2] + [repr(loc[-2])]
+            key = ".".join(loc)
+            msg = f"not a name (letters, digits, '_' and '-', from a letter or digit: {NAME_PATTERN}); it names files"
         elif e["type"] == "missing":
             msg = "required key is missing"
         elif "input" in e and e["type"] != "value_error":
@@ -595,22 +620,33 @@ def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:
         raise ParamsError(_format_validation_error(path, err)) from None
 
 
+MAX_YAML_BYTES = 16 * 2**20  # params.yaml has 20 kB; dvc.lock 140 kB
+
+
 def read_yaml(path: Path, what: str = "params file") -> Any:
     """A YAML file as plain data, read as DVC reads params (ruamel.yaml, YAML 1.2, no duplicate keys)."""
     from ruamel.yaml import YAML
     from ruamel.yaml.error import YAMLError
 
     try:
+        if path.exists() and not path.is_file():  # a directory, a FIFO, /dev/zero: never read
+            raise ParamsError(f"{path}: {what} is not a regular file")
+        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:
+            raise ParamsError(f"{path}: {what} of {path.stat().st_size:,} bytes (at most {MAX_YAML_BYTES:,})")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ParamsError(f"{path}: {what} not found") from None
     except (OSError, UnicodeDecodeError) as err:
         raise ParamsError(f"{path}: cannot be read ({type(err).__name__}: {err})") from None
     try:
-        return YAML(typ="safe", pure=True).load(text)
+        data = YAML(typ="safe", pure=True).load(text)
     except YAMLError as err:
         problem = " ".join(str(err).split())  # one line
         raise ParamsError(f"{path}: not valid YAML: {problem}") from None
+    except RecursionError:
+        raise ParamsError(f"{path}: not valid YAML: nested too deeply") from None
+    check_tree(data, path, ParamsError)
+    return data
 
 
 def load_params(path: Path | str = DEFAULT_PARAMS) -> Params:

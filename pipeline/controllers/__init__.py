@@ -14,7 +14,6 @@ and checks the file against params.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,7 +30,8 @@ from pipeline.controllers.reference import load_controller_files
 from pipeline.dataset import feature_columns
 from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor, settings_class, settings_key
 from pipeline.errors import ModelError
-from pipeline.model import PoseRegressor
+from pipeline.files import read_json, validated
+from pipeline.model import ModelRecord, PoseRegressor
 from pipeline.provenance import differences
 
 __all__ = [
@@ -86,10 +86,11 @@ def load_positioner(
     """
     prefix = paths.model_prefix(model)
     meta = prefix.with_suffix(".json")
-    try:
-        kind = json.loads(meta.read_text()).get("controller", "neural") if meta.is_file() else "neural"
-    except ValueError as err:
-        raise ModelError(f"{meta}: not valid JSON ({err})") from None
+    kind = (
+        read_json(meta, f"rebuild the model (dvc repro train@{model})", ModelError).get("controller", "neural")
+        if meta.is_file()
+        else "neural"
+    )
     if kind not in CONTROLLERS:
         raise ModelError(f"{meta}: controller {kind!r} is not one of {', '.join(CONTROLLERS.names())}")
     if kind != params.model(model).controller:
@@ -101,10 +102,13 @@ def load_positioner(
     if kind == "neural":
         reg = PoseRegressor.load(prefix)
         descriptor = _check_model(reg.info, reg.input_columns, params, model, scene, meta)
+        _check_images(reg.reference_images, reg.info["cameras"], params, prefix.with_suffix(".safetensors"), model)
         ctl = cls.from_model(reg, descriptor, stage, subtract_reference)
         return LoadedModel(model, ctl, reg.info, dict(reg.reference_images))
     info, arrays = load_controller_files(prefix)
     descriptor = _check_model(info, None, params, model, scene, meta)
+    refs = {k.split(".", 1)[1]: v for k, v in arrays.items() if k.startswith("reference_image.")}
+    _check_images(refs, info["cameras"], params, prefix.with_suffix(".safetensors"), model)
     try:
         ctl = cls.from_model(info, arrays, descriptor, stage)
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
@@ -115,12 +119,27 @@ def load_positioner(
     return LoadedModel(model, ctl, info, images)
 
 
+def _check_images(images: dict[str, np.ndarray], cameras: list[str], params: Any, path: Path, model: str) -> None:
+    """A model's reference images: one a camera it uses, 8-bit grey of the params camera's size."""
+    want = (params.camera.height_px, params.camera.width_px)
+    for cam in cameras:
+        img = images.get(cam)
+        if img is None:
+            raise ModelError(f"{path}: no reference_image.{cam}; retrain the model (dvc repro train@{model})")
+        if img.dtype != np.uint8 or img.shape != want:
+            raise ModelError(
+                f"{path}: reference_image.{cam} is {img.dtype} {tuple(img.shape)}, the camera's is uint8 {want}; "
+                f"retrain the model (dvc repro train@{model})"
+            )
+
+
 def _check_model(info: dict, input_columns: list[str] | None, params: Any, model: str, scene: str, meta: Path):
     """Check a model file against params; the descriptor it uses (None for one without)."""
     retrain = f"retrain the model (dvc repro train@{model})"
     if info.get("model") != model:
         raise ModelError(f"{meta}: model file is for {info.get('model')!r}, not {model!r}")
     network = input_columns is not None
+    validated(ModelRecord, info, meta, retrain, ModelError)  # its numbers: finite, in bounds
     try:
         cameras = [str(c) for c in info["cameras"]]
         float(info["rotation_center_mm"]), float(info["ranges"]["translation_mm"])

@@ -48,10 +48,10 @@ class VelocityRobotConfig(Section):
 
     rate_hz: float = Field(25.0, gt=0, le=1000)  # camera frames (and commands) a second
     latency_frames: int = Field(2, ge=0, le=100)  # frames from an image to its command taking effect
-    max_speed_mm_s: float = Field(500.0, gt=0)  # the twist is scaled down to keep both norms within these
-    max_speed_deg_s: float = Field(90.0, gt=0)
-    max_accel_mm_s2: float = Field(2000.0, gt=0)  # and its change a second, scaled likewise
-    max_accel_deg_s2: float = Field(360.0, gt=0)
+    max_speed_mm_s: float = Field(500.0, gt=0, le=10_000)  # the twist is scaled down to keep both norms within these
+    max_speed_deg_s: float = Field(90.0, gt=0, le=3600)
+    max_accel_mm_s2: float = Field(2000.0, gt=0, le=1e6)  # and its change a second, scaled likewise
+    max_accel_deg_s2: float = Field(360.0, gt=0, le=1e5)
     substeps: int = Field(4, ge=1, le=1000)  # integration steps a frame period
 
 

@@ -28,14 +28,14 @@ class FilterConfig(Section):
 
     # σ_Q: the white acceleration's density (mm/s² and deg/s² per √s): how fast the target may
     # change its velocity; small: a steady conveyor, its speed averaged over many frames
-    process_noise_mm_s2: float = Field(2.0, gt=0)
-    process_noise_deg_s2: float = Field(0.2, gt=0)
+    process_noise_mm_s2: float = Field(2.0, gt=0, le=1e6)
+    process_noise_deg_s2: float = Field(0.2, gt=0, le=1e5)
     # σ_R: one estimate's noise (mm, deg)
-    measurement_noise_mm: float = Field(1.0, gt=0)
-    measurement_noise_deg: float = Field(0.3, gt=0)
+    measurement_noise_mm: float = Field(1.0, gt=0, le=1000)
+    measurement_noise_deg: float = Field(0.3, gt=0, le=180)
     # the prior on the target's velocity (std, mm/s and deg/s) at the first measurement
-    initial_speed_mm_s: float = Field(200.0, gt=0)
-    initial_speed_deg_s: float = Field(20.0, gt=0)
+    initial_speed_mm_s: float = Field(200.0, gt=0, le=10_000)
+    initial_speed_deg_s: float = Field(20.0, gt=0, le=3600)
 
 
 class ConstantVelocityFilter:

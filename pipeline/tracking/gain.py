@@ -26,8 +26,8 @@ class GainConfig(Section):
     lambda_per_s: float = Field(3.0, gt=0, le=1000)  # constant: λ; adaptive: λ₀ (at zero error)
     at_infinity_per_s: float = Field(1.0, gt=0, le=1000)  # adaptive: λ∞
     slope_at_zero_per_s: float = Field(5.0, ge=0, le=1e6)  # adaptive: λ'₀ (per unit of x)
-    error_scale_mm: float = Field(1.0, gt=0)  # adaptive: x = max(|t| / this, |r| / error_scale_deg)
-    error_scale_deg: float = Field(1.0, gt=0)
+    error_scale_mm: float = Field(1.0, gt=0, le=1000)  # adaptive: x = max(|t| / this, |r| / error_scale_deg)
+    error_scale_deg: float = Field(1.0, gt=0, le=180)
 
 
 def gain_per_s(cfg: GainConfig, error_mm_deg: np.ndarray) -> float:

@@ -32,9 +32,9 @@ OUTCOMES = (LOCKED, TRAILING, LOST)
 class LockConfig(Section):
     """``tracking.lock``: the steady window, the lock band and the loss bound."""
 
-    transient_s: float = Field(2.0, ge=0)  # the steady window starts here
-    lock_mm: float = Field(3.0, gt=0)  # the lock band, per axis
-    lock_deg: float = Field(1.5, gt=0)
+    transient_s: float = Field(2.0, ge=0, le=3600)  # the steady window starts here
+    lock_mm: float = Field(3.0, gt=0, le=1000)  # the lock band, per axis
+    lock_deg: float = Field(1.5, gt=0, le=180)
     lost_ratio: float = Field(3.0, gt=0, le=20)  # × the positioner's training ranges, per axis
 
 

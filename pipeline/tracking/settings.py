@@ -11,7 +11,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 from pipeline.tracking.filter import FilterConfig
 from pipeline.tracking.gain import GainConfig
 from pipeline.tracking.lock import LockConfig
@@ -51,12 +51,14 @@ class TrackingExperimentConfig(Section):
     """
 
     scene: str
-    positioners: list[str] = Field(min_length=1)
-    compensations: list[Literal["kalman", "none"]] = Field(default_factory=lambda: ["kalman", "none"], min_length=1)
+    positioners: list[str] = Field(min_length=1, max_length=64)
+    compensations: list[Literal["kalman", "none"]] = Field(
+        default_factory=lambda: ["kalman", "none"], min_length=1, max_length=2
+    )
     target: str
-    speeds_mm_s: list[Annotated[float, Field(ge=0, le=10_000)]] = Field(min_length=1)
+    speeds_mm_s: list[Annotated[float, Field(ge=0, le=10_000)]] = Field(min_length=1, max_length=64)
     trials: int = Field(3, ge=1, le=10_000)
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, lt=MAX_SEED)
     start_mm: float = Field(2.0, ge=0, le=1000)
     start_deg: float = Field(1.0, ge=0, le=45)
     tracking: TrackingConfig = TrackingConfig()  # the top-level tracking section, with this experiment's overrides

@@ -38,14 +38,14 @@ from pydantic import Field, model_validator
 from scipy.spatial.transform import Rotation
 
 from pipeline.geometry import EULER_SEQUENCE, Pose, displacement_to_pose
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
 
 class ConveyorTarget(Section):
     """``targets.<name>`` of ``kind: conveyor``: constant velocity in the table plane."""
 
     kind: Literal["conveyor"]
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, lt=MAX_SEED)
     heading_deg: float = Field(0.0, ge=-180, le=180)  # 0: along +x (image right), 90: along +y (down)
     heading_spread_deg: float = Field(0.0, ge=0, le=180)  # each trial's heading uniform within ± this
 
@@ -54,7 +54,7 @@ class SinusoidTarget(Section):
     """``targets.<name>`` of ``kind: sinusoid``: a sinusoid in translation and in rotation."""
 
     kind: Literal["sinusoid"]
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, lt=MAX_SEED)
     period_s: float = Field(2.0, gt=0, le=3600)
     rotation_deg_per_mm: float = Field(0.1, ge=0, le=10)  # rotation amplitude per mm of translation amplitude
 
@@ -63,7 +63,7 @@ class StopAndGoTarget(Section):
     """``targets.<name>`` of ``kind: stop_and_go``: a belt that starts and stops."""
 
     kind: Literal["stop_and_go"]
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, lt=MAX_SEED)
     heading_deg: float = Field(0.0, ge=-180, le=180)
     heading_spread_deg: float = Field(0.0, ge=0, le=180)
     accel_mm_s2: float = Field(200.0, gt=0, le=1e6)  # of the belt, starting and braking

@@ -43,6 +43,10 @@ def _viewer_executable() -> str:
     return str(exe)
 
 
+# What a file the viewer opens begins with: a Rerun recording, or an MCAP file.
+MAGIC = (b"RRF0", b"RRF1", b"RRF2", b"\x89MCAP")
+
+
 @contextmanager
 def _child_io(log: IO[bytes], tmpdir: str) -> Iterator[None]:
     """A process spawned meanwhile writes its stderr to ``log`` and its temporaries under ``tmpdir``."""
@@ -59,6 +63,14 @@ def _child_io(log: IO[bytes], tmpdir: str) -> Iterator[None]:
             os.environ.pop("TMPDIR", None)
         else:
             os.environ["TMPDIR"] = saved_tmp
+
+
+def _viewer_said(log: IO[bytes]) -> str:
+    """The viewer's last error line in its log ('' if none), without its colour codes."""
+    log.seek(0)
+    text = re.sub(r"\x1b\[[0-9;]*m", "", log.read().decode("utf-8", "replace"))
+    errors = [line.split("ERROR", 1)[1].strip(" :") for line in text.splitlines() if "ERROR" in line]
+    return f" (the viewer: {errors[-1][:200]})" if errors else ""
 
 
 def _panic(log: IO[bytes]) -> str | None:
@@ -81,6 +93,10 @@ def headless_viewer(path: Path, timeout_s: float = 60.0) -> Iterator[tuple[Any, 
 
     if not Path(path).is_file():
         raise PipelineError(f"{path}: file not found")
+    with open(path, "rb") as f:
+        head = f.read(8)
+    if not head.startswith(MAGIC):
+        raise PipelineError(f"{path}: not a Rerun recording (.rrd) or an MCAP file (it begins {head[:4]!r})")
     with (
         tempfile.TemporaryDirectory(prefix="pipeline-viewer-") as tmpdir,
         open(Path(tmpdir) / "viewer.log", "w+b") as log,
@@ -102,8 +118,11 @@ def headless_viewer(path: Path, timeout_s: float = 60.0) -> Iterator[tuple[Any, 
                 state = viewer.get_state()
                 if state.active_recording and not state.loading:
                     break
+                said = _viewer_said(log)
+                if "Failed to load" in said:  # a truncated or corrupt file: no use waiting
+                    raise PipelineError(f"{path}: the viewer cannot load it{said}")
                 if time.monotonic() > deadline:
-                    raise PipelineError(f"{path}: the viewer did not finish loading within {timeout_s:.0f} s")
+                    raise PipelineError(f"{path}: the viewer did not finish loading within {timeout_s:.0f} s{said}")
                 time.sleep(0.25)
             # A store id is Recording:<application or dataset id>:<recording id>.
             yield viewer, state.active_recording.split(":")[1]
