@@ -6,6 +6,7 @@ Errors caused by input print one line naming the file, key, topic or sample, and
 
 from __future__ import annotations
 
+import inspect
 import signal
 import sys
 from functools import wraps
@@ -50,8 +51,30 @@ def _user_errors(fn: Callable) -> Callable:
     return run
 
 
+def _records_environment(fn: Callable) -> Callable:
+    """A stage command that, once its outputs are written, writes the environment it ran in beside
+    the metrics (``data/metrics/environment/<stage>.json``, pipeline/fingerprint.py): no stage
+    depends on that file, so no output's bytes depend on the machine."""
+
+    @wraps(fn)
+    def run(*args, **kwargs):
+        result = fn(*args, **kwargs)
+        from pipeline import fingerprint  # not at module level: it is no stage's dependency
+
+        first = next(iter(inspect.signature(fn).parameters), None)  # the entry the stage ran, if any
+        entry = kwargs.get(first) if first else None
+        names = [entry] if isinstance(entry, str) else list(entry) if isinstance(entry, list) else []
+        fingerprint.record_stage(
+            fn.__name__ + "".join(f"@{n}" for n in names[:1]) + "".join(f"+{n}" for n in names[1:])
+        )
+        return result
+
+    return run
+
+
 @app.command()
 @_user_errors
+@_records_environment
 def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
     """Record DATASET to MCAP: drive the robot (datasets.DATASET) or convert a ROS 2 recording (imports.DATASET)."""
     from pipeline.stages.acquire import acquire as run
@@ -62,6 +85,7 @@ def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt
 
 @app.command()
 @_user_errors
+@_records_environment
 def featurize(
     dataset: str,
     params: Path = ParamsOpt,
@@ -79,6 +103,7 @@ def featurize(
 
 @app.command()
 @_user_errors
+@_records_environment
 def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
     """Build MODEL: train a network (models.MODEL), or take a peer controller's reference (analytic_models.MODEL)."""
     from pipeline.stages.train import train as run
@@ -94,6 +119,7 @@ def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) ->
 
 @app.command()
 @_user_errors
+@_records_environment
 def evaluate(
     experiment: str,
     params: Path = ParamsOpt,
@@ -132,6 +158,7 @@ def evaluate(
 
 @app.command()
 @_user_errors
+@_records_environment
 def report(params: Path = ParamsOpt) -> None:
     """Write the paper tables with our figures beside them."""
     from pipeline.stages.report import report as run
@@ -142,6 +169,7 @@ def report(params: Path = ParamsOpt) -> None:
 
 @app.command()
 @_user_errors
+@_records_environment
 def build(
     models: list[str] = typer.Argument(None, help="analytic_models entries (default: all)"), params: Path = ParamsOpt
 ) -> None:
@@ -154,6 +182,7 @@ def build(
 
 @app.command()
 @_user_errors
+@_records_environment
 def bounds(
     names: list[str] = typer.Argument(None, help="bounds entries (default: all)"), params: Path = ParamsOpt
 ) -> None:
@@ -173,6 +202,7 @@ def bounds(
 
 @app.command()
 @_user_errors
+@_records_environment
 def domain(
     names: list[str] = typer.Argument(None, help="convergence_domains entries (default: all)"),
     params: Path = ParamsOpt,
@@ -251,6 +281,20 @@ def screenshot(
         )
         images.record(out, command, stages, ["pipeline/viz/screenshot.py"])
     typer.echo(f"wrote {out} ({shown})")
+
+
+@app.command()
+@_user_errors
+def environment(
+    json_out: bool = typer.Option(False, "--json", help="print this machine's fingerprint as JSON"),
+    write: Path = typer.Option(None, "--write", metavar="PATH", help="write this machine's fingerprint to PATH"),
+) -> None:
+    """Say what differs between this machine and the one the committed dvc.lock was made in
+    (environment.json): packages, Python, C library, BLAS kernels, CPU flags (docs/environment.md)."""
+    from pipeline import fingerprint
+
+    for line in fingerprint.report_lines(json_out=json_out, write_to=write):
+        typer.echo(line)
 
 
 ablations_app = typer.Typer(
