@@ -313,14 +313,39 @@ def ablations_run(
     only: list[str] = OnlyOpt,
     dry_run: bool = typer.Option(False, "--dry-run", help="print the dvc exp run commands, run nothing"),
     definitions: Path = DefinitionsOpt,
+    scheduler: str = typer.Option(
+        None,
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the variants as Dask tasks: local[:N] (an embedded cluster of N workers) or a scheduler's "
+        "address (tcp://host:8786); default: DVC's local queue (docs/sweeps.md)",
+    ),
+    remote: str = typer.Option(
+        None,
+        "--remote",
+        metavar="URL",
+        help="the DVC remote the tasks share outputs through (default: .dvc/tmp/sweeps/remote)",
+    ),
+    repo: str = typer.Option(
+        None, "--repo", metavar="URL", help="what the workers `git clone` (default: this repository's path)"
+    ),
 ) -> None:
-    """dvc repro, queue every ablation variant (dvc exp run --queue -S …), run the queue, write the report."""
+    """Run every ablation variant not yet stored for HEAD (DVC's local queue, or Dask: --scheduler), then report."""
     from pipeline.ablations import command
 
     if dry_run:
         command.dry_run(definitions, only, echo=typer.echo)
     else:
-        command.run(definitions, jobs=jobs, rerun=rerun, only=only, echo=typer.echo)
+        command.run(
+            definitions,
+            jobs=jobs,
+            rerun=rerun,
+            only=only,
+            echo=typer.echo,
+            scheduler=scheduler,
+            remote=remote,
+            repo=repo,
+        )
 
 
 @ablations_app.command("report")

@@ -412,8 +412,8 @@ class FakeDvc(Dvc):
     def dirty(self, sources=()):
         return self._dirty
 
-    def repro(self):
-        self.calls.append(("repro",))
+    def repro(self, targets=()):
+        self.calls.append(("repro", *targets))
 
     def exp_show(self, rev=None):
         return _exp_show(self.stored, _metrics(_m(test_rms=0.1)))
@@ -454,7 +454,7 @@ def test_run_queue_reuses_stored_runs_missing_and_waits():
     lines: list[str] = []
     run_queue(plan, dvc, jobs=2, rerun=False, echo=lines.append, poll_s=0)
     assert dvc.calls == [
-        ("repro",),
+        ("repro", "evaluate@table3_valve"),
         ("remove", "a-h20"),
         ("queue", "a-h20", "models.valve_moments.hidden=[20]", "evaluate@table3_valve"),
         ("start", 2),

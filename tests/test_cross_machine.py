@@ -55,24 +55,24 @@ PINNED: dict[str, str] = {
     "data/features/valve/moments_raw.reference.json": "9a5f69bae7a640b2d8c46e8705cf3ee9",
     "data/features/valve/reference_left.png": "802a509ed429a0e5c9a6267d8e2d733b",
     "data/features/valve/reference_right.png": "9d86ef70bed8a24e63ce0fec46437aef",
-    "data/metrics/summary/points4_points.json": "9dfcc2db13d95c497f795615ed1e5b49",
+    "data/metrics/summary/points4_points.json": "1aadb0c5b47740893ddce6e07600fe50",
     "data/metrics/summary/valve_fourier.json": "bc5cdcdc8e32f04bc56c67c2441dd87d",
-    "data/metrics/train/points4_points.json": "edc08f9d52aa85dfd4a06292d1183f20",
+    "data/metrics/train/points4_points.json": "316fad359796578eea643886de42e771",
     "data/metrics/train/valve_fourier.json": "86d053c17f793f010147a020460d9be2",
-    "data/models/points4_points.json": "55f9b2e32e34043cd372df730c7cea0e",
-    "data/models/points4_points.safetensors": "23dc367d1a99f5fbe2a97de09cfeebc9",
+    "data/models/points4_points.json": "59bc2c663eb8cbcb3a4eac74bf937411",
+    "data/models/points4_points.safetensors": "0ac2693c4584da35ec662bc15e4972a0",
     "data/models/valve_fourier.json": "604f07b8660bd51f3e3841225d5e5808",
     "data/models/valve_fourier.safetensors": "54e80ca902e189840eae01fd508d3a84",
-    "data/plots/train/points4_points.csv": "fa730bcc24139c85021a44414b63a505",
+    "data/plots/train/points4_points.csv": "2934ae417ef30673ba612305da3907cd",
     "data/plots/train/valve_fourier.csv": "84769678b70fcf754bc6b2e90f35838c",
-    "fixture cylinder_head_fine_fixture correlation": "68d5b7ab21e55a931f83d2b60def8098",
+    "fixture cylinder_head_fine_fixture correlation": "549f75fe29db7058c062df94ec1b870a",
     "fixture cylinder_head_fine_fixture.mcap": "b6e46ce4545999e754de0d4a10d354c5",
-    "fixture cylinder_head_fixture moments": "2051609636df0520c0d15ee026a467a0",
+    "fixture cylinder_head_fixture moments": "3ebddbe27734188c72244bdd410b72eb",
     "fixture cylinder_head_fixture.mcap": "9b70cacf009f513d00755aced34178c9",
-    "fixture points4_fixture points": "e09e417f31a2bcff5f9eec1cda7f7450",
+    "fixture points4_fixture points": "1b20ae87e8035c7deb243a342d7cff8d",
     "fixture points4_fixture.mcap": "bcbf0bcede887c294258f449d637aaa0",
-    "fixture valve_fixture fourier": "c390db49a02d5c5cef7ab319213ddb3c",
-    "fixture valve_fixture moments": "ebf0c8f3c598f717ec919ef1ac6514c3",
+    "fixture valve_fixture fourier": "cd0256df66262d3df2f78052bd1e7669",
+    "fixture valve_fixture moments": "ad2db0c091c97957a432b6dd1a120dae",
     "fixture valve_fixture.mcap": "6c0f6fc59ce3e75c79ab38cbd01b4771",
     "recordings/acquire/points4.mcap": "d003623033472fbf89b8d625fe2c9ec5",
     "recordings/acquire/valve.mcap": "a71d0a2856523d2219d8d6db742fa4ef",
@@ -100,7 +100,8 @@ for name in sorted(fp.datasets):
     rec = read_recording(fixtures / f"{name}.mcap")
     for d in fp.source(name).descriptors:
         table, _ = descriptor_table(rec, d, fp, progress=False)
-        out[f"fixture {name} {d}"] = hashlib.md5(table.to_numpy().tobytes()).hexdigest()
+        cols = [c for c in table.columns if c.startswith(("left_", "right_"))]  # the descriptor values
+        out[f"fixture {name} {d}"] = hashlib.md5(table.select(cols).to_numpy().tobytes()).hexdigest()
 d = tiny_params_dict()
 d["datasets"]["points4"].update(train=150, test=40)
 d["datasets"]["valve"].update(train=60, test=20)

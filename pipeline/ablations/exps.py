@@ -15,7 +15,7 @@ import re
 import subprocess
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -47,6 +47,11 @@ class ExpShow:
     head: str
     baseline_metrics: dict[str, dict | None]
     exps: dict[str, StoredExp]
+    workspace_metrics: dict[str, dict | None] | None = None  # the workspace's own (its dvc.lock), if shown
+    differing_outs: tuple[str, ...] = ()  # outputs whose hash in the workspace's dvc.lock is not HEAD's
+
+    def with_baseline(self, metrics: dict[str, dict | None]) -> ExpShow:
+        return replace(self, baseline_metrics=metrics)
 
 
 def _run(args: list[str], capture: bool = True) -> str:
@@ -79,9 +84,16 @@ def _metrics_of(data: dict | None, cache_dir: Path | None = None) -> dict[str, d
     return out
 
 
+def _out_hashes(data: dict | None) -> dict[str, str]:
+    return {p: str(e.get("hash")) for p, e in ((data or {}).get("outs") or {}).items() if isinstance(e, dict)}
+
+
 def parse_exp_show(data: list[dict], head: str, cache_dir: Path | None = None) -> ExpShow:
     """The HEAD baseline's metrics and its experiments, from ``dvc exp show --json`` (and the
-    DVC cache at ``cache_dir``, for the statistics files)."""
+    DVC cache at ``cache_dir``, for the statistics files); also the workspace's metrics, and
+    which outputs its ``dvc.lock`` has other bytes of than HEAD's (another CPU or library
+    build makes other bytes, pipeline/fingerprint.py)."""
+    workspace = next((e for e in data if e.get("rev") == "workspace"), None)
     for entry in data:
         if entry.get("rev") != head:
             continue
@@ -104,7 +116,10 @@ def parse_exp_show(data: list[dict], head: str, cache_dir: Path | None = None) -
                 metrics=_metrics_of(rdata, cache_dir),
                 log=(executor.get("local") or {}).get("log"),
             )
-        return ExpShow(head, _metrics_of(entry.get("data"), cache_dir), exps)
+        ws_metrics = _metrics_of(workspace.get("data"), cache_dir) if workspace else None
+        ours, committed = _out_hashes((workspace or {}).get("data")), _out_hashes(entry.get("data"))
+        differing = tuple(sorted(p for p in ours if p in committed and ours[p] != committed[p]))
+        return ExpShow(head, _metrics_of(entry.get("data"), cache_dir), exps, ws_metrics, differing)
     raise AblationError(f"dvc exp show: no entry for HEAD ({head[:7]})")
 
 
@@ -193,8 +208,8 @@ class Dvc:
         out = _run(["git", "status", "--porcelain", "--", *sources])
         return [line[3:] for line in out.splitlines() if line.strip()]
 
-    def repro(self) -> None:
-        _run(["dvc", "repro"], capture=False)
+    def repro(self, targets: list[str] | tuple[str, ...] = ()) -> None:
+        _run(["dvc", "repro", *targets], capture=False)
 
     def cache_dir(self) -> Path:
         return Path(_run(["dvc", "cache", "dir"]).strip())
@@ -235,20 +250,18 @@ def _fmt_s(seconds: float) -> str:
     return f"{m} min {s:02d} s" if m else f"{s} s"
 
 
-def run_queue(
-    plan: Plan, dvc: Dvc, jobs: int, rerun: bool, echo: Echo, only: set[str] | None = None, poll_s: float = POLL_S
-) -> None:
-    """Bring the workspace to HEAD's params (``dvc repro``), queue what is missing, run, wait."""
+def refuse_dirty(dvc: Dvc) -> None:
     dirty = dvc.dirty()
     if dirty:
         raise AblationError(
             "uncommitted changes in " + ", ".join(dirty) + ": the ablations are measured "
             "against HEAD; commit or stash them first"
         )
-    echo("ablations: dvc repro (the baseline, and the cache every experiment starts from)")
-    dvc.repro()
-    head = dvc.head()
-    shown = parse_exp_show(dvc.exp_show(), head, dvc.cache_dir())
+
+
+def still_to_run(plan: Plan, dvc: Dvc, shown: ExpShow, rerun: bool, echo: Echo, only: set[str] | None) -> list[Variant]:
+    """The variants with no experiment stored for HEAD with their overrides (all with ``rerun``);
+    stale or failed experiments of those names are removed first."""
     wanted = [v for v in plan.variants if only is None or v.ablation in only]
     todo, reuse, stale = [], [], []
     for v in wanted:
@@ -261,9 +274,36 @@ def run_queue(
                 stale.append(v.exp_name)
     dvc.remove(stale)
     echo(
-        f"ablations: {len(wanted)} variants at {head[:7]}: {len(reuse)} already stored, "
+        f"ablations: {len(wanted)} variants at {shown.head[:7]}: {len(reuse)} already stored, "
         f"{len(todo)} to run" + (f" ({len(stale)} stale or failed removed)" if stale else "")
     )
+    return todo
+
+
+def differing_note(n_outputs: int, head: str, whose: str = "this clone's `dvc repro`") -> str:
+    """The one line that says why the baseline is not read from the commit's dvc.lock."""
+    return (
+        f"ablations: {whose} made other bytes than commit {head[:7]}'s dvc.lock in {n_outputs} output(s) "
+        "(another CPU or library build: `python -m pipeline environment` names what differs from the machine "
+        "that made it); the baseline and every variant are this sweep's own runs"
+    )
+
+
+def run_queue(
+    plan: Plan, dvc: Dvc, jobs: int, rerun: bool, echo: Echo, only: set[str] | None = None, poll_s: float = POLL_S
+) -> None:
+    """Bring the workspace to HEAD's params (``dvc repro`` of the compared experiments), queue what is
+    missing, run, wait."""
+    refuse_dirty(dvc)
+    # the experiments compared (the baseline), and the cache every experiment starts from
+    targets = sorted({v.target for v in plan.variants if only is None or v.ablation in only})
+    echo(f"ablations: dvc repro {' '.join(targets)}")
+    dvc.repro(targets)
+    head = dvc.head()
+    shown = parse_exp_show(dvc.exp_show(), head, dvc.cache_dir())
+    if shown.differing_outs:
+        echo(differing_note(len(shown.differing_outs), head))
+    todo = still_to_run(plan, dvc, shown, rerun, echo, only)
     if not todo:
         return
     before = {task for task, _, _ in dvc.status()[0]}
@@ -305,12 +345,17 @@ def run_queue(
     echo(f"ablations: queue finished in {_fmt_s(time.monotonic() - t0)}")
 
 
-def failure_report(failed: list[Variant], shown: ExpShow, lines: int = 12) -> str:
-    """Which variants have no measurement, with the end of each one's log."""
+def failure_report(failed: list[Variant], shown: ExpShow, lines: int = 12, logs: dict[str, str] | None = None) -> str:
+    """Which variants have no measurement, with the end of each one's log (``logs``: a sweep's
+    task logs by experiment, for variants that ran on Dask)."""
     parts = []
     for v in failed:
         exp = shown.exps.get(v.exp_name)
         head = f"{v.exp_name} ({' '.join('-S ' + o.arg for o in v.overrides)} {v.target}): "
+        if logs and v.exp_name in logs:
+            tail = "\n".join("    " + s for s in logs[v.exp_name].splitlines()[-lines:])
+            parts.append(head + "failed on Dask; the end of its log:\n" + tail)
+            continue
         if exp is None:
             parts.append(head + "no experiment stored (run `python -m pipeline ablations run`)")
             continue

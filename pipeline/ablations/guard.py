@@ -1,0 +1,90 @@
+"""``guard.py WORKER_PID [--clean DIR] -- COMMAND…``: COMMAND, ended with its children if the worker dies.
+
+A Dask worker killed mid-task (the scheduler then reruns the task elsewhere) leaves the DVC
+run it started going on: its stages would compute for nobody and hold the cores. This guard
+runs COMMAND in a process group of its own and ends that group (SIGTERM, which the stage
+commands handle by discarding their partial outputs) when the worker is gone or when the
+guard itself is terminated, and then removes DIR (the task's clone, which the dead worker can no
+longer remove). Linux asks the kernel to signal it when its parent dies; elsewhere
+it polls the worker's pid.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return os.getppid() == pid or _not_zombie(pid)
+
+
+def _not_zombie(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return True
+
+
+def main(argv: list[str]) -> int:
+    worker = int(argv[0])
+    clean = argv[argv.index("--clean") + 1] if "--clean" in argv[: argv.index("--")] else None
+    command = argv[argv.index("--") + 1 :]
+    orphaned = threading.Event()
+    child = subprocess.Popen(command, start_new_session=True)
+
+    def end(*_: object) -> None:
+        try:
+            os.killpg(child.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+
+    def terminated(*_: object) -> None:  # PR_SET_PDEATHSIG's signal, or someone's kill
+        orphaned.set()
+        end()
+
+    signal.signal(signal.SIGTERM, terminated)
+    signal.signal(signal.SIGINT, lambda *a: (end(), sys.exit(130)))
+    try:  # Linux: SIGTERM to this guard when the worker (its parent) dies
+        import ctypes
+
+        ctypes.CDLL(None).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+    def watch() -> None:
+        while child.poll() is None:
+            if not _alive(worker):
+                orphaned.set()
+                end()
+                return
+            time.sleep(1.0)
+
+    threading.Thread(target=watch, daemon=True).start()
+    code = child.wait()
+    try:  # whatever COMMAND left behind in its group (a stage's pool) goes with it
+        os.killpg(child.pid, signal.SIGTERM)
+    except ProcessLookupError:
+        pass
+    if orphaned.is_set() and clean and not _alive(worker):
+        import shutil
+
+        time.sleep(1.0)  # the group's last processes let go of their files
+        shutil.rmtree(clean, ignore_errors=True)
+        return 143
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
