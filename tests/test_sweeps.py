@@ -154,7 +154,8 @@ def by_hand_killing_one_worker(root: Path, env: dict[str, str]) -> dict:
                 killed = _kill_a_busy_worker(address, started[1:])
         assert driver.wait(timeout=600) == 0, "".join(lines)
         assert killed is not None, "".join(lines)
-        assert not list((Path(tempfile.gettempdir()) / "pipeline-sweeps").glob(f"{killed}-*")), "a clone left behind"
+        left = list((Path(tempfile.gettempdir()) / "pipeline-sweeps").glob(f"{killed}-*"))
+        assert not left, f"the killed worker's clone left behind: {left}"
         return outcome(root)
     finally:
         for p in reversed(started):

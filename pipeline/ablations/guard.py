@@ -73,17 +73,30 @@ def main(argv: list[str]) -> int:
 
     threading.Thread(target=watch, daemon=True).start()
     code = child.wait()
-    try:  # whatever COMMAND left behind in its group (a stage's pool) goes with it
-        os.killpg(child.pid, signal.SIGTERM)
-    except ProcessLookupError:
-        pass
+    _end_group(child.pid)  # whatever COMMAND left behind in its group (a stage's pool) goes with it
     if orphaned.is_set() and clean and not _alive(worker):
         import shutil
 
-        time.sleep(1.0)  # the group's last processes let go of their files
         shutil.rmtree(clean, ignore_errors=True)
+        try:  # the owner file beside it (pipeline/ablations/task.py)
+            os.unlink(clean.rstrip("/") + ".sweep-owner")
+        except OSError:
+            pass
         return 143
     return code
+
+
+def _end_group(pgid: int, grace_s: float = 10.0) -> None:
+    """SIGTERM the process group, SIGKILL what is left after ``grace_s``; return once it is empty."""
+    sig, deadline = signal.SIGTERM, time.monotonic() + grace_s
+    while True:
+        try:
+            os.killpg(pgid, sig)
+        except ProcessLookupError:
+            return
+        if time.monotonic() > deadline:
+            sig = signal.SIGKILL
+        time.sleep(0.2)
 
 
 if __name__ == "__main__":

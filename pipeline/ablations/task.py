@@ -107,14 +107,50 @@ def tail(log: list[str], lines: int = LOG_LINES) -> str:
     return "\n".join(kept[-lines:])
 
 
+OWNER = ".sweep-owner"  # beside each clone <dir>: <dir>.sweep-owner, "<host> <pid>" of the worker that made it
+
+
+def _remove_orphans(root: Path) -> None:
+    """Remove the clones that a dead worker on this host left behind (killed mid-task, its guard
+    had no chance to): their owner's process is gone."""
+    import socket
+
+    for owner in root.glob(f"*{OWNER}"):
+        d = owner.with_name(owner.name.removesuffix(OWNER))
+        try:
+            host, pid = owner.read_text().split()
+        except (OSError, ValueError):
+            continue
+        if host != socket.gethostname():
+            continue
+        try:
+            os.kill(int(pid), 0)
+            alive = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except ProcessLookupError:
+            alive = False
+        except OSError:
+            alive = True
+        if not alive:
+            _remove(d)
+
+
+def _remove(clone: Path) -> None:
+    shutil.rmtree(clone, ignore_errors=True)
+    clone.with_name(clone.name + OWNER).unlink(missing_ok=True)
+
+
 def _clone(spec: TaskSpec, base_lock: str | None, log: list[str]) -> Path:
+    import socket
+
     root = Path(spec.workdir or tempfile.gettempdir()) / "pipeline-sweeps"
     root.mkdir(parents=True, exist_ok=True)
+    _remove_orphans(root)
     clone = Path(tempfile.mkdtemp(prefix=f"{spec.key[:60]}-", dir=root))
+    (clone.parent / f"{clone.name}{OWNER}").write_text(f"{socket.gethostname()} {os.getpid()}")
     try:
         _checkout(spec, base_lock, clone, root, log)
     except BaseException:
-        shutil.rmtree(clone, ignore_errors=True)
+        _remove(clone)
         raise
     return clone
 
@@ -221,7 +257,7 @@ def run_task(spec: TaskSpec, baseline: TaskResult | None = None, *needs: TaskRes
             environment=env,
         )
     finally:
-        shutil.rmtree(clone, ignore_errors=True)
+        _remove(clone)
 
 
 _FINGERPRINT = (
