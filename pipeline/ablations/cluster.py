@@ -27,6 +27,7 @@ from pipeline.ablations.exps import (
     Dvc,
     Echo,
     _fmt_s,
+    _run,
     differing_note,
     parse_exp_show,
     refuse_dirty,
@@ -226,7 +227,7 @@ def run_sweep(
     todo = still_to_run(plan, dvc, shown, rerun, echo, only)
     swept = Swept()
     url = remote_url(remote, root)
-    subprocess.run([_dvc(), "remote", "add", "--local", "--force", "sweeps", url], capture_output=True, check=True)
+    _run([_dvc(), "remote", "add", "--local", "--force", "sweeps", url])
     base_params = yaml.safe_load((root / "params.yaml").read_text())
     builds = plan_builds(load_stages(root), base_params, todo)
     base, shared, variants = _specs(plan, only, todo, builds, head, repo or str(root), url)
