@@ -8,8 +8,11 @@ writes while it runs (:func:`pipeline.runs.stage_lock`): a second run of it refu
 
 from __future__ import annotations
 
+import inspect
 import os
 import sys
+from collections.abc import Callable
+from functools import wraps
 from pathlib import Path
 
 import typer
@@ -39,8 +42,30 @@ def _options(
         os.environ["PIPELINE_DEBUG"] = "1"
 
 
+def _records_environment(fn: Callable) -> Callable:
+    """A stage command that, once its outputs are written, writes the environment it ran in beside
+    the metrics (``data/metrics/environment/<stage>.json``, pipeline/fingerprint.py): no stage
+    depends on that file, so no output's bytes depend on the machine."""
+
+    @wraps(fn)
+    def run(*args, **kwargs):
+        result = fn(*args, **kwargs)
+        from pipeline import fingerprint  # not at module level: it is no stage's dependency
+
+        first = next(iter(inspect.signature(fn).parameters), None)  # the entry the stage ran, if any
+        entry = kwargs.get(first) if first else None
+        names = [entry] if isinstance(entry, str) else list(entry) if isinstance(entry, list) else []
+        fingerprint.record_stage(
+            fn.__name__ + "".join(f"@{n}" for n in names[:1]) + "".join(f"+{n}" for n in names[1:])
+        )
+        return result
+
+    return run
+
+
 @app.command()
 @command()
+@_records_environment
 def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
     """Record DATASET to MCAP: drive the robot (datasets.DATASET) or convert a ROS 2 recording (imports.DATASET)."""
     from pipeline.stages.acquire import acquire as run
@@ -53,6 +78,7 @@ def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt
 
 @app.command()
 @command()
+@_records_environment
 def featurize(
     dataset: str,
     params: Path = ParamsOpt,
@@ -73,6 +99,7 @@ def featurize(
 
 @app.command()
 @command()
+@_records_environment
 def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
     """Build MODEL: train a network (models.MODEL), or take a peer controller's reference (analytic_models.MODEL)."""
     from pipeline.stages.train import train as run
@@ -90,6 +117,7 @@ def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) ->
 
 @app.command()
 @command()
+@_records_environment
 def evaluate(
     experiment: str,
     params: Path = ParamsOpt,
@@ -130,6 +158,7 @@ def evaluate(
 
 @app.command()
 @command()
+@_records_environment
 def track(
     experiment: str,
     params: Path = ParamsOpt,
@@ -157,6 +186,7 @@ def track(
 
 @app.command()
 @command()
+@_records_environment
 def report(params: Path = ParamsOpt) -> None:
     """Write the paper tables with our figures beside them."""
     from pipeline.stages.report import report as run
@@ -170,6 +200,7 @@ def report(params: Path = ParamsOpt) -> None:
 
 @app.command()
 @command()
+@_records_environment
 def build(
     models: list[str] = typer.Argument(None, help="analytic_models entries (default: all)"), params: Path = ParamsOpt
 ) -> None:
@@ -185,6 +216,7 @@ def build(
 
 @app.command()
 @command()
+@_records_environment
 def bounds(
     names: list[str] = typer.Argument(None, help="bounds entries (default: all)"), params: Path = ParamsOpt
 ) -> None:
@@ -204,6 +236,7 @@ def bounds(
 
 @app.command()
 @command()
+@_records_environment
 def domain(
     names: list[str] = typer.Argument(None, help="convergence_domains entries (default: all)"),
     params: Path = ParamsOpt,
@@ -324,6 +357,20 @@ def check_recordings(
     typer.echo(f"all {len(files)} recordings open in the viewer with no view in error")
 
 
+@app.command()
+@command()
+def environment(
+    json_out: bool = typer.Option(False, "--json", help="print this machine's fingerprint as JSON"),
+    write: Path = typer.Option(None, "--write", metavar="PATH", help="write this machine's fingerprint to PATH"),
+) -> None:
+    """Say what differs between this machine and the one the committed dvc.lock was made in
+    (environment.json): packages, Python, C library, BLAS kernels, CPU flags (docs/environment.md)."""
+    from pipeline import fingerprint
+
+    for line in fingerprint.report_lines(json_out=json_out, write_to=write):
+        typer.echo(line)
+
+
 ablations_app = typer.Typer(
     no_args_is_help=True, help="The paper's ablations as DVC experiments (ablations.yaml → data/tables/ablations.md)."
 )
@@ -340,15 +387,40 @@ def ablations_run(
     only: list[str] = OnlyOpt,
     dry_run: bool = typer.Option(False, "--dry-run", help="print the dvc exp run commands, run nothing"),
     definitions: Path = DefinitionsOpt,
+    scheduler: str = typer.Option(
+        None,
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the variants as Dask tasks: local[:N] (an embedded cluster of N workers) or a scheduler's "
+        "address (tcp://host:8786); default: DVC's local queue (docs/sweeps.md)",
+    ),
+    remote: str = typer.Option(
+        None,
+        "--remote",
+        metavar="URL",
+        help="the DVC remote the tasks share outputs through (default: .dvc/tmp/sweeps/remote)",
+    ),
+    repo: str = typer.Option(
+        None, "--repo", metavar="URL", help="what the workers `git clone` (default: this repository's path)"
+    ),
 ) -> None:
-    """dvc repro, queue every ablation variant (dvc exp run --queue -S …), run the queue, write the report."""
+    """Run every ablation variant not yet stored for HEAD (DVC's local queue, or Dask: --scheduler), then report."""
     from pipeline.ablations import command as ablations
 
     if dry_run:
         ablations.dry_run(definitions, only, echo=typer.echo)
     else:
         with stage_lock("ablations"):
-            ablations.run(definitions, jobs=jobs, rerun=rerun, only=only, echo=typer.echo)
+            ablations.run(
+                definitions,
+                jobs=jobs,
+                rerun=rerun,
+                only=only,
+                echo=typer.echo,
+                scheduler=scheduler,
+                remote=remote,
+                repo=repo,
+            )
 
 
 @ablations_app.command("report")

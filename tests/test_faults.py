@@ -110,8 +110,13 @@ COMMAND_ARGS = {
 }
 
 
+# Commands that need no input: without one they still succeed (environment compares this
+# machine with an environment.json, if there is one).
+NEEDS_NO_INPUT = {"environment"}
+
+
 def test_every_command_has_a_case_here():
-    assert {name for name, _ in _commands()} == set(COMMAND_ARGS)
+    assert {name for name, _ in _commands()} == set(COMMAND_ARGS) | NEEDS_NO_INPUT
 
 
 @pytest.mark.parametrize("command", sorted(COMMAND_ARGS))
