@@ -5,20 +5,51 @@
 # (params `imports`) has its own two stages, import@<name> and featurize_import@<name>, because
 # only they depend on the foreign file (DESIGN.md). train and evaluate take both.
 #
-# deps: each stage's data, and the whole pipeline/ package as its code. That covers the import
-# closure of its command (checked by tests/test_dvc_deps.py): every stage reads params.yaml
-# through pipeline/config.py, whose registries import every camera, robot, scene, descriptor and
-# controller module, so most edits re-run every stage anyway. One entry, not the 30-odd modules
-# of each closure, halves dvc.lock, which DVC re-reads and rewrites after every stage
-# (docs/speed.md). The cost: an edit of a module only later stages import (report, metrics,
-# viz) also re-runs the earlier ones.
+# deps: each stage's data, and its code: the modules its command imports (the stage module,
+# what that imports, and the scene, descriptor and controller modules it looks up by name), a
+# subpackage as one entry where the stage imports all of it. A foreach stage's items share one
+# list, the union over the names their params may give (DVC cannot look a scene's kind up by
+# its name). tests/stage_deps.py computes the lists (`python tests/stage_deps.py --write`
+# rewrites them here) and tests/test_dvc_deps.py checks that they are exact, so an edit reruns
+# the stages that run the edited code and no other: the servo loop reruns evaluate and domain,
+# a plot style evaluate alone. The cost: dvc.lock lists every stage's code entries, and DVC
+# rewrites it after every stage (docs/speed.md).
 
 stages:
   acquire:
     foreach: ${datasets}
     do:
       cmd: python -m pipeline acquire ${key}
-      deps: [pipeline]
+      deps:
+        - pipeline/__init__.py
+        - pipeline/__main__.py
+        - pipeline/camera.py
+        - pipeline/cli.py
+        - pipeline/config.py
+        - pipeline/controllers/__init__.py
+        - pipeline/descriptors/__init__.py
+        - pipeline/errors.py
+        - pipeline/geometry.py
+        - pipeline/io.py
+        - pipeline/kernels.py
+        - pipeline/parallel.py
+        - pipeline/paths.py
+        - pipeline/perturbations
+        - pipeline/portable_math.py
+        - pipeline/recording/__init__.py
+        - pipeline/recording/importer.py
+        - pipeline/recording/ros2_msgs.py
+        - pipeline/recording/topics.py
+        - pipeline/recording/writer.py
+        - pipeline/registry.py
+        - pipeline/render.py
+        - pipeline/robots
+        - pipeline/scenes
+        - pipeline/servo/__init__.py
+        - pipeline/servo/settings.py
+        - pipeline/settings.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/acquire.py
       params:
         - camera
         - sensor
@@ -33,7 +64,34 @@ stages:
     foreach: ${datasets}
     do:
       cmd: python -m pipeline featurize ${key}
-      deps: ["recordings/acquire/${key}.mcap", pipeline]
+      deps:
+        - "recordings/acquire/${key}.mcap"
+        - pipeline/__init__.py
+        - pipeline/__main__.py
+        - pipeline/camera.py
+        - pipeline/cli.py
+        - pipeline/config.py
+        - pipeline/controllers/__init__.py
+        - pipeline/dataset.py
+        - pipeline/descriptors
+        - pipeline/errors.py
+        - pipeline/geometry.py
+        - pipeline/io.py
+        - pipeline/kernels.py
+        - pipeline/marks.py
+        - pipeline/parallel.py
+        - pipeline/paths.py
+        - pipeline/portable_math.py
+        - pipeline/recording/__init__.py
+        - pipeline/recording/reader.py
+        - pipeline/recording/topics.py
+        - pipeline/registry.py
+        - pipeline/scenes/__init__.py
+        - pipeline/servo/__init__.py
+        - pipeline/servo/settings.py
+        - pipeline/settings.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/featurize.py
       params:
         - camera.width_px
         - camera.height_px
@@ -46,7 +104,37 @@ stages:
     foreach: ${imports}
     do:
       cmd: python -m pipeline acquire ${key}
-      deps: ["${item.path}", pipeline]
+      deps:
+        - "${item.path}"
+        - pipeline/__init__.py
+        - pipeline/__main__.py
+        - pipeline/camera.py
+        - pipeline/cli.py
+        - pipeline/config.py
+        - pipeline/controllers/__init__.py
+        - pipeline/descriptors/__init__.py
+        - pipeline/errors.py
+        - pipeline/geometry.py
+        - pipeline/io.py
+        - pipeline/kernels.py
+        - pipeline/parallel.py
+        - pipeline/paths.py
+        - pipeline/perturbations
+        - pipeline/portable_math.py
+        - pipeline/recording/__init__.py
+        - pipeline/recording/importer.py
+        - pipeline/recording/ros2_msgs.py
+        - pipeline/recording/topics.py
+        - pipeline/recording/writer.py
+        - pipeline/registry.py
+        - pipeline/render.py
+        - pipeline/robots
+        - pipeline/scenes
+        - pipeline/servo/__init__.py
+        - pipeline/servo/settings.py
+        - pipeline/settings.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/acquire.py
       params:
         - camera
         - imports.${key}
@@ -57,7 +145,34 @@ stages:
     foreach: ${imports}
     do:
       cmd: python -m pipeline featurize ${key}
-      deps: ["recordings/acquire/${key}.mcap", pipeline]
+      deps:
+        - "recordings/acquire/${key}.mcap"
+        - pipeline/__init__.py
+        - pipeline/__main__.py
+        - pipeline/camera.py
+        - pipeline/cli.py
+        - pipeline/config.py
+        - pipeline/controllers/__init__.py
+        - pipeline/dataset.py
+        - pipeline/descriptors
+        - pipeline/errors.py
+        - pipeline/geometry.py
+        - pipeline/io.py
+        - pipeline/kernels.py
+        - pipeline/marks.py
+        - pipeline/parallel.py
+        - pipeline/paths.py
+        - pipeline/portable_math.py
+        - pipeline/recording/__init__.py
+        - pipeline/recording/reader.py
+        - pipeline/recording/topics.py
+        - pipeline/registry.py
+        - pipeline/scenes/__init__.py
+        - pipeline/servo/__init__.py
+        - pipeline/servo/settings.py
+        - pipeline/settings.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/featurize.py
       params:
         - camera.width_px
         - camera.height_px
@@ -70,9 +185,34 @@ stages:
     foreach: ${models}
     do:
       cmd: python -m pipeline train ${key}
-      deps: ["data/features/${item.dataset}", pipeline]
+      deps:
+        - "data/features/${item.dataset}"
+        - pipeline/__init__.py
+        - pipeline/__main__.py
+        - pipeline/cli.py
+        - pipeline/config.py
+        - pipeline/controllers/__init__.py
+        - pipeline/dataset.py
+        - pipeline/descriptors/__init__.py
+        - pipeline/errors.py
+        - pipeline/fitting.py
+        - pipeline/geometry.py
+        - pipeline/io.py
+        - pipeline/kernels.py
+        - pipeline/lbfgsb.py
+        - pipeline/model.py
+        - pipeline/optim.py
+        - pipeline/parallel.py
+        - pipeline/paths.py
+        - pipeline/registry.py
+        - pipeline/scenes/__init__.py
+        - pipeline/servo/__init__.py
+        - pipeline/servo/settings.py
+        - pipeline/settings.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/train.py
+        - pipeline/training.py
       params:
-        - descriptors
         - models.${key}
       outs:
         - data/models/${key}.safetensors
@@ -88,8 +228,50 @@ stages:
   # every analytic_models entry's dataset and files, and tests/test_dvc_deps.py checks that they do.
   build:
     cmd: python -m pipeline build
-    deps: [data/features/points4, data/features/valve, data/features/cylinder_head, data/features/cylinder_head_fine,
-           pipeline]
+    deps:
+      - data/features/points4
+      - data/features/valve
+      - data/features/cylinder_head
+      - data/features/cylinder_head_fine
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/camera.py
+      - pipeline/cli.py
+      - pipeline/config.py
+      - pipeline/controllers/__init__.py
+      - pipeline/controllers/ibvs.py
+      - pipeline/controllers/interaction.py
+      - pipeline/controllers/interface.py
+      - pipeline/controllers/pbvs.py
+      - pipeline/controllers/photometric.py
+      - pipeline/controllers/pnp.py
+      - pipeline/controllers/point_features.py
+      - pipeline/controllers/reference.py
+      - pipeline/controllers/twist.py
+      - pipeline/descriptors/__init__.py
+      - pipeline/descriptors/points.py
+      - pipeline/errors.py
+      - pipeline/geometry.py
+      - pipeline/io.py
+      - pipeline/kernels.py
+      - pipeline/marks.py
+      - pipeline/parallel.py
+      - pipeline/paths.py
+      - pipeline/perturbations
+      - pipeline/portable_math.py
+      - pipeline/registry.py
+      - pipeline/render.py
+      - pipeline/robots/__init__.py
+      - pipeline/robots/base.py
+      - pipeline/scenes/__init__.py
+      - pipeline/scenes/cylinder_head.py
+      - pipeline/scenes/points4.py
+      - pipeline/scenes/valve.py
+      - pipeline/servo/__init__.py
+      - pipeline/servo/settings.py
+      - pipeline/settings.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/build.py
     params:
       - descriptors.points
       - sensor
@@ -114,7 +296,40 @@ stages:
     foreach: ${experiments}
     do:
       cmd: python -m pipeline evaluate ${key}
-      deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json", pipeline]
+      deps:
+        - "data/models/${item.model}.safetensors"
+        - "data/models/${item.model}.json"
+        - pipeline/__init__.py
+        - pipeline/__main__.py
+        - pipeline/camera.py
+        - pipeline/cli.py
+        - pipeline/config.py
+        - pipeline/controllers
+        - pipeline/dataset.py
+        - pipeline/descriptors
+        - pipeline/errors.py
+        - pipeline/geometry.py
+        - pipeline/io.py
+        - pipeline/kernels.py
+        - pipeline/marks.py
+        - pipeline/metrics.py
+        - pipeline/model.py
+        - pipeline/parallel.py
+        - pipeline/paths.py
+        - pipeline/perturbations
+        - pipeline/portable_math.py
+        - pipeline/provenance.py
+        - pipeline/registry.py
+        - pipeline/render.py
+        - pipeline/robots
+        - pipeline/runner.py
+        - pipeline/scenes
+        - pipeline/servo
+        - pipeline/settings.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/evaluate.py
+        - pipeline/trials.py
+        - pipeline/viz
       params:
         - camera
         - sensor
@@ -135,8 +350,42 @@ stages:
     foreach: ${two_stage_experiments}
     do:
       cmd: python -m pipeline evaluate ${key}
-      deps: ["data/models/${item.model}.safetensors", "data/models/${item.model}.json",
-             "data/models/${item.fine_model}.safetensors", "data/models/${item.fine_model}.json", pipeline]
+      deps:
+        - "data/models/${item.model}.safetensors"
+        - "data/models/${item.model}.json"
+        - "data/models/${item.fine_model}.safetensors"
+        - "data/models/${item.fine_model}.json"
+        - pipeline/__init__.py
+        - pipeline/__main__.py
+        - pipeline/camera.py
+        - pipeline/cli.py
+        - pipeline/config.py
+        - pipeline/controllers
+        - pipeline/dataset.py
+        - pipeline/descriptors
+        - pipeline/errors.py
+        - pipeline/geometry.py
+        - pipeline/io.py
+        - pipeline/kernels.py
+        - pipeline/marks.py
+        - pipeline/metrics.py
+        - pipeline/model.py
+        - pipeline/parallel.py
+        - pipeline/paths.py
+        - pipeline/perturbations
+        - pipeline/portable_math.py
+        - pipeline/provenance.py
+        - pipeline/registry.py
+        - pipeline/render.py
+        - pipeline/robots
+        - pipeline/runner.py
+        - pipeline/scenes
+        - pipeline/servo
+        - pipeline/settings.py
+        - pipeline/stages/__init__.py
+        - pipeline/stages/evaluate.py
+        - pipeline/trials.py
+        - pipeline/viz
       params:
         - camera
         - sensor
@@ -156,7 +405,37 @@ stages:
   # bounds: every entry in one stage (a few seconds in all)
   bounds:
     cmd: python -m pipeline bounds
-    deps: [pipeline]
+    deps:
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/bounds.py
+      - pipeline/camera.py
+      - pipeline/cli.py
+      - pipeline/config.py
+      - pipeline/controllers/__init__.py
+      - pipeline/descriptors/__init__.py
+      - pipeline/errors.py
+      - pipeline/geometry.py
+      - pipeline/io.py
+      - pipeline/kernels.py
+      - pipeline/parallel.py
+      - pipeline/paths.py
+      - pipeline/perturbations/__init__.py
+      - pipeline/perturbations/defects.py
+      - pipeline/perturbations/lighting.py
+      - pipeline/perturbations/occluder.py
+      - pipeline/perturbations/starts.py
+      - pipeline/portable_math.py
+      - pipeline/registry.py
+      - pipeline/render.py
+      - pipeline/robots/__init__.py
+      - pipeline/robots/base.py
+      - pipeline/scenes
+      - pipeline/servo/__init__.py
+      - pipeline/servo/settings.py
+      - pipeline/settings.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/bounds.py
     params:
       - camera
       - sensor.noise_std_grey
@@ -175,7 +454,38 @@ stages:
   # experiments may name (DVC cannot list them per entry)
   domain:
     cmd: python -m pipeline domain
-    deps: [data/models, pipeline]
+    deps:
+      - data/models
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/camera.py
+      - pipeline/cli.py
+      - pipeline/config.py
+      - pipeline/controllers
+      - pipeline/dataset.py
+      - pipeline/descriptors
+      - pipeline/errors.py
+      - pipeline/geometry.py
+      - pipeline/io.py
+      - pipeline/kernels.py
+      - pipeline/marks.py
+      - pipeline/metrics.py
+      - pipeline/model.py
+      - pipeline/parallel.py
+      - pipeline/paths.py
+      - pipeline/perturbations
+      - pipeline/portable_math.py
+      - pipeline/provenance.py
+      - pipeline/registry.py
+      - pipeline/render.py
+      - pipeline/robots
+      - pipeline/runner.py
+      - pipeline/scenes
+      - pipeline/servo
+      - pipeline/settings.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/domain.py
+      - pipeline/trials.py
     params:
       - camera
       - sensor
@@ -192,7 +502,32 @@ stages:
 
   report:
     cmd: python -m pipeline report
-    deps: [data/metrics/evaluate, data/metrics/bounds, pipeline]
+    deps:
+      - data/metrics/evaluate
+      - data/metrics/bounds
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/camera.py
+      - pipeline/cli.py
+      - pipeline/config.py
+      - pipeline/controllers/__init__.py
+      - pipeline/descriptors/__init__.py
+      - pipeline/errors.py
+      - pipeline/geometry.py
+      - pipeline/io.py
+      - pipeline/kernels.py
+      - pipeline/paper.py
+      - pipeline/parallel.py
+      - pipeline/paths.py
+      - pipeline/registry.py
+      - pipeline/robots/__init__.py
+      - pipeline/robots/base.py
+      - pipeline/scenes/__init__.py
+      - pipeline/servo/__init__.py
+      - pipeline/servo/settings.py
+      - pipeline/settings.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/report.py
     params:
       - sensor
       - robot

@@ -66,11 +66,11 @@ sys.path.insert(0, str(ROOT))
 from pipeline import runner  # noqa: E402
 from pipeline.camera import StereoRig  # noqa: E402
 from pipeline.config import load_params  # noqa: E402
-from pipeline.controllers import NeuralPositioner  # noqa: E402
+from pipeline.controllers.neural import NeuralPositioner  # noqa: E402
 from pipeline.descriptors.moments import PREWITT_X, PREWITT_Y  # noqa: E402
 from pipeline.geometry import displacement_to_pose, pose_to_displacement, servo_move  # noqa: E402
 from pipeline.model import Network, PoseRegressor, nearest_distances  # noqa: E402
-from pipeline.robots import robot_from_params  # noqa: E402
+from pipeline.robots.backends import robot_from_params  # noqa: E402
 from pipeline.scenes import build_scene  # noqa: E402
 from pipeline.training import build_mlp, layer_weights  # noqa: E402
 from pipeline.viz.trials import TrialRecorder  # noqa: E402
@@ -314,7 +314,7 @@ def main() -> None:
         s = runner.setup(params, experiment)
         start = runner.starts(s)[0]
         with tempfile.TemporaryDirectory() as parts:
-            recorder = TrialRecorder(None, runner.layout(s), s.rig, parts=Path(parts))
+            recorder = TrialRecorder.in_worker(Path(parts), experiment, [m.controller for m in s.models], s.rig)
             pair = [
                 lambda s=s, t=start: runner.run_one(s, t, None),
                 lambda s=s, t=start, r=recorder: runner.run_one(s, t, r),

@@ -29,7 +29,7 @@ from pipeline.ablations.definitions import apply_overrides, parse_override  # no
 from pipeline.config import parse_params  # noqa: E402
 from pipeline.geometry import AXES  # noqa: E402
 from pipeline.perturbations.scene import scene_for  # noqa: E402
-from pipeline.robots import robot_from_params  # noqa: E402
+from pipeline.robots.backends import robot_from_params  # noqa: E402
 from pipeline.runner import setup  # noqa: E402
 from pipeline.servo.loop import place_robot  # noqa: E402
 

@@ -31,7 +31,7 @@ import scipy.linalg
 from pipeline.camera import PinholeCamera, StereoRig
 from pipeline.errors import BoundsError
 from pipeline.geometry import AXES, displacement_to_pose
-from pipeline.scenes import Scene
+from pipeline.scenes.base import Scene
 from pipeline.servo.settings import ServoConfig
 
 NUISANCE_NAMES = ("gain", "offset_grey")

@@ -1,6 +1,7 @@
 """Command line: ``python -m pipeline <stage> <name>`` (what ``dvc.yaml`` runs).
 
-Every stage reads ``params.yaml`` (or ``--params``) and writes the outputs DESIGN.md fixes.
+Every stage reads ``params.yaml`` (or ``--params``), each section as it first needs it (so it
+imports the modules it uses and no other), and writes the outputs DESIGN.md fixes.
 Errors caused by input print one line naming the file, key, topic or sample, and exit 2.
 """
 
@@ -14,7 +15,7 @@ from typing import Callable
 
 import typer
 
-from pipeline.config import load_params
+from pipeline.config import Params, load_params
 from pipeline.errors import PipelineError
 
 app = typer.Typer(
@@ -25,6 +26,11 @@ app = typer.Typer(
 
 ParamsOpt = typer.Option(Path("params.yaml"), "--params", "-p", help="params file")
 ProgressOpt = typer.Option(True, "--progress/--no-progress", help="show progress bars")
+
+
+def read_params(path: Path) -> Params:
+    """The params a stage reads: the file's own sections checked now, each other one when the stage first reads it."""
+    return load_params(path, complete=False)
 
 
 def _terminate(signum: int, frame: object) -> None:
@@ -56,7 +62,7 @@ def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt
     """Record DATASET to MCAP: drive the robot (datasets.DATASET) or convert a ROS 2 recording (imports.DATASET)."""
     from pipeline.stages.acquire import acquire as run
 
-    out = run(load_params(params), dataset, progress=progress)
+    out = run(read_params(params), dataset, progress=progress)
     typer.echo(f"wrote {out}")
 
 
@@ -73,7 +79,7 @@ def featurize(
     """Compute the descriptor tables of DATASET's recording."""
     from pipeline.stages.featurize import featurize as run
 
-    for out in run(load_params(params), dataset, progress=progress, workers=workers or None):
+    for out in run(read_params(params), dataset, progress=progress, workers=workers or None):
         typer.echo(f"wrote {out}")
 
 
@@ -81,15 +87,20 @@ def featurize(
 @_user_errors
 def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
     """Build MODEL: train a network (models.MODEL), or take a peer controller's reference (analytic_models.MODEL)."""
+    p = read_params(params)
+    if model in p.analytic_models:  # what the build stage does for every peer
+        from pipeline.stages.build import build as run_build
+
+        typer.echo(
+            f"{model}: {run_build(p, [model])[model]['controller']} controller built from its dataset's reference frame"
+        )
+        return
     from pipeline.stages.train import train as run
 
-    m = run(load_params(params), model, progress=progress)
-    if "test_rms" in m:
-        rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
-        epochs = ", ".join(str(n["best_epoch"]) for n in m["networks"])
-        typer.echo(f"{model}: test RMS {rms} (mm, deg) of {len(m['networks'])} networks' mean; best epochs {epochs}")
-    else:
-        typer.echo(f"{model}: {m['controller']} controller built from its dataset's reference frame")
+    m = run(p, model, progress=progress)
+    rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
+    epochs = ", ".join(str(n["best_epoch"]) for n in m["networks"])
+    typer.echo(f"{model}: test RMS {rms} (mm, deg) of {len(m['networks'])} networks' mean; best epochs {epochs}")
 
 
 @app.command()
@@ -113,7 +124,7 @@ def evaluate(
     """Run the servo trials of EXPERIMENT."""
     from pipeline.stages.evaluate import evaluate as run
 
-    m = run(load_params(params), experiment, live=live, progress=progress, connect_url=connect, workers=workers or None)
+    m = run(read_params(params), experiment, live=live, progress=progress, connect_url=connect, workers=workers or None)
     for r, s in m["ratios"].items():
         t, rot = s["translation_error_mm"]["mean"], s["rotation_error_deg"]["mean"]
         converged = f"converged {s['converged_fraction']:.0%}"
@@ -136,7 +147,7 @@ def report(params: Path = ParamsOpt) -> None:
     """Write the paper tables with our figures beside them."""
     from pipeline.stages.report import report as run
 
-    for out in run(load_params(params)):
+    for out in run(read_params(params)):
         typer.echo(f"wrote {out}")
 
 
@@ -148,7 +159,7 @@ def build(
     """Build the analytic peers' model files from their datasets' reference frames (analytic_models), all or none."""
     from pipeline.stages.build import build as run
 
-    for model, m in run(load_params(params), models or None).items():
+    for model, m in run(read_params(params), models or None).items():
         typer.echo(f"{model}: {m['controller']} controller built from its dataset's reference frame")
 
 
@@ -162,7 +173,7 @@ def bounds(
     from pipeline.io import outputs
     from pipeline.stages.bounds import bounds as run
 
-    p = load_params(params)
+    p = read_params(params)
     with outputs() as out:
         for name in names or sorted(p.bounds):
             m = run(p, name, out)
@@ -182,7 +193,7 @@ def domain(
     from pipeline.io import outputs
     from pipeline.stages.domain import domain as run
 
-    p = load_params(params)
+    p = read_params(params)
     with outputs() as out:
         for name in names or sorted(p.convergence_domains):
             m = run(p, name, progress=progress, out=out)
@@ -201,7 +212,7 @@ def figures(
     noted in docs/images/manifest.json."""
     from pipeline.figures import write_domain_figures, write_figures, write_learning_curves
 
-    p = load_params(params)
+    p = read_params(params)
     for out in write_figures(p, experiments or None):
         typer.echo(f"wrote {out}")
     if not experiments:
@@ -220,7 +231,7 @@ def acquisition_rrd(
     """Write DATASET's acquisition as a Rerun recording (grey images, camera models, sampled rig poses)."""
     from pipeline.viz.acquisition import write_acquisition_rrd
 
-    typer.echo(f"wrote {write_acquisition_rrd(load_params(params), dataset, out)}")
+    typer.echo(f"wrote {write_acquisition_rrd(read_params(params), dataset, out)}")
 
 
 @app.command()

@@ -1,13 +1,23 @@
-"""``params.yaml``, typed: :class:`Params` assembles the sections and checks that they refer to
+"""``params.yaml``, typed: :class:`Params` holds the sections and checks that they refer to
 each other correctly.
 
 Every knob of the pipeline lives in ``params.yaml``. A section is defined beside the code it
 configures (``camera``/``sensor`` in :mod:`pipeline.camera`, ``robot`` in :mod:`pipeline.robots`,
-``scenes.<name>`` in its scene module, ``descriptors.<key>`` in its descriptor module, ``servo``
-in :mod:`pipeline.servo.settings`); datasets, imports, models and experiments are here. Every
-section is read strictly (:class:`pipeline.settings.Section`): an unknown key, a wrong type, a
-non-finite number or an out-of-range value raises :class:`~pipeline.errors.ParamsError` with a
-message that names the file and the dotted key (``models.points4_points.hidden.0``).
+``scenes.<name>`` in its scene module, ``descriptors.<key>`` in its descriptor module,
+``models.<name>`` in :mod:`pipeline.model`, ``analytic_models.<name>`` in its controller's
+module, ``perturbations.<name>`` in :mod:`pipeline.perturbations`, ``servo`` in
+:mod:`pipeline.servo.settings`); datasets, imports, experiments, bounds and convergence domains
+are here. Every section is read strictly (:class:`pipeline.settings.Section`): an unknown key,
+a wrong type, a non-finite number or an out-of-range value raises
+:class:`~pipeline.errors.ParamsError` with a message that names the file and the dotted key
+(``models.points4_points.hidden.0``).
+
+The sections defined here are checked when the file is read; a section defined beside its
+code is checked when a stage first reads it (``params.scene("valve")``,
+``params.models["points4_points"]``), which imports its module then. So a stage imports the
+scene, descriptor and controller modules it uses and no other, and dvc.yaml's code deps are
+what the stage runs. :func:`load_params` checks every section at once (``complete=False``:
+each when first read, as the stages do).
 
 The file itself is read with the YAML parser DVC uses (ruamel.yaml, YAML 1.2), refusing
 duplicate keys, so DVC and the pipeline always read the same values.
@@ -21,41 +31,34 @@ Units are in the key names: ``_mm`` millimetres, ``_deg`` degrees, ``_px`` pixel
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, Generic, Literal, TypeVar
 
-from pydantic import Discriminator, Field, Tag, ValidationError, create_model, model_validator
+from pydantic import Field, ValidationError, model_validator
 
-from pipeline.camera import CameraConfig, SensorConfig
-from pipeline.controllers import CONTROLLERS
-from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor, settings_key
+from pipeline.controllers import CONTROLLERS, PEERS
+from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor, descriptor_for_key, settings_key, settings_keys
+from pipeline.descriptors import settings_class as descriptor_settings_class
 from pipeline.errors import ParamsError
-from pipeline.perturbations import UNPERTURBED, PerturbationConfig
-from pipeline.robots import RobotConfig
-from pipeline.scenes import SCENES, defect_kinds, lit, settings_union
+from pipeline.scenes import SCENES, defect_kinds, lit
+from pipeline.scenes import settings_class as scene_settings_class
 from pipeline.servo.settings import ServoConfig
 from pipeline.settings import Section
 
+if TYPE_CHECKING:
+    from pipeline.camera import CameraConfig, SensorConfig
+    from pipeline.descriptors.base import Descriptor
+    from pipeline.model import NeuralModelConfig
+    from pipeline.perturbations import PerturbationConfig
+    from pipeline.robots import RobotConfig
+
 DEFAULT_PARAMS = Path("params.yaml")
+UNPERTURBED = "unperturbed"  # the perturbations entry of nothing perturbed, there even if params leave it out
 
 CameraName = Literal["left", "right"]
-
-SceneConfig = settings_union()
-
-
-def _descriptors_section() -> type[Section]:
-    """``descriptors``: one settings section per key that a registered descriptor reads."""
-    fields: dict[str, Any] = {}
-    for entry in DESCRIPTORS.entries():
-        key = entry.meta.get("settings_key", entry.name)
-        cls = entry.meta["settings"]
-        fields.setdefault(key, (cls, Field(default_factory=cls)))
-    return create_model(
-        "DescriptorsConfig", __base__=Section, __doc__="``descriptors``: every descriptor's settings.", **fields
-    )
-
-
-DescriptorsConfig = _descriptors_section()
+T = TypeVar("T")
 
 
 # --------------------------------------------------------------------------- data
@@ -139,25 +142,6 @@ class ImportConfig(Section):
     descriptors: list[str] = Field(min_length=1)
 
 
-# --------------------------------------------------------------------------- learning
-
-
-ModelConfig = CONTROLLERS["neural"].meta["settings"]  # ``models.<name>``: the paper's networks
-
-
-def _analytic_union() -> Any:
-    """One ``analytic_models.<name>`` entry: a peer controller's settings, told apart by ``controller``."""
-    classes = [(e.meta["settings"], e.name) for e in CONTROLLERS.entries() if e.name != "neural"]
-    members = tuple(Annotated[cls, Tag(name)] for cls, name in classes)
-    return Annotated[
-        Union[members],
-        Discriminator(lambda v: v.get("controller") if isinstance(v, dict) else getattr(v, "controller", None)),
-    ]  # type: ignore[valid-type]
-
-
-AnalyticModelConfig = _analytic_union()
-
-
 # --------------------------------------------------------------------------- servo trials
 
 
@@ -239,23 +223,31 @@ class ConvergenceDomainConfig(Section):
     seed: int = Field(0, ge=0)
 
 
-class Params(Section):
-    """The whole of ``params.yaml``."""
+# --------------------------------------------------------------------------- the file
 
-    camera: CameraConfig = CameraConfig()
-    sensor: SensorConfig = SensorConfig()
-    robot: RobotConfig = RobotConfig()
+
+Raw = dict[str, Any]  # a section checked when first read: here only a mapping
+
+
+class ParamsFile(Section):
+    """What :func:`parse_params` checks on load: the sections defined here, the shape of the
+    others (mappings; a scene's ``kind``, a peer's ``controller``, the descriptors' keys) and
+    the names the sections refer to each other by."""
+
+    camera: Raw = Field(default_factory=dict)
+    sensor: Raw = Field(default_factory=dict)
+    robot: Raw = Field(default_factory=dict)
     servo: ServoConfig = ServoConfig()  # every experiment's defaults
-    scenes: dict[str, SceneConfig]
+    scenes: dict[str, Raw]
     datasets: dict[str, DatasetConfig]
     imports: dict[str, ImportConfig] = Field(default_factory=dict)
-    descriptors: DescriptorsConfig = DescriptorsConfig()
+    descriptors: Raw = Field(default_factory=dict)
     # the simulator's perturbations (pipeline/perturbations): a dataset's or an experiment's own, by name
-    perturbations: dict[str, PerturbationConfig] = Field(default_factory=dict)
-    models: dict[str, ModelConfig]
+    perturbations: dict[str, Raw] = Field(default_factory=dict)
+    models: dict[str, Raw]
     # the analytic peers (ibvs, pbvs, photometric): no learning, built from a dataset's reference
     # frame by a stage of their own, build, since they have no learning curve
-    analytic_models: dict[str, AnalyticModelConfig] = Field(default_factory=dict)
+    analytic_models: dict[str, Raw] = Field(default_factory=dict)
     experiments: dict[str, ExperimentConfig] = Field(default_factory=dict)
     two_stage_experiments: dict[str, TwoStageExperimentConfig] = Field(default_factory=dict)
     bounds: dict[str, BoundConfig] = Field(default_factory=dict)
@@ -300,7 +292,30 @@ class Params(Section):
         return out
 
     @model_validator(mode="after")
-    def _references_resolve(self) -> "Params":
+    def _kinds_are_known(self) -> ParamsFile:
+        """The names that say which class checks an entry: a scene's kind, a peer's controller, a descriptors key."""
+        problems: list[str] = []
+        for name, entry in self.scenes.items():
+            kind = entry.get("kind")
+            if kind is None:
+                problems.append(f"scenes.{name}.kind: required key is missing")
+            elif kind not in SCENES:
+                problems.append(f"scenes.{name}.kind: unknown scene kind {kind!r} (known: {', '.join(SCENES.names())})")
+        for name, entry in self.analytic_models.items():
+            controller = entry.get("controller")
+            if controller is None:
+                problems.append(f"analytic_models.{name}.controller: required key is missing")
+            elif controller not in PEERS:
+                problems.append(
+                    f"analytic_models.{name}.controller: unknown controller {controller!r} (known: {', '.join(PEERS)})"
+                )
+        problems += [f"descriptors.{key}: unknown key" for key in self.descriptors if key not in settings_keys()]
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+    @model_validator(mode="after")
+    def _references_resolve(self) -> ParamsFile:
         problems: list[str] = []
         sources: dict[str, tuple[str, DatasetConfig | ImportConfig]] = {
             **{n: ("datasets", d) for n, d in self.datasets.items()},
@@ -319,31 +334,6 @@ class Params(Section):
                     )
         for name in sorted(set(self.models) & set(self.analytic_models)):
             problems.append(f"analytic_models.{name}: the name is also a model (models.{name})")
-        for name, m in {**self.models, **self.analytic_models}.items():
-            section, src = sources.get(m.dataset, ("datasets", None))
-            if src is None:
-                where = "models" if name in self.models else "analytic_models"
-                problems.append(f"{where}.{name}.dataset: unknown dataset {m.dataset!r}")
-                continue
-            if m.controller != "neural":
-                if m.dataset not in self.datasets:
-                    problems.append(
-                        f"analytic_models.{name}.dataset: a {m.controller} controller is built from a "
-                        f"simulated dataset (its scene's geometry); {m.dataset!r} is an import"
-                    )
-                continue
-            if m.descriptor not in src.descriptors:
-                problems.append(
-                    f"models.{name}.descriptor: {m.descriptor!r} is not featurized for dataset "
-                    f"{m.dataset!r} ({section}.{m.dataset}.descriptors: {src.descriptors})"
-                )
-            ds = self.datasets.get(m.dataset)
-            if ds is not None and m.train_samples is not None and m.train_samples > ds.train:
-                problems.append(
-                    f"models.{name}.train_samples: {m.train_samples} > datasets.{m.dataset}.train ({ds.train})"
-                )
-            if ds is not None and m.test_samples is not None and m.test_samples > ds.test:
-                problems.append(f"models.{name}.test_samples: {m.test_samples} > datasets.{m.dataset}.test ({ds.test})")
         for section, table in (
             ("experiments", self.experiments),
             ("two_stage_experiments", self.two_stage_experiments),
@@ -358,53 +348,18 @@ class Params(Section):
                     problems.append(f"{section}.{name}.fine_model: unknown model {fine!r}")
         for name in set(self.experiments) & set(self.two_stage_experiments):
             problems.append(f"two_stage_experiments.{name}: also an experiments entry (names must differ)")
-        if problems:
-            raise ValueError("; ".join(problems))
-        return self
-
-    @model_validator(mode="after")
-    def _perturbations_resolve(self) -> "Params":
-        problems: list[str] = []
-        users = [("datasets", n, d.scene, d.perturbation) for n, d in self.datasets.items()]
-        users += [
-            (section, n, e.scene, e.perturbation)
-            for section, table in (
-                ("experiments", self.experiments),
-                ("two_stage_experiments", self.two_stage_experiments),
-            )
-            for n, e in table.items()
-        ]
-        for section, name, scene, perturbation in users:
-            where = f"{section}.{name}.perturbation"
-            p = self.perturbations.get(perturbation)
-            if p is None:
+        for section, name, perturbation in _perturbation_users(self):
+            if perturbation not in self.perturbations:
                 known = ", ".join(sorted(self.perturbations)) or "none"
-                problems.append(f"{where}: unknown perturbation {perturbation!r} (known: {known})")
-                continue
-            kind = self.scenes[scene].kind if scene in self.scenes else None
-            if kind is None:
-                continue  # named by _references_resolve
-            if p.defects is not None:
-                missing = [d for d in p.defects.items if d not in defect_kinds(kind)]
-                if missing:
-                    problems.append(
-                        f"{where}: perturbations.{perturbation}.defects.items: the {kind} scene has no "
-                        f"{', '.join(missing)} (its defects: {', '.join(defect_kinds(kind)) or 'none'})"
-                    )
-            if p.lighting is not None and not lit(kind):
                 problems.append(
-                    f"{where}: perturbations.{perturbation}.lighting: the {kind} scene has no relief "
-                    f"to light (its dots shine by themselves)"
+                    f"{section}.{name}.perturbation: unknown perturbation {perturbation!r} (known: {known})"
                 )
         if problems:
             raise ValueError("; ".join(problems))
         return self
 
-    def perturbation(self, name: str) -> PerturbationConfig:
-        return _lookup(self.perturbations, name, "perturbations")
-
     @model_validator(mode="after")
-    def _bounds_resolve(self) -> "Params":
+    def _bounds_resolve(self) -> ParamsFile:
         problems: list[str] = []
         for name, b in self.bounds.items():
             if b.scene not in self.scenes:
@@ -432,13 +387,10 @@ class Params(Section):
             raise ValueError("; ".join(problems))
         return self
 
-    def bound(self, name: str) -> BoundConfig:
-        return _lookup(self.bounds, name, "bounds")
-
     @model_validator(mode="after")
-    def _domains_resolve(self) -> "Params":
+    def _domains_resolve(self) -> ParamsFile:
         problems: list[str] = []
-        known = self.all_experiments()
+        known = {**self.experiments, **self.two_stage_experiments}
         for name, d in self.convergence_domains.items():
             missing = [e for e in d.experiments if e not in known]
             if missing:
@@ -454,10 +406,273 @@ class Params(Section):
             raise ValueError("; ".join(problems))
         return self
 
+
+def _perturbation_users(f: ParamsFile) -> list[tuple[str, str, str]]:
+    """(section, name, perturbation) of every dataset and experiment."""
+    users = [("datasets", n, d.perturbation) for n, d in f.datasets.items()]
+    users += [
+        (section, n, e.perturbation)
+        for section, table in (("experiments", f.experiments), ("two_stage_experiments", f.two_stage_experiments))
+        for n, e in table.items()
+    ]
+    return users
+
+
+# --------------------------------------------------------------------------- sections read when needed
+
+# The sections and tables whose class is defined beside its code: section → (module, class).
+# scenes (by kind), descriptors (by key) and analytic_models (by controller) find theirs in
+# their registries.
+SECTION_CLASSES: dict[str, tuple[str, str]] = {
+    "camera": ("pipeline.camera", "CameraConfig"),
+    "sensor": ("pipeline.camera", "SensorConfig"),
+    "robot": ("pipeline.robots", "RobotConfig"),
+    "perturbations": ("pipeline.perturbations", "PerturbationConfig"),
+    "models": ("pipeline.model", "NeuralModelConfig"),
+}
+TABLES = ("scenes", "descriptors", "perturbations", "models", "analytic_models")
+
+
+def section_class(section: str, key: str | None = None, entry: Mapping[str, Any] | None = None) -> type[Section]:
+    """The class that checks ``section`` (or its entry ``key``, raw ``entry``): importing its module."""
+    if section == "scenes":
+        return scene_settings_class(str((entry or {})["kind"]))
+    if section == "analytic_models":
+        cls: type[Section] = CONTROLLERS[str((entry or {})["controller"])].meta["settings"]
+        return cls
+    if section == "descriptors":
+        return descriptor_settings_class(descriptor_for_key(str(key)))
+    module, name = SECTION_CLASSES[section]
+    found: type[Section] = getattr(importlib.import_module(module), name)
+    return found
+
+
+class Table(Mapping[str, T], Generic[T]):
+    """A params table whose entries are checked when first read (``params.scenes["valve"]``).
+
+    Its keys are known without checking anything; ``in`` and iteration read only those.
+    """
+
+    def __init__(self, params: Params, section: str) -> None:
+        self._params = params
+        self._section = section
+
+    def __getitem__(self, name: str) -> T:
+        if name not in self._params._raw_table(self._section):
+            raise KeyError(name)
+        entry: T = self._params._entry(self._section, name)
+        return entry
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._params._raw_table(self._section)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._params._raw_table(self._section))
+
+    def __len__(self) -> int:
+        return len(self._params._raw_table(self._section))
+
+    def __repr__(self) -> str:
+        return f"Table({self._section}: {', '.join(self)})"
+
+
+class DescriptorsSettings:
+    """``params.descriptors``: each key's settings, checked when first read (``.moments``, ``["points"]``)."""
+
+    def __init__(self, params: Params) -> None:
+        self._params = params
+
+    def __getattr__(self, key: str) -> Any:
+        if key.startswith("_"):
+            raise AttributeError(key)
+        if key not in settings_keys():
+            raise AttributeError(f"descriptors has no key {key!r} (known: {', '.join(settings_keys())})")
+        return self._params._entry("descriptors", key)
+
+    def __getitem__(self, key: str) -> Any:
+        return getattr(self, key)
+
+
+class Params:
+    """The whole of ``params.yaml``: the sections defined in this module checked on load, each
+    other section and table entry checked when first read (and kept).
+
+    ``camera``, ``sensor``, ``robot``: the section; ``scenes``, ``perturbations``, ``models``,
+    ``analytic_models``: a :class:`Table` of entries; ``descriptors``: each key's settings.
+    """
+
+    def __init__(self, file: ParamsFile, path: Path = DEFAULT_PARAMS) -> None:
+        self._file = file
+        self.path = Path(path)
+        self._checked: dict[tuple[str, str | None], Any] = {}
+
+    # -- what was checked on load
+    @property
+    def servo(self) -> ServoConfig:
+        return self._file.servo
+
+    @property
+    def datasets(self) -> dict[str, DatasetConfig]:
+        return self._file.datasets
+
+    @property
+    def imports(self) -> dict[str, ImportConfig]:
+        return self._file.imports
+
+    @property
+    def experiments(self) -> dict[str, ExperimentConfig]:
+        return self._file.experiments
+
+    @property
+    def two_stage_experiments(self) -> dict[str, TwoStageExperimentConfig]:
+        return self._file.two_stage_experiments
+
+    @property
+    def bounds(self) -> dict[str, BoundConfig]:
+        return self._file.bounds
+
+    @property
+    def convergence_domains(self) -> dict[str, ConvergenceDomainConfig]:
+        return self._file.convergence_domains
+
+    # -- what is checked when first read
+    @property
+    def camera(self) -> CameraConfig:
+        cfg: CameraConfig = self._entry("camera", None)
+        return cfg
+
+    @property
+    def sensor(self) -> SensorConfig:
+        cfg: SensorConfig = self._entry("sensor", None)
+        return cfg
+
+    @property
+    def robot(self) -> RobotConfig:
+        cfg: RobotConfig = self._entry("robot", None)
+        return cfg
+
+    @property
+    def scenes(self) -> Table[Any]:
+        return Table(self, "scenes")
+
+    @property
+    def descriptors(self) -> DescriptorsSettings:
+        return DescriptorsSettings(self)
+
+    @property
+    def perturbations(self) -> Table[PerturbationConfig]:
+        return Table(self, "perturbations")
+
+    @property
+    def models(self) -> Table[NeuralModelConfig]:
+        return Table(self, "models")
+
+    @property
+    def analytic_models(self) -> Table[Any]:
+        return Table(self, "analytic_models")
+
+    def _raw_table(self, section: str) -> dict[str, Any]:
+        table: dict[str, Any] = getattr(self._file, section)
+        return table
+
+    def _entry(self, section: str, key: str | None) -> Any:
+        """The checked section (``key`` None) or table entry, checked now if it was not yet."""
+        if (section, key) in self._checked:
+            return self._checked[(section, key)]
+        raw = getattr(self._file, section) if key is None else self._raw_table(section).get(key, {})
+        cls = section_class(section, key, raw)
+        where = (section,) if key is None else (section, key)
+        try:
+            value = cls.model_validate(raw)
+        except ValidationError as err:
+            raise ParamsError(_format_validation_error(self.path, err, where)) from None
+        problems = _entry_problems(self, section, str(key), value) if key is not None else []
+        if problems:
+            raise ParamsError(_one_line([f"{self.path}: {p}" for p in problems]))
+        self._checked[(section, key)] = value
+        return value
+
+    def check_all(self) -> Params:
+        """Check every section and entry now (importing every module they name); one line for all problems."""
+        lines: list[str] = []
+        for attempt in self._every_check():
+            try:
+                attempt()
+            except ParamsError as err:
+                lines.append(str(err))
+        if lines:
+            raise ParamsError(_one_line(lines))
+        return self
+
+    def _every_check(self) -> list[Any]:
+        checks: list[Any] = [lambda s=s: self._entry(s, None) for s in ("camera", "sensor", "robot")]
+        checks += [lambda k=k: self._entry("descriptors", k) for k in settings_keys()]
+        for section in ("scenes", "perturbations", "models", "analytic_models"):
+            checks += [lambda s=section, n=name: self._entry(s, n) for name in self._raw_table(section)]
+        checks += [lambda s=s, n=n: self.perturbation_for(s, n) for s, n, _ in _perturbation_users(self._file)]
+        return checks
+
+    def sections(self) -> dict[str, Any]:
+        """Every section checked, by name (tables as ``{name: entry}``): the whole file, typed."""
+        self.check_all()
+        out: dict[str, Any] = {}
+        for name in ParamsFile.model_fields:
+            if name == "descriptors":
+                out[name] = {k: self.descriptors[k] for k in settings_keys()}
+            elif name in TABLES:
+                out[name] = dict(getattr(self, name).items())
+            else:
+                out[name] = getattr(self, name)
+        return out
+
+    def replace(self, **sections: Any) -> Params:
+        """These params with some of this module's sections replaced (e.g. ``experiments``)."""
+        out = Params(self._file.model_copy(update=sections), self.path)
+        out._checked = self._checked  # the other sections are the same
+        return out
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Params) and self._file == other._file
+
+    def __hash__(self) -> int:
+        return id(self)
+
+    def __repr__(self) -> str:
+        return f"Params({self.path})"
+
+    # -- look-ups that name the key when it is missing
+    def perturbation(self, name: str) -> PerturbationConfig:
+        return _lookup(self.perturbations, name, "perturbations")
+
+    def perturbation_for(self, section: str, name: str) -> PerturbationConfig:
+        """The perturbation of ``<section>.<name>`` (a dataset or an experiment), checked against its scene."""
+        entry = self.datasets[name] if section == "datasets" else self.all_experiments()[name]
+        where = f"{section}.{name}.perturbation"
+        p = self.perturbation(entry.perturbation)
+        kind = self.scene(entry.scene).kind
+        problems: list[str] = []
+        if p.defects is not None:
+            missing = [d for d in p.defects.items if d not in defect_kinds(kind)]
+            if missing:
+                problems.append(
+                    f"{where}: perturbations.{entry.perturbation}.defects.items: the {kind} scene has no "
+                    f"{', '.join(missing)} (its defects: {', '.join(defect_kinds(kind)) or 'none'})"
+                )
+        if p.lighting is not None and not lit(kind):
+            problems.append(
+                f"{where}: perturbations.{entry.perturbation}.lighting: the {kind} scene has no relief "
+                f"to light (its dots shine by themselves)"
+            )
+        if problems:
+            raise ParamsError(_one_line([f"{self.path}: {q}" for q in problems]))
+        return p
+
+    def bound(self, name: str) -> BoundConfig:
+        return _lookup(self.bounds, name, "bounds")
+
     def convergence_domain(self, name: str) -> ConvergenceDomainConfig:
         return _lookup(self.convergence_domains, name, "convergence_domains")
 
-    # Look-ups that name the key when it is missing.
     def dataset(self, name: str) -> DatasetConfig:
         return _lookup(self.datasets, name, "datasets")
 
@@ -469,6 +684,10 @@ class Params(Section):
             return self.datasets[name]
         known = ", ".join(sorted({*self.datasets, *self.imports})) or "none"
         raise ParamsError(f"params: no datasets.{name} or imports.{name} (known: {known})")
+
+    def network(self, name: str) -> NeuralModelConfig:
+        """``models.<name>``: a network."""
+        return _lookup(self.models, name, "models")
 
     def model(self, name: str) -> Any:
         """``models.<name>`` (a network) or ``analytic_models.<name>`` (a peer controller)."""
@@ -488,27 +707,64 @@ class Params(Section):
     def scene(self, name: str) -> Any:
         return _lookup(self.scenes, name, "scenes")
 
-    def descriptor(self, name: str) -> Any:
+    def descriptor(self, name: str) -> Descriptor:
         """The descriptor ``name`` with its settings from ``descriptors.<key>``."""
-        return build_descriptor(name, getattr(self.descriptors, settings_key(name)))
+        return build_descriptor(name, self.descriptors[settings_key(name)])
 
 
-def _lookup(table: dict[str, Any], name: str, section: str) -> Any:
-    try:
-        return table[name]
-    except KeyError:
+def _entry_problems(params: Params, section: str, name: str, value: Any) -> list[str]:
+    """What a table entry refers to that does not fit: a model's dataset, descriptor and sample counts."""
+    if section not in ("models", "analytic_models"):
+        return []
+    sources: dict[str, tuple[str, DatasetConfig | ImportConfig]] = {
+        **{n: ("datasets", d) for n, d in params.datasets.items()},
+        **{n: ("imports", d) for n, d in params.imports.items()},
+    }
+    where, src = sources.get(value.dataset, ("datasets", None))
+    if src is None:
+        return [f"{section}.{name}.dataset: unknown dataset {value.dataset!r}"]
+    if section == "analytic_models":
+        if value.dataset not in params.datasets:
+            return [
+                f"analytic_models.{name}.dataset: a {value.controller} controller is built from a "
+                f"simulated dataset (its scene's geometry); {value.dataset!r} is an import"
+            ]
+        return []
+    problems = []
+    if value.descriptor not in src.descriptors:
+        problems.append(
+            f"models.{name}.descriptor: {value.descriptor!r} is not featurized for dataset "
+            f"{value.dataset!r} ({where}.{value.dataset}.descriptors: {src.descriptors})"
+        )
+    ds = params.datasets.get(value.dataset)
+    if ds is not None and value.train_samples is not None and value.train_samples > ds.train:
+        problems.append(
+            f"models.{name}.train_samples: {value.train_samples} > datasets.{value.dataset}.train ({ds.train})"
+        )
+    if ds is not None and value.test_samples is not None and value.test_samples > ds.test:
+        problems.append(f"models.{name}.test_samples: {value.test_samples} > datasets.{value.dataset}.test ({ds.test})")
+    return problems
+
+
+def _lookup(table: Mapping[str, Any], name: str, section: str) -> Any:
+    if name not in table:
         known = ", ".join(sorted(table)) or "none"
-        raise ParamsError(f"params: no {section}.{name} (known: {known})") from None
+        raise ParamsError(f"params: no {section}.{name} (known: {known})")
+    return table[name]
 
 
-def _format_validation_error(path: Path, err: ValidationError) -> str:
+def _one_line(lines: list[str]) -> str:
+    """One line: the first problem, then the others."""
+    if len(lines) > 1:
+        return f"{lines[0]} (and {len(lines) - 1} more: " + "; ".join(lines[1:]) + ")"
+    return lines[0]
+
+
+def _format_validation_error(path: Path, err: ValidationError, where: tuple[str, ...] = ()) -> str:
+    """One line naming ``path`` and each problem's dotted key (below ``where``, the section checked)."""
     lines = []
     for e in err.errors():
-        loc = [str(p) for p in e["loc"]]
-        # A tagged union inserts the tag (e.g. 'points4') into the location; drop it so the
-        # dotted path is the key the user wrote.
-        if len(loc) >= 3 and loc[2] in _union_tags().get(loc[0], ()):
-            del loc[2]
+        loc = [*where, *(str(p) for p in e["loc"])]
         key = ".".join(loc) or "<top level>"
         msg = e["msg"]
         if e["type"] == "extra_forbidden":
@@ -519,30 +775,27 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
             msg = f"{msg} (got {e['input']!r})"
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
-        if not loc and e["type"] == "value_error":
+        if not e["loc"] and e["type"] == "value_error":
             # Cross-reference problems name their own keys, one a line.
             lines += [f"{path}: {problem}" for problem in msg.split("; ")]
             continue
         lines.append(f"{path}: {key}: {msg}")
-    # One line: the first problem, then the keys of the others.
-    if len(lines) > 1:
-        return f"{lines[0]} (and {len(lines) - 1} more: " + "; ".join(lines[1:]) + ")"
-    return lines[0] if lines else f"{path}: invalid params"
+    return _one_line(lines) if lines else f"{path}: invalid params"
 
 
-def _union_tags() -> dict[str, set[str]]:
-    """The tags of the sections whose entries are tagged unions (a scene's kind, a peer's controller)."""
-    return {"scenes": set(SCENES.names()), "analytic_models": set(CONTROLLERS.names()) - {"neural"}}
+def parse_params(data: Any, path: Path = DEFAULT_PARAMS, complete: bool = True) -> Params:
+    """Check an already-parsed params mapping; errors name ``path`` and the key.
 
-
-def parse_params(data: Any, path: Path = DEFAULT_PARAMS) -> Params:
-    """Validate an already-parsed params mapping; errors name ``path`` and the key."""
+    ``complete``: every section now (importing every scene, descriptor and controller module);
+    else this module's sections now and each other one when first read.
+    """
     if not isinstance(data, dict):
         raise ParamsError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
     try:
-        return Params.model_validate(data)
+        params = Params(ParamsFile.model_validate(data), path)
     except ValidationError as err:
         raise ParamsError(_format_validation_error(path, err)) from None
+    return params.check_all() if complete else params
 
 
 def read_yaml(path: Path, what: str = "params file") -> Any:
@@ -563,7 +816,7 @@ def read_yaml(path: Path, what: str = "params file") -> Any:
         raise ParamsError(f"{path}: not valid YAML: {problem}") from None
 
 
-def load_params(path: Path | str = DEFAULT_PARAMS) -> Params:
-    """Read and validate ``params.yaml``."""
+def load_params(path: Path | str = DEFAULT_PARAMS, complete: bool = True) -> Params:
+    """Read and check ``params.yaml`` (``complete``: as :func:`parse_params`)."""
     path = Path(path)
-    return parse_params(read_yaml(path), path)
+    return parse_params(read_yaml(path), path, complete)

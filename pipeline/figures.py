@@ -21,7 +21,7 @@ from pipeline.config import Params
 from pipeline.errors import PipelineError
 from pipeline.io import write_bytes
 from pipeline.marks import Circles, Crosses, Dots, Polyline
-from pipeline.robots import robot_from_params
+from pipeline.robots.backends import robot_from_params
 from pipeline.servo.loop import place_robot, run_stages
 
 OUT_DIR = images.IMAGES_DIR

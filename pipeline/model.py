@@ -12,6 +12,7 @@ own uncertainty. A saved model is two files, neither of them a pickle:
   scene and camera it was recorded with, the dataset's pose ranges and rotation centre.
 
 So a model file is everything a servo needs on a live robot besides the descriptor code.
+:class:`NeuralModelConfig` is the ``models.<name>`` params section a network is made from.
 """
 
 from __future__ import annotations
@@ -19,16 +20,62 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import scipy.special
+from pydantic import Field, model_validator
 from safetensors.numpy import load_file, save
 
 from pipeline.errors import ModelError
 from pipeline.io import Outputs
+from pipeline.settings import Section
 
 FORMAT = "pipeline-mlp/2"
+CameraName = Literal["left", "right"]
+
+
+class NeuralModelConfig(Section):
+    """``models.<name>`` of the paper's controller: one MLP, its training data, architecture and optimiser."""
+
+    controller: Literal["neural"] = "neural"  # the paper's; or ibvs, pbvs, photometric (pipeline/controllers)
+    dataset: str
+    descriptor: str
+    cameras: list[CameraName] = Field(default_factory=lambda: ["left"], min_length=1)
+    hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30])
+    activation: Literal["tanh", "relu", "sigmoid", "sine"] = "tanh"
+    # quickprop: the paper's optimiser (section 4.6; pipeline/optim.py), full batch like lbfgs;
+    # learning_rate is its gradient-descent ε, max_growth_factor its μ. lbfgsb: scipy's L-BFGS-B
+    # on the same loss in float64 numpy (pipeline/lbfgsb.py), several times faster than lbfgs.
+    optimizer: Literal["adam", "lbfgs", "lbfgsb", "sgd", "quickprop"] = "adam"
+    learning_rate: float = Field(3e-3, gt=0, le=10)
+    max_growth_factor: float = Field(1.75, gt=1, le=10)  # Quickprop's μ (Fahlman 1988); others ignore it
+    epochs: int = Field(2000, ge=1, le=1_000_000)
+    batch_size: int = Field(64, ge=1)
+    weight_decay: float = Field(0.0, ge=0)
+    validation_fraction: float = Field(0.1, ge=0, lt=1)
+    train_samples: int | None = Field(None, ge=1)
+    test_samples: int | None = Field(None, ge=1)
+    seed: int = Field(0, ge=0)
+    # networks trained from seeds seed, seed + 1, …: the estimate is their mean (an ensemble),
+    # their disagreement the servo's own uncertainty
+    networks: int = Field(3, ge=1, le=64)
+    # the dataset's captures about the reference join the fitted samples, together weighing this
+    # many times the training split (0: the paper's training set alone): the networks are then
+    # fitted most closely where every trial ends (docs/ablations.md)
+    reference_weight: float = Field(0.0, ge=0, le=100)
+    # what each network's error at the reference (subtracted by the servo) is taken as, from the
+    # captures about the reference: their mean error, or the intercept of a least-squares
+    # quadratic in their displacement, which leaves out the curvature of the network's answer
+    # over the captures' jitter (see error_at_reference)
+    reference_bias: Literal["mean", "intercept"] = "mean"
+
+    @model_validator(mode="after")
+    def _unique_cameras(self) -> "NeuralModelConfig":
+        if len(set(self.cameras)) != len(self.cameras):
+            raise ValueError(f"cameras lists a camera twice: {self.cameras}")
+        return self
+
 
 # The hidden layers' activations (the output layer is linear), in numpy: the servo's forward
 # pass needs no torch, which is the training library only (pipeline/training.py).

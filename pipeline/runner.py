@@ -9,21 +9,20 @@ another in this process, as do live-streamed ones (one viewer connection).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
-from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
 from pipeline.camera import StereoRig
-from pipeline.controllers import LoadedModel, load_positioner
+from pipeline.controllers.loading import LoadedModel, load_positioner
 from pipeline.errors import ModelError, RobotError
 from pipeline.parallel import process_pool
 from pipeline.perturbations.scene import pushed_starts, scene_for
-from pipeline.robots import robot_from_params
+from pipeline.robots.backends import robot_from_params
 from pipeline.servo.loop import place_robot, run_stages, step_row
 from pipeline.trials import TrialStart, ratio_key, trial_starts
-from pipeline.viz.trials import TrialLayout, TrialRecorder
 
 
 @dataclass
@@ -60,6 +59,7 @@ def setup(params: Any, experiment: str) -> Setup:
                 f"two_stage_experiments.{experiment}: models {names[0]} and {m.name} turn about "
                 f"different centres ({models[0].rotation_center_mm} and {m.rotation_center_mm} mm)"
             )
+    params.perturbation_for("two_stage_experiments" if fine_model else "experiments", experiment)
     sim = params.robot.backend == "sim"
     scene = scene_for(params, exp.scene, exp.perturbation, f"experiments.{experiment}") if sim else None
     # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
@@ -152,26 +152,29 @@ def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> li
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(params: Any, experiment: str, parts_dir: Path | None) -> None:
+# What a worker records its trials with, made in the worker from the experiment's name, its
+# controllers and the rig (the stage recorder's in_workers()); None records nothing.
+WorkerRecorder = Callable[[str, list[Any], StereoRig], Any]
+
+
+def _init_worker(params: Any, experiment: str, make_recorder: WorkerRecorder | None) -> None:
     s = setup(params, experiment)
     _WORKER["setup"] = s
-    _WORKER["recorder"] = TrialRecorder(None, layout(s), s.rig, parts=parts_dir) if parts_dir is not None else None
+    _WORKER["recorder"] = (
+        make_recorder(experiment, [m.controller for m in s.models], s.rig) if make_recorder is not None else None
+    )
 
 
 def _run_in_worker(start: TrialStart) -> list[dict]:
     return run_one(_WORKER["setup"], start, _WORKER["recorder"])
 
 
-def layout(s: Setup) -> TrialLayout:
-    """The Rerun layout of the experiment's trials."""
-    return TrialLayout.of(s.experiment, [m.controller for m in s.models], s.rig)
-
-
-def run_trials(s: Setup, workers: int, recorder: Any) -> Iterator[list[dict]]:
+def run_trials(s: Setup, workers: int, recorder: Any = None) -> Iterator[list[dict]]:
     """Each trial's rows, in trial order, from ``workers`` processes (or this one).
 
-    ``recorder`` is the stage's TrialRecorder: live, or writing one file a trial in its parts
-    directory (then the workers write there too); None records nothing.
+    ``recorder`` is the stage's recorder (e.g. :class:`pipeline.viz.trials.TrialRecorder`): live,
+    or writing one file a trial, which the workers then write with the recorders its
+    ``in_workers()`` makes; None records nothing.
     """
     params, experiment = s.params, s.experiment
     tasks = starts(s)
@@ -187,8 +190,8 @@ def run_trials(s: Setup, workers: int, recorder: Any) -> Iterator[list[dict]]:
             if robot is not None and hasattr(robot, "close"):
                 robot.close()
         return
-    parts_dir = recorder.parts if recorder is not None else None
+    make_recorder = recorder.in_workers() if recorder is not None else None
     with process_pool(
-        min(workers, len(tasks)), ["pipeline.runner"], _init_worker, (params, experiment, parts_dir)
+        min(workers, len(tasks)), ["pipeline.runner"], _init_worker, (params, experiment, make_recorder)
     ) as pool:
         yield from pool.map(_run_in_worker, tasks, chunksize=max(1, len(tasks) // (8 * workers)))

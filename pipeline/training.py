@@ -30,7 +30,7 @@ from pipeline.model import Network
 from pipeline.optim import Quickprop
 
 if TYPE_CHECKING:
-    from pipeline.controllers.neural import NeuralModelConfig as ModelConfig
+    from pipeline.model import NeuralModelConfig as ModelConfig
 
 
 class Sine(nn.Module):

@@ -27,7 +27,7 @@ import ros2_bags  # noqa: E402
 
 from pipeline.config import load_params  # noqa: E402
 from pipeline.geometry import AXES, random_displacements  # noqa: E402
-from pipeline.recording import read_recording  # noqa: E402
+from pipeline.recording.reader import read_recording  # noqa: E402
 from pipeline.stages.acquire import acquire  # noqa: E402
 from pipeline.stages.featurize import descriptor_table  # noqa: E402
 

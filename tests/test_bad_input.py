@@ -25,12 +25,12 @@ from typer.testing import CliRunner
 from pipeline.camera import StereoRig
 from pipeline.cli import app
 from pipeline.config import Params, parse_params
-from pipeline.controllers import NeuralPositioner
+from pipeline.controllers.neural import NeuralPositioner
 from pipeline.descriptors import DESCRIPTOR_NAMES
 from pipeline.errors import DescriptorError, ModelError
 from pipeline.model import PoseRegressor
-from pipeline.recording import RecordingWriter
-from pipeline.robots import robot_from_params
+from pipeline.recording.writer import RecordingWriter
+from pipeline.robots.backends import robot_from_params
 from pipeline.servo.loop import place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
 
@@ -245,7 +245,9 @@ def test_bad_params_are_named_and_nothing_is_written(root, session, mutate, mess
     mutate(d)
     write_params(d)
     before = files_under(root)
-    for stage in (("acquire", "lab"), ("acquire", "points4")):
+    # a stage checks the sections it reads: an import drives no robot, so it does not read robot
+    stages = [("acquire", "points4")] if message.startswith("robot.") else [("acquire", "lab"), ("acquire", "points4")]
+    for stage in stages:
         code, err = cli(*stage, "--no-progress")
         assert code == 2 and f"params.yaml: {message}" in err, err
     assert files_under(root) == before

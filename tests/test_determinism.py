@@ -13,7 +13,7 @@ from pipeline.camera import StereoRig
 from pipeline.config import parse_params
 from pipeline.descriptors import DESCRIPTOR_NAMES
 from pipeline.geometry import displacement_to_pose
-from pipeline.recording import read_recording
+from pipeline.recording.reader import read_recording
 from pipeline.scenes import build_scene
 
 FIXTURES = ROOT / "recordings" / "fixtures"

@@ -1,69 +1,63 @@
-"""Every module a stage's command imports is one of its deps in dvc.yaml (and not hidden from
+"""dvc.yaml's code deps are each stage's import closure, no more and no less (and not hidden from
 DVC by .dvcignore), and there are no import cycles in ``pipeline/``: so ``dvc repro`` can never
-call stale results up to date."""
+call stale results up to date, and an edit reruns only the stages that run the edited code.
+
+``tests/stage_deps.py`` computes the closure (``python tests/stage_deps.py --write`` puts it
+into dvc.yaml); ``tests/test_pipeline_dvc.py`` checks it against what ``dvc repro`` imports.
+"""
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
-
 import pytest
-import yaml
-from imports import ROOT, closure, cycles, module_file
+import stage_deps
+from imports import cycles, direct_imports
 
-DVC = yaml.safe_load((ROOT / "dvc.yaml").read_text())
-STAGES = sorted(DVC["stages"])
-
-
-def _entry_modules(cmd: str) -> set[str]:
-    """``python -m pipeline <command> …`` runs the CLI and the command's stage module."""
-    m = re.match(r"python -m pipeline (\w+)", cmd)
-    assert m, f"a stage command that is not `python -m pipeline <command>`: {cmd}"
-    return {"pipeline.__main__", "pipeline.cli", f"pipeline.stages.{m.group(1)}"}
-
-
-def _covered(path: str, deps: list[str]) -> bool:
-    return any(path == d or path.startswith(d.rstrip("/") + "/") for d in deps)
+STAGES = sorted(stage_deps.dvc_stages())
 
 
 @pytest.mark.parametrize("stage", STAGES)
-def test_stage_deps_cover_the_import_closure_of_its_command(stage):
-    spec = DVC["stages"][stage].get("do", DVC["stages"][stage])
-    deps = [str(d) for d in spec["deps"]]
-    needed = closure(_entry_modules(spec["cmd"]), shallow=frozenset({"pipeline.cli"}))
-    files = sorted(str(module_file(m).relative_to(ROOT)) for m in needed)
-    missing = [f for f in files if not _covered(f, deps)]
-    assert not missing, f"dvc.yaml stage {stage!r} imports {missing} but does not list them in deps"
+def test_a_stage_s_code_deps_are_its_import_closure(stage):
+    listed, expected = stage_deps.listed_code_deps(stage), stage_deps.expected_code_deps(stage)
+    assert listed == expected, (
+        f"dvc.yaml stage {stage!r}: code deps missing {sorted(set(expected) - set(listed))}, "
+        f"not imported {sorted(set(listed) - set(expected))} (python tests/stage_deps.py --write)"
+    )
 
 
-def _closure_files(stage: str) -> list[str]:
-    spec = DVC["stages"][stage].get("do", DVC["stages"][stage])
-    needed = closure(_entry_modules(spec["cmd"]), shallow=frozenset({"pipeline.cli"}))
-    return sorted(str(module_file(m).relative_to(ROOT)) for m in needed)
+def test_the_edits_the_issue_names_rerun_only_what_runs_them():
+    # issue 32's acceptance, in terms of the deps (test_pipeline_dvc.py checks DVC's own verdict)
+    def stale(path: str) -> set[str]:
+        return {s for s in STAGES if any(path == d or path.startswith(d + "/") for d in stage_deps.listed_code_deps(s))}
+
+    assert stale("pipeline/viz/trials.py") == {"evaluate", "evaluate_two_stage"}
+    assert not stale("pipeline/servo/loop.py") & {"acquire", "featurize", "train", "import", "featurize_import"}
+    assert not stale("pipeline/descriptors/moments.py") & {"acquire", "train", "import"}
+    assert {"acquire", "import"} <= stale("pipeline/render.py")
 
 
 def test_dvcignore_hides_no_module_a_stage_imports():
-    # .dvcignore leaves the project's tooling (figures, ablations…) out of the pipeline/
-    # directory the stages depend on; a module a stage runs left out would never re-run it.
-    from dvc.repo import Repo
-
-    repo = Repo(str(ROOT))
-    try:
-        seen = {str(Path(f)) for f in repo.dvcignore.find(repo.fs, str(ROOT / "pipeline"))}
-    finally:
-        repo.close()
-    seen = {str(Path(f).relative_to(ROOT)) if Path(f).is_absolute() else f for f in seen}
-    hidden = sorted({f for stage in STAGES for f in _closure_files(stage)} - seen)
-    assert not hidden, f".dvcignore hides {hidden} from DVC, but stages import them"
-    assert "pipeline/figures.py" not in seen  # the tooling is left out: the check above can fail
+    # .dvcignore leaves the tooling inside a directory a stage depends on (the viewer's
+    # screenshots, an acquisition's Rerun file) out of it; a module a stage runs left out
+    # would never re-run it.
+    seen = stage_deps.visible_files()
+    needed = {stage_deps.module_path(m) for s in STAGES for m in stage_deps.stage_modules(s, stage_deps.spec(s)["cmd"])}
+    assert not needed - seen, f".dvcignore hides {sorted(needed - seen)} from DVC, but stages import them"
+    assert "pipeline/viz/screenshot.py" not in seen  # the tooling is left out: the check above can fail
 
 
 def test_the_cli_imports_each_stage_inside_its_command_only():
-    # The closure above counts only the CLI's module-level imports: a stage module imported
-    # at module level would be a dependency of every stage.
-    from imports import direct_imports
-
+    # The closure counts only the CLI's module-level imports: a stage module imported at module
+    # level would be a dependency of every stage.
     assert not {m for m in direct_imports("pipeline.cli", top_level_only=True) if m.startswith("pipeline.stages")}
+
+
+def test_reading_params_imports_no_scene_descriptor_or_controller():
+    # config's registries hold names only: a stage imports the modules it looks up
+    from imports import closure
+
+    loaded = closure({"pipeline.config"})
+    heavy = {m for m in loaded if m.rsplit(".", 1)[-1] not in ("__init__",) and m.count(".") >= 2}
+    assert heavy <= {"pipeline.servo.settings"}, heavy
 
 
 def test_no_import_cycles_in_pipeline():
@@ -75,9 +69,10 @@ def test_the_build_stage_lists_every_analytic_peer_s_files():
     from conftest import default_params_dict
 
     peers = default_params_dict()["analytic_models"]
+    build = stage_deps.dvc_stages()["build"]
     want = sorted(f"data/models/{m}.{ext}" for m in peers for ext in ("safetensors", "json"))
-    assert sorted(map(str, DVC["stages"]["build"]["outs"])) == want, (
+    assert sorted(map(str, build["outs"])) == want, (
         "dvc.yaml stage 'build': its outs must be data/models/<peer>.{safetensors,json} for every analytic_models entry"
     )
     features = {f"data/features/{p['dataset']}" for p in peers.values()}
-    assert all(_covered(f, [str(d) for d in DVC["stages"]["build"]["deps"]]) for f in features)
+    assert features <= {str(d) for d in build["deps"]}

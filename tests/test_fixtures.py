@@ -15,7 +15,7 @@ import pytest
 from conftest import ROOT
 
 from pipeline.config import load_params
-from pipeline.recording import read_recording
+from pipeline.recording.reader import read_recording
 from pipeline.stages.acquire import acquire
 from pipeline.stages.featurize import descriptor_table
 

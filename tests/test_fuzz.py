@@ -26,11 +26,13 @@ from mcap.writer import CompressionType
 
 from pipeline.camera import StereoRig
 from pipeline.config import parse_params
-from pipeline.descriptors import DESCRIPTOR_NAMES, checked_state, checked_values
+from pipeline.descriptors import DESCRIPTOR_NAMES
+from pipeline.descriptors.base import checked_state, checked_values
 from pipeline.errors import PipelineError
 from pipeline.geometry import displacement_to_pose
-from pipeline.recording import RecordingWriter, read_recording
 from pipeline.recording.importer import read_foreign
+from pipeline.recording.reader import read_recording
+from pipeline.recording.writer import RecordingWriter
 from pipeline.render import draw_disc
 from pipeline.robots import StereoFrame
 from pipeline.stages.featurize import _check_images, descriptor_table

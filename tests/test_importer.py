@@ -18,8 +18,8 @@ from conftest import default_params_dict
 from pipeline.config import parse_params
 from pipeline.errors import RecordingError
 from pipeline.geometry import displacement_to_pose, pose_to_displacement, random_displacements
-from pipeline.recording import read_recording
 from pipeline.recording.importer import image_to_grey, pair_stamps, read_foreign
+from pipeline.recording.reader import read_recording
 from pipeline.stages.acquire import acquire
 from pipeline.stages.featurize import featurize
 from pipeline.stages.train import train

@@ -8,7 +8,8 @@ import scipy.optimize
 from conftest import default_params_dict
 
 from pipeline import lbfgsb
-from pipeline.config import ModelConfig, parse_params
+from pipeline.config import parse_params
+from pipeline.model import NeuralModelConfig as ModelConfig
 from pipeline.training import build_mlp, layer_weights, train_network
 
 
@@ -113,7 +114,7 @@ def test_params_accept_lbfgsb():
 def test_an_ensemble_trained_with_lbfgsb_has_the_same_bytes_whatever_the_number_of_workers():
     from types import SimpleNamespace
 
-    from pipeline.controllers.neural import _train_networks
+    from pipeline.fitting import _train_networks
 
     x, y = _regression(2)
     # with captures about the reference fitted too (reference_weight): the weighted path as well

@@ -15,7 +15,7 @@ from pipeline.descriptors.moments import (
     raw_moments,
 )
 from pipeline.errors import DescriptorError
-from pipeline.recording import read_recording
+from pipeline.recording.reader import read_recording
 from pipeline.render import fill_convex
 
 RAW = MomentsDescriptorConfig(noise_floor=0.0)  # the raw Prewitt image, for analytic checks

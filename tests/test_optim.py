@@ -7,8 +7,9 @@ import pytest
 import torch
 from conftest import default_params_dict
 
-from pipeline.config import ModelConfig, parse_params
+from pipeline.config import parse_params
 from pipeline.errors import ParamsError
+from pipeline.model import NeuralModelConfig as ModelConfig
 from pipeline.optim import Quickprop
 from pipeline.training import train_network
 

@@ -169,7 +169,10 @@ def test_every_setting_is_written_in_params_yaml():
             for i, v in enumerate(m):
                 walk(v, f"{path}.{i}")
 
-    walk(load_params(ROOT / "params.yaml"), "")
+    sections = load_params(ROOT / "params.yaml").sections()
+    assert {"camera", "scenes", "descriptors", "models", "analytic_models", "perturbations"} <= set(sections)
+    for name, section in sections.items():
+        walk(section, name)
     assert not unset, unset
 
 

@@ -306,7 +306,7 @@ def test_a_dataset_is_acquired_under_its_perturbation(tmp_path, monkeypatch):
     poses pushed out of view; the recording says what it was acquired under."""
     from conftest import tiny_params_dict
 
-    from pipeline.recording import read_recording
+    from pipeline.recording.reader import read_recording
     from pipeline.stages.acquire import acquire
 
     d = tiny_params_dict()

@@ -1,6 +1,7 @@
 """``dvc repro`` end to end on tiny params, in a temporary copy of the project."""
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -13,21 +14,36 @@ from conftest import ROOT, tiny_params_dict
 pytestmark = pytest.mark.slow
 
 
-def run(cmd, cwd):
-    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
-    assert proc.returncode == 0, f"{' '.join(cmd)}\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
-    return proc.stdout + proc.stderr
+def run(cmd, cwd, env=None):
+    """The command's output, stdout and stderr in the order they were written."""
+    proc = subprocess.run(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    assert proc.returncode == 0, f"{' '.join(cmd)}\n{proc.stdout[-6000:]}"
+    return proc.stdout
 
 
 def ran_stages(output: str) -> set[str]:
     return set(re.findall(r"Running stage '([^']+)'", output))
 
 
+def imported_modules(output: str) -> dict[str, set[str]]:
+    """The pipeline modules each stage's command (and its workers) imported, from the lines
+    ``PYTHONPROFILEIMPORTTIME`` writes."""
+    found: dict[str, set[str]] = {}
+    stage = None
+    for line in output.splitlines():
+        if m := re.match(r"Running stage '([^']+)'", line):
+            stage = m.group(1)
+            found[stage] = set()
+        elif stage and (m := re.match(r"import time:\s+\d+ \|\s+\d+ \|\s*(pipeline(\.\w+)*)\s*$", line)):
+            found[stage].add(m.group(1))
+    return found
+
+
 @pytest.fixture(scope="module")
 def project(tmp_path_factory):
     root = tmp_path_factory.mktemp("project")
     shutil.copytree(ROOT / "pipeline", root / "pipeline", ignore=shutil.ignore_patterns("__pycache__"))
-    for name in ("dvc.yaml", ".gitignore"):
+    for name in ("dvc.yaml", ".gitignore", ".dvcignore"):
         shutil.copy(ROOT / name, root / name)
     (root / "params.yaml").write_text(yaml.safe_dump(tiny_params_dict(), sort_keys=False))
     run(["git", "init", "-q"], root)
@@ -43,7 +59,8 @@ def _git_status(root) -> list[str]:
 def test_dvc_repro_builds_everything_then_nothing(project):
     run(["git", "add", "-A"], project)
     run(["git", "-c", "user.name=ci", "-c", "user.email=ci@example.invalid", "commit", "-qm", "project"], project)
-    out = run(["dvc", "repro"], project)
+    # Python notes every module it imports: each stage's are checked against its deps below
+    out = run(["dvc", "repro"], project, env={**os.environ, "PYTHONPROFILEIMPORTTIME": "1"})
     # every output is DVC's (git-ignored): a clean checkout stays clean but for the lock file
     assert _git_status(project) == ["?? dvc.lock"]
     p = tiny_params_dict()
@@ -85,6 +102,7 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     assert set(m4["ratios"]["1"]["coarse_final_error"]) == {"tx", "ty", "tz", "rx", "ry", "rz"}
     again = run(["dvc", "repro"], project)
     assert ran_stages(again) == set() and "up to date" in again
+    _check_imports_against_deps(project, imported_modules(out))
     assert _git_status(project) == ["?? dvc.lock"]
 
     shown = run(["dvc", "metrics", "show", "--json"], project)
@@ -101,6 +119,30 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     # a narrow table: every metrics file has a few figures, the full statistics are outputs
     table = run(["dvc", "metrics", "show"], project)
     assert max(len(line) for line in table.splitlines()) < 160, table
+
+
+def _check_imports_against_deps(project, imported: dict[str, set[str]]) -> None:
+    """What each stage really imported is among its deps in dvc.yaml, and among what
+    tests/stage_deps.py says its command may import (so its LOOKUPS miss nothing)."""
+    import stage_deps
+    from dvc.repo import Repo
+
+    repo = Repo(str(project))
+    try:
+        deps = {s.name: [str(d.def_path) for d in s.deps] for s in repo.index.stages}
+    finally:
+        repo.close()
+    assert set(imported) == set(deps), "every stage ran, with its imports noted"
+    for stage, modules in imported.items():
+        family = stage.split("@")[0]
+        cmd = stage_deps.spec(family)["cmd"]
+        # the notes are complete (python -m runs __main__ without importing it)
+        assert stage_deps.entry_modules(cmd) - {"pipeline.__main__"} <= modules, (stage, sorted(modules))
+        files = {stage_deps.module_path(m) for m in modules}
+        missing = sorted(f for f in files if not any(f == d or f.startswith(d + "/") for d in deps[stage]))
+        assert not missing, f"{stage} imported {missing}, not among its deps in dvc.yaml"
+        beyond = modules - stage_deps.stage_modules(family, cmd)
+        assert not beyond, f"{stage} imported {sorted(beyond)}, which tests/stage_deps.py does not expect"
 
 
 def test_editing_a_model_param_reruns_only_what_depends_on_it(project):

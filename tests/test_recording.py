@@ -8,7 +8,8 @@ from mcap.reader import make_reader
 from pipeline.camera import CameraConfig, StereoRig
 from pipeline.errors import RecordingError
 from pipeline.geometry import displacement_to_pose
-from pipeline.recording import RecordingWriter, read_recording
+from pipeline.recording.reader import read_recording
+from pipeline.recording.writer import RecordingWriter
 from pipeline.robots import StereoFrame
 
 RIG = StereoRig.from_config(CameraConfig())

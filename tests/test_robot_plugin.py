@@ -23,8 +23,9 @@ from conftest import ROOT, files_under, tiny_params_dict
 from pipeline.config import parse_params
 from pipeline.errors import RobotError
 from pipeline.geometry import Pose
-from pipeline.recording import read_recording
-from pipeline.robots import ENTRY_POINT_GROUP, StereoFrame, load_robot, robot_from_params
+from pipeline.recording.reader import read_recording
+from pipeline.robots import ENTRY_POINT_GROUP, StereoFrame
+from pipeline.robots.backends import load_robot, robot_from_params
 from pipeline.robots.checked import CheckedRobot
 from pipeline.stages.acquire import acquire
 from pipeline.stages.evaluate import evaluate

@@ -5,9 +5,9 @@ import pytest
 from conftest import tiny_params_dict
 
 from pipeline.config import parse_params
-from pipeline.controllers import NeuralPositioner
+from pipeline.controllers.neural import NeuralPositioner
 from pipeline.model import PoseRegressor
-from pipeline.robots import robot_from_params
+from pipeline.robots.backends import robot_from_params
 from pipeline.servo.loop import place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
 

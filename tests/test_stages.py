@@ -42,7 +42,7 @@ def test_feature_table_layout(in_project):
 def test_measured_offsets_match_exact_projections(in_project):
     """The image descriptor agrees with the exact projections to a few hundredths of a pixel."""
     params = parse_params(tiny_params_dict())
-    from pipeline.recording import read_recording
+    from pipeline.recording.reader import read_recording
     from pipeline.stages.featurize import descriptor_table
 
     rec = read_recording("recordings/acquire/points4.mcap")

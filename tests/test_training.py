@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.config import ModelConfig
+from pipeline.model import NeuralModelConfig as ModelConfig
 from pipeline.training import train_network
 
 

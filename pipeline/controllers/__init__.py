@@ -8,186 +8,42 @@
 
 Shared pieces: :mod:`.interaction` (the point interaction matrix), :mod:`.twist` (twist
 transformation, screw → move), :mod:`.pnp` (pose from points), :mod:`.point_features` (dots
-numbered as the 3-D points). :func:`load_positioner` builds a positioner from its model file
-and checks the file against params.
+numbered as the 3-D points). :mod:`.loading` builds a positioner from its model file and
+checks the file against params. A controller's module is imported when its name is first
+asked for (:mod:`pipeline.registry`).
+
+To add one: write ``pipeline/controllers/<name>.py`` (settings, the law, ``fit`` and
+``from_model``; ``@CONTROLLERS.register``) and add its name to the table below.
 """
 
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
-import numpy as np
+from pipeline.registry import Registry
 
-from pipeline import paths
-from pipeline.controllers.ibvs import PointIBVS  # noqa: I001
-from pipeline.controllers.interface import CONTROLLERS, Command, Controller, Measurement
-from pipeline.controllers.neural import NeuralPositioner  # registration order: the paper's, then its peers
-from pipeline.controllers.pbvs import PointPBVS
-from pipeline.controllers.photometric import PhotometricServo
-from pipeline.controllers.reference import load_controller_files
-from pipeline.dataset import feature_columns
-from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor, settings_class, settings_key
-from pipeline.errors import ModelError
-from pipeline.model import PoseRegressor
-from pipeline.provenance import differences
-
-__all__ = [
-    "CONTROLLERS",
-    "Command",
-    "Controller",
-    "Measurement",
-    "NeuralPositioner",
-    "PhotometricServo",
-    "PointIBVS",
-    "PointPBVS",
-    "LoadedModel",
-    "load_positioner",
-    "stage_label",
-]
+# Controllers by the name ``models.<name>.controller`` gives: each registers its class with its
+# model settings (``settings=``); the class offers ``from_model`` (the controller from its model
+# files) and, for a peer, ``fit(model, cfg, params, out)`` (its model files from the dataset;
+# a network is fitted by :mod:`pipeline.fitting`).
+CONTROLLERS: Registry[type] = Registry(
+    "controller",
+    {
+        "ibvs": "pipeline.controllers.ibvs",
+        "neural": "pipeline.controllers.neural",
+        "pbvs": "pipeline.controllers.pbvs",
+        "photometric": "pipeline.controllers.photometric",
+    },
+)
+PEERS: tuple[str, ...] = tuple(n for n in CONTROLLERS.names() if n != "neural")
 
 
 def stage_label(stage: dict[str, Any]) -> str:
     """A servo stage's name in tables and plots: a network by its descriptor (the paper's
     names), a peer by its law. ``stage``: an evaluate metrics ``stages`` entry (or a model
     file's info), with ``controller`` and, for a network, ``descriptor``."""
-    return stage["descriptor"] if stage["controller"] == "neural" else stage["controller"]
+    label: str = stage["descriptor"] if stage["controller"] == "neural" else stage["controller"]
+    return label
 
 
-@dataclass(frozen=True)
-class LoadedModel:
-    """A model file as the servo uses it: the controller, and what the file says about its data."""
-
-    name: str
-    controller: Controller
-    info: dict[str, Any]  # the model file's JSON: dataset, ranges, rotation centre, scene, settings, …
-    reference_images: dict[str, np.ndarray]  # uint8 (H, W) per camera of the controller
-
-    @property
-    def rotation_center_mm(self) -> float:
-        return float(self.info["rotation_center_mm"])
-
-    @property
-    def ranges(self) -> tuple[float, float]:
-        """The dataset's pose ranges (mm, deg) that the trials' start poses scale."""
-        return float(self.info["ranges"]["translation_mm"]), float(self.info["ranges"]["rotation_deg"])
-
-
-def load_positioner(
-    params: Any, model: str, scene: str, stage: str = "coarse", subtract_reference: bool = False
-) -> LoadedModel:
-    """The model ``data/models/<model>.*`` as a controller for trials in ``scene``.
-
-    The model file carries everything the controller needs (its settings, the descriptor and
-    its settings, cameras, reference state, the scene and camera it was recorded with); it
-    must agree with params, or a ModelError names the key, the model's value and params' value.
-    """
-    prefix = paths.model_prefix(model)
-    meta = prefix.with_suffix(".json")
-    try:
-        kind = json.loads(meta.read_text()).get("controller", "neural") if meta.is_file() else "neural"
-    except ValueError as err:
-        raise ModelError(f"{meta}: not valid JSON ({err})") from None
-    if kind not in CONTROLLERS:
-        raise ModelError(f"{meta}: controller {kind!r} is not one of {', '.join(CONTROLLERS.names())}")
-    if kind != params.model(model).controller:
-        raise ModelError(
-            f"{meta}: the controller is {kind!r} in the model, {params.model(model).controller!r} in "
-            f"params; rebuild the model (dvc repro train@{model})"
-        )
-    cls = CONTROLLERS[kind].target
-    if kind == "neural":
-        reg = PoseRegressor.load(prefix)
-        descriptor = _check_model(reg.info, reg.input_columns, params, model, scene, meta)
-        ctl = cls.from_model(reg, descriptor, stage, subtract_reference)
-        return LoadedModel(model, ctl, reg.info, dict(reg.reference_images))
-    info, arrays = load_controller_files(prefix)
-    descriptor = _check_model(info, None, params, model, scene, meta)
-    try:
-        ctl = cls.from_model(info, arrays, descriptor, stage)
-        images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
-    except (KeyError, TypeError, ValueError) as err:
-        raise ModelError(
-            f"{meta}: incomplete model file ({type(err).__name__}: {err}); rebuild the model (dvc repro build)"
-        ) from None
-    return LoadedModel(model, ctl, info, images)
-
-
-def _check_model(info: dict, input_columns: list[str] | None, params: Any, model: str, scene: str, meta: Path):
-    """Check a model file against params; the descriptor it uses (None for one without)."""
-    retrain = f"retrain the model (dvc repro train@{model})"
-    if info.get("model") != model:
-        raise ModelError(f"{meta}: model file is for {info.get('model')!r}, not {model!r}")
-    network = input_columns is not None
-    try:
-        cameras = [str(c) for c in info["cameras"]]
-        float(info["rotation_center_mm"]), float(info["ranges"]["translation_mm"])
-        float(info["ranges"]["rotation_deg"])
-        camera = info["camera"]
-        settings_recorded = info["settings"]
-        name = str(info["descriptor"]) if network or "descriptor" in info else None
-        if name is not None:
-            recorded = info["descriptor_settings"]
-            recorded_key, recorded_values = recorded["key"], recorded["values"]
-        if network:
-            for c in cameras:
-                info["reference"][c]["state"], info["reference"][c]["values"]
-    except (KeyError, TypeError, ValueError) as err:
-        raise ModelError(f"{meta}: incomplete model file ({type(err).__name__}: {err}); {retrain}") from None
-    problems = differences(settings_recorded, params.model(model).model_dump(mode="json"), f"models.{model}")
-    problems += differences(camera, params.camera.model_dump(mode="json"), "camera")
-    trained_scene = info.get("scene")
-    if trained_scene:  # an import of a real robot's recording has no simulated scene
-        if trained_scene != scene:
-            problems.append(f"the scene is {trained_scene!r} in the model, {scene!r} in the experiment")
-        else:
-            problems += differences(
-                info.get("scene_settings"), params.scene(scene).model_dump(mode="json"), f"scenes.{scene}"
-            )
-    if name is None:
-        if problems:
-            more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-            raise ModelError(f"{meta}: {problems[0]}{more}; {retrain}")
-        return None
-    if name not in DESCRIPTOR_NAMES:
-        raise ModelError(f"{meta}: descriptor {name!r} is not one of {', '.join(DESCRIPTOR_NAMES)}")
-    key = settings_key(name)
-    if recorded_key != key:
-        raise ModelError(
-            f"{meta}: descriptor settings are for descriptors.{recorded_key}, {name} reads descriptors.{key}; {retrain}"
-        )
-    try:
-        settings = settings_class(name).model_validate(recorded_values)
-    except Exception as err:
-        raise ModelError(
-            f"{meta}: descriptor settings do not validate ({' '.join(str(err).split())[:300]}); {retrain}"
-        ) from None
-    problems = (
-        differences(
-            settings.model_dump(mode="json"),
-            getattr(params.descriptors, key).model_dump(mode="json"),
-            f"descriptors.{key}",
-        )
-        + problems
-    )
-    if problems:
-        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-        raise ModelError(f"{meta}: {problems[0]}{more}; {retrain}")
-    descriptor = build_descriptor(name, settings)
-    if not network:
-        return descriptor
-    expected = feature_columns(descriptor.columns, cameras)
-    if input_columns != expected:
-        raise ModelError(
-            f"{meta}: input columns {input_columns} do not match the {name} features of "
-            f"cameras {cameras} ({expected}); {retrain}"
-        )
-    for c in cameras:
-        if len(info["reference"][c]["values"]) != len(descriptor.columns):
-            raise ModelError(
-                f"{meta}: reference values of camera {c} have {len(info['reference'][c]['values'])} "
-                f"entries, the {name} descriptor {len(descriptor.columns)}; {retrain}"
-            )
-    return descriptor
+__all__ = ["CONTROLLERS", "PEERS", "stage_label"]

@@ -23,20 +23,15 @@ from typing import Any, Literal, Mapping, Protocol, runtime_checkable
 import numpy as np
 
 from pipeline.camera import CAMERA_NAMES, StereoRig
+from pipeline.controllers import CONTROLLERS  # noqa: F401  (re-exported: the controllers register with it)
 from pipeline.controllers.twist import screw_deg_to_rad, screw_to_move
 from pipeline.errors import ControllerError
 from pipeline.geometry import Pose, servo_move
 from pipeline.marks import Crosses, Mark
-from pipeline.registry import Registry
-from pipeline.robots import StereoFrame
+from pipeline.robots.base import StereoFrame
 
 CommandKind = Literal["displacement", "velocity"]
 
-# Controllers by the name ``models.<name>.controller`` gives: each registers its class with its
-# model settings (``settings=``); the class offers ``fit(model, cfg, params, out)`` (build the
-# model files from the dataset) and ``from_model(info, arrays, params, stage)`` (the controller
-# from its model files).
-CONTROLLERS: Registry[type] = Registry("controller")
 IMAGE_ERROR_NAMES = {"px": "image_error_px", "grey": "image_error_rms_grey"}
 
 

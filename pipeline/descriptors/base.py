@@ -1,5 +1,4 @@
-"""What a descriptor is, the registry that finds one by name, and the checks the pipeline
-applies to whatever a descriptor returns.
+"""What a descriptor is, and the checks the pipeline applies to whatever a descriptor returns.
 
 A descriptor turns one 8-bit grey image into a fixed-length float vector. Some need context
 from the reference image (which blob is which point, which windows to correlate): that
@@ -17,8 +16,9 @@ marks (how it is drawn in Rerun and in the README figures), and registers itself
         settings: PointsDescriptorConfig = PointsDescriptorConfig()
         name: str = "points"
 
-``settings_key`` (default: the name) is the params section; several descriptors may share one
-(``moments``, ``moments_hi`` and ``moments_raw`` all read ``descriptors.moments``).
+and adds its name to the table in :mod:`pipeline.descriptors`, which also says which
+descriptors share a params section (``moments``, ``moments_hi`` and ``moments_raw`` all read
+``descriptors.moments``).
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ import numpy as np
 
 from pipeline.errors import DescriptorError
 from pipeline.marks import Mark
-from pipeline.registry import Registry
 from pipeline.settings import Section
 
 
@@ -58,30 +57,6 @@ class Descriptor(Protocol):
     def marks(self, values: np.ndarray, reference: bool) -> list[tuple[str, Mark]]:
         """How ``values`` are drawn on their image, as named marks (reference or current)."""
         ...
-
-
-DESCRIPTORS: Registry[type] = Registry("descriptor")
-
-
-def settings_key(name: str) -> str:
-    """The ``descriptors.<key>`` params section that descriptor ``name`` reads."""
-    entry = DESCRIPTORS[name]
-    return entry.meta.get("settings_key", name)
-
-
-def settings_class(name: str) -> type[Section]:
-    return DESCRIPTORS[name].meta["settings"]
-
-
-def build_descriptor(name: str, settings: Section | None = None) -> Descriptor:
-    """The descriptor ``name`` with ``settings`` (its section's defaults if None)."""
-    entry = DESCRIPTORS[name]
-    cls = entry.meta["settings"]
-    if settings is None:
-        settings = cls()
-    elif not isinstance(settings, cls):
-        raise TypeError(f"descriptor {name!r} takes {cls.__name__}, got {type(settings).__name__}")
-    return entry.target(settings=settings, name=name)
 
 
 # Checks the pipeline applies to whatever a descriptor returns, whichever descriptor it is:

@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 from pydantic import Field, model_validator
 
-from pipeline.descriptors.base import DESCRIPTORS
+from pipeline.descriptors import DESCRIPTORS
 from pipeline.errors import DescriptorError
 from pipeline.marks import Crosses, Mark
 from pipeline.settings import Section

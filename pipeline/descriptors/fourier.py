@@ -36,7 +36,7 @@ import cv2
 import numpy as np
 from pydantic import Field
 
-from pipeline.descriptors.base import DESCRIPTORS
+from pipeline.descriptors import DESCRIPTORS
 from pipeline.errors import DescriptorError
 from pipeline.marks import Mark, Polyline
 from pipeline.settings import Section

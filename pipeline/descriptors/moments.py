@@ -44,7 +44,7 @@ import cv2
 import numpy as np
 from pydantic import Field
 
-from pipeline.descriptors.base import DESCRIPTORS
+from pipeline.descriptors import DESCRIPTORS
 from pipeline.errors import DescriptorError
 from pipeline.marks import Circles, Dots, Mark, Polyline
 from pipeline.settings import Section
@@ -232,8 +232,8 @@ class MomentsDescriptorConfig(Section):
     noise_floor: float = Field(3.0, ge=0, le=20)
 
 
-@DESCRIPTORS.register("moments_raw", settings=MomentsDescriptorConfig, settings_key="moments")
-@DESCRIPTORS.register("moments_hi", settings=MomentsDescriptorConfig, settings_key="moments")
+@DESCRIPTORS.register("moments_raw", settings=MomentsDescriptorConfig)
+@DESCRIPTORS.register("moments_hi", settings=MomentsDescriptorConfig)
 @DESCRIPTORS.register("moments", settings=MomentsDescriptorConfig)
 @dataclass(frozen=True)
 class MomentsDescriptor:

@@ -23,7 +23,7 @@ from pydantic import Field
 from scipy.optimize import linear_sum_assignment
 
 from pipeline import portable_math
-from pipeline.descriptors.base import DESCRIPTORS
+from pipeline.descriptors import DESCRIPTORS
 from pipeline.errors import DescriptorError
 from pipeline.marks import Crosses, Mark
 from pipeline.settings import Section

@@ -23,8 +23,6 @@ from pipeline.perturbations.occluder import OccluderConfig
 from pipeline.perturbations.starts import StartConfig
 from pipeline.settings import Section
 
-UNPERTURBED = "unperturbed"
-
 
 class PerturbationConfig(Section):
     """``perturbations.<name>``: the perturbations applied together (null: none of that kind)."""
@@ -39,4 +37,4 @@ class PerturbationConfig(Section):
         return self.occluder is None and self.defects is None and self.lighting is None and self.start is None
 
 
-__all__ = ["UNPERTURBED", "DefectsConfig", "LightingConfig", "OccluderConfig", "PerturbationConfig", "StartConfig"]
+__all__ = ["DefectsConfig", "LightingConfig", "OccluderConfig", "PerturbationConfig", "StartConfig"]

@@ -22,9 +22,8 @@ params it was made with.
 A recording made elsewhere (any ROS 2 MCAP) is converted into this layout by
 :mod:`pipeline.recording.importer` (``imports.<name>``): its samples keep the order of its
 stereo pairs, its camera_info is the params camera's, and it has no keypoints.
+
+Import the parts from their modules (:mod:`.reader`: ``read_recording``; :mod:`.writer`:
+``RecordingWriter``): the package itself imports nothing, so that reading a recording does
+not load the writer and the robot types it records.
 """
-
-from pipeline.recording.reader import RecordedSample, Recording, read_recording
-from pipeline.recording.writer import RecordingWriter
-
-__all__ = ["RecordedSample", "Recording", "RecordingWriter", "read_recording"]

@@ -44,7 +44,8 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from scipy.spatial.transform import Rotation
 
-from pipeline.config import CameraConfig, ImportConfig
+from pipeline.camera import CameraConfig
+from pipeline.config import ImportConfig
 from pipeline.errors import RecordingError
 from pipeline.geometry import Pose, displacement_to_pose, pose_to_displacement
 

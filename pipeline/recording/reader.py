@@ -82,7 +82,7 @@ def _mono8(path: Path, topic: str, msg: Any) -> np.ndarray:
 
 
 def read_recording(path: Path | str) -> Recording:
-    """Read a recording made by :class:`~pipeline.recording.RecordingWriter`."""
+    """Read a recording made by :class:`~pipeline.recording.writer.RecordingWriter`."""
     path = Path(path)
     if not path.is_file():
         raise RecordingError(f"{path}: recording not found")

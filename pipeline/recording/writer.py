@@ -36,7 +36,7 @@ from pipeline.recording.topics import (
     TOPIC_TF,
     TOPIC_TF_STATIC,
 )
-from pipeline.robots import StereoFrame
+from pipeline.robots.base import StereoFrame
 
 
 def _stamp(ns: int) -> dict[str, int]:

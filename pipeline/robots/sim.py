@@ -19,7 +19,7 @@ import numpy as np
 from pipeline.camera import SensorModel, StereoRig
 from pipeline.geometry import Pose
 from pipeline.robots.base import StereoFrame
-from pipeline.scenes import Scene
+from pipeline.scenes.base import Scene
 
 MOVE_DURATION_NS = 500_000_000  # simulated clock: a move takes 0.5 s
 FRAME_PERIOD_NS = 40_000_000  # and a capture 40 ms (the paper's digitiser rate)

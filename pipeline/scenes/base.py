@@ -1,8 +1,8 @@
-"""What a simulated scene is, and the registry that finds one by its ``kind``.
+"""What a simulated scene is.
 
 A scene module defines its settings (a :class:`pipeline.settings.Section` with a
 ``kind: Literal["<name>"]`` field: one ``scenes.<name>`` entry of params.yaml) and the scene
-itself, and registers it::
+itself, registers it and adds its kind to the table in :mod:`pipeline.scenes`::
 
     @SCENES.register("points4", settings=Points4Scene)
     class Points4: ...   # with from_config(settings), render(camera, pose), depth_mm(camera, pose),
@@ -17,7 +17,6 @@ import numpy as np
 
 from pipeline.camera import PinholeCamera
 from pipeline.geometry import Pose
-from pipeline.registry import Registry
 
 
 class Scene(Protocol):
@@ -39,6 +38,3 @@ class Scene(Protocol):
     def object_mask(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
         """``bool (H, W)``: the pixels whose centre shows the object (not its background or table)."""
         ...
-
-
-SCENES: Registry[type] = Registry("scene")

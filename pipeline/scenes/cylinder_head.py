@@ -51,7 +51,7 @@ from pipeline.render import (
     smooth_noise,
     warp_plane,
 )
-from pipeline.scenes.base import SCENES
+from pipeline.scenes import SCENES
 from pipeline.settings import Section
 
 MM_PER_PX = 2.0  # texture sampling: about half the image's 3.7 mm pixel at 550 mm

@@ -17,7 +17,7 @@ from pydantic import Field
 from pipeline.camera import PinholeCamera
 from pipeline.geometry import Pose
 from pipeline.render import draw_disc
-from pipeline.scenes.base import SCENES
+from pipeline.scenes import SCENES
 from pipeline.settings import Section
 
 

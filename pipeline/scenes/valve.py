@@ -47,7 +47,7 @@ from pipeline.render import (
     smooth_noise,
     warp_plane,
 )
-from pipeline.scenes.base import SCENES
+from pipeline.scenes import SCENES
 from pipeline.settings import Section
 
 TABLE_HALF_MM = 700.0

@@ -19,7 +19,7 @@ import numpy as np
 from pipeline.controllers.interface import Command, Controller, Measurement
 from pipeline.errors import DescriptorError, NoViewError, RobotError
 from pipeline.geometry import AXES, displacement_to_pose, move_between, pose_to_displacement
-from pipeline.robots import Robot, StereoFrame
+from pipeline.robots.base import Robot, StereoFrame
 from pipeline.servo import outcome  # noqa: I001
 from pipeline.servo.gains import gain_at
 from pipeline.servo.safety import step_limit_reason

@@ -24,9 +24,10 @@ from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.geometry import displacement_to_pose, move_between, pose_to_displacement, random_displacements
 from pipeline.perturbations.scene import pushed_starts, scene_for, summary
-from pipeline.recording import RecordingWriter
 from pipeline.recording.importer import read_foreign
-from pipeline.robots import StereoFrame, robot_from_params
+from pipeline.recording.writer import RecordingWriter
+from pipeline.robots.backends import robot_from_params
+from pipeline.robots.base import StereoFrame
 
 
 def acquire(params: Params, dataset: str, out: Path | None = None, progress: bool = True) -> Path:
@@ -40,6 +41,7 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     rng = np.random.default_rng(pose_seq)
     train = random_displacements(rng, ds.train, ds.translation_mm, ds.rotation_deg)
     test = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
+    params.perturbation_for("datasets", dataset)  # its scene can draw it
     sim = params.robot.backend == "sim"
     scene = scene_for(params, ds.scene, ds.perturbation, f"datasets.{dataset}") if sim else None
     if sim:  # a perturbation may push part of the object out of view in every sample (not the reference)

@@ -4,7 +4,7 @@ The peers (``ibvs``, ``pbvs``, ``photometric``) learn nothing: each is built fro
 reference frame and the scene's geometry (:mod:`pipeline.controllers.reference`) in about a
 second, less than DVC's own bookkeeping for a stage of its own, so one stage builds them all.
 Writes ``data/models/<model>.{safetensors,json}`` and ``data/metrics/train/<model>.json`` for
-each, as ``train`` does for one.
+each, as ``train`` does for a network.
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from pipeline.config import Params
+from pipeline.controllers import CONTROLLERS
 from pipeline.errors import ParamsError
 from pipeline.io import outputs
-from pipeline.stages.train import train
 
 
 def build(params: Params, models: Sequence[str] | None = None) -> dict[str, dict]:
@@ -25,4 +25,8 @@ def build(params: Params, models: Sequence[str] | None = None) -> dict[str, dict
             raise ParamsError(f"models.{name}: a network, not an analytic peer (python -m pipeline train {name})")
         params.model(name)  # an unknown name: one line naming it
     with outputs() as out:
-        return {name: train(params, name, out=out) for name in names}
+        results = {}
+        for name in names:
+            cfg = params.model(name)
+            results[name] = CONTROLLERS[cfg.controller].target.fit(name, cfg, params, out)
+        return results

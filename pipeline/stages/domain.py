@@ -38,8 +38,8 @@ def _with_starts(params: Params, experiment: str, ratios: list[float], trials: i
     """``params`` with the experiment's trials replaced by the domain's."""
     exp = params.experiment(experiment).model_copy(update={"ratios": list(ratios), "trials": trials, "seed": seed})
     if experiment in params.two_stage_experiments:
-        return params.model_copy(update={"two_stage_experiments": {**params.two_stage_experiments, experiment: exp}})
-    return params.model_copy(update={"experiments": {**params.experiments, experiment: exp}})
+        return params.replace(two_stage_experiments={**params.two_stage_experiments, experiment: exp})
+    return params.replace(experiments={**params.experiments, experiment: exp})
 
 
 def _figures(stats: dict[str, Any]) -> dict[str, Any]:

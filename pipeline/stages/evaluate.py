@@ -23,7 +23,7 @@ from pipeline.metrics import summarise_trials, summary
 from pipeline.parallel import default_workers
 from pipeline.perturbations.scene import summary as perturbation_summary
 from pipeline.trials import ratio_key
-from pipeline.viz.trials import TrialRecorder
+from pipeline.viz.trials import TrialLayout, TrialRecorder
 
 
 def evaluate(
@@ -37,8 +37,9 @@ def evaluate(
     exp = params.experiment(experiment)
     live = live or connect_url is not None
     s = runner.setup(params, experiment)
+    layout = TrialLayout.of(experiment, [m.controller for m in s.models], s.rig)
     recorder = TrialRecorder(
-        None if live else paths.trials_rrd(experiment), runner.layout(s), s.rig, live=live, connect_url=connect_url
+        None if live else paths.trials_rrd(experiment), layout, s.rig, live=live, connect_url=connect_url
     )
     try:
         rows: list[dict] = []

@@ -25,12 +25,13 @@ from tqdm import tqdm
 from pipeline import paths
 from pipeline.config import Params
 from pipeline.dataset import feature_columns
-from pipeline.descriptors import checked_state, checked_values, settings_key
+from pipeline.descriptors import settings_key
+from pipeline.descriptors.base import checked_state, checked_values
 from pipeline.errors import DescriptorError, PipelineError, RecordingError
 from pipeline.geometry import AXES
 from pipeline.io import atomic_dir, json_bytes, parquet_bytes
 from pipeline.parallel import default_workers, process_pool
-from pipeline.recording import Recording, read_recording
+from pipeline.recording.reader import Recording, read_recording
 
 
 def _check_images(rec: Recording, params: Params) -> None:

@@ -30,7 +30,7 @@ from pipeline.camera import StereoRig
 from pipeline.errors import RecordingError
 from pipeline.geometry import displacement_to_pose
 from pipeline.io import outputs, temporary_beside
-from pipeline.recording import read_recording
+from pipeline.recording.reader import read_recording
 from pipeline.viz import layout, rrd
 from pipeline.viz.style import AXIS_COLORS, REFERENCE_POSE_COLOR
 

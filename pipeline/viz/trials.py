@@ -528,6 +528,15 @@ class TrialRecorder:
         self._blueprint_sent = False
         self._static: dict[tuple, rrd.StoreWriter] = {}  # TrialRecording.static_rows, by what they show
 
+    @classmethod
+    def in_worker(cls, parts: Path, experiment: str, positioners: Sequence[Any], rig: StereoRig) -> TrialRecorder:
+        """A worker process's recorder: its trials into the stage's ``parts`` directory."""
+        return cls(None, TrialLayout.of(experiment, positioners, rig), rig, parts=parts)
+
+    def in_workers(self) -> Callable[[str, Sequence[Any], StereoRig], TrialRecorder]:
+        """What each worker process records its trials with: :meth:`in_worker` into :attr:`parts`."""
+        return functools.partial(TrialRecorder.in_worker, self.parts)
+
     @property
     def parts(self) -> Path | None:
         """Where the per-trial files go: a directory beside the output, swept by the next run if

@@ -10,11 +10,11 @@ import pytest
 from conftest import tiny_params_dict
 
 from pipeline.config import parse_params
-from pipeline.controllers import NeuralPositioner
 from pipeline.controllers.interface import Command
+from pipeline.controllers.neural import NeuralPositioner
 from pipeline.dataset import feature_columns, network_arrays
 from pipeline.model import PoseRegressor
-from pipeline.recording import read_recording
+from pipeline.recording.reader import read_recording
 from pipeline.servo import outcome
 from pipeline.servo.settings import ServoConfig
 from pipeline.stages.acquire import acquire

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from controllers_helpers import noise_free_robot, place, points4_scene, rig, servo
 
-from pipeline.controllers import PointIBVS
+from pipeline.controllers.ibvs import PointIBVS
 from pipeline.controllers.interaction import normalised_coordinates
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.robots import StereoFrame

@@ -5,10 +5,10 @@ import pytest
 from conftest import ROOT, default_params_dict
 
 from pipeline.config import parse_params
-from pipeline.controllers import NeuralPositioner
-from pipeline.descriptors import checked_values
+from pipeline.controllers.neural import NeuralPositioner
+from pipeline.descriptors.base import checked_values
 from pipeline.model import Network, PoseRegressor
-from pipeline.recording import read_recording
+from pipeline.recording.reader import read_recording
 from pipeline.robots import StereoFrame
 
 FIXTURES = ROOT / "recordings" / "fixtures"
@@ -61,7 +61,7 @@ def test_a_stereo_measure_is_each_cameras_descriptor_bit_for_bit(recording, desc
 def test_a_reference_weight_without_captures_about_the_reference_is_refused(monkeypatch):
     from types import SimpleNamespace
 
-    from pipeline.controllers import neural
+    from pipeline import fitting as neural
     from pipeline.errors import PipelineError
     from pipeline.io import Outputs
 
@@ -71,11 +71,13 @@ def test_a_reference_weight_without_captures_about_the_reference_is_refused(monk
     empty = SimpleNamespace(x_about=np.zeros((0, 8)), y_about=np.zeros((0, 6)))
     monkeypatch.setattr(neural._TrainingData, "of", staticmethod(lambda *a: empty))
     with pytest.raises(PipelineError, match=r"models\.points4_points\.reference_weight is 1.*no usable captures"):
-        NeuralPositioner.fit("points4_points", params.models["points4_points"], params, Outputs(), progress=False)
+        neural.fit(
+            "points4_points", params.network("points4_points"), params.dataset("points4"), Outputs(), progress=False
+        )
 
 
 def test_every_fourth_mirrored_pair_is_held_out_both_halves_together():
-    from pipeline.controllers.neural import held_out_pairs
+    from pipeline.fitting import held_out_pairs
 
     samples = np.arange(1, 17)  # the reference is sample 0; pairs (1, 2), (3, 4), …
     held = held_out_pairs(samples)
@@ -87,7 +89,7 @@ def test_every_fourth_mirrored_pair_is_held_out_both_halves_together():
 def test_with_reference_weight_the_networks_fit_three_quarters_and_the_spread_is_the_held_out_quarter(monkeypatch):
     from types import SimpleNamespace
 
-    from pipeline.controllers import neural
+    from pipeline import fitting as neural
     from pipeline.io import Outputs
 
     rng = np.random.default_rng(0)
@@ -109,7 +111,9 @@ def test_with_reference_weight_the_networks_fit_three_quarters_and_the_spread_is
     params_data["models"]["points4_points"]["reference_weight"] = 1.0
     params = parse_params(params_data)
     with pytest.raises(Stop):
-        NeuralPositioner.fit("points4_points", params.models["points4_points"], params, Outputs(), progress=False)
+        neural.fit(
+            "points4_points", params.network("points4_points"), params.dataset("points4"), Outputs(), progress=False
+        )
     np.testing.assert_array_equal(seen["fitted"], x_about[~neural.held_out_pairs(data.about_samples)])
     assert len(seen["fitted"]) == 12
 
@@ -125,7 +129,7 @@ def test_with_reference_weight_the_networks_fit_three_quarters_and_the_spread_is
 
 
 def test_the_error_at_the_reference_is_the_quadratic_intercept_not_the_curved_mean():
-    from pipeline.controllers.neural import error_at_reference
+    from pipeline.fitting import error_at_reference
 
     rng = np.random.default_rng(1)
     half = rng.uniform(-1, 1, size=(64, 6)) * [0.5, 0.5, 0.5, 0.3, 0.3, 0.3]  # mm, deg
@@ -145,7 +149,7 @@ def test_the_error_at_the_reference_is_the_quadratic_intercept_not_the_curved_me
 def test_reference_bias_intercept_is_what_the_model_subtracts():
     from types import SimpleNamespace
 
-    from pipeline.controllers import neural
+    from pipeline import fitting as neural
 
     rng = np.random.default_rng(2)
     y = rng.uniform(-0.5, 0.5, size=(40, 6))

@@ -3,7 +3,7 @@ import pytest
 from controllers_helpers import CENTER_MM, noise_free_robot, place, points4_scene, rig, servo
 
 from pipeline.camera import PinholeCamera, StereoRig
-from pipeline.controllers import PointPBVS
+from pipeline.controllers.pbvs import PointPBVS
 from pipeline.errors import ControllerError
 from pipeline.geometry import displacement_to_pose, pose_to_displacement
 from pipeline.robots import StereoFrame

@@ -6,8 +6,7 @@ from controllers_helpers import place, rig
 from scipy.spatial.transform import Rotation
 
 from pipeline.camera import PinholeCamera, SensorModel, StereoRig
-from pipeline.controllers import PhotometricServo
-from pipeline.controllers.photometric import image_gradient, luminance_interaction_matrix
+from pipeline.controllers.photometric import PhotometricServo, image_gradient, luminance_interaction_matrix
 from pipeline.errors import ControllerError
 from pipeline.geometry import Pose, pose_to_displacement
 from pipeline.robots import StereoFrame

@@ -9,8 +9,8 @@ from conftest import tiny_params_dict
 
 from pipeline.config import parse_params
 from pipeline.errors import ParamsError
+from pipeline.stages.build import build
 from pipeline.stages.domain import domain
-from pipeline.stages.train import train
 
 
 def _params(**entry):
@@ -26,7 +26,7 @@ def in_project(trained_points4):
     cwd = os.getcwd()
     os.chdir(trained_points4)
     params = _params()
-    train(params, "points4_ibvs", progress=False)  # what the build stage runs for it
+    build(params, ["points4_ibvs"])
     yield params
     os.chdir(cwd)
 

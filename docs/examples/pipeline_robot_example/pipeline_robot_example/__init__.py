@@ -32,7 +32,7 @@ class SimulatedController:
     def __init__(self, params_file: str, scene: str, seed: int, rig_in_tool: Pose) -> None:
         from pipeline.camera import SensorModel, StereoRig
         from pipeline.config import load_params
-        from pipeline.robots import load_robot
+        from pipeline.robots.backends import load_robot
         from pipeline.scenes import build_scene
 
         params = load_params(params_file)
