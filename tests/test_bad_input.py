@@ -19,7 +19,7 @@ import pytest
 import ros2_bags as rb
 import yaml
 from conftest import default_params_dict, files_under, tiny_params_dict
-from test_importer import displacements, lab_params
+from recording.test_importer import displacements, lab_params
 from typer.testing import CliRunner
 
 from pipeline.camera import StereoRig

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import default_params_dict
+from recording.test_recording import write_small
 from rrd_contents import blueprints, recordings, rows, verify
-from test_recording import write_small
 
 from pipeline.config import parse_params
 from pipeline.errors import RecordingError

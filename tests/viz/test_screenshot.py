@@ -7,8 +7,8 @@ from __future__ import annotations
 import cv2
 import pytest
 from conftest import default_params_dict
-from test_recording import write_small
-from test_viz_trials import record_two_stage
+from recording.test_recording import write_small
+from viz.test_trials import record_two_stage
 
 from pipeline.config import parse_params
 from pipeline.errors import PipelineError

@@ -15,7 +15,7 @@ from rrd_contents import RrdReader, blueprints, recordings, rows, verify
 
 from pipeline.viz import layout, rrd
 
-TESTS = Path(__file__).resolve().parent
+TESTS = Path(__file__).resolve().parent  # and its parent: the shared helpers
 
 
 def log_demo(rec, i: int) -> None:
@@ -99,12 +99,15 @@ def test_the_merged_file_holds_the_stores_in_order_and_verifies(demo):
 
 
 def test_two_processes_write_the_same_bytes(tmp_path):
-    env = {**os.environ, "PYTHONPATH": str(TESTS) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(TESTS), str(TESTS.parent), os.environ.get("PYTHONPATH", "")]),
+    }
     outs = []
     for run in ("a", "b"):
         (tmp_path / run).mkdir()
         out = tmp_path / run / "demo.rrd"
-        code = f"import pathlib, test_viz_rrd as t; t.write_demo(pathlib.Path({str(out)!r}))"
+        code = f"import pathlib, test_rrd as t; t.write_demo(pathlib.Path({str(out)!r}))"
         subprocess.run([sys.executable, "-c", code], check=True, env=env)
         outs.append(out.read_bytes())
     assert outs[0] == outs[1]

@@ -22,7 +22,7 @@ from pipeline.viz.style import AXIS_COLORS
 from pipeline.viz.trials import TrialLayout, TrialRecorder, TrialRecording, recording_name
 
 RIG = StereoRig.from_config(CameraConfig())
-TESTS = Path(__file__).resolve().parent
+TESTS = Path(__file__).resolve().parent  # and its parent: the shared helpers
 
 
 class FakeStage:
@@ -139,7 +139,10 @@ def test_one_recording_per_trial_in_trial_order_and_the_layout(two_stage):
 
 
 def test_two_processes_write_the_same_bytes(tmp_path):
-    env = {**os.environ, "PYTHONPATH": str(TESTS) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(TESTS), str(TESTS.parent), os.environ.get("PYTHONPATH", "")]),
+    }
     outs = []
     for run in ("a", "b"):
         out = tmp_path / run / "demo.rrd"
@@ -148,7 +151,7 @@ def test_two_processes_write_the_same_bytes(tmp_path):
             [
                 sys.executable,
                 "-c",
-                f"import test_viz_trials as t; t.record_two_stage(__import__('pathlib').Path({str(out)!r}))",
+                f"import test_trials as t; t.record_two_stage(__import__('pathlib').Path({str(out)!r}))",
             ],
             check=True,
             env=env,
