@@ -31,7 +31,7 @@ Units are in the key names: ``_mm`` millimetres, ``_deg`` degrees, ``_px`` pixel
 
 from __future__ import annotations
 
-import importlib
+import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Generic, Literal, TypeVar
@@ -443,7 +443,8 @@ def section_class(section: str, key: str | None = None, entry: Mapping[str, Any]
     if section == "descriptors":
         return descriptor_settings_class(descriptor_for_key(str(key)))
     module, name = SECTION_CLASSES[section]
-    found: type[Section] = getattr(importlib.import_module(module), name)
+    __import__(module)  # as pipeline.registry imports: python -X importtime notes it
+    found: type[Section] = getattr(sys.modules[module], name)
     return found
 
 

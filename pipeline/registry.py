@@ -14,7 +14,6 @@ and one line in the table.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
@@ -58,7 +57,9 @@ class Registry(Generic[T]):
 
     def __getitem__(self, name: str) -> Entry[T]:
         if name not in self._entries:
-            importlib.import_module(self.module(name))
+            # __import__, not importlib.import_module: `python -X importtime` notes only the former,
+            # and tests/test_pipeline_dvc.py checks what each stage imports by it
+            __import__(self.module(name))
             if name not in self._entries:
                 raise KeyError(f"{self._modules[name]} does not register the {self.kind} {name!r}")
         return self._entries[name]
