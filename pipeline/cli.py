@@ -1,9 +1,10 @@
 """Command line: ``python -m pipeline <stage> <name>`` (what ``dvc.yaml`` runs).
 
-Every stage reads ``params.yaml`` (or ``--params``) and writes the outputs DESIGN.md fixes.
-Every error prints one line naming the file, key, topic or sample, and exits 2; a bug says so
-and where its traceback is (:mod:`pipeline.boundary`). A stage holds the lock of the outputs it
-writes while it runs (:func:`pipeline.runs.stage_lock`): a second run of it refuses at once.
+Every stage reads ``params.yaml`` (or ``--params``), each section as it first needs it (so it
+imports the modules it uses and no other), and writes the outputs DESIGN.md fixes. Every error
+prints one line naming the file, key, topic or sample, and exits 2; a bug says so and where its
+traceback is (:mod:`pipeline.boundary`). A stage holds the lock of the outputs it writes while it
+runs (:func:`pipeline.runs.stage_lock`): a second run of it refuses at once.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from pathlib import Path
 import typer
 
 from pipeline.boundary import OneLineGroup, command
-from pipeline.config import load_params
+from pipeline.config import Params, load_params
 from pipeline.errors import PipelineError
 from pipeline.runs import stage_lock
 
@@ -40,6 +41,11 @@ def _options(
 ) -> None:
     if debug:
         os.environ["PIPELINE_DEBUG"] = "1"
+
+
+def read_params(path: Path) -> Params:
+    """The params a stage reads: the file's own sections checked now, each other one when the stage first reads it."""
+    return load_params(path, complete=False)
 
 
 def _records_environment(fn: Callable) -> Callable:
@@ -70,7 +76,7 @@ def acquire(dataset: str, params: Path = ParamsOpt, progress: bool = ProgressOpt
     """Record DATASET to MCAP: drive the robot (datasets.DATASET) or convert a ROS 2 recording (imports.DATASET)."""
     from pipeline.stages.acquire import acquire as run
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock(f"acquire@{dataset}"):
         out = run(p, dataset, progress=progress)
     typer.echo(f"wrote {out}")
@@ -90,7 +96,7 @@ def featurize(
     """Compute the descriptor tables of DATASET's recording."""
     from pipeline.stages.featurize import featurize as run
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock(f"featurize@{dataset}"):
         written = run(p, dataset, progress=progress, workers=workers or None)
     for out in written:
@@ -102,17 +108,21 @@ def featurize(
 @_records_environment
 def train(model: str, params: Path = ParamsOpt, progress: bool = ProgressOpt) -> None:
     """Build MODEL: train a network (models.MODEL), or take a peer controller's reference (analytic_models.MODEL)."""
+    p = read_params(params)
+    if model in p.analytic_models:  # what the build stage does for every peer
+        from pipeline.stages.build import build as run_build
+
+        with stage_lock(f"train@{model}"):
+            built = run_build(p, [model])
+        typer.echo(f"{model}: {built[model]['controller']} controller built from its dataset's reference frame")
+        return
     from pipeline.stages.train import train as run
 
-    p = load_params(params)
     with stage_lock(f"train@{model}"):
         m = run(p, model, progress=progress)
-    if "test_rms" in m:
-        rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
-        epochs = ", ".join(str(n["best_epoch"]) for n in m["networks"])
-        typer.echo(f"{model}: test RMS {rms} (mm, deg) of {len(m['networks'])} networks' mean; best epochs {epochs}")
-    else:
-        typer.echo(f"{model}: {m['controller']} controller built from its dataset's reference frame")
+    rms = ", ".join(f"{k} {v:.3f}" for k, v in m["test_rms"].items())
+    epochs = ", ".join(str(n["best_epoch"]) for n in m["networks"])
+    typer.echo(f"{model}: test RMS {rms} (mm, deg) of {len(m['networks'])} networks' mean; best epochs {epochs}")
 
 
 @app.command()
@@ -137,7 +147,7 @@ def evaluate(
     """Run the servo trials of EXPERIMENT."""
     from pipeline.stages.evaluate import evaluate as run
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock(f"evaluate@{experiment}"):
         m = run(p, experiment, live=live, progress=progress, connect_url=connect, workers=workers or None)
     for r, s in m["ratios"].items():
@@ -170,7 +180,7 @@ def track(
     """Run the tracking trials of EXPERIMENT (tracking_experiments.EXPERIMENT): follow a moving object."""
     from pipeline.stages.track import track as run
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock(f"track@{experiment}"):
         m = run(p, experiment, progress=progress, workers=workers or None)
     for name, r in m["runs"].items():
@@ -191,7 +201,7 @@ def report(params: Path = ParamsOpt) -> None:
     """Write the paper tables with our figures beside them."""
     from pipeline.stages.report import report as run
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock("report"):
         written = run(p)
     for out in written:
@@ -207,7 +217,7 @@ def build(
     """Build the analytic peers' model files from their datasets' reference frames (analytic_models), all or none."""
     from pipeline.stages.build import build as run
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock(*(f"train@{m}" for m in models or p.analytic_models)):
         built = run(p, models or None)
     for model, m in built.items():
@@ -225,7 +235,7 @@ def bounds(
     from pipeline.io import outputs
     from pipeline.stages.bounds import bounds as run
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock(*(f"bounds@{n}" for n in names or p.bounds)), outputs() as out:
         for name in names or sorted(p.bounds):
             m = run(p, name, out)
@@ -246,7 +256,7 @@ def domain(
     from pipeline.io import outputs
     from pipeline.stages.domain import domain as run
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock(*(f"domain@{n}" for n in names or p.convergence_domains)), outputs() as out:
         for name in names or sorted(p.convergence_domains):
             m = run(p, name, progress=progress, out=out)
@@ -265,7 +275,7 @@ def figures(
     tracking.png; each noted in docs/images/manifest.json."""
     from pipeline.figures import write_domain_figures, write_figures, write_learning_curves, write_tracking_figure
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock("figures"):  # docs/images and its manifest
         for out in write_figures(p, experiments or None):
             typer.echo(f"wrote {out}")
@@ -288,7 +298,7 @@ def acquisition_rrd(
     """Write DATASET's acquisition as a Rerun recording (grey images, camera models, sampled rig poses)."""
     from pipeline.viz.acquisition import write_acquisition_rrd
 
-    p = load_params(params)
+    p = read_params(params)
     with stage_lock(f"acquisition-rrd@{dataset}"):
         written = write_acquisition_rrd(p, dataset, out)
     typer.echo(f"wrote {written}")

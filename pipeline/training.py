@@ -31,7 +31,7 @@ from pipeline.model import Network
 from pipeline.optim import Quickprop
 
 if TYPE_CHECKING:
-    from pipeline.controllers.neural import NeuralModelConfig as ModelConfig
+    from pipeline.model import NeuralModelConfig as ModelConfig
 
 
 LOWER = "; lower its learning_rate or weight_decay"

@@ -103,7 +103,7 @@ def viewer_required() -> bool:
 @pytest.fixture(scope="session")
 def viewer(tmp_path_factory) -> bool:
     """A headless Rerun viewer starts here; the test skips where none can (fails if required)."""
-    from test_recording import write_small
+    from recording.test_recording import write_small
 
     from pipeline.errors import PipelineError
     from pipeline.viz import screenshot as shot

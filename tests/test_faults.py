@@ -35,14 +35,14 @@ from conftest import ROOT, default_params_dict, files_under, tiny_params_dict
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import BaseModel
-from test_importer import displacements, lab_params
+from recording.test_importer import displacements, lab_params
 from test_params import NUMBERS, _set
 from typer.testing import CliRunner
 
 from pipeline import paths, runs
 from pipeline.cli import ablations_app, app
-from pipeline.config import Params, load_params, parse_params
-from pipeline.controllers import load_positioner
+from pipeline.config import load_params, parse_params
+from pipeline.controllers.loading import load_positioner
 from pipeline.dataset import read_features, read_reference
 from pipeline.errors import BusyError, ParamsError, PipelineError, RecordingError
 from pipeline.io import sweep_stale_temporaries, temporary_beside
@@ -352,9 +352,32 @@ def _list_fields(cls: type[BaseModel], seen: set) -> typing.Iterator[tuple[str, 
         yield from walk(f.annotation, f"{cls.__name__}.{name}", list(f.metadata))
 
 
+def section_classes() -> list[type[BaseModel]]:
+    """Every class a params file is checked by: ParamsFile's own, the lazily checked sections',
+    every registered kind's (a scene's, a controller's, a descriptor's, a target's)."""
+    import importlib
+
+    from pipeline.config import SECTION_CLASSES, ParamsFile
+    from pipeline.controllers import CONTROLLERS
+    from pipeline.descriptors import DESCRIPTORS
+    from pipeline.descriptors import settings_class as descriptor_settings
+    from pipeline.scenes import SCENES
+    from pipeline.scenes import settings_class as scene_settings
+    from pipeline.tracking.target import TARGET_CLASSES
+
+    found: list[type[BaseModel]] = [ParamsFile]
+    found += [getattr(importlib.import_module(module), name) for module, name in SECTION_CLASSES.values()]
+    found += [scene_settings(kind) for kind in SCENES.names()]
+    found += [CONTROLLERS[name].meta["settings"] for name in CONTROLLERS.names()]
+    found += [descriptor_settings(name) for name in DESCRIPTORS.names()]
+    found += list(TARGET_CLASSES.values())
+    return list(dict.fromkeys(found))
+
+
 def test_every_list_of_params_has_a_longest_length():
     """A list is a count too (hidden layers, ratios): none without a maximum length."""
-    fields = list(_list_fields(Params, set()))
+    seen: set = set()
+    fields = [f for cls in section_classes() for f in _list_fields(cls, seen)]
     assert len(fields) > 10
     unbounded = [w for w, meta in fields if not any(isinstance(m, annotated_types.MaxLen) for m in meta)]
     assert not unbounded, f"lists without a max_length: {unbounded}"
@@ -364,7 +387,8 @@ def test_every_number_field_of_params_has_bounds_on_both_sides():
     """What keeps the arithmetic finite: no int or float in params without a lower and an upper bound."""
     lower = (annotated_types.Ge, annotated_types.Gt)
     upper = (annotated_types.Le, annotated_types.Lt)
-    fields = list(_numeric_fields(Params, set()))
+    seen: set = set()
+    fields = [f for cls in section_classes() for f in _numeric_fields(cls, seen)]
     assert len(fields) > 100
     unbounded = [
         where

@@ -50,8 +50,8 @@ class VelocityRobotConfig(Section):
     latency_frames: int = Field(2, ge=0, le=100)  # frames from an image to its command taking effect
     max_speed_mm_s: float = Field(500.0, gt=0, le=10_000)  # the twist is scaled down to keep both norms within these
     max_speed_deg_s: float = Field(90.0, gt=0, le=3600)
-    max_accel_mm_s2: float = Field(2000.0, gt=0, le=1e6)  # and its change a second, scaled likewise
-    max_accel_deg_s2: float = Field(360.0, gt=0, le=1e5)
+    max_accel_mm_s2: float = Field(2000.0, gt=0, le=1e12)  # and its change a second, scaled likewise (1e12: no limit)
+    max_accel_deg_s2: float = Field(360.0, gt=0, le=1e12)
     substeps: int = Field(4, ge=1, le=1000)  # integration steps a frame period
 
 
@@ -149,7 +149,7 @@ def velocity_robot(
     with ``seed``; a plugin gets ``robot.options`` and must have the interface, or it is refused
     naming what it lacks (``what``: who asks).
     """
-    from pipeline.robots import load_robot
+    from pipeline.robots.backends import load_robot
 
     shape = (camera.height_px, camera.width_px)
     if robot.backend == "sim":

@@ -18,7 +18,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from pipeline.camera import StereoRig
-from pipeline.controllers import LoadedModel, load_positioner
+from pipeline.controllers.loading import LoadedModel, load_positioner
 from pipeline.errors import ModelError, RobotError
 from pipeline.geometry import AXES, pose_to_displacement
 from pipeline.parallel import process_pool

@@ -83,8 +83,20 @@ class StopAndGoTarget(Section):
         return self
 
 
-TARGET_KINDS = ("conveyor", "sinusoid", "stop_and_go")
+TARGET_CLASSES: dict[str, type[Section]] = {
+    "conveyor": ConveyorTarget,
+    "sinusoid": SinusoidTarget,
+    "stop_and_go": StopAndGoTarget,
+}
+TARGET_KINDS = tuple(TARGET_CLASSES)
 TargetConfig = Annotated[Union[ConveyorTarget, SinusoidTarget, StopAndGoTarget], Field(discriminator="kind")]
+
+
+def target_class(kind: str) -> type[Section]:
+    """The settings class of ``targets.<name>`` of this ``kind``; LookupError naming the known ones."""
+    if kind not in TARGET_CLASSES:
+        raise LookupError(f"unknown target kind {kind!r} (known: {', '.join(TARGET_KINDS)})")
+    return TARGET_CLASSES[kind]
 
 
 class Trajectory:

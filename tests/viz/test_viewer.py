@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import rerun as rr
 from conftest import tiny_params_dict, viewer_required
-from test_viz_trials import RIG, FakeStage, _step
+from viz.test_trials import RIG, FakeStage, _step
 
 from pipeline.config import parse_params
 from pipeline.servo import outcome

@@ -140,9 +140,9 @@ class NoVelocity:
 
 
 def test_a_backend_without_the_velocity_interface_is_refused_in_one_line(monkeypatch):
-    import pipeline.robots as robots
+    import pipeline.robots.backends as backends
 
-    monkeypatch.setattr(robots, "load_robot", lambda name, **kw: NoVelocity())
+    monkeypatch.setattr(backends, "load_robot", lambda name, **kw: NoVelocity())
     with pytest.raises(RobotError) as err:
         velocity_robot(
             RobotConfig(backend="lab"),
