@@ -954,8 +954,11 @@ def tmp(tmp_path):
     shutil.rmtree(folder, ignore_errors=True)
 
 
-def _project(root: Path, trained: Path) -> None:
-    write_params(tiny_params_dict(), root / "params.yaml")
+def _project(root: Path, trained: Path, table1_trials: int | None = None) -> None:
+    d = tiny_params_dict()
+    if table1_trials is not None:
+        d["experiments"]["table1"]["trials"] = table1_trials
+    write_params(d, root / "params.yaml")
     for part in ("recordings", "data"):
         shutil.copytree(trained / part, root / part, dirs_exist_ok=True)
 
@@ -987,7 +990,9 @@ def test_a_clean_train_leaves_nothing_in_the_temp_dir(tmp_path, tmp, trained_poi
 def test_a_killed_stage_leaves_nothing_after_the_next_run(tmp_path, tmp, trained_points4, stage, sig):
     root = tmp_path / "p"
     root.mkdir()
-    _project(root, trained_points4)
+    # enough trials that the signal lands mid-stage on a fast machine too (a signal once the
+    # interpreter is finalising finds Python's handlers gone: the process dies of it, silently)
+    _project(root, trained_points4, table1_trials=40 if stage[0] == "evaluate" else None)
     before = _outputs(root)
     proc = _start(root, tmp, *stage)
     # the stage runs (it holds its lock), its fork server's pymp-* folder in the run's directory
