@@ -1,0 +1,15 @@
+# `pre-commit install` once; each commit is then checked as .ci/run checks it.
+# Local hooks: they run the ruff pinned in requirements.lock (the venv's), offline.
+repos:
+  - repo: local
+    hooks:
+      - id: ruff-check
+        name: ruff check
+        entry: ruff check --fix
+        language: system
+        types: [python]
+      - id: ruff-format
+        name: ruff format
+        entry: ruff format
+        language: system
+        types: [python]
