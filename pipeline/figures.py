@@ -19,9 +19,10 @@ import numpy as np
 from pipeline import images, paths, runner
 from pipeline.config import Params
 from pipeline.errors import PipelineError
+from pipeline.files import Named, interpreting, read_json
 from pipeline.io import write_bytes
 from pipeline.marks import Circles, Crosses, Dots, Polyline
-from pipeline.robots import robot_from_params
+from pipeline.robots.backends import robot_from_params
 from pipeline.servo.loop import place_robot, run_stages
 
 OUT_DIR = images.IMAGES_DIR
@@ -126,9 +127,10 @@ def learning_curves_figure(params: Params) -> bytes:
         path = paths.learning_curve(model)
         if not path.is_file():
             raise PipelineError(f"{path}: not found (run train first: dvc repro train@{model})")
-        curve = pl.read_csv(path)
-        for column, style in (("train_rms", "-"), ("validation_rms", "--"), ("test_rms", ":")):
-            ax.plot(curve["epoch"], curve[column], style, label=column.removesuffix("_rms"))
+        with interpreting(path, f"train it again: dvc repro train@{model}", also=(pl.exceptions.PolarsError,)):
+            curve = pl.read_csv(path)
+            for column, style in (("train_rms", "-"), ("validation_rms", "--"), ("test_rms", ":")):
+                ax.plot(curve["epoch"], curve[column].cast(pl.Float64), style, label=column.removesuffix("_rms"))
         ax.set_yscale("log")
         ax.set_title(f"{model} ({params.models[model].descriptor}, {params.models[model].optimizer})", fontsize=9)
         ax.set_xlabel("epoch")
@@ -191,15 +193,42 @@ def domain_figure(result: dict) -> bytes:
 
 def write_domain_figures(params: Params) -> list[Path]:
     """``docs/images/convergence_domain_<name>.png`` for each ``convergence_domains`` entry."""
-    import json
-
     written = []
     for name in params.convergence_domains:
         path = paths.domain_metrics(name)
-        if not path.is_file():
-            raise PipelineError(f"{path}: not found (run dvc repro domain)")
+        rerun = "run dvc repro domain"
         out = OUT_DIR / f"convergence_domain_{name}.png"
-        write_bytes(out, domain_figure(json.loads(path.read_text())))
+        with interpreting(path, rerun):
+            png = domain_figure(Named(read_json(path, rerun), path, rerun))
+        write_bytes(out, png)
         images.record(out, "python -m pipeline figures", ["domain"], ["pipeline/figures.py"])
         written.append(out)
     return written
+
+
+TRACKING_FIGURE = OUT_DIR / "tracking.png"
+
+
+def write_tracking_figure(params: Params) -> Path | None:
+    """``docs/images/tracking.png``: every tracking experiment's error and locked fraction against
+    the target's speed (:mod:`pipeline.tracking.figure`), a column each; None without any."""
+    import json
+
+    from pipeline.tracking.figure import tracking_figure
+
+    if not params.tracking_experiments:
+        return None
+    results = []
+    for name in params.tracking_experiments:
+        path = paths.tracking_metrics(name)
+        if not path.is_file():
+            raise PipelineError(f"{path}: not found (run dvc repro track@{name})")
+        results.append(json.loads(path.read_text()))
+    write_bytes(TRACKING_FIGURE, tracking_figure(results))
+    images.record(
+        TRACKING_FIGURE,
+        "python -m pipeline figures",
+        [f"track@{name}" for name in params.tracking_experiments],
+        ["pipeline/figures.py", "pipeline/tracking/figure.py"],
+    )
+    return TRACKING_FIGURE

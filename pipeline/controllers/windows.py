@@ -73,7 +73,9 @@ class WindowsModelConfig(Section):
 
     controller: Literal["windows"]
     dataset: str  # its reference frame, the scene's depth there, the trials' pose ranges
-    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left", "right"], min_length=1)
+    cameras: list[Literal["left", "right"]] = Field(
+        default_factory=lambda: ["left", "right"], min_length=1, max_length=2
+    )
     windows: int = Field(32, ge=MIN_WINDOWS, le=256)  # a camera, at most
     window_px: int = Field(16, ge=6, le=64)
     search_px: int = Field(48, ge=10, le=128)
@@ -663,7 +665,7 @@ class RobustWindows:
 def reference_captures(dataset: str) -> list[dict[str, np.ndarray]]:
     """The images of the dataset's captures about the reference (split ``reference_repeat``), in order."""
     from pipeline import paths
-    from pipeline.recording import read_recording
+    from pipeline.recording.reader import read_recording
 
     rec = read_recording(paths.recording(dataset))
     return [dict(s.images) for s in rec.samples if s.split == "reference_repeat"]

@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 from pydantic import Field, model_validator
 
-from pipeline.descriptors.base import DESCRIPTORS
+from pipeline.descriptors import DESCRIPTORS
 from pipeline.errors import DescriptorError
 from pipeline.marks import Crosses, Mark
 from pipeline.settings import Section
@@ -45,7 +45,7 @@ class CorrelationDescriptorConfig(Section):
     window_px: int = Field(16, ge=4, le=64)  # reference windows, 16 × 16 in the paper
     search_px: int = Field(32, ge=6, le=128)  # searched in 32 × 32 areas
     grid_step_px: int = Field(4, ge=1, le=32)  # where candidate windows are tried
-    min_texture_grey: float = Field(4.0, ge=0)  # a window's grey-level std, at least
+    min_texture_grey: float = Field(4.0, ge=0, le=255)  # a window's grey-level std, at least
     min_correlation: float = Field(0.5, ge=-1, le=1)  # below this a match is lost
 
     @model_validator(mode="after")

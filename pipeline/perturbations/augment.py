@@ -34,11 +34,30 @@ from pipeline.camera import StereoRig
 from pipeline.perturbations.defects import DefectKind, DefectsConfig
 from pipeline.perturbations.lighting import Light
 from pipeline.perturbations.occluder import Occluder, OccluderConfig, ReferenceView, place_occluder
-from pipeline.settings import Section
+from pipeline.settings import MAX_SEED, Section
 
-NO_AUGMENTATION = "none"
+MAX_SPANS = 16  # intervals a span list may give
 
-Interval = Annotated[list[float], Field(min_length=2, max_length=2)]
+
+def _interval(lo: float, hi: float, open_lo: bool = False) -> Any:
+    """The type of one interval ``[a, b]`` of values within ``lo`` (excluded if ``open_lo``) and ``hi``."""
+    value = Annotated[float, Field(gt=lo, le=hi) if open_lo else Field(ge=lo, le=hi)]
+    return Annotated[list[value], Field(min_length=2, max_length=2)]  # type: ignore[valid-type]
+
+
+# the spans of each drawn value: within the bounds of the perturbation it is drawn for
+Fraction = _interval(0, 0.95, open_lo=True)  # of the object's image
+DistanceMm = _interval(10, 10_000, open_lo=True)
+Grey = _interval(0, 255)
+ScratchLengthMm = _interval(0, 500, open_lo=True)
+ScratchWidthMm = _interval(0, 20, open_lo=True)
+ChipMm = _interval(0, 100, open_lo=True)
+StainDiameterMm = _interval(0, 500, open_lo=True)
+StainContrast = _interval(0, 1, open_lo=True)
+AzimuthDeg = _interval(-180, 180)
+ElevationDeg = _interval(5, 90)
+Ambient = _interval(0, 2)
+Diffuse = _interval(0, 4)
 
 
 def _checked_spans(spans: list[list[float]], name: str) -> list[list[float]]:
@@ -66,32 +85,27 @@ class _Component(Section):
 
 
 class OccluderDraws(_Component):
-    fraction: list[Interval] = Field(min_length=1)  # of the object's image (left camera, reference pose)
-    shapes: list[Literal["disc", "square"]] = Field(min_length=1)
-    distance_mm: list[Interval] = Field(min_length=1)  # from the reference pose
-    grey: list[Interval] = Field(min_length=1)
+    # of the object's image (left camera, reference pose)
+    fraction: list[Fraction] = Field(min_length=1, max_length=MAX_SPANS)
+    shapes: list[Literal["disc", "square"]] = Field(min_length=1, max_length=2)
+    distance_mm: list[DistanceMm] = Field(min_length=1, max_length=MAX_SPANS)  # from the reference pose
+    grey: list[Grey] = Field(min_length=1, max_length=MAX_SPANS)
 
     @model_validator(mode="after")
     def _spans(self) -> "OccluderDraws":
         for name in ("fraction", "distance_mm", "grey"):
             _checked_spans(getattr(self, name), name)
-        if not all(0 < lo and hi <= 0.95 for lo, hi in self.fraction):
-            raise ValueError("fraction: every interval within (0, 0.95]")
-        if not all(10 < lo and hi <= 10_000 for lo, hi in self.distance_mm):
-            raise ValueError("distance_mm: every interval within (10, 10000]")
-        if not all(0 <= lo and hi <= 255 for lo, hi in self.grey):
-            raise ValueError("grey: every interval within [0, 255]")
         return self
 
 
 class DefectDraws(_Component):
     draws: int = Field(ge=1, le=64)  # flawed parts in the pool
-    items: list[DefectKind] = Field(min_length=1)
-    scratch_length_mm: list[Interval] = Field(min_length=1)
-    scratch_width_mm: list[Interval] = Field(min_length=1)
-    chip_mm: list[Interval] = Field(min_length=1)
-    stain_diameter_mm: list[Interval] = Field(min_length=1)
-    stain_contrast: list[Interval] = Field(min_length=1)
+    items: list[DefectKind] = Field(min_length=1, max_length=64)
+    scratch_length_mm: list[ScratchLengthMm] = Field(min_length=1, max_length=MAX_SPANS)
+    scratch_width_mm: list[ScratchWidthMm] = Field(min_length=1, max_length=MAX_SPANS)
+    chip_mm: list[ChipMm] = Field(min_length=1, max_length=MAX_SPANS)
+    stain_diameter_mm: list[StainDiameterMm] = Field(min_length=1, max_length=MAX_SPANS)
+    stain_contrast: list[StainContrast] = Field(min_length=1, max_length=MAX_SPANS)
 
     @model_validator(mode="after")
     def _spans(self) -> "DefectDraws":
@@ -101,37 +115,31 @@ class DefectDraws(_Component):
 
 
 class LightDraws(_Component):
-    azimuth_deg: list[Interval] = Field(min_length=1)
-    elevation_deg: list[Interval] = Field(min_length=1)
-    ambient: list[Interval] = Field(min_length=1)
-    diffuse: list[Interval] = Field(min_length=1)
+    azimuth_deg: list[AzimuthDeg] = Field(min_length=1, max_length=MAX_SPANS)
+    elevation_deg: list[ElevationDeg] = Field(min_length=1, max_length=MAX_SPANS)
+    ambient: list[Ambient] = Field(min_length=1, max_length=MAX_SPANS)
+    diffuse: list[Diffuse] = Field(min_length=1, max_length=MAX_SPANS)
 
     @model_validator(mode="after")
     def _spans(self) -> "LightDraws":
         for name in ("azimuth_deg", "elevation_deg", "ambient", "diffuse"):
             _checked_spans(getattr(self, name), name)
-        if not all(-180 <= lo and hi <= 180 for lo, hi in self.azimuth_deg):
-            raise ValueError("azimuth_deg: every interval within [-180, 180]")
-        if not all(5 <= lo and hi <= 90 for lo, hi in self.elevation_deg):
-            raise ValueError("elevation_deg: every interval within [5, 90]")
         return self
 
 
 class StartDraws(_Component):
-    outside_fraction: list[Interval] = Field(min_length=1)
+    outside_fraction: list[Fraction] = Field(min_length=1, max_length=MAX_SPANS)
 
     @model_validator(mode="after")
     def _spans(self) -> "StartDraws":
         _checked_spans(self.outside_fraction, "outside_fraction")
-        if not all(0 < lo and hi <= 0.95 for lo, hi in self.outside_fraction):
-            raise ValueError("outside_fraction: every interval within (0, 0.95]")
         return self
 
 
 class AugmentationConfig(Section):
     """``augmentations.<name>``: what each augmented sample may be drawn under (module docstring)."""
 
-    seed: int = Field(ge=0)
+    seed: int = Field(ge=0, le=MAX_SEED)
     occluder: OccluderDraws | None
     defects: DefectDraws | None
     lighting: LightDraws | None
@@ -301,7 +309,6 @@ def augmented_scene(params: Any, scene_name: str, scene: Any, plan: Plan) -> Aug
 
 
 __all__ = [
-    "NO_AUGMENTATION",
     "AugmentationConfig",
     "AugmentedScene",
     "Plan",

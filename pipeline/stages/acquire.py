@@ -26,9 +26,10 @@ from pipeline.geometry import displacement_to_pose, move_between, pose_to_displa
 from pipeline.perturbations.augment import AugmentedScene, augmented_scene, draw_plan
 from pipeline.perturbations.scene import PerturbedScene, pushed_starts, scene_for, summary
 from pipeline.perturbations.starts import ObjectPoints, pushed_out
-from pipeline.recording import RecordingWriter
 from pipeline.recording.importer import read_foreign
-from pipeline.robots import StereoFrame, robot_from_params
+from pipeline.recording.writer import RecordingWriter
+from pipeline.robots.backends import robot_from_params
+from pipeline.robots.base import StereoFrame
 
 
 def acquire(params: Params, dataset: str, out: Path | None = None, progress: bool = True) -> Path:
@@ -42,12 +43,13 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     rng = np.random.default_rng(pose_seq)
     train = random_displacements(rng, ds.train, ds.translation_mm, ds.rotation_deg)
     test = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
+    params.perturbation_for("datasets", dataset)  # its scene can draw it
     sim = params.robot.backend == "sim"
     scene = scene_for(params, ds.scene, ds.perturbation, f"datasets.{dataset}") if sim else None
     if sim:  # a perturbation may push part of the object out of view in every sample (not the reference)
         moved = pushed_starts(params, ds.perturbation, scene, [*train, *test], ds.rotation_center_mm)
         train, test = moved[: len(train)], moved[len(train) :]
-    augmentation = params.augmentation(ds.augment)
+    augmentation = params.augmentation_for(dataset)
     draws: list = []
     if sim and not augmentation.empty:  # each train and test sample under a draw of its own
         rig = StereoRig.from_config(params.camera)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import rerun as rr
 from conftest import tiny_params_dict, viewer_required
-from test_viz_trials import RIG, FakeStage, _step
+from viz.test_trials import RIG, FakeStage, _step
 
 from pipeline.config import parse_params
 from pipeline.servo import outcome
@@ -65,6 +65,7 @@ REASONS = {  # what the servo says of each (pipeline/servo/outcome.py, loop.py)
     outcome.EXTRAPOLATED: "settled where the network extrapolates: its input is 3.20 × the test q99",
     outcome.UNCERTAIN: "settled where the networks disagree: 4.10 × their 99th-percentile spread",
     outcome.STALLED: "settled far from the reference image: its residual is 9.30 × its q99 at the reference",
+    outcome.CHANGED: "settled where 15% of the reference's features are seen alike and agree (at least 40%)",
     outcome.MAX_MOVES: "the stopping rule did not fire within 10 moves",
     outcome.DIVERGED: "image error grew to 80.0 px from 10.0 px",
     outcome.NO_START: "no view at the start pose: object out of view",
