@@ -14,24 +14,39 @@ depth ``Z`` at the reference, and ``∇I = (fx ∂I/∂u, fy ∂I/∂v)`` the gr
 neighbours; scipy's ``correlate1d``). Each camera's rows are mapped to the rig frame by the
 twist transformation of the rig in that camera, and stacked (stereo).
 
+Two features (``feature``):
+
+- ``raw``: ``s = I``, ``L_s = L_I`` (Collewet & Marchand's, ViSP's ``vpFeatureLuminance``);
+- ``normalised`` (the default): each camera's grey levels inside the border, zero mean and
+  unit standard deviation, ``f = (I − m) / σ`` — the zero-mean normalised SSD of template
+  registration (ViSP's ``vpTemplateTrackerZNCC`` family), so that a capture's lighting gain
+  and offset (``sensor.gain_std``, ``offset_std_grey``), which the raw law reads as motion,
+  cancel. Its interaction matrix follows from ``ṁ = mean(İ)`` and ``σ̇ = mean(f İ)``:
+
+      L_f = (L_I − 1 · mean(L_I) − f* · mean(f* ⊙ L_I)) / σ*
+
+  (column means over the pixels, at the reference image: ``f* = (I* − m*) / σ*``).
+
 The law is the paper's Levenberg–Marquardt-like one, with the Hessian at the desired image
 (constant, so the gain matrix is computed once), at λ = 1:
 
-    v_rig = −(H + μ · diag(H))⁻¹ L_I^T (I − I*),   H = L_I^T L_I
+    v_rig = −(H + μ · diag(H))⁻¹ L_sᵀ W (s − s*),   H = L_sᵀ W L_s
 
-``mu`` defaults to 0.01, the value of ViSP's ``photometricVisualServoingWithoutVpServo``
-example of that paper's law (which lowers it to 1e-4 after 90 iterations, i.e. towards
-Gauss–Newton once close; a look-and-move loop converging in a few moves keeps it fixed).
+``W`` is the pixels' weights: uniform here (:meth:`PhotometricServo.pixel_weights` returns
+None), the place where an M-estimator's weights (ViSP's robust luminance) go. ViSP's
+``photometricVisualServoingWithoutVpServo`` example starts at μ = 0.01 and lowers it to 1e-4
+after 90 iterations; a look-and-move loop of a few tens of moves keeps one μ, chosen by the
+sweep in docs/peers.md.
 
 The law is local: from far away it settles in a minimum of the residual that is not the
 reference. Whether the image is the reference's is judged on the residual left after the
 best affine fit ``a · I* + b`` of the frame's lighting (a global gain and offset, which the
-law itself does not model: at the default lighting spread they alone leave a few grey
-levels RMS on a bright scene, over ten in the brightest captures). The model stores that
-residual's 99th percentile over simulated captures at the reference (read noise, lighting;
-``residual_q99``), and a settled trial
-whose residual is several times it is ``stalled`` (:mod:`pipeline.servo.outcome`), not
-converged.
+raw law does not model: at the default lighting spread they alone leave a few grey levels RMS
+on a bright scene, over ten in the brightest captures). The model stores that residual's 99th
+percentile over simulated captures at the reference (read noise, lighting;
+``residual_q99``), and a settled trial whose residual is several times it is ``stalled``
+(:mod:`pipeline.servo.outcome`), not converged. The law's cost (``Measurement.cost``) is the
+mean square of ``s − s*``, what the ``cost_change`` stopping rule watches.
 """
 
 from __future__ import annotations
@@ -44,9 +59,9 @@ from scipy.ndimage import correlate1d
 
 from pipeline.camera import SensorModel, StereoRig
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, checked_cameras, checked_image
-from pipeline.controllers.reference import peer_info, reference_material, save_controller
+from pipeline.controllers.reference import peer_info, reference_depth_maps, reference_material, save_controller
 from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
-from pipeline.errors import ControllerError
+from pipeline.errors import ControllerError, DescriptorError
 from pipeline.geometry import displacement_to_pose
 from pipeline.io import Outputs
 from pipeline.marks import Mark
@@ -59,6 +74,9 @@ DERIVATIVE_FILTER_RADIUS_PX = 3
 VISP_DERIVATIVE_WEIGHTS = np.array([-112.0, -913.0, -2047.0, 0.0, 2047.0, 913.0, 112.0]) / 8418.0
 DEFAULT_BORDER_PX = 10  # ViSP's vpFeatureLuminance::DEFAULT_BORDER
 DEFAULT_MU = 0.01
+PhotometricFeature = Literal["normalised", "raw"]
+FEATURES = ("normalised", "raw")
+MIN_STD_GREY = 1e-6  # a crop flatter than this has no normalised feature (nothing in view)
 
 
 def image_gradient(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -97,12 +115,53 @@ def luminance_interaction_matrix(
     )
 
 
+def normalised_grey(values: np.ndarray, what: str) -> tuple[np.ndarray, float]:
+    """``(f, σ)``: grey levels ``values`` (N,) at zero mean and unit std (population std σ).
+
+    A flat crop (σ below :data:`MIN_STD_GREY`) has no normalised feature: a
+    :class:`~pipeline.errors.DescriptorError` (nothing textured in view)."""
+    v = np.asarray(values, dtype=np.float64)
+    centred = v - v.mean()
+    std = float(np.sqrt(np.mean(centred**2)))
+    if not std > MIN_STD_GREY:
+        raise DescriptorError(f"photometric: {what} is flat (grey-level std {std:.2g}); nothing textured in view")
+    return centred / std, std
+
+
+def normalised_interaction_matrix(l_raw: np.ndarray, f_ref: np.ndarray, std_ref: float) -> np.ndarray:
+    """``L_f`` (N, 6) of the zero-mean unit-std feature from the raw ``L_I`` (N, 6) at the reference.
+
+    ``f = (I − m) / σ`` moves as ``ḟ = (İ − mean(İ) − f · mean(f ⊙ İ)) / σ``: ``f_ref`` (N,) is
+    ``f*``, ``std_ref`` is ``σ*`` (grey levels)."""
+    f = np.asarray(f_ref, dtype=np.float64)[:, None]
+    return (l_raw - l_raw.mean(axis=0) - f * (f * l_raw).mean(axis=0)) / std_ref
+
+
+def damped_gauss_newton_gain(interaction: np.ndarray, mu: float, weights: np.ndarray | None = None) -> np.ndarray:
+    """``(H + μ diag H)⁻¹ L_sᵀ W`` (6, N), ``H = L_sᵀ W L_s``: the law's gain on ``s − s*``.
+
+    ``interaction``: ``L_s`` (N, 6); ``weights``: the pixels' weights ``W`` (N,), or None for
+    uniform ones. Raises :class:`ControllerError` if ``H + μ diag H`` is singular."""
+    weighted = interaction.T if weights is None else interaction.T * np.asarray(weights, dtype=np.float64)
+    hessian = weighted @ interaction
+    damped = hessian + mu * np.diag(np.diag(hessian))
+    s = np.linalg.svd(damped, compute_uv=False)
+    if s[-1] <= 1e-12 * s[0]:
+        raise ControllerError(
+            f"photometric: the reference images do not constrain all six axes "
+            f"(singular values of H + μ diag H: {np.array2string(s, precision=3)}); "
+            f"is the reference textured?"
+        )
+    return np.linalg.solve(damped, weighted)
+
+
 class PhotometricModelConfig(Section):
     """``models.<name>`` of a photometric controller: its dataset's reference frame and the law's options."""
 
     controller: Literal["photometric"]
     dataset: str  # the reference frame, the pose ranges of the trials, the scene's depth at the reference
     cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1)
+    feature: PhotometricFeature = "normalised"  # each image at zero mean, unit std; raw: the grey levels
     mu: float = Field(DEFAULT_MU, ge=0)  # the Levenberg–Marquardt damping of H
     border_px: int = Field(DEFAULT_BORDER_PX, ge=DERIVATIVE_FILTER_RADIUS_PX)  # pixels left out at the image edge
 
@@ -114,7 +173,8 @@ class PhotometricServo:
     ``reference_images``: the reference frame's 8-bit images by camera; ``depth_maps_mm``: per
     camera, the depth ``Z`` (mm, along the optical axis) of the scene at each pixel of the
     reference image, an array (H, W); ``inf`` marks a pixel at infinity, NaN or ``Z ≤ 0`` is an
-    error. ``cameras``: ``("left",)`` or ``("left", "right")``.
+    error. ``cameras``: ``("left",)`` or ``("left", "right")``; ``feature``: ``"normalised"``
+    or ``"raw"`` (the module's docstring).
     """
 
     kind = "velocity"
@@ -129,12 +189,16 @@ class PhotometricServo:
         mu: float = DEFAULT_MU,
         border_px: int = DEFAULT_BORDER_PX,
         stage: str = "coarse",
+        feature: PhotometricFeature = "normalised",
     ) -> None:
         self.cameras = checked_cameras(cameras, "photometric")
         self.stage = stage
         h, w = rig.camera.shape
         if not (np.isfinite(mu) and mu >= 0):
             raise ControllerError(f"photometric: mu must be ≥ 0, got {mu}")
+        if feature not in FEATURES:
+            raise ControllerError(f"photometric: feature must be one of {FEATURES}, got {feature!r}")
+        self.feature = feature
         if not (DERIVATIVE_FILTER_RADIUS_PX <= int(border_px) and 2 * int(border_px) < min(h, w)):
             raise ControllerError(
                 f"photometric: border_px must be in [{DERIVATIVE_FILTER_RADIUS_PX}, "
@@ -148,7 +212,8 @@ class PhotometricServo:
         k = cam.intrinsic_matrix()
         x = ((u_idx - k[0, 2]) / k[0, 0]).ravel()
         y = ((v_idx - k[1, 2]) / k[1, 1]).ravel()
-        self._reference: dict[str, np.ndarray] = {}
+        self._reference: dict[str, np.ndarray] = {}  # I* inside the border, per camera
+        self._reference_feature: dict[str, np.ndarray] = {}  # s*: I* or f*
         rows = []
         for c in self.cameras:
             ref = checked_image(reference_images, c, rig, "photometric reference").astype(np.float64)
@@ -176,21 +241,21 @@ class PhotometricServo:
                 cam.fx_px,
                 cam.fy_px,
             )
+            grey = ref[b : h - b, b : w - b].ravel()
+            self._reference[c] = grey
+            if feature == "normalised":
+                try:
+                    f_ref, std_ref = normalised_grey(grey, f"the reference image of camera {c!r}")
+                except DescriptorError as err:
+                    raise ControllerError(f"{err}: is the reference textured?") from None
+                l_cam = normalised_interaction_matrix(l_cam, f_ref, std_ref)
+                self._reference_feature[c] = f_ref
+            else:
+                self._reference_feature[c] = grey
             rows.append(l_cam @ velocity_twist_matrix(rig.camera_in_rig(c).inverse()))
-            self._reference[c] = ref[b : h - b, b : w - b].ravel()
         self._reference_stack = np.concatenate([self._reference[c] for c in self.cameras])  # I*, camera order
-        l_i = np.vstack(rows)
-        hessian = l_i.T @ l_i
-        damped = hessian + self.mu * np.diag(np.diag(hessian))
-        s = np.linalg.svd(damped, compute_uv=False)
-        if s[-1] <= 1e-12 * s[0]:
-            raise ControllerError(
-                f"photometric: the reference images do not constrain all six axes "
-                f"(singular values of H + μ diag H: {np.array2string(s, precision=3)}); "
-                f"is the reference textured?"
-            )
-        self.interaction_matrix = l_i
-        self._gain_matrix = np.linalg.solve(damped, l_i.T)  # (6, N): (H + μ diag H)⁻¹ L_Iᵀ
+        self.interaction_matrix = np.vstack(rows)  # L_s (N, 6) in the rig frame, per mm and rad
+        self._gain_matrix = damped_gauss_newton_gain(self.interaction_matrix, self.mu)  # uniform weights
 
     image_error_name = "image_error_rms_grey"
 
@@ -198,28 +263,12 @@ class PhotometricServo:
     def fit(cls, model: str, cfg: PhotometricModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
         """The model files: the reference images and the scene's depth at every reference pixel."""
         from pipeline.camera import CameraConfig
-        from pipeline.scenes import build_scene, scene_settings
 
         ref = reference_material(cfg.dataset, cfg.cameras)
-        if not ref.scene_settings:
-            raise ControllerError(
-                f"models.{model}: dataset {cfg.dataset!r} has no simulated scene to take the "
-                f"depth at the reference from"
-            )
+        scene, depths = reference_depth_maps(ref, cfg.cameras, f"models.{model}")
         rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
-        if ref.perturbation:  # the scene as it was acquired: an occluder or a flaw has its own depth
-            from pipeline.perturbations import PerturbationConfig
-            from pipeline.perturbations.scene import perturbed_scene
-
-            fields = set(PerturbationConfig.model_fields)
-            perturbation = PerturbationConfig.model_validate({k: v for k, v in ref.perturbation.items() if k in fields})
-            scene = perturbed_scene(scene_settings(ref.scene_settings), perturbation, rig, f"datasets.{cfg.dataset}")
-        else:
-            scene = build_scene(scene_settings(ref.scene_settings))
-        if not hasattr(scene, "depth_mm"):
-            raise ControllerError(f"models.{model}: scene {ref.scene!r} cannot render its depth")
-        depths = {c: scene.depth_mm(rig.camera, rig.camera_in_rig(c)) for c in cfg.cameras}
-        cls(ref.images, rig, depths, tuple(cfg.cameras), cfg.mu, cfg.border_px)  # refuse a degenerate law now
+        # refuse a degenerate law now
+        cls(ref.images, rig, depths, tuple(cfg.cameras), cfg.mu, cfg.border_px, feature=cfg.feature)
         residual = reference_residual_q99(
             scene,
             rig,
@@ -255,6 +304,7 @@ class PhotometricServo:
             cfg.mu,
             cfg.border_px,
             stage,
+            cfg.feature,
         )
         servo.reference_residual_q99 = info.get("residual_q99")
         return servo
@@ -268,10 +318,7 @@ class PhotometricServo:
     def residual_q99(self, measurement: Measurement) -> float | None:
         if not self.reference_residual_q99:
             return None
-        # computed here, at the settle decision only: a least-squares fit over every pixel
-        residual = lighting_compensated_rms(
-            np.asarray(measurement.feature_error, dtype=np.float64), self._reference_stack
-        )
+        residual = lighting_compensated_rms(measurement.details["grey_error"], self._reference_stack)
         return residual / self.reference_residual_q99
 
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
@@ -283,21 +330,35 @@ class PhotometricServo:
     def measure(self, frame: StereoFrame) -> Measurement:
         h, w = self.rig.camera.shape
         b = self.border_px
-        error = np.concatenate(
-            [
-                checked_image(frame.images, c, self.rig, "photometric frame")[b : h - b, b : w - b]
-                .astype(np.float64)
-                .ravel()
-                - self._reference[c]
-                for c in self.cameras
-            ]
-        )
+        grey = {
+            c: checked_image(frame.images, c, self.rig, "photometric frame")[b : h - b, b : w - b]
+            .astype(np.float64)
+            .ravel()
+            for c in self.cameras
+        }
+        grey_error = np.concatenate([grey[c] - self._reference[c] for c in self.cameras])  # I − I*
+        if self.feature == "normalised":
+            error = np.concatenate(
+                [
+                    normalised_grey(grey[c], f"camera {c!r}'s image")[0] - self._reference_feature[c]
+                    for c in self.cameras
+                ]
+            )
+        else:
+            error = grey_error
         return Measurement(
             feature_error=error,
-            image_error=float(np.sqrt(np.mean(error**2))),
+            image_error=float(np.sqrt(np.mean(grey_error**2))),
             image_error_unit="grey",
-            mean_offset=float(error.mean()),
+            mean_offset=float(grey_error.mean()),
+            cost=float(np.mean(error**2)),
+            details={"grey_error": grey_error},
         )
+
+    def pixel_weights(self, measurement: Measurement) -> np.ndarray | None:
+        """The pixels' weights ``W`` (N,) in the law, or None: every pixel alike (Collewet &
+        Marchand's law). An M-estimator's weights of the residual go here."""
+        return None
 
     def command(self, measurement: Measurement) -> Command:
         e = np.asarray(measurement.feature_error, dtype=np.float64)
@@ -305,7 +366,12 @@ class PhotometricServo:
             raise ControllerError(
                 f"photometric: the feature error has {e.size} entries, the law {self._gain_matrix.shape[1]} pixels"
             )
-        return Command("velocity", screw_rad_to_deg(-self._gain_matrix @ e))
+        weights = self.pixel_weights(measurement)
+        if weights is None:
+            gain = self._gain_matrix
+        else:
+            gain = damped_gauss_newton_gain(self.interaction_matrix, self.mu, weights)
+        return Command("velocity", screw_rad_to_deg(-gain @ e))
 
 
 REFERENCE_CAPTURES = 64  # simulated captures at the reference for the residual's 99th percentile
@@ -349,7 +415,17 @@ def reference_residual_q99(
 
 def lighting_compensated_rms(error: np.ndarray, reference: np.ndarray) -> float:
     """RMS (grey levels) of ``error = I − I*`` (N,) after the least-squares fit ``a · I* + b``
-    of it (``reference``: I* (N,)): what a global lighting gain and offset do not explain."""
-    design = np.stack([reference, np.ones_like(reference)], axis=1)
-    coef, *_ = np.linalg.lstsq(design, error, rcond=None)
-    return float(np.sqrt(np.mean((error - design @ coef) ** 2)))
+    of it (``reference``: I* (N,)): what a global lighting gain and offset do not explain.
+
+    The fit's residual is that of ``e − ē`` on ``r − r̄`` (the offset takes the means), whose
+    sum of squares is ``Σe_c² − (Σe_c r_c)² / Σr_c²``: five dot products and no temporary
+    arrays (it is judged at every image)."""
+    e = np.asarray(error, dtype=np.float64)
+    r = np.asarray(reference, dtype=np.float64)
+    n = e.size
+    e_mean, r_mean = float(e.sum()) / n, float(r.sum()) / n
+    ee = float(e @ e) - n * e_mean**2
+    er = float(e @ r) - n * e_mean * r_mean
+    rr = float(r @ r) - n * r_mean**2
+    sse = ee - er * er / rr if rr > 0 else ee
+    return float(np.sqrt(max(sse, 0.0) / n))

@@ -22,7 +22,7 @@ import numpy as np
 from safetensors.numpy import load_file, save
 
 from pipeline import paths
-from pipeline.errors import ModelError, PipelineError
+from pipeline.errors import ControllerError, ModelError, PipelineError
 from pipeline.io import Outputs
 
 FORMAT = "pipeline-controller/1"
@@ -132,3 +132,34 @@ def scene_keypoints_mm(ref: ReferenceMaterial, what: str) -> np.ndarray:
     if points is None:
         raise PipelineError(f"{what}: scene {ref.scene!r} has no identifiable 3-D points (a point law needs them)")
     return np.asarray(points, dtype=np.float64)
+
+
+def reference_scene(ref: ReferenceMaterial, what: str) -> Any:
+    """The dataset's scene as it was acquired (an occluder or a flaw has its own depth)."""
+    from pipeline.camera import CameraConfig, StereoRig
+    from pipeline.scenes import build_scene, scene_settings
+
+    if not ref.scene_settings:
+        raise ControllerError(
+            f"{what}: dataset {ref.dataset!r} has no simulated scene to take the depth at the reference from"
+        )
+    if ref.perturbation:
+        from pipeline.perturbations import PerturbationConfig
+        from pipeline.perturbations.scene import perturbed_scene
+
+        rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
+        fields = set(PerturbationConfig.model_fields)
+        perturbation = PerturbationConfig.model_validate({k: v for k, v in ref.perturbation.items() if k in fields})
+        return perturbed_scene(scene_settings(ref.scene_settings), perturbation, rig, f"datasets.{ref.dataset}")
+    return build_scene(scene_settings(ref.scene_settings))
+
+
+def reference_depth_maps(ref: ReferenceMaterial, cameras: list[str], what: str) -> tuple[Any, dict[str, np.ndarray]]:
+    """``(scene, {camera: depth (H, W) mm})``: the scene's depth at every reference pixel."""
+    from pipeline.camera import CameraConfig, StereoRig
+
+    scene = reference_scene(ref, what)
+    if not hasattr(scene, "depth_mm"):
+        raise ControllerError(f"{what}: scene {ref.scene!r} cannot render its depth")
+    rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
+    return scene, {c: scene.depth_mm(rig.camera, rig.camera_in_rig(c)) for c in cameras}
