@@ -15,6 +15,12 @@ from the camera), ``L̂⁺`` the Moore–Penrose pseudo-inverse. ``L̂`` is take
 - ``"current"``: at the current features and current depths;
 - ``"mean"``: the mean of the two (Chaumette & Hutchinson 2006, section IV-A.2).
 
+The points (``points``) are the scene's four dots (``"dots"``, :mod:`.point_features`, with the
+known 3-D layout), or the four windows that table 4's correlation network matches in each
+camera (``"correlation"``, :mod:`.window_features`): their reference positions the dataset's
+reference values, their depths the scene's at the reference (no 3-D layout, so only
+``interaction: desired``).
+
 Current depths come from the current image points: ``"pnp"`` (the rig pose from PnP on the
 known layout, mono or joint stereo, :mod:`pipeline.controllers.pnp`, then each point's depth
 in each camera) or ``"triangulation"`` (``cv2.triangulatePoints`` of the left and right
@@ -23,19 +29,28 @@ points; needs both cameras' images even for a mono law).
 
 from __future__ import annotations
 
+import json
 from typing import Any, Literal, Mapping
 
 import cv2
 import numpy as np
 from pydantic import Field
 
+from pipeline import paths
 from pipeline.camera import StereoRig
 from pipeline.controllers.interaction import normalised_coordinates, point_interaction_matrix
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, PointMarks, checked_cameras, checked_image
 from pipeline.controllers.pnp import rig_pose_from_points
 from pipeline.controllers.point_features import PointTracker
-from pipeline.controllers.reference import peer_info, reference_material, save_controller, scene_keypoints_mm
+from pipeline.controllers.reference import (
+    peer_info,
+    reference_depth_maps,
+    reference_material,
+    save_controller,
+    scene_keypoints_mm,
+)
 from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
+from pipeline.controllers.window_features import WindowTracker, window_depths_mm
 from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.io import Outputs
@@ -44,6 +59,7 @@ from pipeline.settings import Section
 
 InteractionAt = Literal["desired", "current", "mean"]
 DepthSource = Literal["pnp", "triangulation"]
+PointSource = Literal["dots", "correlation"]
 MIN_SINGULAR_RATIO = 1e-9  # σ_min / σ_max below which L̂ is treated as rank-deficient
 
 
@@ -55,6 +71,7 @@ class IbvsModelConfig(Section):
     cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1)
     interaction: InteractionAt = "desired"  # where L̂ is taken
     current_depth: DepthSource = "pnp"  # how current depths are estimated (interaction current or mean)
+    points: PointSource = "dots"  # the scene's dots, or the correlation descriptor's windows (desired L̂ only)
 
 
 @CONTROLLERS.register("ibvs", settings=IbvsModelConfig)
@@ -63,7 +80,9 @@ class PointIBVS(PointMarks):
 
     ``reference_images``: the reference frame's 8-bit images by camera name; ``points_mm``:
     the scene's 3-D points (N, 3) in the reference rig frame; ``cameras``: ``("left",)`` for
-    mono, ``("left", "right")`` for stereo.
+    mono, ``("left", "right")`` for stereo. ``windows``: instead of dots, per camera a
+    :class:`~pipeline.controllers.window_features.WindowTracker` and the windows' depths at the
+    reference (mm, (4,)); then ``points_mm`` is unused and ``interaction`` must be ``"desired"``.
     """
 
     kind = "velocity"
@@ -78,6 +97,7 @@ class PointIBVS(PointMarks):
         current_depth: DepthSource = "pnp",
         descriptor: PointsDescriptor | None = None,
         stage: str = "coarse",
+        windows: Mapping[str, tuple[WindowTracker, np.ndarray]] | None = None,
     ) -> None:
         self.cameras = checked_cameras(cameras, "ibvs")
         self.stage = stage
@@ -88,29 +108,47 @@ class PointIBVS(PointMarks):
         self.rig = rig
         self.interaction = interaction
         self.current_depth = current_depth
-        self.points_mm = np.asarray(points_mm, dtype=np.float64)
         self._k = rig.camera.intrinsic_matrix()
-        tracked = self.cameras
-        if interaction != "desired" and current_depth == "triangulation":
-            tracked = tuple(dict.fromkeys(("left", "right") + self.cameras))
-        self._trackers = {
-            c: PointTracker(
-                c, checked_image(reference_images, c, rig, "ibvs reference"), rig, self.points_mm, descriptor
-            )
-            for c in tracked
-        }
-        self._cam_rig = {c: rig.camera_in_rig(c).inverse() for c in tracked}  # T_cam_rig
+        if windows is not None:
+            if interaction != "desired":
+                raise ControllerError(
+                    f"ibvs: on correlation windows the law has no 3-D layout for current depths; "
+                    f"interaction must be 'desired', got {interaction!r}"
+                )
+            missing = [c for c in self.cameras if c not in windows]
+            if missing:
+                raise ControllerError(f"ibvs: no correlation windows for camera(s) {missing}")
+            self.points_mm = None
+            self._trackers = {c: windows[c][0] for c in self.cameras}
+            self._cam_rig = {c: rig.camera_in_rig(c).inverse() for c in self.cameras}
+            desired_depths = {c: np.asarray(windows[c][1], dtype=np.float64) for c in self.cameras}
+        else:
+            self.points_mm = np.asarray(points_mm, dtype=np.float64)
+            tracked = self.cameras
+            if interaction != "desired" and current_depth == "triangulation":
+                tracked = tuple(dict.fromkeys(("left", "right") + self.cameras))
+            self._trackers = {
+                c: PointTracker(
+                    c, checked_image(reference_images, c, rig, "ibvs reference"), rig, self.points_mm, descriptor
+                )
+                for c in tracked
+            }
+            self._cam_rig = {c: rig.camera_in_rig(c).inverse() for c in tracked}  # T_cam_rig
+            # At the reference the rig frame is the layout's frame: Z* is each point's depth there.
+            desired_depths = {c: self._cam_rig[c].apply(self.points_mm)[:, 2] for c in self.cameras}
         self._twist = {c: velocity_twist_matrix(self._cam_rig[c]) for c in self.cameras}
-        self._desired_xy = {c: normalised_coordinates(self._trackers[c].reference_px, self._k) for c in tracked}
-        # At the reference the rig frame is the layout's frame: Z* is each point's depth there.
-        desired_depths = {c: self._cam_rig[c].apply(self.points_mm)[:, 2] for c in self.cameras}
+        self._desired_xy = {c: normalised_coordinates(t.reference_px, self._k) for c, t in self._trackers.items()}
         self._desired_l = self._stacked({c: (self._desired_xy[c], desired_depths[c]) for c in self.cameras})
         self._desired_pinv = _checked_pinv(self._desired_l, "at the desired features")
 
     @classmethod
     def fit(cls, model: str, cfg: IbvsModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
-        """The model files: the reference images, the 3-D layout, the points descriptor's settings."""
+        """The model files: the reference images and the 3-D layout and the points descriptor's
+        settings (dots), or the windows' reference state and depths and the correlation
+        descriptor's settings (correlation)."""
         ref = reference_material(cfg.dataset, cfg.cameras)
+        if cfg.points == "correlation":
+            return cls._fit_windows(model, cfg, params, out, ref)
         points_mm = scene_keypoints_mm(ref, f"models.{model}")
         info = {
             **peer_info("ibvs", cfg, params, ref),
@@ -131,11 +169,65 @@ class PointIBVS(PointMarks):
         return {"model": model, "controller": "ibvs"}
 
     @classmethod
+    def _fit_windows(cls, model: str, cfg: IbvsModelConfig, params: Any, out: Outputs, ref: Any) -> dict[str, Any]:
+        what = f"models.{model}"
+        path = paths.features_dir(cfg.dataset) / "correlation.reference.json"
+        try:
+            recorded = json.loads(path.read_text())["cameras"]
+            states = {
+                c: (recorded[c]["state"], np.asarray(recorded[c]["values"], dtype=np.float64)) for c in cfg.cameras
+            }
+        except FileNotFoundError:
+            raise ControllerError(
+                f"{what}: {path} not found (dataset {cfg.dataset!r} has no correlation descriptor: add it to "
+                f"datasets.{cfg.dataset}.descriptors)"
+            ) from None
+        except (ValueError, KeyError, TypeError) as err:
+            raise ControllerError(f"{path}: not a correlation reference state ({type(err).__name__}: {err})") from None
+        _, depth_maps = reference_depth_maps(ref, cfg.cameras, what)
+        depths = {c: window_depths_mm(depth_maps[c], states[c][1].reshape(-1, 2), c) for c in cfg.cameras}
+        descriptor = params.descriptor("correlation")
+        info = {
+            **peer_info("ibvs", cfg, params, ref),
+            "windows": {c: {"state": states[c][0], "values": states[c][1].tolist()} for c in cfg.cameras},
+            "descriptor": "correlation",
+            "descriptor_settings": {
+                "key": "correlation",
+                "values": params.descriptors.correlation.model_dump(mode="json"),
+            },
+        }
+        cls._from_windows(ref.images, _rig(ref.camera), cfg, info["windows"], depths, descriptor, "coarse")
+        save_controller(out, model, info, ref.images, {f"window_depth_mm.{c}": depths[c] for c in cfg.cameras})
+        return {"model": model, "controller": "ibvs"}
+
+    @classmethod
+    def _from_windows(
+        cls,
+        images: Mapping[str, np.ndarray],
+        rig: StereoRig,
+        cfg: IbvsModelConfig,
+        windows: Mapping[str, Any],
+        depths: Mapping[str, np.ndarray],
+        descriptor: Any,
+        stage: str,
+    ) -> "PointIBVS":
+        trackers = {
+            c: (WindowTracker(c, windows[c]["state"], np.asarray(windows[c]["values"]), descriptor), depths[c])
+            for c in cfg.cameras
+        }
+        return cls(
+            images, rig, None, tuple(cfg.cameras), cfg.interaction, cfg.current_depth, None, stage, windows=trackers
+        )
+
+    @classmethod
     def from_model(
         cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
     ) -> "PointIBVS":
         cfg = IbvsModelConfig.model_validate(info["settings"])
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
+        if cfg.points == "correlation":
+            depths = {c: arrays[f"window_depth_mm.{c}"].astype(np.float64) for c in cfg.cameras}
+            return cls._from_windows(images, _rig(info["camera"]), cfg, info["windows"], depths, descriptor, stage)
         return cls(
             images,
             _rig(info["camera"]),
@@ -166,6 +258,7 @@ class PointIBVS(PointMarks):
             image_error=float(np.linalg.norm(offsets_px, axis=1).mean()),
             image_error_unit="px",
             mean_offset=float(offsets_px.mean()),
+            cost=float(np.mean(offsets_px**2)),
             points_px={c: points[c] for c in self.cameras},
             details=details,
         )

@@ -54,6 +54,9 @@ class Measurement:
       offsets ``(u, v) − (u*, v*)``, so the paper's 0.001 px rule means what it means for the
       network's points descriptor; photometric: of ``I − I*``), for the stopping rule on its
       change between moves.
+    - ``cost``: the law's own cost, the mean square of ``feature_error`` in its units (points:
+      px² of the image offsets; photometric: of ``s − s*``), for the ``cost_change`` stopping
+      rule; None for a positioner without one (the network).
     - ``points_px``: points controllers' matched image points per camera (N, 2), for overlays.
     - ``details``: what this controller's ``command`` needs beyond the error (e.g. current
       depths, the PnP pose).
@@ -63,6 +66,7 @@ class Measurement:
     image_error: float
     image_error_unit: Literal["px", "grey"]
     mean_offset: float
+    cost: float | None = None
     points_px: dict[str, np.ndarray] = field(default_factory=dict)
     details: dict[str, Any] = field(default_factory=dict)
 

@@ -143,6 +143,7 @@ class PointPBVS(PointMarks):
             image_error=float(np.linalg.norm(offsets_px, axis=1).mean()),
             image_error_unit="px",
             mean_offset=float(offsets_px.mean()),
+            cost=float(np.mean(offsets_px**2)),
             points_px=points,
             details={"rig_pose": current},
         )
