@@ -463,40 +463,50 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     cameras: [left]
     interaction: desired     # L̂ at the desired features and depths (or current, mean)
     current_depth: pnp       # for interaction current or mean: depths from PnP (or triangulation)
+    points: dots             # the scene's dots (or correlation: the correlation descriptor's windows)
   points4_pbvs:
     controller: pbvs
     dataset: points4
     cameras: [left]
   valve_photometric:         # table3's peer: photometric servoing (Collewet & Marchand), stereo
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: valve           # its reference images, and the scene's depth at every reference pixel
     cameras: [left, right]
     mu: 0.01                 # Levenberg–Marquardt damping (ViSP's example)
     border_px: 10            # pixels left out at the image edge (ViSP's default)
   valve_photometric_mono:
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: valve
     cameras: [left]
     mu: 0.01
     border_px: 10
   cylinder_head_photometric:
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head
     cameras: [left, right]
     mu: 0.01
     border_px: 10
   cylinder_head_photometric_mono:
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head
     cameras: [left]
     mu: 0.01
     border_px: 10
   cylinder_head_fine_photometric:  # table4_photometric's fine stage, from the fine dataset's reference
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head_fine
     cameras: [left, right]
     mu: 0.01
     border_px: 10
+
+arrival:                     # a trial "arrived" when its true final pose is within this of the reference, every axis
+  translation_mm: 1.0
+  rotation_deg: 0.2
 
 servo:                       # every experiment's servo defaults; an experiment's own servo overrides keys
   gain: 1.0                  # the move corrects this fraction of the estimate (the paper: 1)
@@ -504,6 +514,7 @@ servo:                       # every experiment's servo defaults; an experiment'
   max_moves: 50
   stop_rule: mean_offset_change  # or max_moves: no rule, every trial makes max_moves
   stop_threshold: 0.001      # px: the paper's rule on the change of the mean image offset
+  cost_change_threshold: 0.01  # stop_rule cost_change: the law's cost fell by less than this of itself
   stall_moves: 1             # also settled once that change stops decreasing (0: the paper's rule alone)
   run_to_max_moves: false    # true: the rule only marks when a trial settled; it goes on to max_moves
   settle_gain: 1.0           # the gain of the moves after the rule fired (run_to_max_moves)
@@ -657,6 +668,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table4:
     model: cylinder_head_moments       # coarse stage, from the table3 ranges
     fine_model: cylinder_head_correlation
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: cylinder_head
     paper_table: table4
     ratios: [1]
@@ -672,6 +684,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table4_photometric:        # table4's trials, with photometric servoing as the fine stage
     model: cylinder_head_moments
     fine_model: cylinder_head_fine_photometric
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: cylinder_head
     paper_table: null
     ratios: [1]
@@ -687,6 +700,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table2_refined:            # sections 4.8 and 6: table2's network, then the same descriptor's fine network
     model: valve_fourier
     fine_model: valve_fourier_fine
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: valve
     paper_table: table2
     ratios: [1]
@@ -703,6 +717,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table3_valve_refined:
     model: valve_moments
     fine_model: valve_moments_fine
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: valve
     paper_table: table3
     ratios: [1]
@@ -719,6 +734,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table3_cylinder_head_refined:
     model: cylinder_head_moments
     fine_model: cylinder_head_moments_hi_fine
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: cylinder_head
     paper_table: table3
     ratios: [1]
@@ -739,12 +755,16 @@ convergence_domains:         # the domain stage → data/metrics/domain/<name>.j
     ratios: [1, 2, 3, 4, 5]
     trials: 40
     seed: 21
+    budgets: [10, 20, 30]    # every controller's last stage allowed 30 moves; figures after 10, 20, 30 and at convergence
+    best: null               # the candidate best positioner, held against every analytic peer (report)
   cylinder_head:             # moments, the two-stage table4, and photometric servoing (stereo, mono)
     experiments: [table3_cylinder_head, table4, table3_cylinder_head_photometric,
                   table3_cylinder_head_photometric_mono]
     ratios: [1, 2, 3, 4, 5]
     trials: 40
     seed: 22
+    budgets: [10, 20, 30]
+    best: null
 
 bounds:                      # the bounds stage → data/metrics/bounds/<name>.json (pipeline/bounds.py)
   points4:                   # Cramér–Rao bound of one capture at the reference, and the robot's floor

@@ -26,6 +26,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import Discriminator, Field, Tag, ValidationError, create_model, model_validator
 
+from pipeline.arrival import ArrivalConfig
 from pipeline.camera import CameraConfig, SensorConfig
 from pipeline.controllers import CONTROLLERS
 from pipeline.descriptors import DESCRIPTOR_NAMES, DESCRIPTORS, build_descriptor, settings_key
@@ -184,6 +185,10 @@ class TwoStageExperimentConfig(ExperimentConfig):
 
     fine_model: str
     fine_servo: ServoConfig = ServoConfig()
+    # converged: the fine stage takes over only where the coarse one converged (or reached its
+    # max_moves); settled: also where its rule fired but its checks failed (extrapolated,
+    # uncertain), the fine law's own checks judging the end
+    hand_over: Literal["converged", "settled"] = "converged"
 
     @model_validator(mode="after")
     def _coarse_hands_over(self) -> "TwoStageExperimentConfig":
@@ -230,13 +235,20 @@ class ConvergenceDomainConfig(Section):
 
     Each of ``experiments`` (single- or two-stage, all of one scene and pose ranges) is run
     again with ``trials`` start poses at each of ``ratios`` × the training ranges, from the
-    same ``seed``: the same start poses for every controller, its own servo settings.
+    same ``seed``: the same start poses for every controller, its own servo settings, but its
+    last stage's ``max_moves`` the largest of ``budgets``; the figures are given at each
+    budget (every trial stopped after at most that many moves, as the loop would have) and at
+    convergence (stopped where its rule first fired, within the largest budget). ``best``:
+    the entry's candidate for the best positioner of its scene (or null), which the report
+    holds against every single-law analytic peer of the entry.
     """
 
     experiments: list[str] = Field(min_length=1)
     ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(min_length=1)
     trials: int = Field(40, ge=1, le=100_000)
     seed: int = Field(0, ge=0)
+    budgets: list[Annotated[int, Field(ge=1, le=10_000)]] = Field(default_factory=lambda: [10, 20, 30], min_length=1)
+    best: str | None = None
 
 
 class Params(Section):
@@ -246,6 +258,7 @@ class Params(Section):
     sensor: SensorConfig = SensorConfig()
     robot: RobotConfig = RobotConfig()
     servo: ServoConfig = ServoConfig()  # every experiment's defaults
+    arrival: ArrivalConfig = ArrivalConfig()  # the box a trial's true final pose must be in: arrived
     scenes: dict[str, SceneConfig]
     datasets: dict[str, DatasetConfig]
     imports: dict[str, ImportConfig] = Field(default_factory=dict)
@@ -444,6 +457,10 @@ class Params(Section):
             if missing:
                 problems.append(f"convergence_domains.{name}.experiments: unknown experiment(s) {missing}")
                 continue
+            if d.best is not None and d.best not in d.experiments:
+                problems.append(f"convergence_domains.{name}.best: {d.best!r} is not one of its experiments")
+            if sorted(set(d.budgets)) != list(d.budgets):
+                problems.append(f"convergence_domains.{name}.budgets: must increase, got {list(d.budgets)}")
             scenes = {known[e].scene for e in d.experiments}
             if len(scenes) > 1:
                 problems.append(

@@ -70,7 +70,7 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
     first_trial = runner.starts(s)[0]
     robot = robot_from_params(params, exp.scene, seed=first_trial.robot_seed, scene=s.scene)
     place_robot(robot, first_trial.displacement, s.center_mm)
-    result = run_stages(robot, positioners, s.configs, s.center_mm)
+    result = run_stages(robot, positioners, s.configs, s.center_mm, hand_over=s.hand_over)
     pos = positioners[-1]  # a two-stage trial shows its fine stage, from hand-over to the end
     steps = [s for s in result.steps if s.stage == pos.stage]
     first, last = steps[0], steps[-1]

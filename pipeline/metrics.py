@@ -22,7 +22,14 @@ those that converged.
   the final image;
 - ``movements``: moves made; ``settled_move``: the move at which the stopping rule fired
   (the same, unless the experiment runs every trial to ``max_moves`` as the paper's
-  real-robot trials did).
+  real-robot trials did);
+- ``arrived_fraction`` (of all trials): the true final pose within params' ``arrival`` box
+  (:mod:`pipeline.arrival`), whatever the outcome; ``gate``: the outcome against that truth —
+  ``converged_arrived``, ``converged_not_arrived`` (the gate passed a trial that is not
+  there), ``arrived_not_converged`` (it failed one that is).
+
+:func:`stopped_at` replays a trials table at a smaller move budget, or stopped where each
+trial's rule first fired (at convergence): equal budgets for every controller, from one run.
 """
 
 from __future__ import annotations
@@ -87,6 +94,15 @@ def summarise_trials(trials: pl.DataFrame) -> dict[str, Any]:
         "converged_fraction_of_started": round(ok.height / started, 6) if started else None,
         "outcomes": outcomes,
     }
+    if "arrived" in final.columns:  # the truth beside the gate's verdict
+        there = final["arrived"].fill_null(False).to_numpy().astype(bool)
+        passed = (final["status"] == "converged").to_numpy()
+        out["arrived_fraction"] = round(float(there.sum()) / n, 6) if n else 0.0
+        out["gate"] = {
+            "converged_arrived": int((passed & there).sum()),
+            "converged_not_arrived": int((passed & ~there).sum()),
+            "arrived_not_converged": int((~passed & there).sum()),
+        }
     out["final_error"] = _axis_stats(err)
     spread_cols = [f"spread_{a}" for a in AXES]
     if (
@@ -130,10 +146,54 @@ def summary(stats: dict[str, Any]) -> dict[str, Any]:
     converged trials of the final translation's length and rotation's angle: the offset that
     is the same in every trial counted as much as the spread) and ``moves`` (mean).
     """
-    return {
+    out = {
         "converged": stats["converged_fraction"],
         "no_start": stats["outcomes"][NO_START],
         "T_rms_mm": stats["translation_norm_mm"]["rms"],
         "R_rms_deg": stats["rotation_angle_deg"]["rms"],
         "moves": stats["movements"]["mean"],
     }
+    if "arrived_fraction" in stats:
+        out["arrived"] = stats["arrived_fraction"]
+    return out
+
+
+SETTLED_OUTCOMES = ("converged", "extrapolated", "uncertain", "stalled")
+
+
+def stopped_at(trials: pl.DataFrame, budget: int | None, at_convergence: bool = False) -> pl.DataFrame | None:
+    """The trials table as it would read had every trial stopped after at most ``budget``
+    moves (counted from the start, whatever the stage; None: no budget) and, with
+    ``at_convergence``, where its last stage's stopping rule first fired (no running on);
+    None if some trial cannot be replayed so (it ended at its own, smaller move limit).
+
+    Each trial's rows up to the move it stops at are kept and its ``status`` re-decided as the
+    loop would have: a trial that ended there keeps its outcome; one cut short is its
+    ``verdict`` at that image if its last stage's rule had fired by then, else ``max_moves``.
+    Needs the columns the evaluate stage writes (``verdict``, ``move_limit``).
+    """
+    ordered = trials.with_columns((pl.col("stage") == "fine").cast(pl.Int8).alias("_fine")).sort(
+        ["trial", "move", "_fine"]
+    )
+    parts = []
+    for _, rows in ordered.group_by(["trial"], maintain_order=True):
+        moves = rows["move"].to_list()
+        last = rows.row(rows.height - 1, named=True)
+        settled, end = last["settled_move"], moves[-1]
+        stop = settled if at_convergence and settled is not None and settled < end else end
+        if budget is not None:
+            if stop > budget:
+                stop = budget
+            elif stop == end and end < budget and last["move_limit"]:
+                return None  # it stopped at its own, smaller limit: what it would do next is not known
+        if stop == end:
+            parts.append(rows)
+            continue
+        kept = rows.head(sum(1 for m in moves if m <= stop))
+        row = kept.row(kept.height - 1, named=True)
+        fired = settled is not None and settled <= stop and row["stage"] == last["stage"]
+        status = row["verdict"] if fired and row["verdict"] in SETTLED_OUTCOMES else "max_moves"
+        parts.append(kept.with_columns(pl.lit(status).alias("status")))
+    if not parts:
+        return trials.head(0)
+    return pl.concat(parts, how="vertical_relaxed").drop("_fine")

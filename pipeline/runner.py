@@ -15,9 +15,10 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from pipeline.arrival import arrived
 from pipeline.camera import StereoRig
 from pipeline.controllers import LoadedModel, load_positioner
-from pipeline.errors import ModelError, RobotError
+from pipeline.errors import ModelError, ParamsError, RobotError
 from pipeline.parallel import process_pool
 from pipeline.perturbations.scene import pushed_starts, scene_for
 from pipeline.robots import robot_from_params
@@ -37,6 +38,7 @@ class Setup:
     scene: Any  # the simulator's scene, built once (None for a plugin robot)
     rig: StereoRig
     scene_points_mm: np.ndarray | None
+    hand_over: str = "converged"  # two stages: where the fine stage takes over (run_stages)
 
     @property
     def center_mm(self) -> float:
@@ -60,6 +62,13 @@ def setup(params: Any, experiment: str) -> Setup:
                 f"two_stage_experiments.{experiment}: models {names[0]} and {m.name} turn about "
                 f"different centres ({models[0].rotation_center_mm} and {m.rotation_center_mm} mm)"
             )
+    section = "two_stage_experiments" if fine_model else "experiments"
+    for m, c, key in zip(models, configs, ("servo", "fine_servo")):
+        if c.stop_rule == "cost_change" and m.info.get("controller", "neural") == "neural":
+            raise ParamsError(
+                f"{section}.{experiment}.{key}.stop_rule: cost_change needs a law with a cost of its "
+                f"own; {m.name} is a network (use mean_offset_change)"
+            )
     sim = params.robot.backend == "sim"
     scene = scene_for(params, exp.scene, exp.perturbation, f"experiments.{experiment}") if sim else None
     # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
@@ -71,6 +80,7 @@ def setup(params: Any, experiment: str) -> Setup:
         scene,
         StereoRig.from_config(params.camera),
         scene.keypoints_mm() if sim else None,
+        getattr(exp, "hand_over", "converged"),
     )
 
 
@@ -129,21 +139,25 @@ def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> li
         s.configs,
         s.center_mm,
         on_step=recorder.log_step if recorder is not None else None,
+        hand_over=s.hand_over,
     )
     if recorder is not None:
         recorder.end_trial(result)
+    inside = arrived(np.array([step.true_displacement for step in result.steps]), s.params.arrival)
     return [
         {
             "experiment": s.experiment,
             "ratio": start.ratio,
             "trial": start.trial,
             **step_row(step),
+            "arrived": bool(at),  # the true displacement at this image is within params' arrival box
             "status": result.status,
             "reason": result.reason,
             "settled_move": result.settled_move,
             "switch_move": result.switch_move,
+            "move_limit": result.move_limit,
         }
-        for step in result.steps
+        for step, at in zip(result.steps, inside)
     ]
 
 

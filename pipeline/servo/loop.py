@@ -44,6 +44,10 @@ class Step:
     measurement: Measurement | None = None
     spread: np.ndarray | None = None  # the positioner's own uncertainty per axis, if it has one
     image_error_name: str = "image_error_px"  # the trials table's column for image_error
+    cost: float | None = None  # the law's own cost (Measurement.cost), if it has one
+    # the outcome the settled checks give at this image (converged, extrapolated, uncertain,
+    # stalled), whether or not the rule fired: what the trial would end as, were it stopped here
+    verdict: str | None = None
 
 
 @dataclass
@@ -53,6 +57,7 @@ class TrialResult:
     reason: str = ""
     settled_move: int | None = None  # first move at which the stopping rule fired
     switch_move: int | None = None  # multi-stage trials: the move at which the last stage took over
+    move_limit: bool = False  # the last stage ended because it reached its max_moves
 
     @property
     def converged(self) -> bool:
@@ -152,7 +157,8 @@ def run_trial(
             compute_ms += (time.perf_counter() - t0) * 1e3
         meas, command = averaged(looks)
         change = rule.change(meas.mean_offset)
-        settled = rule.update(meas.mean_offset)
+        settled = rule.update(meas.mean_offset, meas.cost)
+        checks = _checks(positioner, meas, command)
         step = Step(
             move,
             positioner.stage,
@@ -167,6 +173,8 @@ def run_trial(
             meas,
             command.spread,
             error_name,
+            meas.cost,
+            checks.outcome(cfg, "")[0],
         )
         result.steps.append(step)
         if initial_error is None:
@@ -174,7 +182,7 @@ def run_trial(
         if settled and result.settled_move is None:
             result.settled_move, result.reason = move, settled
 
-        status, reason = _decide(positioner, meas, command, cfg, move - first_move, initial_error, settled, result)
+        status, reason = _decide(meas, command, cfg, move - first_move, initial_error, settled, result, checks)
         gain = gain_at(cfg, move, result.settled_move)
         if status is None:
             commanded = command.commanded(gain)
@@ -203,16 +211,34 @@ def averaged(looks: Sequence[tuple[Measurement, Command]]) -> tuple[Measurement,
     spreads = [c.spread for c in commands]
     spread = None if any(s is None for s in spreads) else np.mean(spreads, axis=0)
     command = Command(commands[-1].kind, np.mean([c.vector for c in commands], axis=0), spread)
+    costs = [m.cost for m in meas]
     last = replace(
         meas[-1],
         image_error=float(np.mean([m.image_error for m in meas])),
         mean_offset=float(np.mean([m.mean_offset for m in meas])),
+        cost=None if any(c is None for c in costs) else float(np.mean(costs)),
     )
     return last, command
 
 
+@dataclass(frozen=True)
+class Checks:
+    """What a settled outcome is judged on at one image: the positioner's input distance,
+    spread and residual, each over its 99th percentile (None: a positioner without it)."""
+
+    input_distance_q99: float | None
+    spread_q99: float | None
+    residual_q99: float | None
+
+    def outcome(self, cfg: ServoConfig, settled: str) -> tuple[str, str]:
+        return outcome.settled_outcome(cfg, self.input_distance_q99, settled, self.spread_q99, self.residual_q99)
+
+
+def _checks(positioner: Controller, meas: Measurement, command: Command) -> Checks:
+    return Checks(positioner.input_distance_q99(meas), positioner.spread_q99(command), positioner.residual_q99(meas))
+
+
 def _decide(
-    positioner: Controller,
     meas: Measurement,
     command: Command,
     cfg: ServoConfig,
@@ -220,6 +246,7 @@ def _decide(
     initial_error: float,
     settled: str | None,
     result: TrialResult,
+    checks: Checks,
 ) -> tuple[str | None, str | None]:
     """The outcome at this image, or (None, None) to make another move."""
     if not np.all(np.isfinite(command.vector)):
@@ -228,22 +255,12 @@ def _decide(
     if grown:
         return outcome.DIVERGED, grown
     if settled and not cfg.run_to_max_moves:
-        return outcome.settled_outcome(
-            cfg,
-            positioner.input_distance_q99(meas),
-            settled,
-            positioner.spread_q99(command),
-            positioner.residual_q99(meas),
-        )
+        return checks.outcome(cfg, settled)
     if moves_made >= cfg.max_moves:
+        result.move_limit = True
         if result.settled_move is not None:
-            return outcome.settled_outcome(
-                cfg,
-                positioner.input_distance_q99(meas),
-                f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves",
-                positioner.spread_q99(command),
-                positioner.residual_q99(meas),
-            )
+            ran_on = f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves"
+            return checks.outcome(cfg, ran_on)
         return outcome.MAX_MOVES, f"stopped after {cfg.max_moves} moves"
     return None, None
 
@@ -260,19 +277,28 @@ def _ended_without_command(
     return result
 
 
+HAND_OVER = ("converged", "settled")
+
+
 def run_stages(
     robot: Robot,
     positioners: Sequence[Controller],
     configs: Sequence[ServoConfig],
     rotation_center_mm: float,
     on_step: Callable[[Step], None] | None = None,
+    hand_over: str = "converged",
 ) -> TrialResult:
     """Controllers in turn (section 5: coarse, then fine), each until its moves settle or its limit.
 
-    A stage hands over when it converged or reached its move limit; a stage that diverged or
-    extrapolated ends the trial. Each step carries its stage; the result's status and settled
-    move are the last stage's, and ``switch_move`` is the move at which it took over.
+    ``hand_over="converged"``: a stage hands over when it converged or reached its move limit;
+    one that ended in any other outcome ends the trial. ``"settled"``: it also hands over where
+    its rule fired but its checks failed (extrapolated, uncertain, stalled): the next law
+    starts from there and its own checks judge the end. A stage that diverged or could not
+    start ends the trial either way. Each step carries its stage; the result's status and
+    settled move are the last stage's, and ``switch_move`` is the move at which it took over.
     """
+    if hand_over not in HAND_OVER:
+        raise ValueError(f"hand_over must be one of {HAND_OVER}, got {hand_over!r}")
     if len(positioners) == 1:
         return run_trial(robot, positioners[0], configs[0], rotation_center_mm, on_step)
     result = TrialResult()
@@ -283,20 +309,20 @@ def run_stages(
         last = i == len(positioners) - 1
         if last:
             result.status, result.settled_move = part.status, part.settled_move
-            result.switch_move = first
+            result.switch_move, result.move_limit = first, part.move_limit
             result.reason += f"{positioner.stage} stage: {part.reason}"
             return result
-        if part.status in (
-            outcome.DIVERGED,
-            outcome.EXTRAPOLATED,
-            outcome.UNCERTAIN,
-            outcome.STALLED,
-            outcome.NO_START,
-        ):
+        ending = (outcome.DIVERGED, outcome.NO_START)
+        if hand_over == "converged":
+            ending += (outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED)
+        if part.status in ending:
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
             result.switch_move = part.movements
             return result
-        handed = "settled" if part.status == outcome.CONVERGED else f"reached its {cfg.max_moves} moves"
+        handed = {
+            outcome.CONVERGED: "settled",
+            outcome.MAX_MOVES: f"reached its {cfg.max_moves} moves",
+        }.get(part.status, f"settled {part.status}")
         result.reason += f"{positioner.stage} stage {handed} at move {part.movements}; "
         first = part.movements
     raise AssertionError("unreachable")
@@ -313,6 +339,9 @@ def step_row(step: Step) -> dict[str, Any]:
     row[step.image_error_name] = _none_if_nan(step.image_error)
     row["mean_offset"] = _none_if_nan(step.mean_offset)
     row["mean_offset_change"] = _none_if_nan(step.mean_offset_change)
+    if step.cost is not None:  # a law with a cost of its own (the networks have none)
+        row["cost"] = _none_if_nan(step.cost)
+    row["verdict"] = step.verdict
     return row
 
 

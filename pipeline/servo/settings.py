@@ -18,8 +18,12 @@ class ServoConfig(Section):
     # image a move): standing still, K frames divide the image noise's share of a move by √K.
     frames_per_move: int = Field(1, ge=1, le=64)
     max_moves: int = Field(50, ge=1, le=10_000)
-    stop_rule: Literal["mean_offset_change", "max_moves"] = "mean_offset_change"
+    # mean_offset_change: the paper's rule; cost_change: the law's own cost (an analytic peer's
+    # mean squared feature error) fell by less than cost_change_threshold of itself since the
+    # previous image; max_moves: no rule, every trial makes max_moves.
+    stop_rule: Literal["mean_offset_change", "cost_change", "max_moves"] = "mean_offset_change"
     stop_threshold: float = Field(0.001, gt=0)  # the paper's 0.001 px
+    cost_change_threshold: float = Field(0.01, gt=0, lt=1)  # relative decrease of the cost (cost_change)
     # Under sensor noise the change of the mean offset never settles below the paper's
     # 0.001 px; a trial also stops once that change has not decreased for stall_moves
     # consecutive moves ("no further convergence could be observed", paper §3.4).

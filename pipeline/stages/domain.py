@@ -4,13 +4,18 @@ The paper's central claim against analytic servoing is where its method converge
 This stage runs each listed experiment's trials again — its own models, servo settings,
 robot and sensor, the evaluate stage's loop (:mod:`pipeline.runner`) — from the same start
 poses for every controller: ``trials`` starts at each of ``ratios`` × the training ranges,
-drawn from the entry's ``seed``. Writes ``data/metrics/domain/<name>.json``::
+drawn from the entry's ``seed``, and every controller's last stage allowed the same number
+of moves, the largest of ``budgets``. The figures are given at each budget and at
+convergence (:func:`pipeline.metrics.stopped_at`: one run, replayed as if each trial had
+stopped there). Writes ``data/metrics/domain/<name>.json``::
 
-    {"name", "scene", "ratios": [...], "trials", "seed",
+    {"name", "scene", "ratios": [...], "trials", "seed", "budgets": [...], "best",
      "experiments": {<experiment>: {"positioner": "points" | "ibvs" | "moments → correlation" …,
-                                    "ratios": {<ratio>: {"trials", "started", "converged_fraction",
-                                                          "converged_fraction_of_started", "outcomes",
-                                                          "T_rms_mm", "R_rms_deg", "moves"}}}}}
+                                    "peer": true when a single analytic law,
+                                    "ratios": {<ratio>: {<budget> | "convergence": {
+                                        "trials", "started", "converged_fraction",
+                                        "converged_fraction_of_started", "arrived_fraction", "gate",
+                                        "outcomes", "T_rms_mm", "R_rms_deg", "rms": {tx…rz}, "moves"}}}}}}
 
 ``python -m pipeline figures`` draws it (docs/images/convergence_domain_<name>.png). The
 trials are not recorded to Rerun: each is one of its experiment's trials at another ratio,
@@ -28,15 +33,24 @@ from pipeline import paths, runner
 from pipeline.config import Params
 from pipeline.controllers import stage_label
 from pipeline.errors import ParamsError
+from pipeline.geometry import AXES
 from pipeline.io import Outputs, outputs
-from pipeline.metrics import summarise_trials
+from pipeline.metrics import stopped_at, summarise_trials
 from pipeline.parallel import default_workers
 from pipeline.trials import ratio_key
 
 
-def _with_starts(params: Params, experiment: str, ratios: list[float], trials: int, seed: int) -> Params:
-    """``params`` with the experiment's trials replaced by the domain's."""
-    exp = params.experiment(experiment).model_copy(update={"ratios": list(ratios), "trials": trials, "seed": seed})
+def _with_starts(
+    params: Params, experiment: str, ratios: list[float], trials: int, seed: int, max_moves: int | None = None
+) -> Params:
+    """``params`` with the experiment's trials replaced by the domain's (and its last stage's
+    ``max_moves`` by ``max_moves``)."""
+    exp = params.experiment(experiment)
+    update: dict[str, Any] = {"ratios": list(ratios), "trials": trials, "seed": seed}
+    if max_moves is not None:
+        last = "fine_servo" if experiment in params.two_stage_experiments else "servo"
+        update[last] = getattr(exp, last).model_copy(update={"max_moves": max_moves})
+    exp = exp.model_copy(update=update)
     if experiment in params.two_stage_experiments:
         return params.model_copy(update={"two_stage_experiments": {**params.two_stage_experiments, experiment: exp}})
     return params.model_copy(update={"experiments": {**params.experiments, experiment: exp}})
@@ -48,11 +62,25 @@ def _figures(stats: dict[str, Any]) -> dict[str, Any]:
         "started": stats["started"],
         "converged_fraction": stats["converged_fraction"],
         "converged_fraction_of_started": stats["converged_fraction_of_started"],
+        "arrived_fraction": stats["arrived_fraction"],
+        "gate": stats["gate"],
         "outcomes": stats["outcomes"],
         "T_rms_mm": stats["translation_norm_mm"]["rms"],
         "R_rms_deg": stats["rotation_angle_deg"]["rms"],
+        "rms": {a: stats["final_error"][a]["rms"] for a in AXES},
         "moves": stats["movements"]["mean"],
     }
+
+
+def budget_figures(table: pl.DataFrame, budgets: list[int]) -> dict[str, Any]:
+    """The figures of one ratio's trials (run to the largest budget) at each budget and at convergence."""
+    out = {}
+    for budget in budgets:
+        stopped = stopped_at(table, budget)
+        assert stopped is not None  # every last stage was allowed max(budgets) moves
+        out[str(budget)] = _figures(summarise_trials(stopped))
+    out["convergence"] = _figures(summarise_trials(stopped_at(table, max(budgets), at_convergence=True)))
+    return out
 
 
 def domain(
@@ -66,6 +94,8 @@ def domain(
         "ratios": [float(r) for r in cfg.ratios],
         "trials": cfg.trials,
         "seed": cfg.seed,
+        "budgets": list(cfg.budgets),
+        "best": cfg.best,
         "experiments": {},
     }
     ranges = None
@@ -77,7 +107,7 @@ def domain(
         mininterval=0.5,
     ) as bar:
         for experiment in cfg.experiments:
-            p = _with_starts(params, experiment, cfg.ratios, cfg.trials, cfg.seed)
+            p = _with_starts(params, experiment, cfg.ratios, cfg.trials, cfg.seed, max(cfg.budgets))
             s = runner.setup(p, experiment)
             if ranges is None:
                 ranges = s.models[0].ranges
@@ -91,10 +121,12 @@ def domain(
                 rows += trial_rows
                 bar.update(1)
             table = pl.DataFrame(rows, infer_schema_length=None)
+            stages = runner.stage_summaries(s)
             result["experiments"][experiment] = {
-                "positioner": " → ".join(stage_label(st) for st in runner.stage_summaries(s)),
+                "positioner": " → ".join(stage_label(st) for st in stages),
+                "peer": len(stages) == 1 and stages[0]["controller"] != "neural",
                 "ratios": {
-                    ratio_key(r): _figures(summarise_trials(table.filter(pl.col("ratio") == float(r))))
+                    ratio_key(r): budget_figures(table.filter(pl.col("ratio") == float(r)), list(cfg.budgets))
                     for r in cfg.ratios
                 },
             }
