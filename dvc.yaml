@@ -92,6 +92,7 @@ stages:
            pipeline]
     params:
       - descriptors.points
+      - descriptors.correlation
       - sensor
       - analytic_models
     outs:
@@ -109,6 +110,8 @@ stages:
       - data/models/cylinder_head_photometric_mono.json
       - data/models/cylinder_head_fine_photometric.safetensors
       - data/models/cylinder_head_fine_photometric.json
+      - data/models/cylinder_head_fine_ibvs.safetensors
+      - data/models/cylinder_head_fine_ibvs.json
 
   evaluate:
     foreach: ${experiments}
@@ -121,6 +124,7 @@ stages:
         - robot
         - descriptors
         - servo
+        - arrival
         - scenes.${item.scene}
         - perturbations.${item.perturbation}
         - experiments.${key}
@@ -143,6 +147,7 @@ stages:
         - robot
         - descriptors
         - servo
+        - arrival
         - scenes.${item.scene}
         - perturbations.${item.perturbation}
         - two_stage_experiments.${key}
@@ -182,6 +187,7 @@ stages:
       - robot
       - descriptors
       - servo
+      - arrival
       - scenes
       - perturbations
       - experiments
@@ -192,7 +198,7 @@ stages:
 
   report:
     cmd: python -m pipeline report
-    deps: [data/metrics/evaluate, data/metrics/bounds, pipeline]
+    deps: [data/metrics/evaluate, data/metrics/bounds, data/metrics/domain, pipeline]
     params:
       - sensor
       - robot
@@ -200,6 +206,7 @@ stages:
       - bounds
       - experiments
       - two_stage_experiments
+      - convergence_domains
     outs:
       # persist: DVC does not empty data/tables before the stage runs, so that
       # data/tables/ablations.md (python -m pipeline ablations; in .dvcignore) survives it.

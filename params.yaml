@@ -464,6 +464,13 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     interaction: desired     # L̂ at the desired features and depths (or current, mean)
     current_depth: pnp       # for interaction current or mean: depths from PnP (or triangulation)
     points: dots             # the scene's dots (or correlation: the correlation descriptor's windows)
+  cylinder_head_fine_ibvs:   # table4's fine stage as point IBVS: the correlation windows' matches, depths from the reference
+    controller: ibvs
+    dataset: cylinder_head_fine  # its reference frame and correlation reference state: the correlation network's
+    cameras: [left, right]
+    interaction: desired     # the windows have no 3-D layout: L̂ at the desired features and depths only
+    current_depth: pnp       # (unused with interaction desired)
+    points: correlation
   points4_pbvs:
     controller: pbvs
     dataset: points4
@@ -685,6 +692,22 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     model: cylinder_head_moments
     fine_model: cylinder_head_fine_photometric
     hand_over: converged     # the fine stage takes over where the coarse one converged
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 12
+    perturbation: unperturbed
+    servo:
+      max_moves: 10
+    fine_servo:
+      max_moves: 10
+      run_to_max_moves: true
+      settle_gain: 0.5
+  table4_ibvs:               # table4's trials, with point IBVS on the correlation windows as the fine stage
+    model: cylinder_head_moments
+    fine_model: cylinder_head_fine_ibvs
+    hand_over: converged
     scene: cylinder_head
     paper_table: null
     ratios: [1]

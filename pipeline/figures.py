@@ -151,7 +151,9 @@ def write_learning_curves(params: Params) -> Path:
 
 
 def domain_figure(result: dict) -> bytes:
-    """PNG: converged fraction (of all trials) and final error RMS against the start offset, a line a controller."""
+    """PNG: at each move budget and at convergence (a column each), the converged (solid) and
+    arrived (dashed) fractions of all trials and the final T RMS of the converged (log scale)
+    against the start offset, a line a controller."""
     import io
 
     import matplotlib
@@ -159,32 +161,44 @@ def domain_figure(result: dict) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (conv, err) = plt.subplots(1, 2, figsize=(10, 3.6), constrained_layout=True)
-    for experiment, e in result["experiments"].items():
+    budgets = [*map(str, result["budgets"]), "convergence"]
+    fig, axes = plt.subplots(
+        2, len(budgets), figsize=(3.4 * len(budgets), 6.0), sharex=True, sharey="row", constrained_layout=True
+    )
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (experiment, e) in enumerate(result["experiments"].items()):
         ratios = [float(r) for r in e["ratios"]]
+        colour = colours[k % len(colours)]
         label = f"{e['positioner']} ({experiment})"
-        conv.plot(ratios, [100 * v["converged_fraction"] for v in e["ratios"].values()], "o-", label=label)
-        err.plot(
-            ratios,
-            [v["T_rms_mm"] if v["T_rms_mm"] is not None else float("nan") for v in e["ratios"].values()],
-            "o-",
-            label=label,
-        )
-    conv.set_ylim(-3, 103)
-    conv.set_ylabel("converged (% of all trials)")
-    err.set_yscale("log")
-    err.set_ylabel("final T RMS of the converged (mm)")
-    for ax in (conv, err):
-        ax.set_xlabel("start offset (× the training ranges)")
-        ax.grid(True, alpha=0.3, which="both")
-    conv.legend(fontsize=8, loc="lower left")
+        for j, budget in enumerate(budgets):
+            figures = [v[budget] for v in e["ratios"].values()]
+            conv, err = axes[0, j], axes[1, j]
+            conv.plot(ratios, [100 * f["converged_fraction"] for f in figures], "o-", color=colour, label=label)
+            conv.plot(ratios, [100 * f["arrived_fraction"] for f in figures], "x--", color=colour, alpha=0.7)
+            err.plot(
+                ratios,
+                [f["T_rms_mm"] if f["T_rms_mm"] is not None else float("nan") for f in figures],
+                "o-",
+                color=colour,
+            )
+    for j, budget in enumerate(budgets):
+        title = f"{budget} moves" if budget != "convergence" else f"at convergence (≤ {max(result['budgets'])})"
+        axes[0, j].set_title(title, fontsize=10)
+        axes[1, j].set_xlabel("start offset (× the training ranges)")
+        axes[1, j].set_yscale("log")
+        for ax in axes[:, j]:
+            ax.grid(True, alpha=0.3, which="both")
+    axes[0, 0].set_ylim(-3, 103)
+    axes[0, 0].set_ylabel("converged (o, solid), arrived (x, dashed), %")
+    axes[1, 0].set_ylabel("final T RMS of the converged (mm)")
+    axes[0, 0].legend(fontsize=7, loc="lower left")
     fig.suptitle(
-        f"convergence domain, {result['scene']}: {result['trials']} trials a ratio, the same starts "
-        f"for every controller",
+        f"convergence domain, {result['scene']}: {result['trials']} trials a ratio, the same starts and move "
+        f"budget for every controller",
         fontsize=10,
     )
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None})
+    fig.savefig(buf, format="png", dpi=80, metadata={"Software": None})
     plt.close(fig)
     return buf.getvalue()
 

@@ -2,8 +2,10 @@
 
 Writes ``data/tables/<table>.md`` for every ``paper_table`` the experiments name (table1 to
 table4; a table's experiments are its column groups: the paper's method, the refined one,
-the analytic peers of the same trials) and ``data/tables/controllers.md``: every experiment
-side by side.
+the analytic peers of the same trials), ``data/tables/controllers.md``: every experiment
+side by side, and ``data/tables/domains.md``: every convergence domain at equal move budgets,
+with its best positioner held against every analytic peer. Beside each outcome is the truth:
+``arrived``, the share of trials whose true final pose is within params' ``arrival`` box.
 
 Every per-axis figure is given as the signed mean, the std and ``RMS = sqrt(mean² + std²)``:
 what a user's robot sees, an offset that is the same in every trial counted as error as much
@@ -113,7 +115,19 @@ def _bound(params: Params, scene: str, servo: Any, cameras: list[str]) -> dict[s
 def _outcomes(r: dict) -> str:
     o = r["outcomes"]
     parts = [f"{o['converged']} converged"] + [f"{o[k]} {k.replace('_', ' ')}" for k in o if k != "converged" and o[k]]
-    return f"{r['trials']} trials: " + ", ".join(parts)
+    text = f"{r['trials']} trials: " + ", ".join(parts)
+    if "arrived_fraction" in r:
+        g = r["gate"]
+        text += (
+            f"; {round(r['arrived_fraction'] * r['trials'])} arrived (within the arrival box), "
+            f"{g['converged_not_arrived']} converged but not arrived, {g['arrived_not_converged']} arrived "
+            f"but not converged"
+        )
+    return text
+
+
+def _arrived(m: dict) -> str:
+    return "–" if "arrived_fraction" not in m else f"{m['arrived_fraction']:.0%}"
 
 
 def _settings(params: Params, run: Run) -> list[str]:
@@ -181,7 +195,9 @@ def table1(params: Params, runs: list[Run]) -> str:
             + f" | {_fmt(main.bound[a] if main.bound else None, 3)} | {_fmt(main.times_bound(a), 1)} |"
         )
     compare = [
-        "| Controller | experiment | " + " | ".join(f"ratio {r}: T, R error, converged" for r in ratios) + " |",
+        "| Controller | experiment | "
+        + " | ".join(f"ratio {r}: T, R error, converged, arrived" for r in ratios)
+        + " |",
         "|---|---|" + "---|" * len(ratios),
     ]
     for run in [main, *peers]:
@@ -192,7 +208,7 @@ def table1(params: Params, runs: list[Run]) -> str:
                 "–"
                 if m is None
                 else f"{_fmt(m['translation_error_mm']['mean'], 3)} mm, "
-                f"{_fmt(m['rotation_error_deg']['mean'], 3)}°, {m['converged_fraction']:.0%}"
+                f"{_fmt(m['rotation_error_deg']['mean'], 3)}°, {m['converged_fraction']:.0%}, {_arrived(m)}"
             )
         compare.append(f"| {run.label} | `{run.name}` | " + " | ".join(cells) + " |")
     return "\n".join(
@@ -294,9 +310,9 @@ def axis_table(params: Params, table: str, runs: list[Run]) -> str:
 
 def controllers_table(runs: list[Run]) -> str:
     rows = [
-        "| experiment | scene | positioner | ratio | converged | T RMS (mm) | R RMS (deg) | worst axis × bound | "
-        "moves |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| experiment | scene | positioner | ratio | converged | arrived | T RMS (mm) | R RMS (deg) | "
+        "worst axis × bound | moves |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for run in runs:
         for r, m in run.metrics["ratios"].items():
@@ -305,6 +321,7 @@ def controllers_table(runs: list[Run]) -> str:
             worst_axis = AXES[tb.index(worst)] if worst is not None else ""
             rows.append(
                 f"| `{run.name}` | {run.exp.scene} | {run.label} | {r} | {m['converged_fraction']:.0%} | "
+                f"{_arrived(m)} | "
                 f"{_fmt(m['translation_norm_mm']['rms'], 3)} | {_fmt(m['rotation_angle_deg']['rms'], 3)} | "
                 f"{_fmt(worst, 0)} {worst_axis} | {_fmt(m['movements']['mean'], 1)} |"
             )
@@ -314,12 +331,104 @@ def controllers_table(runs: list[Run]) -> str:
             "",
             "The same start poses and robot for every positioner of a scene (each experiment's seed); "
             "T RMS and R RMS: the root mean square of the final translation's length and rotation's angle "
-            "over the converged trials.",
+            "over the converged trials; arrived: the share of all trials whose true final pose is within the "
+            "arrival box, whatever the outcome.",
             "",
             *rows,
             "",
         ]
     )
+
+
+# --------------------------------------------------------------------------- convergence domains
+
+RATIOS_JUDGED = (1.0, 2.0, 3.0)  # the best positioner is held against the peers from 1 to 3 × the range
+RMS_MARGIN = 1.1  # ... and its RMS on every axis at ratio 1 against the best peer's
+
+
+def _cell(f: dict) -> str:
+    t = "–" if f["T_rms_mm"] is None else f"{f['T_rms_mm']:.3f}"
+    return f"{f['converged_fraction']:.0%} / {f['arrived_fraction']:.0%} · {t}"
+
+
+def best_verdict(result: dict) -> list[str]:
+    """The entry's best positioner against its single-law analytic peers, budget by budget:
+    converged fraction at every ratio 1–3 at least each peer's, and per-axis RMS at ratio 1
+    at most 1.1 × the smallest peer RMS of that axis (over the peers with converged trials)."""
+    best = result.get("best")
+    peers = [e for e, v in result["experiments"].items() if v.get("peer") and e != best]
+    if best is None or not peers:
+        return []
+    exps = result["experiments"]
+    ratios = [k for k in exps[best]["ratios"] if float(k) in RATIOS_JUDGED]
+    rows = [
+        f"Best positioner `{best}` ({exps[best]['positioner']}) against the peers "
+        + ", ".join(f"`{p}` ({exps[p]['positioner']})" for p in peers)
+        + f": converged ≥ every peer's at ratios {', '.join(ratios)} and RMS on every axis at ratio 1 ≤ "
+        f"{RMS_MARGIN:g} × the best peer's, at the same budget.",
+        "",
+        "| budget | converged: best − best peer, worst ratio | RMS at ratio 1: best / best peer, worst axis | holds |",
+        "|---|---|---|---|",
+    ]
+    for budget in [*map(str, result["budgets"]), "convergence"]:
+        gaps = {
+            r: exps[best]["ratios"][r][budget]["converged_fraction"]
+            - max(exps[p]["ratios"][r][budget]["converged_fraction"] for p in peers)
+            for r in ratios
+        }
+        worst_r = min(gaps, key=gaps.get)
+        mine = exps[best]["ratios"]["1"][budget]["rms"]
+        factors = {}
+        for a in AXES:
+            theirs = [exps[p]["ratios"]["1"][budget]["rms"][a] for p in peers]
+            theirs = [v for v in theirs if v is not None]
+            if theirs and mine[a] is not None:
+                factors[a] = mine[a] / min(theirs)
+        worst_a = max(factors, key=factors.get) if factors else None
+        holds = gaps[worst_r] >= 0 and (worst_a is None or factors[worst_a] <= RMS_MARGIN) and mine["tx"] is not None
+        label = f"{budget} moves" if budget != "convergence" else "at convergence"
+        rows.append(
+            f"| {label} | {gaps[worst_r]:+.0%} (ratio {worst_r}) | "
+            + ("–" if worst_a is None else f"{factors[worst_a]:.2f} ({worst_a})")
+            + f" | {'yes' if holds else 'no'} |"
+        )
+    return rows
+
+
+def domains_table(params: Params) -> str:
+    """Every convergence domain entry at equal move budgets: converged / arrived · T RMS."""
+    parts = [
+        "# Convergence domains at equal move budgets",
+        "",
+        "Every controller of an entry from the same start poses, its last stage allowed the same number of "
+        "moves; each cell: converged / arrived (true final pose within the arrival box) · final T RMS (mm) of "
+        "the converged, at each budget and at convergence (every trial stopped where its rule first fired).",
+    ]
+    for name in params.convergence_domains:
+        result = _load(paths.domain_metrics(name))
+        ratios = [f"{r:g}" for r in result["ratios"]]
+        parts += ["", f"## `{name}` ({result['scene']}, {result['trials']} trials a ratio, seed {result['seed']})"]
+        for budget in [*map(str, result["budgets"]), "convergence"]:
+            title = (
+                f"{budget} moves"
+                if budget != "convergence"
+                else f"at convergence (within {max(result['budgets'])} moves)"
+            )
+            parts += [
+                "",
+                f"### {title}",
+                "",
+                "| experiment | positioner | " + " | ".join(f"ratio {r}" for r in ratios) + " | moves at ratio 1 |",
+                "|---|---|" + "---|" * (len(ratios) + 1),
+            ]
+            for e, v in result["experiments"].items():
+                cells = [_cell(v["ratios"][r][budget]) for r in ratios]
+                moves = v["ratios"][ratios[0]][budget]["moves"]
+                parts.append(f"| `{e}` | {v['positioner']} | " + " | ".join(cells) + f" | {_fmt(moves, 1)} |")
+        verdict = best_verdict(result)
+        if verdict:
+            parts += ["", *verdict]
+    return "\n".join(parts) + "\n"
 
 
 def report(params: Params) -> list[Path]:
@@ -333,6 +442,8 @@ def report(params: Params) -> list[Path]:
     for table, members in groups.items():
         texts[paths.table(table)] = table1(params, members) if table == "table1" else axis_table(params, table, members)
     texts[paths.table("controllers")] = controllers_table(list(runs.values()))
+    if params.convergence_domains:
+        texts[paths.table("domains")] = domains_table(params)
     with outputs() as out:
         for path, text in texts.items():
             out.write_text(path, text)

@@ -134,3 +134,37 @@ def test_a_lost_point_is_a_descriptor_error(reference):
     blank = np.full_like(images["left"], 30)
     with pytest.raises(DescriptorError):
         ibvs.measure(StereoFrame(images={"left": blank}, stamp_ns=0))
+
+
+def test_ibvs_on_the_correlation_windows_converges_on_the_cylinder_head():
+    """``points: correlation``: the four windows table 4's network matches, their depths the
+    scene's at the reference; from a few mm and tenths of a degree the law brings a noise-free
+    robot back to well within the pixel's worth of pose."""
+    from pipeline.camera import CameraConfig, SensorModel, StereoRig
+    from pipeline.controllers.window_features import WindowTracker, window_depths_mm
+    from pipeline.descriptors.correlation import CorrelationDescriptor
+    from pipeline.geometry import pose_to_displacement
+    from pipeline.robots.sim import SimRobot
+    from pipeline.scenes.cylinder_head import CylinderHead, CylinderHeadScene
+    from pipeline.servo.loop import place_robot
+
+    scene = CylinderHead.from_config(CylinderHeadScene(kind="cylinder_head"))
+    the_rig = StereoRig.from_config(CameraConfig())
+    images = SimRobot(scene, the_rig, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=0).capture().images
+    descriptor = CorrelationDescriptor()
+    windows = {}
+    for c in ("left", "right"):
+        state = descriptor.reference(images[c])
+        values = descriptor.compute(images[c], state)
+        depth = scene.depth_mm(the_rig.camera, the_rig.camera_in_rig(c))
+        windows[c] = (WindowTracker(c, state, values, descriptor), window_depths_mm(depth, values.reshape(-1, 2), c))
+    ibvs = PointIBVS(images, the_rig, None, ("left", "right"), windows=windows)
+    robot = SimRobot(scene, the_rig, SensorModel(0.0, 0.0, 0.0), 0.0, 0.0, seed=0)
+    place_robot(robot, np.array([2.0, -1.5, 1.5, 0.4, -0.3, 0.5]), 550.0)
+    for _ in range(8):
+        m = ibvs.measure(robot.capture())
+        robot.move_relative(ibvs.command(m).move(1.0, 550.0))
+    final = pose_to_displacement(robot.true_pose, 550.0)
+    assert np.abs(final[:3]).max() < 0.1 and np.abs(final[3:]).max() < 0.05, final
+    with pytest.raises(ControllerError, match="interaction must be 'desired'"):
+        PointIBVS(images, the_rig, None, ("left", "right"), interaction="current", windows=windows)

@@ -256,3 +256,64 @@ def test_the_residual_at_the_reference_is_the_sensors_and_a_far_settle_is_stalle
         outcome.settled_outcome(ServoConfig(max_residual_q99=None), None, "r", None, servo.residual_q99(far))[0]
         == outcome.CONVERGED
     )
+
+
+def test_the_normalised_features_interaction_matrix_is_its_derivative():
+    """On an image that moves linearly with the screw, ``I(v) = I* + L_I v``, the zero-mean
+    unit-std feature moves as ``L_f v`` to first order (central differences)."""
+    from pipeline.controllers.photometric import normalised_grey, normalised_interaction_matrix
+
+    rng = np.random.default_rng(1)
+    grey = rng.uniform(20.0, 230.0, 500)
+    l_raw = rng.normal(0.0, 50.0, (500, 6)) + rng.normal(0.0, 30.0, 6)  # a common part: the mean moves too
+    f_ref, std_ref = normalised_grey(grey, "test")
+    l_f = normalised_interaction_matrix(l_raw, f_ref, std_ref)
+    for k in range(6):
+        v = np.zeros(6)
+        v[k] = 1e-4
+        plus = normalised_grey(grey + l_raw @ v, "test")[0]
+        minus = normalised_grey(grey - l_raw @ v, "test")[0]
+        np.testing.assert_allclose((plus - minus) / 2e-4, l_f[:, k], rtol=1e-5, atol=1e-7)
+    # the raw matrix over σ* misses the mean's and the std's motion
+    assert np.abs(l_raw / std_ref - l_f).max() > 0.1 * np.abs(l_f).max()
+
+
+def test_the_normalised_law_ignores_a_captures_lighting_and_the_raw_one_does_not(reference):
+    the_rig, images = reference
+    robot = plane_robot(the_rig)
+    robot.move_relative(Pose.from_translation([0.6, -0.4, 2.0]))
+    frame = robot.capture()
+    lit = StereoFrame(
+        images={
+            c: np.clip(np.rint(1.1 * img.astype(np.float64) + 6.0), 0, 255).astype(np.uint8)
+            for c, img in frame.images.items()
+        },
+        stamp_ns=frame.stamp_ns,
+    )
+    for feature, same in (("normalised", True), ("raw", False)):
+        servo = PhotometricServo(images, the_rig, depth_maps(the_rig), feature=feature, mu=1e-4)
+        a, b = (servo.command(servo.measure(f)).vector for f in (frame, lit))
+        assert np.allclose(a, b, rtol=0.05, atol=0.02) == same, (feature, a, b)
+    # and the cost is the feature error's mean square, what the cost_change rule watches
+    m = servo.measure(frame)
+    assert m.cost == pytest.approx(float(np.mean(m.feature_error**2)))
+
+
+def test_uniform_pixel_weights_are_the_precomputed_law_and_weights_change_it(reference):
+    """The weighting is its own part: uniform weights give the law computed once; weights
+    (an M-estimator's, issue 29) enter through ``pixel_weights``."""
+    from pipeline.controllers.photometric import damped_gauss_newton_gain
+
+    the_rig, images = reference
+    robot = plane_robot(the_rig)
+    robot.move_relative(Pose.from_translation([0.5, 0.0, 1.0]))
+    servo = PhotometricServo(images, the_rig, depth_maps(the_rig))
+    m = servo.measure(robot.capture())
+    uniform = damped_gauss_newton_gain(servo.interaction_matrix, servo.mu, np.ones(m.feature_error.size))
+    np.testing.assert_allclose(uniform @ m.feature_error, servo._gain_matrix @ m.feature_error, rtol=1e-9)
+    w = np.ones(m.feature_error.size)
+    w[: w.size // 2] = 0.0  # the left half of the image left out
+    servo.pixel_weights = lambda measurement: w  # type: ignore[method-assign]
+    assert not np.allclose(
+        servo.command(m).vector, PhotometricServo(images, the_rig, depth_maps(the_rig)).command(m).vector
+    )

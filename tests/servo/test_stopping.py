@@ -50,3 +50,23 @@ def test_change_is_the_difference_to_the_previous_image():
     assert math.isnan(rule.change(3.0))
     rule.update(3.0)
     assert rule.change(2.5) == 0.5
+
+
+def test_the_cost_rule_fires_when_the_cost_stops_falling_by_its_threshold():
+    """``cost_change``: settled once the law's cost fell by less than the threshold of itself
+    (a rise too); the mean offset, which a capture's lighting moves, plays no part."""
+    rule = StoppingRule(ServoConfig(stop_rule="cost_change", cost_change_threshold=0.05))
+    out = [rule.update(mean, cost) for mean, cost in [(9.0, 100.0), (-7.0, 50.0), (8.0, 30.0), (-6.0, 29.0)]]
+    assert out[:3] == [None, None, None]
+    assert out[3].startswith("the cost fell by 3.33% < 5.00%")
+    rising = StoppingRule(ServoConfig(stop_rule="cost_change"))
+    assert rising.update(0.0, 10.0) is None and rising.update(0.0, 10.5) is not None
+
+
+def test_the_cost_rule_refuses_a_positioner_without_a_cost():
+    import pytest
+
+    from pipeline.errors import ControllerError
+
+    with pytest.raises(ControllerError, match="no finite cost"):
+        StoppingRule(ServoConfig(stop_rule="cost_change")).update(1.0, None)

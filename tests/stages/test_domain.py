@@ -16,7 +16,15 @@ from pipeline.stages.train import train
 def _params(**entry):
     d = tiny_params_dict()
     d["convergence_domains"] = {
-        "points4": {"experiments": ["table1", "table1_ibvs"], "ratios": [1, 4], "trials": 3, "seed": 5, **entry}
+        "points4": {
+            "experiments": ["table1", "table1_ibvs"],
+            "ratios": [1, 4],
+            "trials": 3,
+            "seed": 5,
+            "budgets": [2, 6],
+            "best": None,
+            **entry,
+        }
     }
     return parse_params(d)
 
@@ -38,11 +46,16 @@ def test_domain_runs_each_controller_at_each_ratio_and_is_deterministic(in_proje
     assert open("data/metrics/domain/points4.json", "rb").read() == raw and first == again
     assert first["ratios"] == [1.0, 4.0] and first["scene"] == "points4"
     assert {e: v["positioner"] for e, v in first["experiments"].items()} == {"table1": "points", "table1_ibvs": "ibvs"}
+    assert {e: v["peer"] for e, v in first["experiments"].items()} == {"table1": False, "table1_ibvs": True}
     for e in first["experiments"].values():
         for r in ("1", "4"):
-            f = e["ratios"][r]
-            assert f["trials"] == 3 and sum(f["outcomes"].values()) == 3
-            assert f["converged_fraction"] == f["outcomes"]["converged"] / 3
+            assert list(e["ratios"][r]) == ["2", "6", "convergence"]
+            for f in e["ratios"][r].values():
+                assert f["trials"] == 3 and sum(f["outcomes"].values()) == 3
+                assert f["converged_fraction"] == f["outcomes"]["converged"] / 3
+                assert set(f["rms"]) == {"tx", "ty", "tz", "rx", "ry", "rz"} and 0 <= f["arrived_fraction"] <= 1
+            # two moves are too few for the network from 4 × its range; six are not fewer than two
+            assert e["ratios"][r]["6"]["converged_fraction"] >= e["ratios"][r]["2"]["converged_fraction"]
     assert json.loads(raw) == first
 
 
@@ -61,5 +74,9 @@ def test_every_controller_of_a_domain_starts_from_the_same_poses(in_project):
 def test_a_domain_over_two_scenes_or_unknown_experiments_is_refused():
     with pytest.raises(ParamsError, match="convergence_domains.points4.experiments: unknown"):
         _params(experiments=["table1", "nope"])
+    with pytest.raises(ParamsError, match="convergence_domains.points4.best: 'table1_pbvs' is not one of"):
+        _params(best="table1_pbvs")
+    with pytest.raises(ParamsError, match="budgets: must increase"):
+        _params(budgets=[6, 2])
     with pytest.raises(ParamsError, match="of several scenes"):
         _params(experiments=["table1", "table2"])
