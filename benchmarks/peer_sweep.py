@@ -18,9 +18,11 @@ peer's law option ``analytic_models.<m>.mu`` / ``.feature`` / ``.interaction`` (
 rebuilt in memory from its model file; options that change what ``build`` stores are
 refused: rebuild them with ``python -m pipeline build``). ``--pick`` names the setting the
 rule of docs/peers.md prefers, on the first ratio: the most trials arrived, summed over the
-budgets (a law that gets there sooner scores more), then the most converged, summed alike,
-then the smallest worst-axis RMS at the largest budget (mm and deg counted alike). Not a
-test: docs/peers.md quotes its tables.
+budgets and at convergence (a law that gets there sooner, and whose rule stops it there,
+scores more), every setting within two trials' worth of the most counted as tied; of those,
+the smallest worst-axis RMS at the largest budget (mm and deg counted alike), then the most
+converged, summed alike. ``--rescore FILE`` applies that rule to a table this script
+printed. Not a test: docs/peers.md quotes its tables.
 """
 
 from __future__ import annotations
@@ -178,6 +180,9 @@ def _fmt(x: float | None, digits: int = 3) -> str:
 
 
 def main() -> None:
+    if sys.argv[1:2] == ["--rescore"] and len(sys.argv) == 3:
+        rescore(Path(sys.argv[2]))
+        return
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("experiment")
     ap.add_argument("--vary", action="append", default=[], metavar="KEY=[V1, V2]")
@@ -202,7 +207,9 @@ def main() -> None:
         f"# {args.experiment}: {args.trials} calibration starts a ratio from seed {seed}, ratios "
         f"{args.ratios}, budgets {budgets} (fixed: {fixed or 'none'})\n"
     )
-    head = "| " + " | ".join(names) + " | ratio | budget | converged | arrived | T RMS mm | R RMS ° | worst axis | moves |"
+    head = (
+        "| " + " | ".join(names) + " | ratio | budget | converged | arrived | T RMS mm | R RMS ° | worst axis | moves |"
+    )
     print(head + " ms a look |")
     print("|" + "---|" * (len(names) + 9))
     scored = []
@@ -220,13 +227,58 @@ def main() -> None:
                     flush=True,
                 )
         first = res[args.ratios[0]]
-        arrived = sum(first[str(b)]["arrived"] for b in budgets)
-        converged = sum(first[str(b)]["converged"] for b in budgets)
-        worst = first[str(budgets[-1])]["worst"]
-        scored.append(((-round(arrived, 6), -round(converged, 6), np.inf if worst is None else worst), combo))
+        scored.append(({b: first[b] for b in [*map(str, budgets), "convergence"]}, combo))
     if args.pick and grid:
-        best = min(scored)[1]
+        best = pick(scored, args.trials)
         print("\npicked: " + ", ".join(f"{k}={v}" for (k, _), v in zip(grid, best)))
+
+
+def pick(scored: list[tuple[dict[str, dict[str, Any]], tuple]], trials: int) -> tuple:
+    """The pick rule: of the settings (combos) whose arrived fraction summed over the budgets
+    is within two trials' worth of the most, the smallest worst-axis RMS at the largest
+    budget, then the most converged (summed alike)."""
+    largest = str(max(int(b) for b in scored[0][0] if b != "convergence"))
+
+    def arrived(f: dict[str, dict[str, Any]]) -> float:
+        return sum(v["arrived"] for v in f.values())
+
+    most = max(arrived(f) for f, _ in scored)
+    tied = [(f, c) for f, c in scored if arrived(f) >= most - 2.0 / trials - 1e-9]
+
+    def key(item: tuple[dict[str, dict[str, Any]], tuple]) -> tuple[float, float]:
+        f = item[0]
+        worst = f[largest]["worst"]
+        return (np.inf if worst is None else worst, -sum(v["converged"] for v in f.values()))
+
+    return min(tied, key=key)[1]
+
+
+def rescore(path: Path) -> None:
+    """Apply the pick rule to a table this script printed (its first ratio)."""
+    text = path.read_text()
+    trials = int(text.split(" calibration starts")[0].rsplit(" ", 1)[-1])
+    rows: dict[tuple, dict[str, dict[str, Any]]] = {}
+    names: list[str] = []
+    first_ratio = None
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if "ratio" in cells and "budget" in cells:
+            names = cells[: cells.index("ratio")]
+            continue
+        if not names or len(cells) < len(names) + 8 or cells[0].startswith("---"):
+            continue
+        combo, ratio, budget = tuple(cells[: len(names)]), cells[len(names)], cells[len(names) + 1]
+        first_ratio = first_ratio or ratio
+        if ratio != first_ratio:
+            continue
+        conv, arr, _, _, worst = cells[len(names) + 2 : len(names) + 7]
+        rows.setdefault(combo, {})[budget] = {
+            "converged": float(conv.rstrip("%")) / 100,
+            "arrived": float(arr.rstrip("%")) / 100,
+            "worst": None if worst == "–" else float(worst),
+        }
+    best = pick([(f, c) for c, f in rows.items()], trials)
+    print("picked: " + ", ".join(f"{k}={v}" for k, v in zip(names, best)))
 
 
 if __name__ == "__main__":
