@@ -494,7 +494,7 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head
     cameras: [left, right]
-    mu: 0.01
+    mu: 0.0003               # chosen by the sweep of docs/peers.md (ViSP's example: 0.01)
     border_px: 10
   cylinder_head_photometric_mono:
     controller: photometric
@@ -654,10 +654,13 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     perturbation: unperturbed
-    servo:
-      max_moves: 10
+    servo:                   # chosen by the sweep of docs/peers.md on calibration starts (seed 1011)
+      gain: 1.25
+      max_moves: 30          # a first-order law needs more than the paper's 10
+      stop_rule: cost_change # the mean grey offset is the capture's lighting
+      cost_change_threshold: 0.01
       run_to_max_moves: true
-      settle_gain: 0.5
+      settle_gain: 0.3
   table3_cylinder_head_photometric_mono:
     model: cylinder_head_photometric_mono
     scene: cylinder_head
@@ -720,6 +723,44 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       max_moves: 10
       run_to_max_moves: true
       settle_gain: 0.5
+  best_cylinder_head:        # the moments network's wide convergence, then normalised photometric servoing's precision
+    model: cylinder_head_moments
+    fine_model: cylinder_head_photometric
+    hand_over: settled       # wherever the network settles, even off its data: the photometric law's checks judge the end
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 11                 # table3_cylinder_head's trials
+    perturbation: unperturbed
+    servo:
+      max_moves: 10
+    fine_servo:              # the photometric peer's settings (table3_cylinder_head_photometric)
+      gain: 1.25
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
+      run_to_max_moves: true
+      settle_gain: 0.3
+  best_valve:                # table2's Fourier network's wide convergence, then normalised photometric servoing
+    model: valve_fourier
+    fine_model: valve_photometric
+    hand_over: settled
+    scene: valve
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 10                 # table3_valve's trials
+    perturbation: unperturbed
+    servo:
+      max_moves: 10
+    fine_servo:              # the photometric peer's settings (table3_valve_photometric)
+      gain: 1.25
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
+      run_to_max_moves: true
+      settle_gain: 0.3
   table2_refined:            # sections 4.8 and 6: table2's network, then the same descriptor's fine network
     model: valve_fourier
     fine_model: valve_fourier_fine

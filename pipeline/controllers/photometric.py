@@ -46,7 +46,9 @@ on a bright scene, over ten in the brightest captures). The model stores that re
 percentile over simulated captures at the reference (read noise, lighting;
 ``residual_q99``), and a settled trial whose residual is several times it is ``stalled``
 (:mod:`pipeline.servo.outcome`), not converged. The law's cost (``Measurement.cost``) is the
-mean square of ``s − s*``, what the ``cost_change`` stopping rule watches.
+mean square of ``s − s*``, what the ``cost_change`` stopping rule watches; the image error
+(``image_error_rms_grey``, what the divergence check compares) is the RMS of ``I − I*``
+(raw), or of ``(f − f*) σ*``, the normalised difference in the reference's grey levels.
 """
 
 from __future__ import annotations
@@ -214,6 +216,7 @@ class PhotometricServo:
         y = ((v_idx - k[1, 2]) / k[1, 1]).ravel()
         self._reference: dict[str, np.ndarray] = {}  # I* inside the border, per camera
         self._reference_feature: dict[str, np.ndarray] = {}  # s*: I* or f*
+        self._reference_std: dict[str, float] = {}  # σ* per camera (normalised feature)
         rows = []
         for c in self.cameras:
             ref = checked_image(reference_images, c, rig, "photometric reference").astype(np.float64)
@@ -250,6 +253,7 @@ class PhotometricServo:
                     raise ControllerError(f"{err}: is the reference textured?") from None
                 l_cam = normalised_interaction_matrix(l_cam, f_ref, std_ref)
                 self._reference_feature[c] = f_ref
+                self._reference_std[c] = std_ref
             else:
                 self._reference_feature[c] = grey
             rows.append(l_cam @ velocity_twist_matrix(rig.camera_in_rig(c).inverse()))
@@ -338,17 +342,18 @@ class PhotometricServo:
         }
         grey_error = np.concatenate([grey[c] - self._reference[c] for c in self.cameras])  # I − I*
         if self.feature == "normalised":
-            error = np.concatenate(
-                [
-                    normalised_grey(grey[c], f"camera {c!r}'s image")[0] - self._reference_feature[c]
-                    for c in self.cameras
-                ]
-            )
+            parts = [
+                normalised_grey(grey[c], f"camera {c!r}'s image")[0] - self._reference_feature[c] for c in self.cameras
+            ]
+            error = np.concatenate(parts)
+            # the image error in the reference's grey levels, the capture's lighting taken out:
+            # what the divergence check compares (the raw difference is mostly lighting near the reference)
+            in_grey = np.concatenate([e * self._reference_std[c] for e, c in zip(parts, self.cameras)])
         else:
-            error = grey_error
+            error = in_grey = grey_error
         return Measurement(
             feature_error=error,
-            image_error=float(np.sqrt(np.mean(grey_error**2))),
+            image_error=float(np.sqrt(np.mean(in_grey**2))),
             image_error_unit="grey",
             mean_offset=float(grey_error.mean()),
             cost=float(np.mean(error**2)),
