@@ -761,6 +761,22 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       cost_change_threshold: 0.01
       run_to_max_moves: true
       settle_gain: 0.3
+  best_points4:              # table1's network, then PnP PBVS averaging its estimates (the peers' sweep)
+    model: points4_points
+    fine_model: points4_pbvs
+    hand_over: settled
+    scene: points4
+    paper_table: null
+    ratios: [1, 2, 3]
+    trials: 100
+    seed: 3                  # table1's trials
+    perturbation: unperturbed
+    servo: {}
+    fine_servo:              # the PBVS peer's settings (table1_pbvs)
+      max_moves: 30
+      stop_rule: cost_change
+      run_to_max_moves: true
+      settle_gain: 0.3
   table2_refined:            # sections 4.8 and 6: table2's network, then the same descriptor's fine network
     model: valve_fourier
     fine_model: valve_fourier_fine

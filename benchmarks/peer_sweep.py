@@ -20,8 +20,8 @@ refused: rebuild them with ``python -m pipeline build``). ``--pick`` names the s
 rule of docs/peers.md prefers, on the first ratio: the most trials arrived, summed over the
 budgets and at convergence (a law that gets there sooner, and whose rule stops it there,
 scores more), every setting within two trials' worth of the most counted as tied; of those,
-the smallest worst-axis RMS at the largest budget (mm and deg counted alike), then the most
-converged, summed alike. ``--rescore FILE`` applies that rule to a table this script
+the smallest worst-axis RMS (mm and deg counted alike) averaged over the budgets and at
+convergence, then the most converged, summed alike. ``--rescore FILE`` applies that rule to a table this script
 printed. Not a test: docs/peers.md quotes its tables.
 """
 
@@ -235,9 +235,8 @@ def main() -> None:
 
 def pick(scored: list[tuple[dict[str, dict[str, Any]], tuple]], trials: int) -> tuple:
     """The pick rule: of the settings (combos) whose arrived fraction summed over the budgets
-    is within two trials' worth of the most, the smallest worst-axis RMS at the largest
-    budget, then the most converged (summed alike)."""
-    largest = str(max(int(b) for b in scored[0][0] if b != "convergence"))
+    is within two trials' worth of the most, the smallest worst-axis RMS averaged over the
+    budgets, then the most converged (summed alike)."""
 
     def arrived(f: dict[str, dict[str, Any]]) -> float:
         return sum(v["arrived"] for v in f.values())
@@ -247,8 +246,9 @@ def pick(scored: list[tuple[dict[str, dict[str, Any]], tuple]], trials: int) -> 
 
     def key(item: tuple[dict[str, dict[str, Any]], tuple]) -> tuple[float, float]:
         f = item[0]
-        worst = f[largest]["worst"]
-        return (np.inf if worst is None else worst, -sum(v["converged"] for v in f.values()))
+        worst = [v["worst"] for v in f.values()]
+        mean_worst = np.inf if any(w is None for w in worst) else float(np.mean(worst))
+        return (mean_worst, -sum(v["converged"] for v in f.values()))
 
     return min(tied, key=key)[1]
 
