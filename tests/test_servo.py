@@ -192,3 +192,39 @@ def test_frames_per_move_averages_the_commands_of_frames_at_one_pose(positioner)
     # three frames of one pose differ only by their noise: their commands nearly agree
     first = np.array(spy.vectors[:3])
     assert np.abs(first - first.mean(axis=0)).max() < 0.05 * np.abs(first.mean(axis=0)).max()
+
+
+class _Extrapolates:
+    """The network, but its input always off the training data: it settles ``extrapolated``."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def input_distance_q99(self, measurement):
+        return 10.0
+
+
+def test_hand_over_settled_lets_the_fine_stage_take_over_where_the_coarse_one_extrapolated(positioner):
+    """``hand_over: converged`` ends the trial where the coarse stage settled off its data;
+    ``settled`` hands over there, and the fine stage's own checks judge the end."""
+    from pipeline.camera import StereoRig
+    from pipeline.controllers import PointIBVS
+    from pipeline.scenes import build_scene
+    from pipeline.servo.loop import run_stages
+
+    params, pos = positioner
+    reference = robot_from_params(params, "points4", seed=0).capture().images
+    points_mm = build_scene(params.scene("points4")).keypoints_mm()
+    ibvs = PointIBVS(reference, StereoRig.from_config(params.camera), points_mm, stage="fine")
+    ends = {}
+    for hand_over in ("converged", "settled"):
+        robot = robot_from_params(params, "points4", seed=11)
+        place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
+        configs = [ServoConfig(), ServoConfig(max_moves=10)]
+        ends[hand_over] = run_stages(robot, [_Extrapolates(pos), ibvs], configs, 750.0, hand_over=hand_over)
+    assert ends["converged"].status == "extrapolated" and {s.stage for s in ends["converged"].steps} == {"coarse"}
+    assert ends["settled"].status == "converged" and ends["settled"].steps[-1].stage == "fine"
+    assert "coarse stage settled extrapolated" in ends["settled"].reason
