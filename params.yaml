@@ -480,14 +480,14 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: valve           # its reference images, and the scene's depth at every reference pixel
     cameras: [left, right]
-    mu: 0.01                 # Levenberg–Marquardt damping (ViSP's example)
+    mu: 0.001                # Levenberg–Marquardt damping, chosen by the sweep of docs/peers.md (ViSP's example: 0.01)
     border_px: 10            # pixels left out at the image edge (ViSP's default)
   valve_photometric_mono:
     controller: photometric
     feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: valve
     cameras: [left]
-    mu: 0.01
+    mu: 0.001                # the sweep's
     border_px: 10
   cylinder_head_photometric:
     controller: photometric
@@ -501,14 +501,14 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head
     cameras: [left]
-    mu: 0.01
+    mu: 0.0001               # the sweep's
     border_px: 10
   cylinder_head_fine_photometric:  # table4_photometric's fine stage, from the fine dataset's reference
     controller: photometric
     feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head_fine
     cameras: [left, right]
-    mu: 0.01
+    mu: 0.0001               # the sweep's
     border_px: 10
 
 arrival:                     # a trial "arrived" when its true final pose is within this of the reference, every axis
@@ -612,7 +612,14 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 3
     perturbation: unperturbed
-    servo: {}
+    servo:                   # chosen by the sweep of docs/peers.md on calibration starts (seed 1003)
+      gain: 1.0
+      max_moves: 30
+      stop_rule: cost_change # the law's own cost: the mean square of the dots' pixel offsets
+      cost_change_threshold: 0.01
+      run_to_max_moves: true # then average the estimates: the j-th move after settling at 0.5 / (j + 1)
+      settle_gain: 0.5
+      settle_schedule: harmonic
   table1_pbvs:               # and with PnP PBVS
     model: points4_pbvs
     scene: points4
@@ -621,8 +628,15 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 3
     perturbation: unperturbed
-    servo: {}
-  table3_valve_photometric:  # table3_valve's trials (same seed, starts, robot, servo) with photometric servoing
+    servo:                   # the same sweep's pick for PBVS
+      gain: 1.0
+      max_moves: 30
+      stop_rule: cost_change # the law's own cost: the mean square of the dots' pixel offsets
+      cost_change_threshold: 0.01
+      run_to_max_moves: true # then average the estimates: the j-th move after settling at 0.5 / (j + 1)
+      settle_gain: 0.5
+      settle_schedule: harmonic
+  table3_valve_photometric:  # table3_valve's trials (same seed, starts, robot) with photometric servoing
     model: valve_photometric
     scene: valve
     paper_table: null
@@ -630,8 +644,11 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     perturbation: unperturbed
-    servo:
-      max_moves: 10
+    servo:                   # the sweep's (seed 1010)
+      gain: 1.25
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.03
       run_to_max_moves: true
       settle_gain: 0.5
   table3_valve_photometric_mono:
@@ -642,10 +659,13 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     perturbation: unperturbed
-    servo:
-      max_moves: 10
+    servo:                   # the sweep's (seed 1010)
+      gain: 1.25
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
       run_to_max_moves: true
-      settle_gain: 0.5
+      settle_gain: 1.0
   table3_cylinder_head_photometric:  # table3_cylinder_head's trials with photometric servoing
     model: cylinder_head_photometric
     scene: cylinder_head
@@ -659,8 +679,9 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
       max_moves: 30          # a first-order law needs more than the paper's 10
       stop_rule: cost_change # the mean grey offset is the capture's lighting
       cost_change_threshold: 0.01
-      run_to_max_moves: true
-      settle_gain: 0.3
+      run_to_max_moves: true # then average: the j-th move after settling at 1 / (j + 1)
+      settle_gain: 1.0
+      settle_schedule: harmonic
   table3_cylinder_head_photometric_mono:
     model: cylinder_head_photometric_mono
     scene: cylinder_head
@@ -669,10 +690,13 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     perturbation: unperturbed
-    servo:
-      max_moves: 10
+    servo:                   # the sweep's (seed 1011)
+      gain: 1.0
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
       run_to_max_moves: true
-      settle_gain: 0.5
+      settle_gain: 0.3
 
 two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, then fine (section 5)
   table4:
@@ -703,10 +727,13 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     perturbation: unperturbed
     servo:
       max_moves: 10
-    fine_servo:
+    fine_servo:              # table4's 10 moves; the rest the sweep's (seed 1012)
+      gain: 0.75
       max_moves: 10
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
       run_to_max_moves: true
-      settle_gain: 0.5
+      settle_gain: 0.3
   table4_ibvs:               # table4's trials, with point IBVS on the correlation windows as the fine stage
     model: cylinder_head_moments
     fine_model: cylinder_head_fine_ibvs
@@ -719,10 +746,11 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     perturbation: unperturbed
     servo:
       max_moves: 10
-    fine_servo:
+    fine_servo:              # table4's 10 moves; the rest the sweep's (seed 1012)
+      gain: 1.0
       max_moves: 10
       run_to_max_moves: true
-      settle_gain: 0.5
+      settle_gain: 0.3
   best_cylinder_head:        # the moments network's wide convergence, then normalised photometric servoing's precision
     model: cylinder_head_moments
     fine_model: cylinder_head_photometric
@@ -735,13 +763,14 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     perturbation: unperturbed
     servo:
       max_moves: 10
-    fine_servo:              # the photometric peer's settings (table3_cylinder_head_photometric)
+    fine_servo:              # the photometric peer's settings
       gain: 1.25
-      max_moves: 30
-      stop_rule: cost_change
+      max_moves: 30          # a first-order law needs more than the paper's 10
+      stop_rule: cost_change # the mean grey offset is the capture's lighting
       cost_change_threshold: 0.01
-      run_to_max_moves: true
-      settle_gain: 0.3
+      run_to_max_moves: true # then average: the j-th move after settling at 1 / (j + 1)
+      settle_gain: 1.0
+      settle_schedule: harmonic
   best_valve:                # table2's Fourier network's wide convergence, then normalised photometric servoing
     model: valve_fourier
     fine_model: valve_photometric
@@ -754,13 +783,13 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     perturbation: unperturbed
     servo:
       max_moves: 10
-    fine_servo:              # the photometric peer's settings (table3_valve_photometric)
+    fine_servo:              # the photometric peer's settings
       gain: 1.25
       max_moves: 30
       stop_rule: cost_change
-      cost_change_threshold: 0.01
+      cost_change_threshold: 0.03
       run_to_max_moves: true
-      settle_gain: 0.3
+      settle_gain: 0.5
   best_points4:              # table1's network, then PnP PBVS averaging its estimates (the peers' sweep)
     model: points4_points
     fine_model: points4_pbvs
@@ -772,11 +801,14 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     seed: 3                  # table1's trials
     perturbation: unperturbed
     servo: {}
-    fine_servo:              # the PBVS peer's settings (table1_pbvs)
+    fine_servo:              # the PBVS peer's settings
+      gain: 1.0
       max_moves: 30
-      stop_rule: cost_change
-      run_to_max_moves: true
-      settle_gain: 0.3
+      stop_rule: cost_change # the law's own cost: the mean square of the dots' pixel offsets
+      cost_change_threshold: 0.01
+      run_to_max_moves: true # then average the estimates: the j-th move after settling at 0.5 / (j + 1)
+      settle_gain: 0.5
+      settle_schedule: harmonic
   table2_refined:            # sections 4.8 and 6: table2's network, then the same descriptor's fine network
     model: valve_fourier
     fine_model: valve_fourier_fine
@@ -830,21 +862,29 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       settle_schedule: harmonic
 
 convergence_domains:         # the domain stage → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
-  points4:                   # the network against point IBVS and PnP PBVS, from the same starts
-    experiments: [table1, table1_ibvs, table1_pbvs]
+  points4:                   # the network, point IBVS, PnP PBVS and the network then PBVS, from the same starts
+    experiments: [table1, table1_ibvs, table1_pbvs, best_points4]
     ratios: [1, 2, 3, 4, 5]
-    trials: 40
+    trials: 60
     seed: 21
     budgets: [10, 20, 30]    # every controller's last stage allowed 30 moves; figures after 10, 20, 30 and at convergence
-    best: null               # the candidate best positioner, held against every analytic peer (report)
-  cylinder_head:             # moments, the two-stage table4, and photometric servoing (stereo, mono)
-    experiments: [table3_cylinder_head, table4, table3_cylinder_head_photometric,
-                  table3_cylinder_head_photometric_mono]
+    best: best_points4       # the candidate best positioner, held against every single-law peer (report)
+  valve:                     # the valve's networks, photometric servoing (stereo, mono), the Fourier network then photometric
+    experiments: [table2, table3_valve, table2_refined, table3_valve_photometric, table3_valve_photometric_mono,
+                  best_valve]
     ratios: [1, 2, 3, 4, 5]
-    trials: 40
+    trials: 60
+    seed: 23
+    budgets: [10, 20, 30]
+    best: best_valve
+  cylinder_head:             # moments, the two-stage ones (correlation, photometric, IBVS fine stages), photometric alone
+    experiments: [table3_cylinder_head, table4, table4_photometric, table4_ibvs, table3_cylinder_head_photometric,
+                  table3_cylinder_head_photometric_mono, best_cylinder_head]
+    ratios: [1, 2, 3, 4, 5]
+    trials: 60
     seed: 22
     budgets: [10, 20, 30]
-    best: null
+    best: best_cylinder_head
 
 bounds:                      # the bounds stage → data/metrics/bounds/<name>.json (pipeline/bounds.py)
   points4:                   # Cramér–Rao bound of one capture at the reference, and the robot's floor
