@@ -22,7 +22,8 @@ budgets and at convergence (a law that gets there sooner, and whose rule stops i
 scores more), every setting within two trials' worth of the most counted as tied; of those,
 the smallest worst-axis RMS (mm and deg counted alike) averaged over the budgets and at
 convergence, then the most converged, summed alike. ``--rescore FILE`` applies that rule to a table this script
-printed. Not a test: docs/peers.md quotes its tables.
+printed; ``--summary FILE`` prints it a row a setting (arrived, converged and the worst axis
+at each budget), the form docs/peers.md quotes.
 """
 
 from __future__ import annotations
@@ -180,8 +181,8 @@ def _fmt(x: float | None, digits: int = 3) -> str:
 
 
 def main() -> None:
-    if sys.argv[1:2] == ["--rescore"] and len(sys.argv) == 3:
-        rescore(Path(sys.argv[2]))
+    if sys.argv[1:2] in (["--rescore"], ["--summary"]) and len(sys.argv) == 3:
+        (rescore if sys.argv[1] == "--rescore" else summary)(Path(sys.argv[2]))
         return
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("experiment")
@@ -253,8 +254,9 @@ def pick(scored: list[tuple[dict[str, dict[str, Any]], tuple]], trials: int) -> 
     return min(tied, key=key)[1]
 
 
-def rescore(path: Path) -> None:
-    """Apply the pick rule to a table this script printed (its first ratio)."""
+def read_table(path: Path) -> tuple[int, list[str], dict[tuple, dict[str, dict[str, Any]]]]:
+    """``(trials, setting names, {setting: {budget: figures}})`` of a table this script printed
+    (its first ratio)."""
     text = path.read_text()
     trials = int(text.split(" calibration starts")[0].rsplit(" ", 1)[-1])
     rows: dict[tuple, dict[str, dict[str, Any]]] = {}
@@ -271,14 +273,40 @@ def rescore(path: Path) -> None:
         first_ratio = first_ratio or ratio
         if ratio != first_ratio:
             continue
-        conv, arr, _, _, worst = cells[len(names) + 2 : len(names) + 7]
+        conv, arr, _, _, worst, _, ms = cells[len(names) + 2 : len(names) + 9]
         rows.setdefault(combo, {})[budget] = {
             "converged": float(conv.rstrip("%")) / 100,
             "arrived": float(arr.rstrip("%")) / 100,
             "worst": None if worst == "–" else float(worst),
+            "ms": float(ms),
         }
+    return trials, names, rows
+
+
+def rescore(path: Path) -> None:
+    """Apply the pick rule to a table this script printed."""
+    trials, names, rows = read_table(path)
     best = pick([(f, c) for c, f in rows.items()], trials)
     print("picked: " + ", ".join(f"{k}={v}" for k, v in zip(names, best)))
+
+
+def summary(path: Path) -> None:
+    """A table this script printed, a row a setting: arrived, converged, worst axis by budget."""
+    trials, names, rows = read_table(path)
+    best = pick([(f, c) for c, f in rows.items()], trials)
+    budgets = list(next(iter(rows.values())))
+    head = "/".join(b if b != "convergence" else "conv." for b in budgets)
+    print(f"| {' | '.join(names)} | arrived ({head}) | converged | worst axis RMS | ms a look |")
+    print("|" + "---|" * (len(names) + 4))
+    for combo, f in rows.items():
+        cells = [
+            " / ".join(f"{f[b]['arrived']:.0%}" for b in budgets),
+            " / ".join(f"{f[b]['converged']:.0%}" for b in budgets),
+            " / ".join(_fmt(f[b]["worst"], 2) for b in budgets),
+            f"{f[budgets[0]]['ms']:.2f}",
+        ]
+        mark = "**" if combo == best else ""
+        print("| " + " | ".join(f"{mark}{c}{mark}" for c in combo) + " | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
