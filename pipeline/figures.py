@@ -171,7 +171,7 @@ def domain_figure(result: dict) -> bytes:
         colour = colours[k % len(colours)]
         label = f"{e['positioner']} ({experiment})"
         for j, budget in enumerate(budgets):
-            figures = [v[budget] for v in e["ratios"].values()]
+            figures = [v["budgets"][budget] for v in e["ratios"].values()]
             conv, err = axes[0, j], axes[1, j]
             conv.plot(ratios, [100 * f["converged_fraction"] for f in figures], "o-", color=colour, label=label)
             conv.plot(ratios, [100 * f["arrived_fraction"] for f in figures], "x--", color=colour, alpha=0.7)

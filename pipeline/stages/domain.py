@@ -12,10 +12,12 @@ stopped there). Writes ``data/metrics/domain/<name>.json``::
     {"name", "scene", "ratios": [...], "trials", "seed", "budgets": [...], "best",
      "experiments": {<experiment>: {"positioner": "points" | "ibvs" | "moments → correlation" …,
                                     "peer": true when a single analytic law,
-                                    "ratios": {<ratio>: {<budget> | "convergence": {
-                                        "trials", "started", "converged_fraction",
-                                        "converged_fraction_of_started", "arrived_fraction", "gate",
-                                        "outcomes", "T_rms_mm", "R_rms_deg", "rms": {tx…rz}, "moves"}}}}}}
+                                    "ratios": {<ratio>: {<figures at the largest budget>,
+                                        "budgets": {<budget> | "convergence": {
+                                            "trials", "started", "converged_fraction",
+                                            "converged_fraction_of_started", "arrived_fraction",
+                                            "gate", "outcomes", "T_rms_mm", "R_rms_deg",
+                                            "rms": {tx…rz}, "moves"}}}}}}}
 
 ``python -m pipeline figures`` draws it (docs/images/convergence_domain_<name>.png). The
 trials are not recorded to Rerun: each is one of its experiment's trials at another ratio,
@@ -73,14 +75,15 @@ def _figures(stats: dict[str, Any]) -> dict[str, Any]:
 
 
 def budget_figures(table: pl.DataFrame, budgets: list[int]) -> dict[str, Any]:
-    """The figures of one ratio's trials (run to the largest budget) at each budget and at convergence."""
+    """The figures of one ratio's trials (run to the largest budget): at the largest budget,
+    and under ``budgets`` at each budget and at convergence."""
     out = {}
     for budget in budgets:
         stopped = stopped_at(table, budget)
         assert stopped is not None  # every last stage was allowed max(budgets) moves
         out[str(budget)] = _figures(summarise_trials(stopped))
     out["convergence"] = _figures(summarise_trials(stopped_at(table, max(budgets), at_convergence=True)))
-    return out
+    return {**out[str(max(budgets))], "budgets": out}
 
 
 def domain(

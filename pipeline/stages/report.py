@@ -372,15 +372,15 @@ def best_verdict(result: dict) -> list[str]:
     ]
     for budget in [*map(str, result["budgets"]), "convergence"]:
         gaps = {
-            r: exps[best]["ratios"][r][budget]["converged_fraction"]
-            - max(exps[p]["ratios"][r][budget]["converged_fraction"] for p in peers)
+            r: exps[best]["ratios"][r]["budgets"][budget]["converged_fraction"]
+            - max(exps[p]["ratios"][r]["budgets"][budget]["converged_fraction"] for p in peers)
             for r in ratios
         }
         worst_r = min(gaps, key=gaps.get)
-        mine = exps[best]["ratios"]["1"][budget]["rms"]
+        mine = exps[best]["ratios"]["1"]["budgets"][budget]["rms"]
         factors = {}
         for a in AXES:
-            theirs = [exps[p]["ratios"]["1"][budget]["rms"][a] for p in peers]
+            theirs = [exps[p]["ratios"]["1"]["budgets"][budget]["rms"][a] for p in peers]
             theirs = [v for v in theirs if v is not None]
             if theirs and mine[a] is not None:
                 factors[a] = mine[a] / min(theirs)
@@ -422,8 +422,8 @@ def domains_table(params: Params) -> str:
                 "|---|---|" + "---|" * (len(ratios) + 1),
             ]
             for e, v in result["experiments"].items():
-                cells = [_cell(v["ratios"][r][budget]) for r in ratios]
-                moves = v["ratios"][ratios[0]][budget]["moves"]
+                cells = [_cell(v["ratios"][r]["budgets"][budget]) for r in ratios]
+                moves = v["ratios"][ratios[0]]["budgets"][budget]["moves"]
                 parts.append(f"| `{e}` | {v['positioner']} | " + " | ".join(cells) + f" | {_fmt(moves, 1)} |")
         verdict = best_verdict(result)
         if verdict:

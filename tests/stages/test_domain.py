@@ -49,13 +49,15 @@ def test_domain_runs_each_controller_at_each_ratio_and_is_deterministic(in_proje
     assert {e: v["peer"] for e, v in first["experiments"].items()} == {"table1": False, "table1_ibvs": True}
     for e in first["experiments"].values():
         for r in ("1", "4"):
-            assert list(e["ratios"][r]) == ["2", "6", "convergence"]
-            for f in e["ratios"][r].values():
+            assert list(e["ratios"][r]["budgets"]) == ["2", "6", "convergence"]
+            assert {k: v for k, v in e["ratios"][r].items() if k != "budgets"} == e["ratios"][r]["budgets"]["6"]
+            for f in e["ratios"][r]["budgets"].values():
                 assert f["trials"] == 3 and sum(f["outcomes"].values()) == 3
                 assert f["converged_fraction"] == f["outcomes"]["converged"] / 3
                 assert set(f["rms"]) == {"tx", "ty", "tz", "rx", "ry", "rz"} and 0 <= f["arrived_fraction"] <= 1
             # two moves are too few for the network from 4 × its range; six are not fewer than two
-            assert e["ratios"][r]["6"]["converged_fraction"] >= e["ratios"][r]["2"]["converged_fraction"]
+            by_budget = e["ratios"][r]["budgets"]
+            assert by_budget["6"]["converged_fraction"] >= by_budget["2"]["converged_fraction"]
     assert json.loads(raw) == first
 
 
