@@ -88,8 +88,8 @@ stages:
   # every analytic_models entry's dataset and files, and tests/test_dvc_deps.py checks that they do.
   build:
     cmd: python -m pipeline build
-    deps: [data/features/points4, data/features/valve, data/features/cylinder_head, data/features/cylinder_head_fine,
-           pipeline]
+    deps: [data/features/points4, data/features/valve, data/features/valve_fine, data/features/cylinder_head,
+           data/features/cylinder_head_fine, pipeline]
     params:
       - descriptors.points
       - descriptors.correlation
@@ -110,6 +110,8 @@ stages:
       - data/models/cylinder_head_photometric_mono.json
       - data/models/cylinder_head_fine_photometric.safetensors
       - data/models/cylinder_head_fine_photometric.json
+      - data/models/valve_fine_photometric.safetensors
+      - data/models/valve_fine_photometric.json
       - data/models/cylinder_head_fine_ibvs.safetensors
       - data/models/cylinder_head_fine_ibvs.json
 

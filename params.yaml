@@ -464,6 +464,13 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     interaction: desired     # L̂ at the desired features and depths (or current, mean)
     current_depth: pnp       # for interaction current or mean: depths from PnP (or triangulation)
     points: dots             # the scene's dots (or correlation: the correlation descriptor's windows)
+  valve_fine_photometric:    # best_valve's fine stage, from the valve's fine dataset's reference
+    controller: photometric
+    feature: normalised
+    dataset: valve_fine
+    cameras: [left, right]
+    mu: 0.001                # the sweep's (docs/peers.md)
+    border_px: 10
   cylinder_head_fine_ibvs:   # table4's fine stage as point IBVS: the correlation windows' matches, depths from the reference
     controller: ibvs
     dataset: cylinder_head_fine  # its reference frame and correlation reference state: the correlation network's
@@ -753,7 +760,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       settle_gain: 0.3
   best_cylinder_head:        # the moments network's wide convergence, then normalised photometric servoing's precision
     model: cylinder_head_moments
-    fine_model: cylinder_head_photometric
+    fine_model: cylinder_head_fine_photometric  # table4_photometric's fine stage
     hand_over: settled       # wherever the network settles, even off its data: the photometric law's checks judge the end
     scene: cylinder_head
     paper_table: null
@@ -763,17 +770,16 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     perturbation: unperturbed
     servo:
       max_moves: 10
-    fine_servo:              # the photometric peer's settings
-      gain: 1.25
-      max_moves: 30          # a first-order law needs more than the paper's 10
-      stop_rule: cost_change # the mean grey offset is the capture's lighting
+    fine_servo:              # table4_photometric's fine stage (its sweep), allowed 30 moves
+      gain: 0.75
+      max_moves: 30
+      stop_rule: cost_change
       cost_change_threshold: 0.01
-      run_to_max_moves: true # then average: the j-th move after settling at 1 / (j + 1)
-      settle_gain: 1.0
-      settle_schedule: harmonic
+      run_to_max_moves: true
+      settle_gain: 0.3
   best_valve:                # table2's Fourier network's wide convergence, then normalised photometric servoing
     model: valve_fourier
-    fine_model: valve_photometric
+    fine_model: valve_fine_photometric
     hand_over: settled
     scene: valve
     paper_table: null
@@ -783,7 +789,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     perturbation: unperturbed
     servo:
       max_moves: 10
-    fine_servo:              # the photometric peer's settings
+    fine_servo:              # its own sweep's (docs/peers.md)
       gain: 1.25
       max_moves: 30
       stop_rule: cost_change

@@ -4,12 +4,15 @@
 # law sweep's pick (benchmarks/peer_sweep.py --pick: "picked: KEY=VALUE, …"). 40 calibration
 # starts at ratio 1 from each experiment's seed + 1000, never its test starts.
 #
-#   bash benchmarks/peer_sweeps.sh [OUT_DIR]     # default: /tmp/peer_sweeps
+#   bash benchmarks/peer_sweeps.sh [OUT_DIR] [alone|fine|all]   # default: /tmp/peer_sweeps, all
 #
+# alone: the peers on their own (photometric servoing, IBVS, PBVS); fine: the fine stages after
+# a network (table 4's, and the best positioners'); the two parts can run side by side.
 # Run from the repository root with the project's venv active; 1–2 hours on one loaded core.
 # `python benchmarks/peer_sweep.py --summary OUT_DIR/<name>.md` prints a table as docs/peers.md has it.
 set -euo pipefail
 out=${1:-/tmp/peer_sweeps}
+part=${2:-all}
 mkdir -p "$out"
 sweep() { local name=$1; shift; nice -n 10 python benchmarks/peer_sweep.py "$@" --trials 40 --pick > "$out/$name.md"; }
 picked() {  # the --set arguments of a sweep's pick
@@ -19,7 +22,13 @@ picked() {  # the --set arguments of a sweep's pick
   for kv in $line; do printf -- '--set\n%s\n' "${kv# }"; done
 }
 both="[constant, harmonic]"
+start() {  # what a law sweep holds fixed, for servo key prefix $1: run on, gain 1 after the rule
+  local k=$1
+  printf -- '--set\n%s\n' "$k.run_to_max_moves=true" "$k.settle_gain=1.0" "$k.settle_schedule=constant" \
+    "$k.cost_change_threshold=0.01"
+}
 
+alone() {
 # photometric servoing alone (table 3's start range)
 for scene in cylinder_head valve; do
   for v in "" _mono; do
@@ -27,45 +36,76 @@ for scene in cylinder_head valve; do
     sweep "$scene$v.law" "$e" --vary "analytic_models.$m.feature=[normalised, raw]" \
       --vary "analytic_models.$m.mu=[0.0, 0.0001, 0.0003, 0.001, 0.01]" \
       --vary "experiments.$e.servo.gain=[0.75, 1.0, 1.25]" \
-      --set experiments.$e.servo.stop_rule=cost_change --set experiments.$e.servo.settle_gain=1.0
+      --set experiments.$e.servo.stop_rule=cost_change $(start experiments.$e.servo)
     mapfile -t law < <(picked "$scene$v.law")
-    sweep "$scene$v.rule" "$e" "${law[@]}" --set experiments.$e.servo.stop_rule=cost_change \
+    sweep "$scene$v.rule" "$e" "${law[@]}" --set experiments.$e.servo.stop_rule=cost_change $(start experiments.$e.servo) \
       --vary "experiments.$e.servo.cost_change_threshold=[0.003, 0.01, 0.03]" \
       --vary "experiments.$e.servo.settle_schedule=$both" \
       --vary "experiments.$e.servo.settle_gain=[0.3, 0.5, 1.0]"
   done
 done
 
+# point IBVS and PnP PBVS on the four dots (table 1's start range)
+for e in table1_ibvs table1_pbvs; do
+  sweep "$e.law" $e --vary "experiments.$e.servo.gain=[0.75, 1.0, 1.25]" \
+    --vary "experiments.$e.servo.stop_rule=[mean_offset_change, cost_change]" $(start experiments.$e.servo)
+  mapfile -t law < <(picked "$e.law")
+  sweep "$e.rule" $e "${law[@]}" $(start experiments.$e.servo) \
+    --vary "experiments.$e.servo.settle_schedule=$both" \
+    --vary "experiments.$e.servo.settle_gain=[0.1, 0.2, 0.3, 0.5, 1.0]"
+done
+}
+
+fine() {
 # table 4's fine stage after the moments network: photometric servoing from the fine dataset's
-# reference, and point IBVS on the correlation windows
+# reference (also the cylinder head's best positioner's fine stage), and point IBVS on the
+# correlation windows
 e=table4_photometric; m=cylinder_head_fine_photometric
 sweep table4_photometric.law $e --vary "analytic_models.$m.feature=[normalised, raw]" \
   --vary "analytic_models.$m.mu=[0.0, 0.0001, 0.001, 0.01]" \
   --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
-  --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change \
-  --set two_stage_experiments.$e.fine_servo.settle_gain=1.0
+  --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change $(start two_stage_experiments.$e.fine_servo)
 mapfile -t law < <(picked table4_photometric.law)
 sweep table4_photometric.rule $e "${law[@]}" --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change \
+  $(start two_stage_experiments.$e.fine_servo) \
   --vary "two_stage_experiments.$e.fine_servo.cost_change_threshold=[0.003, 0.01, 0.03]" \
   --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
   --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.3, 0.5, 1.0]"
 e=table4_ibvs
 sweep table4_ibvs.law $e --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
   --vary "two_stage_experiments.$e.fine_servo.stop_rule=[mean_offset_change, cost_change]" \
-  --set two_stage_experiments.$e.fine_servo.run_to_max_moves=true \
-  --set two_stage_experiments.$e.fine_servo.settle_gain=1.0
+  $(start two_stage_experiments.$e.fine_servo)
 mapfile -t law < <(picked table4_ibvs.law)
-sweep table4_ibvs.rule $e "${law[@]}" --set two_stage_experiments.$e.fine_servo.run_to_max_moves=true \
+sweep table4_ibvs.rule $e "${law[@]}" $(start two_stage_experiments.$e.fine_servo) \
   --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
   --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.3, 0.5, 1.0]"
 
-# point IBVS and PnP PBVS on the four dots (table 1's start range)
-for e in table1_ibvs table1_pbvs; do
-  sweep "$e.law" $e --vary "experiments.$e.servo.gain=[0.75, 1.0, 1.25]" \
-    --vary "experiments.$e.servo.stop_rule=[mean_offset_change, cost_change]" \
-    --set experiments.$e.servo.run_to_max_moves=true --set experiments.$e.servo.settle_gain=1.0
-  mapfile -t law < <(picked "$e.law")
-  sweep "$e.rule" $e "${law[@]}" --set experiments.$e.servo.run_to_max_moves=true \
-    --vary "experiments.$e.servo.settle_schedule=$both" \
-    --vary "experiments.$e.servo.settle_gain=[0.1, 0.2, 0.3, 0.5, 1.0]"
-done
+# the valve's best positioner: photometric servoing from the fine dataset's reference after
+# the Fourier network; the four dots' best: PBVS after the points network
+e=best_valve; m=valve_fine_photometric
+sweep best_valve.law $e --vary "analytic_models.$m.feature=[normalised, raw]" \
+  --vary "analytic_models.$m.mu=[0.0, 0.0001, 0.001, 0.01]" \
+  --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
+  --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change $(start two_stage_experiments.$e.fine_servo)
+mapfile -t law < <(picked best_valve.law)
+sweep best_valve.rule $e "${law[@]}" --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change \
+  $(start two_stage_experiments.$e.fine_servo) \
+  --vary "two_stage_experiments.$e.fine_servo.cost_change_threshold=[0.003, 0.01, 0.03]" \
+  --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
+  --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.3, 0.5, 1.0]"
+e=best_points4
+sweep best_points4.law $e --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
+  --vary "two_stage_experiments.$e.fine_servo.stop_rule=[mean_offset_change, cost_change]" \
+  $(start two_stage_experiments.$e.fine_servo)
+mapfile -t law < <(picked best_points4.law)
+sweep best_points4.rule $e "${law[@]}" $(start two_stage_experiments.$e.fine_servo) \
+  --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
+  --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.1, 0.2, 0.3, 0.5, 1.0]"
+}
+
+case $part in
+  alone) alone ;;
+  fine) fine ;;
+  all) alone; fine ;;
+  *) echo "part must be alone, fine or all, got $part" >&2; exit 2 ;;
+esac

@@ -39,13 +39,13 @@ after 90 iterations; a look-and-move loop of a few tens of moves keeps one μ, c
 sweep in docs/peers.md.
 
 The law is local: from far away it settles in a minimum of the residual that is not the
-reference. Whether the image is the reference's is judged on the residual left after the
-best affine fit ``a · I* + b`` of the frame's lighting (a global gain and offset, which the
-raw law does not model: at the default lighting spread they alone leave a few grey levels RMS
-on a bright scene, over ten in the brightest captures). The model stores that residual's 99th
-percentile over simulated captures at the reference (read noise, lighting;
-``residual_q99``), and a settled trial whose residual is several times it is ``stalled``
-(:mod:`pipeline.servo.outcome`), not converged. The law's cost (``Measurement.cost``) is the
+reference. Whether the image is the reference's is judged, whatever the feature, on the
+lighting-free residual: each camera's image brought to the reference's mean and std,
+``((I − m)/σ − f*) σ*`` (a capture's global gain and offset, which the raw law does not model,
+cancel; an image with nothing in view is as far from the reference as an image can be). The
+model stores that residual's 99th percentile over simulated captures at the reference (read
+noise, lighting; ``residual_q99``), and a settled trial whose residual is several times it is
+``stalled`` (:mod:`pipeline.servo.outcome`), not converged. The law's cost (``Measurement.cost``) is the
 mean square of ``s − s*``, what the ``cost_change`` stopping rule watches; the image error
 (``image_error_rms_grey``, what the divergence check compares) is the RMS of ``I − I*``
 (raw), or of ``(f − f*) σ*``, the normalised difference in the reference's grey levels.
@@ -53,7 +53,7 @@ mean square of ``s − s*``, what the ``cost_change`` stopping rule watches; the
 
 from __future__ import annotations
 
-from typing import Any, Literal, Mapping
+from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 from pydantic import Field
@@ -257,7 +257,6 @@ class PhotometricServo:
             else:
                 self._reference_feature[c] = grey
             rows.append(l_cam @ velocity_twist_matrix(rig.camera_in_rig(c).inverse()))
-        self._reference_stack = np.concatenate([self._reference[c] for c in self.cameras])  # I*, camera order
         self.interaction_matrix = np.vstack(rows)  # L_s (N, 6) in the rig frame, per mm and rad
         self._gain_matrix = damped_gauss_newton_gain(self.interaction_matrix, self.mu)  # uniform weights
 
@@ -322,7 +321,8 @@ class PhotometricServo:
     def residual_q99(self, measurement: Measurement) -> float | None:
         if not self.reference_residual_q99:
             return None
-        residual = lighting_compensated_rms(measurement.details["grey_error"], self._reference_stack)
+        grey = measurement.details["grey"]
+        residual = lighting_free_rms([grey[c] for c in self.cameras], [self._reference[c] for c in self.cameras])
         return residual / self.reference_residual_q99
 
     def reference_marks(self, camera: str) -> list[tuple[str, Mark]]:
@@ -357,7 +357,7 @@ class PhotometricServo:
             image_error_unit="grey",
             mean_offset=float(grey_error.mean()),
             cost=float(np.mean(error**2)),
-            details={"grey_error": grey_error},
+            details={"grey": grey},
         )
 
     def pixel_weights(self, measurement: Measurement) -> np.ndarray | None:
@@ -392,45 +392,44 @@ def reference_residual_q99(
     sensor: SensorModel,
     seed: int = 0,
 ) -> float:
-    """The 99th percentile (grey levels) of the lighting-compensated RMS residual of captures at
-    the reference pose (:func:`lighting_compensated_rms`), over the pixels the law uses: what
-    the residual is where the law should end (read noise and lighting of ``sensor``;
-    ``images``: the reference images ``I*``)."""
+    """The 99th percentile (grey levels) of the lighting-free residual of captures at the
+    reference pose (:func:`lighting_free_rms`), over the pixels the law uses: what the residual
+    is where the law should end (read noise and lighting of ``sensor``; ``images``: the
+    reference images ``I*``)."""
     rng = np.random.default_rng(seed)
     pose = displacement_to_pose(np.zeros(6), rotation_center_mm)
     radiance = {c: scene.render(rig.camera, pose @ rig.camera_in_rig(c)) for c in cameras}
     h, w = rig.camera.shape
     b = border_px
-    reference = np.concatenate([images[c][b : h - b, b : w - b].astype(np.float64).ravel() for c in cameras])
+    reference = [images[c][b : h - b, b : w - b].astype(np.float64).ravel() for c in cameras]
     rms = []
     for _ in range(REFERENCE_CAPTURES):
         lighting = sensor.draw_lighting(rng)
-        e = (
-            np.concatenate(
-                [
-                    sensor.expose(radiance[c], lighting, rng)[b : h - b, b : w - b].astype(np.float64).ravel()
-                    for c in cameras
-                ]
-            )
-            - reference
-        )
-        rms.append(lighting_compensated_rms(e, reference))
+        current = [
+            sensor.expose(radiance[c], lighting, rng)[b : h - b, b : w - b].astype(np.float64).ravel() for c in cameras
+        ]
+        rms.append(lighting_free_rms(current, reference))
     return round(float(np.quantile(rms, 0.99)), 6)
 
 
-def lighting_compensated_rms(error: np.ndarray, reference: np.ndarray) -> float:
-    """RMS (grey levels) of ``error = I − I*`` (N,) after the least-squares fit ``a · I* + b``
-    of it (``reference``: I* (N,)): what a global lighting gain and offset do not explain.
+def lighting_free_rms(current: Sequence[np.ndarray], reference: Sequence[np.ndarray]) -> float:
+    """RMS (grey levels) over every camera's pixels of ``((I − m)/σ − (I* − m*)/σ*) · σ*``:
+    each current image ``I`` (N,) brought to its reference's ``I*`` (N,) mean and std, so that a
+    capture's global lighting gain and offset leave it alone. A flat image (nothing in view)
+    counts as zero everywhere after normalising: its residual is σ*, as far as an image can be.
 
-    The fit's residual is that of ``e − ē`` on ``r − r̄`` (the offset takes the means), whose
-    sum of squares is ``Σe_c² − (Σe_c r_c)² / Σr_c²``: five dot products and no temporary
-    arrays (it is judged at every image)."""
-    e = np.asarray(error, dtype=np.float64)
-    r = np.asarray(reference, dtype=np.float64)
-    n = e.size
-    e_mean, r_mean = float(e.sum()) / n, float(r.sum()) / n
-    ee = float(e @ e) - n * e_mean**2
-    er = float(e @ r) - n * e_mean * r_mean
-    rr = float(r @ r) - n * r_mean**2
-    sse = ee - er * er / rr if rr > 0 else ee
-    return float(np.sqrt(max(sse, 0.0) / n))
+    (A least-squares fit ``a I* + b`` of the difference would let the gain go to zero and call
+    a flat image the reference's.)"""
+    total, count = 0.0, 0
+    for i, r in zip(current, reference):
+        i = np.asarray(i, dtype=np.float64)
+        r = np.asarray(r, dtype=np.float64)
+        r_c = r - r.mean()
+        std_r = float(np.sqrt(np.mean(r_c**2)))
+        i_c = i - i.mean()
+        std_i = float(np.sqrt(np.mean(i_c**2)))
+        f = i_c / std_i if std_i > MIN_STD_GREY else np.zeros_like(i_c)
+        d = f * std_r - r_c
+        total += float(d @ d)
+        count += d.size
+    return float(np.sqrt(total / count))

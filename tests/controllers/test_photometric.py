@@ -239,7 +239,7 @@ def test_the_residual_at_the_reference_is_the_sensors_and_a_far_settle_is_stalle
     assert np.sqrt(sigma**2 + 1 / 12) * 0.98 < q99 < np.sqrt(sigma**2 + 1 / 12) * 1.1
     # a global lighting gain and offset leave it alone: the law's residual is judged without them
     lit = reference_residual_q99(TexturedPlane(), the_rig, images, ["left"], 10, 550.0, SensorModel(sigma, 0.05, 5.0))
-    assert lit == pytest.approx(q99, rel=0.05)
+    assert lit == pytest.approx(q99, rel=0.1)  # but for the brightest captures' clipped pixels
     servo = PhotometricServo(images, the_rig, depth_maps(the_rig))
     servo.reference_residual_q99 = q99
     robot = plane_robot(the_rig)
@@ -249,6 +249,11 @@ def test_the_residual_at_the_reference_is_the_sensors_and_a_far_settle_is_stalle
     noisy = SimRobot(TexturedPlane(), the_rig, SensorModel(sigma, 0.05, 5.0), 0.0, 0.0, seed=3)
     near = servo.measure(noisy.capture())  # at the reference, under other lighting
     assert servo.residual_q99(near) < 1.2
+    # an image with nothing in view is no reference (a free lighting gain would fit it exactly)
+    raw = PhotometricServo(images, the_rig, depth_maps(the_rig), feature="raw")
+    raw.reference_residual_q99 = q99
+    flat = StereoFrame(images={"left": np.full_like(images["left"], 200)}, stamp_ns=0)
+    assert raw.residual_q99(raw.measure(flat)) > 3.0
     cfg = ServoConfig()
     assert outcome.settled_outcome(cfg, None, "r", None, servo.residual_q99(far))[0] == outcome.STALLED
     assert outcome.settled_outcome(cfg, None, "r", None, servo.residual_q99(near))[0] == outcome.CONVERGED
