@@ -19,8 +19,8 @@ from pipeline.settings import Section
 class ArrivalConfig(Section):
     """``arrival``: the box about the reference a trial's true final pose must be in (mm, deg, per axis)."""
 
-    translation_mm: float = Field(1.0, gt=0)
-    rotation_deg: float = Field(0.2, gt=0)
+    translation_mm: float = Field(1.0, gt=0, le=1000)
+    rotation_deg: float = Field(0.2, gt=0, le=180)
 
 
 def arrived(displacements: np.ndarray, cfg: ArrivalConfig) -> np.ndarray:

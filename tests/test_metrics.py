@@ -68,7 +68,7 @@ def test_a_run_replayed_at_a_smaller_budget_is_the_run_made_with_it(tmp_path):
     from controllers_helpers import noise_free_robot, points4_scene, rig
 
     from pipeline.camera import SensorModel
-    from pipeline.controllers import PointIBVS
+    from pipeline.controllers.ibvs import PointIBVS
     from pipeline.metrics import stopped_at
     from pipeline.robots.sim import SimRobot
     from pipeline.servo.loop import place_robot, run_trial, step_row

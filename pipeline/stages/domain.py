@@ -54,8 +54,8 @@ def _with_starts(
         update[last] = getattr(exp, last).model_copy(update={"max_moves": max_moves})
     exp = exp.model_copy(update=update)
     if experiment in params.two_stage_experiments:
-        return params.model_copy(update={"two_stage_experiments": {**params.two_stage_experiments, experiment: exp}})
-    return params.model_copy(update={"experiments": {**params.experiments, experiment: exp}})
+        return params.replace(two_stage_experiments={**params.two_stage_experiments, experiment: exp})
+    return params.replace(experiments={**params.experiments, experiment: exp})
 
 
 def _figures(stats: dict[str, Any]) -> dict[str, Any]:

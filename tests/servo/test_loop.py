@@ -5,9 +5,9 @@ import pytest
 from conftest import tiny_params_dict
 
 from pipeline.config import parse_params
-from pipeline.controllers import NeuralPositioner
+from pipeline.controllers.neural import NeuralPositioner
 from pipeline.model import PoseRegressor
-from pipeline.robots import robot_from_params
+from pipeline.robots.backends import robot_from_params
 from pipeline.servo.loop import place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
 
@@ -211,7 +211,7 @@ def test_hand_over_settled_lets_the_fine_stage_take_over_where_the_coarse_one_ex
     """``hand_over: converged`` ends the trial where the coarse stage settled off its data;
     ``settled`` hands over there, and the fine stage's own checks judge the end."""
     from pipeline.camera import StereoRig
-    from pipeline.controllers import PointIBVS
+    from pipeline.controllers.ibvs import PointIBVS
     from pipeline.scenes import build_scene
     from pipeline.servo.loop import run_stages
 
