@@ -254,6 +254,7 @@ stages:
     deps:
       - data/features/points4
       - data/features/valve
+      - data/features/valve_fine
       - data/features/cylinder_head
       - data/features/cylinder_head_fine
       - pipeline/__init__.py
@@ -272,8 +273,10 @@ stages:
       - pipeline/controllers/point_features.py
       - pipeline/controllers/reference.py
       - pipeline/controllers/twist.py
+      - pipeline/controllers/window_features.py
       - pipeline/dataset.py
       - pipeline/descriptors/__init__.py
+      - pipeline/descriptors/correlation.py
       - pipeline/descriptors/points.py
       - pipeline/errors.py
       - pipeline/files.py
@@ -302,6 +305,7 @@ stages:
       - pipeline/stages/build.py
     params:
       - descriptors.points
+      - descriptors.correlation
       - sensor
       - analytic_models
     outs:
@@ -319,6 +323,10 @@ stages:
       - data/models/cylinder_head_photometric_mono.json
       - data/models/cylinder_head_fine_photometric.safetensors
       - data/models/cylinder_head_fine_photometric.json
+      - data/models/valve_fine_photometric.safetensors
+      - data/models/valve_fine_photometric.json
+      - data/models/cylinder_head_fine_ibvs.safetensors
+      - data/models/cylinder_head_fine_ibvs.json
 
   evaluate:
     foreach: ${experiments}
@@ -329,6 +337,7 @@ stages:
         - "data/models/${item.model}.json"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -377,6 +386,7 @@ stages:
         - robot
         - descriptors
         - servo
+        - arrival
         - scenes.${item.scene}
         - perturbations.${item.perturbation}
         - experiments.${key}
@@ -398,6 +408,7 @@ stages:
         - "data/models/${item.fine_model}.json"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -446,6 +457,7 @@ stages:
         - robot
         - descriptors
         - servo
+        - arrival
         - scenes.${item.scene}
         - perturbations.${item.perturbation}
         - two_stage_experiments.${key}
@@ -467,6 +479,7 @@ stages:
         - data/models
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -573,6 +586,7 @@ stages:
       - data/models
       - pipeline/__init__.py
       - pipeline/__main__.py
+      - pipeline/arrival.py
       - pipeline/boundary.py
       - pipeline/camera.py
       - pipeline/cli.py
@@ -614,6 +628,7 @@ stages:
       - robot
       - descriptors
       - servo
+      - arrival
       - scenes
       - perturbations
       - experiments
@@ -627,6 +642,7 @@ stages:
     deps:
       - data/metrics/evaluate
       - data/metrics/bounds
+      - data/metrics/domain
       - pipeline/__init__.py
       - pipeline/__main__.py
       - pipeline/boundary.py
@@ -660,6 +676,7 @@ stages:
       - bounds
       - experiments
       - two_stage_experiments
+      - convergence_domains
     outs:
       # persist: DVC does not empty data/tables before the stage runs, so that
       # data/tables/ablations.md (python -m pipeline ablations; in .dvcignore) survives it.

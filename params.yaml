@@ -463,40 +463,64 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     cameras: [left]
     interaction: desired     # L̂ at the desired features and depths (or current, mean)
     current_depth: pnp       # for interaction current or mean: depths from PnP (or triangulation)
+    points: dots             # the scene's dots (or correlation: the correlation descriptor's windows)
+  valve_fine_photometric:    # best_valve's fine stage, from the valve's fine dataset's reference
+    controller: photometric
+    feature: normalised
+    dataset: valve_fine
+    cameras: [left, right]
+    mu: 0.001                # the sweep's (docs/peers.md)
+    border_px: 10
+  cylinder_head_fine_ibvs:   # table4's fine stage as point IBVS: the correlation windows' matches, depths from the reference
+    controller: ibvs
+    dataset: cylinder_head_fine  # its reference frame and correlation reference state: the correlation network's
+    cameras: [left, right]
+    interaction: desired     # the windows have no 3-D layout: L̂ at the desired features and depths only
+    current_depth: pnp       # (unused with interaction desired)
+    points: correlation
   points4_pbvs:
     controller: pbvs
     dataset: points4
     cameras: [left]
   valve_photometric:         # table3's peer: photometric servoing (Collewet & Marchand), stereo
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: valve           # its reference images, and the scene's depth at every reference pixel
     cameras: [left, right]
-    mu: 0.01                 # Levenberg–Marquardt damping (ViSP's example)
+    mu: 0.001                # Levenberg–Marquardt damping, chosen by the sweep of docs/peers.md (ViSP's example: 0.01)
     border_px: 10            # pixels left out at the image edge (ViSP's default)
   valve_photometric_mono:
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: valve
     cameras: [left]
-    mu: 0.01
+    mu: 0.001                # the sweep's
     border_px: 10
   cylinder_head_photometric:
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head
     cameras: [left, right]
-    mu: 0.01
+    mu: 0.0003               # chosen by the sweep of docs/peers.md (ViSP's example: 0.01)
     border_px: 10
   cylinder_head_photometric_mono:
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head
     cameras: [left]
-    mu: 0.01
+    mu: 0.0001               # the sweep's
     border_px: 10
   cylinder_head_fine_photometric:  # table4_photometric's fine stage, from the fine dataset's reference
     controller: photometric
+    feature: normalised      # each image at zero mean, unit std (raw: the grey levels)
     dataset: cylinder_head_fine
     cameras: [left, right]
-    mu: 0.01
+    mu: 0.0001               # the sweep's
     border_px: 10
+
+arrival:                     # a trial "arrived" when its true final pose is within this of the reference, every axis
+  translation_mm: 1.0
+  rotation_deg: 0.2
 
 servo:                       # every experiment's servo defaults; an experiment's own servo overrides keys
   gain: 1.0                  # the move corrects this fraction of the estimate (the paper: 1)
@@ -504,6 +528,7 @@ servo:                       # every experiment's servo defaults; an experiment'
   max_moves: 50
   stop_rule: mean_offset_change  # or max_moves: no rule, every trial makes max_moves
   stop_threshold: 0.001      # px: the paper's rule on the change of the mean image offset
+  cost_change_threshold: 0.01  # stop_rule cost_change: the law's cost fell by less than this of itself
   stall_moves: 1             # also settled once that change stops decreasing (0: the paper's rule alone)
   run_to_max_moves: false    # true: the rule only marks when a trial settled; it goes on to max_moves
   settle_gain: 1.0           # the gain of the moves after the rule fired (run_to_max_moves)
@@ -594,7 +619,14 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 3
     perturbation: unperturbed
-    servo: {}
+    servo:                   # chosen by the sweep of docs/peers.md on calibration starts (seed 1003)
+      gain: 1.0
+      max_moves: 30
+      stop_rule: cost_change # the law's own cost: the mean square of the dots' pixel offsets
+      cost_change_threshold: 0.01
+      run_to_max_moves: true # then average the estimates: the j-th move after settling at 0.5 / (j + 1)
+      settle_gain: 0.5
+      settle_schedule: harmonic
   table1_pbvs:               # and with PnP PBVS
     model: points4_pbvs
     scene: points4
@@ -603,8 +635,15 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 3
     perturbation: unperturbed
-    servo: {}
-  table3_valve_photometric:  # table3_valve's trials (same seed, starts, robot, servo) with photometric servoing
+    servo:                   # the same sweep's pick for PBVS
+      gain: 1.0
+      max_moves: 30
+      stop_rule: cost_change # the law's own cost: the mean square of the dots' pixel offsets
+      cost_change_threshold: 0.01
+      run_to_max_moves: true # then average the estimates: the j-th move after settling at 0.5 / (j + 1)
+      settle_gain: 0.5
+      settle_schedule: harmonic
+  table3_valve_photometric:  # table3_valve's trials (same seed, starts, robot) with photometric servoing
     model: valve_photometric
     scene: valve
     paper_table: null
@@ -612,8 +651,11 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     perturbation: unperturbed
-    servo:
-      max_moves: 10
+    servo:                   # the sweep's (seed 1010)
+      gain: 1.25
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.03
       run_to_max_moves: true
       settle_gain: 0.5
   table3_valve_photometric_mono:
@@ -624,10 +666,13 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 10
     perturbation: unperturbed
-    servo:
-      max_moves: 10
+    servo:                   # the sweep's (seed 1010)
+      gain: 1.25
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
       run_to_max_moves: true
-      settle_gain: 0.5
+      settle_gain: 1.0
   table3_cylinder_head_photometric:  # table3_cylinder_head's trials with photometric servoing
     model: cylinder_head_photometric
     scene: cylinder_head
@@ -636,10 +681,14 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     perturbation: unperturbed
-    servo:
-      max_moves: 10
-      run_to_max_moves: true
-      settle_gain: 0.5
+    servo:                   # chosen by the sweep of docs/peers.md on calibration starts (seed 1011)
+      gain: 1.25
+      max_moves: 30          # a first-order law needs more than the paper's 10
+      stop_rule: cost_change # the mean grey offset is the capture's lighting
+      cost_change_threshold: 0.01
+      run_to_max_moves: true # then average: the j-th move after settling at 1 / (j + 1)
+      settle_gain: 1.0
+      settle_schedule: harmonic
   table3_cylinder_head_photometric_mono:
     model: cylinder_head_photometric_mono
     scene: cylinder_head
@@ -648,15 +697,19 @@ experiments:                 # evaluate@<experiment> → data/trials, data/metri
     trials: 100
     seed: 11
     perturbation: unperturbed
-    servo:
-      max_moves: 10
+    servo:                   # the sweep's (seed 1011)
+      gain: 1.0
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
       run_to_max_moves: true
-      settle_gain: 0.5
+      settle_gain: 0.3
 
 two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, then fine (section 5)
   table4:
     model: cylinder_head_moments       # coarse stage, from the table3 ranges
     fine_model: cylinder_head_correlation
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: cylinder_head
     paper_table: table4
     ratios: [1]
@@ -672,6 +725,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table4_photometric:        # table4's trials, with photometric servoing as the fine stage
     model: cylinder_head_moments
     fine_model: cylinder_head_fine_photometric
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: cylinder_head
     paper_table: null
     ratios: [1]
@@ -680,13 +734,91 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
     perturbation: unperturbed
     servo:
       max_moves: 10
-    fine_servo:
+    fine_servo:              # table4's 10 moves; the rest the sweep's (seed 1012)
+      gain: 0.75
+      max_moves: 10
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
+      run_to_max_moves: true
+      settle_gain: 0.3
+  table4_ibvs:               # table4's trials, with point IBVS on the correlation windows as the fine stage
+    model: cylinder_head_moments
+    fine_model: cylinder_head_fine_ibvs
+    hand_over: converged
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 12
+    perturbation: unperturbed
+    servo:
+      max_moves: 10
+    fine_servo:              # table4's 10 moves; the rest the sweep's (seed 1012)
+      gain: 1.0
       max_moves: 10
       run_to_max_moves: true
+      settle_gain: 0.3
+  best_cylinder_head:        # the moments network's wide convergence, then normalised photometric servoing's precision
+    model: cylinder_head_moments
+    fine_model: cylinder_head_fine_photometric  # table4_photometric's fine stage
+    hand_over: settled       # wherever the network settles, even off its data: the photometric law's checks judge the end
+    scene: cylinder_head
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 11                 # table3_cylinder_head's trials
+    perturbation: unperturbed
+    servo:
+      max_moves: 10
+    fine_servo:              # table4_photometric's fine stage (its sweep), allowed 30 moves
+      gain: 0.75
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.01
+      run_to_max_moves: true
+      settle_gain: 0.3
+  best_valve:                # table2's Fourier network's wide convergence, then normalised photometric servoing
+    model: valve_fourier
+    fine_model: valve_fine_photometric
+    hand_over: settled
+    scene: valve
+    paper_table: null
+    ratios: [1]
+    trials: 100
+    seed: 10                 # table3_valve's trials
+    perturbation: unperturbed
+    servo:
+      max_moves: 10
+    fine_servo:              # its own sweep's (docs/peers.md)
+      gain: 1.25
+      max_moves: 30
+      stop_rule: cost_change
+      cost_change_threshold: 0.03
+      run_to_max_moves: true
       settle_gain: 0.5
+  best_points4:              # table1's network, then PnP PBVS averaging its estimates (the peers' sweep)
+    model: points4_points
+    fine_model: points4_pbvs
+    hand_over: settled
+    scene: points4
+    paper_table: null
+    ratios: [1, 2, 3]
+    trials: 100
+    seed: 3                  # table1's trials
+    perturbation: unperturbed
+    servo: {}
+    fine_servo:              # the PBVS peer's settings
+      gain: 1.0
+      max_moves: 30
+      stop_rule: cost_change # the law's own cost: the mean square of the dots' pixel offsets
+      cost_change_threshold: 0.01
+      run_to_max_moves: true # then average the estimates: the j-th move after settling at 0.5 / (j + 1)
+      settle_gain: 0.5
+      settle_schedule: harmonic
   table2_refined:            # sections 4.8 and 6: table2's network, then the same descriptor's fine network
     model: valve_fourier
     fine_model: valve_fourier_fine
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: valve
     paper_table: table2
     ratios: [1]
@@ -703,6 +835,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table3_valve_refined:
     model: valve_moments
     fine_model: valve_moments_fine
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: valve
     paper_table: table3
     ratios: [1]
@@ -719,6 +852,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
   table3_cylinder_head_refined:
     model: cylinder_head_moments
     fine_model: cylinder_head_moments_hi_fine
+    hand_over: converged     # the fine stage takes over where the coarse one converged
     scene: cylinder_head
     paper_table: table3
     ratios: [1]
@@ -734,17 +868,29 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       settle_schedule: harmonic
 
 convergence_domains:         # the domain stage → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
-  points4:                   # the network against point IBVS and PnP PBVS, from the same starts
-    experiments: [table1, table1_ibvs, table1_pbvs]
+  points4:                   # the network, point IBVS, PnP PBVS and the network then PBVS, from the same starts
+    experiments: [table1, table1_ibvs, table1_pbvs, best_points4]
     ratios: [1, 2, 3, 4, 5]
-    trials: 40
+    trials: 60
     seed: 21
-  cylinder_head:             # moments, the two-stage table4, and photometric servoing (stereo, mono)
-    experiments: [table3_cylinder_head, table4, table3_cylinder_head_photometric,
-                  table3_cylinder_head_photometric_mono]
+    budgets: [10, 20, 30]    # every controller's last stage allowed 30 moves; figures after 10, 20, 30 and at convergence
+    best: best_points4       # the candidate best positioner, held against every single-law peer (report)
+  valve:                     # the valve's networks, photometric servoing (stereo, mono), the Fourier network then photometric
+    experiments: [table2, table3_valve, table2_refined, table3_valve_photometric, table3_valve_photometric_mono,
+                  best_valve]
     ratios: [1, 2, 3, 4, 5]
-    trials: 40
+    trials: 60
+    seed: 23
+    budgets: [10, 20, 30]
+    best: best_valve
+  cylinder_head:             # moments, the two-stage ones (correlation, photometric, IBVS fine stages), photometric alone
+    experiments: [table3_cylinder_head, table4, table4_photometric, table4_ibvs, table3_cylinder_head_photometric,
+                  table3_cylinder_head_photometric_mono, best_cylinder_head]
+    ratios: [1, 2, 3, 4, 5]
+    trials: 60
     seed: 22
+    budgets: [10, 20, 30]
+    best: best_cylinder_head
 
 bounds:                      # the bounds stage → data/metrics/bounds/<name>.json (pipeline/bounds.py)
   points4:                   # Cramér–Rao bound of one capture at the reference, and the robot's floor

@@ -33,7 +33,7 @@ LOOKUPS: dict[str, dict[str, tuple[str, ...]]] = {
     "train": {"models": ()},
     "build": {
         "sensor": (),
-        "descriptors": ("points",),
+        "descriptors": ("points", "correlation"),
         "scenes": ("*",),
         "controllers": ("ibvs", "pbvs", "photometric"),
     },
@@ -41,6 +41,7 @@ LOOKUPS: dict[str, dict[str, tuple[str, ...]]] = {
         "camera": (),
         "sensor": (),
         "robot": (),
+        "arrival": (),
         "perturbations": (),
         "models": (),
         "scenes": ("*",),
