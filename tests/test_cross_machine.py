@@ -89,7 +89,7 @@ from pipeline.config import load_params, parse_params
 from pipeline.stages.acquire import acquire
 from pipeline.stages.featurize import descriptor_table, featurize
 from pipeline.stages.train import train
-from pipeline.recording import read_recording
+from pipeline.recording.reader import read_recording
 
 out = {}
 fixtures = Path(sys.argv[1]) / "recordings" / "fixtures"
