@@ -86,7 +86,6 @@ def _sentences(markdown: str) -> list[str]:
     return [p for p in (s.strip(" -*") for s in parts) if len(p.split()) >= 3]
 
 
-@pytest.mark.xfail(reason="the lead rewrites README.md last (issue 32, item 5)", strict=False)
 def test_the_readme_reads_in_five_minutes():
     readme = (ROOT / "README.md").read_text()
     lengths = [len(s.split()) for s in _sentences(readme)]

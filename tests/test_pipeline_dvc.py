@@ -137,9 +137,15 @@ def _check_imports_against_deps(project, imported: dict[str, set[str]]) -> None:
     finally:
         repo.close()
     assert set(imported) == set(deps), "every stage ran, with its imports noted"
+    # cli._records_environment imports these once a stage's outputs are written, to note the
+    # environment it ran in beside the metrics: no output depends on them (pipeline/fingerprint.py)
+    from imports import closure
+
+    after_outputs = closure({"pipeline.fingerprint"})
     for stage, modules in imported.items():
         family = stage.split("@")[0]
         cmd = stage_deps.spec(family)["cmd"]
+        modules = modules - (after_outputs - stage_deps.stage_modules(family, cmd))
         # the notes are complete (python -m runs __main__ without importing it)
         assert stage_deps.entry_modules(cmd) - {"pipeline.__main__"} <= modules, (stage, sorted(modules))
         files = {stage_deps.module_path(m) for m in modules}
