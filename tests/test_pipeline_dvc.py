@@ -114,6 +114,7 @@ def test_dvc_repro_builds_everything_then_nothing(project):
     files = next(iter(metrics.values()))["data"]
     assert set(files["data/metrics/summary/table1/r1.json"]["data"]) == {
         "converged",
+        "arrived",
         "no_start",
         "T_rms_mm",
         "R_rms_deg",
@@ -163,7 +164,15 @@ def test_editing_a_model_param_reruns_only_what_depends_on_it(project):
     # the convergence domains and the tracking experiments depend on every model file (dvc.yaml
     # cannot list an entry's own)
     tracking = {f"track@{e}" for e in params["tracking_experiments"]}
-    assert ran_stages(out) == {"train@points4_points", "evaluate@table1", "report", "domain", *tracking}
+    # best_points4 starts with the points network
+    assert ran_stages(out) == {
+        "train@points4_points",
+        "evaluate@table1",
+        "evaluate_two_stage@best_points4",
+        "report",
+        "domain",
+        *tracking,
+    }
     meta = json.loads((project / "data/models/points4_points.json").read_text())
     assert meta["architecture"]["hidden"] == [20]
 
