@@ -372,6 +372,8 @@ stages:
         - pipeline/settings.py
         - pipeline/stages/__init__.py
         - pipeline/stages/evaluate.py
+        - pipeline/stages/positioners.py
+        - pipeline/stages/setups.py
         - pipeline/trials.py
         - pipeline/viz/__init__.py
         - pipeline/viz/glyphs.py
@@ -443,6 +445,8 @@ stages:
         - pipeline/settings.py
         - pipeline/stages/__init__.py
         - pipeline/stages/evaluate.py
+        - pipeline/stages/positioners.py
+        - pipeline/stages/setups.py
         - pipeline/trials.py
         - pipeline/viz/__init__.py
         - pipeline/viz/glyphs.py
@@ -508,6 +512,7 @@ stages:
         - pipeline/servo
         - pipeline/settings.py
         - pipeline/stages/__init__.py
+        - pipeline/stages/positioners.py
         - pipeline/stages/track.py
         - pipeline/tracking
         - pipeline/viz
@@ -621,6 +626,8 @@ stages:
       - pipeline/settings.py
       - pipeline/stages/__init__.py
       - pipeline/stages/domain.py
+      - pipeline/stages/positioners.py
+      - pipeline/stages/setups.py
       - pipeline/trials.py
     params:
       - camera

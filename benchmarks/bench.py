@@ -70,8 +70,9 @@ from pipeline.controllers.neural import NeuralPositioner  # noqa: E402
 from pipeline.descriptors.moments import PREWITT_X, PREWITT_Y  # noqa: E402
 from pipeline.geometry import displacement_to_pose, pose_to_displacement, servo_move  # noqa: E402
 from pipeline.model import Network, PoseRegressor, nearest_distances  # noqa: E402
-from pipeline.robots.backends import robot_from_params  # noqa: E402
+from pipeline.robots.backends import RobotSettings, build_robot  # noqa: E402
 from pipeline.scenes import build_scene  # noqa: E402
+from pipeline.stages.setups import experiment_setup  # noqa: E402
 from pipeline.training import build_mlp, layer_weights  # noqa: E402
 from pipeline.viz.trials import TrialRecorder  # noqa: E402
 
@@ -169,7 +170,9 @@ def stereo_positioner(params, model: str) -> tuple[NeuralPositioner, object]:
     cfg = params.models[model]
     ds = params.datasets[cfg.dataset]
     desc = params.descriptor(cfg.descriptor)
-    robot = robot_from_params(params, ds.scene, seed=0)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 0, scene_settings=params.scene(ds.scene)
+    )
     ref = robot.capture()
     states = {c: desc.reference(ref.images[c]) for c in cfg.cameras}
     values = {c: desc.compute(ref.images[c], states[c]) for c in cfg.cameras}
@@ -295,7 +298,9 @@ def main() -> None:
         return pose_to_displacement(truth, center), servo_move(estimate, center, 1.0)
 
     row("pose_algebra_move", "servo loop pose algebra per move (truth, move command)", pose_algebra_move)
-    sim = robot_from_params(params, "cylinder_head", seed=0)
+    sim = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 0, scene_settings=params.scene("cylinder_head")
+    )
     motion = servo_move(estimate, center, 1.0)
     back = motion.inverse()
 
@@ -311,7 +316,7 @@ def main() -> None:
         keys = (f"trial_{experiment}", f"trial_recorded_{experiment}")
         if args.only is not None and not any(args.only in k for k in keys):
             continue
-        s = runner.setup(params, experiment)
+        s = experiment_setup(params, experiment)
         start = runner.starts(s)[0]
         with tempfile.TemporaryDirectory() as parts:
             recorder = TrialRecorder.in_worker(Path(parts), experiment, [m.controller for m in s.models], s.rig)
@@ -328,7 +333,9 @@ def main() -> None:
     pose = displacement_to_pose(POSE, 750.0)
     for scene_name in params.scenes:
         scene = build_scene(params.scene(scene_name))
-        robot = robot_from_params(params, scene_name, seed=0)
+        robot = build_robot(
+            RobotSettings(params.robot, params.camera, params.sensor), 0, scene_settings=params.scene(scene_name)
+        )
         scene_pose = displacement_to_pose(POSE, 750.0 if scene_name == "points4" else 550.0)
         row(
             f"render_{scene_name}_stereo",
@@ -340,7 +347,9 @@ def main() -> None:
 
     # -- descriptors, networks, the extrapolation check ---------------------------------------------
     for dataset, ds in params.datasets.items():
-        robot = robot_from_params(params, ds.scene, seed=0)
+        robot = build_robot(
+            RobotSettings(params.robot, params.camera, params.sensor), 0, scene_settings=params.scene(ds.scene)
+        )
         ref = robot.capture().images["left"]
         robot.move_relative(pose)
         img = robot.capture().images["left"]

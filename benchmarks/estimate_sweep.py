@@ -26,12 +26,13 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pipeline.ablations.definitions import apply_overrides, parse_override  # noqa: E402
+from pipeline.camera import StereoRig  # noqa: E402
 from pipeline.config import parse_params  # noqa: E402
 from pipeline.geometry import AXES  # noqa: E402
 from pipeline.perturbations.scene import scene_for  # noqa: E402
-from pipeline.robots.backends import robot_from_params  # noqa: E402
-from pipeline.runner import setup  # noqa: E402
+from pipeline.robots.backends import RobotSettings, build_robot  # noqa: E402
 from pipeline.servo.loop import place_robot  # noqa: E402
+from pipeline.stages.setups import experiment_setup  # noqa: E402
 
 
 def sweep(
@@ -40,14 +41,24 @@ def sweep(
     """The poses along ``axis`` and the mean estimate (poses, 6) at each."""
     data = yaml.safe_load(Path("params.yaml").read_text())
     params = parse_params(data)
-    s = setup(params, experiment)  # the trained models, checked against params
+    s = experiment_setup(params, experiment)  # the trained models, checked against params
     try:  # the same `-S` syntax and checks as ablations.yaml's variants
         changed = apply_overrides(data, [parse_override(a) for a in assignments])
     except ValueError as err:
         raise SystemExit(f"--set: {err}") from None
     images = parse_params(changed) if assignments else params
     exp = images.experiment(experiment)
-    scene = scene_for(images, exp.scene, exp.perturbation, f"experiments.{experiment}") if assignments else s.scene
+    scene = (
+        scene_for(
+            images.scene(exp.scene),
+            exp.perturbation,
+            images.perturbation(exp.perturbation),
+            StereoRig.from_config(images.camera),
+            f"experiments.{experiment}",
+        )
+        if assignments
+        else s.scene
+    )
     positioner, center = s.models[0].controller, s.center_mm
     j = AXES.index(axis)
     values = np.linspace(-span, span, poses)
@@ -55,7 +66,7 @@ def sweep(
     for k, value in enumerate(values):
         d = np.zeros(6)
         d[j] = value
-        robot = robot_from_params(images, exp.scene, seed=k, scene=scene)
+        robot = build_robot(RobotSettings(images.robot, images.camera, images.sensor), k, scene)
         place_robot(robot, d, center)
         means.append(
             np.mean(

@@ -48,6 +48,7 @@ from pipeline.controllers.reference import load_controller_files  # noqa: E402
 from pipeline.geometry import AXES  # noqa: E402
 from pipeline.metrics import stopped_at, summarise_trials  # noqa: E402
 from pipeline.stages.domain import _with_starts  # noqa: E402
+from pipeline.stages.setups import experiment_setup  # noqa: E402
 
 # law options a peer's model file does not depend on: the sweep rebuilds the peer in memory
 IN_MEMORY = {"photometric": {"mu", "feature"}, "ibvs": {"interaction", "current_depth"}, "pbvs": set()}
@@ -160,7 +161,9 @@ def run_point(
     for key, value in rest.items():
         set_key(changed, key, value)
     params = parse_params(changed)
-    s = with_laws(runner.setup(_with_starts(params, experiment, ratios, trials, seed, max(budgets)), experiment), laws)
+    s = with_laws(
+        experiment_setup(_with_starts(params, experiment, ratios, trials, seed, max(budgets)), experiment), laws
+    )
     timing = Timing()
     rows: list[dict] = []
     t0 = time.perf_counter()

@@ -300,7 +300,7 @@ def acquisition_rrd(
 
     p = read_params(params)
     with stage_lock(f"acquisition-rrd@{dataset}"):
-        written = write_acquisition_rrd(p, dataset, out)
+        written = write_acquisition_rrd(p.camera, dataset, out)
     typer.echo(f"wrote {written}")
 
 

@@ -22,8 +22,9 @@ from pipeline.errors import PipelineError
 from pipeline.files import Named, interpreting, read_json
 from pipeline.io import write_bytes
 from pipeline.marks import Circles, Crosses, Dots, Polyline
-from pipeline.robots.backends import robot_from_params
+from pipeline.robots.backends import build_robot
 from pipeline.servo.loop import place_robot, run_stages
+from pipeline.stages.setups import experiment_setup
 
 OUT_DIR = images.IMAGES_DIR
 SCALE = 2
@@ -66,10 +67,10 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
     """Reference / initial / final images (rows: cameras) of the experiment's first trial, BGR."""
     exp = params.experiment(experiment)
     fine_model = getattr(exp, "fine_model", None)
-    s = runner.setup(params, experiment)
+    s = experiment_setup(params, experiment)
     loaded, positioners = s.models, [m.controller for m in s.models]
     first_trial = runner.starts(s)[0]
-    robot = robot_from_params(params, exp.scene, seed=first_trial.robot_seed, scene=s.scene)
+    robot = build_robot(s.robot, first_trial.robot_seed, s.scene)
     place_robot(robot, first_trial.displacement, s.center_mm)
     result = run_stages(robot, positioners, s.configs, s.center_mm, hand_over=s.hand_over)
     pos = positioners[-1]  # a two-stage trial shows its fine stage, from hand-over to the end

@@ -11,77 +11,49 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from pipeline.arrival import arrived
 from pipeline.camera import StereoRig
-from pipeline.controllers.loading import LoadedModel, load_positioner
-from pipeline.errors import ModelError, ParamsError, RobotError
+from pipeline.controllers.loading import LoadedModel
+from pipeline.errors import RobotError
 from pipeline.parallel import process_pool
-from pipeline.perturbations.scene import pushed_starts, scene_for
-from pipeline.robots.backends import robot_from_params
+from pipeline.perturbations.scene import pushed_starts
+from pipeline.robots.backends import RobotSettings, build_robot
 from pipeline.servo.loop import place_robot, run_stages, step_row
 from pipeline.trials import TrialStart, ratio_key, trial_starts
+
+if TYPE_CHECKING:
+    from pipeline.arrival import ArrivalConfig
+    from pipeline.config import ExperimentConfig
+    from pipeline.perturbations import PerturbationConfig
+    from pipeline.servo.settings import ServoConfig
 
 
 @dataclass
 class Setup:
-    """What every trial of an experiment shares (built once per process)."""
+    """What every trial of an experiment shares (built once per process, by
+    :func:`pipeline.stages.setups.experiment_setup` from params)."""
 
-    params: Any
     experiment: str
+    config: ExperimentConfig  # experiments.<name> or two_stage_experiments.<name>
     models: list[LoadedModel]
-    configs: list[Any]
+    configs: list[ServoConfig]  # each stage's servo settings
     scene: Any  # the simulator's scene, built once (None for a plugin robot)
     rig: StereoRig
     scene_points_mm: np.ndarray | None
+    robot: RobotSettings
+    arrival: ArrivalConfig
+    perturbation: PerturbationConfig
     hand_over: str = "converged"  # two stages: where the fine stage takes over (run_stages)
+    # How a worker process builds its own (picklable, e.g. a partial of experiment_setup); None: no workers.
+    rebuild: Callable[[], Setup] | None = None
 
     @property
     def center_mm(self) -> float:
         return self.models[0].rotation_center_mm
-
-
-def setup(params: Any, experiment: str) -> Setup:
-    """Load the experiment's models (checked against params) and build its scene."""
-    exp = params.experiment(experiment)
-    fine_model = getattr(exp, "fine_model", None)
-    names = [exp.model] + ([fine_model] if fine_model else [])
-    configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
-    stages = ["coarse", "fine"] if fine_model else ["coarse"]
-    models = [
-        load_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
-        for m, s, c in zip(names, stages, configs)
-    ]
-    for m in models[1:]:
-        if m.rotation_center_mm != models[0].rotation_center_mm:
-            raise ModelError(
-                f"two_stage_experiments.{experiment}: models {names[0]} and {m.name} turn about "
-                f"different centres ({models[0].rotation_center_mm} and {m.rotation_center_mm} mm)"
-            )
-    section = "two_stage_experiments" if fine_model else "experiments"
-    params.perturbation_for(section, experiment)
-    for m, c, key in zip(models, configs, ("servo", "fine_servo")):
-        if c.stop_rule == "cost_change" and m.info.get("controller", "neural") == "neural":
-            raise ParamsError(
-                f"{section}.{experiment}.{key}.stop_rule: cost_change needs a law with a cost of its "
-                f"own; {m.name} is a network (use mean_offset_change)"
-            )
-    sim = params.robot.backend == "sim"
-    scene = scene_for(params, exp.scene, exp.perturbation, f"experiments.{experiment}") if sim else None
-    # The scene's 3-D points are drawn in the viewer; only the simulator is known to show them.
-    return Setup(
-        params,
-        experiment,
-        models,
-        configs,
-        scene,
-        StereoRig.from_config(params.camera),
-        scene.keypoints_mm() if sim else None,
-        getattr(exp, "hand_over", "converged"),
-    )
 
 
 def stage_summaries(s: Setup) -> list[dict[str, Any]]:
@@ -101,23 +73,21 @@ def stage_summaries(s: Setup) -> list[dict[str, Any]]:
 
 def starts(s: Setup) -> list[TrialStart]:
     """The trials' start poses, with part of the object pushed out of view if the perturbation says so."""
-    exp = s.params.experiment(s.experiment)
+    exp = s.config
     out = trial_starts(exp.seed, exp.trials, exp.ratios, *s.models[0].ranges)
     if s.scene is None:
         return out
-    moved = pushed_starts(s.params, exp.perturbation, s.scene, [t.displacement for t in out], s.center_mm)
+    moved = pushed_starts(s.perturbation, s.scene, s.rig, [t.displacement for t in out], s.center_mm)
     return [replace(t, displacement=d) for t, d in zip(out, moved)]
 
 
 def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> list[dict]:
     """One trial from its start pose: the trials-table rows of its moves (and its recording)."""
     if robot is None:
-        robot = robot_from_params(
-            s.params, s.params.experiment(s.experiment).scene, seed=start.robot_seed, scene=s.scene
-        )
+        robot = build_robot(s.robot, start.robot_seed, s.scene)
     if robot.pose() is None:
         raise RobotError(
-            f"robot backend {s.params.robot.backend!r} does not report its pose (pose() is None); "
+            f"robot backend {s.robot.robot.backend!r} does not report its pose (pose() is None); "
             f"evaluate needs it to place the trials of experiments.{s.experiment}"
         )
     place_robot(robot, start.displacement, s.center_mm)
@@ -143,7 +113,7 @@ def run_one(s: Setup, start: TrialStart, recorder: Any, robot: Any = None) -> li
     )
     if recorder is not None:
         recorder.end_trial(result)
-    inside = arrived(np.array([step.true_displacement for step in result.steps]), s.params.arrival)
+    inside = arrived(np.array([step.true_displacement for step in result.steps]), s.arrival)
     return [
         {
             "experiment": s.experiment,
@@ -171,11 +141,11 @@ _WORKER: dict[str, Any] = {}
 WorkerRecorder = Callable[[str, list[Any], StereoRig], Any]
 
 
-def _init_worker(params: Any, experiment: str, make_recorder: WorkerRecorder | None) -> None:
-    s = setup(params, experiment)
+def _init_worker(rebuild: Callable[[], Setup], make_recorder: WorkerRecorder | None) -> None:
+    s = rebuild()
     _WORKER["setup"] = s
     _WORKER["recorder"] = (
-        make_recorder(experiment, [m.controller for m in s.models], s.rig) if make_recorder is not None else None
+        make_recorder(s.experiment, [m.controller for m in s.models], s.rig) if make_recorder is not None else None
     )
 
 
@@ -190,13 +160,13 @@ def run_trials(s: Setup, workers: int, recorder: Any = None) -> Iterator[list[di
     or writing one file a trial, which the workers then write with the recorders its
     ``in_workers()`` makes; None records nothing.
     """
-    params, experiment = s.params, s.experiment
     tasks = starts(s)
-    sequential = workers <= 1 or params.robot.backend != "sim" or (recorder is not None and recorder.live)
+    backend = s.robot.robot.backend
+    sequential = workers <= 1 or backend != "sim" or (recorder is not None and recorder.live) or s.rebuild is None
     if sequential:
         robot = None
-        if params.robot.backend != "sim":  # one device: created once, moved from trial to trial
-            robot = robot_from_params(params, params.experiment(experiment).scene, seed=0)
+        if backend != "sim":  # one device: created once, moved from trial to trial
+            robot = build_robot(s.robot, 0)
         try:
             for start in tasks:
                 yield run_one(s, start, recorder, robot)
@@ -205,7 +175,5 @@ def run_trials(s: Setup, workers: int, recorder: Any = None) -> Iterator[list[di
                 robot.close()
         return
     make_recorder = recorder.in_workers() if recorder is not None else None
-    with process_pool(
-        min(workers, len(tasks)), ["pipeline.runner"], _init_worker, (params, experiment, make_recorder)
-    ) as pool:
+    with process_pool(min(workers, len(tasks)), ["pipeline.runner"], _init_worker, (s.rebuild, make_recorder)) as pool:
         yield from pool.map(_run_in_worker, tasks, chunksize=max(1, len(tasks) // (8 * workers)))

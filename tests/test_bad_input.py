@@ -30,7 +30,7 @@ from pipeline.descriptors import DESCRIPTOR_NAMES
 from pipeline.errors import DescriptorError, ModelError
 from pipeline.model import PoseRegressor
 from pipeline.recording.writer import RecordingWriter
-from pipeline.robots.backends import robot_from_params
+from pipeline.robots.backends import RobotSettings, build_robot
 from pipeline.servo.loop import place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
 
@@ -258,7 +258,9 @@ def test_bad_params_are_named_and_nothing_is_written(root, session, mutate, mess
 
 def sim_recording(path, params, disp, center=CENTER) -> None:
     """A project recording of the simulator's views of ``disp`` (row 0 the reference)."""
-    robot = robot_from_params(params, "points4", seed=3)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 3, scene_settings=params.scene("points4")
+    )
     with RecordingWriter(path, StereoRig.from_config(params.camera), {"dataset": "points4", "scene": "points4"}) as w:
         for i, d in enumerate(disp):
             place_robot(robot, d, center)
@@ -529,7 +531,9 @@ def test_a_non_finite_descriptor_diverges_the_trial(trained_points4):
     params = parse_params(tiny_params_dict())
     reg = PoseRegressor.load(trained_points4 / "data/models/points4_points")
     pos = NeuralPositioner.from_regressor(reg, NaNEvery(params.descriptor("points"), 2))
-    robot = robot_from_params(params, "points4", seed=4)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 4, scene_settings=params.scene("points4")
+    )
     place_robot(robot, np.array([10.0, 5, -5, 1, 0, 0]), CENTER)
     result = run_trial(robot, pos, ServoConfig(), CENTER)
     assert result.status == "diverged" and result.reason == "descriptor failed: points: non-finite values in v0"

@@ -42,12 +42,12 @@ from typer.testing import CliRunner
 from pipeline import paths, runs
 from pipeline.cli import ablations_app, app
 from pipeline.config import load_params, parse_params
-from pipeline.controllers.loading import load_positioner
 from pipeline.dataset import read_features, read_reference
 from pipeline.errors import BusyError, ParamsError, PipelineError, RecordingError
 from pipeline.io import sweep_stale_temporaries, temporary_beside
 from pipeline.recording.importer import read_foreign
 from pipeline.settings import is_name
+from pipeline.stages.positioners import checked_positioner
 
 CENTER = 750.0
 
@@ -702,7 +702,7 @@ def test_a_model_file_with_a_number_that_means_nothing_is_refused(
     meta.write_text(json.dumps(info))
     params = parse_params(tiny_params_dict())
     try:
-        loaded = load_positioner(params, "points4_points", "points4")
+        loaded = checked_positioner(params, "points4_points", "points4")
     except PipelineError as err:
         assert "data/models/points4_points" in str(err)
         return
@@ -745,7 +745,7 @@ def test_a_weights_file_that_is_broken_is_refused(tmp_path_factory, monkeypatch,
             flat[pick % flat.size] = np.nan if what == "nan" else np.inf
         weights.write_bytes(save(tensors, metadata={"format": "pipeline-mlp/2"}))
     with pytest.raises(PipelineError, match="points4_points.safetensors"):
-        load_positioner(parse_params(tiny_params_dict()), "points4_points", "points4")
+        checked_positioner(parse_params(tiny_params_dict()), "points4_points", "points4")
 
 
 # --------------------------------------------------------------------------- imported bags

@@ -24,7 +24,7 @@ from pipeline.registry import Registry
 
 # Controllers by the name ``models.<name>.controller`` gives: each registers its class with its
 # model settings (``settings=``); the class offers ``from_model`` (the controller from its model
-# files) and, for a peer, ``fit(model, cfg, params, out)`` (its model files from the dataset;
+# files) and, for a peer, ``fit(model, cfg, inputs, out)`` (its model files from the dataset;
 # a network is fitted by :mod:`pipeline.fitting`).
 CONTROLLERS: Registry[type] = Registry(
     "controller",

@@ -43,6 +43,8 @@ from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, Po
 from pipeline.controllers.pnp import rig_pose_from_points
 from pipeline.controllers.point_features import PointTracker
 from pipeline.controllers.reference import (
+    PeerInputs,
+    ReferenceMaterial,
     peer_info,
     reference_depth_maps,
     reference_material,
@@ -142,19 +144,19 @@ class PointIBVS(PointMarks):
         self._desired_pinv = _checked_pinv(self._desired_l, "at the desired features")
 
     @classmethod
-    def fit(cls, model: str, cfg: IbvsModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
+    def fit(cls, model: str, cfg: IbvsModelConfig, inputs: PeerInputs, out: Outputs) -> dict[str, Any]:
         """The model files: the reference images and the 3-D layout and the points descriptor's
         settings (dots), or the windows' reference state and depths and the correlation
         descriptor's settings (correlation)."""
         ref = reference_material(cfg.dataset, cfg.cameras)
         if cfg.points == "correlation":
-            return cls._fit_windows(model, cfg, params, out, ref)
+            return cls._fit_windows(model, cfg, inputs, out, ref)
         points_mm = scene_keypoints_mm(ref, f"models.{model}")
         info = {
-            **peer_info("ibvs", cfg, params, ref),
+            **peer_info("ibvs", cfg, inputs.datasets, ref),
             "points_mm": points_mm.tolist(),
             "descriptor": "points",
-            "descriptor_settings": {"key": "points", "values": params.descriptors.points.model_dump(mode="json")},
+            "descriptor_settings": {"key": "points", "values": inputs.descriptors.points.model_dump(mode="json")},
         }
         cls(
             ref.images,
@@ -163,13 +165,15 @@ class PointIBVS(PointMarks):
             tuple(cfg.cameras),
             cfg.interaction,
             cfg.current_depth,
-            params.descriptor("points"),
+            inputs.descriptor("points"),
         )  # refuse a reference the law cannot work from, now
         save_controller(out, model, info, ref.images)
         return {"model": model, "controller": "ibvs"}
 
     @classmethod
-    def _fit_windows(cls, model: str, cfg: IbvsModelConfig, params: Any, out: Outputs, ref: Any) -> dict[str, Any]:
+    def _fit_windows(
+        cls, model: str, cfg: IbvsModelConfig, inputs: PeerInputs, out: Outputs, ref: ReferenceMaterial
+    ) -> dict[str, Any]:
         what = f"models.{model}"
         path = paths.features_dir(cfg.dataset) / "correlation.reference.json"
         try:
@@ -186,14 +190,14 @@ class PointIBVS(PointMarks):
             raise ControllerError(f"{path}: not a correlation reference state ({type(err).__name__}: {err})") from None
         _, depth_maps = reference_depth_maps(ref, cfg.cameras, what)
         depths = {c: window_depths_mm(depth_maps[c], states[c][1].reshape(-1, 2), c) for c in cfg.cameras}
-        descriptor = params.descriptor("correlation")
+        descriptor = inputs.descriptor("correlation")
         info = {
-            **peer_info("ibvs", cfg, params, ref),
+            **peer_info("ibvs", cfg, inputs.datasets, ref),
             "windows": {c: {"state": states[c][0], "values": states[c][1].tolist()} for c in cfg.cameras},
             "descriptor": "correlation",
             "descriptor_settings": {
                 "key": "correlation",
-                "values": params.descriptors.correlation.model_dump(mode="json"),
+                "values": inputs.descriptors.correlation.model_dump(mode="json"),
             },
         }
         cls._from_windows(ref.images, _rig(ref.camera), cfg, info["windows"], depths, descriptor, "coarse")

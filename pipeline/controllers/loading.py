@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,6 +24,22 @@ from pipeline.errors import ModelError
 from pipeline.files import read_json, validated
 from pipeline.model import ModelRecord, PoseRegressor
 from pipeline.provenance import differences
+
+if TYPE_CHECKING:
+    from pipeline.camera import CameraConfig
+    from pipeline.config import DescriptorsSettings
+    from pipeline.descriptors.base import Descriptor
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """What params say a model file must agree with."""
+
+    settings: Any  # models.<name> or analytic_models.<name>
+    camera: CameraConfig
+    scene: str  # the scene the trials run in
+    scene_settings: Any  # scenes.<scene>
+    descriptors: DescriptorsSettings  # descriptors.<key>, each read when asked for
 
 
 @dataclass(frozen=True)
@@ -46,9 +62,9 @@ class LoadedModel:
 
 
 def load_positioner(
-    params: Any, model: str, scene: str, stage: str = "coarse", subtract_reference: bool = False
+    model: str, expected: ModelParams, stage: str = "coarse", subtract_reference: bool = False
 ) -> LoadedModel:
-    """The model ``data/models/<model>.*`` as a controller for trials in ``scene``.
+    """The model ``data/models/<model>.*`` as a controller for trials in ``expected.scene``.
 
     The model file carries everything the controller needs (its settings, the descriptor and
     its settings, cameras, reference state, the scene and camera it was recorded with); it
@@ -63,22 +79,24 @@ def load_positioner(
     )
     if kind not in CONTROLLERS:
         raise ModelError(f"{meta}: controller {kind!r} is not one of {', '.join(CONTROLLERS.names())}")
-    if kind != params.model(model).controller:
+    if kind != expected.settings.controller:
         raise ModelError(
-            f"{meta}: the controller is {kind!r} in the model, {params.model(model).controller!r} in "
+            f"{meta}: the controller is {kind!r} in the model, {expected.settings.controller!r} in "
             f"params; rebuild the model (dvc repro train@{model})"
         )
     cls = CONTROLLERS[kind].target
     if kind == "neural":
         reg = PoseRegressor.load(prefix)
-        descriptor = _check_model(reg.info, reg.input_columns, params, model, scene, meta)
-        _check_images(reg.reference_images, reg.info["cameras"], params, prefix.with_suffix(".safetensors"), model)
+        descriptor = _check_model(reg.info, reg.input_columns, expected, model, meta)
+        _check_images(
+            reg.reference_images, reg.info["cameras"], expected.camera, prefix.with_suffix(".safetensors"), model
+        )
         ctl = cls.from_model(reg, descriptor, stage, subtract_reference)
         return LoadedModel(model, ctl, reg.info, dict(reg.reference_images))
     info, arrays = load_controller_files(prefix)
-    descriptor = _check_model(info, None, params, model, scene, meta)
+    descriptor = _check_model(info, None, expected, model, meta)
     refs = {k.split(".", 1)[1]: v for k, v in arrays.items() if k.startswith("reference_image.")}
-    _check_images(refs, info["cameras"], params, prefix.with_suffix(".safetensors"), model)
+    _check_images(refs, info["cameras"], expected.camera, prefix.with_suffix(".safetensors"), model)
     try:
         ctl = cls.from_model(info, arrays, descriptor, stage)
         images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
@@ -89,9 +107,11 @@ def load_positioner(
     return LoadedModel(model, ctl, info, images)
 
 
-def _check_images(images: dict[str, np.ndarray], cameras: list[str], params: Any, path: Path, model: str) -> None:
+def _check_images(
+    images: dict[str, np.ndarray], cameras: list[str], camera: CameraConfig, path: Path, model: str
+) -> None:
     """A model's reference images: one a camera it uses, 8-bit grey of the params camera's size."""
-    want = (params.camera.height_px, params.camera.width_px)
+    want = (camera.height_px, camera.width_px)
     for cam in cameras:
         img = images.get(cam)
         if img is None:
@@ -103,7 +123,9 @@ def _check_images(images: dict[str, np.ndarray], cameras: list[str], params: Any
             )
 
 
-def _check_model(info: dict, input_columns: list[str] | None, params: Any, model: str, scene: str, meta: Path):
+def _check_model(
+    info: dict, input_columns: list[str] | None, expected: ModelParams, model: str, meta: Path
+) -> Descriptor | None:
     """Check a model file against params; the descriptor it uses (None for one without)."""
     retrain = f"retrain the model (dvc repro train@{model})"
     if info.get("model") != model:
@@ -125,15 +147,16 @@ def _check_model(info: dict, input_columns: list[str] | None, params: Any, model
                 info["reference"][c]["state"], info["reference"][c]["values"]
     except (KeyError, TypeError, ValueError) as err:
         raise ModelError(f"{meta}: incomplete model file ({type(err).__name__}: {err}); {retrain}") from None
-    problems = differences(settings_recorded, params.model(model).model_dump(mode="json"), f"models.{model}")
-    problems += differences(camera, params.camera.model_dump(mode="json"), "camera")
+    scene = expected.scene
+    problems = differences(settings_recorded, expected.settings.model_dump(mode="json"), f"models.{model}")
+    problems += differences(camera, expected.camera.model_dump(mode="json"), "camera")
     trained_scene = info.get("scene")
     if trained_scene:  # an import of a real robot's recording has no simulated scene
         if trained_scene != scene:
             problems.append(f"the scene is {trained_scene!r} in the model, {scene!r} in the experiment")
         else:
             problems += differences(
-                info.get("scene_settings"), params.scene(scene).model_dump(mode="json"), f"scenes.{scene}"
+                info.get("scene_settings"), expected.scene_settings.model_dump(mode="json"), f"scenes.{scene}"
             )
     if name is None:
         if problems:
@@ -156,7 +179,7 @@ def _check_model(info: dict, input_columns: list[str] | None, params: Any, model
     problems = (
         differences(
             settings.model_dump(mode="json"),
-            getattr(params.descriptors, key).model_dump(mode="json"),
+            getattr(expected.descriptors, key).model_dump(mode="json"),
             f"descriptors.{key}",
         )
         + problems

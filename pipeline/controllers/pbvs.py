@@ -25,7 +25,13 @@ from pipeline.controllers.ibvs import _rig
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, PointMarks, checked_cameras, checked_image
 from pipeline.controllers.pnp import rig_pose_from_points
 from pipeline.controllers.point_features import PointTracker
-from pipeline.controllers.reference import peer_info, reference_material, save_controller, scene_keypoints_mm
+from pipeline.controllers.reference import (
+    PeerInputs,
+    peer_info,
+    reference_material,
+    save_controller,
+    scene_keypoints_mm,
+)
 from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import ControllerError
 from pipeline.geometry import Pose, pose_to_displacement
@@ -81,15 +87,15 @@ class PointPBVS(PointMarks):
         self.reference_pose = self._rig_pose({c: t.reference_px for c, t in self._trackers.items()})
 
     @classmethod
-    def fit(cls, model: str, cfg: PbvsModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
+    def fit(cls, model: str, cfg: PbvsModelConfig, inputs: PeerInputs, out: Outputs) -> dict[str, Any]:
         """The model files: the reference images, the 3-D layout, the points descriptor's settings."""
         ref = reference_material(cfg.dataset, cfg.cameras)
         points_mm = scene_keypoints_mm(ref, f"models.{model}")
         info = {
-            **peer_info("pbvs", cfg, params, ref),
+            **peer_info("pbvs", cfg, inputs.datasets, ref),
             "points_mm": points_mm.tolist(),
             "descriptor": "points",
-            "descriptor_settings": {"key": "points", "values": params.descriptors.points.model_dump(mode="json")},
+            "descriptor_settings": {"key": "points", "values": inputs.descriptors.points.model_dump(mode="json")},
         }
         cls(
             ref.images,
@@ -97,7 +103,7 @@ class PointPBVS(PointMarks):
             points_mm,
             ref.rotation_center_mm,
             tuple(cfg.cameras),
-            params.descriptor("points"),
+            inputs.descriptor("points"),
         )  # refuse a reference the law cannot work from, now
         save_controller(out, model, info, ref.images)
         return {"model": model, "controller": "pbvs"}

@@ -61,7 +61,13 @@ from scipy.ndimage import correlate1d
 
 from pipeline.camera import SensorModel, StereoRig
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, checked_cameras, checked_image
-from pipeline.controllers.reference import peer_info, reference_depth_maps, reference_material, save_controller
+from pipeline.controllers.reference import (
+    PeerInputs,
+    peer_info,
+    reference_depth_maps,
+    reference_material,
+    save_controller,
+)
 from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.geometry import displacement_to_pose
@@ -264,7 +270,7 @@ class PhotometricServo:
     image_error_name = "image_error_rms_grey"
 
     @classmethod
-    def fit(cls, model: str, cfg: PhotometricModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
+    def fit(cls, model: str, cfg: PhotometricModelConfig, inputs: PeerInputs, out: Outputs) -> dict[str, Any]:
         """The model files: the reference images and the scene's depth at every reference pixel."""
         from pipeline.camera import CameraConfig
 
@@ -280,12 +286,12 @@ class PhotometricServo:
             cfg.cameras,
             cfg.border_px,
             ref.rotation_center_mm,
-            SensorModel.from_config(params.sensor),
+            SensorModel.from_config(inputs.sensor),
         )
         save_controller(
             out,
             model,
-            {**peer_info("photometric", cfg, params, ref), "residual_q99": residual},
+            {**peer_info("photometric", cfg, inputs.datasets, ref), "residual_q99": residual},
             ref.images,
             {f"depth_mm.{c}": d for c, d in depths.items()},
         )

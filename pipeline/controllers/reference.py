@@ -12,9 +12,10 @@ against params as it does for a network.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from safetensors.numpy import load_file, save
@@ -25,6 +26,11 @@ from pipeline.errors import ControllerError, ModelError, PipelineError
 from pipeline.files import control_flow, read_json
 from pipeline.io import Outputs
 from pipeline.model import check_finite
+
+if TYPE_CHECKING:
+    from pipeline.camera import SensorConfig
+    from pipeline.config import DatasetConfig, DescriptorsSettings
+    from pipeline.descriptors.base import Descriptor
 
 FORMAT = "pipeline-controller/1"
 
@@ -99,9 +105,26 @@ def load_controller_files(prefix: Path) -> tuple[dict[str, Any], dict[str, np.nd
     return info, tensors
 
 
-def peer_info(controller: str, cfg: Any, params: Any, ref: ReferenceMaterial) -> dict[str, Any]:
+@dataclass(frozen=True)
+class PeerInputs:
+    """The params a peer's ``fit`` reads beside its own entry."""
+
+    datasets: Mapping[str, DatasetConfig]  # datasets: the pose ranges its trials scale
+    descriptors: DescriptorsSettings  # descriptors.<key>: the settings it records and uses
+    sensor: SensorConfig  # sensor: the noise a photometric peer's residual is measured under
+
+    def descriptor(self, name: str) -> Descriptor:
+        """The descriptor ``name`` with its settings from ``descriptors.<key>``."""
+        from pipeline.descriptors import build_descriptor, settings_key
+
+        return build_descriptor(name, self.descriptors[settings_key(name)])
+
+
+def peer_info(
+    controller: str, cfg: Any, datasets: Mapping[str, DatasetConfig], ref: ReferenceMaterial
+) -> dict[str, Any]:
     """What every peer controller's model file records: its settings and what it was made from."""
-    ds = params.datasets.get(cfg.dataset)
+    ds = datasets.get(cfg.dataset)
     if ds is None:
         raise PipelineError(
             f"models: a {controller} controller needs a simulated dataset's pose ranges; {cfg.dataset!r} is an import"

@@ -108,27 +108,22 @@ def perturbed_scene(scene_cfg: Any, perturbation: PerturbationConfig | None, rig
     return PerturbedScene(base, perturbation, occluder)
 
 
-def scene_for(params: Any, scene: str, perturbation: str, where: str) -> Any:
-    """The simulator's ``scenes.<scene>`` under ``perturbations.<perturbation>`` (``where``: the key naming it)."""
-    return perturbed_scene(
-        params.scene(scene),
-        params.perturbation(perturbation),
-        StereoRig.from_config(params.camera),
-        f"perturbations.{perturbation} ({where})",
-    )
+def scene_for(scene_settings: Any, perturbation: str, cfg: PerturbationConfig, rig: StereoRig, where: str) -> Any:
+    """The simulator's scene of ``scene_settings`` under ``perturbations.<perturbation>`` (``cfg``;
+    ``where``: the key naming it, for errors)."""
+    return perturbed_scene(scene_settings, cfg, rig, f"perturbations.{perturbation} ({where})")
 
 
 def pushed_starts(
-    params: Any, perturbation: str, scene: Any, displacements: list[np.ndarray], center_mm: float
+    cfg: PerturbationConfig, scene: Any, rig: StereoRig, displacements: list[np.ndarray], center_mm: float
 ) -> list[np.ndarray]:
-    """``displacements`` with part of the object pushed out of view, if the perturbation moves starts."""
+    """``displacements`` with part of the object pushed out of view, if the perturbation ``cfg`` moves starts."""
     from pipeline.perturbations.starts import push_out_all
 
-    cfg = params.perturbation(perturbation).start
-    if cfg is None or not displacements:
+    if cfg.start is None or not displacements:
         return displacements
     base = scene.base if isinstance(scene, PerturbedScene) else scene
-    return push_out_all(cfg, base, StereoRig.from_config(params.camera), displacements, center_mm)
+    return push_out_all(cfg.start, base, rig, displacements, center_mm)
 
 
 def summary(scene: Any, perturbation: str) -> dict[str, Any]:

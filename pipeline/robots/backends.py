@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from importlib.metadata import entry_points
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pipeline.errors import RobotError
-from pipeline.robots import ENTRY_POINT_GROUP, Robot
+from pipeline.robots import ENTRY_POINT_GROUP, Robot, RobotConfig
+
+if TYPE_CHECKING:
+    from pipeline.camera import CameraConfig, SensorConfig
 
 
 def load_robot(name: str, **kwargs: Any) -> Robot:
@@ -41,32 +45,43 @@ def load_robot(name: str, **kwargs: Any) -> Robot:
     return robot
 
 
-def robot_from_params(params: Any, scene_name: str, seed: int, scene: Any = None) -> Robot:
-    """The robot ``params.robot`` asks for, behind :class:`~pipeline.robots.checked.CheckedRobot`.
+@dataclass(frozen=True)
+class RobotSettings:
+    """The params sections a robot is built from: ``robot``, ``camera`` and ``sensor``."""
 
-    The simulator is set in ``scene_name`` (or the already built ``scene`` of it, which can
-    take a while to build) and seeded with ``seed``; a plugin backend gets ``robot.options``
-    and nothing else.
+    robot: RobotConfig
+    camera: CameraConfig
+    sensor: SensorConfig
+
+
+def build_robot(settings: RobotSettings, seed: int, scene: Any = None, scene_settings: Any = None) -> Robot:
+    """The robot ``settings.robot`` asks for, behind :class:`~pipeline.robots.checked.CheckedRobot`.
+
+    The simulator is set in the already built ``scene`` (which can take a while to build) or
+    in one built from ``scene_settings`` (a ``scenes.<name>`` entry), and seeded with ``seed``;
+    a plugin backend gets ``robot.options`` and nothing else.
     """
     from pipeline.robots.checked import CheckedRobot
 
-    shape = (params.camera.height_px, params.camera.width_px)
-    return CheckedRobot(_backend_from_params(params, scene_name, seed, scene), params.robot.backend, shape)
+    shape = (settings.camera.height_px, settings.camera.width_px)
+    return CheckedRobot(_backend(settings, seed, scene, scene_settings), settings.robot.backend, shape)
 
 
-def _backend_from_params(params: Any, scene_name: str, seed: int, scene: Any = None) -> Robot:
-    cfg = params.robot
+def _backend(settings: RobotSettings, seed: int, scene: Any, scene_settings: Any) -> Robot:
+    cfg = settings.robot
     if cfg.backend == "sim":
         from pipeline.camera import SensorModel, StereoRig
         from pipeline.scenes import build_scene
 
         if cfg.options:
             raise RobotError(f"robot.options: the sim backend takes no options, got {sorted(cfg.options)}")
+        if scene is None and scene_settings is None:
+            raise RobotError("robot.backend: the sim backend needs a scene to show (a built scene or its settings)")
         return load_robot(
             "sim",
-            scene=scene if scene is not None else build_scene(params.scene(scene_name)),
-            rig=StereoRig.from_config(params.camera),
-            sensor=SensorModel.from_config(params.sensor),
+            scene=scene if scene is not None else build_scene(scene_settings),
+            rig=StereoRig.from_config(settings.camera),
+            sensor=SensorModel.from_config(settings.sensor),
             repeatability_mm=cfg.repeatability_mm,
             repeatability_deg=cfg.repeatability_deg,
             seed=seed,

@@ -26,7 +26,7 @@ from pipeline.geometry import displacement_to_pose, move_between, pose_to_displa
 from pipeline.perturbations.scene import pushed_starts, scene_for, summary
 from pipeline.recording.importer import read_foreign
 from pipeline.recording.writer import RecordingWriter
-from pipeline.robots.backends import robot_from_params
+from pipeline.robots.backends import RobotSettings, build_robot
 from pipeline.robots.base import StereoFrame
 
 
@@ -43,9 +43,13 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     test = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
     params.perturbation_for("datasets", dataset)  # its scene can draw it
     sim = params.robot.backend == "sim"
-    scene = scene_for(params, ds.scene, ds.perturbation, f"datasets.{dataset}") if sim else None
+    rig = StereoRig.from_config(params.camera)
+    perturbation = params.perturbation(ds.perturbation)
+    scene = (
+        scene_for(params.scene(ds.scene), ds.perturbation, perturbation, rig, f"datasets.{dataset}") if sim else None
+    )
     if sim:  # a perturbation may push part of the object out of view in every sample (not the reference)
-        moved = pushed_starts(params, ds.perturbation, scene, [*train, *test], ds.rotation_center_mm)
+        moved = pushed_starts(perturbation, scene, rig, [*train, *test], ds.rotation_center_mm)
         train, test = moved[: len(train)], moved[len(train) :]
     plan = (
         [("reference", np.zeros(6))]
@@ -55,7 +59,6 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     )
 
     robot_seed = int(robot_seq.generate_state(1)[0])
-    rig = StereoRig.from_config(params.camera)
     center = ds.rotation_center_mm
     metadata = {
         "dataset": dataset,
@@ -75,7 +78,7 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         }
     commanded = displacement_to_pose(np.zeros(6), center)
     with (
-        closing(robot_from_params(params, ds.scene, seed=robot_seed, scene=scene)) as robot,
+        closing(build_robot(RobotSettings(params.robot, params.camera, params.sensor), robot_seed, scene)) as robot,
         RecordingWriter(out, rig, metadata) as writer,
     ):
         for index, (split, d) in enumerate(

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 from pipeline.config import Params
 from pipeline.controllers import CONTROLLERS
+from pipeline.controllers.reference import PeerInputs
 from pipeline.errors import ParamsError
 from pipeline.io import outputs
 
@@ -24,9 +25,10 @@ def build(params: Params, models: Sequence[str] | None = None) -> dict[str, dict
         if name in params.models:
             raise ParamsError(f"models.{name}: a network, not an analytic peer (python -m pipeline train {name})")
         params.model(name)  # an unknown name: one line naming it
+    inputs = PeerInputs(params.datasets, params.descriptors, params.sensor)
     with outputs() as out:
         results = {}
         for name in names:
             cfg = params.model(name)
-            results[name] = CONTROLLERS[cfg.controller].target.fit(name, cfg, params, out)
+            results[name] = CONTROLLERS[cfg.controller].target.fit(name, cfg, inputs, out)
         return results

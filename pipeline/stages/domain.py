@@ -39,6 +39,7 @@ from pipeline.geometry import AXES
 from pipeline.io import Outputs, outputs
 from pipeline.metrics import stopped_at, summarise_trials
 from pipeline.parallel import default_workers
+from pipeline.stages.setups import experiment_setup
 from pipeline.trials import ratio_key
 
 
@@ -111,7 +112,7 @@ def domain(
     ) as bar:
         for experiment in cfg.experiments:
             p = _with_starts(params, experiment, cfg.ratios, cfg.trials, cfg.seed, max(cfg.budgets))
-            s = runner.setup(p, experiment)
+            s = experiment_setup(p, experiment)
             if ranges is None:
                 ranges = s.models[0].ranges
             elif s.models[0].ranges != ranges:  # else "the same start poses" would not hold

@@ -22,6 +22,7 @@ from pipeline.io import outputs, parquet_bytes
 from pipeline.metrics import summarise_trials, summary
 from pipeline.parallel import default_workers
 from pipeline.perturbations.scene import summary as perturbation_summary
+from pipeline.stages.setups import experiment_setup
 from pipeline.trials import ratio_key
 from pipeline.viz.trials import TrialLayout, TrialRecorder
 
@@ -36,7 +37,7 @@ def evaluate(
 ) -> dict:
     exp = params.experiment(experiment)
     live = live or connect_url is not None
-    s = runner.setup(params, experiment)
+    s = experiment_setup(params, experiment)
     layout = TrialLayout.of(experiment, [m.controller for m in s.models], s.rig)
     recorder = TrialRecorder(
         None if live else paths.trials_rrd(experiment), layout, s.rig, live=live, connect_url=connect_url

@@ -17,25 +17,57 @@ on every core. Writes
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
 import polars as pl
 from tqdm import tqdm
 
 from pipeline import paths
+from pipeline.camera import StereoRig
 from pipeline.config import Params
 from pipeline.controllers import stage_label
 from pipeline.io import outputs, parquet_bytes
 from pipeline.parallel import default_workers
+from pipeline.robots.backends import RobotSettings
+from pipeline.stages.positioners import checked_positioner
 from pipeline.tracking import metrics as tracking_metrics
 from pipeline.tracking import runner
 from pipeline.tracking.figure import tracking_figure
+from pipeline.tracking.runner import TrackingSetup, check_centres
 from pipeline.viz.tracking import TrackingRecorder, tracking_layout
+
+
+def tracking_setup(params: Params, experiment: str) -> TrackingSetup:
+    """Load the tracking experiment's positioners (each checked against params) and build its scene."""
+    from pipeline.scenes import build_scene
+
+    exp = params.tracking_experiment(experiment)
+    models = {
+        name: checked_positioner(params, name, exp.scene, subtract_reference=exp.tracking.subtract_reference_estimate)
+        for name in exp.positioners
+    }
+    center_mm = check_centres(experiment, models)
+    sim = params.robot.backend == "sim"
+    scene = build_scene(params.scene(exp.scene)) if sim else None
+    return TrackingSetup(
+        experiment,
+        exp,
+        params.targets[exp.target],
+        models,
+        scene,
+        StereoRig.from_config(params.camera),
+        center_mm,
+        scene.keypoints_mm() if sim else None,
+        RobotSettings(params.robot, params.camera, params.sensor),
+        params.velocity_robot,
+        partial(tracking_setup, params, experiment),
+    )
 
 
 def track(params: Params, experiment: str, progress: bool = True, workers: int | None = None) -> dict[str, Any]:
     exp = params.tracking_experiment(experiment)
-    s = runner.setup(params, experiment)
+    s = tracking_setup(params, experiment)
     recorder = TrackingRecorder(paths.tracking_rrd(experiment), tracking_layout(s), s.rig)
     try:
         todo = len(exp.positioners) * len(exp.compensations) * len(exp.speeds_mm_s) * exp.trials

@@ -13,21 +13,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import TYPE_CHECKING, Any, Callable, Iterator
 
 import numpy as np
 
 from pipeline.camera import StereoRig
-from pipeline.controllers.loading import LoadedModel, load_positioner
+from pipeline.controllers.loading import LoadedModel
 from pipeline.errors import ModelError, RobotError
 from pipeline.geometry import AXES, pose_to_displacement
 from pipeline.parallel import process_pool
-from pipeline.robots.velocity import velocity_robot
+from pipeline.robots.backends import RobotSettings
+from pipeline.robots.velocity import VelocityRobotConfig, velocity_robot
 from pipeline.servo.loop import place_robot
 from pipeline.tracking.law import ContinuousLaw
 from pipeline.tracking.loop import TrackFrame, TrackingResult, run_tracking_trial
 from pipeline.tracking.metrics import lag_s, speed_key
 from pipeline.tracking.target import trajectory
+
+if TYPE_CHECKING:
+    from pipeline.tracking.settings import TrackingExperimentConfig
 
 
 @dataclass(frozen=True)
@@ -58,30 +62,25 @@ def run_name(positioner: str, compensation: str) -> str:
 
 @dataclass
 class TrackingSetup:
-    """What every trial of an experiment shares (built once per process)."""
+    """What every trial of an experiment shares (built once per process, by
+    :func:`pipeline.stages.track.tracking_setup` from params)."""
 
-    params: Any
     experiment: str
+    config: TrackingExperimentConfig  # tracking_experiments.<name>
+    target: Any  # targets.<config.target>: the object's motion
     models: dict[str, LoadedModel]
     scene: Any  # the simulator's scene (None for a plugin robot)
     rig: StereoRig
     center_mm: float
     scene_points_mm: np.ndarray | None
+    robot: RobotSettings
+    velocity: VelocityRobotConfig  # velocity_robot
+    # How a worker process builds its own (picklable, e.g. a partial of tracking_setup); None: no workers.
+    rebuild: Callable[[], TrackingSetup] | None = None
 
-    @property
-    def config(self) -> Any:
-        return self.params.tracking_experiments[self.experiment]
 
-
-def setup(params: Any, experiment: str) -> TrackingSetup:
-    """Load the experiment's positioners (each checked against params) and build its scene."""
-    from pipeline.scenes import build_scene
-
-    exp = params.tracking_experiment(experiment)
-    models = {
-        name: load_positioner(params, name, exp.scene, subtract_reference=exp.tracking.subtract_reference_estimate)
-        for name in exp.positioners
-    }
+def check_centres(experiment: str, models: dict[str, LoadedModel]) -> float:
+    """The one rotation centre (mm) the experiment's positioners turn about."""
     centers = {m.rotation_center_mm for m in models.values()}
     if len(centers) > 1:
         raise ModelError(
@@ -89,17 +88,7 @@ def setup(params: Any, experiment: str) -> TrackingSetup:
             f"({', '.join(f'{n} {m.rotation_center_mm:g} mm' for n, m in models.items())}); the "
             f"target's path and the errors need one"
         )
-    sim = params.robot.backend == "sim"
-    scene = build_scene(params.scene(exp.scene)) if sim else None
-    return TrackingSetup(
-        params,
-        experiment,
-        models,
-        scene,
-        StereoRig.from_config(params.camera),
-        centers.pop(),
-        scene.keypoints_mm() if sim else None,
-    )
+    return centers.pop()
 
 
 def tasks(s: TrackingSetup) -> list[TrackingTask]:
@@ -124,16 +113,16 @@ def tasks(s: TrackingSetup) -> list[TrackingTask]:
 
 def run_one(s: TrackingSetup, task: TrackingTask, recorder: Any, robot: Any = None) -> list[dict]:
     """One trial: its rows, one a frame (and its recording)."""
-    params, exp = s.params, s.config
+    exp = s.config
     cfg = exp.tracking
     if robot is None:
         robot = make_robot(s, task.robot_seed)
     model = s.models[task.positioner]
-    path = trajectory(params.targets[exp.target], task.speed_mm_s, task.trial, s.center_mm, cfg.duration_s)
+    path = trajectory(s.target, task.speed_mm_s, task.trial, s.center_mm, cfg.duration_s)
     robot.set_target_motion(path)  # the part at its start, moving from the next start of velocity control
     if robot.pose() is None:
         raise RobotError(
-            f"robot backend {params.robot.backend!r} does not report its pose (pose() is None); "
+            f"robot backend {s.robot.robot.backend!r} does not report its pose (pose() is None); "
             f"tracking_experiments.{s.experiment} needs it to place its trials and to compose the target's pose"
         )
     place_robot(robot, task.start, s.center_mm)
@@ -169,9 +158,9 @@ def run_one(s: TrackingSetup, task: TrackingTask, recorder: Any, robot: Any = No
 
 
 def make_robot(s: TrackingSetup, seed: int) -> Any:
-    p = s.params
+    r = s.robot
     return velocity_robot(
-        p.robot, p.camera, p.sensor, p.velocity_robot, s.scene, seed, f"tracking_experiments.{s.experiment}"
+        r.robot, r.camera, r.sensor, s.velocity, s.scene, seed, f"tracking_experiments.{s.experiment}"
     )
 
 
@@ -225,10 +214,10 @@ def frame_row(
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(params: Any, experiment: str, parts_dir: Path | None) -> None:
+def _init_worker(rebuild: Callable[[], TrackingSetup], parts_dir: Path | None) -> None:
     from pipeline.viz.tracking import TrackingRecorder, tracking_layout
 
-    s = setup(params, experiment)
+    s = rebuild()
     _WORKER["setup"] = s
     _WORKER["recorder"] = (
         TrackingRecorder(None, tracking_layout(s), s.rig, parts=parts_dir) if parts_dir is not None else None
@@ -242,8 +231,8 @@ def _run_in_worker(task: TrackingTask) -> list[dict]:
 def run_tasks(s: TrackingSetup, workers: int, recorder: Any) -> Iterator[list[dict]]:
     """Each trial's rows, in task order, from ``workers`` processes (or this one)."""
     todo = tasks(s)
-    sim = s.params.robot.backend == "sim"
-    if workers <= 1 or not sim:
+    sim = s.robot.robot.backend == "sim"
+    if workers <= 1 or not sim or s.rebuild is None:
         robot = None if sim else make_robot(s, 0)  # one device: created once, moved from trial to trial
         try:
             for task in todo:
@@ -254,6 +243,6 @@ def run_tasks(s: TrackingSetup, workers: int, recorder: Any) -> Iterator[list[di
         return
     parts_dir = recorder.parts if recorder is not None else None
     with process_pool(
-        min(workers, len(todo)), ["pipeline.tracking.runner"], _init_worker, (s.params, s.experiment, parts_dir)
+        min(workers, len(todo)), ["pipeline.tracking.runner"], _init_worker, (s.rebuild, parts_dir)
     ) as pool:
         yield from pool.map(_run_in_worker, todo, chunksize=max(1, len(todo) // (8 * workers)))

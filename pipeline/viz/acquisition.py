@@ -26,7 +26,7 @@ import cv2
 import rerun as rr
 
 from pipeline import paths
-from pipeline.camera import StereoRig
+from pipeline.camera import CameraConfig, StereoRig
 from pipeline.errors import RecordingError
 from pipeline.geometry import displacement_to_pose
 from pipeline.io import outputs, temporary_beside
@@ -51,13 +51,14 @@ def default_output(dataset: str) -> Path:
     return paths.recording(dataset).with_suffix(".rrd")
 
 
-def write_acquisition_rrd(params, dataset: str, out: Path | None = None) -> Path:
+def write_acquisition_rrd(camera: CameraConfig, dataset: str, out: Path | None = None) -> Path:
     """Write the acquisition of ``dataset`` (``datasets.<name>`` or ``imports.<name>``) as a Rerun
-    recording to ``out`` (default :func:`default_output`); the same recording, the same bytes."""
+    recording to ``out`` (default :func:`default_output`), its images checked against params'
+    ``camera``; the same recording, the same bytes."""
     source = paths.recording(dataset)
     out = Path(out) if out is not None else default_output(dataset)
     recording = read_recording(source)
-    rig = StereoRig.from_config(params.camera)
+    rig = StereoRig.from_config(camera)
     cameras = recording.cameras
     shape = recording.samples[0].images[cameras[0]].shape
     if shape != rig.camera.shape:

@@ -25,7 +25,7 @@ from pipeline.errors import RobotError
 from pipeline.geometry import Pose
 from pipeline.recording.reader import read_recording
 from pipeline.robots import ENTRY_POINT_GROUP, StereoFrame
-from pipeline.robots.backends import load_robot, robot_from_params
+from pipeline.robots.backends import RobotSettings, build_robot, load_robot
 from pipeline.robots.checked import CheckedRobot
 from pipeline.stages.acquire import acquire
 from pipeline.stages.evaluate import evaluate
@@ -141,8 +141,8 @@ def test_servo_trials_run_through_the_plugin(example_backend, project, monkeypat
 
     root, d = project
     made = []
-    real = runner.robot_from_params
-    monkeypatch.setattr(runner, "robot_from_params", lambda *a, **k: made.append(real(*a, **k)) or made[-1])
+    real = runner.build_robot
+    monkeypatch.setattr(runner, "build_robot", lambda *a, **k: made.append(real(*a, **k)) or made[-1])
     evaluate(parse_params(d), "table1", progress=False)
     assert [r.backend for r in made] == ["example"]
     trials = pl.read_parquet(root / "data/trials/table1.parquet")
@@ -222,7 +222,10 @@ def test_a_misbehaving_driver_is_a_clear_robot_error(fake, call, message):
 
 
 def test_the_sim_is_checked_too_and_keeps_its_ground_truth():
-    robot = robot_from_params(parse_params(tiny_params_dict()), "points4", seed=1)
+    params = parse_params(tiny_params_dict())
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 1, scene_settings=params.scene("points4")
+    )
     assert isinstance(robot, CheckedRobot) and robot.true_pose is not None
     frame = robot.capture()
     assert frame.images["left"].shape == (128, 128)

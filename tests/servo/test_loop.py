@@ -7,7 +7,7 @@ from conftest import tiny_params_dict
 from pipeline.config import parse_params
 from pipeline.controllers.neural import NeuralPositioner
 from pipeline.model import PoseRegressor
-from pipeline.robots.backends import robot_from_params
+from pipeline.robots.backends import RobotSettings, build_robot
 from pipeline.servo.loop import place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
 
@@ -21,7 +21,9 @@ def positioner(trained_points4):
 
 def test_one_servo_trial_converges(positioner):
     params, pos = positioner
-    robot = robot_from_params(params, "points4", seed=11)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
+    )
     start = np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5])
     place_robot(robot, start, 750.0)
     result = run_trial(robot, pos, ServoConfig(), 750.0)
@@ -37,7 +39,9 @@ def test_one_servo_trial_converges(positioner):
 
 def test_a_start_without_the_object_is_no_start_not_a_crash(positioner):
     params, pos = positioner
-    robot = robot_from_params(params, "points4", seed=12)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 12, scene_settings=params.scene("points4")
+    )
     place_robot(robot, np.array([400.0, 0, 0, 0, 0, 0]), 750.0)  # all dots out of view
     result = run_trial(robot, pos, ServoConfig(), 750.0)
     assert result.status == "no_start" and "object lost" in result.reason
@@ -47,7 +51,9 @@ def test_a_start_without_the_object_is_no_start_not_a_crash(positioner):
 def test_no_view_at_the_start_is_no_start_not_a_crash(positioner):
     """A pose with part of the scene behind the camera ends the trial, not the experiment."""
     params, pos = positioner
-    robot = robot_from_params(params, "valve", seed=14)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 14, scene_settings=params.scene("valve")
+    )
     place_robot(robot, np.array([0.0, 0, 600, 0, 0, 0]), 750.0)  # through the table
     result = run_trial(robot, pos, ServoConfig(), 750.0)
     assert result.status == "no_start" and result.reason.startswith("no view: valve:"), result.reason
@@ -75,7 +81,9 @@ class _LosesTheObjectAfter:
 
 def test_losing_the_object_after_a_move_is_divergence(positioner):
     params, pos = positioner
-    robot = robot_from_params(params, "points4", seed=12)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 12, scene_settings=params.scene("points4")
+    )
     place_robot(robot, np.array([20.0, -10, 5, 1, 0, 0]), 750.0)
     result = run_trial(robot, _LosesTheObjectAfter(pos, 2), ServoConfig(), 750.0)
     assert result.status == "diverged" and "object lost" in result.reason
@@ -105,7 +113,9 @@ def test_scenes_refuse_a_view_they_cannot_render(scene, displacement):
 
 def test_move_limit_ends_a_trial(positioner):
     params, pos = positioner
-    robot = robot_from_params(params, "points4", seed=13)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 13, scene_settings=params.scene("points4")
+    )
     place_robot(robot, np.array([20.0, 10, -10, 1, 1, 1]), 750.0)
     result = run_trial(robot, pos, ServoConfig(stop_rule="max_moves", max_moves=3), 750.0)
     assert result.status == "max_moves" and result.movements == 3
@@ -153,7 +163,9 @@ def test_a_trial_settled_off_the_training_data_is_extrapolated(positioner):
     start = np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5])
     results = {}
     for limit in (1.0, 1e-6, None):
-        robot = robot_from_params(params, "points4", seed=11)
+        robot = build_robot(
+            RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
+        )
         place_robot(robot, start, 750.0)
         results[limit] = run_trial(robot, pos, ServoConfig(max_input_distance_q99=limit), 750.0)
     assert results[1.0].status == "converged" and results[None].status == "converged"
@@ -178,7 +190,9 @@ def test_frames_per_move_averages_the_commands_of_frames_at_one_pose(positioner)
             self.vectors.append(c.vector)
             return c
 
-    robot = robot_from_params(params, "points4", seed=11)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
+    )
     captures = []
     capture = robot.capture
     robot.capture = lambda: captures.append(1) or capture()
@@ -216,12 +230,20 @@ def test_hand_over_settled_lets_the_fine_stage_take_over_where_the_coarse_one_ex
     from pipeline.servo.loop import run_stages
 
     params, pos = positioner
-    reference = robot_from_params(params, "points4", seed=0).capture().images
+    reference = (
+        build_robot(
+            RobotSettings(params.robot, params.camera, params.sensor), 0, scene_settings=params.scene("points4")
+        )
+        .capture()
+        .images
+    )
     points_mm = build_scene(params.scene("points4")).keypoints_mm()
     ibvs = PointIBVS(reference, StereoRig.from_config(params.camera), points_mm, stage="fine")
     ends = {}
     for hand_over in ("converged", "settled"):
-        robot = robot_from_params(params, "points4", seed=11)
+        robot = build_robot(
+            RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
+        )
         place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
         configs = [ServoConfig(), ServoConfig(max_moves=10)]
         ends[hand_over] = run_stages(robot, [_Extrapolates(pos), ibvs], configs, 750.0, hand_over=hand_over)

@@ -65,10 +65,11 @@ def test_every_controller_of_a_domain_starts_from_the_same_poses(in_project):
     """The entry's seed, not each experiment's own, draws the starts: the first move's true pose agrees."""
     from pipeline import runner
     from pipeline.stages.domain import _with_starts
+    from pipeline.stages.setups import experiment_setup
 
     firsts = []
     for e in ("table1", "table1_ibvs"):
-        s = runner.setup(_with_starts(in_project, e, [1.0, 4.0], 3, 5), e)
+        s = experiment_setup(_with_starts(in_project, e, [1.0, 4.0], 3, 5), e)
         firsts.append([t.displacement.tolist() for t in runner.starts(s)])
     assert firsts[0] == firsts[1]
 

@@ -23,7 +23,7 @@ def project(tmp_path, monkeypatch):
 
 
 def test_grey_images_cameras_poses_and_labels(project):
-    out = write_acquisition_rrd(parse_params(default_params_dict()), "demo")
+    out = write_acquisition_rrd(parse_params(default_params_dict()).camera, "demo")
     assert out == project / "recordings/acquire/demo.rrd" or out.resolve() == (project / "recordings/acquire/demo.rrd")
     assert recordings(out) == ["demo"] and blueprints(out) == ["acquisition demo.layout"]
     run = verify(out)
@@ -54,8 +54,8 @@ def test_grey_images_cameras_poses_and_labels(project):
 
 def test_the_same_acquisition_gives_the_same_bytes(project):
     params = parse_params(default_params_dict())
-    first = write_acquisition_rrd(params, "demo", project / "a.rrd").read_bytes()
-    assert write_acquisition_rrd(params, "demo", project / "b.rrd").read_bytes() == first
+    first = write_acquisition_rrd(params.camera, "demo", project / "a.rrd").read_bytes()
+    assert write_acquisition_rrd(params.camera, "demo", project / "b.rrd").read_bytes() == first
     assert sorted(p.name for p in project.iterdir()) == ["a.rrd", "b.rrd", "recordings"]  # no parts left
 
 
@@ -63,9 +63,9 @@ def test_a_camera_that_disagrees_with_params_is_refused(project):
     d = default_params_dict()
     d["camera"]["width_px"] = 64
     with pytest.raises(RecordingError, match=r"demo.mcap: images are 128×128 px, params camera is 64×128"):
-        write_acquisition_rrd(parse_params(d), "demo")
+        write_acquisition_rrd(parse_params(d).camera, "demo")
 
 
 def test_a_missing_acquisition_is_a_clear_error(project):
     with pytest.raises(RecordingError, match="nothing.mcap: recording not found"):
-        write_acquisition_rrd(parse_params(default_params_dict()), "nothing")
+        write_acquisition_rrd(parse_params(default_params_dict()).camera, "nothing")

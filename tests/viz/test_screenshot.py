@@ -47,7 +47,7 @@ def test_an_acquisition_rrd_opens_with_no_view_in_error(viewer_works, tmp_path, 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "recordings/acquire").mkdir(parents=True)
     write_small(tmp_path / "recordings/acquire/demo.mcap", n=4)
-    out = write_acquisition_rrd(parse_params(default_params_dict()), "demo")
+    out = write_acquisition_rrd(parse_params(default_params_dict()).camera, "demo")
     reports = shot.view_reports(out)
     assert len(reports) == 6 and not {v: r for v, r in reports.items() if r}
 
