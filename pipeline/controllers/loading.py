@@ -190,11 +190,11 @@ def _check_model(
     descriptor = build_descriptor(name, settings)
     if not network:
         return descriptor
-    expected = feature_columns(descriptor.columns, cameras)
-    if input_columns != expected:
+    columns = feature_columns(descriptor.columns, cameras)
+    if input_columns != columns:
         raise ModelError(
             f"{meta}: input columns {input_columns} do not match the {name} features of "
-            f"cameras {cameras} ({expected}); {retrain}"
+            f"cameras {cameras} ({columns}); {retrain}"
         )
     for c in cameras:
         if len(info["reference"][c]["values"]) != len(descriptor.columns):
