@@ -257,6 +257,7 @@ stages:
     deps:
       - data/features/points4
       - data/features/valve
+      - data/features/valve_fine
       - data/features/cylinder_head
       - data/features/cylinder_head_fine
       - data/features/valve_robust
@@ -279,9 +280,11 @@ stages:
       - pipeline/controllers/point_features.py
       - pipeline/controllers/reference.py
       - pipeline/controllers/twist.py
+      - pipeline/controllers/window_features.py
       - pipeline/controllers/windows.py
       - pipeline/dataset.py
       - pipeline/descriptors/__init__.py
+      - pipeline/descriptors/correlation.py
       - pipeline/descriptors/points.py
       - pipeline/errors.py
       - pipeline/files.py
@@ -313,6 +316,7 @@ stages:
       - pipeline/stages/build.py
     params:
       - descriptors.points
+      - descriptors.correlation
       - sensor
       - analytic_models
       - datasets.valve_robust  # the windows laws' light variants: drawn as their dataset's augmentation draws
@@ -337,6 +341,10 @@ stages:
       - data/models/valve_windows.json
       - data/models/cylinder_head_windows.safetensors
       - data/models/cylinder_head_windows.json
+      - data/models/valve_fine_photometric.safetensors
+      - data/models/valve_fine_photometric.json
+      - data/models/cylinder_head_fine_ibvs.safetensors
+      - data/models/cylinder_head_fine_ibvs.json
 
   evaluate:
     foreach: ${experiments}
@@ -347,6 +355,7 @@ stages:
         - "data/models/${item.model}.json"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -384,6 +393,8 @@ stages:
         - pipeline/settings.py
         - pipeline/stages/__init__.py
         - pipeline/stages/evaluate.py
+        - pipeline/stages/positioners.py
+        - pipeline/stages/setups.py
         - pipeline/trials.py
         - pipeline/viz/__init__.py
         - pipeline/viz/glyphs.py
@@ -398,6 +409,7 @@ stages:
         - robot
         - descriptors
         - servo
+        - arrival
         - scenes.${item.scene}
         - perturbations.${item.perturbation}
         - experiments.${key}
@@ -419,6 +431,7 @@ stages:
         - "data/models/${item.fine_model}.json"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -456,6 +469,8 @@ stages:
         - pipeline/settings.py
         - pipeline/stages/__init__.py
         - pipeline/stages/evaluate.py
+        - pipeline/stages/positioners.py
+        - pipeline/stages/setups.py
         - pipeline/trials.py
         - pipeline/viz/__init__.py
         - pipeline/viz/glyphs.py
@@ -470,6 +485,7 @@ stages:
         - robot
         - descriptors
         - servo
+        - arrival
         - scenes.${item.scene}
         - perturbations.${item.perturbation}
         - two_stage_experiments.${key}
@@ -491,6 +507,7 @@ stages:
         - data/models
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -522,6 +539,7 @@ stages:
         - pipeline/servo
         - pipeline/settings.py
         - pipeline/stages/__init__.py
+        - pipeline/stages/positioners.py
         - pipeline/stages/track.py
         - pipeline/tracking
         - pipeline/viz
@@ -600,6 +618,7 @@ stages:
       - data/models
       - pipeline/__init__.py
       - pipeline/__main__.py
+      - pipeline/arrival.py
       - pipeline/boundary.py
       - pipeline/camera.py
       - pipeline/cli.py
@@ -637,6 +656,8 @@ stages:
       - pipeline/settings.py
       - pipeline/stages/__init__.py
       - pipeline/stages/domain.py
+      - pipeline/stages/positioners.py
+      - pipeline/stages/setups.py
       - pipeline/trials.py
     params:
       - camera
@@ -644,6 +665,7 @@ stages:
       - robot
       - descriptors
       - servo
+      - arrival
       - scenes
       - perturbations
       - experiments
@@ -657,6 +679,7 @@ stages:
     deps:
       - data/metrics/evaluate
       - data/metrics/bounds
+      - data/metrics/domain
       - pipeline/__init__.py
       - pipeline/__main__.py
       - pipeline/boundary.py
@@ -690,6 +713,7 @@ stages:
       - bounds
       - experiments
       - two_stage_experiments
+      - convergence_domains
     outs:
       # persist: DVC does not empty data/tables before the stage runs, so that
       # data/tables/ablations.md (python -m pipeline ablations; in .dvcignore) survives it.

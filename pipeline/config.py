@@ -49,6 +49,7 @@ from pipeline.servo.settings import ServoConfig
 from pipeline.settings import MAX_SEED, NAME_PATTERN, Name, Section
 
 if TYPE_CHECKING:
+    from pipeline.arrival import ArrivalConfig
     from pipeline.camera import CameraConfig, SensorConfig
     from pipeline.descriptors.base import Descriptor
     from pipeline.model import NeuralModelConfig
@@ -191,6 +192,10 @@ class TwoStageExperimentConfig(ExperimentConfig):
 
     fine_model: str
     fine_servo: ServoConfig = ServoConfig()
+    # converged: the fine stage takes over only where the coarse one converged (or reached its
+    # max_moves); settled: also where its rule fired but its checks failed (extrapolated,
+    # uncertain, changed), the fine law's own checks judging the end
+    hand_over: Literal["converged", "settled"] = "converged"
     # the coarse stage also hands over at the first image where the fine stage sees this share of
     # its reference features agree (a windows law's; null: only when the coarse stage settles)
     hand_over_agreement: float | None = Field(None, gt=0, le=1)
@@ -240,13 +245,22 @@ class ConvergenceDomainConfig(Section):
 
     Each of ``experiments`` (single- or two-stage, all of one scene and pose ranges) is run
     again with ``trials`` start poses at each of ``ratios`` × the training ranges, from the
-    same ``seed``: the same start poses for every controller, its own servo settings.
+    same ``seed``: the same start poses for every controller, its own servo settings, but its
+    last stage's ``max_moves`` the largest of ``budgets``; the figures are given at each
+    budget (every trial stopped after at most that many moves, as the loop would have) and at
+    convergence (stopped where its rule first fired, within the largest budget). ``best``:
+    the entry's candidate for the best positioner of its scene (or null), which the report
+    holds against every single-law analytic peer of the entry.
     """
 
     experiments: list[str] = Field(min_length=1, max_length=100)
     ratios: list[Annotated[float, Field(gt=0, le=20)]] = Field(min_length=1, max_length=100)
     trials: int = Field(40, ge=1, le=100_000)
     seed: int = Field(0, ge=0, le=MAX_SEED)
+    budgets: list[Annotated[int, Field(ge=1, le=10_000)]] = Field(
+        default_factory=lambda: [10, 20, 30], min_length=1, max_length=100
+    )
+    best: Name | None = None
 
 
 # --------------------------------------------------------------------------- the file
@@ -264,6 +278,7 @@ class ParamsFile(Section):
     sensor: Raw = Field(default_factory=dict)
     robot: Raw = Field(default_factory=dict)
     servo: ServoConfig = ServoConfig()  # every experiment's defaults
+    arrival: Raw = Field(default_factory=dict)  # the box a trial's true final pose must be in: arrived
     scenes: dict[Name, Raw]
     datasets: dict[Name, DatasetConfig]
     imports: dict[Name, ImportConfig] = Field(default_factory=dict)
@@ -447,6 +462,10 @@ class ParamsFile(Section):
             if missing:
                 problems.append(f"convergence_domains.{name}.experiments: unknown experiment(s) {missing}")
                 continue
+            if d.best is not None and d.best not in d.experiments:
+                problems.append(f"convergence_domains.{name}.best: {d.best!r} is not one of its experiments")
+            if sorted(set(d.budgets)) != list(d.budgets):
+                problems.append(f"convergence_domains.{name}.budgets: must increase, got {list(d.budgets)}")
             scenes = {known[e].scene for e in d.experiments}
             if len(scenes) > 1:
                 problems.append(
@@ -508,6 +527,7 @@ SECTION_CLASSES: dict[str, tuple[str, str]] = {
     "camera": ("pipeline.camera", "CameraConfig"),
     "sensor": ("pipeline.camera", "SensorConfig"),
     "robot": ("pipeline.robots", "RobotConfig"),
+    "arrival": ("pipeline.arrival", "ArrivalConfig"),
     "perturbations": ("pipeline.perturbations", "PerturbationConfig"),
     "augmentations": ("pipeline.perturbations.augment", "AugmentationConfig"),
     "models": ("pipeline.model", "NeuralModelConfig"),
@@ -650,6 +670,11 @@ class Params:
         return cfg
 
     @property
+    def arrival(self) -> ArrivalConfig:
+        cfg: ArrivalConfig = self._entry("arrival", None)
+        return cfg
+
+    @property
     def scenes(self) -> Table[Any]:
         return Table(self, "scenes")
 
@@ -736,7 +761,8 @@ class Params:
 
     def _every_check(self) -> list[Any]:
         checks: list[Any] = [
-            lambda s=s: self._entry(s, None) for s in ("camera", "sensor", "robot", "velocity_robot", "tracking")
+            lambda s=s: self._entry(s, None)
+            for s in ("camera", "sensor", "robot", "arrival", "velocity_robot", "tracking")
         ]
         checks += [lambda k=k: self._entry("descriptors", k) for k in settings_keys()]
         for section in (t for t in TABLES if t != "descriptors"):

@@ -40,7 +40,7 @@ LOOKUPS: dict[str, dict[str, tuple[str, ...]]] = {
     "train": {"models": ()},
     "build": {
         "sensor": (),
-        "descriptors": ("points",),
+        "descriptors": ("points", "correlation"),
         "scenes": ("*",),
         "augmentations": (),  # the windows laws' light variants
         "controllers": ("ibvs", "pbvs", "photometric", "windows"),
@@ -49,6 +49,7 @@ LOOKUPS: dict[str, dict[str, tuple[str, ...]]] = {
         "camera": (),
         "sensor": (),
         "robot": (),
+        "arrival": (),
         "perturbations": (),
         "models": (),
         "scenes": ("*",),

@@ -12,19 +12,26 @@ against params as it does for a network.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from safetensors.numpy import load_file, save
 
 from pipeline import paths
 from pipeline.dataset import read_reference, read_reference_image
-from pipeline.errors import ModelError, PipelineError
+from pipeline.errors import ControllerError, ModelError, PipelineError
 from pipeline.files import control_flow, read_json
 from pipeline.io import Outputs
 from pipeline.model import check_finite
+
+if TYPE_CHECKING:
+    from pipeline.camera import SensorConfig
+    from pipeline.config import DatasetConfig, DescriptorsSettings
+    from pipeline.descriptors.base import Descriptor
+    from pipeline.perturbations.augment import AugmentationConfig
 
 FORMAT = "pipeline-controller/1"
 
@@ -99,9 +106,28 @@ def load_controller_files(prefix: Path) -> tuple[dict[str, Any], dict[str, np.nd
     return info, tensors
 
 
-def peer_info(controller: str, cfg: Any, params: Any, ref: ReferenceMaterial) -> dict[str, Any]:
+@dataclass(frozen=True)
+class PeerInputs:
+    """The params a peer's ``fit`` reads beside its own entry."""
+
+    datasets: Mapping[str, DatasetConfig]  # datasets: the pose ranges its trials scale
+    descriptors: DescriptorsSettings  # descriptors.<key>: the settings it records and uses
+    sensor: SensorConfig  # sensor: the noise a photometric peer's residual is measured under
+    # augmentations: the lights a windows law's reference windows must be found alike under
+    augmentations: Mapping[str, AugmentationConfig]
+
+    def descriptor(self, name: str) -> Descriptor:
+        """The descriptor ``name`` with its settings from ``descriptors.<key>``."""
+        from pipeline.descriptors import build_descriptor, settings_key
+
+        return build_descriptor(name, self.descriptors[settings_key(name)])
+
+
+def peer_info(
+    controller: str, cfg: Any, datasets: Mapping[str, DatasetConfig], ref: ReferenceMaterial
+) -> dict[str, Any]:
     """What every peer controller's model file records: its settings and what it was made from."""
-    ds = params.datasets.get(cfg.dataset)
+    ds = datasets.get(cfg.dataset)
     if ds is None:
         raise PipelineError(
             f"models: a {controller} controller needs a simulated dataset's pose ranges; {cfg.dataset!r} is an import"
@@ -129,3 +155,34 @@ def scene_keypoints_mm(ref: ReferenceMaterial, what: str) -> np.ndarray:
     if points is None:
         raise PipelineError(f"{what}: scene {ref.scene!r} has no identifiable 3-D points (a point law needs them)")
     return np.asarray(points, dtype=np.float64)
+
+
+def reference_scene(ref: ReferenceMaterial, what: str) -> Any:
+    """The dataset's scene as it was acquired (an occluder or a flaw has its own depth)."""
+    from pipeline.camera import CameraConfig, StereoRig
+    from pipeline.scenes import build_scene, scene_settings
+
+    if not ref.scene_settings:
+        raise ControllerError(
+            f"{what}: dataset {ref.dataset!r} has no simulated scene to take the depth at the reference from"
+        )
+    if ref.perturbation:
+        from pipeline.perturbations import PerturbationConfig
+        from pipeline.perturbations.scene import perturbed_scene
+
+        rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
+        fields = set(PerturbationConfig.model_fields)
+        perturbation = PerturbationConfig.model_validate({k: v for k, v in ref.perturbation.items() if k in fields})
+        return perturbed_scene(scene_settings(ref.scene_settings), perturbation, rig, f"datasets.{ref.dataset}")
+    return build_scene(scene_settings(ref.scene_settings))
+
+
+def reference_depth_maps(ref: ReferenceMaterial, cameras: list[str], what: str) -> tuple[Any, dict[str, np.ndarray]]:
+    """``(scene, {camera: depth (H, W) mm})``: the scene's depth at every reference pixel."""
+    from pipeline.camera import CameraConfig, StereoRig
+
+    scene = reference_scene(ref, what)
+    if not hasattr(scene, "depth_mm"):
+        raise ControllerError(f"{what}: scene {ref.scene!r} cannot render its depth")
+    rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
+    return scene, {c: scene.depth_mm(rig.camera, rig.camera_in_rig(c)) for c in cameras}

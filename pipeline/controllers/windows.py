@@ -42,10 +42,16 @@ import cv2
 import numpy as np
 from pydantic import Field, model_validator
 
-from pipeline.camera import StereoRig
+from pipeline.camera import CameraConfig, StereoRig
 from pipeline.controllers.interaction import normalised_coordinates, point_interaction_matrix
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, checked_cameras, checked_image
-from pipeline.controllers.reference import peer_info, reference_material, save_controller
+from pipeline.controllers.reference import (
+    PeerInputs,
+    peer_info,
+    reference_depth_maps,
+    reference_material,
+    save_controller,
+)
 from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.io import Outputs
@@ -524,14 +530,15 @@ class RobustWindows:
         return {c: len(self._windows[c].depths_mm) for c in self.cameras}
 
     @classmethod
-    def fit(cls, model: str, cfg: WindowsModelConfig, params: Any, out: Outputs) -> dict[str, Any]:
+    def fit(cls, model: str, cfg: WindowsModelConfig, inputs: PeerInputs, out: Outputs) -> dict[str, Any]:
         """The model files: the reference images, the windows (corners, templates, depths, desired
         positions) chosen in the reference frame and the dataset's captures about the reference,
         and the scene's depth at every reference pixel."""
         ref = reference_material(cfg.dataset, cfg.cameras if cfg.depth == "scene" else ["left", "right"])
-        rig, scene, depths = _reference_scene(ref, cfg.cameras, f"analytic_models.{model}")
+        rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
+        scene, depths = reference_depth_maps(ref, cfg.cameras, f"analytic_models.{model}")
         frames = [ref.images, *reference_captures(cfg.dataset)[: cfg.max_captures]]
-        variants = light_variants(params, cfg, scene, rig, list(frames[0]))
+        variants = light_variants(inputs, cfg, scene, rig, list(frames[0]))
         law = cls.from_reference(frames, rig, depths, cfg, variants=variants)
         arrays: dict[str, np.ndarray] = {f"depth_mm.{c}": d for c, d in depths.items()}
         for c, win in law._windows.items():
@@ -543,7 +550,7 @@ class RobustWindows:
                 f"windows.{c}.dissimilarity": win.dissimilarity,
             }
         info = {
-            **peer_info("windows", cfg, params, ref),
+            **peer_info("windows", cfg, inputs.datasets, ref),
             "windows": law.window_counts,
             "reference_captures": len(frames) - 1,
             "light_variants": len(variants),
@@ -555,8 +562,6 @@ class RobustWindows:
     def from_model(
         cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
     ) -> "RobustWindows":
-        from pipeline.camera import CameraConfig
-
         cfg = WindowsModelConfig.model_validate(info["settings"])
         depths = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info["cameras"]}
         windows = {
@@ -605,6 +610,9 @@ class RobustWindows:
             # what the stopping rule watches: the inliers' mean offset length, which falls while
             # the law converges and stalls at the noise (their signed mean cancels across windows)
             mean_offset=float((w * dist).sum() / total),
+            # the law's own cost (stop_rule cost_change): the M-estimator-weighted mean square of
+            # the windows' offsets (px²), the outliers' weight zero
+            cost=float((w * dist * dist).sum() / total),
             points_px=self._split(pts),
             details={"screw": delta, "weights": weights, "scale_px": scale, "found": ok, "agree": agree},
         )
@@ -672,7 +680,7 @@ def reference_captures(dataset: str) -> list[dict[str, np.ndarray]]:
 
 
 def light_variants(
-    params: Any, cfg: WindowsModelConfig, scene: Any, rig: StereoRig, cameras: list[str]
+    inputs: PeerInputs, cfg: WindowsModelConfig, scene: Any, rig: StereoRig, cameras: list[str]
 ) -> list[dict[str, np.ndarray]]:
     """``cfg.light_variants`` captures of the reference pose under lights drawn as the dataset's
     augmentation draws its samples' (none if it draws no light): the windows kept are those
@@ -683,13 +691,13 @@ def light_variants(
     from pipeline.perturbations.augment import AugmentedScene, SampleDraw, draw_from
     from pipeline.perturbations.lighting import Light
 
-    ds = params.datasets[cfg.dataset]
-    lighting = params.augmentation(ds.augment).lighting
+    ds = inputs.datasets[cfg.dataset]
+    aug = inputs.augmentations[ds.augment]
+    lighting = aug.lighting
     if lighting is None or cfg.light_variants == 0:
         return []
-    aug = params.augmentation(ds.augment)
     rng = np.random.default_rng(np.random.SeedSequence([aug.seed, ds.seed, WINDOWS_STREAM]))
-    sensor = SensorModel.from_config(params.sensor)
+    sensor = SensorModel.from_config(inputs.sensor)
     pose = displacement_to_pose(np.zeros(6), ds.rotation_center_mm)
     lit = AugmentedScene(scene, [])
     out = []
@@ -701,23 +709,3 @@ def light_variants(
             {c: sensor.expose(lit.render(rig.camera, pose @ rig.camera_in_rig(c)), exposure, rng) for c in cameras}
         )
     return out
-
-
-def _reference_scene(ref: Any, cameras: list[str], what: str) -> tuple[StereoRig, Any, dict[str, np.ndarray]]:
-    """The rig, the scene as its dataset was acquired (an occluder or a flaw has its own depth)
-    and its depth (mm, (H, W)) at every reference pixel of each camera."""
-    from pipeline.camera import CameraConfig
-    from pipeline.perturbations import PerturbationConfig
-    from pipeline.perturbations.scene import perturbed_scene
-    from pipeline.scenes import build_scene, scene_settings
-
-    if not ref.scene_settings:
-        raise ControllerError(f"{what}: dataset {ref.dataset!r} has no simulated scene to take the depth from")
-    rig = StereoRig.from_config(CameraConfig.model_validate(ref.camera))
-    if ref.perturbation:
-        fields = set(PerturbationConfig.model_fields)
-        perturbation = PerturbationConfig.model_validate({k: v for k, v in ref.perturbation.items() if k in fields})
-        scene = perturbed_scene(scene_settings(ref.scene_settings), perturbation, rig, f"datasets.{ref.dataset}")
-    else:
-        scene = build_scene(scene_settings(ref.scene_settings))
-    return rig, scene, {c: scene.depth_mm(rig.camera, rig.camera_in_rig(c)) for c in cameras}

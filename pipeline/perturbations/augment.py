@@ -300,12 +300,12 @@ class _Clock:
         return self._conditions(time_s, None)
 
 
-def augmented_scene(params: Any, scene_name: str, scene: Any, plan: Plan) -> AugmentedScene:
-    """``scene`` (the dataset's scene, under its own perturbation) with ``plan``'s pool of flawed parts built."""
+def augmented_scene(scene_settings: Any, scene: Any, plan: Plan) -> AugmentedScene:
+    """``scene`` (the dataset's scene of ``scene_settings``, a ``scenes.<name>`` entry, under its
+    own perturbation) with ``plan``'s pool of flawed parts built."""
     from pipeline.scenes import build_scene
 
-    cfg = params.scene(scene_name)
-    return AugmentedScene(scene, [build_scene(cfg, defects=d) for d in plan.defects])
+    return AugmentedScene(scene, [build_scene(scene_settings, defects=d) for d in plan.defects])
 
 
 __all__ = [

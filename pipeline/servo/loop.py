@@ -44,6 +44,10 @@ class Step:
     measurement: Measurement | None = None
     spread: np.ndarray | None = None  # the positioner's own uncertainty per axis, if it has one
     image_error_name: str = "image_error_px"  # the trials table's column for image_error
+    cost: float | None = None  # the law's own cost (Measurement.cost), if it has one
+    # the outcome the settled checks give at this image (converged, extrapolated, uncertain,
+    # stalled, changed), whether or not the rule fired: what the trial would end as, were it stopped here
+    verdict: str | None = None
 
 
 @dataclass
@@ -53,6 +57,7 @@ class TrialResult:
     reason: str = ""
     settled_move: int | None = None  # first move at which the stopping rule fired
     switch_move: int | None = None  # multi-stage trials: the move at which the last stage took over
+    move_limit: bool = False  # the last stage ended because it reached its max_moves
 
     @property
     def converged(self) -> bool:
@@ -156,7 +161,8 @@ def run_trial(
         meas, command = averaged(looks)
         handed = ready(frame) if ready is not None and frame is not None else None
         change = rule.change(meas.mean_offset)
-        settled = rule.update(meas.mean_offset)
+        settled = rule.update(meas.mean_offset, meas.cost)
+        checks = _checks(positioner, meas, command)
         step = Step(
             move,
             positioner.stage,
@@ -171,6 +177,8 @@ def run_trial(
             meas,
             command.spread,
             error_name,
+            meas.cost,
+            checks.outcome(cfg, "")[0],
         )
         result.steps.append(step)
         if initial_error is None:
@@ -178,7 +186,7 @@ def run_trial(
         if settled and result.settled_move is None:
             result.settled_move, result.reason = move, settled
 
-        status, reason = _decide(positioner, meas, command, cfg, move - first_move, initial_error, settled, result)
+        status, reason = _decide(meas, command, cfg, move - first_move, initial_error, settled, result, checks)
         if status is None and handed:
             status, reason = outcome.CONVERGED, handed
         gain = gain_at(cfg, move, result.settled_move)
@@ -209,16 +217,49 @@ def averaged(looks: Sequence[tuple[Measurement, Command]]) -> tuple[Measurement,
     spreads = [c.spread for c in commands]
     spread = None if any(s is None for s in spreads) else np.mean(spreads, axis=0)
     command = Command(commands[-1].kind, np.mean([c.vector for c in commands], axis=0), spread)
+    costs = [m.cost for m in meas]
     last = replace(
         meas[-1],
         image_error=float(np.mean([m.image_error for m in meas])),
         mean_offset=float(np.mean([m.mean_offset for m in meas])),
+        cost=None if any(c is None for c in costs) else float(np.mean(costs)),
     )
     return last, command
 
 
+@dataclass(frozen=True)
+class Checks:
+    """What a settled outcome is judged on at one image: the positioner's input distance,
+    spread and residual, each over its 99th percentile, and the share of its reference
+    features that agree (None: a positioner without it)."""
+
+    input_distance_q99: float | None
+    spread_q99: float | None
+    residual_q99: float | None
+    agreement: float | None = None
+
+    def outcome(self, cfg: ServoConfig, settled: str) -> tuple[str, str]:
+        return outcome.settled_outcome(
+            cfg, self.input_distance_q99, settled, self.spread_q99, self.residual_q99, self.agreement
+        )
+
+
+def _checks(positioner: Controller, meas: Measurement, command: Command) -> Checks:
+    return Checks(
+        positioner.input_distance_q99(meas),
+        positioner.spread_q99(command),
+        positioner.residual_q99(meas),
+        _agreement(positioner, meas),
+    )
+
+
+def _agreement(positioner: Controller, meas: Measurement) -> float | None:
+    """The share of the positioner's reference features that agree, if it counts them (a windows law)."""
+    agreement = getattr(positioner, "agreement", None)
+    return None if agreement is None else agreement(meas)
+
+
 def _decide(
-    positioner: Controller,
     meas: Measurement,
     command: Command,
     cfg: ServoConfig,
@@ -226,6 +267,7 @@ def _decide(
     initial_error: float,
     settled: str | None,
     result: TrialResult,
+    checks: Checks,
 ) -> tuple[str | None, str | None]:
     """The outcome at this image, or (None, None) to make another move."""
     if not np.all(np.isfinite(command.vector)):
@@ -234,26 +276,26 @@ def _decide(
     if grown:
         return outcome.DIVERGED, grown
     if settled and not cfg.run_to_max_moves:
-        return outcome.settled_outcome(
-            cfg,
-            positioner.input_distance_q99(meas),
-            settled,
-            positioner.spread_q99(command),
-            positioner.residual_q99(meas),
-            _agreement(positioner, meas),
-        )
+        return checks.outcome(cfg, settled)
     if moves_made >= cfg.max_moves:
+        result.move_limit = True
         if result.settled_move is not None:
-            return outcome.settled_outcome(
-                cfg,
-                positioner.input_distance_q99(meas),
-                f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves",
-                positioner.spread_q99(command),
-                positioner.residual_q99(meas),
-                _agreement(positioner, meas),
-            )
+            ran_on = f"{result.reason} at move {result.settled_move}; ran on to {cfg.max_moves} moves"
+            return checks.outcome(cfg, ran_on)
         return outcome.MAX_MOVES, f"stopped after {cfg.max_moves} moves"
     return None, None
+
+
+def _ended_without_command(
+    result: TrialResult, step: Step, reason: str, on_step: Callable[[Step], None] | None, at_start: bool
+) -> TrialResult:
+    """End a trial at an image that gave no command (no view, or no descriptor): ``no_start``
+    at the trial's first image, ``diverged`` after a move."""
+    result.steps.append(step)
+    if on_step:
+        on_step(step)
+    result.status, result.reason = (outcome.NO_START if at_start else outcome.DIVERGED), reason
+    return result
 
 
 def _ready(nxt: Controller, share: float) -> Callable[[StereoFrame], str | None]:
@@ -282,22 +324,7 @@ def _ready(nxt: Controller, share: float) -> Callable[[StereoFrame], str | None]
     return ready
 
 
-def _agreement(positioner: Controller, meas: Measurement) -> float | None:
-    """The share of the positioner's reference features that agree, if it counts them (a windows law)."""
-    agreement = getattr(positioner, "agreement", None)
-    return None if agreement is None else agreement(meas)
-
-
-def _ended_without_command(
-    result: TrialResult, step: Step, reason: str, on_step: Callable[[Step], None] | None, at_start: bool
-) -> TrialResult:
-    """End a trial at an image that gave no command (no view, or no descriptor): ``no_start``
-    at the trial's first image, ``diverged`` after a move."""
-    result.steps.append(step)
-    if on_step:
-        on_step(step)
-    result.status, result.reason = (outcome.NO_START if at_start else outcome.DIVERGED), reason
-    return result
+HAND_OVER = ("converged", "settled")
 
 
 def run_stages(
@@ -306,19 +333,25 @@ def run_stages(
     configs: Sequence[ServoConfig],
     rotation_center_mm: float,
     on_step: Callable[[Step], None] | None = None,
+    hand_over: str = "converged",
     hand_over_agreement: float | None = None,
 ) -> TrialResult:
     """Controllers in turn (section 5: coarse, then fine), each until its moves settle or its limit.
+
+    ``hand_over="converged"``: a stage hands over when it converged or reached its move limit;
+    one that ended in any other outcome ends the trial. ``"settled"``: it also hands over where
+    its rule fired but its checks failed (extrapolated, uncertain, stalled, changed): the next law
+    starts from there and its own checks judge the end. A stage that diverged or could not
+    start ends the trial either way. Each step carries its stage; the result's status and
+    settled move are the last stage's, and ``switch_move`` is the move at which it took over.
 
     ``hand_over_agreement``: a stage also hands over at the first image where the next stage's
     positioner sees at least this share of its reference features agree (its ``agreement``):
     the next law can take over from there, and the stage would only carry on to its own fixed
     point (under an occluder, a biased one).
-
-    A stage hands over when it converged or reached its move limit; a stage that diverged or
-    extrapolated ends the trial. Each step carries its stage; the result's status and settled
-    move are the last stage's, and ``switch_move`` is the move at which it took over.
     """
+    if hand_over not in HAND_OVER:
+        raise ValueError(f"hand_over must be one of {HAND_OVER}, got {hand_over!r}")
     if len(positioners) == 1:
         return run_trial(robot, positioners[0], configs[0], rotation_center_mm, on_step)
     result = TrialResult()
@@ -332,21 +365,20 @@ def run_stages(
         last = i == len(positioners) - 1
         if last:
             result.status, result.settled_move = part.status, part.settled_move
-            result.switch_move = first
+            result.switch_move, result.move_limit = first, part.move_limit
             result.reason += f"{positioner.stage} stage: {part.reason}"
             return result
-        if part.status in (
-            outcome.DIVERGED,
-            outcome.EXTRAPOLATED,
-            outcome.UNCERTAIN,
-            outcome.STALLED,
-            outcome.CHANGED,
-            outcome.NO_START,
-        ):
+        ending = (outcome.DIVERGED, outcome.NO_START)
+        if hand_over == "converged":
+            ending += (outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED, outcome.CHANGED)
+        if part.status in ending:
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
             result.switch_move = part.movements
             return result
-        handed = "settled" if part.status == outcome.CONVERGED else f"reached its {cfg.max_moves} moves"
+        handed = {
+            outcome.CONVERGED: "settled",
+            outcome.MAX_MOVES: f"reached its {cfg.max_moves} moves",
+        }.get(part.status, f"settled {part.status}")
         result.reason += f"{positioner.stage} stage {handed} at move {part.movements}; "
         first = part.movements
     raise AssertionError("unreachable")
@@ -363,6 +395,9 @@ def step_row(step: Step) -> dict[str, Any]:
     row[step.image_error_name] = _none_if_nan(step.image_error)
     row["mean_offset"] = _none_if_nan(step.mean_offset)
     row["mean_offset_change"] = _none_if_nan(step.mean_offset_change)
+    if step.cost is not None:  # a law with a cost of its own (the networks have none)
+        row["cost"] = _none_if_nan(step.cost)
+    row["verdict"] = step.verdict
     return row
 
 

@@ -28,7 +28,7 @@ from pipeline.perturbations.scene import PerturbedScene, pushed_starts, scene_fo
 from pipeline.perturbations.starts import ObjectPoints, pushed_out
 from pipeline.recording.importer import read_foreign
 from pipeline.recording.writer import RecordingWriter
-from pipeline.robots.backends import robot_from_params
+from pipeline.robots.backends import RobotSettings, build_robot
 from pipeline.robots.base import StereoFrame
 
 
@@ -45,14 +45,17 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     test = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
     params.perturbation_for("datasets", dataset)  # its scene can draw it
     sim = params.robot.backend == "sim"
-    scene = scene_for(params, ds.scene, ds.perturbation, f"datasets.{dataset}") if sim else None
+    rig = StereoRig.from_config(params.camera)
+    perturbation = params.perturbation(ds.perturbation)
+    scene = (
+        scene_for(params.scene(ds.scene), ds.perturbation, perturbation, rig, f"datasets.{dataset}") if sim else None
+    )
     if sim:  # a perturbation may push part of the object out of view in every sample (not the reference)
-        moved = pushed_starts(params, ds.perturbation, scene, [*train, *test], ds.rotation_center_mm)
+        moved = pushed_starts(perturbation, scene, rig, [*train, *test], ds.rotation_center_mm)
         train, test = moved[: len(train)], moved[len(train) :]
     augmentation = params.augmentation_for(dataset)
     draws: list = []
     if sim and not augmentation.empty:  # each train and test sample under a draw of its own
-        rig = StereoRig.from_config(params.camera)
         plain = scene.base if isinstance(scene, PerturbedScene) else scene
         drawn = draw_plan(augmentation, ds.seed, len(train) + len(test), plain, rig, f"augmentations.{ds.augment}")
         points = ObjectPoints(plain, rig) if augmentation.start is not None else None
@@ -63,7 +66,7 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
             for d, a in zip([*train, *test], drawn.draws)
         ]
         train, test = moved[: len(train)], moved[len(train) :]
-        scene = augmented_scene(params, ds.scene, scene, drawn)
+        scene = augmented_scene(params.scene(ds.scene), scene, drawn)
         draws = drawn.draws
     plan = (
         [("reference", np.zeros(6))]
@@ -74,7 +77,6 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     first_drawn = len(plan) - len(draws)  # the samples with a draw: train and test
 
     robot_seed = int(robot_seq.generate_state(1)[0])
-    rig = StereoRig.from_config(params.camera)
     center = ds.rotation_center_mm
     metadata = {
         "dataset": dataset,
@@ -96,7 +98,7 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         metadata["params"]["augmentation"] = {"name": ds.augment, **augmentation.model_dump(mode="json")}
     commanded = displacement_to_pose(np.zeros(6), center)
     with (
-        closing(robot_from_params(params, ds.scene, seed=robot_seed, scene=scene)) as robot,
+        closing(build_robot(RobotSettings(params.robot, params.camera, params.sensor), robot_seed, scene)) as robot,
         RecordingWriter(out, rig, metadata) as writer,
     ):
         for index, (split, d) in enumerate(
