@@ -806,6 +806,8 @@ servo:                       # every experiment's servo defaults; an experiment'
   max_spread_q99: 2.0        # ... and where the networks agree, else "uncertain" (null: no check)
   max_residual_q99: 3.0      # ... and near the reference image (photometric), else "stalled" (null: no check)
   min_agreement: null        # ... and where this share of a windows law's windows agree, else "changed" (null: no check)
+  min_global_match: null     # ... and where this share of those found again over the whole image, else "aliased" (null: no check)
+  global_match_px: 2.0       # ... within this of where the law's local search found them (either axis)
   max_step_mm: 400.0         # safety limits of one commanded step
   max_step_deg: 45.0
 
@@ -1187,6 +1189,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       run_to_max_moves: true
       settle_gain: 1.3
       min_agreement: 0.4
+      min_global_match: 0.85   # a false fixed point a period of the part away: 35–73 % found again there (docs/robustness.md)
   table3_cylinder_head_robust:
     model: cylinder_head_moments_robust
     fine_model: cylinder_head_windows
@@ -1208,6 +1211,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       run_to_max_moves: true
       settle_gain: 1.0
       min_agreement: 0.4
+      min_global_match: 0.85   # a false fixed point a period of the part away: 35–73 % found again there (docs/robustness.md)
   table4_robust:
     model: cylinder_head_moments_robust
     fine_model: cylinder_head_windows
@@ -1229,6 +1233,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       run_to_max_moves: true
       settle_gain: 1.0
       min_agreement: 0.4
+      min_global_match: 0.85   # a false fixed point a period of the part away: 35–73 % found again there (docs/robustness.md)
 
 convergence_domains:         # the domain stage → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
   points4:                   # the network, point IBVS, PnP PBVS and the network then PBVS, from the same starts

@@ -158,7 +158,7 @@ def summary(stats: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-SETTLED_OUTCOMES = ("converged", "extrapolated", "uncertain", "stalled")
+SETTLED_OUTCOMES = ("converged", "extrapolated", "uncertain", "stalled", "changed", "aliased")
 
 
 def stopped_at(trials: pl.DataFrame, budget: int | None, at_convergence: bool = False) -> pl.DataFrame | None:

@@ -30,7 +30,10 @@ absolute residual × 1.4826 (ViSP's ``vpRobust``), at least ``min_scale_px``. Th
 the velocity screw ``−δ`` (λ = 1, the loop's gain scales it). A window of weight zero is an
 outlier; ``agreement`` is the share of the reference windows that are found and inliers, so
 the outcome can say that the scene no longer looks like the reference
-(``servo.min_agreement``, outcome ``changed``).
+(``servo.min_agreement``, outcome ``changed``). ``global_match`` is the share of those whose
+best match over the whole image is where the local search found them (:mod:`.global_match`),
+so the outcome can say that the law locked onto a repeat of the part's pattern
+(``servo.min_global_match``, outcome ``aliased``).
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from pipeline.camera import CameraConfig, StereoRig
+from pipeline.controllers.global_match import globally_matched
 from pipeline.controllers.interaction import normalised_coordinates, point_interaction_matrix
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, checked_cameras, checked_image
 from pipeline.controllers.reference import (
@@ -578,9 +582,11 @@ class RobustWindows:
 
     def measure(self, frame: StereoFrame) -> Measurement:
         points, found, peaks = [], [], []
+        images = {}
         for c in self.cameras:
+            images[c] = prepared(checked_image(frame.images, c, self.rig, "windows frame"), self.cfg.highpass_px)
             p, f, pk = match_windows_peaks(
-                prepared(checked_image(frame.images, c, self.rig, "windows frame"), self.cfg.highpass_px),
+                images[c],
                 self._windows[c],
                 self.cfg.search_px,
                 self.cfg.min_correlation,
@@ -614,7 +620,14 @@ class RobustWindows:
             # the windows' offsets (px²), the outliers' weight zero
             cost=float((w * dist * dist).sum() / total),
             points_px=self._split(pts),
-            details={"screw": delta, "weights": weights, "scale_px": scale, "found": ok, "agree": agree},
+            details={
+                "screw": delta,
+                "weights": weights,
+                "scale_px": scale,
+                "found": ok,
+                "agree": agree,
+                "images": images,  # as matched: the global-match check searches them again
+            },
         )
 
     def _interaction(self, points_px: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -652,6 +665,22 @@ class RobustWindows:
         ``AGREE_SCALES`` × ``min_scale_px`` of where the fitted motion puts them: at a false
         fixed point (the windows locked onto the wrong chamber, a plate's edge) few are."""
         return float(np.asarray(measurement.details["agree"]).mean())
+
+    def global_match(self, measurement: Measurement, tolerance_px: float) -> float:
+        """The share of the windows that agree whose best match over the whole image is where the
+        local search found them, within ``tolerance_px`` (:mod:`.global_match`); 0 if none agree.
+        Below 1 where the law locked onto a repeat of the part's pattern."""
+        agree = np.asarray(measurement.details["agree"], dtype=bool)
+        if not agree.any():
+            return 0.0
+        matched, start = [], 0
+        for c in self.cameras:
+            n = len(self._windows[c].depths_mm)
+            pts = np.where(agree[start : start + n, None], measurement.points_px[c], np.nan)
+            seen = globally_matched(measurement.details["images"][c], self._windows[c].templates, pts, tolerance_px)
+            matched.append(seen[agree[start : start + n]])
+            start += n
+        return float(np.concatenate(matched).mean())
 
     def input_distance_q99(self, measurement: Measurement) -> None:
         return None  # an analytic law has no training data to leave

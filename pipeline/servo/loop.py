@@ -46,7 +46,7 @@ class Step:
     image_error_name: str = "image_error_px"  # the trials table's column for image_error
     cost: float | None = None  # the law's own cost (Measurement.cost), if it has one
     # the outcome the settled checks give at this image (converged, extrapolated, uncertain,
-    # stalled, changed), whether or not the rule fired: what the trial would end as, were it stopped here
+    # stalled, changed, aliased), whether or not the rule fired: what the trial would end as, were it stopped here
     verdict: str | None = None
 
 
@@ -162,7 +162,7 @@ def run_trial(
         handed = ready(frame) if ready is not None and frame is not None else None
         change = rule.change(meas.mean_offset)
         settled = rule.update(meas.mean_offset, meas.cost)
-        checks = _checks(positioner, meas, command)
+        checks = _checks(positioner, meas, command, cfg)
         step = Step(
             move,
             positioner.stage,
@@ -230,27 +230,40 @@ def averaged(looks: Sequence[tuple[Measurement, Command]]) -> tuple[Measurement,
 @dataclass(frozen=True)
 class Checks:
     """What a settled outcome is judged on at one image: the positioner's input distance,
-    spread and residual, each over its 99th percentile, and the share of its reference
-    features that agree (None: a positioner without it)."""
+    spread and residual, each over its 99th percentile, the share of its reference features
+    that agree and the share of those found there again over the whole image (None: a
+    positioner without it, or a check that is off)."""
 
     input_distance_q99: float | None
     spread_q99: float | None
     residual_q99: float | None
     agreement: float | None = None
+    global_match: float | None = None
 
     def outcome(self, cfg: ServoConfig, settled: str) -> tuple[str, str]:
         return outcome.settled_outcome(
-            cfg, self.input_distance_q99, settled, self.spread_q99, self.residual_q99, self.agreement
+            cfg, self.input_distance_q99, settled, self.spread_q99, self.residual_q99, self.agreement, self.global_match
         )
 
 
-def _checks(positioner: Controller, meas: Measurement, command: Command) -> Checks:
+def _checks(positioner: Controller, meas: Measurement, command: Command, cfg: ServoConfig) -> Checks:
     return Checks(
         positioner.input_distance_q99(meas),
         positioner.spread_q99(command),
         positioner.residual_q99(meas),
         _agreement(positioner, meas),
+        _global_match(positioner, meas, cfg),
     )
+
+
+def _global_match(positioner: Controller, meas: Measurement, cfg: ServoConfig) -> float | None:
+    """The share of the positioner's agreeing features found there again over the whole image,
+    if it can say (a windows law) and the check is on (``min_global_match``: it searches every
+    window over the whole image)."""
+    global_match = getattr(positioner, "global_match", None)
+    if global_match is None or cfg.min_global_match is None:
+        return None
+    return global_match(meas, cfg.global_match_px)
 
 
 def _agreement(positioner: Controller, meas: Measurement) -> float | None:
@@ -340,7 +353,7 @@ def run_stages(
 
     ``hand_over="converged"``: a stage hands over when it converged or reached its move limit;
     one that ended in any other outcome ends the trial. ``"settled"``: it also hands over where
-    its rule fired but its checks failed (extrapolated, uncertain, stalled, changed): the next law
+    its rule fired but its checks failed (extrapolated, uncertain, stalled, changed, aliased): the next law
     starts from there and its own checks judge the end. A stage that diverged or could not
     start ends the trial either way. Each step carries its stage; the result's status and
     settled move are the last stage's, and ``switch_move`` is the move at which it took over.
@@ -370,7 +383,7 @@ def run_stages(
             return result
         ending = (outcome.DIVERGED, outcome.NO_START)
         if hand_over == "converged":
-            ending += (outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED, outcome.CHANGED)
+            ending += (outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED, outcome.CHANGED, outcome.ALIASED)
         if part.status in ending:
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
             result.switch_move = part.movements

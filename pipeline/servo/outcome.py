@@ -12,6 +12,9 @@
   correlation windows) are still seen alike and agree with the others: the scene is not the
   one the reference shows (an occluder over most of it, a part changed), so the positioner
   cannot vouch for the pose it settled at;
+- ``aliased``: the rule fired and enough features agree, but too few of those that agree have
+  their best match over the whole image where the law found them: the law locked onto a repeat
+  of the part's pattern (a period away), not the reference;
 - ``max_moves``: the rule never fired;
 - ``diverged``: the object was lost, the estimate was not finite, a step exceeded the safety
   limits, the image error grew past ``divergence_factor`` × its initial value, or the robot
@@ -37,7 +40,8 @@ CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, MAX_MOVES, DIVERGED = (
 )
 NO_START = "no_start"
 CHANGED = "changed"
-OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, CHANGED, MAX_MOVES, DIVERGED, NO_START)
+ALIASED = "aliased"
+OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, CHANGED, ALIASED, MAX_MOVES, DIVERGED, NO_START)
 
 
 def growth_reason(
@@ -59,6 +63,7 @@ def settled_outcome(
     spread_q99: float | None = None,
     residual_q99: float | None = None,
     agreement: float | None = None,
+    global_match: float | None = None,
 ) -> tuple[str, str]:
     """A settled trial's outcome: converged, unless the network's input is off its training data
     or its networks disagree.
@@ -67,7 +72,9 @@ def settled_outcome(
     the test split's 99th percentile; ``spread_q99`` its networks' disagreement in units of its
     99th percentile about the reference (either None: a positioner without one);
     ``residual_q99`` an analytic law's image residual over its 99th percentile at the
-    reference; ``agreement`` the share of its reference features still seen alike and agreeing.
+    reference; ``agreement`` the share of its reference features still seen alike and agreeing;
+    ``global_match`` the share of those whose best match over the whole image is where they
+    were found.
     """
     limit = cfg.max_input_distance_q99
     if limit is not None and input_distance_q99 is not None and input_distance_q99 > limit:
@@ -93,6 +100,13 @@ def settled_outcome(
         return CHANGED, (
             f"settled where {agreement:.0%} of the reference's features are seen alike and agree "
             f"(at least {limit:.0%}): the scene is not the reference's; {settled}"
+        )
+    limit = cfg.min_global_match
+    if limit is not None and global_match is not None and global_match < limit:
+        return ALIASED, (
+            f"settled where {global_match:.0%} of the features that agree are found there again "
+            f"when searched over the whole image (at least {limit:.0%}): the law locked onto a "
+            f"repeat of the part's pattern; {settled}"
         )
     return CONVERGED, settled
 

@@ -62,5 +62,11 @@ class ServoConfig(Section):
     # templates and agree with the others' motion: the scene no longer is the reference's, and
     # the positioner cannot say it reached it. null: no check.
     min_agreement: float | None = Field(None, gt=0, le=1)
+    # A settled trial is "aliased", not converged, when less than this share of the windows that
+    # agree have their best match over the whole image within global_match_px of where the
+    # law's local search found them (pipeline/controllers/global_match.py): the law locked onto
+    # a repeat of the part's pattern, not the reference. null: no check.
+    min_global_match: float | None = Field(None, gt=0, le=1)
+    global_match_px: float = Field(2.0, gt=0, le=64)
     max_step_mm: float = Field(400.0, gt=0, le=10_000)  # a commanded step beyond these is refused
     max_step_deg: float = Field(45.0, gt=0, le=180)

@@ -130,3 +130,34 @@ def test_a_plate_over_a_third_of_the_view_does_not_move_the_end(law, scene):
     result, final, agreement = _servo(seen, occluded, np.array([3.0, -2.0, 2.5, 1.5, -1.0, 1.2]))
     assert result.status == "converged" and agreement > 0.9
     assert np.abs(final[:3]).max() < 0.15 and np.abs(final[3:]).max() < 0.08
+
+
+def test_a_window_found_at_a_twin_of_its_patch_is_not_globally_matched():
+    """Two copies of a patch: searched over the whole image, each window's best match is its own
+    copy, not the twin the local search may have settled on."""
+    from pipeline.controllers.global_match import globally_matched
+
+    rng = np.random.default_rng(4)
+    patch = rng.normal(size=(16, 16)).astype(np.float32)
+    image = rng.normal(scale=0.05, size=(64, 96)).astype(np.float32)
+    image[10:26, 10:26] += patch
+    image[10:26, 60:76] += 0.9 * patch + rng.normal(scale=0.2, size=(16, 16)).astype(np.float32)
+    own, twin = np.array([10 + 7.5, 10 + 7.5]), np.array([60 + 7.5, 10 + 7.5])
+    points = np.array([own, twin, [np.nan, np.nan]])
+    assert globally_matched(image, np.stack([patch] * 3), points, 2.0).tolist() == [True, False, False]
+
+
+def test_the_law_locked_a_period_of_the_part_away_ends_aliased_not_converged(law, scene):
+    """A rig 100 mm along x sees the next chamber where each chamber was: enough windows agree
+    (not ``changed``), but few are found there again over the whole image."""
+    robot = SimRobot(scene, RIG, QUIET, 0.0, 0.0, seed=3)
+    at_reference = law.measure(robot.capture())
+    assert law.global_match(at_reference, 2.0) == 1.0
+    robot.move_relative(displacement_to_pose(np.array([100.0, 0, 0, 0, 0, 0]), CENTER_MM))
+    aliased = law.measure(robot.capture())
+    assert law.agreement(aliased) >= 0.4
+    assert law.global_match(aliased, 2.0) < 0.85
+    cfg = ServoConfig(max_moves=3, run_to_max_moves=True, min_agreement=0.4, min_global_match=0.85)
+    result = run_trial(robot, law, cfg, CENTER_MM)
+    assert result.status == "aliased" and "repeat of the part's pattern" in result.reason
+    assert abs(pose_to_displacement(robot.true_pose, CENTER_MM)[0] - 100.0) < 2.0

@@ -43,3 +43,13 @@ def test_a_settled_trial_whose_features_no_longer_agree_is_changed():
     # off by default, and for a positioner that counts no features
     assert outcome.settled_outcome(ServoConfig(), None, "r", agreement=0.0)[0] == outcome.CONVERGED
     assert outcome.settled_outcome(cfg, None, "r", agreement=None)[0] == outcome.CONVERGED
+
+
+def test_a_settled_trial_whose_agreeing_features_match_elsewhere_over_the_image_is_aliased():
+    cfg = ServoConfig(min_agreement=0.4, min_global_match=0.85)
+    assert outcome.settled_outcome(cfg, None, "r", agreement=0.6, global_match=0.9) == (outcome.CONVERGED, "r")
+    status, reason = outcome.settled_outcome(cfg, None, "r", agreement=0.6, global_match=0.62)
+    assert status == outcome.ALIASED and "62%" in reason and reason.endswith("; r")
+    # too few agree: changed comes first
+    assert outcome.settled_outcome(cfg, None, "r", agreement=0.2, global_match=0.1)[0] == outcome.CHANGED
+    assert outcome.settled_outcome(ServoConfig(), None, "r", agreement=0.6, global_match=0.0)[0] == outcome.CONVERGED
