@@ -271,6 +271,7 @@ stages:
       - pipeline/cli.py
       - pipeline/config.py
       - pipeline/controllers/__init__.py
+      - pipeline/controllers/global_match.py
       - pipeline/controllers/ibvs.py
       - pipeline/controllers/interaction.py
       - pipeline/controllers/interface.py
