@@ -379,6 +379,7 @@ stages:
         - pipeline/viz/glyphs.py
         - pipeline/viz/layout.py
         - pipeline/viz/overlay.py
+        - pipeline/viz/rig.py
         - pipeline/viz/rrd.py
         - pipeline/viz/style.py
         - pipeline/viz/trials.py
@@ -452,6 +453,7 @@ stages:
         - pipeline/viz/glyphs.py
         - pipeline/viz/layout.py
         - pipeline/viz/overlay.py
+        - pipeline/viz/rig.py
         - pipeline/viz/rrd.py
         - pipeline/viz/style.py
         - pipeline/viz/trials.py

@@ -56,51 +56,45 @@ for e in table1_ibvs table1_pbvs; do
 done
 }
 
+photometric_fine() {
+# a two-stage experiment $1 whose fine stage is photometric servoing with the model $2: its
+# feature, damping and gain, then its stopping rule
+local e=$1 m=$2
+sweep $e.law $e --vary "analytic_models.$m.feature=[normalised, raw]" \
+  --vary "analytic_models.$m.mu=[0.0, 0.0001, 0.001, 0.01]" \
+  --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
+  --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change $(start two_stage_experiments.$e.fine_servo)
+mapfile -t law < <(picked $e.law)
+sweep $e.rule $e "${law[@]}" --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change \
+  $(start two_stage_experiments.$e.fine_servo) \
+  --vary "two_stage_experiments.$e.fine_servo.cost_change_threshold=[0.003, 0.01, 0.03]" \
+  --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
+  --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.3, 0.5, 1.0]"
+}
+
+feature_fine() {
+# a two-stage experiment $1 whose fine stage is a feature law (IBVS, PBVS): its gain and
+# stopping rule, then its settling schedule over the settle gains $2
+local e=$1 settle_gains=$2
+sweep $e.law $e --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
+  --vary "two_stage_experiments.$e.fine_servo.stop_rule=[mean_offset_change, cost_change]" \
+  $(start two_stage_experiments.$e.fine_servo)
+mapfile -t law < <(picked $e.law)
+sweep $e.rule $e "${law[@]}" $(start two_stage_experiments.$e.fine_servo) \
+  --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
+  --vary "two_stage_experiments.$e.fine_servo.settle_gain=$settle_gains"
+}
+
 fine() {
 # table 4's fine stage after the moments network: photometric servoing from the fine dataset's
 # reference (also the cylinder head's best positioner's fine stage), and point IBVS on the
 # correlation windows
-e=table4_photometric; m=cylinder_head_fine_photometric
-sweep table4_photometric.law $e --vary "analytic_models.$m.feature=[normalised, raw]" \
-  --vary "analytic_models.$m.mu=[0.0, 0.0001, 0.001, 0.01]" \
-  --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
-  --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change $(start two_stage_experiments.$e.fine_servo)
-mapfile -t law < <(picked table4_photometric.law)
-sweep table4_photometric.rule $e "${law[@]}" --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change \
-  $(start two_stage_experiments.$e.fine_servo) \
-  --vary "two_stage_experiments.$e.fine_servo.cost_change_threshold=[0.003, 0.01, 0.03]" \
-  --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
-  --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.3, 0.5, 1.0]"
-e=table4_ibvs
-sweep table4_ibvs.law $e --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
-  --vary "two_stage_experiments.$e.fine_servo.stop_rule=[mean_offset_change, cost_change]" \
-  $(start two_stage_experiments.$e.fine_servo)
-mapfile -t law < <(picked table4_ibvs.law)
-sweep table4_ibvs.rule $e "${law[@]}" $(start two_stage_experiments.$e.fine_servo) \
-  --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
-  --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.3, 0.5, 1.0]"
-
+photometric_fine table4_photometric cylinder_head_fine_photometric
+feature_fine table4_ibvs "[0.3, 0.5, 1.0]"
 # the valve's best positioner: photometric servoing from the fine dataset's reference after
 # the Fourier network; the four dots' best: PBVS after the points network
-e=best_valve; m=valve_fine_photometric
-sweep best_valve.law $e --vary "analytic_models.$m.feature=[normalised, raw]" \
-  --vary "analytic_models.$m.mu=[0.0, 0.0001, 0.001, 0.01]" \
-  --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
-  --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change $(start two_stage_experiments.$e.fine_servo)
-mapfile -t law < <(picked best_valve.law)
-sweep best_valve.rule $e "${law[@]}" --set two_stage_experiments.$e.fine_servo.stop_rule=cost_change \
-  $(start two_stage_experiments.$e.fine_servo) \
-  --vary "two_stage_experiments.$e.fine_servo.cost_change_threshold=[0.003, 0.01, 0.03]" \
-  --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
-  --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.3, 0.5, 1.0]"
-e=best_points4
-sweep best_points4.law $e --vary "two_stage_experiments.$e.fine_servo.gain=[0.75, 1.0, 1.25]" \
-  --vary "two_stage_experiments.$e.fine_servo.stop_rule=[mean_offset_change, cost_change]" \
-  $(start two_stage_experiments.$e.fine_servo)
-mapfile -t law < <(picked best_points4.law)
-sweep best_points4.rule $e "${law[@]}" $(start two_stage_experiments.$e.fine_servo) \
-  --vary "two_stage_experiments.$e.fine_servo.settle_schedule=$both" \
-  --vary "two_stage_experiments.$e.fine_servo.settle_gain=[0.1, 0.2, 0.3, 0.5, 1.0]"
+photometric_fine best_valve valve_fine_photometric
+feature_fine best_points4 "[0.1, 0.2, 0.3, 0.5, 1.0]"
 }
 
 case $part in

@@ -33,7 +33,8 @@ from pipeline.io import outputs, temporary_beside
 from pipeline.recording.reader import read_recording
 from pipeline.viz import layout, rrd
 from pipeline.viz.glyphs import drawable
-from pipeline.viz.style import AXIS_COLORS, REFERENCE_POSE_COLOR
+from pipeline.viz.rig import log_cameras, log_reference_pose
+from pipeline.viz.style import AXIS_COLORS
 
 SPLIT_COLORS = {"reference": (255, 64, 64), "train": (90, 150, 255), "test": (255, 170, 60)}
 KEYPOINT_COLOR = (64, 255, 64)
@@ -86,26 +87,10 @@ def write_acquisition_rrd(camera: CameraConfig, dataset: str, out: Path | None =
 
 
 def _log(rec: rr.RecordingStream, recording, rig: StereoRig, dataset: str) -> None:
-    cam = rig.camera
     center = recording.rotation_center_mm
     rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
-    rec.log(
-        layout.REFERENCE_POSE,
-        rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]], colors=REFERENCE_POSE_COLOR),
-        static=True,
-    )
-    for c in recording.cameras:
-        entity = layout.camera_entity(c)
-        rec.log(entity, rr.Transform3D(translation=rig.camera_in_rig(c).translation_mm), static=True)
-        rec.log(
-            entity,
-            rr.Pinhole(
-                image_from_camera=cam.intrinsic_matrix(),
-                resolution=[cam.width_px, cam.height_px],
-                image_plane_distance=100.0,
-            ),
-            static=True,
-        )
+    log_reference_pose(rec, rig)
+    log_cameras(rec, rig, recording.cameras)
     for entity, axes in ((layout.DISPLACEMENT_T, ("tx", "ty", "tz")), (layout.DISPLACEMENT_R, ("rx", "ry", "rz"))):
         rec.log(
             entity,

@@ -41,11 +41,11 @@ from pipeline.tracking import lock
 from pipeline.viz import layout, rrd
 from pipeline.viz.glyphs import drawable
 from pipeline.viz.overlay import marks_columns, overlay
+from pipeline.viz.rig import log_cameras, log_reference_pose
 from pipeline.viz.style import (
     AXIS_COLORS,
     CURRENT_COLOR,
     IMAGE_ERROR_UNITS,
-    REFERENCE_POSE_COLOR,
     SCENE_COLOR,
     TRAJECTORY_COLOR,
 )
@@ -189,21 +189,10 @@ class _Columns:
 def _log_static(rec: rrd.StoreWriter, tl: TrackingLayout, rig: StereoRig, model: Any, points: Any) -> None:
     """What a trial of ``model`` logs first: the cameras, the object's points and reference pose,
     the reference images and marks, the plots' styles."""
-    cam = rig.camera
     controller = model.controller
     rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
     for c in tl.cameras:
-        entity = layout.camera_entity(c)
-        rec.log(entity, rr.Transform3D(translation=rig.camera_in_rig(c).translation_mm), static=True)
-        rec.log(
-            entity,
-            rr.Pinhole(
-                image_from_camera=cam.intrinsic_matrix(),
-                resolution=[cam.width_px, cam.height_px],
-                image_plane_distance=100.0,
-            ),
-            static=True,
-        )
+        log_cameras(rec, rig, [c])  # camera by camera, each with its reference images
         image = model.reference_images.get(c)
         if image is not None:
             rec.log(f"{layout.reference_entity(c)}/image", _reference_png(image), static=True)
@@ -213,11 +202,7 @@ def _log_static(rec: rrd.StoreWriter, tl: TrackingLayout, rig: StereoRig, model:
                     rec.log(f"{parent}/marks/reference/{part}", drawing, static=True)
     if points is not None:
         rec.log(f"{OBJECT}/scene", rr.Points3D(points, radii=4.0, colors=SCENE_COLOR), static=True)
-    rec.log(
-        f"{OBJECT}/reference_pose",
-        rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]], colors=REFERENCE_POSE_COLOR),
-        static=True,
-    )
+    log_reference_pose(rec, rig, f"{OBJECT}/reference_pose")
     for group in SERIES.values():
         for s in group:
             names = [f"{a}{s.suffix}" for a in s.axes]

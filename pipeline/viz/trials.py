@@ -48,6 +48,7 @@ from pipeline.servo.loop import Step, TrialResult
 from pipeline.viz import layout, rrd
 from pipeline.viz.glyphs import drawable
 from pipeline.viz.overlay import archetype, marks_columns, overlay
+from pipeline.viz.rig import log_cameras, log_reference_pose
 from pipeline.viz.style import (
     AXIS_COLORS,
     CURRENT_COLOR,
@@ -55,7 +56,6 @@ from pipeline.viz.style import (
     IMAGE_ERROR_UNITS,
     OUTCOME_LEVEL,
     OUTCOME_MARKS,
-    REFERENCE_POSE_COLOR,
     SCENE_COLOR,
     STAGE_MARKERS,
     TRAJECTORY_COLOR,
@@ -131,24 +131,11 @@ def _log_static(
     scene_points_mm: np.ndarray | None,
 ) -> None:
     """What every trial logs first, static: the rig's cameras, the scene, the plots' styles."""
-    cam = rig.camera
     rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
-    for c in trial_layout.cameras:
-        entity = layout.camera_entity(c)
-        rec.log(entity, rr.Transform3D(translation=rig.camera_in_rig(c).translation_mm), static=True)
-        pinhole = rr.Pinhole(
-            image_from_camera=cam.intrinsic_matrix(),
-            resolution=[cam.width_px, cam.height_px],
-            image_plane_distance=100.0,
-        )
-        rec.log(entity, pinhole, static=True)
+    log_cameras(rec, rig, trial_layout.cameras)
     if scene_points_mm is not None:
         rec.log(layout.SCENE, rr.Points3D(scene_points_mm, radii=4.0, colors=SCENE_COLOR), static=True)
-    rec.log(
-        layout.REFERENCE_POSE,
-        rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]], colors=REFERENCE_POSE_COLOR),
-        static=True,
-    )
+    log_reference_pose(rec, rig)
     for stage in trial_layout.stages:
         marker = STAGE_MARKERS.get(stage, "Circle")
         for plot in layout.AXIS_PLOTS + (layout.SPREAD_PLOTS if trial_layout.spread else ()):

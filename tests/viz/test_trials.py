@@ -65,17 +65,16 @@ def _step(move: int, stage: str, error_mm: float, cameras=("left", "right")) -> 
     )
 
 
-def record_two_stage(out: Path) -> None:
-    """Two trials of a coarse → fine experiment (stereo), the hand-over at move 2."""
-    stages = [FakeStage("coarse", ("left", "right"), 0.0, ensemble_size=3), FakeStage("fine", ("left", "right"), 5.0)]
-    images = {
-        s.stage: {c: np.full((128, 128), 100 + i, np.uint8) for c in ("left", "right")} for i, s in enumerate(stages)
-    }
-    recorder = TrialRecorder(out, TrialLayout.of("demo", stages, RIG), RIG)
-    for index in (1, 0):  # any order: the merge puts them in trial order
+def write_trials(
+    out: Path, name: str, stages: list, images: dict, trials: list[tuple[int, list[Step], TrialResult]]
+) -> None:
+    """Record ``trials`` (index, steps, result; in any order) of experiment ``name`` to ``out``,
+    as evaluate does: staged beside the target, then moved onto it."""
+    recorder = TrialRecorder(out, TrialLayout.of(name, stages, RIG), RIG)
+    for index, steps, result in trials:
         recorder.start_trial(
             index=index,
-            recording_id=f"demo-ratio1-trial{index:03d}",
+            recording_id=f"{name}-ratio1-trial{index:03d}",
             ratio=1.0,
             ratio_label="1",
             trial=index,
@@ -83,42 +82,39 @@ def record_two_stage(out: Path) -> None:
             reference_images=images,
             rotation_center_mm=750.0,
         )
-        steps = [
-            _step(0, "coarse", 20.0),
-            _step(1, "coarse", 5.0),
-            _step(2, "coarse", 2.0),
-            _step(2, "fine", 2.0),
-            _step(3, "fine", 0.1),
-            _step(4, "fine", 0.003),
-        ]
         for step in steps:
             recorder.log_step(step)
-        recorder.end_trial(TrialResult(steps, "converged", "coarse stage settled at move 2; fine stage: settled", 4, 2))
+        recorder.end_trial(result)
     target = out.with_name(out.name + ".staged")
     recorder.close(target)
     target.replace(out)
+
+
+def record_two_stage(out: Path) -> None:
+    """Two trials of a coarse → fine experiment (stereo), the hand-over at move 2."""
+    stages = [FakeStage("coarse", ("left", "right"), 0.0, ensemble_size=3), FakeStage("fine", ("left", "right"), 5.0)]
+    images = {
+        s.stage: {c: np.full((128, 128), 100 + i, np.uint8) for c in ("left", "right")} for i, s in enumerate(stages)
+    }
+    steps = [
+        _step(0, "coarse", 20.0),
+        _step(1, "coarse", 5.0),
+        _step(2, "coarse", 2.0),
+        _step(2, "fine", 2.0),
+        _step(3, "fine", 0.1),
+        _step(4, "fine", 0.003),
+    ]
+    result = TrialResult(steps, "converged", "coarse stage settled at move 2; fine stage: settled", 4, 2)
+    # any order: the merge puts them in trial order
+    write_trials(out, "demo", stages, images, [(index, steps, result) for index in (1, 0)])
 
 
 def record_mono(out: Path) -> None:
     stage = FakeStage("coarse", ("left",), 0.0)
-    recorder = TrialRecorder(out, TrialLayout.of("mono", [stage], RIG), RIG)
-    recorder.start_trial(
-        index=0,
-        recording_id="mono-ratio1-trial000",
-        ratio=1.0,
-        ratio_label="1",
-        trial=0,
-        positioners=[stage],
-        reference_images={"coarse": {"left": np.zeros((128, 128), np.uint8)}},
-        rotation_center_mm=750.0,
-    )
     steps = [_step(m, "coarse", e, cameras=("left",)) for m, e in enumerate((10.0, 1.0, 0.01))]
-    for step in steps:
-        recorder.log_step(step)
-    recorder.end_trial(TrialResult(steps, "diverged", "image error grew", None, None))
-    target = out.with_name(out.name + ".staged")
-    recorder.close(target)
-    target.replace(out)
+    result = TrialResult(steps, "diverged", "image error grew", None, None)
+    images = {"coarse": {"left": np.zeros((128, 128), np.uint8)}}
+    write_trials(out, "mono", [stage], images, [(0, steps, result)])
 
 
 @pytest.fixture(scope="module")

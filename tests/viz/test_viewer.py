@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import rerun as rr
 from conftest import tiny_params_dict, viewer_required
-from viz.test_trials import RIG, FakeStage, _step
+from viz.test_trials import FakeStage, _step, write_trials
 
 from pipeline.config import parse_params
 from pipeline.servo import outcome
@@ -20,7 +20,7 @@ from pipeline.servo.loop import TrialResult
 from pipeline.viz import glyphs, layout, rrd
 from pipeline.viz.check import check_file, file_text, recordings_to_open, undrawable_text
 from pipeline.viz.style import OUTCOME_MARKS
-from pipeline.viz.trials import TrialLayout, TrialRecorder, recording_name
+from pipeline.viz.trials import recording_name
 
 # --------------------------------------------------------------------------- the fonts
 
@@ -76,31 +76,17 @@ def record_every_outcome(out, kind: str) -> None:
     stages = LAYOUTS[kind]
     cameras = stages[0].cameras
     images = {s.stage: {c: np.full((128, 128), 90 + 20 * i, np.uint8) for c in cameras} for i, s in enumerate(stages)}
-    recorder = TrialRecorder(out, TrialLayout.of(kind, stages, RIG), RIG)
+    trials = []
     for index, status in enumerate(outcome.OUTCOMES):
-        recorder.start_trial(
-            index=index,
-            recording_id=f"{kind}-ratio1-trial{index:03d}",
-            ratio=1.0,
-            ratio_label="1",
-            trial=index,
-            positioners=stages,
-            reference_images=images,
-            rotation_center_mm=750.0,
-        )
         if status == outcome.NO_START:
             steps = []
         elif kind == "two_stage":
             steps = [_step(0, "coarse", 20.0), _step(1, "coarse", 2.0), _step(1, "fine", 2.0), _step(2, "fine", 0.1)]
         else:
             steps = [_step(m, "coarse", e, cameras=cameras) for m, e in enumerate((10.0, 1.0, 0.01))]
-        for step in steps:
-            recorder.log_step(step)
         switch = 1 if kind == "two_stage" and steps else None
-        recorder.end_trial(TrialResult(steps, status, REASONS[status], 2 if steps else None, switch))
-    target = out.with_name(out.name + ".staged")
-    recorder.close(target)
-    target.replace(out)
+        trials.append((index, steps, TrialResult(steps, status, REASONS[status], 2 if steps else None, switch)))
+    write_trials(out, kind, stages, images, trials)
 
 
 @pytest.fixture(scope="module", params=sorted(LAYOUTS))
