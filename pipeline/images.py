@@ -2,9 +2,12 @@
 
 Every committed image under ``docs/images/`` has an entry in ``docs/images/manifest.json``:
 the command that draws it, the DVC stages whose results it shows and the code that draws it,
-and a fingerprint of both — the stages' dependencies and params as ``dvc.lock`` records them,
-and the drawing code's bytes. A test recomputes every fingerprint from the committed
-``dvc.lock``: a commit whose results changed without its images being redrawn fails CI.
+and a fingerprint of both — the stages' results (their outputs' hashes and their params, as
+``dvc.lock`` records them; an image of experiments beside the stages, as the ablations' plots,
+takes the stages' inputs instead: their deps' hashes, code included) and the drawing code's
+bytes. A test recomputes every fingerprint from the committed ``dvc.lock``: a commit whose
+results changed without its images being redrawn fails CI, and a refactor that leaves every
+output byte-identical leaves the images of those outputs current.
 """
 
 from __future__ import annotations
@@ -31,19 +34,27 @@ def _lock_stages(lock: Path) -> dict[str, Any]:
     return (read_yaml(lock, "DVC lock file") or {}).get("stages") or {}
 
 
-def fingerprint(stages: list[str], code: list[str], lock: Path = LOCK) -> str:
-    """A hash of what ``stages`` ran with (their deps' hashes and params in ``lock``) and of ``code``."""
+OUTPUTS = "outputs"  # the image shows the stages' outputs
+INPUTS = "inputs"  # the image shows runs of the stages' code beside them (experiments)
+
+
+def fingerprint(stages: list[str], code: list[str], lock: Path = LOCK, basis: str = OUTPUTS) -> str:
+    """A hash of ``stages``' records in ``lock`` and of ``code``'s bytes: the stages' outputs'
+    hashes and params (``basis`` OUTPUTS), or their deps' hashes and params (INPUTS)."""
+    if basis not in (OUTPUTS, INPUTS):
+        raise PipelineError(f"image fingerprint basis must be {OUTPUTS!r} or {INPUTS!r}, got {basis!r}")
+    key = "outs" if basis == OUTPUTS else "deps"
     recorded = _lock_stages(lock)
     h = hashlib.sha256()
     for name in sorted(stages):
         entry = recorded.get(name)
         if entry is None:
             raise PipelineError(f"{lock}: no stage {name!r} (run dvc repro first)")
-        inputs = {
-            "deps": sorted((d["path"], d.get("md5")) for d in entry.get("deps", [])),
+        record = {
+            key: sorted((d["path"], d.get("md5")) for d in entry.get(key, [])),
             "params": entry.get("params", {}),
         }
-        h.update(json.dumps([name, inputs], sort_keys=True).encode())
+        h.update(json.dumps([name, record], sort_keys=True).encode())
     for path in sorted(code):  # the project's files, wherever the command runs from
         h.update(path.encode() + b"\0" + (PROJECT / path).read_bytes())
     return h.hexdigest()
@@ -58,14 +69,17 @@ def read_manifest(path: Path = MANIFEST) -> dict[str, Any]:
         raise PipelineError(f"{path}: not valid JSON ({err})") from None
 
 
-def record(image: Path, command: str, stages: list[str], code: list[str], manifest: Path = MANIFEST) -> None:
+def record(
+    image: Path, command: str, stages: list[str], code: list[str], manifest: Path = MANIFEST, basis: str = OUTPUTS
+) -> None:
     """Note in the manifest what ``image`` (just written) was drawn from."""
     entries = read_manifest(manifest)
     entries[Path(image).name] = {
         "command": command,
         "stages": sorted(stages),
         "code": sorted(code),
-        "fingerprint": fingerprint(stages, code),
+        "basis": basis,
+        "fingerprint": fingerprint(stages, code, basis=basis),
     }
     write_bytes(manifest, json_bytes(entries))
 
@@ -78,7 +92,7 @@ def stale(manifest: Path = MANIFEST, lock: Path = LOCK) -> list[str]:
             out.append(f"{name}: listed in {manifest} but missing")
             continue
         try:
-            now = fingerprint(entry["stages"], entry["code"], lock)
+            now = fingerprint(entry["stages"], entry["code"], lock, entry.get("basis", INPUTS))
         except PipelineError as err:
             out.append(f"{name}: {err}")
             continue

@@ -146,6 +146,7 @@ def report(
             stages,
             [str(definitions), "pipeline/ablations/report.py"],
             manifest=Path(images_dir) / "manifest.json",
+            basis=images.INPUTS,  # the variants ran the stages' code: a code change reruns them
         )
     written = [out, *plots]
     for p in written:

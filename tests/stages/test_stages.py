@@ -139,6 +139,7 @@ def test_figures_show_reference_initial_and_final(in_project):
                 "cmd": "python -m pipeline evaluate table1",
                 "deps": [{"path": "data/models/points4_points.json", "md5": "0" * 32}],
                 "params": {"params.yaml": {"seed": 3}},
+                "outs": [{"path": "data/trials/table1.parquet", "md5": "2" * 32}],
             }
         },
     }
@@ -147,7 +148,10 @@ def test_figures_show_reference_initial_and_final(in_project):
     from pipeline import images
 
     assert images.stale() == []  # noted in the manifest, with what it was drawn from
-    lock["stages"]["evaluate@table1"]["deps"][0]["md5"] = "1" * 32  # new results, the same image
+    lock["stages"]["evaluate@table1"]["deps"][0]["md5"] = "1" * 32  # new inputs, the same results
+    open("dvc.lock", "w").write(yaml.safe_dump(lock))
+    assert images.stale() == []
+    lock["stages"]["evaluate@table1"]["outs"][0]["md5"] = "3" * 32  # new results, the same image
     open("dvc.lock", "w").write(yaml.safe_dump(lock))
     assert images.stale() == ["table1.png: stale (redraw with `python -m pipeline figures table1`)"]
     img = cv2.imread(str(out))
