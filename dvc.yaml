@@ -295,7 +295,7 @@ stages:
       - pipeline/robots/base.py
       - pipeline/runs.py
       - pipeline/scenes/__init__.py
-      - pipeline/scenes/cylinder_head.py
+      - pipeline/scenes/cylinder_head
       - pipeline/scenes/points4.py
       - pipeline/scenes/valve.py
       - pipeline/servo/__init__.py
