@@ -433,6 +433,136 @@ def _sorted_unique(items: list[_Timed], topic: str) -> list[_Timed]:
     return items
 
 
+def _tolerance_ns(cfg: ImportConfig) -> int:
+    """``pair_tolerance_ms`` in ns: how far apart two messages may be and still pair."""
+    return int(round(cfg.pair_tolerance_ms * 1e6))
+
+
+def _unpaired_hint(cfg: ImportConfig, key: str) -> str:
+    """What an unpaired-message error tells the user to do."""
+    return f"raise {key}.pair_tolerance_ms ({cfg.pair_tolerance_ms:g}) or set {key}.unpaired: drop"
+
+
+def _stereo_partners(
+    left: list[_Timed], right: list[_Timed], roles: dict[str, str], cfg: ImportConfig, key: str
+) -> tuple[np.ndarray, int]:
+    """For each left image (N, stamp order), the index of its right partner in ``right`` (stamp
+    order) or -1 (:func:`pair_stamps`), and how many right images have no partner.
+
+    With ``unpaired: error`` an image of either side without a partner is an error naming it.
+    """
+    left_ns = np.array([m.stamp_ns for m in left], dtype=np.int64)
+    right_ns = np.array([m.stamp_ns for m in right], dtype=np.int64)
+    right_of = pair_stamps(left_ns, right_ns, _tolerance_ns(cfg))
+    lonely_right = sorted(set(range(len(right))) - set(right_of[right_of >= 0].tolist()))
+    if cfg.unpaired == "error":
+        hint = _unpaired_hint(cfg, key)
+        if np.any(right_of < 0):
+            m = left[int(np.flatnonzero(right_of < 0)[0])]
+            raise RecordingError(
+                f"{m.where(roles['left'])}: no image on {roles['right']} within "
+                f"{cfg.pair_tolerance_ms:g} ms (unpaired stereo frame; {hint})"
+            )
+        if lonely_right:
+            m = right[lonely_right[0]]
+            raise RecordingError(
+                f"{m.where(roles['right'])}: no image on {roles['left']} within "
+                f"{cfg.pair_tolerance_ms:g} ms (unpaired stereo frame; {hint})"
+            )
+    return right_of, len(lonely_right)
+
+
+def _pose_partners(
+    left: list[_Timed], poses: list[_Timed], paired: np.ndarray, roles: dict[str, str], cfg: ImportConfig, key: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """For each left image (N, stamp order), the index of the pose nearest to its stamp in
+    ``poses`` (stamp order), and whether that pose is farther than the tolerance (bool (N,)).
+
+    With ``unpaired: error`` an image of a stereo pair (``paired``, bool (N,)) without a pose is
+    an error naming it.
+    """
+    left_ns = np.array([m.stamp_ns for m in left], dtype=np.int64)
+    pose_ns = np.array([m.stamp_ns for m in poses], dtype=np.int64)
+    pose_of = nearest(pose_ns, left_ns)
+    no_pose = np.abs(pose_ns[pose_of] - left_ns) > _tolerance_ns(cfg)
+    if cfg.unpaired == "error" and np.any(no_pose & paired):
+        m = left[int(np.flatnonzero(no_pose & paired)[0])]
+        raise RecordingError(
+            f"{m.where(roles['left'])}: no pose on {roles['pose']} within {cfg.pair_tolerance_ms:g} ms "
+            f"({_unpaired_hint(cfg, key)})"
+        )
+    return pose_of, no_pose
+
+
+def _reference_index(
+    chosen: list[_Timed], markers: list[_Timed], roles: dict[str, str], cfg: ImportConfig, key: str, path: Path
+) -> int:
+    """Which of the ``chosen`` pairs' left images (stamp order) is the reference: the params'
+    ``reference.index``, or the pair nearest the one message on ``reference.topic``."""
+    if cfg.reference.index is not None:
+        ref = cfg.reference.index
+        if ref >= len(chosen):
+            raise RecordingError(
+                f"{path}: {key}.reference.index is {ref}, but the recording has {len(chosen)} stereo pairs"
+            )
+        return ref
+    if len(markers) != 1:
+        raise RecordingError(
+            f"{path}: topic {roles['reference']} ({key}.reference.topic) has "
+            f"{len(markers)} messages; the reference marker must be one"
+        )
+    chosen_ns = np.array([m.stamp_ns for m in chosen], dtype=np.int64)
+    mark = markers[0].stamp_ns
+    ref = int(nearest(chosen_ns, np.array([mark]))[0])
+    if abs(int(chosen_ns[ref]) - mark) > _tolerance_ns(cfg):
+        raise RecordingError(
+            f"{markers[0].where(roles['reference'])}: no stereo pair within "
+            f"{cfg.pair_tolerance_ms:g} ms of the reference marker"
+        )
+    return ref
+
+
+def _splits_about(n_pairs: int, ref: int, cfg: ImportConfig, key: str, path: Path) -> list[str]:
+    """'reference' at ``ref`` and a seeded 'train'/'test' split of the other ``n_pairs − 1``
+    (:func:`split_labels`); at least one of each, else an error naming ``test_fraction``."""
+    n_other = n_pairs - 1
+    n_test = int(round(cfg.test_fraction * n_other))
+    if n_test < 1 or n_other - n_test < 1:
+        raise RecordingError(
+            f"{path}: {n_pairs} stereo pairs leave {n_other - n_test} train and "
+            f"{n_test} test samples at {key}.test_fraction {cfg.test_fraction:g}; "
+            f"need at least one of each"
+        )
+    splits = split_labels(n_other, cfg.test_fraction, cfg.seed)
+    splits.insert(ref, "reference")
+    return splits
+
+
+def _labelled_samples(
+    images: list[dict[str, np.ndarray]],
+    stamps_ns: list[int],
+    tool_poses: list[Pose],
+    ref: int,
+    splits: list[str],
+    wheres: list[str],
+    cfg: ImportConfig,
+) -> list[ImportedSample]:
+    """The pairs as samples: each pair's images (by camera), left stamp, tool pose (T_w_tool,
+    mm) and split; labelled with the rig pose in the reference pair's rig frame and its
+    displacement about ``rotation_center_mm``. ``wheres`` names each pair's left image."""
+    rig_in_tool = rig_in_tool_pose(cfg)
+    rig_poses = [tool @ rig_in_tool for tool in tool_poses]
+    to_ref = rig_poses[ref].inverse()
+    samples = []
+    for k, (views, stamp_ns) in enumerate(zip(images, stamps_ns)):
+        rel = Pose.identity() if k == ref else to_ref @ rig_poses[k]
+        d = np.zeros(6) if k == ref else pose_to_displacement(rel, cfg.rotation_center_mm)
+        if not np.all(np.isfinite(d)):  # cannot happen with the checks above; never write NaN
+            raise RecordingError(f"{wheres[k]}: displacement {d.tolist()} is not finite")
+        samples.append(ImportedSample(k, splits[k], stamp_ns, views, rel, d))
+    return samples
+
+
 def _pair_and_label(
     cfg: ImportConfig,
     key: str,
@@ -441,95 +571,39 @@ def _pair_and_label(
     roles: dict[str, str],
     timed: dict[str, list[_Timed]],
 ) -> ImportedRecording:
-    tol = int(round(cfg.pair_tolerance_ms * 1e6))
-    hint = f"raise {key}.pair_tolerance_ms ({cfg.pair_tolerance_ms:g}) or set {key}.unpaired: drop"
+    """Pair each left image with a right one and a pose, pick the reference, split and label."""
     left = _sorted_unique(timed["left"], roles["left"])
-    left_ns = np.array([m.stamp_ns for m in left], dtype=np.int64)
     dropped = {r: 0 for r in ("left", "right", "pose")}
     keep = np.ones(len(left), dtype=bool)
     right_of = np.full(len(left), -1, dtype=np.int64)
     right: list[_Timed] = []
     if "right" in roles:
         right = _sorted_unique(timed["right"], roles["right"])
-        right_ns = np.array([m.stamp_ns for m in right], dtype=np.int64)
-        right_of = pair_stamps(left_ns, right_ns, tol)
-        lonely_right = sorted(set(range(len(right))) - set(right_of[right_of >= 0].tolist()))
-        if cfg.unpaired == "error":
-            if np.any(right_of < 0):
-                m = left[int(np.flatnonzero(right_of < 0)[0])]
-                raise RecordingError(
-                    f"{m.where(roles['left'])}: no image on {roles['right']} within "
-                    f"{cfg.pair_tolerance_ms:g} ms (unpaired stereo frame; {hint})"
-                )
-            if lonely_right:
-                m = right[lonely_right[0]]
-                raise RecordingError(
-                    f"{m.where(roles['right'])}: no image on {roles['left']} within "
-                    f"{cfg.pair_tolerance_ms:g} ms (unpaired stereo frame; {hint})"
-                )
+        right_of, dropped["right"] = _stereo_partners(left, right, roles, cfg, key)
         keep &= right_of >= 0
         dropped["left"] = int(np.sum(right_of < 0))
-        dropped["right"] = len(lonely_right)
-
     poses = sorted(timed["pose"], key=lambda m: (m.stamp_ns, m.index))
-    pose_ns = np.array([m.stamp_ns for m in poses], dtype=np.int64)
-    pose_of = nearest(pose_ns, left_ns)
-    no_pose = np.abs(pose_ns[pose_of] - left_ns) > tol
-    if cfg.unpaired == "error" and np.any(no_pose & keep):
-        m = left[int(np.flatnonzero(no_pose & keep)[0])]
-        raise RecordingError(
-            f"{m.where(roles['left'])}: no pose on {roles['pose']} within {cfg.pair_tolerance_ms:g} ms ({hint})"
-        )
+    pose_of, no_pose = _pose_partners(left, poses, keep, roles, cfg, key)
     dropped["pose"] = int(np.sum(no_pose & keep))
     keep &= ~no_pose
-    chosen = np.flatnonzero(keep)
+    chosen = np.flatnonzero(keep).tolist()
     if len(chosen) == 0:
         raise RecordingError(
             f"{path}: no image has a partner and a pose within {cfg.pair_tolerance_ms:g} ms ({key}.pair_tolerance_ms)"
         )
-
-    if cfg.reference.index is not None:
-        ref = cfg.reference.index
-        if ref >= len(chosen):
-            raise RecordingError(
-                f"{path}: {key}.reference.index is {ref}, but the recording has {len(chosen)} stereo pairs"
-            )
-    else:
-        markers = timed["reference"]
-        if len(markers) != 1:
-            raise RecordingError(
-                f"{path}: topic {roles['reference']} ({key}.reference.topic) has "
-                f"{len(markers)} messages; the reference marker must be one"
-            )
-        mark = markers[0].stamp_ns
-        ref = int(nearest(left_ns[chosen], np.array([mark]))[0])
-        if abs(int(left_ns[chosen[ref]]) - mark) > tol:
-            raise RecordingError(
-                f"{markers[0].where(roles['reference'])}: no stereo pair within "
-                f"{cfg.pair_tolerance_ms:g} ms of the reference marker"
-            )
-    n_other = len(chosen) - 1
-    n_test = int(round(cfg.test_fraction * n_other))
-    if n_test < 1 or n_other - n_test < 1:
-        raise RecordingError(
-            f"{path}: {len(chosen)} stereo pairs leave {n_other - n_test} train and "
-            f"{n_test} test samples at {key}.test_fraction {cfg.test_fraction:g}; "
-            f"need at least one of each"
-        )
-    splits = split_labels(n_other, cfg.test_fraction, cfg.seed)
-    splits.insert(ref, "reference")
-
-    rig_in_tool = rig_in_tool_pose(cfg)
-    rig_poses = [poses[int(pose_of[i])].value @ rig_in_tool for i in chosen]
-    to_ref = rig_poses[ref].inverse()
-    samples = []
-    for k, i in enumerate(chosen):
-        images = {"left": left[int(i)].value}
-        if "right" in roles:
-            images["right"] = right[int(right_of[i])].value
-        rel = Pose.identity() if k == ref else to_ref @ rig_poses[k]
-        d = np.zeros(6) if k == ref else pose_to_displacement(rel, cfg.rotation_center_mm)
-        if not np.all(np.isfinite(d)):  # cannot happen with the checks above; never write NaN
-            raise RecordingError(f"{left[int(i)].where(roles['left'])}: displacement {d.tolist()} is not finite")
-        samples.append(ImportedSample(k, splits[k], int(left_ns[i]), images, rel, d))
+    ref = _reference_index([left[i] for i in chosen], timed.get("reference", []), roles, cfg, key, path)
+    splits = _splits_about(len(chosen), ref, cfg, key, path)
+    images = [
+        {"left": left[i].value, **({"right": right[int(right_of[i])].value} if "right" in roles else {})}
+        for i in chosen
+    ]
+    samples = _labelled_samples(
+        images,
+        [left[i].stamp_ns for i in chosen],
+        [poses[int(pose_of[i])].value for i in chosen],
+        ref,
+        splits,
+        [left[i].where(roles["left"]) for i in chosen],
+        cfg,
+    )
     return ImportedRecording(path, files, samples, dropped)
