@@ -31,7 +31,7 @@ SCRATCH_BRIGHTNESS = 1.6  # × the surface grey: bare metal in a scratch
 class TextureFrame:
     """The texel grid every layer shares."""
 
-    origin_mm: np.ndarray  # (2,) object-plane position of texel (0, 0)'s corner
+    origin_mm: np.ndarray  # (2,) object-plane position where texel (0, 0) is sampled (the warp's texel centre)
     shape_texels: tuple[int, int]  # (H, W)
 
     @staticmethod
@@ -47,7 +47,9 @@ class TextureFrame:
         return np.round((np.asarray(xy_mm, float) - self.origin_mm) / MM_PER_TEXEL * 16).astype(np.int32)
 
     def texel_centres_mm(self) -> tuple[np.ndarray, np.ndarray]:
-        """The object-plane x (W,) of each column's centre and y (H,) of each row's, mm."""
+        """Object-plane x (W,) and y (H,) mm, ``origin + (i + ½) texel``: the grid the stain's blot is
+        evaluated on. It lies half a texel (1 mm) past where the warp samples the texels
+        (:meth:`fixed_point`); kept, so the stained renders stay byte-identical."""
         xs = self.origin_mm[0] + (np.arange(self.shape_texels[1]) + 0.5) * MM_PER_TEXEL
         ys = self.origin_mm[1] + (np.arange(self.shape_texels[0]) + 0.5) * MM_PER_TEXEL
         return xs, ys
