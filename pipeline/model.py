@@ -23,16 +23,14 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import scipy.special
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 from safetensors.numpy import load_file, save
 
 from pipeline.errors import ModelError
-from pipeline.files import control_flow, read_json, validated
+from pipeline.files import control_flow
 from pipeline.io import Outputs
+from pipeline.model_file import MLP_FORMAT, CameraName, ModelFile, read_model_file
 from pipeline.settings import MAX_SEED, Section
-
-FORMAT = "pipeline-mlp/2"
-CameraName = Literal["left", "right"]
 
 
 class NeuralModelConfig(Section):
@@ -75,89 +73,6 @@ class NeuralModelConfig(Section):
         if len(set(self.cameras)) != len(self.cameras):
             raise ValueError(f"cameras lists a camera twice: {self.cameras}")
         return self
-
-
-# --------------------------------------------------------------------------- what a model file's JSON must hold
-#
-# The numbers a servo relies on, each finite and within bounds that keep its arithmetic finite,
-# and consistent with the shapes they go with. Extra keys are allowed: other checks (against
-# params, pipeline/controllers/__init__.py) read the rest. A network's file is a NetworkRecord,
-# a peer controller's (pipeline/controllers/reference.py) a ModelRecord.
-
-
-class _Record(BaseModel):
-    model_config = ConfigDict(extra="allow", allow_inf_nan=False, frozen=True, strict=True)
-
-
-Bounded = Annotated[float, Field(ge=-1e9, le=1e9)]  # a descriptor value, an error (mm, deg): far below
-Axes6 = Annotated[list[Bounded], Field(min_length=6, max_length=6)]  # tx ty tz (mm) rx ry rz (deg)
-Coordinate = Annotated[float, Field(ge=-1e6, le=1e6)]  # mm
-
-
-class Ranges(_Record):
-    """The pose ranges (mm, deg) the trials' start poses scale (a dataset's, or what an import's labels span)."""
-
-    translation_mm: float = Field(ge=0, le=10_000)
-    rotation_deg: float = Field(ge=0, le=180)
-
-
-class ModelRecord(_Record):
-    """What every model file's JSON holds, network or peer."""
-
-    model: str
-    controller: str
-    cameras: list[Literal["left", "right"]] = Field(min_length=1, max_length=2)
-    rotation_center_mm: float = Field(ge=0, le=10_000)
-    ranges: Ranges
-    camera: dict | None
-    settings: dict
-    points_mm: list[Annotated[list[Coordinate], Field(min_length=3, max_length=3)]] | None = None  # a point law's
-
-
-class Architecture(_Record):
-    hidden: list[Annotated[int, Field(ge=1, le=4096)]]
-    activation: Literal["tanh", "relu", "sigmoid", "sine"]
-    outputs: Literal[6]
-
-
-class MemberRecord(_Record):
-    seed: int = Field(ge=0)
-    best_epoch: int = Field(ge=0)
-    reference_bias: Axes6 | None = None
-
-
-class DomainRecord(_Record):
-    nearest_distance_q99: float = Field(ge=0, le=1e9)
-
-
-class CameraReferenceRecord(_Record):
-    state: dict
-    values: list[Bounded] = Field(min_length=1)
-
-
-class NetworkRecord(_Record):
-    """A network's JSON (``pipeline-mlp/2``) as :meth:`PoseRegressor.load` reads it; a model
-    file's is also a :class:`ModelRecord` (checked where it is loaded as a model)."""
-
-    input_columns: list[str] = Field(min_length=1)
-    networks: int = Field(ge=1, le=64)
-    architecture: Architecture
-    members: list[MemberRecord] | None = None
-    cameras: list[Literal["left", "right"]] | None = None
-    reference: dict[str, CameraReferenceRecord] | None = None
-    spread_q99: Annotated[list[Annotated[float, Field(ge=0, le=1e9)]], Field(min_length=6, max_length=6)] | None = None
-    domain: DomainRecord | None = None
-
-    def consistent(self) -> str | None:
-        """What in the file disagrees with itself (None: nothing)."""
-        if len(set(self.input_columns)) != len(self.input_columns):
-            return "input_columns: a column is listed twice"
-        if self.members is not None and len(self.members) != self.networks:
-            return f"members: {len(self.members)} entries for {self.networks} networks"
-        missing = [c for c in self.cameras or () if c not in (self.reference or {})]
-        if missing and self.reference is not None:
-            return f"reference: no reference of camera {missing[0]}"
-        return None
 
 
 MAX_TENSOR_VALUE = 1e30  # no trained weight or normalisation comes near; products of two stay finite
@@ -268,14 +183,15 @@ class Network:
 class PoseRegressor:
     """An ensemble of networks: ``predict(offsets (N, D)) → displacements (N, 6)``, their mean.
 
-    ``info["members"]`` describes each network (its seed, best epoch and ``reference_bias``:
-    its mean error over the captures about the reference, which the servo can subtract).
-    The extrapolation check uses the first network's standardisation of the inputs.
+    ``info`` is its model file (:class:`~pipeline.model_file.ModelFile`; None for one not yet
+    described): ``info.members`` describes each network (its seed, best epoch and
+    ``reference_bias``: its mean error over the captures about the reference, which the servo
+    can subtract). The extrapolation check uses the first network's standardisation of the inputs.
     """
 
     networks: list[Network]
     input_columns: list[str]
-    info: dict[str, Any] = field(default_factory=dict)
+    info: ModelFile | None = None
     reference_images: dict[str, np.ndarray] = field(default_factory=dict)
     # The standardised training inputs (N, D), float32: the domain the networks were fitted on.
     domain_inputs: np.ndarray | None = None
@@ -335,9 +251,10 @@ class PoseRegressor:
     def reference_biases(self) -> np.ndarray:
         """Each network's mean error about the reference (K, 6), or its output at zero offsets
         for a model trained without captures about the reference."""
-        members = self.info.get("members") or []
-        if len(members) == len(self.networks) and all("reference_bias" in m for m in members):
-            return np.array([m["reference_bias"] for m in members], dtype=np.float64)
+        members = (self.info.members if self.info else None) or []
+        biases = [m.reference_bias for m in members]
+        if len(members) == len(self.networks) and all(b is not None for b in biases):
+            return np.array(biases, dtype=np.float64)
         return self.predict_members(np.zeros(self.n_inputs))
 
     def standardise(self, offsets: np.ndarray) -> np.ndarray:
@@ -347,12 +264,13 @@ class PoseRegressor:
         """How far ``offsets (D,)`` lie from the training inputs, relative to the test split.
 
         The Euclidean distance of the standardised input to the nearest standardised training
-        input, divided by ``info["domain"]["nearest_distance_q99"]`` (the 99th percentile of that
+        input, divided by ``info.domain.nearest_distance_q99`` (the 99th percentile of that
         distance over the test split). Above 1 the input is farther from the training data
         than 99 % of the test inputs: the network extrapolates. None for a model without a
         domain.
         """
-        q99 = (self.info.get("domain") or {}).get("nearest_distance_q99")
+        domain = self.info.domain if self.info else None
+        q99 = domain.nearest_distance_q99 if domain else None
         if self.domain_inputs is None or not q99:
             return None
         return float(nearest_distances(self.standardise(offsets)[None, :], self.domain_inputs)[0] / q99)
@@ -360,7 +278,11 @@ class PoseRegressor:
     # -- files ---------------------------------------------------------------------------
 
     def save(self, prefix: Path, out: Outputs) -> None:
-        """Stage ``prefix.safetensors`` and ``prefix.json`` in the output transaction ``out``."""
+        """Stage ``prefix.safetensors`` and ``prefix.json`` (``info``, which must describe these
+        networks) in the output transaction ``out``."""
+        info = self.info
+        if info is None or info.input_columns != self.input_columns or info.networks != len(self.networks):
+            raise ModelError(f"{prefix}: the model file does not describe these networks; describe them first")
         tensors: dict[str, np.ndarray] = {}
         for k, network in enumerate(self.networks):
             tensors.update(network.tensors(f"member{k}."))
@@ -368,26 +290,17 @@ class PoseRegressor:
             tensors["domain.train_inputs"] = np.ascontiguousarray(self.domain_inputs, dtype=np.float32)
         for cam, img in sorted(self.reference_images.items()):
             tensors[f"reference_image.{cam}"] = np.ascontiguousarray(img, dtype=np.uint8)
-        out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": FORMAT}))
-        out.write_json(
-            prefix.with_suffix(".json"),
-            {"format": FORMAT, "input_columns": self.input_columns, "networks": len(self.networks), **self.info},
-        )
+        out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": MLP_FORMAT}))
+        out.write_bytes(prefix.with_suffix(".json"), info.json_bytes())
 
     @staticmethod
-    def load(prefix: Path) -> "PoseRegressor":
-        """Read a model written by :meth:`save` (never unpickles)."""
+    def load(prefix: Path, rerun: str = "retrain the model") -> "PoseRegressor":
+        """Read a model written by :meth:`save` (never unpickles); ``rerun``: what writes it again."""
         meta_path, weights_path = prefix.with_suffix(".json"), prefix.with_suffix(".safetensors")
         for p in (meta_path, weights_path):
             if not p.is_file():
                 raise ModelError(f"{p}: model file not found (run train first)")
-        info = read_json(meta_path, "retrain the model", ModelError)
-        if info.get("format") != FORMAT:
-            raise ModelError(f"{meta_path}: format {info.get('format')!r}, expected {FORMAT!r}")
-        record = validated(NetworkRecord, info, meta_path, "retrain the model", ModelError)
-        problem = record.consistent()
-        if problem:
-            raise ModelError(f"{meta_path}: {problem}; retrain the model")
+        info = read_model_file(meta_path, rerun, (MLP_FORMAT,))
         try:
             tensors = load_file(str(weights_path))
         except BaseException as err:  # its errors, and its panics on some corrupt files
@@ -396,12 +309,10 @@ class PoseRegressor:
             raise ModelError(f"{weights_path}: not a readable safetensors file ({err})") from None
         check_finite(tensors, weights_path)
         try:
-            columns = list(info.pop("input_columns"))
-            info.pop("format")
-            count = int(info.pop("networks"))
-            arch = info["architecture"]
-            widths = [len(columns), *arch["hidden"], 6]
-            networks = [Network.from_tensors(tensors, f"member{k}.", widths, arch["activation"]) for k in range(count)]
+            columns, count, arch = list(info.input_columns or ()), info.networks or 0, info.architecture
+            assert arch is not None  # a network's file has them (ModelFile's validation)
+            widths = [len(columns), *arch.hidden, 6]
+            networks = [Network.from_tensors(tensors, f"member{k}.", widths, arch.activation) for k in range(count)]
             known = {key for n in networks for key in n.tensors("")}  # names without the member prefix
             extra = sorted(
                 key

@@ -63,9 +63,9 @@ def stage_summaries(s: Setup) -> list[dict[str, Any]]:
         {
             "stage": m.controller.stage,
             "model": m.name,
-            "controller": m.info["controller"],
-            "descriptor": m.info.get("descriptor"),
-            "cameras": list(m.info["cameras"]),
+            "controller": m.info.controller,
+            "descriptor": m.info.descriptor,
+            "cameras": list(m.info.cameras),
         }
         for m in s.models
     ]

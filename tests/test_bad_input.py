@@ -598,7 +598,10 @@ def test_a_model_that_does_not_say_how_it_was_made_is_refused(project_with_model
     del info["descriptor_settings"]
     meta.write_text(json.dumps(info))
     err = evaluate_refuses(root)
-    assert "incomplete model file (KeyError: 'descriptor_settings'); retrain the model" in err
+    assert err == (
+        "error: data/models/points4_points.json: descriptor_settings: required key is missing; "
+        "retrain the model (dvc repro train@points4_points)"
+    )
 
 
 def test_a_model_file_is_never_unpickled(project_with_model, monkeypatch):

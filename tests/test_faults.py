@@ -706,7 +706,7 @@ def test_a_model_file_with_a_number_that_means_nothing_is_refused(
     except PipelineError as err:
         assert "data/models/points4_points" in str(err)
         return
-    assert all(np.isfinite(float(x)) for x in _leaf_values(loaded.info))
+    assert all(np.isfinite(float(x)) for x in _leaf_values(loaded.info.model_dump(mode="json")))
 
 
 def _leaf_values(data):

@@ -10,6 +10,7 @@ import torch
 from pipeline.errors import ModelError
 from pipeline.io import outputs
 from pipeline.model import ACTIVATIONS, Network, PoseRegressor
+from pipeline.model_file import MLP_FORMAT, ModelFile
 from pipeline.training import build_mlp, layer_weights
 
 
@@ -26,6 +27,35 @@ def network_and_regressor(n_in: int, hidden: list[int], activation: str, seed: i
         rng.uniform(0.5, 20, 6),
     )
     return net, PoseRegressor([network], [f"c{i}" for i in range(n_in)])
+
+
+def described(reg: PoseRegressor, hidden: list[int], activation: str = "tanh") -> ModelFile:
+    """A model file for ``reg``: its columns and architecture, and provenance that says little."""
+    return ModelFile(
+        format=MLP_FORMAT,
+        model="m",
+        controller="neural",
+        dataset="d",
+        scene=None,
+        scene_settings=None,
+        camera={"width_px": 16, "height_px": 16, "focal_length_px": 10.0, "stereo_baseline_mm": 100.0},
+        cameras=["left"],
+        settings={},
+        rotation_center_mm=500.0,
+        ranges={"translation_mm": 10.0, "rotation_deg": 1.0},
+        descriptor="points",
+        descriptor_settings={"key": "points", "values": {}},
+        source="image",
+        input_columns=reg.input_columns,
+        networks=len(reg.networks),
+        architecture={"hidden": hidden, "activation": activation, "outputs": 6},
+        members=[{"seed": k, "best_epoch": 0} for k in range(len(reg.networks))],
+        reference={"left": {"state": {}, "values": [0.0] * reg.n_inputs}},
+        reference_captures=0,
+        spread_captures=0,
+        spread_q99=None,
+        domain={"train_inputs": 1, "reference_captures": 0, "nearest_distance_q99": 1.0},
+    )
 
 
 def float64_torch(net, reg: PoseRegressor, x: np.ndarray) -> np.ndarray:
@@ -53,7 +83,7 @@ def test_numpy_forward_is_the_network_in_float64(activation, hidden):
 
 def test_model_files_round_trip(tmp_path):
     _, reg = network_and_regressor(7, [9], "tanh")
-    reg.info = {"architecture": {"hidden": [9], "activation": "tanh", "outputs": 6}}
+    reg.info = described(reg, [9])
     reg.reference_images = {"left": np.arange(16, dtype=np.uint8).reshape(4, 4)}
     with outputs() as out:
         reg.save(tmp_path / "m", out)
@@ -67,7 +97,7 @@ def test_files_that_disagree_with_their_architecture_are_refused(tmp_path):
     import json
 
     _, reg = network_and_regressor(7, [9], "tanh")
-    reg.info = {"architecture": {"hidden": [9], "activation": "tanh", "outputs": 6}}
+    reg.info = described(reg, [9])
     with outputs() as out:
         reg.save(tmp_path / "m", out)
     meta = tmp_path / "m.json"
@@ -87,9 +117,8 @@ def test_wrong_input_width_is_a_model_error():
 
 def test_an_ensemble_is_the_mean_of_its_networks_and_round_trips(tmp_path):
     nets = [network_and_regressor(6, [8], "tanh", seed=k)[1].networks[0] for k in range(3)]
-    reg = PoseRegressor(
-        nets, [f"c{i}" for i in range(6)], info={"architecture": {"hidden": [8], "activation": "tanh", "outputs": 6}}
-    )
+    reg = PoseRegressor(nets, [f"c{i}" for i in range(6)])
+    reg.info = described(reg, [8])
     x = np.random.default_rng(4).normal(size=(7, 6))
     each = reg.predict_members(x)
     assert each.shape == (3, 7, 6)

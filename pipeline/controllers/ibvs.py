@@ -56,6 +56,7 @@ from pipeline.controllers.window_features import WindowTracker, window_depths_mm
 from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.io import Outputs
+from pipeline.model_file import CameraReference, ModelFile
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
 
@@ -191,16 +192,17 @@ class PointIBVS(PointMarks):
         _, depth_maps = reference_depth_maps(ref, cfg.cameras, what)
         depths = {c: window_depths_mm(depth_maps[c], states[c][1].reshape(-1, 2), c) for c in cfg.cameras}
         descriptor = inputs.descriptor("correlation")
+        windows = {c: CameraReference(state=states[c][0], values=states[c][1].tolist()) for c in cfg.cameras}
         info = {
             **peer_info("ibvs", cfg, inputs.datasets, ref),
-            "windows": {c: {"state": states[c][0], "values": states[c][1].tolist()} for c in cfg.cameras},
+            "windows": windows,
             "descriptor": "correlation",
             "descriptor_settings": {
                 "key": "correlation",
                 "values": inputs.descriptors.correlation.model_dump(mode="json"),
             },
         }
-        cls._from_windows(ref.images, _rig(ref.camera), cfg, info["windows"], depths, descriptor, "coarse")
+        cls._from_windows(ref.images, _rig(ref.camera), cfg, windows, depths, descriptor, "coarse")
         save_controller(out, model, info, ref.images, {f"window_depth_mm.{c}": depths[c] for c in cfg.cameras})
         return {"model": model, "controller": "ibvs"}
 
@@ -210,13 +212,13 @@ class PointIBVS(PointMarks):
         images: Mapping[str, np.ndarray],
         rig: StereoRig,
         cfg: IbvsModelConfig,
-        windows: Mapping[str, Any],
+        windows: Mapping[str, CameraReference],
         depths: Mapping[str, np.ndarray],
         descriptor: Any,
         stage: str,
     ) -> "PointIBVS":
         trackers = {
-            c: (WindowTracker(c, windows[c]["state"], np.asarray(windows[c]["values"]), descriptor), depths[c])
+            c: (WindowTracker(c, windows[c].state, np.asarray(windows[c].values), descriptor), depths[c])
             for c in cfg.cameras
         }
         return cls(
@@ -224,18 +226,17 @@ class PointIBVS(PointMarks):
         )
 
     @classmethod
-    def from_model(
-        cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
-    ) -> "PointIBVS":
-        cfg = IbvsModelConfig.model_validate(info["settings"])
-        images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
+    def from_model(cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str) -> "PointIBVS":
+        cfg = IbvsModelConfig.model_validate(info.settings)
+        images = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
+        rig = StereoRig.from_config(info.camera)
         if cfg.points == "correlation":
             depths = {c: arrays[f"window_depth_mm.{c}"].astype(np.float64) for c in cfg.cameras}
-            return cls._from_windows(images, _rig(info["camera"]), cfg, info["windows"], depths, descriptor, stage)
+            return cls._from_windows(images, rig, cfg, info.windows or {}, depths, descriptor, stage)
         return cls(
             images,
-            _rig(info["camera"]),
-            np.asarray(info["points_mm"]),
+            rig,
+            np.asarray(info.points_mm),
             tuple(cfg.cameras),
             cfg.interaction,
             cfg.current_depth,

@@ -21,8 +21,8 @@ from pipeline.controllers.reference import load_controller_files
 from pipeline.dataset import feature_columns
 from pipeline.descriptors import DESCRIPTOR_NAMES, build_descriptor, settings_class, settings_key
 from pipeline.errors import ModelError
-from pipeline.files import read_json, validated
-from pipeline.model import ModelRecord, PoseRegressor
+from pipeline.model import PoseRegressor
+from pipeline.model_file import ModelFile, read_model_file
 from pipeline.provenance import differences
 
 if TYPE_CHECKING:
@@ -48,17 +48,17 @@ class LoadedModel:
 
     name: str
     controller: Controller
-    info: dict[str, Any]  # the model file's JSON: dataset, ranges, rotation centre, scene, settings, …
+    info: ModelFile  # dataset, ranges, rotation centre, scene, settings, …
     reference_images: dict[str, np.ndarray]  # uint8 (H, W) per camera of the controller
 
     @property
     def rotation_center_mm(self) -> float:
-        return float(self.info["rotation_center_mm"])
+        return self.info.rotation_center_mm
 
     @property
     def ranges(self) -> tuple[float, float]:
         """The dataset's pose ranges (mm, deg) that the trials' start poses scale."""
-        return float(self.info["ranges"]["translation_mm"]), float(self.info["ranges"]["rotation_deg"])
+        return self.info.ranges.translation_mm, self.info.ranges.rotation_deg
 
 
 def load_positioner(
@@ -72,38 +72,34 @@ def load_positioner(
     """
     prefix = paths.model_prefix(model)
     meta = prefix.with_suffix(".json")
-    kind = (
-        read_json(meta, f"rebuild the model (dvc repro train@{model})", ModelError).get("controller", "neural")
-        if meta.is_file()
-        else "neural"
-    )
+    retrain = f"retrain the model (dvc repro train@{model})"
+    # the controller first: a file of another kind than params ask for is named as such
+    kind = read_model_file(meta, retrain).controller if meta.is_file() else expected.settings.controller
     if kind not in CONTROLLERS:
         raise ModelError(f"{meta}: controller {kind!r} is not one of {', '.join(CONTROLLERS.names())}")
     if kind != expected.settings.controller:
         raise ModelError(
-            f"{meta}: the controller is {kind!r} in the model, {expected.settings.controller!r} in "
-            f"params; rebuild the model (dvc repro train@{model})"
+            f"{meta}: the controller is {kind!r} in the model, {expected.settings.controller!r} in params; {retrain}"
         )
     cls = CONTROLLERS[kind].target
     if kind == "neural":
-        reg = PoseRegressor.load(prefix)
-        descriptor = _check_model(reg.info, reg.input_columns, expected, model, meta)
+        reg = PoseRegressor.load(prefix, retrain)
+        assert reg.info is not None  # load reads it
+        descriptor = _check_model(reg.info, expected, model, meta)
         _check_images(
-            reg.reference_images, reg.info["cameras"], expected.camera, prefix.with_suffix(".safetensors"), model
+            reg.reference_images, reg.info.cameras, expected.camera, prefix.with_suffix(".safetensors"), model
         )
         ctl = cls.from_model(reg, descriptor, stage, subtract_reference)
         return LoadedModel(model, ctl, reg.info, dict(reg.reference_images))
-    info, arrays = load_controller_files(prefix)
-    descriptor = _check_model(info, None, expected, model, meta)
+    info, arrays = load_controller_files(prefix, retrain)
+    descriptor = _check_model(info, expected, model, meta)
     refs = {k.split(".", 1)[1]: v for k, v in arrays.items() if k.startswith("reference_image.")}
-    _check_images(refs, info["cameras"], expected.camera, prefix.with_suffix(".safetensors"), model)
+    _check_images(refs, info.cameras, expected.camera, prefix.with_suffix(".safetensors"), model)
     try:
         ctl = cls.from_model(info, arrays, descriptor, stage)
-        images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
+        images = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
     except (KeyError, TypeError, ValueError) as err:
-        raise ModelError(
-            f"{meta}: incomplete model file ({type(err).__name__}: {err}); rebuild the model (dvc repro build)"
-        ) from None
+        raise ModelError(f"{meta}: incomplete model file ({type(err).__name__}: {err}); {retrain}") from None
     return LoadedModel(model, ctl, info, images)
 
 
@@ -123,42 +119,23 @@ def _check_images(
             )
 
 
-def _check_model(
-    info: dict, input_columns: list[str] | None, expected: ModelParams, model: str, meta: Path
-) -> Descriptor | None:
-    """Check a model file against params; the descriptor it uses (None for one without)."""
+def _check_model(info: ModelFile, expected: ModelParams, model: str, meta: Path) -> Descriptor | None:
+    """Check a model file (valid by its schema) against params; the descriptor it uses (None for one without)."""
     retrain = f"retrain the model (dvc repro train@{model})"
-    if info.get("model") != model:
-        raise ModelError(f"{meta}: model file is for {info.get('model')!r}, not {model!r}")
-    network = input_columns is not None
-    validated(ModelRecord, info, meta, retrain, ModelError)  # its numbers: finite, in bounds
-    try:
-        cameras = [str(c) for c in info["cameras"]]
-        float(info["rotation_center_mm"]), float(info["ranges"]["translation_mm"])
-        float(info["ranges"]["rotation_deg"])
-        camera = info["camera"]
-        settings_recorded = info["settings"]
-        name = str(info["descriptor"]) if network or "descriptor" in info else None
-        if name is not None:
-            recorded = info["descriptor_settings"]
-            recorded_key, recorded_values = recorded["key"], recorded["values"]
-        if network:
-            for c in cameras:
-                info["reference"][c]["state"], info["reference"][c]["values"]
-    except (KeyError, TypeError, ValueError) as err:
-        raise ModelError(f"{meta}: incomplete model file ({type(err).__name__}: {err}); {retrain}") from None
+    if info.model != model:
+        raise ModelError(f"{meta}: model file is for {info.model!r}, not {model!r}")
     scene = expected.scene
-    problems = differences(settings_recorded, expected.settings.model_dump(mode="json"), f"models.{model}")
-    problems += differences(camera, expected.camera.model_dump(mode="json"), "camera")
-    trained_scene = info.get("scene")
-    if trained_scene:  # an import of a real robot's recording has no simulated scene
-        if trained_scene != scene:
-            problems.append(f"the scene is {trained_scene!r} in the model, {scene!r} in the experiment")
+    problems = differences(info.settings, expected.settings.model_dump(mode="json"), f"models.{model}")
+    problems += differences(info.camera.model_dump(mode="json"), expected.camera.model_dump(mode="json"), "camera")
+    if info.scene:  # an import of a real robot's recording has no simulated scene
+        if info.scene != scene:
+            problems.append(f"the scene is {info.scene!r} in the model, {scene!r} in the experiment")
         else:
             problems += differences(
-                info.get("scene_settings"), expected.scene_settings.model_dump(mode="json"), f"scenes.{scene}"
+                info.scene_settings, expected.scene_settings.model_dump(mode="json"), f"scenes.{scene}"
             )
-    if name is None:
+    name, recorded = info.descriptor, info.descriptor_settings
+    if name is None or recorded is None:
         if problems:
             more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
             raise ModelError(f"{meta}: {problems[0]}{more}; {retrain}")
@@ -166,12 +143,12 @@ def _check_model(
     if name not in DESCRIPTOR_NAMES:
         raise ModelError(f"{meta}: descriptor {name!r} is not one of {', '.join(DESCRIPTOR_NAMES)}")
     key = settings_key(name)
-    if recorded_key != key:
+    if recorded.key != key:
         raise ModelError(
-            f"{meta}: descriptor settings are for descriptors.{recorded_key}, {name} reads descriptors.{key}; {retrain}"
+            f"{meta}: descriptor settings are for descriptors.{recorded.key}, {name} reads descriptors.{key}; {retrain}"
         )
     try:
-        settings = settings_class(name).model_validate(recorded_values)
+        settings = settings_class(name).model_validate(recorded.values)
     except Exception as err:
         raise ModelError(
             f"{meta}: descriptor settings do not validate ({' '.join(str(err).split())[:300]}); {retrain}"
@@ -188,18 +165,20 @@ def _check_model(
         more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
         raise ModelError(f"{meta}: {problems[0]}{more}; {retrain}")
     descriptor = build_descriptor(name, settings)
-    if not network:
+    if info.input_columns is None or info.reference is None:  # a peer's
         return descriptor
+    cameras = list(info.cameras)
     columns = feature_columns(descriptor.columns, cameras)
-    if input_columns != columns:
+    if info.input_columns != columns:
         raise ModelError(
-            f"{meta}: input columns {input_columns} do not match the {name} features of "
+            f"{meta}: input columns {info.input_columns} do not match the {name} features of "
             f"cameras {cameras} ({columns}); {retrain}"
         )
     for c in cameras:
-        if len(info["reference"][c]["values"]) != len(descriptor.columns):
+        values = info.reference[c].values
+        if len(values) != len(descriptor.columns):
             raise ModelError(
-                f"{meta}: reference values of camera {c} have {len(info['reference'][c]['values'])} "
+                f"{meta}: reference values of camera {c} have {len(values)} "
                 f"entries, the {name} descriptor {len(descriptor.columns)}; {retrain}"
             )
     return descriptor

@@ -18,7 +18,7 @@ import numpy as np
 
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement
 from pipeline.descriptors.base import Descriptor, checked_values, checked_values_of
-from pipeline.errors import DescriptorError
+from pipeline.errors import DescriptorError, ModelError
 from pipeline.marks import Mark
 from pipeline.model import NeuralModelConfig, PoseRegressor
 from pipeline.robots.base import StereoFrame
@@ -52,15 +52,17 @@ class NeuralPositioner:
         regressor: PoseRegressor, descriptor: Descriptor, stage: str = "coarse", subtract_reference: bool = False
     ) -> "NeuralPositioner":
         info = regressor.info
-        ref = info["reference"]
-        cams = tuple(info["cameras"])
+        if info is None or info.reference is None:
+            raise ModelError("a network without its model file has no reference to servo to")
+        ref = info.reference
+        cams = tuple(info.cameras)
         return NeuralPositioner(
             regressor=regressor,
             descriptor=descriptor,
             cameras=cams,
-            reference_states={c: ref[c]["state"] for c in cams},
-            reference_values={c: np.asarray(ref[c]["values"], dtype=np.float64) for c in cams},
-            source=info.get("source", "image"),
+            reference_states={c: ref[c].state for c in cams},
+            reference_values={c: np.asarray(ref[c].values, dtype=np.float64) for c in cams},
+            source=info.source or "image",
             stage=stage,
             subtract_reference=subtract_reference,
         )
@@ -138,7 +140,7 @@ class NeuralPositioner:
     def spread_q99(self, command: Command) -> float | None:
         """The networks' disagreement, per axis over its 99th percentile about the reference, at
         its worst axis (None for one network)."""
-        q99 = self.regressor.info.get("spread_q99")
+        q99 = self.regressor.info.spread_q99 if self.regressor.info else None
         if command.spread is None or not q99:
             return None
         return float(np.max(command.spread / np.maximum(np.asarray(q99, dtype=np.float64), 1e-12)))

@@ -36,6 +36,7 @@ from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import ControllerError
 from pipeline.geometry import Pose, pose_to_displacement
 from pipeline.io import Outputs
+from pipeline.model_file import ModelFile
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
 
@@ -109,16 +110,14 @@ class PointPBVS(PointMarks):
         return {"model": model, "controller": "pbvs"}
 
     @classmethod
-    def from_model(
-        cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
-    ) -> "PointPBVS":
-        cfg = PbvsModelConfig.model_validate(info["settings"])
-        images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
+    def from_model(cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str) -> "PointPBVS":
+        cfg = PbvsModelConfig.model_validate(info.settings)
+        images = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
         return cls(
             images,
-            _rig(info["camera"]),
-            np.asarray(info["points_mm"]),
-            float(info["rotation_center_mm"]),
+            StereoRig.from_config(info.camera),
+            np.asarray(info.points_mm),
+            info.rotation_center_mm,
             tuple(cfg.cameras),
             descriptor,
             stage,

@@ -73,6 +73,7 @@ from pipeline.errors import ControllerError, DescriptorError
 from pipeline.geometry import displacement_to_pose
 from pipeline.io import Outputs
 from pipeline.marks import Mark
+from pipeline.model_file import ModelFile
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
 
@@ -299,16 +300,14 @@ class PhotometricServo:
 
     @classmethod
     def from_model(
-        cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
+        cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str
     ) -> "PhotometricServo":
-        from pipeline.camera import CameraConfig
-
-        cfg = PhotometricModelConfig.model_validate(info["settings"])
-        images = {c: arrays[f"reference_image.{c}"] for c in info["cameras"]}
-        depths = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info["cameras"]}
+        cfg = PhotometricModelConfig.model_validate(info.settings)
+        images = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
+        depths = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info.cameras}
         servo = cls(
             images,
-            StereoRig.from_config(CameraConfig.model_validate(info["camera"])),
+            StereoRig.from_config(info.camera),
             depths,
             tuple(cfg.cameras),
             cfg.mu,
@@ -316,7 +315,7 @@ class PhotometricServo:
             stage,
             cfg.feature,
         )
-        servo.reference_residual_q99 = info.get("residual_q99")
+        servo.reference_residual_q99 = info.residual_q99
         return servo
 
     def input_distance_q99(self, measurement: Measurement) -> None:

@@ -23,16 +23,15 @@ from safetensors.numpy import load_file, save
 from pipeline import paths
 from pipeline.dataset import read_reference, read_reference_image
 from pipeline.errors import ControllerError, ModelError, PipelineError
-from pipeline.files import control_flow, read_json
+from pipeline.files import control_flow
 from pipeline.io import Outputs
 from pipeline.model import check_finite
+from pipeline.model_file import CONTROLLER_FORMAT, ModelFile, read_model_file
 
 if TYPE_CHECKING:
     from pipeline.camera import SensorConfig
     from pipeline.config import DatasetConfig, DescriptorsSettings
     from pipeline.descriptors.base import Descriptor
-
-FORMAT = "pipeline-controller/1"
 
 
 @dataclass
@@ -79,22 +78,24 @@ def save_controller(
     images: dict[str, np.ndarray],
     arrays: dict[str, np.ndarray] | None = None,
 ) -> None:
-    """Stage ``data/models/<model>.{safetensors,json}`` of a peer controller in ``out``."""
+    """Stage ``data/models/<model>.{safetensors,json}`` of a peer controller in ``out``
+    (``info``: the keys of its :class:`~pipeline.model_file.ModelFile` but format and model)."""
     prefix = paths.model_prefix(model)
+    file = ModelFile(format=CONTROLLER_FORMAT, model=model, **info)
     tensors = {f"reference_image.{c}": np.ascontiguousarray(img, dtype=np.uint8) for c, img in sorted(images.items())}
     for k, v in sorted((arrays or {}).items()):
         tensors[k] = np.ascontiguousarray(v, dtype=np.float32)
-    out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": FORMAT}))
-    out.write_json(prefix.with_suffix(".json"), {"format": FORMAT, "model": model, **info})
+    out.write_bytes(prefix.with_suffix(".safetensors"), save(tensors, metadata={"format": CONTROLLER_FORMAT}))
+    out.write_bytes(prefix.with_suffix(".json"), file.json_bytes())
 
 
-def load_controller_files(prefix: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The JSON and the arrays of a peer controller's model files (never unpickled)."""
+def load_controller_files(prefix: Path, rerun: str) -> tuple[ModelFile, dict[str, np.ndarray]]:
+    """The model file and the arrays of a peer controller (never unpickled); ``rerun``: what writes them again."""
     meta, weights = prefix.with_suffix(".json"), prefix.with_suffix(".safetensors")
     for p in (meta, weights):
         if not p.is_file():
             raise ModelError(f"{p}: model file not found (run train first)")
-    info = read_json(meta, "rebuild the model (dvc repro build)", ModelError)
+    info = read_model_file(meta, rerun, (CONTROLLER_FORMAT,))
     try:
         tensors = load_file(str(weights))
     except BaseException as err:  # its errors, and its panics on some corrupt files

@@ -60,7 +60,7 @@ def evaluate(
             "stages": runner.stage_summaries(s),
             # the networks behind the figure: each neural model's training seeds
             "training_seeds": {
-                m.name: [n["seed"] for n in m.info["members"]] for m in s.models if m.info.get("controller") == "neural"
+                m.name: [n.seed for n in m.info.members or ()] for m in s.models if m.info.controller == "neural"
             },
             "perturbation": perturbation_summary(s.scene, exp.perturbation),
             "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios},

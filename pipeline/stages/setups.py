@@ -39,7 +39,7 @@ def experiment_setup(params: Params, experiment: str) -> Setup:
     section = "two_stage_experiments" if fine_model else "experiments"
     perturbation = params.perturbation_for(section, experiment)
     for m, c, key in zip(models, configs, ("servo", "fine_servo")):
-        if c.stop_rule == "cost_change" and m.info.get("controller", "neural") == "neural":
+        if c.stop_rule == "cost_change" and m.info.controller == "neural":
             raise ParamsError(
                 f"{section}.{experiment}.{key}.stop_rule: cost_change needs a law with a cost of its "
                 f"own; {m.name} is a network (use mean_offset_change)"

@@ -100,6 +100,7 @@ def experiment_metrics(params: Params, s: runner.TrackingSetup, table: pl.DataFr
     runs: dict[str, Any] = {}
     for positioner in exp.positioners:
         info = s.models[positioner].info
+        law = {"controller": info.controller, "descriptor": info.descriptor}
         for compensation in exp.compensations:
             speeds = {}
             for speed in exp.speeds_mm_s:
@@ -113,10 +114,9 @@ def experiment_metrics(params: Params, s: runner.TrackingSetup, table: pl.DataFr
                 )
             runs[runner.run_name(positioner, compensation)] = {
                 "positioner": positioner,
-                "controller": info["controller"],
-                "descriptor": info.get("descriptor"),
-                "label": stage_label(info),
-                "cameras": list(info["cameras"]),
+                **law,
+                "label": stage_label(law),
+                "cameras": list(info.cameras),
                 "compensation": compensation,
                 "lost_at_mm_s": tracking_metrics.lost_at(speeds),
                 "speeds": speeds,

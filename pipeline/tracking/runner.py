@@ -184,7 +184,7 @@ def frame_row(
     row: dict[str, Any] = {
         "experiment": s.experiment,
         "positioner": task.positioner,
-        "controller": model.info["controller"],
+        "controller": model.info.controller,
         "compensation": task.compensation,
         "speed_mm_s": task.speed_mm_s,
         "trial": task.trial,

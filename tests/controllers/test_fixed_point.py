@@ -95,13 +95,13 @@ def test_featurize_averages_the_captures_into_the_reference(project):
 def test_each_networks_mean_error_about_the_reference_is_stored(project):
     root, params, _ = project
     reg = PoseRegressor.load(root / "data/models/points4_points")
-    assert len(reg.networks) == 3 and [m["seed"] for m in reg.info["members"]] == [2, 3, 4]
+    assert len(reg.networks) == 3 and [m.seed for m in reg.info.members] == [2, 3, 4]
     t = pl.read_parquet(root / "data/features/points4/points.parquet")
     x, y, _ = network_arrays(t, feature_columns(params.descriptor("points").columns, ["left"]), "reference_repeat")
     want = (reg.predict_members(x) - y[None]).mean(axis=1)
     np.testing.assert_allclose(reg.reference_biases(), want, atol=1e-8)
-    assert reg.info["reference_captures"] == REPEATS and len(reg.info["spread_q99"]) == 6
-    assert reg.info["domain"]["reference_captures"] == REPEATS  # the captures are inside the domain
+    assert reg.info.reference_captures == REPEATS and len(reg.info.spread_q99) == 6
+    assert reg.info.domain.reference_captures == REPEATS  # the captures are inside the domain
 
 
 def test_the_servo_subtracts_it_and_reports_the_networks_spread(project):
@@ -118,7 +118,7 @@ def test_the_servo_subtracts_it_and_reports_the_networks_spread(project):
     np.testing.assert_allclose(cmd.vector, each.mean(axis=0), atol=1e-12)
     np.testing.assert_allclose(cmd.spread, each.std(axis=0, ddof=1), atol=1e-12)
     assert np.all(cmd.spread > 0)  # three seeds, three networks
-    q99 = np.asarray(reg.info["spread_q99"])
+    q99 = np.asarray(reg.info.spread_q99)
     assert fixed.spread_q99(cmd) == pytest.approx(float(np.max(cmd.spread / q99)))
 
 

@@ -142,9 +142,9 @@ def test_model_files_hold_their_training_domain(trained_points4):
     x_train, _, _ = network_arrays(table, reg.input_columns, "train")
     x_test, _, _ = network_arrays(table, reg.input_columns, "test")
     # the domain: the training inputs and the captures about the reference, where trials end
-    about = reg.info["domain"]["reference_captures"]
+    about = reg.info.domain.reference_captures
     assert about > 0 and reg.domain_inputs.shape == (len(x_train) + about, 8)
-    assert reg.info["domain"]["train_inputs"] == len(x_train)
+    assert reg.info.domain.train_inputs == len(x_train)
     assert reg.input_distance_q99(x_train[3]) == pytest.approx(0.0, abs=1e-5)
     # by construction 99 % of the test inputs are within 1 (the quantile), the reference well within
     ratios = np.array([reg.input_distance_q99(x) for x in x_test])
