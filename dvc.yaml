@@ -210,6 +210,7 @@ stages:
         - pipeline/__init__.py
         - pipeline/__main__.py
         - pipeline/boundary.py
+        - pipeline/camera.py
         - pipeline/cli.py
         - pipeline/config.py
         - pipeline/controllers/__init__.py
@@ -223,6 +224,7 @@ stages:
         - pipeline/kernels.py
         - pipeline/lbfgsb.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/optim.py
         - pipeline/parallel.py
         - pipeline/paths.py
@@ -285,6 +287,7 @@ stages:
       - pipeline/kernels.py
       - pipeline/marks.py
       - pipeline/model.py
+      - pipeline/model_file.py
       - pipeline/parallel.py
       - pipeline/paths.py
       - pipeline/perturbations
@@ -353,6 +356,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -426,6 +430,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -499,6 +504,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -607,6 +613,7 @@ stages:
       - pipeline/marks.py
       - pipeline/metrics.py
       - pipeline/model.py
+      - pipeline/model_file.py
       - pipeline/parallel.py
       - pipeline/paths.py
       - pipeline/perturbations

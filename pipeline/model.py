@@ -9,7 +9,8 @@ own uncertainty. A saved model is two files, neither of them a pickle:
   the reference images (uint8) the model was trained against;
 - ``<name>.json``: the architecture, the exact input columns, the members (seed, best epoch,
   mean error about the reference), the descriptor and its settings and reference state, the
-  scene and camera it was recorded with, the dataset's pose ranges and rotation centre.
+  scene and camera it was recorded with, the dataset's pose ranges and rotation centre: a
+  :class:`~pipeline.model_file.ModelFile` of format ``pipeline-mlp/2``.
 
 So a model file is everything a servo needs on a live robot besides the descriptor code.
 :class:`NeuralModelConfig` is the ``models.<name>`` params section a network is made from.
