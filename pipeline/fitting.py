@@ -66,37 +66,39 @@ def fit(
     # inside the domain by definition).
     reg.domain_inputs = reg.standardise(np.concatenate([data.x_train, data.x_about])).astype(np.float32)
     test_distances = nearest_distances(reg.standardise(data.x_test), reg.domain_inputs)
-    reg.info = ModelFile(
-        format=MLP_FORMAT,
-        model=model,
-        dataset=cfg.dataset,
-        scene=source.scene,
-        descriptor=cfg.descriptor,
-        controller="neural",
-        settings=cfg.model_dump(mode="json"),
-        descriptor_settings=data.reference["descriptor_settings"],
-        source=data.reference["source"],
-        scene_settings=data.reference.get("scene_settings"),
-        camera=data.reference["camera"],
-        cameras=list(cfg.cameras),
-        input_columns=list(data.columns),
-        networks=len(reg.networks),
-        architecture={"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
-        rotation_center_mm=data.reference["rotation_center_mm"],
-        ranges=data.ranges(source),
-        reference={c: data.reference["cameras"][c] for c in cfg.cameras},
-        members=[
-            {"seed": seed, "best_epoch": f.best_epoch, "reference_bias": [round(float(b), 9) for b in bias]}
-            for seed, f, bias in zip(seeds, fits, about["biases"])
-        ],
-        reference_captures=about["captures"],
-        spread_captures=about["spread_captures"],
-        spread_q99=about["spread_q99"],
-        domain={
-            "train_inputs": len(data.x_train),
-            "reference_captures": len(data.x_about),
-            "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6),
-        },
+    reg.info = ModelFile.model_validate(
+        {
+            "format": MLP_FORMAT,
+            "model": model,
+            "dataset": cfg.dataset,
+            "scene": source.scene,
+            "descriptor": cfg.descriptor,
+            "controller": "neural",
+            "settings": cfg.model_dump(mode="json"),
+            "descriptor_settings": data.reference["descriptor_settings"],
+            "source": data.reference["source"],
+            "scene_settings": data.reference.get("scene_settings"),
+            "camera": data.reference["camera"],
+            "cameras": list(cfg.cameras),
+            "input_columns": list(data.columns),
+            "networks": len(reg.networks),
+            "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
+            "rotation_center_mm": data.reference["rotation_center_mm"],
+            "ranges": data.ranges(source),
+            "reference": {c: data.reference["cameras"][c] for c in cfg.cameras},
+            "members": [
+                {"seed": seed, "best_epoch": f.best_epoch, "reference_bias": [round(float(b), 9) for b in bias]}
+                for seed, f, bias in zip(seeds, fits, about["biases"])
+            ],
+            "reference_captures": about["captures"],
+            "spread_captures": about["spread_captures"],
+            "spread_q99": about["spread_q99"],
+            "domain": {
+                "train_inputs": len(data.x_train),
+                "reference_captures": len(data.x_about),
+                "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6),
+            },
+        }
     )
     pred_test, pred_train = reg.predict(data.x_test), reg.predict(data.x_train)
     out_std = reg.networks[0].output_std

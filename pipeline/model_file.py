@@ -17,7 +17,7 @@ know, the file's agreement with params, is checked where it is loaded as a contr
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Final, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, JsonValue, ValidationError, model_validator
 from pydantic_core import InitErrorDetails
@@ -28,9 +28,10 @@ from pipeline.files import read_json, validated
 from pipeline.io import json_bytes
 from pipeline.settings import MAX_SEED, Name
 
-MLP_FORMAT = "pipeline-mlp/2"  # a network's (pipeline/model.py)
-CONTROLLER_FORMAT = "pipeline-controller/1"  # a peer controller's (pipeline/controllers/reference.py)
-FORMATS = (MLP_FORMAT, CONTROLLER_FORMAT)
+Format = Literal["pipeline-mlp/2", "pipeline-controller/1"]  # the schema versions
+MLP_FORMAT: Final = "pipeline-mlp/2"  # a network's (pipeline/model.py)
+CONTROLLER_FORMAT: Final = "pipeline-controller/1"  # a peer controller's (pipeline/controllers/reference.py)
+FORMATS: tuple[Format, ...] = (MLP_FORMAT, CONTROLLER_FORMAT)
 
 CameraName = Literal["left", "right"]
 MAX_COLUMNS = 4096  # a descriptor's values a camera, a network's inputs: far above any descriptor's
@@ -118,7 +119,7 @@ class ModelFile(_Record):
     descriptor); a key written as null stays null (an import has no simulated scene).
     """
 
-    format: Literal["pipeline-mlp/2", "pipeline-controller/1"]  # the schema version
+    format: Format  # the schema version
     model: Name
     controller: Name  # pipeline.controllers.CONTROLLERS: neural for a network
     dataset: Name
@@ -203,7 +204,7 @@ def _absent(file: ModelFile, keys: tuple[str, ...], whose: str) -> None:
             raise _error(key, f"not a key of {whose} model file ({file.format})")
 
 
-def read_model_file(path: Path, rerun: str, formats: tuple[str, ...] = FORMATS) -> ModelFile:
+def read_model_file(path: Path, rerun: str, formats: tuple[Format, ...] = FORMATS) -> ModelFile:
     """The model file at ``path``, validated; ``rerun``: what writes it again."""
     data: Any = read_json(path, rerun, ModelError)
     if data.get("format") not in formats:

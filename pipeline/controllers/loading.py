@@ -8,6 +8,7 @@ columns disagree with params, naming the key, the model's value and params' valu
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -97,14 +98,14 @@ def load_positioner(
     _check_images(refs, info.cameras, expected.camera, prefix.with_suffix(".safetensors"), model)
     try:
         ctl = cls.from_model(info, arrays, descriptor, stage)
-        images = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
+        images: dict[str, np.ndarray] = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
     except (KeyError, TypeError, ValueError) as err:
         raise ModelError(f"{meta}: incomplete model file ({type(err).__name__}: {err}); {retrain}") from None
     return LoadedModel(model, ctl, info, images)
 
 
 def _check_images(
-    images: dict[str, np.ndarray], cameras: list[str], camera: CameraConfig, path: Path, model: str
+    images: dict[str, np.ndarray], cameras: Sequence[str], camera: CameraConfig, path: Path, model: str
 ) -> None:
     """A model's reference images: one a camera it uses, 8-bit grey of the params camera's size."""
     want = (camera.height_px, camera.width_px)
@@ -167,15 +168,15 @@ def _check_model(info: ModelFile, expected: ModelParams, model: str, meta: Path)
     descriptor = build_descriptor(name, settings)
     if info.input_columns is None or info.reference is None:  # a peer's
         return descriptor
-    cameras = list(info.cameras)
+    cameras: list[str] = list(info.cameras)
     columns = feature_columns(descriptor.columns, cameras)
     if info.input_columns != columns:
         raise ModelError(
             f"{meta}: input columns {info.input_columns} do not match the {name} features of "
             f"cameras {cameras} ({columns}); {retrain}"
         )
-    for c in cameras:
-        values = info.reference[c].values
+    for c, ref in info.reference.items():
+        values = ref.values
         if len(values) != len(descriptor.columns):
             raise ModelError(
                 f"{meta}: reference values of camera {c} have {len(values)} "

@@ -81,7 +81,7 @@ def save_controller(
     """Stage ``data/models/<model>.{safetensors,json}`` of a peer controller in ``out``
     (``info``: the keys of its :class:`~pipeline.model_file.ModelFile` but format and model)."""
     prefix = paths.model_prefix(model)
-    file = ModelFile(format=CONTROLLER_FORMAT, model=model, **info)
+    file = ModelFile.model_validate({"format": CONTROLLER_FORMAT, "model": model, **info})
     tensors = {f"reference_image.{c}": np.ascontiguousarray(img, dtype=np.uint8) for c, img in sorted(images.items())}
     for k, v in sorted((arrays or {}).items()):
         tensors[k] = np.ascontiguousarray(v, dtype=np.float32)
