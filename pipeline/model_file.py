@@ -94,7 +94,7 @@ class Domain(_Record):
     nearest_distance_q99: NonNegative
 
 
-# The keys only a network's file has, and those only a peer's may have.
+# The keys only a network's file has (with the descriptor's), and those only a peer's may have.
 NETWORK_KEYS = (
     "source",
     "input_columns",
@@ -106,9 +106,8 @@ NETWORK_KEYS = (
     "spread_captures",
     "spread_q99",
     "domain",
-    "descriptor",
-    "descriptor_settings",
 )
+DESCRIPTOR_KEYS = ("descriptor", "descriptor_settings")
 PEER_KEYS = ("points_mm", "windows", "residual_q99")
 
 
@@ -155,16 +154,16 @@ class ModelFile(_Record):
         if len(set(self.cameras)) != len(self.cameras):
             raise _error("cameras", f"lists a camera twice: {self.cameras}")
         if self.format == MLP_FORMAT:
-            _required(self, NETWORK_KEYS, nullable=("spread_q99",))
+            _required(self, NETWORK_KEYS + DESCRIPTOR_KEYS, nullable=("spread_q99",))
             _absent(self, PEER_KEYS, "a network's")
             if self.controller != "neural":
                 raise _error("controller", f"a {MLP_FORMAT} file is a network's, not {self.controller!r}'s")
         else:
-            _absent(self, NETWORK_KEYS[:-2], "a peer controller's")
+            _absent(self, NETWORK_KEYS, "a peer controller's")
             if self.controller == "neural":
                 raise _error("controller", f"a {CONTROLLER_FORMAT} file is a peer's, not a network's")
         if self.descriptor is not None or self.descriptor_settings is not None:
-            _required(self, ("descriptor", "descriptor_settings"))
+            _required(self, DESCRIPTOR_KEYS)
         if self.input_columns is not None and len(set(self.input_columns)) != len(self.input_columns):
             raise _error("input_columns", "a column is listed twice")
         if self.members is not None and len(self.members) != self.networks:
@@ -173,6 +172,9 @@ class ModelFile(_Record):
             missing = [c for c in self.cameras if c not in self.reference]
             if missing:
                 raise _error("reference", f"no reference of camera {missing[0]}")
+            other = [c for c in self.reference if c not in self.cameras]
+            if other:
+                raise _error("reference", f"camera {other[0]} is not one of cameras {self.cameras}")
         return self
 
     def json_bytes(self) -> bytes:

@@ -76,6 +76,7 @@ def _refused(fresh, tmp_path, model: str, edit) -> str:
         ("points4_points", lambda d: d.update(residual_q99=1.0), "residual_q99: not a key of a network's model"),
         ("points4_points", lambda d: d.update(controller="ibvs"), "controller: a pipeline-mlp/2 file is a network's"),
         ("points4_points", lambda d: d["reference"].pop("left"), "reference: no reference of camera left"),
+        ("points4_points", lambda d: d["reference"].update(right=d["reference"]["left"]), "reference: camera right is"),
         ("points4_points", lambda d: d["domain"].update(extra=1), "domain.extra: Extra inputs are not permitted"),
         ("points4_points", lambda d: d.update(format="pipeline-mlp/1"), "format 'pipeline-mlp/1', expected"),
         ("points4_ibvs", lambda d: d.update(networks=3), "networks: not a key of a peer controller's model"),
