@@ -23,7 +23,7 @@ rig-frame component (:func:`servo_floor_covariance`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Iterable, Mapping, Sequence, cast
 
 import numpy as np
 import scipy.linalg
@@ -126,10 +126,15 @@ class FisherInformation:
     saturated_pixels: dict[str, int]
 
     def of(self, cameras: Sequence[str]) -> np.ndarray:
-        return sum(self.per_camera[c] for c in cameras)
+        return _total(self.per_camera[c] for c in cameras)
 
     def std(self, cameras: Sequence[str], nuisance: bool = True) -> np.ndarray:
         return crlb_std(self.of(cameras), self.n_geometric, nuisance)
+
+
+def _total(matrices: Iterable[np.ndarray]) -> np.ndarray:
+    """The sum of ``matrices`` (the builtin ``sum``, which mypy types as ``ndarray | 0``)."""
+    return cast(np.ndarray, sum(matrices))
 
 
 def central_differences(
@@ -184,14 +189,14 @@ def fisher_information(
     gives the figures of every step tried.
     """
     reference = np.asarray(reference, dtype=np.float64)
-    steps = np.asarray(steps, dtype=np.float64)
+    steps_arr = np.asarray(steps, dtype=np.float64)
     names = list(names) if names is not None else [f"θ{i}" for i in range(len(reference))]
-    if steps.shape != reference.shape or not np.all(steps > 0):
-        raise BoundsError(f"finite-difference steps {steps.tolist()}: need one positive step a parameter")
+    if steps_arr.shape != reference.shape or not np.all(steps_arr > 0):
+        raise BoundsError(f"finite-difference steps {steps_arr.tolist()}: need one positive step a parameter")
     base = {c: np.asarray(img, np.float64) for c, img in render(reference).items()}
     tried: list[str] = []
     for factor in step_factors:
-        h = steps * factor
+        h = steps_arr * factor
         infos = []
         for step in (h, h / 2.0):
             derivs, rounding = central_differences(render, reference, step, base)  # rounding: kept at h/2
@@ -199,8 +204,8 @@ def fisher_information(
         linearity = np.zeros(len(h))
         try:
             for cams in configurations:
-                at_h = crlb_std(sum(infos[0][c][0] for c in cams), len(h))
-                at_half = crlb_std(sum(infos[1][c][0] for c in cams), len(h))
+                at_h = crlb_std(_total(infos[0][c][0] for c in cams), len(h))
+                at_half = crlb_std(_total(infos[1][c][0] for c in cams), len(h))
                 linearity = np.maximum(linearity, np.abs(at_half / at_h - 1.0))
         except BoundsError as err:  # e.g. a step so small that it leaves the images unchanged
             tried.append(f"step × {factor:g}: {err}")

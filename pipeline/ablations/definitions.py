@@ -138,7 +138,7 @@ class Ablation(_Strict):
 
 
 PlotPanel = Literal["axis_std_t", "axis_std_r", "test_rms", "final_t_mm", "final_r_deg", "converged"]
-DEFAULT_PANELS = ("axis_std_t", "axis_std_r", "test_rms")
+DEFAULT_PANELS: tuple[PlotPanel, ...] = ("axis_std_t", "axis_std_r", "test_rms")
 
 
 class Plot(_Strict):

@@ -11,6 +11,7 @@ from pipeline.robots import ENTRY_POINT_GROUP, Robot, RobotConfig
 
 if TYPE_CHECKING:
     from pipeline.camera import CameraConfig, SensorConfig
+    from pipeline.robots.checked import CheckedRobot
 
 
 def load_robot(name: str, **kwargs: Any) -> Robot:
@@ -54,7 +55,9 @@ class RobotSettings:
     sensor: SensorConfig
 
 
-def build_robot(settings: RobotSettings, seed: int, scene: Any = None, scene_settings: Any = None) -> Robot:
+def build_robot(
+    settings: RobotSettings, seed: int, scene: Any = None, scene_settings: Any = None
+) -> CheckedRobot:
     """The robot ``settings.robot`` asks for, behind :class:`~pipeline.robots.checked.CheckedRobot`.
 
     The simulator is set in the already built ``scene`` (which can take a while to build) or

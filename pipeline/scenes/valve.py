@@ -23,7 +23,7 @@ is turned by ``yaw_deg`` about the table normal.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -167,6 +167,14 @@ class Valve:
     table: np.ndarray  # radiance texture of the table, TABLE_MM_PER_PX per texel
     table_origin_mm: np.ndarray
     supersample: int = 16  # ValveScene.coverage_supersample
+    # derived from the parts in __post_init__
+    points_mm: np.ndarray = field(init=False, repr=False, compare=False)
+    spans: list[tuple[int, int]] = field(init=False, repr=False, compare=False)
+    greys: list[int] = field(init=False, repr=False, compare=False)
+    starts: np.ndarray = field(init=False, repr=False, compare=False)
+    centers_mm: np.ndarray = field(init=False, repr=False, compare=False)
+    hulls: list[np.ndarray] = field(init=False, repr=False, compare=False)
+    table_basis: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         # All parts' points in one array, so a render projects them with one product.
@@ -245,11 +253,13 @@ class Valve:
         segments = 18
         arcs = [(2 * np.pi * k / segments, 2 * np.pi * (k + 1) / segments) for k in range(segments)]
         if "chipped_rim" in kinds:  # the rim's arc from chip_start, chip_mm long, is gone
+            assert defects is not None  # kinds come from defects
             arcs = _without_arc(arcs, chip_start, defects.chip_mm / wheel_r)
         for a0, a1 in arcs:
             a, b = wheel_r * np.array([np.cos(a0), np.sin(a0)]), wheel_r * np.array([np.cos(a1), np.sin(a1)])
             parts.append((cylinder(p(a[0], a[1], wheel_h), p(b[0], b[1], wheel_h), rim_r, n=8), cfg.object_grey - 8))
         if "scratch" in kinds:  # bright metal through the paint, along a parallel of the body's upper half
+            assert defects is not None
             parts += [
                 (strip, min(cfg.object_grey + 90, 255.0))
                 for strip in _scratch_strips(
@@ -274,6 +284,7 @@ class Valve:
         grain = smooth_noise(np.random.default_rng(cfg.table_seed), (n, n), (1.5, 6.0), (0.5, 1.0))
         table = cfg.table_grey * (1.0 - cfg.backlight_falloff * r2) * (1.0 + 0.01 * grain)
         if "stain" in kinds:  # dirt on the diffuser, near the valve: less of the back light comes through
+            assert defects is not None
             x0, y0 = (yaw[:2, :2] @ stain_xy).tolist()
             sigma = defects.stain_diameter_mm / 4.0  # the blot's half-darkening diameter is about its size
             blot = portable_math.exp(-((xy[None, :] - x0) ** 2 + (xy[:, None] - y0) ** 2) / (2.0 * sigma**2))

@@ -15,13 +15,14 @@ from __future__ import annotations
 
 from contextlib import closing
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
 
 from pipeline import paths
 from pipeline.camera import StereoRig
-from pipeline.config import Params
+from pipeline.config import DatasetConfig, Params
 from pipeline.geometry import displacement_to_pose, move_between, pose_to_displacement, random_displacements
 from pipeline.perturbations.scene import pushed_starts, scene_for, summary
 from pipeline.recording.importer import read_foreign
@@ -34,13 +35,14 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     if dataset in params.imports:
         return import_recording(params, dataset, out)
     ds = params.source(dataset)  # names both sections when the name is in neither
+    assert isinstance(ds, DatasetConfig)  # an import returned above
     out = out or paths.recording(dataset)
     # spawn(3)[:2] are the children spawn(2) gives: the third, for the reference repeats, leaves
     # the training and test poses and the robot's seed as they are without repeats
     pose_seq, robot_seq, repeat_seq = np.random.SeedSequence(ds.seed).spawn(3)
     rng = np.random.default_rng(pose_seq)
-    train = random_displacements(rng, ds.train, ds.translation_mm, ds.rotation_deg)
-    test = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
+    train: np.ndarray | list[np.ndarray] = random_displacements(rng, ds.train, ds.translation_mm, ds.rotation_deg)
+    test: np.ndarray | list[np.ndarray] = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
     params.perturbation_for("datasets", dataset)  # its scene can draw it
     sim = params.robot.backend == "sim"
     rig = StereoRig.from_config(params.camera)
@@ -60,7 +62,7 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
 
     robot_seed = int(robot_seq.generate_state(1)[0])
     center = ds.rotation_center_mm
-    metadata = {
+    metadata: dict[str, Any] = {
         "dataset": dataset,
         "scene": ds.scene,
         "params": {

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from pipeline import paper, paths
-from pipeline.config import Params
+from pipeline.config import Params, TwoStageExperimentConfig
 from pipeline.controllers import stage_label
 from pipeline.files import Named, interpreting, read_json
 from pipeline.geometry import AXES
@@ -73,7 +73,11 @@ class Run:
         self.models = [st["model"] for st in stages]
         self.controllers = [st["controller"] for st in stages]
         self.stages = [stage_label(st) for st in stages]
-        self.final_servo = self.exp.fine_servo if len(self.models) > 1 else self.exp.servo
+        if len(self.models) > 1:
+            assert isinstance(self.exp, TwoStageExperimentConfig)  # its evaluate ran two stages
+            self.final_servo = self.exp.fine_servo
+        else:
+            self.final_servo = self.exp.servo
         self.cameras = list(stages[-1]["cameras"])
         self.bound = _bound(params, self.exp.scene, self.final_servo, self.cameras)
 
@@ -198,12 +202,12 @@ def table1(params: Params, runs: list[Run]) -> str:
     for run in [main, *peers]:
         cells = []
         for r in ratios:
-            m = run.ratio(r) if r in run.metrics["ratios"] else None
+            at_r = run.ratio(r) if r in run.metrics["ratios"] else None
             cells.append(
                 "–"
-                if m is None
-                else f"{_fmt(m['translation_error_mm']['mean'], 3)} mm, "
-                f"{_fmt(m['rotation_error_deg']['mean'], 3)}°, {m['converged_fraction']:.0%}, {_arrived(m)}"
+                if at_r is None
+                else f"{_fmt(at_r['translation_error_mm']['mean'], 3)} mm, "
+                f"{_fmt(at_r['rotation_error_deg']['mean'], 3)}°, {at_r['converged_fraction']:.0%}, {_arrived(at_r)}"
             )
         compare.append(f"| {run.label} | `{run.name}` | " + " | ".join(cells) + " |")
     return "\n".join(
@@ -257,12 +261,16 @@ def axis_table(params: Params, table: str, runs: list[Run]) -> str:
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
     notes = []
     for run in runs:
-        p = paper_by_scene.get(run.exp.scene, {})
+        paper_axes = paper_by_scene.get(run.exp.scene, {})
         r = run.ratio()
-        ratios = {a: run.axis(a)["rms"] / _rms(*p[a]) for a in AXES if a in p and run.axis(a)["rms"] is not None}
+        ratios = {
+            a: run.axis(a)["rms"] / _rms(*paper_axes[a])
+            for a in AXES
+            if a in paper_axes and run.axis(a)["rms"] is not None
+        }
         behind = [f"{a} ({v:.2f} ×)" for a, v in ratios.items() if v > 1]
         verdict = (
-            f"ahead of the paper's RMS on every axis (worst {max(ratios, key=ratios.get)}: "
+            f"ahead of the paper's RMS on every axis (worst {max(ratios, key=ratios.__getitem__)}: "
             f"{max(ratios.values()):.2f} ×, median {sorted(ratios.values())[len(ratios) // 2]:.2f} ×)"
             if ratios and not behind
             else f"behind the paper's RMS on {', '.join(behind)}"
@@ -371,7 +379,7 @@ def best_verdict(result: dict) -> list[str]:
             - max(exps[p]["ratios"][r]["budgets"][budget]["converged_fraction"] for p in peers)
             for r in ratios
         }
-        worst_r = min(gaps, key=gaps.get)
+        worst_r = min(gaps, key=gaps.__getitem__)
         mine = exps[best]["ratios"]["1"]["budgets"][budget]["rms"]
         factors = {}
         for a in AXES:
@@ -379,7 +387,7 @@ def best_verdict(result: dict) -> list[str]:
             theirs = [v for v in theirs if v is not None]
             if theirs and mine[a] is not None:
                 factors[a] = mine[a] / min(theirs)
-        worst_a = max(factors, key=factors.get) if factors else None
+        worst_a = max(factors, key=factors.__getitem__) if factors else None
         holds = gaps[worst_r] >= 0 and (worst_a is None or factors[worst_a] <= RMS_MARGIN) and mine["tx"] is not None
         label = f"{budget} moves" if budget != "convergence" else "at convergence"
         rows.append(

@@ -20,12 +20,12 @@ import numpy as np
 from pipeline.camera import StereoRig
 from pipeline.controllers.loading import LoadedModel
 from pipeline.errors import ModelError, RobotError
-from pipeline.geometry import AXES, pose_to_displacement
+from pipeline.geometry import AXES, Pose, pose_to_displacement
 from pipeline.parallel import process_pool
 from pipeline.robots.backends import RobotSettings
 from pipeline.robots.velocity import VelocityRobotConfig, velocity_robot
 from pipeline.servo.loop import place_robot
-from pipeline.tracking.law import ContinuousLaw
+from pipeline.tracking.law import Compensation, ContinuousLaw
 from pipeline.tracking.loop import TrackFrame, TrackingResult, run_tracking_trial
 from pipeline.tracking.metrics import lag_s, speed_key
 from pipeline.tracking.target import trajectory
@@ -40,7 +40,7 @@ class TrackingTask:
 
     index: int  # place in the experiment (positioner, compensation, speed, trial order)
     positioner: str
-    compensation: str
+    compensation: Compensation
     speed_mm_s: float
     trial: int
     start: np.ndarray  # the start offset from the reference (mm, deg)
@@ -98,7 +98,7 @@ def tasks(s: TrackingSetup) -> list[TrackingTask]:
     limits = np.array([exp.start_mm] * 3 + [exp.start_deg] * 3)
     starts = np.random.default_rng(start_seq).uniform(-1.0, 1.0, size=(exp.trials, 6)) * limits
     seeds = robot_seq.generate_state(exp.trials * len(exp.speeds_mm_s)).reshape(len(exp.speeds_mm_s), exp.trials)
-    out = []
+    out: list[TrackingTask] = []
     for positioner in exp.positioners:
         for compensation in exp.compensations:
             for v, speed in enumerate(exp.speeds_mm_s):
@@ -146,7 +146,7 @@ def run_one(s: TrackingSetup, task: TrackingTask, recorder: Any, robot: Any = No
         if result.lost
         else lag_s(
             np.array([f.time_s for f in result.frames]),
-            np.array([f.rig.translation_mm for f in result.frames]),
+            np.array([_rig_pose(f).translation_mm for f in result.frames]),
             path,
             cfg.lock.transient_s,
         )
@@ -155,6 +155,11 @@ def run_one(s: TrackingSetup, task: TrackingTask, recorder: Any, robot: Any = No
         recorder.end_trial(result, lag)
     clock = {"frame_period_s": float(robot.frame_period_s), "latency_frames": int(robot.latency_frames)}
     return [{**frame_row(s, task, model, path, f, result, lag), **clock} for f in result.frames]
+
+
+def _rig_pose(frame: TrackFrame) -> Pose:
+    assert frame.rig is not None, "run_one checked that the robot reports its pose"
+    return frame.rig
 
 
 def make_robot(s: TrackingSetup, seed: int) -> Any:

@@ -17,6 +17,11 @@ from pipeline.tracking.gain import GainConfig
 from pipeline.tracking.lock import LockConfig
 
 PARTS = ("gain", "filter", "lock")
+Compensation = Literal["kalman", "none"]  # pipeline.tracking.law's
+
+
+def _both_compensations() -> list[Compensation]:
+    return ["kalman", "none"]
 
 
 class TrackingConfig(Section):
@@ -52,9 +57,7 @@ class TrackingExperimentConfig(Section):
 
     scene: str
     positioners: list[str] = Field(min_length=1, max_length=64)
-    compensations: list[Literal["kalman", "none"]] = Field(
-        default_factory=lambda: ["kalman", "none"], min_length=1, max_length=2
-    )
+    compensations: list[Compensation] = Field(default_factory=_both_compensations, min_length=1, max_length=2)
     target: str
     speeds_mm_s: list[Annotated[float, Field(ge=0, le=10_000)]] = Field(min_length=1, max_length=64)
     trials: int = Field(3, ge=1, le=10_000)

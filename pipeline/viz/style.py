@@ -3,6 +3,8 @@ outcome's log level. Kept in one place so every view and the README figures agre
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pipeline.servo import outcome
 
 # x red, y green, z blue, as the 3-D view draws its axes; rotation about an axis takes the
@@ -25,7 +27,8 @@ REFERENCE_POSE_COLOR = (255, 64, 64)
 SCENE_COLOR = (255, 255, 255)
 
 # A stage's points in the plots: its marker tells the stages of a two-stage trial apart.
-STAGE_MARKERS = {"coarse": "Circle", "fine": "Diamond"}
+StageMarker = Literal["Circle", "Diamond"]  # rerun marker shapes
+STAGE_MARKERS: dict[str, StageMarker] = {"coarse": "Circle", "fine": "Diamond"}
 
 # The TextLog level of a trial's last line: the viewer colours WARN yellow and ERROR red.
 OUTCOME_LEVEL = {

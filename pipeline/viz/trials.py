@@ -395,7 +395,7 @@ class TrialRecording:
                     f"{current}/{part}",
                     f"marks:{type(mark).__name__}",
                     mark,
-                    lambda m=mark: archetype(m, CURRENT_COLOR),
+                    functools.partial(archetype, mark, CURRENT_COLOR),
                 )
             self._drawn[c] = {part for part, _ in marks}
         for plot, values in (
@@ -408,14 +408,14 @@ class TrialRecording:
         ):
             if values is None or not np.all(np.isfinite(values)):
                 continue
-            part = np.asarray(values[:3] if plot.axes == layout.TRANSLATION else values[3:], dtype=np.float64)
+            half = np.asarray(values[:3] if plot.axes == layout.TRANSLATION else values[3:], dtype=np.float64)
             self._put_scalars(
-                layout.plot_entity(plot, step.stage), _log10_abs(part) if plot.key.startswith("log10") else part
+                layout.plot_entity(plot, step.stage), _log10_abs(half) if plot.key.startswith("log10") else half
             )
         if self.layout.spread and step.spread is not None and np.all(np.isfinite(step.spread)):
             for plot in layout.SPREAD_PLOTS:
-                part = step.spread[:3] if plot.axes == layout.TRANSLATION else step.spread[3:]
-                self._put_scalars(layout.plot_entity(plot, step.stage), np.asarray(part, dtype=np.float64))
+                half = step.spread[:3] if plot.axes == layout.TRANSLATION else step.spread[3:]
+                self._put_scalars(layout.plot_entity(plot, step.stage), np.asarray(half, dtype=np.float64))
         if np.isfinite(step.image_error):
             plot = layout.image_error_plot(step.image_error_name)
             self._put_scalars(layout.plot_entity(plot, step.stage), _log10_abs(np.array([step.image_error])))
@@ -531,7 +531,7 @@ class TrialRecorder:
         self._static: dict[tuple, rrd.StoreWriter] = {}  # TrialRecording.static_rows, by what they show
 
     @classmethod
-    def in_worker(cls, parts: Path, experiment: str, positioners: Sequence[Any], rig: StereoRig) -> TrialRecorder:
+    def in_worker(cls, parts: Path | None, experiment: str, positioners: Sequence[Any], rig: StereoRig) -> TrialRecorder:
         """A worker process's recorder: its trials into the stage's ``parts`` directory."""
         return cls(None, TrialLayout.of(experiment, positioners, rig), rig, parts=parts)
 
@@ -565,7 +565,7 @@ class TrialRecorder:
     ) -> None:
         """Open the recording of trial ``index`` (0, 1, … in the experiment's order);
         ``positioners``: one per servo stage; ``reference_images``: by stage, then camera."""
-        kwargs = dict(
+        kwargs: dict[str, Any] = dict(
             trial_layout=self.layout,
             rig=self.rig,
             positioners=positioners,
