@@ -10,6 +10,8 @@ its gate says. One box for every experiment, so that the fractions compare.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 from pydantic import Field
 
@@ -31,4 +33,4 @@ def arrived(displacements: np.ndarray, cfg: ArrivalConfig) -> np.ndarray:
         inside = (np.abs(d[:, :3]) <= cfg.translation_mm).all(axis=1) & (np.abs(d[:, 3:]) <= cfg.rotation_deg).all(
             axis=1
         )
-    return inside & np.isfinite(d).all(axis=1)
+    return cast(np.ndarray, inside & np.isfinite(d).all(axis=1))  # all(axis=1) of 2-D: an array

@@ -38,7 +38,7 @@ LOG_DIR = Path(".pipeline/logs")
 _ENTRY = False  # the process is the command line's (python -m pipeline …): it exits after the command
 
 
-def _one_line(text: str) -> str:
+def _one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
@@ -57,7 +57,8 @@ class OneLineGroup(TyperGroup):
 
             runs.forget_inherited()
         try:
-            rv = super().main(args, prog_name, *a, standalone_mode=False, **kw)
+            # type: ignore: mypy fears *a reaches standalone_mode; click's callers pass it by keyword
+            rv = super().main(args, prog_name, *a, standalone_mode=False, **kw)  # type: ignore[misc]
             code = rv if isinstance(rv, int) else 0
         except typer.TyperException as err:  # click's usage errors (typer vendors click)
             ctx = getattr(err, "ctx", None)
@@ -165,7 +166,7 @@ def command(isolate: bool = True) -> Callable[[Callable], Callable]:
             typer.echo(f"error: {message}", err=True)
             raise typer.Exit(2)
 
-        run.inside_boundary = True  # type: ignore[attr-defined]  (tests/test_faults.py checks every command)
+        run.inside_boundary = True  # type: ignore[attr-defined]  # tests/test_faults.py checks every command
         return run
 
     return wrap

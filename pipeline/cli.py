@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import inspect
 import os
-import sys
 from collections.abc import Callable
 from functools import wraps
 from pathlib import Path
@@ -354,7 +353,7 @@ def check_recordings(
 
     files = list(rrd_files(paths or [Path("recordings")]))
     if not files:
-        raise PipelineError(f"no .rrd files under {', '.join(map(str, paths or ['recordings']))}")
+        raise PipelineError(f"no .rrd files under {', '.join(map(str, paths or [Path('recordings')]))}")
     failed = 0
     for path in tqdm(files, desc="check-recordings", unit="file", leave=False):
         problems = check_file(path)
@@ -451,4 +450,4 @@ def main() -> None:  # pragma: no cover
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    main()

@@ -84,7 +84,8 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
         panels = [ref]
         start_label = "initial" if fine_model is None else f"fine stage, move {first.move}"
         for step, label in ((first, start_label), (last, f"after {last.move} moves")):
-            p = _panel(step.frame.images[cam], label)
+            # type: ignore: a last step without a view has no frame (the figure then fails here)
+            p = _panel(step.frame.images[cam], label)  # type: ignore[union-attr]
             _draw(p, pos.reference_marks(cam), RED)
             if step.measurement is not None:
                 _draw(p, pos.marks(step.measurement, cam), GREEN)

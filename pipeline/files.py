@@ -96,13 +96,14 @@ def interpreting(
 ) -> Iterator[None]:
     """Name ``path`` in whatever goes wrong while its content is taken apart in the block
     (``also``: a reading library's own errors, e.g. polars')."""
+    unexpected: tuple[type[Exception], ...] = (IndexError, TypeError, ValueError, *also)
     try:
         yield
     except PipelineError:
         raise
     except KeyError as err:
         raise error(f"{path}: missing key {err.args[0]!r}{_hint(rerun)}") from None
-    except (IndexError, TypeError, ValueError, *also) as err:
+    except unexpected as err:
         text = " ".join(str(err).split())[:300]
         raise error(f"{path}: unexpected content ({type(err).__name__}: {text}){_hint(rerun)}") from None
 

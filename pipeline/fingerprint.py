@@ -89,7 +89,7 @@ def installed_version(name: str) -> str | None:
 
 def cpu() -> dict[str, Any]:
     """The CPU's model name and which of :data:`CPU_FLAGS` it has (Linux; empty elsewhere)."""
-    model, flags = platform.processor() or "", frozenset()
+    model, flags = platform.processor() or "", frozenset[str]()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             key, _, value = line.partition(":")
@@ -115,7 +115,7 @@ def kernels(with_torch: bool = False) -> dict[str, Any]:
             "threads": max((int(i.get("num_threads") or 0) for i in blas), default=None),
         }
     }
-    umath = np._core._multiarray_umath
+    umath = np._core._multiarray_umath  # type: ignore[attr-defined]  # numpy's private dispatch tables
     out["numpy"] = " ".join(sorted(t for t in umath.__cpu_dispatch__ if umath.__cpu_features__.get(t)))
     try:
         import cv2
@@ -127,8 +127,8 @@ def kernels(with_torch: bool = False) -> dict[str, Any]:
         out["opencv"] = None
     if with_torch:
         import torch  # noqa: F401
-    torch = sys.modules.get("torch")
-    out["torch"] = torch.backends.cpu.get_cpu_capability() if torch is not None else None
+    loaded = sys.modules.get("torch")
+    out["torch"] = loaded.backends.cpu.get_cpu_capability() if loaded is not None else None
     return out
 
 

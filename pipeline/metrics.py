@@ -44,11 +44,11 @@ from pipeline.geometry import AXES
 from pipeline.servo.outcome import NO_START, OUTCOMES
 
 
-def _mean_std(x: np.ndarray) -> dict[str, float]:
+def _mean_std(x: np.ndarray) -> dict[str, Any]:
     x = np.asarray(x, dtype=np.float64)
     x = x[np.isfinite(x)]
     if x.size == 0:
-        return {"mean": None, "std": None}  # type: ignore[dict-item]
+        return {"mean": None, "std": None}
     return {"mean": round(float(x.mean()), 6), "std": round(float(x.std(ddof=1)) if x.size > 1 else 0.0, 6)}
 
 

@@ -246,7 +246,8 @@ def fill_convex_fixed(
     # common box, which saves the per-polygon calls: the same pixels where each pixel meets one
     # polygon, and where two share a pixel, its exact covered fraction (their union's).
     if len(kept) > 1 and (hi_u - lo_u) * (hi_v - lo_v) <= 1.5 * area:
-        _blend_coverage(image, points_fx, [(a, b) for a, b, _ in kept], (lo_u, lo_v, hi_u, hi_v), value, convex)
+        box = (int(lo_u), int(lo_v), hi_u, hi_v)  # ints: kept is not empty
+        _blend_coverage(image, points_fx, [(a, b) for a, b, _ in kept], box, value, convex)
     else:
         for a, b, box in kept:
             _blend_coverage(image, points_fx, [(a, b)], box, value, convex)

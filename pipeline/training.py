@@ -185,7 +185,7 @@ def train_network(
 
     gen = torch.Generator().manual_seed(seed)
     batch = min(cfg.batch_size, len(xw))
-    best = (math.inf, 0, None)
+    best: tuple[float, int, dict[str, torch.Tensor] | None] = (math.inf, 0, None)
     curve: list[dict[str, float]] = []
     log_every = max(1, cfg.epochs // 200)
     bar = tqdm(range(1, cfg.epochs + 1), desc=label, unit="epoch", disable=not progress, mininterval=0.5, leave=False)
@@ -201,7 +201,7 @@ def train_network(
                 loss.backward()
                 return loss
 
-            opt.step(closure)
+            opt.step(closure)  # type: ignore[arg-type]  # torch types the closure's loss as a float; L-BFGS takes the tensor
         else:
             perm = torch.randperm(len(xw), generator=gen)
             for i in range(0, len(xw), batch):

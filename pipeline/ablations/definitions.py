@@ -17,7 +17,7 @@ import copy
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Mapping
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -236,7 +236,7 @@ def _loc(loc: tuple) -> str:
     return ".".join(str(p) for p in loc) or "<top level>"
 
 
-def _msg(e: dict) -> str:
+def _msg(e: Mapping[str, Any]) -> str:
     if e["type"] == "extra_forbidden":
         return "unknown key"
     if e["type"] == "missing":

@@ -55,7 +55,12 @@ def main(argv: list[str]) -> int:
         end()
 
     signal.signal(signal.SIGTERM, terminated)
-    signal.signal(signal.SIGINT, lambda *a: (end(), sys.exit(130)))
+
+    def interrupted(*_: object) -> None:
+        end()
+        sys.exit(130)
+
+    signal.signal(signal.SIGINT, interrupted)
     try:  # Linux: SIGTERM to this guard when the worker (its parent) dies
         import ctypes
 

@@ -10,7 +10,7 @@ import io
 from pathlib import Path
 
 from pipeline.ablations.definitions import BASELINE, REDUCED_OVER_AXES, Ablation, Condition, Plan, Plot
-from pipeline.ablations.rules import ConditionResult, Measurement, Verdict, figure
+from pipeline.ablations.rules import ConditionResult, Measurement, Verdict, axes_figure, scalar_figure
 from pipeline.geometry import AXES
 from pipeline.io import write_bytes, write_text
 
@@ -106,20 +106,20 @@ def _variant_row(name: str, overrides: str, m: Measurement | None, base: Measure
     label = f"`{name}`" + (f" (start range ×{at})" if at not in (None, "1") else "")
     if at is None:
         return f"| {label} | {overrides} | " + " | ".join(["not measured"] + ["–"] * 11) + " |"
-    stds = figure("axis_std", m, at)
-    base_stds = figure("axis_std", base, at) if _display_ratio(base) == at else None
+    stds = axes_figure("axis_std", m, at)
+    base_stds = axes_figure("axis_std", base, at) if _display_ratio(base) == at else None
     cells = [_num(stds[a]) if stds else "–" for a in AXES[:3]] + [_num(stds[a], 3) if stds else "–" for a in AXES[3:]]
     rel = "–"
     if isinstance(stds, dict) and isinstance(base_stds, dict) and name != BASELINE:
         rel = f"{sum(stds[a] / base_stds[a] if base_stds[a] else 1.0 for a in AXES) / 6:.2f}"
-    conv = figure("converged", m, at)
+    conv = scalar_figure("converged", m, at)
     cells += [
         rel,
-        _num(figure("translation_mm", m, at)),
-        _num(figure("rotation_deg", m, at), 3),
-        _num(figure("test_rms", m, at), 4),
+        _num(scalar_figure("translation_mm", m, at)),
+        _num(scalar_figure("rotation_deg", m, at), 3),
+        _num(scalar_figure("test_rms", m, at), 4),
         "–" if conv is None else f"{conv:.0%}",
-        _num(figure("moves", m, at), 1),
+        _num(scalar_figure("moves", m, at), 1),
     ]
     return f"| {label} | {overrides} | " + " | ".join(cells) + " |"
 
@@ -220,14 +220,14 @@ PANEL_TITLES = {
 def panel_value(panel: str, m: Measurement | None) -> float | tuple[float | None, float | None] | None:
     """One panel's figure of a variant (``converged``: of all and of those that started)."""
     if panel in ("axis_std_t", "axis_std_r"):
-        stds = figure("axis_std", m)
+        stds = axes_figure("axis_std", m)
         if not isinstance(stds, dict):
             return None
         axes = AXES[:3] if panel == "axis_std_t" else AXES[3:]
         return sum(stds[a] for a in axes) / 3
     if panel == "converged":
-        return figure("converged", m), figure("converged_started", m)
-    return figure(panel, m)
+        return scalar_figure("converged", m), scalar_figure("converged_started", m)
+    return scalar_figure(panel, m)
 
 
 def _x_of(plot: Plot, x: float, m: Measurement | None) -> float:
@@ -321,8 +321,8 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
         if plot.log_x:
             ax.set_xscale("log")
         if plot.x_from == "series":
-            xs = sorted({float(x) for s in plot.series.values() for x in s.values()})
-            ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=8)
+            ticks = sorted({float(x) for s in plot.series.values() for x in s.values()})
+            ax.set_xticks(ticks, [f"{x:g}" for x in ticks], fontsize=8)
             ax.minorticks_off()
     fig.supxlabel(plot.x_label, fontsize=10)
     if axes[0].get_legend_handles_labels()[0]:

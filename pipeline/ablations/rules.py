@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, Sequence
 
 from pipeline.ablations.definitions import PER_AXIS, Ablation, Condition
 from pipeline.geometry import AXES
@@ -103,6 +103,20 @@ def figure(metric: str, m: Measurement | None, at_ratio: str = "1", paper: Paper
     raise ValueError(f"unknown metric {metric!r}")
 
 
+def scalar_figure(metric: str, m: Measurement | None, at_ratio: str = "1") -> float | None:
+    """:func:`figure` of a metric that is one number."""
+    value = figure(metric, m, at_ratio)
+    assert not isinstance(value, dict), f"{metric} is per axis"
+    return value
+
+
+def axes_figure(metric: str, m: Measurement | None, at_ratio: str = "1") -> dict[str, float] | None:
+    """:func:`figure` of a metric per axis (:data:`PER_AXIS`)."""
+    value = figure(metric, m, at_ratio)
+    assert not isinstance(value, float), f"{metric} is one number"
+    return value
+
+
 def _final_error(r: dict, key: str) -> dict[str, float] | None:
     """The final error's ``key`` (``std`` or ``rms``) per axis, or None if an axis has none."""
     values = {a: _num(r["final_error"][a].get(key)) for a in AXES}
@@ -156,7 +170,8 @@ def evaluate_condition(
 
     pairs = []
     for a in c.of:
-        for b in c.over or [None]:
+        over: Sequence[str | None] = c.over or [None]
+        for b in over:
             v = pair_value(c, fig(a, c.at_ratio), fig(b, c.over_ratio) if b else None, b is not None)
             holds = None if (v is None or not c.bounded) else within(c, v)
             pairs.append(PairValue(a, b, v, holds))

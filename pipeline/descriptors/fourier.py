@@ -165,7 +165,7 @@ def threshold_isoline(
     """
     from skimage.measure import find_contours  # only this option needs scikit-image
 
-    grey = image.astype(np.float32)
+    grey: np.ndarray = image.astype(np.float32)
     if upsample > 1:
         grey = cv2.resize(grey, None, fx=upsample, fy=upsample, interpolation=cv2.INTER_LINEAR)
     block = (block_px * upsample) | 1

@@ -326,7 +326,8 @@ def shape_of(f: np.ndarray, reference_axis: Any = None) -> tuple[np.ndarray, np.
     """Centroid (px), radii (px), main axis (v1, v2) and the scaled raw moments of ``f``."""
     m, m00 = raw_moments(f)
     sums = moment_sums(f[None])[0]
-    xc, yc, v1, v2, r1, r2 = _shape(sums.tolist(), m00, *f.shape, reference_axis)
+    h, w = f.shape
+    xc, yc, v1, v2, r1, r2 = _shape(sums.tolist(), m00, h, w, reference_axis)
     return np.array([xc, yc]), np.array([r1, r2]), np.array([v1, v2]), m
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 from mcap.writer import CompressionType
@@ -69,7 +69,7 @@ class RecordingWriter:
         self.rig = rig
         self.metadata = metadata
         self._atomic = atomic_path(self.path)
-        self._file = None
+        self._file: IO[bytes] | None = None
         self._writer: Ros2Writer | None = None
         self._schemas: dict[str, Any] = {}
         self._sequence = 0

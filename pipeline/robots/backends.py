@@ -55,9 +55,7 @@ class RobotSettings:
     sensor: SensorConfig
 
 
-def build_robot(
-    settings: RobotSettings, seed: int, scene: Any = None, scene_settings: Any = None
-) -> CheckedRobot:
+def build_robot(settings: RobotSettings, seed: int, scene: Any = None, scene_settings: Any = None) -> CheckedRobot:
     """The robot ``settings.robot`` asks for, behind :class:`~pipeline.robots.checked.CheckedRobot`.
 
     The simulator is set in the already built ``scene`` (which can take a while to build) or

@@ -11,7 +11,7 @@ ground truth that the evaluation scores against.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Callable, Sequence
 
 import cv2
 import numpy as np
@@ -79,8 +79,9 @@ class SimRobot:
             cam_pose = rig_in_scene @ self.rig.camera_in_rig(name)
             if conditions is None:
                 radiance = self.scene.render(self.rig.camera, cam_pose)
-            else:
-                radiance = self.scene.render(self.rig.camera, cam_pose, conditions)
+            else:  # a scene that takes lighting conditions (the Scene protocol's render does not)
+                lit: Callable[..., np.ndarray] = self.scene.render
+                radiance = lit(self.rig.camera, cam_pose, conditions)
             images[name] = self.sensor.expose(radiance, lighting, self._sensor_rng)
             if pts is not None:
                 keypoints[name] = self.rig.camera.project(cam_pose.inverse().apply(pts))

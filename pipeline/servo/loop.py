@@ -194,6 +194,7 @@ def run_trial(
         if on_step:
             on_step(step)
         if status is not None:
+            assert reason is not None  # a status comes with its reason
             result.status, result.reason = status, reason
             return result
         robot.move_relative(command.move(gain, rotation_center_mm))
@@ -209,14 +210,14 @@ def averaged(looks: Sequence[tuple[Measurement, Command]]) -> tuple[Measurement,
     meas = [m for m, _ in looks]
     commands = [c for _, c in looks]
     spreads = [c.spread for c in commands]
-    spread = None if any(s is None for s in spreads) else np.mean(spreads, axis=0)
+    spread = None if any(s is None for s in spreads) else np.mean([s for s in spreads if s is not None], axis=0)
     command = Command(commands[-1].kind, np.mean([c.vector for c in commands], axis=0), spread)
     costs = [m.cost for m in meas]
     last = replace(
         meas[-1],
         image_error=float(np.mean([m.image_error for m in meas])),
         mean_offset=float(np.mean([m.mean_offset for m in meas])),
-        cost=None if any(c is None for c in costs) else float(np.mean(costs)),
+        cost=None if any(c is None for c in costs) else float(np.mean([c for c in costs if c is not None])),
     )
     return last, command
 
@@ -312,7 +313,7 @@ def run_stages(
             result.switch_move, result.move_limit = first, part.move_limit
             result.reason += f"{positioner.stage} stage: {part.reason}"
             return result
-        ending = (outcome.DIVERGED, outcome.NO_START)
+        ending: tuple[str, ...] = (outcome.DIVERGED, outcome.NO_START)
         if hand_over == "converged":
             ending += (outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED)
         if part.status in ending:

@@ -10,12 +10,19 @@ each, as ``train`` does for a network.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, Protocol, cast
 
 from pipeline.config import Params
 from pipeline.controllers import CONTROLLERS
 from pipeline.controllers.reference import PeerInputs
 from pipeline.errors import ParamsError
-from pipeline.io import outputs
+from pipeline.io import Outputs, outputs
+
+
+class _Peer(Protocol):
+    """An analytic peer's class: its model files from its settings and the datasets."""
+
+    def fit(self, model: str, cfg: Any, inputs: PeerInputs, out: Outputs) -> dict[str, Any]: ...
 
 
 def build(params: Params, models: Sequence[str] | None = None) -> dict[str, dict]:
@@ -30,5 +37,6 @@ def build(params: Params, models: Sequence[str] | None = None) -> dict[str, dict
         results = {}
         for name in names:
             cfg = params.model(name)
-            results[name] = CONTROLLERS[cfg.controller].target.fit(name, cfg, inputs, out)
+            peer = cast(_Peer, CONTROLLERS[cfg.controller].target)
+            results[name] = peer.fit(name, cfg, inputs, out)
         return results

@@ -83,7 +83,9 @@ def budget_figures(table: pl.DataFrame, budgets: list[int]) -> dict[str, Any]:
         stopped = stopped_at(table, budget)
         assert stopped is not None  # every last stage was allowed max(budgets) moves
         out[str(budget)] = _figures(summarise_trials(stopped))
-    out["convergence"] = _figures(summarise_trials(stopped_at(table, max(budgets), at_convergence=True)))
+    converged = stopped_at(table, max(budgets), at_convergence=True)
+    assert converged is not None  # as at max(budgets): stopping earlier needs no move beyond it
+    out["convergence"] = _figures(summarise_trials(converged))
     return {**out[str(max(budgets))], "budgets": out}
 
 

@@ -259,8 +259,8 @@ def featurize(
             )
     out_dir = paths.features_dir(dataset)
     with atomic_dir(out_dir) as tmp:
-        for cam, png in pngs.items():
-            (tmp / f"reference_{cam}.png").write_bytes(png)
+        for cam, encoded in pngs.items():
+            (tmp / f"reference_{cam}.png").write_bytes(encoded)
         for name, (table, reference) in tables.items():
             (tmp / paths.features(dataset, name).name).write_bytes(parquet_bytes(table))
             (tmp / paths.feature_reference(dataset, name).name).write_bytes(json_bytes(reference))

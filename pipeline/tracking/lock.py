@@ -20,6 +20,8 @@ The steady window is where ``steady_rms`` is taken (:mod:`.metrics`).
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 from pydantic import Field
 
@@ -57,7 +59,7 @@ def lost_reason(cfg: LockConfig, error: np.ndarray, ranges: tuple[float, float])
 def in_band(cfg: LockConfig, errors: np.ndarray) -> np.ndarray:
     """Whether each error (N, 6: mm, deg) is within the lock band, (N,) bool."""
     e = np.abs(np.asarray(errors, dtype=np.float64).reshape(-1, 6))
-    return (e[:, :3] <= cfg.lock_mm).all(axis=1) & (e[:, 3:] <= cfg.lock_deg).all(axis=1)
+    return cast(np.ndarray, (e[:, :3] <= cfg.lock_mm).all(axis=1) & (e[:, 3:] <= cfg.lock_deg).all(axis=1))
 
 
 def lock_time_s(cfg: LockConfig, times_s: np.ndarray, errors: np.ndarray) -> float | None:

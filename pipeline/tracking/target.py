@@ -263,7 +263,7 @@ def trajectory(
     phases: list[tuple[float, float]] = []
     covered = 0.0
     while covered <= duration_s:  # the drawn phases cover the trial, whatever the speed
-        cruise, stop = float(rng.uniform(*cfg.go_s)), float(rng.uniform(*cfg.stop_s))
+        cruise, stop = float(rng.uniform(cfg.go_s[0], cfg.go_s[1])), float(rng.uniform(cfg.stop_s[0], cfg.stop_s[1]))
         phases.append((cruise, stop))
         covered += cruise + stop
     return StopAndGoTrajectory(s, c, heading, cfg.accel_mm_s2, phases)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import Any
 
 import cv2
 import rerun as rr
@@ -140,6 +141,7 @@ def _log(rec: rr.RecordingStream, recording, rig: StereoRig, dataset: str) -> No
         label = ", ".join(f"{a} {v:+.2f}" for a, v in zip(("tx", "ty", "tz", "rx", "ry", "rz"), d))
         rec.log(layout.SAMPLES_LOG, rr.TextLog(f"{s.split} · {label} (mm, deg)", level="INFO"))
     counts = {split: sum(s.split == split for s in recording.samples) for split in SPLIT_COLORS}
+    samples: dict[str, Any] = {f"{k}_samples": int(v) for k, v in counts.items()}
     rec.send_property(
         "acquisition",
         rr.AnyValues(
@@ -147,7 +149,7 @@ def _log(rec: rr.RecordingStream, recording, rig: StereoRig, dataset: str) -> No
             scene=drawable(str(recording.metadata.get("scene", ""))),
             rotation_center_mm=float(center),
             cameras=" ".join(recording.cameras),
-            **{f"{k}_samples": int(v) for k, v in counts.items()},
+            **samples,
         ),
     )
     rec.send_recording_name(drawable(dataset))

@@ -14,7 +14,7 @@
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -112,7 +112,8 @@ def check_file(path: Path) -> list[str]:
     problems = undrawable_text(text)
     if problems:
         return problems  # the viewer would panic on it: opening it proves nothing more
-    first, *others = recordings_to_open(text.outcomes) or [None]
+    opened: Sequence[str | None] = recordings_to_open(text.outcomes) or [None]
+    first, *others = opened
     try:
         reports = views_reports(path, [None, *others])  # None: the one the viewer opens first
     except PipelineError as err:

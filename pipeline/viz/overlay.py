@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import rerun as rr
@@ -46,10 +46,11 @@ def marks_columns(marks: Sequence[Mark], color: tuple[int, int, int]) -> list[An
     for ``rr.send_columns``: the rows that logging each archetype gives."""
     n = len(marks)
     if isinstance(marks[0], Dots):
-        positions = [np.asarray(m.centers_px, dtype=np.float64).reshape(-1, 2) for m in marks]
+        dots = cast(Sequence[Dots], marks)  # one type
+        positions = [np.asarray(m.centers_px, dtype=np.float64).reshape(-1, 2) for m in dots]
         return [
             *rr.Points2D.columns(positions=np.concatenate(positions)).partition([len(p) for p in positions]),
-            *rr.Points2D.columns(colors=[color] * n, radii=[m.radius_px for m in marks]),
+            *rr.Points2D.columns(colors=[color] * n, radii=[m.radius_px for m in dots]),
         ]
     drawn = [_strips(m) for m in marks]
     strips = [strip for row, _ in drawn for strip in row]

@@ -176,6 +176,10 @@ class _Row:
     times: dict[str, int] | None  # sequence timelines; None: static
     components: dict[Any, pa.Array]  # descriptor → the row's values
 
+    def time(self, timeline: str) -> int:
+        assert self.times is not None  # asked only of rows on timelines
+        return self.times[timeline]
+
 
 class StoreWriter:
     """One recording's logging calls, kept in memory and written as a normalised store.
@@ -232,7 +236,7 @@ class StoreWriter:
             frozenset((d, a.type) for d, a in components.items()),
         )
         rows = self._rows.setdefault(key, [])
-        if times is not None and rows and any(times[t] < rows[-1].times[t] for t in times):
+        if times is not None and rows and any(times[t] < rows[-1].time(t) for t in times):
             raise ValueError(
                 f"entity {entity_path}: a row at {times} logged after one at {rows[-1].times}: "
                 f"a StoreWriter takes each entity's rows in time order"
@@ -265,7 +269,7 @@ class StoreWriter:
         ]
         for (entity_path, timelines, _), rows in self._rows.items():
             descriptors = list(rows[0].components)
-            indexes = [rr.TimeColumn(t, sequence=[r.times[t] for r in rows]) for t in timelines or ()]
+            indexes = [rr.TimeColumn(t, sequence=[r.time(t) for r in rows]) for t in timelines or ()]
             columns = []
             for d in descriptors:
                 arrays = [r.components[d] for r in rows]

@@ -531,7 +531,9 @@ class TrialRecorder:
         self._static: dict[tuple, rrd.StoreWriter] = {}  # TrialRecording.static_rows, by what they show
 
     @classmethod
-    def in_worker(cls, parts: Path | None, experiment: str, positioners: Sequence[Any], rig: StereoRig) -> TrialRecorder:
+    def in_worker(
+        cls, parts: Path | None, experiment: str, positioners: Sequence[Any], rig: StereoRig
+    ) -> TrialRecorder:
         """A worker process's recorder: its trials into the stage's ``parts`` directory."""
         return cls(None, TrialLayout.of(experiment, positioners, rig), rig, parts=parts)
 
