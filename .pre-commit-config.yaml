@@ -1,5 +1,5 @@
 # `pre-commit install` once; each commit is then checked as .ci/run checks it.
-# Local hooks: they run the ruff pinned in requirements.lock (the venv's), offline.
+# Local hooks: they run the ruff and mypy pinned in requirements.lock (the venv's), offline.
 repos:
   - repo: local
     hooks:
@@ -13,3 +13,9 @@ repos:
         entry: ruff format
         language: system
         types: [python]
+      - id: mypy
+        name: mypy
+        entry: mypy  # the files of [tool.mypy] in pyproject.toml, whatever changed
+        language: system
+        types: [python]
+        pass_filenames: false
