@@ -52,8 +52,8 @@ import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np
@@ -359,7 +359,7 @@ def main() -> None:
             row(
                 f"descriptor_{name}_{dataset}",
                 f"descriptor {name} on {dataset}, one image",
-                lambda d=desc, s=state: d.compute(img, s),
+                lambda d=desc, s=state, i=img: d.compute(i, s),
             )
 
     for model, cfg in params.models.items():
@@ -370,7 +370,7 @@ def main() -> None:
         row(
             f"network_{model}",
             f"ensemble {model} ({cfg.networks} × {n_in}-{'-'.join(map(str, cfg.hidden))}-6), one estimate",
-            lambda r=reg: r.predict(x),
+            lambda r=reg, v=x: r.predict(v),
         )
     # The extrapolation check, once per settled trial: nearest of N standardised training inputs.
     for n_train, n_in in ((750, 20), (10_000, 20)):
@@ -379,7 +379,7 @@ def main() -> None:
         row(
             f"extrapolation_check_{n_train}x{n_in}",
             f"extrapolation check, nearest of {n_train} training inputs ({n_in} wide)",
-            lambda p=pts: nearest_distances(q, p),
+            lambda p=pts, v=q: nearest_distances(v, p),
         )
 
     width = max(len(r[1]) for r in rows)

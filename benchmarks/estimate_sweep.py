@@ -25,14 +25,14 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.ablations.definitions import apply_overrides, parse_override  # noqa: E402
-from pipeline.camera import StereoRig  # noqa: E402
-from pipeline.config import parse_params  # noqa: E402
-from pipeline.geometry import AXES  # noqa: E402
-from pipeline.perturbations.scene import scene_for  # noqa: E402
-from pipeline.robots.backends import RobotSettings, build_robot  # noqa: E402
-from pipeline.servo.loop import place_robot  # noqa: E402
-from pipeline.stages.setups import experiment_setup  # noqa: E402
+from pipeline.ablations.definitions import apply_overrides, parse_override
+from pipeline.camera import StereoRig
+from pipeline.config import parse_params
+from pipeline.geometry import AXES
+from pipeline.perturbations.scene import scene_for
+from pipeline.robots.backends import RobotSettings, build_robot
+from pipeline.servo.loop import place_robot
+from pipeline.stages.setups import experiment_setup
 
 
 def sweep(

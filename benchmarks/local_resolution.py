@@ -62,7 +62,7 @@ def linear_cv_rms(x: np.ndarray, y: np.ndarray, folds: int = 2, seed: int = 0) -
         fit = np.setdiff1d(order, part)
         mean, std = x[fit].mean(axis=0), x[fit].std(axis=0)
         std = np.where(std > 0, std, 1.0)
-        design = lambda rows: np.c_[(x[rows] - mean) / std, np.ones(len(rows))]  # noqa: E731
+        design = lambda rows: np.c_[(x[rows] - mean) / std, np.ones(len(rows))]  # noqa: E731, B023 (used in this pass)
         coef = np.linalg.lstsq(design(fit), y[fit], rcond=None)[0]
         errors[part] = design(part) @ coef - y[part]
     return rms(errors)

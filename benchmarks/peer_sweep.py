@@ -41,14 +41,14 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline import paths, runner  # noqa: E402
-from pipeline.config import parse_params, read_yaml  # noqa: E402
-from pipeline.controllers import CONTROLLERS, LoadedModel  # noqa: E402
-from pipeline.controllers.reference import load_controller_files  # noqa: E402
-from pipeline.geometry import AXES  # noqa: E402
-from pipeline.metrics import stopped_at, summarise_trials  # noqa: E402
-from pipeline.stages.domain import _with_starts  # noqa: E402
-from pipeline.stages.setups import experiment_setup  # noqa: E402
+from pipeline import paths, runner
+from pipeline.config import parse_params, read_yaml
+from pipeline.controllers import CONTROLLERS, LoadedModel
+from pipeline.controllers.reference import load_controller_files
+from pipeline.geometry import AXES
+from pipeline.metrics import stopped_at, summarise_trials
+from pipeline.stages.domain import _with_starts
+from pipeline.stages.setups import experiment_setup
 
 # law options a peer's model file does not depend on: the sweep rebuilds the peer in memory
 IN_MEMORY = {"photometric": {"mu", "feature"}, "ibvs": {"interaction", "current_depth"}, "pbvs": set()}

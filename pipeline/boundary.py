@@ -25,9 +25,10 @@ import sys
 import time
 import traceback
 import warnings
+from collections.abc import Callable
 from functools import wraps
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import typer
 from typer.core import TyperGroup

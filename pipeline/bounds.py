@@ -22,8 +22,9 @@ rig-frame component (:func:`servo_floor_covariance`).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Callable, Iterable, Mapping, Sequence, cast
+from typing import cast
 
 import numpy as np
 import scipy.linalg

@@ -49,7 +49,7 @@ class PinholeCamera:
     cy_px: float
 
     @staticmethod
-    def from_config(cfg: CameraConfig) -> "PinholeCamera":
+    def from_config(cfg: CameraConfig) -> PinholeCamera:
         return PinholeCamera(
             width_px=cfg.width_px,
             height_px=cfg.height_px,
@@ -101,7 +101,7 @@ class StereoRig:
     baseline_mm: float
 
     @staticmethod
-    def from_config(cfg: CameraConfig) -> "StereoRig":
+    def from_config(cfg: CameraConfig) -> StereoRig:
         return StereoRig(PinholeCamera.from_config(cfg), cfg.stereo_baseline_mm)
 
     def camera_in_rig(self, name: str) -> Pose:
@@ -127,7 +127,7 @@ class SensorModel:
     offset_std_grey: float
 
     @staticmethod
-    def from_config(cfg: SensorConfig) -> "SensorModel":
+    def from_config(cfg: SensorConfig) -> SensorModel:
         return SensorModel(cfg.noise_std_grey, cfg.gain_std, cfg.offset_std_grey)
 
     def draw_lighting(self, rng: np.random.Generator) -> tuple[float, float]:

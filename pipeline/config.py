@@ -112,7 +112,7 @@ class ReferenceSelector(Section):
     topic: str | None = Field(None, min_length=1)
 
     @model_validator(mode="after")
-    def _exactly_one(self) -> "ReferenceSelector":
+    def _exactly_one(self) -> ReferenceSelector:
         if (self.index is None) == (self.topic is None):
             raise ValueError("give exactly one of index or topic")
         return self
@@ -189,7 +189,7 @@ class TwoStageExperimentConfig(ExperimentConfig):
     hand_over: Literal["converged", "settled"] = "converged"
 
     @model_validator(mode="after")
-    def _coarse_hands_over(self) -> "TwoStageExperimentConfig":
+    def _coarse_hands_over(self) -> TwoStageExperimentConfig:
         if self.servo.run_to_max_moves:
             raise ValueError("servo.run_to_max_moves: the coarse stage hands over when it settles; set it false")
         return self

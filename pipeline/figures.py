@@ -102,7 +102,7 @@ def write_figures(params: Params, experiments: list[str] | None = None) -> list[
     written = []
     for name in experiments or list(params.all_experiments()):
         img = trial_figure(params, name)
-        ok, png = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        _ok, png = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
         out = OUT_DIR / f"{name}.png"
         write_bytes(out, png.tobytes())
         stage = "evaluate_two_stage" if name in params.two_stage_experiments else "evaluate"

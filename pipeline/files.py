@@ -17,9 +17,10 @@ writes the file again (``rerun``):
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator, TypeVar
+from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
@@ -134,7 +135,7 @@ class Named(dict):
         return self._wrap(key, value)
 
     def get(self, key: Any, default: Any = None) -> Any:
-        return self[key] if key in self else default
+        return self[key] if key in self else default  # noqa: SIM401 (this is get)
 
     def items(self):  # type: ignore[override]
         return [(k, self._wrap(k, v)) for k, v in super().items()]

@@ -87,7 +87,7 @@ class Pose:
         object.__setattr__(self, "translation_mm", t)
 
     @classmethod
-    def _of(cls, r: np.ndarray, t: np.ndarray) -> "Pose":
+    def _of(cls, r: np.ndarray, t: np.ndarray) -> Pose:
         """A pose of a float64 matrix (3, 3) and translation (3,) that nobody else holds (no copy)."""
         pose = object.__new__(cls)
         object.__setattr__(pose, "rotation_matrix", r)
@@ -109,15 +109,15 @@ class Pose:
         return Rotation.from_matrix(self.rotation_matrix)
 
     @staticmethod
-    def identity() -> "Pose":
+    def identity() -> Pose:
         return Pose._of(np.eye(3), np.zeros(3))
 
     @staticmethod
-    def from_translation(translation_mm: ArrayLike) -> "Pose":
+    def from_translation(translation_mm: ArrayLike) -> Pose:
         return Pose._of(np.eye(3), np.array(translation_mm, dtype=np.float64).reshape(3))
 
     @staticmethod
-    def from_matrix(matrix: ArrayLike) -> "Pose":
+    def from_matrix(matrix: ArrayLike) -> Pose:
         """The pose of a 4 × 4 rigid transform; its rotation block is made exactly orthonormal."""
         m = np.asarray(matrix, dtype=np.float64)
         if m.shape != (4, 4):
@@ -130,11 +130,11 @@ class Pose:
         m[:3, 3] = self.translation_mm
         return m
 
-    def __matmul__(self, other: "Pose") -> "Pose":
+    def __matmul__(self, other: Pose) -> Pose:
         r = self.rotation_matrix
         return Pose._of(_polished(r @ other.rotation_matrix), r @ other.translation_mm + self.translation_mm)
 
-    def inverse(self) -> "Pose":
+    def inverse(self) -> Pose:
         rt = self.rotation_matrix.T.copy()
         return Pose._of(rt, -(rt @ self.translation_mm))
 
@@ -177,7 +177,7 @@ def _euler_rows(rx: float, ry: float, rz: float) -> list[list[float]]:
 
 def _euler_deg_from_matrix(r: np.ndarray) -> tuple[float, float, float]:
     """``(rx, ry, rz)`` (deg) of a rotation matrix, inverse of :func:`_euler_rows`."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r.tolist()
+    (_r00, r01, r02), (_r10, r11, r12), (r20, r21, r22) = r.tolist()
     ry = math.atan2(-r20, math.hypot(r21, r22))  # atan2, not asin: accurate near ±90°
     if abs(abs(ry) - math.pi / 2) <= _GIMBAL_LOCK_RAD:
         # rx and rz turn about the same axis: scipy sets the third angle (rz) to zero

@@ -35,7 +35,7 @@ def _cpu_flags() -> frozenset[str]:
 
 def pin_blas_kernel() -> str | None:
     """Set ``OPENBLAS_CORETYPE`` to the pinned kernels where the CPU runs them; the kernel set, or None."""
-    if platform.machine().lower() not in {"x86_64", "amd64"} or not _NEEDED_FLAGS <= _cpu_flags():
+    if platform.machine().lower() not in {"x86_64", "amd64"} or not _cpu_flags() >= _NEEDED_FLAGS:
         return None
     os.environ["OPENBLAS_CORETYPE"] = PINNED_CORETYPE
     return PINNED_CORETYPE

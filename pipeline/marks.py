@@ -9,7 +9,6 @@ centre of the top-left pixel at (0, 0), u right, v down). Whether a mark is the 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 
@@ -47,4 +46,4 @@ class Dots:
     radius_px: float
 
 
-Mark = Union[Crosses, Polyline, Circles, Dots]
+Mark = Crosses | Polyline | Circles | Dots

@@ -21,7 +21,7 @@ Deterministic: no random draws, the same gradients give the same steps.
 
 from __future__ import annotations
 
-from typing import Callable, Iterable
+from collections.abc import Callable, Iterable
 
 import torch
 from torch.optim import Optimizer

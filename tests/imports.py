@@ -7,7 +7,7 @@ lazy import runs when its code path does), except under ``if TYPE_CHECKING:``.
 from __future__ import annotations
 
 import ast
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,7 +41,7 @@ def _type_checking_lines(tree: ast.AST) -> set[int]:
     return lines
 
 
-@lru_cache(maxsize=None)
+@cache
 def direct_imports(module: str, top_level_only: bool = False) -> frozenset[str]:
     """The pipeline modules ``module`` names in its imports (a ``from`` of a submodule is the submodule).
 

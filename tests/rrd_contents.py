@@ -12,7 +12,7 @@ from typing import Any
 from rerun.chunk import RrdReader as _RrdReader
 
 
-def RrdReader(path: Path) -> _RrdReader:  # noqa: N802
+def RrdReader(path: Path) -> _RrdReader:
     """The SDK's reader, quiet about the missing footer (the files have none on purpose)."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="RRD file has no footer")

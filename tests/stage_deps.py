@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import re
 import sys
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from imports import ROOT, closure, module_file
@@ -101,7 +101,7 @@ def module_path(module: str) -> str:
     return str(f.relative_to(ROOT))
 
 
-@lru_cache(maxsize=None)
+@cache
 def visible_files() -> frozenset[str]:
     """The files below pipeline/ that DVC sees (not left out by .dvcignore), relative to the root."""
     from dvc.repo import Repo

@@ -57,7 +57,7 @@ def _ablation(**kw) -> dict:
 def _eval(
     stds: dict[str, float] | float = 1.0, converged: float = 1.0, t: float = 1.0, ratios: tuple[str, ...] = ("1",)
 ) -> dict:
-    stds = stds if isinstance(stds, dict) else {a: stds for a in AXES}
+    stds = stds if isinstance(stds, dict) else dict.fromkeys(AXES, stds)
     block = {
         "converged_fraction": converged,
         "trials": 100,
@@ -271,9 +271,9 @@ def test_at_ratio_and_paper_ratio():
     far = _m(converged=0.9, ratios=("2", "3"))
     c = Condition(metric="converged", of=["f"], at_ratio=3, at_least=0.95)
     assert c.at_ratio == "3" and evaluate_condition(c, {"f": far}).holds is False
-    paper = {a: (0.0, 2.0) for a in AXES}  # the paper's (mean, std) per axis
+    paper = dict.fromkeys(AXES, (0.0, 2.0))  # the paper's (mean, std) per axis
     pr = Condition(metric="paper_ratio", of=["v"], at_most=1.0)
-    assert evaluate_condition(pr, {"v": _m({**{a: 1.0 for a in AXES}, "rz": 2.2})}, paper).pairs[
+    assert evaluate_condition(pr, {"v": _m({**dict.fromkeys(AXES, 1.0), "rz": 2.2})}, paper).pairs[
         0
     ].value == pytest.approx(1.1)
 
@@ -283,7 +283,7 @@ def test_paper_rms_counts_both_offsets_and_reduces_over_axes():
     m = _m()
     for a, rms in zip(AXES, (1.0, 2.0, 3.0, 4.0, 5.0, 10.0)):
         m.evaluate["ratios"]["1"]["final_error"][a]["rms"] = rms
-    paper = {a: (3.0, 4.0) for a in AXES}
+    paper = dict.fromkeys(AXES, (3.0, 4.0))
     for axes, expected in (("max", 2.0), ("min", 0.2), ("median", 0.8), ("mean", 25.0 / 30)):
         c = Condition(metric="paper_rms", of=["v"], axes=axes, at_most=0.75)
         (pair,) = evaluate_condition(c, {"v": m}, paper).pairs

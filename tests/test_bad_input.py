@@ -497,7 +497,7 @@ def project_with_model(root, trained_points4):
 
 
 def test_diverging_trials_are_recorded_and_the_experiment_goes_on(project_with_model):
-    root, d = project_with_model
+    root, _d = project_with_model
     code, err = cli("evaluate", "table1", "--no-progress")
     assert code == 0, err
     m = json.loads((root / "data/metrics/evaluate/table1.json").read_text())
@@ -540,7 +540,7 @@ def test_a_non_finite_descriptor_diverges_the_trial(trained_points4):
 
 
 def test_a_model_whose_columns_do_not_match_the_features(project_with_model):
-    root, d = project_with_model
+    root, _d = project_with_model
     meta = root / "data/models/points4_points.json"
     info = json.loads(meta.read_text())
     info["input_columns"] = [c.replace("left_", "right_") for c in info["input_columns"]]
@@ -592,7 +592,7 @@ def test_a_model_of_another_scene_renamed_by_hand_is_refused(project_with_model)
 
 
 def test_a_model_that_does_not_say_how_it_was_made_is_refused(project_with_model):
-    root, d = project_with_model
+    root, _d = project_with_model
     meta = root / "data/models/points4_points.json"
     info = json.loads(meta.read_text())
     del info["descriptor_settings"]
@@ -602,7 +602,7 @@ def test_a_model_that_does_not_say_how_it_was_made_is_refused(project_with_model
 
 
 def test_a_model_file_is_never_unpickled(project_with_model, monkeypatch):
-    root, d = project_with_model
+    root, _d = project_with_model
     weights = root / "data/models/points4_points.safetensors"
     good = weights.read_bytes()
 

@@ -57,7 +57,7 @@ def test_read_noise_plus_a_twelfth_is_the_information_of_the_quantised_pixel():
     for sigma in (1.0, 2.0):
         exact = np.mean([_quantised_gaussian_information(m, sigma) for m in np.linspace(0, 1, 32, endpoint=False)])
         assert exact * pixel_noise_variance(sigma) == pytest.approx(1.0, abs=1e-4)
-    assert 1.0 / NOISE_STD_GREY**2 > 1.015 / pixel_noise_variance(NOISE_STD_GREY)
+    assert 1.015 / pixel_noise_variance(NOISE_STD_GREY) < 1.0 / NOISE_STD_GREY**2
 
 
 # --------------------------------------------------------------------------- a single dot

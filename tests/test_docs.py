@@ -49,13 +49,15 @@ def _paths(text: str) -> list[str]:
         token = token.split("::", 1)[0]  # a test's node id
         if token.startswith(OUTPUTS) and not token.startswith("recordings/fixtures/"):
             continue
-        if token in PROJECT_FILES or token.startswith(PROJECT_DIRS):
-            out.append(token)
-        elif (
-            "/" in token
-            and not token.startswith("/")
-            and not re.match(r"[a-z][a-z0-9+.-]*://", token)
-            and token.endswith((*EXTENSIONS, "/"))
+        if (
+            token in PROJECT_FILES
+            or token.startswith(PROJECT_DIRS)
+            or (
+                "/" in token
+                and not token.startswith("/")
+                and not re.match(r"[a-z][a-z0-9+.-]*://", token)
+                and token.endswith((*EXTENSIONS, "/"))
+            )
         ):
             out.append(token)
     return out

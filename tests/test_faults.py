@@ -261,7 +261,7 @@ def test_a_warning_of_a_failed_command_is_kept_back(root, monkeypatch):
     write_params(tiny_params_dict())
 
     def noisy(params):
-        warnings.warn("overflow encountered in multiply", RuntimeWarning)
+        warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
         raise PipelineError("data/x.json: broken")
 
     monkeypatch.setattr("pipeline.stages.report.report", noisy)
@@ -810,9 +810,11 @@ def test_training_at_the_bounds_of_its_settings_trains_or_says_why_not(root, tra
 def test_a_second_run_of_a_stage_refuses_naming_the_holder(root):
     write_params(tiny_params_dict())
     with runs.stage_lock("train@points4_points"):
-        with pytest.raises(BusyError, match="train@points4_points: another run is writing these outputs"):
-            with runs.stage_lock("train@points4_points"):
-                pass
+        with (
+            pytest.raises(BusyError, match="train@points4_points: another run is writing these outputs"),
+            runs.stage_lock("train@points4_points"),
+        ):
+            pass
         code, err = cli("train", "points4_points", "--no-progress")
         assert one_line_error(code, err).startswith("error: train@points4_points: another run is writing")
         assert f"pid {os.getpid()}" in err
@@ -824,9 +826,8 @@ def test_a_second_run_of_a_stage_refuses_naming_the_holder(root):
 def test_overlapping_runs_refuse_whichever_name_they_share(tmp_path_factory, monkeypatch, names):
     monkeypatch.chdir(tmp_path_factory.mktemp("locks"))
     with runs.stage_lock(*(f"bounds@{n}" for n in names)):
-        with pytest.raises(BusyError):
-            with runs.stage_lock(f"bounds@{names[-1]}", "bounds@zzz"):
-                pass
+        with pytest.raises(BusyError), runs.stage_lock(f"bounds@{names[-1]}", "bounds@zzz"):
+            pass
         with runs.stage_lock("bounds@other"):  # another name: no conflict
             pass
 
@@ -844,9 +845,8 @@ def test_the_lock_of_a_killed_run_is_taken_over(root):
         "with stage_lock('evaluate@table1'):\n    print('held', flush=True); time.sleep(60)",
     )
     assert holder.stdout.readline().strip() == b"held"
-    with pytest.raises(BusyError, match=f"pid {holder.pid}"):
-        with runs.stage_lock("evaluate@table1"):
-            pass
+    with pytest.raises(BusyError, match=f"pid {holder.pid}"), runs.stage_lock("evaluate@table1"):
+        pass
     holder.kill()
     holder.wait()
     assert (root / ".pipeline/locks/evaluate@table1.lock").exists()  # killed: it could not remove it

@@ -1500,7 +1500,7 @@ def test_imported_fixture_has_pinned_labels(fixture_params, dataset, tmp_path, m
     want = PINNED_LABELS[dataset]
     bad = np.argwhere(np.abs(got - want) > 1e-5)
     assert not len(bad), "; ".join(
-        f"sample {rec.samples[int(i)].index} label {'tx ty tz rx ry rz'.split()[int(j)]}: {got[i, j]:.6f} != "
+        f"sample {rec.samples[int(i)].index} label {['tx', 'ty', 'tz', 'rx', 'ry', 'rz'][int(j)]}: {got[i, j]:.6f} != "
         f"pinned {want[i, j]:.6f}"
         for i, j in bad[:10]
     )

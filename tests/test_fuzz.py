@@ -95,7 +95,7 @@ def work(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def seeds(work) -> "Seeds":
+def seeds(work) -> Seeds:
     """Valid files to mutate: foreign ones with and without chunk CRCs (so mutations reach the
     CDR decoder instead of stopping at the checksum), and one of the project's own."""
     msgs = valid_messages()

@@ -192,8 +192,8 @@ def test_bounds_entries_are_checked():
     assert "bounds.valve.steps.tz: required key is missing" in _error(lambda d: d["bounds"]["valve"]["steps"].pop("tz"))
     assert "bounds.valve.steps.tx" in _error(lambda d: d["bounds"]["valve"]["steps"].update(tx=0.0))
     for bad in (float("nan"), float("inf")):
-        assert "bounds.valve.steps.rz" in _error(lambda d: d["bounds"]["valve"]["steps"].update(rz=bad))
-        msg = _error(lambda d: d["bounds"]["valve"].update(linearity_tolerance=bad))
+        assert "bounds.valve.steps.rz" in _error(lambda d, bad=bad: d["bounds"]["valve"]["steps"].update(rz=bad))
+        msg = _error(lambda d, bad=bad: d["bounds"]["valve"].update(linearity_tolerance=bad))
         assert "bounds.valve.linearity_tolerance" in msg
     assert "finite number" in _error(lambda d: d["bounds"]["valve"]["steps"].update(rz=float("nan")))
     assert "bounds.valve.scene: unknown scene 'pump'" in _error(lambda d: d["bounds"]["valve"].update(scene="pump"))

@@ -34,12 +34,12 @@ def test_parts_that_tile_a_square_cover_it_without_seams():
 
 def test_nearer_parts_cover_farther_ones():
     far, near = square(20, 20, 60, 60), square(30, 30, 50, 50)
-    cover, shade, box = rasterize_convex_parts(np.vstack([far, near]), [(0, 4), (4, 8)], [100, 30], (128, 128), 0.0)
+    _cover, shade, box = rasterize_convex_parts(np.vstack([far, near]), [(0, 4), (4, 8)], [100, 30], (128, 128), 0.0)
     full = np.zeros((128, 128))
     full[box] = shade
     assert full[40, 40] == 30.0 and full[25, 25] == 100.0
     # drawn the other way round, the far square hides the near one
-    cover, shade, box = rasterize_convex_parts(np.vstack([near, far]), [(0, 4), (4, 8)], [30, 100], (128, 128), 0.0)
+    _cover, shade, box = rasterize_convex_parts(np.vstack([near, far]), [(0, 4), (4, 8)], [30, 100], (128, 128), 0.0)
     full[box] = shade
     assert full[40, 40] == 100.0
 

@@ -17,10 +17,11 @@ import os
 import subprocess
 import tempfile
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from pipeline.ablations.definitions import Plan, Variant
 from pipeline.ablations.exps import (
@@ -276,7 +277,7 @@ def run_sweep(
             spec = futures[f]
             try:
                 r: TaskResult = f.result()
-            except Exception as err:  # noqa: BLE001 (retries exhausted, a lost worker three times: report it)
+            except Exception as err:  # retries exhausted, a lost worker three times: report it
                 r = TaskResult(spec.key, False, "?", 0.0, log=f"{type(err).__name__}: {err}")
             swept.results[spec.key] = r
             (LOGS / f"{spec.key}.log").write_text(r.log + "\n")

@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import copy
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, Mapping
+from typing import Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -91,7 +92,7 @@ class Condition(_Strict):
         return self.over_at_ratio or self.at_ratio
 
     @model_validator(mode="after")
-    def _consistent(self) -> "Condition":
+    def _consistent(self) -> Condition:
         if self.metric in PER_AXIS and self.over is None:
             raise ValueError(f"metric {self.metric} is per axis: give `over` (a ratio), or use paper_ratio")
         if self.metric == "paper_rms" and self.over is not None:
@@ -122,7 +123,7 @@ class Ablation(_Strict):
     why: str | None = None  # how the rule reads the claim (a reference: what it measures)
 
     @model_validator(mode="after")
-    def _judged(self) -> "Ablation":
+    def _judged(self) -> Ablation:
         if self.claim is None:
             if self.agree_if:
                 raise ValueError("agree_if: a reference (no claim) has no verdict to judge")

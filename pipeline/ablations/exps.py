@@ -15,9 +15,10 @@ import re
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from pipeline import paths
 from pipeline.ablations.definitions import BASELINE, Plan, Variant

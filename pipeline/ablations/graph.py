@@ -126,7 +126,7 @@ def plan_builds(stages: dict[str, StageInfo], base_params: dict, variants: list[
     shared: dict[str, SharedBuild] = {}
     for v in variants:  # in dependency order within each variant, so needs come first
         seen: list[str] = []
-        for stage, sig in reruns[v.exp_name]:
+        for _, sig in reruns[v.exp_name]:
             if sig in shared_keys:
                 if sig not in shared:
                     s_stage, s_variant = first[sig]

@@ -11,6 +11,7 @@ it polls the worker's pid.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -45,10 +46,8 @@ def main(argv: list[str]) -> int:
     child = subprocess.Popen(command, start_new_session=True)
 
     def end(*_: object) -> None:
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(child.pid, signal.SIGTERM)
-        except ProcessLookupError:
-            pass
 
     def terminated(*_: object) -> None:  # PR_SET_PDEATHSIG's signal, or someone's kill
         orphaned.set()
@@ -83,10 +82,8 @@ def main(argv: list[str]) -> int:
         import shutil
 
         shutil.rmtree(clean, ignore_errors=True)
-        try:  # the owner file beside it (pipeline/ablations/task.py)
+        with contextlib.suppress(OSError):  # the owner file beside it (pipeline/ablations/task.py)
             os.unlink(clean.rstrip("/") + ".sweep-owner")
-        except OSError:
-            pass
         return 143
     return code
 

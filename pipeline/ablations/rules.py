@@ -10,8 +10,9 @@ without a claim is a ``reference``: its figures calibrate the others, it has no 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Sequence
+from typing import Literal
 
 from pipeline.ablations.definitions import PER_AXIS, Ablation, Condition
 from pipeline.geometry import AXES

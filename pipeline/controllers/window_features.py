@@ -10,7 +10,8 @@ IBVS on the same matches needs.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from scipy.ndimage import map_coordinates

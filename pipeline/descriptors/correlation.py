@@ -49,7 +49,7 @@ class CorrelationDescriptorConfig(Section):
     min_correlation: float = Field(0.5, ge=-1, le=1)  # below this a match is lost
 
     @model_validator(mode="after")
-    def _search_holds_window(self) -> "CorrelationDescriptorConfig":
+    def _search_holds_window(self) -> CorrelationDescriptorConfig:
         if self.search_px < self.window_px + 4:
             raise ValueError(f"search_px ({self.search_px}) must exceed window_px ({self.window_px}) by 4 or more")
         return self

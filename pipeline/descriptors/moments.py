@@ -210,7 +210,7 @@ def moment_sums(f: np.ndarray, max_order: int = MAX_ORDER) -> np.ndarray:
     return pyt @ (f.astype(np.float64, copy=False) @ px)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _columns(name: str) -> tuple[str, ...]:
     physical, orders = VARIANTS[name]
     cols = ["xc", "yc"] + (["v1", "v2", "r1", "r2"] if physical else [])

@@ -123,7 +123,7 @@ def detect_dots(image: np.ndarray, n_points: int, min_area_px: int = 2, window_p
     if peak - background < 6.0 * noise:
         raise DescriptorError("points: no dot stands out of the background (object lost)")
     binary = (img > threshold).astype(np.uint8)
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
+    count, _labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
     weights = np.clip(img - (background + 2.0 * noise), 0.0, None)
     blobs = []
     h, w = img.shape

@@ -45,7 +45,7 @@ class Light:
     diffuse: float
 
     @staticmethod
-    def from_angles(azimuth_deg: float, elevation_deg: float, ambient: float, diffuse: float) -> "Light":
+    def from_angles(azimuth_deg: float, elevation_deg: float, ambient: float, diffuse: float) -> Light:
         az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
         # the object's plane faces the camera, -z: a light above it has a negative z component
         return Light(np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), -np.sin(el)]), ambient, diffuse)

@@ -33,7 +33,7 @@ class Conditions:
 class ConditionStream:
     """One robot's captures: their clock times, and lights drawn from its own stream."""
 
-    def __init__(self, scene: "PerturbedScene", robot_seed: int) -> None:
+    def __init__(self, scene: PerturbedScene, robot_seed: int) -> None:
         cfg = scene.perturbation.lighting
         self._lights = LightStream(cfg, robot_seed) if cfg is not None else None
 

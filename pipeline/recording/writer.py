@@ -75,7 +75,7 @@ class RecordingWriter:
         self._sequence = 0
         self._tf_static_written = False
 
-    def __enter__(self) -> "RecordingWriter":
+    def __enter__(self) -> RecordingWriter:
         tmp = self._atomic.__enter__()
         self._file = open(tmp, "wb")
         # Chunked zstd; CRCs on so corruption is detected on read.

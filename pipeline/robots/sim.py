@@ -11,7 +11,7 @@ ground truth that the evaluation scores against.
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import cv2
 import numpy as np

@@ -32,7 +32,8 @@ robot's joint limits and dynamics beyond the twist's limits.
 from __future__ import annotations
 
 from collections import deque
-from typing import TYPE_CHECKING, Any, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -61,7 +62,7 @@ def _limited(twist: np.ndarray, linear: float, angular: float, scale: float = 1.
 class SimVelocityRobot(SimRobot):
     """The simulated robot with a velocity interface and a moving object; starts at the reference."""
 
-    def __init__(self, *args: Any, velocity: "VelocityRobotConfig", **kwargs: Any) -> None:
+    def __init__(self, *args: Any, velocity: VelocityRobotConfig, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.velocity_config = velocity
         self.frame_period_s = 1.0 / velocity.rate_hz

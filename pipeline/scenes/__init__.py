@@ -45,8 +45,7 @@ def build_scene(cfg: Any, defects: DefectsConfig | None = None) -> Scene:
         return scene
     if not defect_kinds(cfg.kind):
         raise ParamsError(f"defects: the {cfg.kind} scene has no defects to draw")
-    scene = target.from_config(cfg, defects=defects)  # type: ignore[attr-defined]
-    return scene
+    return target.from_config(cfg, defects=defects)  # type: ignore[attr-defined]
 
 
 def defect_kinds(kind: str) -> tuple[str, ...]:

@@ -43,7 +43,7 @@ class Points4:
     dot_grey: float
 
     @staticmethod
-    def from_config(cfg: Points4Scene) -> "Points4":
+    def from_config(cfg: Points4Scene) -> Points4:
         h = cfg.side_mm / 2.0
         z = cfg.distance_mm
         pts = np.array([[-h, -h, z], [h, -h, z], [h, h, z], [-h, h, z]], dtype=np.float64)

@@ -197,7 +197,7 @@ class Valve:
         object.__setattr__(self, "table_basis", basis)
 
     @staticmethod
-    def from_config(cfg: ValveScene, defects: DefectsConfig | None = None) -> "Valve":
+    def from_config(cfg: ValveScene, defects: DefectsConfig | None = None) -> Valve:
         """The valve of ``cfg``, with the flaws of ``defects`` (:mod:`pipeline.perturbations.defects`)."""
         kinds = set(defects.items) if defects is not None else set()
         unknown = kinds - set(DEFECT_KINDS)
@@ -321,7 +321,7 @@ class Valve:
         hull); the back-lit table is left as it is (its light from below outshines the front
         light's reflection, and so the shadow of the valve on it).
         """
-        uv, z, order, P = self._projected(camera, camera_pose)
+        uv, _z, order, P = self._projected(camera, camera_pose)
         H = P[:, :3] @ self.table_basis  # plane_homography of the table
         H[:, 2] += P[:, 3]
         img = warp_plane(self.table, H, camera.shape)  # the table fills the view

@@ -11,8 +11,9 @@ then the fine one).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from pipeline.controllers.interface import Command, Controller, Measurement
 from pipeline.errors import DescriptorError, NoViewError, RobotError
 from pipeline.geometry import AXES, displacement_to_pose, move_between, pose_to_displacement
 from pipeline.robots.base import Robot, StereoFrame
-from pipeline.servo import outcome  # noqa: I001
+from pipeline.servo import outcome
 from pipeline.servo.gains import gain_at
 from pipeline.servo.safety import step_limit_reason
 from pipeline.servo.settings import ServoConfig

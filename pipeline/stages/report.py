@@ -438,7 +438,7 @@ def report(params: Params) -> list[Path]:
     """Write one markdown table per paper table, and the side-by-side table of every experiment."""
     runs = {name: Run(params, name) for name in params.all_experiments()}
     groups: dict[str, list[Run]] = {}
-    for name, run in runs.items():
+    for _name, run in runs.items():
         if run.exp.paper_table:
             groups.setdefault(run.exp.paper_table, []).append(run)
     texts: dict[Path, str] = {}

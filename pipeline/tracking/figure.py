@@ -28,14 +28,16 @@ def tracking_figure(experiments: list[dict[str, Any]]) -> bytes:
         t_ax, r_ax, c_ax = axes[:, col]
         positioners = list(dict.fromkeys(run["positioner"] for run in m["runs"].values()))
         colours = {p: f"C{i}" for i, p in enumerate(positioners)}
-        for name, run in m["runs"].items():
+        for _name, run in m["runs"].items():
             ordered = sorted(run["speeds"].items(), key=lambda item: float(item[0]))  # JSON keys sort as text
             speeds = [float(k) for k, _ in ordered]
             lost = run["lost_at_mm_s"]
             shown = [(v, s) for v, (_, s) in zip(speeds, ordered) if lost is None or v < lost]
-            style = dict(
-                color=colours[run["positioner"]], linestyle=LINESTYLES.get(run["compensation"], ":"), marker="o"
-            )
+            style = {
+                "color": colours[run["positioner"]],
+                "linestyle": LINESTYLES.get(run["compensation"], ":"),
+                "marker": "o",
+            }
             label = f"{run['positioner']}, {run['compensation']}"
             for ax, unit in ((t_ax, "mm"), (r_ax, "deg")):
                 xs = [v for v, s in shown if s["steady_rms_worst"][unit] is not None]

@@ -10,8 +10,9 @@ velocity control for the trial and brought to rest at its end, whatever ends it.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

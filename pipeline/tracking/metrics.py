@@ -107,7 +107,7 @@ def summarise_speed(frames: pl.DataFrame, trials: pl.DataFrame, cfg: LockConfig)
             for j, unit in enumerate(("mm", "deg"))
         }
     else:
-        out["steady_rms"] = out["steady_mean"] = out["steady_std"] = {a: None for a in AXES}
+        out["steady_rms"] = out["steady_mean"] = out["steady_std"] = dict.fromkeys(AXES)
         out["steady_rms_worst"] = {"mm": None, "deg": None, "axes": None}
         out["steady_rms_worst_trials"] = {u: {"min": None, "max": None} for u in ("mm", "deg")}
     kept_trials = trials.filter(pl.col("status") != lock.LOST)

@@ -36,7 +36,7 @@ class TrackingConfig(Section):
     image_every_frames: int = Field(5, ge=1, le=10_000)  # the recordings' images: one frame in this many
 
     @model_validator(mode="after")
-    def _steady_window(self) -> "TrackingConfig":
+    def _steady_window(self) -> TrackingConfig:
         if self.lock.transient_s >= self.duration_s:
             raise ValueError(
                 f"lock.transient_s ({self.lock.transient_s:g}) must be below duration_s "
@@ -67,7 +67,7 @@ class TrackingExperimentConfig(Section):
     tracking: TrackingConfig = TrackingConfig()  # the top-level tracking section, with this experiment's overrides
 
     @model_validator(mode="after")
-    def _distinct(self) -> "TrackingExperimentConfig":
+    def _distinct(self) -> TrackingExperimentConfig:
         for key in ("positioners", "compensations", "speeds_mm_s"):
             values = getattr(self, key)
             if len(set(values)) != len(values):

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -75,7 +75,7 @@ class StopAndGoTarget(Section):
     )
 
     @model_validator(mode="after")
-    def _ordered(self) -> "StopAndGoTarget":
+    def _ordered(self) -> StopAndGoTarget:
         for key in ("go_s", "stop_s"):
             low, high = getattr(self, key)
             if low > high:
@@ -89,7 +89,7 @@ TARGET_CLASSES: dict[str, type[Section]] = {
     "stop_and_go": StopAndGoTarget,
 }
 TARGET_KINDS = tuple(TARGET_CLASSES)
-TargetConfig = Annotated[Union[ConveyorTarget, SinusoidTarget, StopAndGoTarget], Field(discriminator="kind")]
+TargetConfig = Annotated[ConveyorTarget | SinusoidTarget | StopAndGoTarget, Field(discriminator="kind")]
 
 
 def target_class(kind: str) -> type[Section]:

@@ -30,7 +30,7 @@ class FileText:
     outcomes: dict[str, str | None] = field(default_factory=dict)  # recording id → outcome, in file order
 
 
-def _reader(path: Path):  # noqa: ANN202 (rerun.chunk.RrdReader)
+def _reader(path: Path):  # a rerun.chunk.RrdReader
     from rerun.chunk import RrdReader
 
     with warnings.catch_warnings():

@@ -42,9 +42,10 @@ import struct
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -201,7 +202,7 @@ class StoreWriter:
         self._chunks: list[tuple[int, Chunk]] = []  # (first rank, chunk) of the other calls
         self._count = 0
 
-    def copy(self) -> "StoreWriter":
+    def copy(self) -> StoreWriter:
         """A writer that has had the calls this one has had (so far): a trial's static rows are
         logged once and each trial starts from a copy. The rows themselves are shared, never changed."""
         other = StoreWriter()

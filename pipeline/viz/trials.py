@@ -29,9 +29,10 @@ from __future__ import annotations
 
 import functools
 import shutil
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
@@ -76,7 +77,7 @@ class TrialLayout:
     spread: bool = False  # a stage is an ensemble: its spread is plotted
 
     @staticmethod
-    def of(application_id: str, positioners: Sequence[Any], rig: StereoRig) -> "TrialLayout":
+    def of(application_id: str, positioners: Sequence[Any], rig: StereoRig) -> TrialLayout:
         cameras = tuple(c for c in ("left", "right") if any(c in p.cameras for p in positioners))
         names = tuple(dict.fromkeys(p.image_error_name for p in positioners))
         spread = any(getattr(p, "ensemble_size", 1) > 1 for p in positioners)
@@ -287,7 +288,7 @@ class TrialRecording:
         batched: bool = True,
         static: rrd.StoreWriter | None = None,
         **kwargs: Any,
-    ) -> "TrialRecording":
+    ) -> TrialRecording:
         """A trial recorded to ``part`` (normalised at :meth:`finish`); ``store_index`` ≥ 1 is its
         place in the merged file (0 is the layout). ``batched=False`` logs every row as it comes,
         as a live stream does (the same rows). ``static``: :meth:`static_rows` of the same
@@ -382,7 +383,7 @@ class TrialRecording:
                         f"{layout.camera_entity(c)}/image",
                         "image",
                         png,
-                        lambda: rr.EncodedImage(contents=png, media_type="image/png"),
+                        lambda: rr.EncodedImage(contents=png, media_type="image/png"),  # noqa: B023 (called at once)
                     )
         positioner = self.stages[step.stage]
         for c in positioner.cameras:
@@ -567,17 +568,17 @@ class TrialRecorder:
     ) -> None:
         """Open the recording of trial ``index`` (0, 1, … in the experiment's order);
         ``positioners``: one per servo stage; ``reference_images``: by stage, then camera."""
-        kwargs: dict[str, Any] = dict(
-            trial_layout=self.layout,
-            rig=self.rig,
-            positioners=positioners,
-            reference_images=reference_images,
-            rotation_center_mm=rotation_center_mm,
-            ratio=ratio,
-            trial=trial,
-            ratio_label=ratio_label,
-            scene_points_mm=scene_points_mm,
-        )
+        kwargs: dict[str, Any] = {
+            "trial_layout": self.layout,
+            "rig": self.rig,
+            "positioners": positioners,
+            "reference_images": reference_images,
+            "rotation_center_mm": rotation_center_mm,
+            "ratio": ratio,
+            "trial": trial,
+            "ratio_label": ratio_label,
+            "scene_points_mm": scene_points_mm,
+        }
         if self.live:
             stream = rr.RecordingStream(self.layout.application_id, recording_id=recording_id, send_properties=False)
             blueprint = None if self._blueprint_sent else self.layout.blueprint()

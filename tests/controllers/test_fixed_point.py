@@ -53,7 +53,7 @@ def project(request, tmp_path_factory):
 
 
 def test_captures_about_the_reference_are_recorded(project):
-    root, params, jittered = project
+    root, _params, jittered = project
     rec = read_recording(root / "recordings/acquire/points4.mcap")
     assert [s.split for s in rec.samples[: 1 + REPEATS]] == ["reference"] + ["reference_repeat"] * REPEATS
     labels = np.stack([s.displacement for s in rec.samples[1 : 1 + REPEATS]])
@@ -66,7 +66,7 @@ def test_captures_about_the_reference_are_recorded(project):
 
 
 def test_the_captures_leave_the_training_poses_alone(project, tmp_path):
-    root, params, _ = project
+    root, _params, _ = project
     d = tiny_params_dict()
     d["datasets"]["points4"].update(train=120, test=30)
     out = tmp_path / "plain.mcap"

@@ -158,7 +158,7 @@ def test_raw_moments_are_exact_to_a_few_ulps():
     """Against the same sums in extended precision: the matrix products lose nothing that
     matters (cv2.moments, about image corner, would be ~100 times farther off)."""
     f = gradient_image(stereo_pairs("valve_fixture")[1][0], 3.0)
-    m, m00 = raw_moments(f)
+    m, _m00 = raw_moments(f)
     h, w = f.shape
     xs = (np.arange(w, dtype=np.longdouble) - (w - 1) / 2) / (w / 2)
     ys = (np.arange(h, dtype=np.longdouble) - (h - 1) / 2) / (w / 2)

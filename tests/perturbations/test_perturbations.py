@@ -33,34 +33,34 @@ SCENES = {
 
 
 def occluder_cfg(**kw) -> OccluderConfig:
-    base = dict(
-        seed=31,
-        fraction=0.3,
-        shape="disc",
-        distance_mm=300.0,
-        grey=90.0,
-        motion="fixed",
-        move_start_s=1.0,
-        move_duration_s=2.0,
-    )
+    base = {
+        "seed": 31,
+        "fraction": 0.3,
+        "shape": "disc",
+        "distance_mm": 300.0,
+        "grey": 90.0,
+        "motion": "fixed",
+        "move_start_s": 1.0,
+        "move_duration_s": 2.0,
+    }
     return OccluderConfig(**{**base, **kw})
 
 
 def defects_cfg(items, **kw) -> DefectsConfig:
-    base = dict(
-        seed=3,
-        items=items,
-        scratch_length_mm=60.0,
-        scratch_width_mm=3.0,
-        chip_mm=10.0,
-        stain_diameter_mm=60.0,
-        stain_contrast=0.4,
-    )
+    base = {
+        "seed": 3,
+        "items": items,
+        "scratch_length_mm": 60.0,
+        "scratch_width_mm": 3.0,
+        "chip_mm": 10.0,
+        "stain_diameter_mm": 60.0,
+        "stain_contrast": 0.4,
+    }
     return DefectsConfig(**{**base, **kw})
 
 
 def perturbation(**kw) -> PerturbationConfig:
-    return PerturbationConfig(**{**dict(occluder=None, defects=None, lighting=None, start=None), **kw})
+    return PerturbationConfig(**{"occluder": None, "defects": None, "lighting": None, "start": None, **kw})
 
 
 def at(d, camera="left"):
@@ -95,7 +95,7 @@ def test_occluder_is_fixed_in_the_world_and_moves_against_the_object():
     scene = perturbed_scene(SCENES["cylinder_head"], perturbation(occluder=occluder_cfg(fraction=0.1)), RIG, "p")
 
     def plate_centre(d):
-        v, u = np.nonzero(np.isfinite(scene.occluder.depth_mm(CAM, at(d))))
+        _v, u = np.nonzero(np.isfinite(scene.occluder.depth_mm(CAM, at(d))))
         return u.mean()
 
     shift = plate_centre([0, 0, 0, 0, 0, 0]) - plate_centre([10.0, 0, 0, 0, 0, 0])

@@ -42,7 +42,7 @@ def test_write_read_round_trip(tmp_path):
     assert rec.rotation_center_mm == 750.0
     assert rec.cameras == ("left", "right")
     assert [s.split for s in rec.samples] == ["reference", "train", "test"]
-    for s, (split, d, f) in zip(rec.samples, written):
+    for s, (_split, d, f) in zip(rec.samples, written):
         np.testing.assert_array_equal(s.displacement, d)
         for c in ("left", "right"):
             np.testing.assert_array_equal(s.images[c], f.images[c])
@@ -152,8 +152,7 @@ def test_not_an_mcap_is_a_clear_error(tmp_path):
 
 def test_failed_write_leaves_no_file(tmp_path):
     path = tmp_path / "demo.mcap"
-    with pytest.raises(RuntimeError):
-        with RecordingWriter(path, RIG, {"dataset": "demo"}) as w:
-            w.write_sample(0, "reference", np.zeros(6), 750.0, frame(0, 0), None)
-            raise RuntimeError("robot e-stop")
+    with pytest.raises(RuntimeError), RecordingWriter(path, RIG, {"dataset": "demo"}) as w:
+        w.write_sample(0, "reference", np.zeros(6), 750.0, frame(0, 0), None)
+        raise RuntimeError("robot e-stop")
     assert list(tmp_path.iterdir()) == []

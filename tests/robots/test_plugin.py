@@ -185,7 +185,7 @@ class Fake:
             raise ConnectionError(self.fail)
 
     def capture(self, cameras=("left", "right")):
-        return StereoFrame({c: self.image for c in cameras}, self.stamps.pop(0))
+        return StereoFrame(dict.fromkeys(cameras, self.image), self.stamps.pop(0))
 
     def pose(self):
         return self._pose

@@ -23,7 +23,7 @@ same hand-eye transform; and ``set_target_motion``, which a cell's driver maps t
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
