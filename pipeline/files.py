@@ -17,9 +17,10 @@ writes the file again (``rerun``):
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator, TypeVar
+from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
@@ -96,13 +97,14 @@ def interpreting(
 ) -> Iterator[None]:
     """Name ``path`` in whatever goes wrong while its content is taken apart in the block
     (``also``: a reading library's own errors, e.g. polars')."""
+    unexpected: tuple[type[Exception], ...] = (IndexError, TypeError, ValueError, *also)
     try:
         yield
     except PipelineError:
         raise
     except KeyError as err:
         raise error(f"{path}: missing key {err.args[0]!r}{_hint(rerun)}") from None
-    except (IndexError, TypeError, ValueError, *also) as err:
+    except unexpected as err:
         text = " ".join(str(err).split())[:300]
         raise error(f"{path}: unexpected content ({type(err).__name__}: {text}){_hint(rerun)}") from None
 
@@ -133,7 +135,7 @@ class Named(dict):
         return self._wrap(key, value)
 
     def get(self, key: Any, default: Any = None) -> Any:
-        return self[key] if key in self else default
+        return self[key] if key in self else default  # noqa: SIM401 (this is get)
 
     def items(self):  # type: ignore[override]
         return [(k, self._wrap(k, v)) for k, v in super().items()]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 from mcap.writer import CompressionType
@@ -69,13 +69,13 @@ class RecordingWriter:
         self.rig = rig
         self.metadata = metadata
         self._atomic = atomic_path(self.path)
-        self._file = None
+        self._file: IO[bytes] | None = None
         self._writer: Ros2Writer | None = None
         self._schemas: dict[str, Any] = {}
         self._sequence = 0
         self._tf_static_written = False
 
-    def __enter__(self) -> "RecordingWriter":
+    def __enter__(self) -> RecordingWriter:
         tmp = self._atomic.__enter__()
         self._file = open(tmp, "wb")
         # Chunked zstd; CRCs on so corruption is detected on read.
