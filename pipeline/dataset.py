@@ -17,6 +17,7 @@ camera (what the servo needs to compute the same descriptor on a live image).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated
 
@@ -31,7 +32,7 @@ from pipeline.geometry import AXES
 LABEL_COLUMNS = ("sample", "split", *AXES, "error")
 
 
-def feature_columns(columns: tuple[str, ...] | list[str], cameras: list[str] | tuple[str, ...]) -> list[str]:
+def feature_columns(columns: Sequence[str], cameras: Sequence[str]) -> list[str]:
     """Table column names of a descriptor's entries for the given cameras, camera-major."""
     return [f"{cam}_{c}" for cam in cameras for c in columns]
 

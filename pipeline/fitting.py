@@ -103,9 +103,10 @@ def fit(
     pred_test, pred_train = reg.predict(data.x_test), reg.predict(data.x_train)
     out_std = reg.networks[0].output_std
     n_val = int(round(cfg.validation_fraction * len(data.x_train)))
+    test_rms = {k: round(v, 6) for k, v in rms_per_axis(pred_test, data.y_test).items()}
     metrics = {
         "model": model,
-        "test_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_test, data.y_test).items()},
+        "test_rms": test_rms,
         "train_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_train, data.y_train).items()},
         "test_rms_normalised": round(float(np.sqrt(np.mean(((pred_test - data.y_test) / out_std) ** 2))), 6),
         "networks": [
@@ -133,8 +134,8 @@ def fit(
     out.write_json(
         paths.train_summary(model),
         {
-            "T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
-            "R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6),
+            "T_rms_mm": round(float(np.sqrt(sum(test_rms[a] ** 2 for a in ("tx", "ty", "tz")))), 6),
+            "R_rms_deg": round(float(np.sqrt(sum(test_rms[a] ** 2 for a in ("rx", "ry", "rz")))), 6),
         },
     )
     out.write_text(paths.learning_curve(model), curve.write_csv(float_precision=6))
@@ -172,7 +173,7 @@ class _TrainingData:
         missing = [c for c in cfg.cameras if c not in reference["cameras"]]
         if missing:
             raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
-        images = {}
+        images: dict[str, np.ndarray] = {}
         for cam in cfg.cameras:
             png = paths.features_dir(cfg.dataset) / f"reference_{cam}.png"
             images[cam] = read_reference_image(png, reference["camera"], cfg.dataset)

@@ -30,7 +30,7 @@ from safetensors.numpy import load_file, save
 from pipeline.errors import ModelError
 from pipeline.files import control_flow
 from pipeline.io import Outputs
-from pipeline.model_file import MLP_FORMAT, CameraName, ModelFile, read_model_file
+from pipeline.model_file import MLP_FORMAT, CameraName, ModelFile, left_camera_only, read_model_file
 from pipeline.settings import MAX_SEED, Section
 
 
@@ -40,7 +40,7 @@ class NeuralModelConfig(Section):
     controller: Literal["neural"] = "neural"  # the paper's; or ibvs, pbvs, photometric (pipeline/controllers)
     dataset: str
     descriptor: str
-    cameras: list[CameraName] = Field(default_factory=lambda: ["left"], min_length=1, max_length=2)
+    cameras: list[CameraName] = Field(default_factory=left_camera_only, min_length=1, max_length=2)
     hidden: list[Annotated[int, Field(ge=1, le=4096)]] = Field(default_factory=lambda: [30], max_length=16)
     activation: Literal["tanh", "relu", "sigmoid", "sine"] = "tanh"
     # quickprop: the paper's optimiser (section 4.6; pipeline/optim.py), full batch like lbfgs;
@@ -70,7 +70,7 @@ class NeuralModelConfig(Section):
     reference_bias: Literal["mean", "intercept"] = "mean"
 
     @model_validator(mode="after")
-    def _unique_cameras(self) -> "NeuralModelConfig":
+    def _unique_cameras(self) -> NeuralModelConfig:
         if len(set(self.cameras)) != len(self.cameras):
             raise ValueError(f"cameras lists a camera twice: {self.cameras}")
         return self
@@ -163,7 +163,7 @@ class Network:
         return out
 
     @staticmethod
-    def from_tensors(tensors: dict[str, np.ndarray], prefix: str, widths: list[int], activation: str) -> "Network":
+    def from_tensors(tensors: dict[str, np.ndarray], prefix: str, widths: list[int], activation: str) -> Network:
         weights = [
             (tensors[f"{prefix}network.{2 * j}.weight"], tensors[f"{prefix}network.{2 * j}.bias"])
             for j in range(len(widths) - 1)
@@ -295,7 +295,7 @@ class PoseRegressor:
         out.write_bytes(prefix.with_suffix(".json"), info.json_bytes())
 
     @staticmethod
-    def load(prefix: Path, rerun: str = "retrain the model") -> "PoseRegressor":
+    def load(prefix: Path, rerun: str = "retrain the model") -> PoseRegressor:
         """Read a model written by :meth:`save` (never unpickles); ``rerun``: what writes it again."""
         meta_path, weights_path = prefix.with_suffix(".json"), prefix.with_suffix(".safetensors")
         for p in (meta_path, weights_path):

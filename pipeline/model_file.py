@@ -34,6 +34,13 @@ CONTROLLER_FORMAT: Final = "pipeline-controller/1"  # a peer controller's (pipel
 FORMATS: tuple[Format, ...] = (MLP_FORMAT, CONTROLLER_FORMAT)
 
 CameraName = Literal["left", "right"]
+
+
+def left_camera_only() -> list[CameraName]:
+    """A model's default ``cameras``: the left camera alone."""
+    return ["left"]
+
+
 MAX_COLUMNS = 4096  # a descriptor's values a camera, a network's inputs: far above any descriptor's
 
 Bounded = Annotated[float, Field(ge=-1e9, le=1e9)]  # a descriptor value, an error (mm, deg): far below
@@ -150,7 +157,7 @@ class ModelFile(_Record):
     residual_q99: NonNegative | None = None  # photometric: the residual at the reference under sensor noise
 
     @model_validator(mode="after")
-    def _consistent(self) -> "ModelFile":
+    def _consistent(self) -> ModelFile:
         if len(set(self.cameras)) != len(self.cameras):
             raise _error("cameras", f"lists a camera twice: {self.cameras}")
         if self.format == MLP_FORMAT:

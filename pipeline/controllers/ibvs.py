@@ -30,7 +30,8 @@ points; needs both cameras' images even for a mono law).
 from __future__ import annotations
 
 import json
-from typing import Any, Literal, Mapping
+from collections.abc import Mapping
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -56,7 +57,7 @@ from pipeline.controllers.window_features import WindowTracker, window_depths_mm
 from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.io import Outputs
-from pipeline.model_file import CameraReference, ModelFile
+from pipeline.model_file import CameraName, CameraReference, ModelFile, left_camera_only
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
 
@@ -71,7 +72,7 @@ class IbvsModelConfig(Section):
 
     controller: Literal["ibvs"]
     dataset: str  # the reference frame, the pose ranges of the trials, the scene's 3-D layout
-    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1, max_length=2)
+    cameras: list[CameraName] = Field(default_factory=left_camera_only, min_length=1, max_length=2)
     interaction: InteractionAt = "desired"  # where L̂ is taken
     current_depth: DepthSource = "pnp"  # how current depths are estimated (interaction current or mean)
     points: PointSource = "dots"  # the scene's dots, or the correlation descriptor's windows (desired L̂ only)
@@ -94,7 +95,7 @@ class PointIBVS(PointMarks):
         self,
         reference_images: Mapping[str, np.ndarray],
         rig: StereoRig,
-        points_mm: np.ndarray,
+        points_mm: np.ndarray | None,
         cameras: tuple[str, ...] = ("left",),
         interaction: InteractionAt = "desired",
         current_depth: DepthSource = "pnp",
@@ -112,6 +113,8 @@ class PointIBVS(PointMarks):
         self.interaction = interaction
         self.current_depth = current_depth
         self._k = rig.camera.intrinsic_matrix()
+        self._trackers: dict[str, WindowTracker | PointTracker]
+        self.points_mm: np.ndarray | None
         if windows is not None:
             if interaction != "desired":
                 raise ControllerError(
@@ -166,7 +169,7 @@ class PointIBVS(PointMarks):
             tuple(cfg.cameras),
             cfg.interaction,
             cfg.current_depth,
-            inputs.descriptor("points"),
+            _points_descriptor(inputs),
         )  # refuse a reference the law cannot work from, now
         save_controller(out, model, info, ref.images)
         return {"model": model, "controller": "ibvs"}
@@ -190,7 +193,9 @@ class PointIBVS(PointMarks):
         except (ValueError, KeyError, TypeError) as err:
             raise ControllerError(f"{path}: not a correlation reference state ({type(err).__name__}: {err})") from None
         _, depth_maps = reference_depth_maps(ref, cfg.cameras, what)
-        depths = {c: window_depths_mm(depth_maps[c], states[c][1].reshape(-1, 2), c) for c in cfg.cameras}
+        depths: dict[str, np.ndarray] = {
+            c: window_depths_mm(depth_maps[c], states[c][1].reshape(-1, 2), c) for c in cfg.cameras
+        }
         descriptor = inputs.descriptor("correlation")
         windows = {c: CameraReference(state=states[c][0], values=states[c][1].tolist()) for c in cfg.cameras}
         info = {
@@ -212,12 +217,12 @@ class PointIBVS(PointMarks):
         images: Mapping[str, np.ndarray],
         rig: StereoRig,
         cfg: IbvsModelConfig,
-        windows: Mapping[str, CameraReference],
+        windows: Mapping[CameraName, CameraReference],
         depths: Mapping[str, np.ndarray],
         descriptor: Any,
         stage: str,
-    ) -> "PointIBVS":
-        trackers = {
+    ) -> PointIBVS:
+        trackers: dict[str, tuple[WindowTracker, np.ndarray]] = {
             c: (WindowTracker(c, windows[c].state, np.asarray(windows[c].values), descriptor), depths[c])
             for c in cfg.cameras
         }
@@ -226,12 +231,12 @@ class PointIBVS(PointMarks):
         )
 
     @classmethod
-    def from_model(cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str) -> "PointIBVS":
+    def from_model(cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str) -> PointIBVS:
         cfg = IbvsModelConfig.model_validate(info.settings)
-        images = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
+        images: dict[str, np.ndarray] = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
         rig = StereoRig.from_config(info.camera)
         if cfg.points == "correlation":
-            depths = {c: arrays[f"window_depth_mm.{c}"].astype(np.float64) for c in cfg.cameras}
+            depths: dict[str, np.ndarray] = {c: arrays[f"window_depth_mm.{c}"].astype(np.float64) for c in cfg.cameras}
             return cls._from_windows(images, rig, cfg, info.windows or {}, depths, descriptor, stage)
         return cls(
             images,
@@ -269,6 +274,8 @@ class PointIBVS(PointMarks):
         )
 
     def _current_depths(self, points: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        # only dots have current depths: on windows the interaction is "desired" (__init__)
+        assert self.points_mm is not None
         if self.current_depth == "pnp":
             obj_rig = rig_pose_from_points(
                 self.points_mm,
@@ -317,6 +324,13 @@ def _checked_pinv(l_hat: np.ndarray, where: str) -> np.ndarray:
             f"ibvs: the interaction matrix {where} has rank < 6 (singular values {np.array2string(s, precision=3)})"
         )
     return np.linalg.pinv(l_hat)
+
+
+def _points_descriptor(inputs: PeerInputs) -> PointsDescriptor:
+    """The points descriptor with its settings from ``descriptors.points``."""
+    descriptor = inputs.descriptor("points")
+    assert isinstance(descriptor, PointsDescriptor)  # the registry's "points" is this class
+    return descriptor
 
 
 def _rig(camera: dict[str, Any]) -> StereoRig:

@@ -82,7 +82,7 @@ def load_positioner(
         raise ModelError(
             f"{meta}: the controller is {kind!r} in the model, {expected.settings.controller!r} in params; {retrain}"
         )
-    cls = CONTROLLERS[kind].target
+    cls: Any = CONTROLLERS[kind].target  # each controller's from_model takes what its kind needs
     if kind == "neural":
         reg = PoseRegressor.load(prefix, retrain)
         assert reg.info is not None  # load reads it

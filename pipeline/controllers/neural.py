@@ -18,6 +18,7 @@ import numpy as np
 
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement
 from pipeline.descriptors.base import Descriptor, checked_values, checked_values_of
+from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import DescriptorError, ModelError
 from pipeline.marks import Mark
 from pipeline.model import NeuralModelConfig, PoseRegressor
@@ -50,7 +51,7 @@ class NeuralPositioner:
     @staticmethod
     def from_regressor(
         regressor: PoseRegressor, descriptor: Descriptor, stage: str = "coarse", subtract_reference: bool = False
-    ) -> "NeuralPositioner":
+    ) -> NeuralPositioner:
         info = regressor.info
         if info is None or info.reference is None:
             raise ModelError("a network without its model file has no reference to servo to")
@@ -69,12 +70,14 @@ class NeuralPositioner:
 
     def measure(self, frame: StereoFrame) -> Measurement:
         if self.source == "projection":
+            points = self.descriptor
+            assert isinstance(points, PointsDescriptor)  # the one descriptor with a projection source
             for cam in self.cameras:
                 if cam not in frame.keypoints_px:
                     raise DescriptorError(f"camera {cam}: no exact projections in this frame")
             values = np.stack(
                 [
-                    checked_values(self.descriptor, self.descriptor.compute_from_points(frame.keypoints_px[cam], state))
+                    checked_values(points, points.compute_from_points(frame.keypoints_px[cam], state))
                     for cam, state in zip(self.cameras, self._states)
                 ]
             )
@@ -160,5 +163,5 @@ class NeuralPositioner:
     @classmethod
     def from_model(
         cls, regressor: PoseRegressor, descriptor: Descriptor, stage: str, subtract_reference: bool
-    ) -> "NeuralPositioner":
+    ) -> NeuralPositioner:
         return cls.from_regressor(regressor, descriptor, stage, subtract_reference)

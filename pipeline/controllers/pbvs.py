@@ -15,13 +15,14 @@ the loop moves to ``(1 − gain) · p̂``.
 
 from __future__ import annotations
 
-from typing import Any, Literal, Mapping
+from collections.abc import Mapping
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
 
 from pipeline.camera import StereoRig
-from pipeline.controllers.ibvs import _rig
+from pipeline.controllers.ibvs import _points_descriptor, _rig
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement, PointMarks, checked_cameras, checked_image
 from pipeline.controllers.pnp import rig_pose_from_points
 from pipeline.controllers.point_features import PointTracker
@@ -36,7 +37,7 @@ from pipeline.descriptors.points import PointsDescriptor
 from pipeline.errors import ControllerError
 from pipeline.geometry import Pose, pose_to_displacement
 from pipeline.io import Outputs
-from pipeline.model_file import ModelFile
+from pipeline.model_file import CameraName, ModelFile, left_camera_only
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
 
@@ -46,7 +47,7 @@ class PbvsModelConfig(Section):
 
     controller: Literal["pbvs"]
     dataset: str  # the reference frame, the pose ranges of the trials, the scene's 3-D layout
-    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1, max_length=2)
+    cameras: list[CameraName] = Field(default_factory=left_camera_only, min_length=1, max_length=2)
 
 
 @CONTROLLERS.register("pbvs", settings=PbvsModelConfig)
@@ -104,15 +105,15 @@ class PointPBVS(PointMarks):
             points_mm,
             ref.rotation_center_mm,
             tuple(cfg.cameras),
-            inputs.descriptor("points"),
+            _points_descriptor(inputs),
         )  # refuse a reference the law cannot work from, now
         save_controller(out, model, info, ref.images)
         return {"model": model, "controller": "pbvs"}
 
     @classmethod
-    def from_model(cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str) -> "PointPBVS":
+    def from_model(cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str) -> PointPBVS:
         cfg = PbvsModelConfig.model_validate(info.settings)
-        images = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
+        images: dict[str, np.ndarray] = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
         return cls(
             images,
             StereoRig.from_config(info.camera),

@@ -53,7 +53,8 @@ mean square of ``s − s*``, what the ``cost_change`` stopping rule watches; the
 
 from __future__ import annotations
 
-from typing import Any, Literal, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
@@ -73,7 +74,7 @@ from pipeline.errors import ControllerError, DescriptorError
 from pipeline.geometry import displacement_to_pose
 from pipeline.io import Outputs
 from pipeline.marks import Mark
-from pipeline.model_file import ModelFile
+from pipeline.model_file import CameraName, ModelFile, left_camera_only
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
 
@@ -169,7 +170,7 @@ class PhotometricModelConfig(Section):
 
     controller: Literal["photometric"]
     dataset: str  # the reference frame, the pose ranges of the trials, the scene's depth at the reference
-    cameras: list[Literal["left", "right"]] = Field(default_factory=lambda: ["left"], min_length=1, max_length=2)
+    cameras: list[CameraName] = Field(default_factory=left_camera_only, min_length=1, max_length=2)
     feature: PhotometricFeature = "normalised"  # each image at zero mean, unit std; raw: the grey levels
     mu: float = Field(DEFAULT_MU, ge=0, le=1e6)  # the Levenberg–Marquardt damping of H
     # pixels left out at the image edge
@@ -209,7 +210,7 @@ class PhotometricServo:
         if feature not in FEATURES:
             raise ControllerError(f"photometric: feature must be one of {FEATURES}, got {feature!r}")
         self.feature = feature
-        if not (DERIVATIVE_FILTER_RADIUS_PX <= int(border_px) and 2 * int(border_px) < min(h, w)):
+        if not (int(border_px) >= DERIVATIVE_FILTER_RADIUS_PX and 2 * int(border_px) < min(h, w)):
             raise ControllerError(
                 f"photometric: border_px must be in [{DERIVATIVE_FILTER_RADIUS_PX}, "
                 f"{(min(h, w) - 1) // 2}] for {w} × {h} images (the derivative filter "
@@ -301,10 +302,10 @@ class PhotometricServo:
     @classmethod
     def from_model(
         cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str
-    ) -> "PhotometricServo":
+    ) -> PhotometricServo:
         cfg = PhotometricModelConfig.model_validate(info.settings)
-        images = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
-        depths = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info.cameras}
+        images: dict[str, np.ndarray] = {c: arrays[f"reference_image.{c}"] for c in info.cameras}
+        depths: dict[str, np.ndarray] = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info.cameras}
         servo = cls(
             images,
             StereoRig.from_config(info.camera),
@@ -392,7 +393,7 @@ def reference_residual_q99(
     scene: Any,
     rig: StereoRig,
     images: Mapping[str, np.ndarray],
-    cameras: list[str],
+    cameras: Sequence[str],
     border_px: int,
     rotation_center_mm: float,
     sensor: SensorModel,

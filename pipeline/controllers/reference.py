@@ -12,7 +12,7 @@ against params as it does for a network.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -47,7 +47,7 @@ class ReferenceMaterial:
     perturbation: dict[str, Any] | None = None  # what the dataset was acquired under (pipeline/perturbations)
 
 
-def reference_material(dataset: str, cameras: list[str]) -> ReferenceMaterial:
+def reference_material(dataset: str, cameras: Sequence[str]) -> ReferenceMaterial:
     """The reference frame of ``dataset`` as featurize wrote it (``data/features/<dataset>/``)."""
     folder = paths.features_dir(dataset)
     refs = sorted(folder.glob("*.reference.json"))
@@ -175,7 +175,9 @@ def reference_scene(ref: ReferenceMaterial, what: str) -> Any:
     return build_scene(scene_settings(ref.scene_settings))
 
 
-def reference_depth_maps(ref: ReferenceMaterial, cameras: list[str], what: str) -> tuple[Any, dict[str, np.ndarray]]:
+def reference_depth_maps(
+    ref: ReferenceMaterial, cameras: Sequence[str], what: str
+) -> tuple[Any, dict[str, np.ndarray]]:
     """``(scene, {camera: depth (H, W) mm})``: the scene's depth at every reference pixel."""
     from pipeline.camera import CameraConfig, StereoRig
 

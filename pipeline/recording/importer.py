@@ -35,9 +35,11 @@ message (its index on the topic, from 0, and its stamp), or the params key.
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import cv2
 import numpy as np
@@ -310,7 +312,7 @@ def _check_monotonic(items: list[_Timed], topic: str, key: str) -> None:
     every message by when it was logged instead.
     """
     logged = sorted(items, key=lambda m: (m.log_ns, m.index))
-    for a, b in zip(logged, logged[1:]):
+    for a, b in itertools.pairwise(logged):
         if b.stamp_ns < a.stamp_ns:
             raise RecordingError(
                 f"{b.where(topic)}: header stamp goes back {(a.stamp_ns - b.stamp_ns) / 1e9:.6g} s from message "
@@ -427,7 +429,7 @@ def _check_type(where: str, role: str, type_name: str, cfg: ImportConfig, key: s
 
 def _sorted_unique(items: list[_Timed], topic: str) -> list[_Timed]:
     items = sorted(items, key=lambda m: (m.stamp_ns, m.index))
-    for a, b in zip(items, items[1:]):
+    for a, b in itertools.pairwise(items):
         if a.stamp_ns == b.stamp_ns:
             raise RecordingError(f"{b.where(topic)}: same stamp as message {a.index}")
     return items
@@ -573,7 +575,7 @@ def _pair_and_label(
 ) -> ImportedRecording:
     """Pair each left image with a right one and a pose, pick the reference, split and label."""
     left = _sorted_unique(timed["left"], roles["left"])
-    dropped = {r: 0 for r in ("left", "right", "pose")}
+    dropped = dict.fromkeys(("left", "right", "pose"), 0)
     keep = np.ones(len(left), dtype=bool)
     right_of = np.full(len(left), -1, dtype=np.int64)
     right: list[_Timed] = []

@@ -55,6 +55,7 @@ def evaluate(
                 rows += trial_rows
                 bar.update(1)
         table = pl.DataFrame(rows, infer_schema_length=None)
+        ratios = {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios}
         metrics = {
             "experiment": experiment,
             "stages": runner.stage_summaries(s),
@@ -63,7 +64,7 @@ def evaluate(
                 m.name: [n.seed for n in m.info.members or ()] for m in s.models if m.info.controller == "neural"
             },
             "perturbation": perturbation_summary(s.scene, exp.perturbation),
-            "ratios": {ratio_key(r): summarise_trials(table.filter(pl.col("ratio") == float(r))) for r in exp.ratios},
+            "ratios": ratios,
         }
         # Everything is computed: only now is anything written, all of it or nothing.
         with outputs() as out:
@@ -71,7 +72,7 @@ def evaluate(
                 recorder.close(out.path(paths.trials_rrd(experiment)))
             out.write_bytes(paths.trials(experiment), parquet_bytes(table))
             out.write_json(paths.evaluate_metrics(experiment), metrics)
-            for r, stats in metrics["ratios"].items():
+            for r, stats in ratios.items():
                 out.write_json(paths.evaluate_summary(experiment) / f"r{r}.json", summary(stats))
     except BaseException:
         recorder.discard()  # a failed stage leaves no partial .rrd

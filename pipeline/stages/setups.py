@@ -11,7 +11,7 @@ from __future__ import annotations
 from functools import partial
 
 from pipeline.camera import StereoRig
-from pipeline.config import Params
+from pipeline.config import Params, TwoStageExperimentConfig
 from pipeline.errors import ModelError, ParamsError
 from pipeline.perturbations.scene import scene_for
 from pipeline.robots.backends import RobotSettings
@@ -24,7 +24,10 @@ def experiment_setup(params: Params, experiment: str) -> Setup:
     exp = params.experiment(experiment)
     fine_model = getattr(exp, "fine_model", None)
     names = [exp.model] + ([fine_model] if fine_model else [])
-    configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
+    configs = [exp.servo]
+    if fine_model:
+        assert isinstance(exp, TwoStageExperimentConfig)  # only a two-stage experiment has a fine model
+        configs.append(exp.fine_servo)
     stages = ["coarse", "fine"] if fine_model else ["coarse"]
     models = [
         checked_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
@@ -56,7 +59,7 @@ def experiment_setup(params: Params, experiment: str) -> Setup:
         configs,
         scene,
         rig,
-        scene.keypoints_mm() if sim else None,
+        scene.keypoints_mm() if scene is not None else None,
         RobotSettings(params.robot, params.camera, params.sensor),
         params.arrival,
         perturbation,

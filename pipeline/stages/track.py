@@ -58,7 +58,7 @@ def tracking_setup(params: Params, experiment: str) -> TrackingSetup:
         scene,
         StereoRig.from_config(params.camera),
         center_mm,
-        scene.keypoints_mm() if sim else None,
+        scene.keypoints_mm() if scene is not None else None,
         RobotSettings(params.robot, params.camera, params.sensor),
         params.velocity_robot,
         partial(tracking_setup, params, experiment),

@@ -149,7 +149,7 @@ def test_the_reference_can_be_any_pair(tmp_path, session):
 
 
 def test_the_reference_can_be_marked_by_a_topic(tmp_path, session):
-    msgs, disp = session
+    msgs, _disp = session
     t5 = [m for m in msgs if m.topic == rb.TOPICS["left"]][5].msg.header.stamp
     stamp = t5.sec * 10**9 + t5.nanosec + 2_000_000  # published 2 ms after the frame
     marker = rb.Out("/reference_here", "std_msgs/msg/String", rb.T["std_msgs/msg/String"](data="ref"), stamp)

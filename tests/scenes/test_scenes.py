@@ -184,7 +184,7 @@ def test_valve_table_is_a_plane_at_its_distance_at_any_pose():
     table = ~valve.object_mask(CAM, ref)
     assert table.mean() > 0.8 and np.all(depth[table] == pytest.approx(550.0))  # facing the table, 550 mm above
     d = [12.0, -8.0, 20.0, 9.0, -11.0, 6.0]
-    img, pose = view(valve, d)
+    _img, pose = view(valve, d)
     depth = valve.depth_mm(CAM, pose)
     table = ~valve.object_mask(CAM, pose)
     points = _back_project(depth, pose)
