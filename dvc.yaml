@@ -210,6 +210,7 @@ stages:
         - pipeline/__init__.py
         - pipeline/__main__.py
         - pipeline/boundary.py
+        - pipeline/camera.py
         - pipeline/cli.py
         - pipeline/config.py
         - pipeline/controllers/__init__.py
@@ -223,6 +224,7 @@ stages:
         - pipeline/kernels.py
         - pipeline/lbfgsb.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/optim.py
         - pipeline/parallel.py
         - pipeline/paths.py
@@ -285,6 +287,7 @@ stages:
       - pipeline/kernels.py
       - pipeline/marks.py
       - pipeline/model.py
+      - pipeline/model_file.py
       - pipeline/parallel.py
       - pipeline/paths.py
       - pipeline/perturbations
@@ -295,7 +298,7 @@ stages:
       - pipeline/robots/base.py
       - pipeline/runs.py
       - pipeline/scenes/__init__.py
-      - pipeline/scenes/cylinder_head.py
+      - pipeline/scenes/cylinder_head
       - pipeline/scenes/points4.py
       - pipeline/scenes/valve.py
       - pipeline/servo/__init__.py
@@ -353,6 +356,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -379,6 +383,7 @@ stages:
         - pipeline/viz/glyphs.py
         - pipeline/viz/layout.py
         - pipeline/viz/overlay.py
+        - pipeline/viz/rig.py
         - pipeline/viz/rrd.py
         - pipeline/viz/style.py
         - pipeline/viz/trials.py
@@ -426,6 +431,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -452,6 +458,7 @@ stages:
         - pipeline/viz/glyphs.py
         - pipeline/viz/layout.py
         - pipeline/viz/overlay.py
+        - pipeline/viz/rig.py
         - pipeline/viz/rrd.py
         - pipeline/viz/style.py
         - pipeline/viz/trials.py
@@ -499,6 +506,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -607,6 +615,7 @@ stages:
       - pipeline/marks.py
       - pipeline/metrics.py
       - pipeline/model.py
+      - pipeline/model_file.py
       - pipeline/parallel.py
       - pipeline/paths.py
       - pipeline/perturbations

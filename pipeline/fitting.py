@@ -22,6 +22,7 @@ from pipeline.dataset import feature_columns, network_arrays, read_features, rea
 from pipeline.errors import PipelineError, TrainingError
 from pipeline.io import Outputs
 from pipeline.model import NeuralModelConfig, PoseRegressor, nearest_distances
+from pipeline.model_file import MLP_FORMAT, ModelFile
 from pipeline.parallel import process_pool
 
 
@@ -58,30 +59,6 @@ def fit(
         raise TrainingError(f"models.{model}: {err}") from None
     reg = PoseRegressor([f.network for f in fits], data.columns)
     about = _about_reference(reg, data, held, cfg.reference_bias)
-    reg.info = {
-        "model": model,
-        "dataset": cfg.dataset,
-        "scene": source.scene,
-        "descriptor": cfg.descriptor,
-        "controller": "neural",
-        "settings": cfg.model_dump(mode="json"),
-        "descriptor_settings": data.reference["descriptor_settings"],
-        "source": data.reference["source"],
-        "scene_settings": data.reference.get("scene_settings"),
-        "camera": data.reference["camera"],
-        "cameras": list(cfg.cameras),
-        "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
-        "rotation_center_mm": data.reference["rotation_center_mm"],
-        "ranges": data.ranges(source),
-        "reference": {c: data.reference["cameras"][c] for c in cfg.cameras},
-        "members": [
-            {"seed": seed, "best_epoch": f.best_epoch, "reference_bias": [round(float(b), 9) for b in bias]}
-            for seed, f, bias in zip(seeds, fits, about["biases"])
-        ],
-        "reference_captures": about["captures"],
-        "spread_captures": about["spread_captures"],
-        "spread_q99": about["spread_q99"],
-    }
     reg.reference_images = data.reference_images
     # The domain the networks were fitted on, for the servo's check that a settled trial is
     # not a false fixed point of their extrapolation (servo.max_input_distance_q99): the
@@ -89,17 +66,47 @@ def fit(
     # inside the domain by definition).
     reg.domain_inputs = reg.standardise(np.concatenate([data.x_train, data.x_about])).astype(np.float32)
     test_distances = nearest_distances(reg.standardise(data.x_test), reg.domain_inputs)
-    reg.info["domain"] = {
-        "train_inputs": len(data.x_train),
-        "reference_captures": len(data.x_about),
-        "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6),
-    }
+    reg.info = ModelFile.model_validate(
+        {
+            "format": MLP_FORMAT,
+            "model": model,
+            "dataset": cfg.dataset,
+            "scene": source.scene,
+            "descriptor": cfg.descriptor,
+            "controller": "neural",
+            "settings": cfg.model_dump(mode="json"),
+            "descriptor_settings": data.reference["descriptor_settings"],
+            "source": data.reference["source"],
+            "scene_settings": data.reference.get("scene_settings"),
+            "camera": data.reference["camera"],
+            "cameras": list(cfg.cameras),
+            "input_columns": list(data.columns),
+            "networks": len(reg.networks),
+            "architecture": {"hidden": list(cfg.hidden), "activation": cfg.activation, "outputs": 6},
+            "rotation_center_mm": data.reference["rotation_center_mm"],
+            "ranges": data.ranges(source),
+            "reference": {c: data.reference["cameras"][c] for c in cfg.cameras},
+            "members": [
+                {"seed": seed, "best_epoch": f.best_epoch, "reference_bias": [round(float(b), 9) for b in bias]}
+                for seed, f, bias in zip(seeds, fits, about["biases"])
+            ],
+            "reference_captures": about["captures"],
+            "spread_captures": about["spread_captures"],
+            "spread_q99": about["spread_q99"],
+            "domain": {
+                "train_inputs": len(data.x_train),
+                "reference_captures": len(data.x_about),
+                "nearest_distance_q99": round(float(np.quantile(test_distances, 0.99)), 6),
+            },
+        }
+    )
     pred_test, pred_train = reg.predict(data.x_test), reg.predict(data.x_train)
     out_std = reg.networks[0].output_std
     n_val = int(round(cfg.validation_fraction * len(data.x_train)))
+    test_rms = {k: round(v, 6) for k, v in rms_per_axis(pred_test, data.y_test).items()}
     metrics = {
         "model": model,
-        "test_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_test, data.y_test).items()},
+        "test_rms": test_rms,
         "train_rms": {k: round(v, 6) for k, v in rms_per_axis(pred_train, data.y_train).items()},
         "test_rms_normalised": round(float(np.sqrt(np.mean(((pred_test - data.y_test) / out_std) ** 2))), 6),
         "networks": [
@@ -127,8 +134,8 @@ def fit(
     out.write_json(
         paths.train_summary(model),
         {
-            "T_rms_mm": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("tx", "ty", "tz")))), 6),
-            "R_rms_deg": round(float(np.sqrt(sum(metrics["test_rms"][a] ** 2 for a in ("rx", "ry", "rz")))), 6),
+            "T_rms_mm": round(float(np.sqrt(sum(test_rms[a] ** 2 for a in ("tx", "ty", "tz")))), 6),
+            "R_rms_deg": round(float(np.sqrt(sum(test_rms[a] ** 2 for a in ("rx", "ry", "rz")))), 6),
         },
     )
     out.write_text(paths.learning_curve(model), curve.write_csv(float_precision=6))
@@ -166,7 +173,7 @@ class _TrainingData:
         missing = [c for c in cfg.cameras if c not in reference["cameras"]]
         if missing:
             raise PipelineError(f"models.{model}.cameras: {missing} not in the recording of dataset {cfg.dataset!r}")
-        images = {}
+        images: dict[str, np.ndarray] = {}
         for cam in cfg.cameras:
             png = paths.features_dir(cfg.dataset) / f"reference_{cam}.png"
             images[cam] = read_reference_image(png, reference["camera"], cfg.dataset)

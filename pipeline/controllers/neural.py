@@ -18,7 +18,8 @@ import numpy as np
 
 from pipeline.controllers.interface import CONTROLLERS, Command, Measurement
 from pipeline.descriptors.base import Descriptor, checked_values, checked_values_of
-from pipeline.errors import DescriptorError
+from pipeline.descriptors.points import PointsDescriptor
+from pipeline.errors import DescriptorError, ModelError
 from pipeline.marks import Mark
 from pipeline.model import NeuralModelConfig, PoseRegressor
 from pipeline.robots.base import StereoFrame
@@ -50,29 +51,33 @@ class NeuralPositioner:
     @staticmethod
     def from_regressor(
         regressor: PoseRegressor, descriptor: Descriptor, stage: str = "coarse", subtract_reference: bool = False
-    ) -> "NeuralPositioner":
+    ) -> NeuralPositioner:
         info = regressor.info
-        ref = info["reference"]
-        cams = tuple(info["cameras"])
+        if info is None or info.reference is None:
+            raise ModelError("a network without its model file has no reference to servo to")
+        ref = info.reference
+        cams = tuple(info.cameras)
         return NeuralPositioner(
             regressor=regressor,
             descriptor=descriptor,
             cameras=cams,
-            reference_states={c: ref[c]["state"] for c in cams},
-            reference_values={c: np.asarray(ref[c]["values"], dtype=np.float64) for c in cams},
-            source=info.get("source", "image"),
+            reference_states={c: ref[c].state for c in cams},
+            reference_values={c: np.asarray(ref[c].values, dtype=np.float64) for c in cams},
+            source=info.source or "image",
             stage=stage,
             subtract_reference=subtract_reference,
         )
 
     def measure(self, frame: StereoFrame) -> Measurement:
         if self.source == "projection":
+            points = self.descriptor
+            assert isinstance(points, PointsDescriptor)  # the one descriptor with a projection source
             for cam in self.cameras:
                 if cam not in frame.keypoints_px:
                     raise DescriptorError(f"camera {cam}: no exact projections in this frame")
             values = np.stack(
                 [
-                    checked_values(self.descriptor, self.descriptor.compute_from_points(frame.keypoints_px[cam], state))
+                    checked_values(points, points.compute_from_points(frame.keypoints_px[cam], state))
                     for cam, state in zip(self.cameras, self._states)
                 ]
             )
@@ -138,7 +143,7 @@ class NeuralPositioner:
     def spread_q99(self, command: Command) -> float | None:
         """The networks' disagreement, per axis over its 99th percentile about the reference, at
         its worst axis (None for one network)."""
-        q99 = self.regressor.info.get("spread_q99")
+        q99 = self.regressor.info.spread_q99 if self.regressor.info else None
         if command.spread is None or not q99:
             return None
         return float(np.max(command.spread / np.maximum(np.asarray(q99, dtype=np.float64), 1e-12)))
@@ -158,5 +163,5 @@ class NeuralPositioner:
     @classmethod
     def from_model(
         cls, regressor: PoseRegressor, descriptor: Descriptor, stage: str, subtract_reference: bool
-    ) -> "NeuralPositioner":
+    ) -> NeuralPositioner:
         return cls.from_regressor(regressor, descriptor, stage, subtract_reference)

@@ -210,7 +210,7 @@ def moment_sums(f: np.ndarray, max_order: int = MAX_ORDER) -> np.ndarray:
     return pyt @ (f.astype(np.float64, copy=False) @ px)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _columns(name: str) -> tuple[str, ...]:
     physical, orders = VARIANTS[name]
     cols = ["xc", "yc"] + (["v1", "v2", "r1", "r2"] if physical else [])
@@ -326,7 +326,8 @@ def shape_of(f: np.ndarray, reference_axis: Any = None) -> tuple[np.ndarray, np.
     """Centroid (px), radii (px), main axis (v1, v2) and the scaled raw moments of ``f``."""
     m, m00 = raw_moments(f)
     sums = moment_sums(f[None])[0]
-    xc, yc, v1, v2, r1, r2 = _shape(sums.tolist(), m00, *f.shape, reference_axis)
+    h, w = f.shape
+    xc, yc, v1, v2, r1, r2 = _shape(sums.tolist(), m00, h, w, reference_axis)
     return np.array([xc, yc]), np.array([r1, r2]), np.array([v1, v2]), m
 
 

@@ -11,8 +11,9 @@ then the fine one).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from pipeline.controllers.interface import Command, Controller, Measurement
 from pipeline.errors import DescriptorError, NoViewError, RobotError
 from pipeline.geometry import AXES, displacement_to_pose, move_between, pose_to_displacement
 from pipeline.robots.base import Robot, StereoFrame
-from pipeline.servo import outcome  # noqa: I001
+from pipeline.servo import outcome
 from pipeline.servo.gains import gain_at
 from pipeline.servo.safety import step_limit_reason
 from pipeline.servo.settings import ServoConfig
@@ -194,6 +195,7 @@ def run_trial(
         if on_step:
             on_step(step)
         if status is not None:
+            assert reason is not None  # a status comes with its reason
             result.status, result.reason = status, reason
             return result
         robot.move_relative(command.move(gain, rotation_center_mm))
@@ -209,14 +211,14 @@ def averaged(looks: Sequence[tuple[Measurement, Command]]) -> tuple[Measurement,
     meas = [m for m, _ in looks]
     commands = [c for _, c in looks]
     spreads = [c.spread for c in commands]
-    spread = None if any(s is None for s in spreads) else np.mean(spreads, axis=0)
+    spread = None if any(s is None for s in spreads) else np.mean([s for s in spreads if s is not None], axis=0)
     command = Command(commands[-1].kind, np.mean([c.vector for c in commands], axis=0), spread)
     costs = [m.cost for m in meas]
     last = replace(
         meas[-1],
         image_error=float(np.mean([m.image_error for m in meas])),
         mean_offset=float(np.mean([m.mean_offset for m in meas])),
-        cost=None if any(c is None for c in costs) else float(np.mean(costs)),
+        cost=None if any(c is None for c in costs) else float(np.mean([c for c in costs if c is not None])),
     )
     return last, command
 
@@ -312,7 +314,7 @@ def run_stages(
             result.switch_move, result.move_limit = first, part.move_limit
             result.reason += f"{positioner.stage} stage: {part.reason}"
             return result
-        ending = (outcome.DIVERGED, outcome.NO_START)
+        ending: tuple[str, ...] = (outcome.DIVERGED, outcome.NO_START)
         if hand_over == "converged":
             ending += (outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED)
         if part.status in ending:

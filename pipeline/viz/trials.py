@@ -29,9 +29,10 @@ from __future__ import annotations
 
 import functools
 import shutil
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
@@ -48,6 +49,7 @@ from pipeline.servo.loop import Step, TrialResult
 from pipeline.viz import layout, rrd
 from pipeline.viz.glyphs import drawable
 from pipeline.viz.overlay import archetype, marks_columns, overlay
+from pipeline.viz.rig import log_cameras, log_reference_pose
 from pipeline.viz.style import (
     AXIS_COLORS,
     CURRENT_COLOR,
@@ -55,7 +57,6 @@ from pipeline.viz.style import (
     IMAGE_ERROR_UNITS,
     OUTCOME_LEVEL,
     OUTCOME_MARKS,
-    REFERENCE_POSE_COLOR,
     SCENE_COLOR,
     STAGE_MARKERS,
     TRAJECTORY_COLOR,
@@ -76,7 +77,7 @@ class TrialLayout:
     spread: bool = False  # a stage is an ensemble: its spread is plotted
 
     @staticmethod
-    def of(application_id: str, positioners: Sequence[Any], rig: StereoRig) -> "TrialLayout":
+    def of(application_id: str, positioners: Sequence[Any], rig: StereoRig) -> TrialLayout:
         cameras = tuple(c for c in ("left", "right") if any(c in p.cameras for p in positioners))
         names = tuple(dict.fromkeys(p.image_error_name for p in positioners))
         spread = any(getattr(p, "ensemble_size", 1) > 1 for p in positioners)
@@ -131,24 +132,11 @@ def _log_static(
     scene_points_mm: np.ndarray | None,
 ) -> None:
     """What every trial logs first, static: the rig's cameras, the scene, the plots' styles."""
-    cam = rig.camera
     rec.log(layout.WORLD, rr.ViewCoordinates.RDF, static=True)
-    for c in trial_layout.cameras:
-        entity = layout.camera_entity(c)
-        rec.log(entity, rr.Transform3D(translation=rig.camera_in_rig(c).translation_mm), static=True)
-        pinhole = rr.Pinhole(
-            image_from_camera=cam.intrinsic_matrix(),
-            resolution=[cam.width_px, cam.height_px],
-            image_plane_distance=100.0,
-        )
-        rec.log(entity, pinhole, static=True)
+    log_cameras(rec, rig, trial_layout.cameras)
     if scene_points_mm is not None:
         rec.log(layout.SCENE, rr.Points3D(scene_points_mm, radii=4.0, colors=SCENE_COLOR), static=True)
-    rec.log(
-        layout.REFERENCE_POSE,
-        rr.Boxes3D(half_sizes=[[rig.baseline_mm / 2 + 20, 15, 15]], colors=REFERENCE_POSE_COLOR),
-        static=True,
-    )
+    log_reference_pose(rec, rig)
     for stage in trial_layout.stages:
         marker = STAGE_MARKERS.get(stage, "Circle")
         for plot in layout.AXIS_PLOTS + (layout.SPREAD_PLOTS if trial_layout.spread else ()):
@@ -287,7 +275,7 @@ class TrialRecording:
         batched: bool = True,
         static: rrd.StoreWriter | None = None,
         **kwargs: Any,
-    ) -> "TrialRecording":
+    ) -> TrialRecording:
         """A trial recorded to ``part`` (normalised at :meth:`finish`); ``store_index`` ≥ 1 is its
         place in the merged file (0 is the layout). ``batched=False`` logs every row as it comes,
         as a live stream does (the same rows). ``static``: :meth:`static_rows` of the same
@@ -382,7 +370,7 @@ class TrialRecording:
                         f"{layout.camera_entity(c)}/image",
                         "image",
                         png,
-                        lambda: rr.EncodedImage(contents=png, media_type="image/png"),
+                        lambda: rr.EncodedImage(contents=png, media_type="image/png"),  # noqa: B023 (called at once)
                     )
         positioner = self.stages[step.stage]
         for c in positioner.cameras:
@@ -395,7 +383,7 @@ class TrialRecording:
                     f"{current}/{part}",
                     f"marks:{type(mark).__name__}",
                     mark,
-                    lambda m=mark: archetype(m, CURRENT_COLOR),
+                    functools.partial(archetype, mark, CURRENT_COLOR),
                 )
             self._drawn[c] = {part for part, _ in marks}
         for plot, values in (
@@ -408,14 +396,14 @@ class TrialRecording:
         ):
             if values is None or not np.all(np.isfinite(values)):
                 continue
-            part = np.asarray(values[:3] if plot.axes == layout.TRANSLATION else values[3:], dtype=np.float64)
+            half = np.asarray(values[:3] if plot.axes == layout.TRANSLATION else values[3:], dtype=np.float64)
             self._put_scalars(
-                layout.plot_entity(plot, step.stage), _log10_abs(part) if plot.key.startswith("log10") else part
+                layout.plot_entity(plot, step.stage), _log10_abs(half) if plot.key.startswith("log10") else half
             )
         if self.layout.spread and step.spread is not None and np.all(np.isfinite(step.spread)):
             for plot in layout.SPREAD_PLOTS:
-                part = step.spread[:3] if plot.axes == layout.TRANSLATION else step.spread[3:]
-                self._put_scalars(layout.plot_entity(plot, step.stage), np.asarray(part, dtype=np.float64))
+                half = step.spread[:3] if plot.axes == layout.TRANSLATION else step.spread[3:]
+                self._put_scalars(layout.plot_entity(plot, step.stage), np.asarray(half, dtype=np.float64))
         if np.isfinite(step.image_error):
             plot = layout.image_error_plot(step.image_error_name)
             self._put_scalars(layout.plot_entity(plot, step.stage), _log10_abs(np.array([step.image_error])))
@@ -531,7 +519,9 @@ class TrialRecorder:
         self._static: dict[tuple, rrd.StoreWriter] = {}  # TrialRecording.static_rows, by what they show
 
     @classmethod
-    def in_worker(cls, parts: Path, experiment: str, positioners: Sequence[Any], rig: StereoRig) -> TrialRecorder:
+    def in_worker(
+        cls, parts: Path | None, experiment: str, positioners: Sequence[Any], rig: StereoRig
+    ) -> TrialRecorder:
         """A worker process's recorder: its trials into the stage's ``parts`` directory."""
         return cls(None, TrialLayout.of(experiment, positioners, rig), rig, parts=parts)
 
@@ -565,17 +555,17 @@ class TrialRecorder:
     ) -> None:
         """Open the recording of trial ``index`` (0, 1, … in the experiment's order);
         ``positioners``: one per servo stage; ``reference_images``: by stage, then camera."""
-        kwargs = dict(
-            trial_layout=self.layout,
-            rig=self.rig,
-            positioners=positioners,
-            reference_images=reference_images,
-            rotation_center_mm=rotation_center_mm,
-            ratio=ratio,
-            trial=trial,
-            ratio_label=ratio_label,
-            scene_points_mm=scene_points_mm,
-        )
+        kwargs: dict[str, Any] = {
+            "trial_layout": self.layout,
+            "rig": self.rig,
+            "positioners": positioners,
+            "reference_images": reference_images,
+            "rotation_center_mm": rotation_center_mm,
+            "ratio": ratio,
+            "trial": trial,
+            "ratio_label": ratio_label,
+            "scene_points_mm": scene_points_mm,
+        }
         if self.live:
             stream = rr.RecordingStream(self.layout.application_id, recording_id=recording_id, send_properties=False)
             blueprint = None if self._blueprint_sent else self.layout.blueprint()
