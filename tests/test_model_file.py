@@ -15,22 +15,28 @@ from pipeline.model_file import CONTROLLER_FORMAT, MLP_FORMAT, read_model_file
 from pipeline.stages.build import build
 
 ROOT = Path(__file__).resolve().parents[1]
-# the models dvc.lock records, where they are checked out (dvc checkout; none in a bare clone)
-COMMITTED = sorted((ROOT / "data/models").glob("*.json"))
+# copies of the models the committed dvc.lock records (the small ones), so a bare clone checks them too
+FIXTURES = sorted((ROOT / "tests/fixtures/models").glob("*.json"))
+# the models themselves, where they are checked out (dvc checkout; none in a bare clone)
+CHECKED_OUT = sorted((ROOT / "data/models").glob("*.json"))
 
 
-@pytest.mark.parametrize("path", COMMITTED, ids=[p.stem for p in COMMITTED])
-def test_a_committed_model_file_is_its_schema_dumped(path):
+@pytest.mark.parametrize(
+    "path", FIXTURES + CHECKED_OUT, ids=[f"{p.parent.parent.name}/{p.stem}" for p in FIXTURES + CHECKED_OUT]
+)
+def test_a_model_file_is_its_schema_dumped(path):
     assert read_model_file(path, "rerun").json_bytes() == path.read_bytes()
 
 
-def test_every_committed_model_is_checked_out_where_dvc_lock_has_them():
-    """The test above is not vacuous where the outputs are checked out."""
-    lock = (ROOT / "dvc.lock").read_text() if (ROOT / "dvc.lock").is_file() else ""
-    if not COMMITTED:
-        pytest.skip("no data/models checked out (dvc checkout)")
+def test_the_fixtures_are_models_dvc_lock_records_of_every_kind():
+    """The test above checks real model files, in a bare clone too: networks and peers."""
+    lock = (ROOT / "dvc.lock").read_text()
     recorded = {line.split("data/models/")[1].strip() for line in lock.splitlines() if "data/models/" in line}
-    assert {p.name for p in COMMITTED} >= {r for r in recorded if r.endswith(".json")}
+    assert {p.name for p in FIXTURES} <= recorded
+    formats = {json.loads(p.read_text())["format"] for p in FIXTURES}
+    assert formats == {MLP_FORMAT, CONTROLLER_FORMAT}
+    if CHECKED_OUT:  # where the outputs are checked out, every model dvc.lock has is there
+        assert {p.name for p in CHECKED_OUT} >= {r for r in recorded if r.endswith(".json")}
 
 
 @pytest.fixture(scope="module")
