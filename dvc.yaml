@@ -211,6 +211,7 @@ stages:
         - pipeline/__init__.py
         - pipeline/__main__.py
         - pipeline/boundary.py
+        - pipeline/camera.py
         - pipeline/cli.py
         - pipeline/config.py
         - pipeline/controllers/__init__.py
@@ -224,6 +225,7 @@ stages:
         - pipeline/kernels.py
         - pipeline/lbfgsb.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/optim.py
         - pipeline/parallel.py
         - pipeline/paths.py
@@ -294,6 +296,7 @@ stages:
       - pipeline/kernels.py
       - pipeline/marks.py
       - pipeline/model.py
+      - pipeline/model_file.py
       - pipeline/parallel.py
       - pipeline/paths.py
       - pipeline/perturbations
@@ -307,7 +310,7 @@ stages:
       - pipeline/robots/base.py
       - pipeline/runs.py
       - pipeline/scenes/__init__.py
-      - pipeline/scenes/cylinder_head.py
+      - pipeline/scenes/cylinder_head
       - pipeline/scenes/points4.py
       - pipeline/scenes/valve.py
       - pipeline/servo/__init__.py
@@ -372,6 +375,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -401,6 +405,7 @@ stages:
         - pipeline/viz/glyphs.py
         - pipeline/viz/layout.py
         - pipeline/viz/overlay.py
+        - pipeline/viz/rig.py
         - pipeline/viz/rrd.py
         - pipeline/viz/style.py
         - pipeline/viz/trials.py
@@ -448,6 +453,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -477,6 +483,7 @@ stages:
         - pipeline/viz/glyphs.py
         - pipeline/viz/layout.py
         - pipeline/viz/overlay.py
+        - pipeline/viz/rig.py
         - pipeline/viz/rrd.py
         - pipeline/viz/style.py
         - pipeline/viz/trials.py
@@ -524,6 +531,7 @@ stages:
         - pipeline/marks.py
         - pipeline/metrics.py
         - pipeline/model.py
+        - pipeline/model_file.py
         - pipeline/parallel.py
         - pipeline/paths.py
         - pipeline/perturbations
@@ -635,6 +643,7 @@ stages:
       - pipeline/marks.py
       - pipeline/metrics.py
       - pipeline/model.py
+      - pipeline/model_file.py
       - pipeline/parallel.py
       - pipeline/paths.py
       - pipeline/perturbations

@@ -117,7 +117,7 @@ class ReferenceSelector(Section):
     topic: str | None = Field(None, min_length=1)
 
     @model_validator(mode="after")
-    def _exactly_one(self) -> "ReferenceSelector":
+    def _exactly_one(self) -> ReferenceSelector:
         if (self.index is None) == (self.topic is None):
             raise ValueError("give exactly one of index or topic")
         return self
@@ -201,7 +201,7 @@ class TwoStageExperimentConfig(ExperimentConfig):
     hand_over_agreement: float | None = Field(None, gt=0, le=1)
 
     @model_validator(mode="after")
-    def _coarse_hands_over(self) -> "TwoStageExperimentConfig":
+    def _coarse_hands_over(self) -> TwoStageExperimentConfig:
         if self.servo.run_to_max_moves:
             raise ValueError("servo.run_to_max_moves: the coarse stage hands over when it settles; set it false")
         return self
@@ -416,10 +416,10 @@ class ParamsFile(Section):
                 problems.append(
                     f"{section}.{name}.perturbation: unknown perturbation {perturbation!r} (known: {known})"
                 )
-        for name, d in self.datasets.items():
-            if d.augment not in self.augmentations:
+        for name, ds in self.datasets.items():
+            if ds.augment not in self.augmentations:
                 known = ", ".join(sorted(self.augmentations)) or "none"
-                problems.append(f"datasets.{name}.augment: unknown augmentation {d.augment!r} (known: {known})")
+                problems.append(f"datasets.{name}.augment: unknown augmentation {ds.augment!r} (known: {known})")
         if problems:
             raise ValueError("; ".join(problems))
         return self

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -91,7 +92,7 @@ class Condition(_Strict):
         return self.over_at_ratio or self.at_ratio
 
     @model_validator(mode="after")
-    def _consistent(self) -> "Condition":
+    def _consistent(self) -> Condition:
         if self.metric in PER_AXIS and self.over is None:
             raise ValueError(f"metric {self.metric} is per axis: give `over` (a ratio), or use paper_ratio")
         if self.metric == "paper_rms" and self.over is not None:
@@ -122,7 +123,7 @@ class Ablation(_Strict):
     why: str | None = None  # how the rule reads the claim (a reference: what it measures)
 
     @model_validator(mode="after")
-    def _judged(self) -> "Ablation":
+    def _judged(self) -> Ablation:
         if self.claim is None:
             if self.agree_if:
                 raise ValueError("agree_if: a reference (no claim) has no verdict to judge")
@@ -138,7 +139,7 @@ class Ablation(_Strict):
 
 
 PlotPanel = Literal["axis_std_t", "axis_std_r", "test_rms", "final_t_mm", "final_r_deg", "converged"]
-DEFAULT_PANELS = ("axis_std_t", "axis_std_r", "test_rms")
+DEFAULT_PANELS: tuple[PlotPanel, ...] = ("axis_std_t", "axis_std_r", "test_rms")
 
 
 class Plot(_Strict):
@@ -236,7 +237,7 @@ def _loc(loc: tuple) -> str:
     return ".".join(str(p) for p in loc) or "<top level>"
 
 
-def _msg(e: dict) -> str:
+def _msg(e: Mapping[str, Any]) -> str:
     if e["type"] == "extra_forbidden":
         return "unknown key"
     if e["type"] == "missing":

@@ -17,8 +17,9 @@ for one move, :func:`~pipeline.controllers.twist.screw_to_move`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, Mapping, Protocol, runtime_checkable
+from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -145,7 +146,7 @@ class Controller(Protocol):
         ...
 
 
-def checked_cameras(cameras: tuple[str, ...] | list[str], what: str) -> tuple[str, ...]:
+def checked_cameras(cameras: Sequence[str], what: str) -> tuple[str, ...]:
     cams = tuple(cameras)
     if not cams or len(set(cams)) != len(cams) or any(c not in CAMERA_NAMES for c in cams):
         raise ControllerError(f"{what}: cameras must be distinct names among {CAMERA_NAMES}, got {list(cams)}")

@@ -38,8 +38,9 @@ so the outcome can say that the law locked onto a repeat of the part's pattern
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Literal, Mapping, Sequence
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -60,6 +61,7 @@ from pipeline.controllers.twist import screw_rad_to_deg, velocity_twist_matrix
 from pipeline.errors import ControllerError, DescriptorError
 from pipeline.io import Outputs
 from pipeline.marks import Crosses, Mark
+from pipeline.model_file import CameraName, ModelFile, both_cameras
 from pipeline.robots import StereoFrame
 from pipeline.settings import Section
 
@@ -83,9 +85,7 @@ class WindowsModelConfig(Section):
 
     controller: Literal["windows"]
     dataset: str  # its reference frame, the scene's depth there, the trials' pose ranges
-    cameras: list[Literal["left", "right"]] = Field(
-        default_factory=lambda: ["left", "right"], min_length=1, max_length=2
-    )
+    cameras: list[CameraName] = Field(default_factory=both_cameras, min_length=1, max_length=2)
     windows: int = Field(32, ge=MIN_WINDOWS, le=256)  # a camera, at most
     window_px: int = Field(16, ge=6, le=64)
     search_px: int = Field(48, ge=10, le=128)
@@ -115,7 +115,7 @@ class WindowsModelConfig(Section):
     max_captures: int = Field(256, ge=0, le=10_000)
 
     @model_validator(mode="after")
-    def _search_holds_window(self) -> "WindowsModelConfig":
+    def _search_holds_window(self) -> WindowsModelConfig:
         if self.search_px < self.window_px + 4:
             raise ValueError(f"search_px ({self.search_px}) must exceed window_px ({self.window_px}) by 4 or more")
         return self
@@ -140,7 +140,7 @@ class Windows:
         s = self.templates.shape[1]
         return self.corners_px.astype(np.float64) + (s - 1) / 2.0
 
-    def subset(self, keep: np.ndarray) -> "Windows":
+    def subset(self, keep: np.ndarray) -> Windows:
         return Windows(
             self.corners_px[keep],
             self.templates[keep],
@@ -305,7 +305,7 @@ def match_windows_peaks(
         peaks[k] = float(r[i, j])
         if float(r[i, j]) < min_correlation or i in (0, r.shape[0] - 1) or j in (0, r.shape[1] - 1):
             continue
-        dj, di = _refined(area, templates[k], j, i)
+        dj, di = _refined(area, templates[k], int(j), int(i))
         out[k] = (x0 + dj + (s - 1) / 2.0, y0 + di + (s - 1) / 2.0)
         found[k] = True
     return out, found, peaks
@@ -324,7 +324,7 @@ def _refined(area: np.ndarray, template: np.ndarray, j: int, i: int) -> tuple[fl
     the integer peak stays."""
     warp = np.array([[1.0, 0.0, j], [0.0, 1.0, i]], dtype=np.float32)
     try:
-        _, warp = cv2.findTransformECC(
+        _, warp = cv2.findTransformECC(  # type: ignore[call-overload]  # the stub has no mask-less form with a smoothing size
             template, area, warp, cv2.MOTION_TRANSLATION, ECC_CRITERIA, None, ECC_SMOOTHING_PX
         )
     except cv2.error:
@@ -504,11 +504,11 @@ class RobustWindows:
         cfg: WindowsModelConfig,
         stage: str = "coarse",
         variants: Sequence[Mapping[str, np.ndarray]] = (),
-    ) -> "RobustWindows":
+    ) -> RobustWindows:
         """The law with its windows chosen in the reference frames (:func:`reference_windows`)."""
         return cls(reference_windows(frames, depth_maps_mm, rig, cfg, variants), rig, depth_maps_mm, cfg, stage)
 
-    def with_reference(self, frames: Sequence[Mapping[str, np.ndarray]]) -> "RobustWindows":
+    def with_reference(self, frames: Sequence[Mapping[str, np.ndarray]]) -> RobustWindows:
         """The law for trials whose reference is ``frames`` (captures at the reference pose in the
         trials' scene, e.g. with clutter the model never saw): its windows matched in them, those
         not found or farther than ``MAX_REFERENCE_SHIFT_PX`` from their place left out (the
@@ -555,7 +555,7 @@ class RobustWindows:
             }
         info = {
             **peer_info("windows", cfg, inputs.datasets, ref),
-            "windows": law.window_counts,
+            "window_counts": law.window_counts,
             "reference_captures": len(frames) - 1,
             "light_variants": len(variants),
         }
@@ -563,12 +563,10 @@ class RobustWindows:
         return {"model": model, "controller": "windows", "windows": law.window_counts}
 
     @classmethod
-    def from_model(
-        cls, info: dict[str, Any], arrays: dict[str, np.ndarray], descriptor: Any, stage: str
-    ) -> "RobustWindows":
-        cfg = WindowsModelConfig.model_validate(info["settings"])
-        depths = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info["cameras"]}
-        windows = {
+    def from_model(cls, info: ModelFile, arrays: dict[str, np.ndarray], descriptor: Any, stage: str) -> RobustWindows:
+        cfg = WindowsModelConfig.model_validate(info.settings)
+        depths: dict[str, np.ndarray] = {c: arrays[f"depth_mm.{c}"].astype(np.float64) for c in info.cameras}
+        windows: dict[str, Windows] = {
             c: Windows(
                 np.rint(arrays[f"windows.{c}.corners_px"]).astype(np.int64),
                 arrays[f"windows.{c}.templates"].astype(np.float32),
@@ -576,9 +574,9 @@ class RobustWindows:
                 arrays[f"windows.{c}.desired_px"].astype(np.float64),
                 arrays[f"windows.{c}.dissimilarity"].astype(np.float64),
             )
-            for c in info["cameras"]
+            for c in info.cameras
         }
-        return cls(windows, StereoRig.from_config(CameraConfig.model_validate(info["camera"])), depths, cfg, stage)
+        return cls(windows, StereoRig.from_config(info.camera), depths, cfg, stage)
 
     def measure(self, frame: StereoFrame) -> Measurement:
         points, found, peaks = [], [], []

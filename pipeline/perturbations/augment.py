@@ -39,25 +39,21 @@ from pipeline.settings import MAX_SEED, Section
 MAX_SPANS = 16  # intervals a span list may give
 
 
-def _interval(lo: float, hi: float, open_lo: bool = False) -> Any:
-    """The type of one interval ``[a, b]`` of values within ``lo`` (excluded if ``open_lo``) and ``hi``."""
-    value = Annotated[float, Field(gt=lo, le=hi) if open_lo else Field(ge=lo, le=hi)]
-    return Annotated[list[value], Field(min_length=2, max_length=2)]  # type: ignore[valid-type]
-
+_PAIR = Field(min_length=2, max_length=2)  # one interval [lo, hi]
 
 # the spans of each drawn value: within the bounds of the perturbation it is drawn for
-Fraction = _interval(0, 0.95, open_lo=True)  # of the object's image
-DistanceMm = _interval(10, 10_000, open_lo=True)
-Grey = _interval(0, 255)
-ScratchLengthMm = _interval(0, 500, open_lo=True)
-ScratchWidthMm = _interval(0, 20, open_lo=True)
-ChipMm = _interval(0, 100, open_lo=True)
-StainDiameterMm = _interval(0, 500, open_lo=True)
-StainContrast = _interval(0, 1, open_lo=True)
-AzimuthDeg = _interval(-180, 180)
-ElevationDeg = _interval(5, 90)
-Ambient = _interval(0, 2)
-Diffuse = _interval(0, 4)
+Fraction = Annotated[list[Annotated[float, Field(gt=0, le=0.95)]], _PAIR]  # of the object's image
+DistanceMm = Annotated[list[Annotated[float, Field(gt=10, le=10_000)]], _PAIR]
+Grey = Annotated[list[Annotated[float, Field(ge=0, le=255)]], _PAIR]
+ScratchLengthMm = Annotated[list[Annotated[float, Field(gt=0, le=500)]], _PAIR]
+ScratchWidthMm = Annotated[list[Annotated[float, Field(gt=0, le=20)]], _PAIR]
+ChipMm = Annotated[list[Annotated[float, Field(gt=0, le=100)]], _PAIR]
+StainDiameterMm = Annotated[list[Annotated[float, Field(gt=0, le=500)]], _PAIR]
+StainContrast = Annotated[list[Annotated[float, Field(gt=0, le=1)]], _PAIR]
+AzimuthDeg = Annotated[list[Annotated[float, Field(ge=-180, le=180)]], _PAIR]
+ElevationDeg = Annotated[list[Annotated[float, Field(ge=5, le=90)]], _PAIR]
+Ambient = Annotated[list[Annotated[float, Field(ge=0, le=2)]], _PAIR]
+Diffuse = Annotated[list[Annotated[float, Field(ge=0, le=4)]], _PAIR]
 
 
 def _checked_spans(spans: list[list[float]], name: str) -> list[list[float]]:
@@ -72,10 +68,8 @@ def _checked_spans(spans: list[list[float]], name: str) -> list[list[float]]:
 def draw_from(rng: np.random.Generator, spans: list[list[float]]) -> float:
     """A value uniform over the union of the intervals ``spans`` (a point interval: that value)."""
     lengths = np.array([hi - lo for lo, hi in spans], dtype=np.float64)
-    if lengths.sum() > 0:
-        k = int(rng.choice(len(spans), p=lengths / lengths.sum()))
-    else:
-        k = int(rng.integers(len(spans)))
+    total = lengths.sum()
+    k = int(rng.choice(len(spans), p=lengths / total)) if total > 0 else int(rng.integers(len(spans)))
     lo, hi = spans[k]
     return float(lo + (hi - lo) * rng.random())
 
@@ -92,7 +86,7 @@ class OccluderDraws(_Component):
     grey: list[Grey] = Field(min_length=1, max_length=MAX_SPANS)
 
     @model_validator(mode="after")
-    def _spans(self) -> "OccluderDraws":
+    def _spans(self) -> OccluderDraws:
         for name in ("fraction", "distance_mm", "grey"):
             _checked_spans(getattr(self, name), name)
         return self
@@ -108,7 +102,7 @@ class DefectDraws(_Component):
     stain_contrast: list[StainContrast] = Field(min_length=1, max_length=MAX_SPANS)
 
     @model_validator(mode="after")
-    def _spans(self) -> "DefectDraws":
+    def _spans(self) -> DefectDraws:
         for name in ("scratch_length_mm", "scratch_width_mm", "chip_mm", "stain_diameter_mm", "stain_contrast"):
             _checked_spans(getattr(self, name), name)
         return self
@@ -121,7 +115,7 @@ class LightDraws(_Component):
     diffuse: list[Diffuse] = Field(min_length=1, max_length=MAX_SPANS)
 
     @model_validator(mode="after")
-    def _spans(self) -> "LightDraws":
+    def _spans(self) -> LightDraws:
         for name in ("azimuth_deg", "elevation_deg", "ambient", "diffuse"):
             _checked_spans(getattr(self, name), name)
         return self
@@ -131,7 +125,7 @@ class StartDraws(_Component):
     outside_fraction: list[Fraction] = Field(min_length=1, max_length=MAX_SPANS)
 
     @model_validator(mode="after")
-    def _spans(self) -> "StartDraws":
+    def _spans(self) -> StartDraws:
         _checked_spans(self.outside_fraction, "outside_fraction")
         return self
 

@@ -115,7 +115,7 @@ class ReferenceView:
     mask: np.ndarray
 
     @staticmethod
-    def of(scene, rig: StereoRig) -> "ReferenceView":
+    def of(scene, rig: StereoRig) -> ReferenceView:
         camera = rig.camera
         nearest = min(float(np.min(scene.depth_mm(camera, rig.camera_in_rig(c)))) for c in ("left", "right"))
         return ReferenceView(nearest, scene.object_mask(camera, rig.camera_in_rig("left")))

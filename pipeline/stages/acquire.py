@@ -15,13 +15,14 @@ from __future__ import annotations
 
 from contextlib import closing
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
 
 from pipeline import paths
 from pipeline.camera import StereoRig
-from pipeline.config import Params
+from pipeline.config import DatasetConfig, Params
 from pipeline.geometry import displacement_to_pose, move_between, pose_to_displacement, random_displacements
 from pipeline.perturbations.augment import AugmentedScene, augmented_scene, draw_plan
 from pipeline.perturbations.scene import PerturbedScene, pushed_starts, scene_for, summary
@@ -36,13 +37,14 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
     if dataset in params.imports:
         return import_recording(params, dataset, out)
     ds = params.source(dataset)  # names both sections when the name is in neither
+    assert isinstance(ds, DatasetConfig)  # an import returned above
     out = out or paths.recording(dataset)
     # spawn(3)[:2] are the children spawn(2) gives: the third, for the reference repeats, leaves
     # the training and test poses and the robot's seed as they are without repeats
     pose_seq, robot_seq, repeat_seq = np.random.SeedSequence(ds.seed).spawn(3)
     rng = np.random.default_rng(pose_seq)
-    train = random_displacements(rng, ds.train, ds.translation_mm, ds.rotation_deg)
-    test = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
+    train: np.ndarray | list[np.ndarray] = random_displacements(rng, ds.train, ds.translation_mm, ds.rotation_deg)
+    test: np.ndarray | list[np.ndarray] = random_displacements(rng, ds.test, ds.translation_mm, ds.rotation_deg)
     params.perturbation_for("datasets", dataset)  # its scene can draw it
     sim = params.robot.backend == "sim"
     rig = StereoRig.from_config(params.camera)
@@ -55,18 +57,19 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         train, test = moved[: len(train)], moved[len(train) :]
     augmentation = params.augmentation_for(dataset)
     draws: list = []
-    if sim and not augmentation.empty:  # each train and test sample under a draw of its own
+    augmented: AugmentedScene | None = None  # the scene whose draw each sample selects
+    if scene is not None and not augmentation.empty:  # each train and test sample under a draw of its own
         plain = scene.base if isinstance(scene, PerturbedScene) else scene
         drawn = draw_plan(augmentation, ds.seed, len(train) + len(test), plain, rig, f"augmentations.{ds.augment}")
         points = ObjectPoints(plain, rig) if augmentation.start is not None else None
         moved = [
             d
-            if a.outside_fraction is None
+            if points is None or a.outside_fraction is None
             else pushed_out(points, d, a.push_direction_rad, a.outside_fraction, ds.rotation_center_mm)
             for d, a in zip([*train, *test], drawn.draws)
         ]
         train, test = moved[: len(train)], moved[len(train) :]
-        scene = augmented_scene(params.scene(ds.scene), scene, drawn)
+        scene = augmented = augmented_scene(params.scene(ds.scene), scene, drawn)
         draws = drawn.draws
     plan = (
         [("reference", np.zeros(6))]
@@ -78,7 +81,7 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
 
     robot_seed = int(robot_seq.generate_state(1)[0])
     center = ds.rotation_center_mm
-    metadata = {
+    metadata: dict[str, Any] = {
         "dataset": dataset,
         "scene": ds.scene,
         "params": {
@@ -104,8 +107,8 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         for index, (split, d) in enumerate(
             tqdm(plan, desc=f"acquire {dataset}", unit="pose", disable=not progress, mininterval=0.5)
         ):
-            if draws:
-                scene.select(draws[index - first_drawn] if index >= first_drawn else None)
+            if augmented is not None:
+                augmented.select(draws[index - first_drawn] if index >= first_drawn else None)
             target = displacement_to_pose(d, center)
             if split != "reference" and np.any(d):  # a repeat at the reference itself: standing still
                 reported = robot.pose()

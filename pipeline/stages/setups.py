@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.camera import StereoRig
-from pipeline.config import Params
+from pipeline.config import Params, TwoStageExperimentConfig
 from pipeline.controllers.loading import LoadedModel
 from pipeline.errors import ModelError, ParamsError
 from pipeline.perturbations.scene import scene_for
@@ -29,7 +29,10 @@ def experiment_setup(params: Params, experiment: str) -> Setup:
     exp = params.experiment(experiment)
     fine_model = getattr(exp, "fine_model", None)
     names = [exp.model] + ([fine_model] if fine_model else [])
-    configs = [exp.servo] + ([exp.fine_servo] if fine_model else [])
+    configs = [exp.servo]
+    if fine_model:
+        assert isinstance(exp, TwoStageExperimentConfig)  # only a two-stage experiment has a fine model
+        configs.append(exp.fine_servo)
     stages = ["coarse", "fine"] if fine_model else ["coarse"]
     models = [
         checked_positioner(params, m, exp.scene, stage=s, subtract_reference=c.subtract_reference_estimate)
@@ -44,7 +47,7 @@ def experiment_setup(params: Params, experiment: str) -> Setup:
     section = "two_stage_experiments" if fine_model else "experiments"
     perturbation = params.perturbation_for(section, experiment)
     for m, c, key in zip(models, configs, ("servo", "fine_servo")):
-        if c.stop_rule == "cost_change" and m.info.get("controller", "neural") == "neural":
+        if c.stop_rule == "cost_change" and m.info.controller == "neural":
             raise ParamsError(
                 f"{section}.{experiment}.{key}.stop_rule: cost_change needs a law with a cost of its "
                 f"own; {m.name} is a network (use mean_offset_change)"
@@ -65,7 +68,7 @@ def experiment_setup(params: Params, experiment: str) -> Setup:
         configs,
         scene,
         rig,
-        scene.keypoints_mm() if sim else None,
+        scene.keypoints_mm() if scene is not None else None,
         robot,
         params.arrival,
         perturbation,
@@ -99,7 +102,7 @@ def _with_scene_reference(m: LoadedModel, frames: list[dict[str, np.ndarray]], e
     take = getattr(m.controller, "with_reference", None)
     if take is None:
         raise ModelError(
-            f"experiments.{experiment}.reference: the {m.info['controller']} controller of {m.name} "
+            f"experiments.{experiment}.reference: the {m.info.controller} controller of {m.name} "
             f"cannot take its reference from the scene"
         )
     return replace(m, controller=take(frames), reference_images={c: frames[0][c] for c in m.reference_images})

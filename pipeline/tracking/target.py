@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -75,7 +75,7 @@ class StopAndGoTarget(Section):
     )
 
     @model_validator(mode="after")
-    def _ordered(self) -> "StopAndGoTarget":
+    def _ordered(self) -> StopAndGoTarget:
         for key in ("go_s", "stop_s"):
             low, high = getattr(self, key)
             if low > high:
@@ -89,7 +89,7 @@ TARGET_CLASSES: dict[str, type[Section]] = {
     "stop_and_go": StopAndGoTarget,
 }
 TARGET_KINDS = tuple(TARGET_CLASSES)
-TargetConfig = Annotated[Union[ConveyorTarget, SinusoidTarget, StopAndGoTarget], Field(discriminator="kind")]
+TargetConfig = Annotated[ConveyorTarget | SinusoidTarget | StopAndGoTarget, Field(discriminator="kind")]
 
 
 def target_class(kind: str) -> type[Section]:
@@ -263,7 +263,7 @@ def trajectory(
     phases: list[tuple[float, float]] = []
     covered = 0.0
     while covered <= duration_s:  # the drawn phases cover the trial, whatever the speed
-        cruise, stop = float(rng.uniform(*cfg.go_s)), float(rng.uniform(*cfg.stop_s))
+        cruise, stop = float(rng.uniform(cfg.go_s[0], cfg.go_s[1])), float(rng.uniform(cfg.stop_s[0], cfg.stop_s[1]))
         phases.append((cruise, stop))
         covered += cruise + stop
     return StopAndGoTrajectory(s, c, heading, cfg.accel_mm_s2, phases)

@@ -42,9 +42,10 @@ import struct
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -176,6 +177,10 @@ class _Row:
     times: dict[str, int] | None  # sequence timelines; None: static
     components: dict[Any, pa.Array]  # descriptor → the row's values
 
+    def time(self, timeline: str) -> int:
+        assert self.times is not None  # asked only of rows on timelines
+        return self.times[timeline]
+
 
 class StoreWriter:
     """One recording's logging calls, kept in memory and written as a normalised store.
@@ -197,7 +202,7 @@ class StoreWriter:
         self._chunks: list[tuple[int, Chunk]] = []  # (first rank, chunk) of the other calls
         self._count = 0
 
-    def copy(self) -> "StoreWriter":
+    def copy(self) -> StoreWriter:
         """A writer that has had the calls this one has had (so far): a trial's static rows are
         logged once and each trial starts from a copy. The rows themselves are shared, never changed."""
         other = StoreWriter()
@@ -232,7 +237,7 @@ class StoreWriter:
             frozenset((d, a.type) for d, a in components.items()),
         )
         rows = self._rows.setdefault(key, [])
-        if times is not None and rows and any(times[t] < rows[-1].times[t] for t in times):
+        if times is not None and rows and any(times[t] < rows[-1].time(t) for t in times):
             raise ValueError(
                 f"entity {entity_path}: a row at {times} logged after one at {rows[-1].times}: "
                 f"a StoreWriter takes each entity's rows in time order"
@@ -265,7 +270,7 @@ class StoreWriter:
         ]
         for (entity_path, timelines, _), rows in self._rows.items():
             descriptors = list(rows[0].components)
-            indexes = [rr.TimeColumn(t, sequence=[r.times[t] for r in rows]) for t in timelines or ()]
+            indexes = [rr.TimeColumn(t, sequence=[r.time(t) for r in rows]) for t in timelines or ()]
             columns = []
             for d in descriptors:
                 arrays = [r.components[d] for r in rows]

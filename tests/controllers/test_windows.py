@@ -30,7 +30,7 @@ QUIET = SensorModel(noise_std_grey=0.0, gain_std=0.0, offset_std_grey=0.0)
 
 
 def _cfg(**kw) -> WindowsModelConfig:
-    base = dict(controller="windows", dataset="x", highpass_px=3.0, interaction="mean", light_variants=0)
+    base = {"controller": "windows", "dataset": "x", "highpass_px": 3.0, "interaction": "mean", "light_variants": 0}
     return WindowsModelConfig(**{**base, **kw})
 
 
@@ -56,7 +56,7 @@ def test_irls_recovers_the_motion_under_a_third_of_outliers():
     bad = rng.choice(60, 20, replace=False)
     e[bad] += rng.normal(scale=3.0, size=(20, 2))  # windows that matched something else
     plain = np.linalg.lstsq(big_l.reshape(-1, 6), e.ravel(), rcond=None)[0]
-    robust, w, scale, residual = robust_screw(e, big_l, min_scale_px=0.01)
+    robust, w, scale, _residual = robust_screw(e, big_l, min_scale_px=0.01)
     assert np.abs(robust - delta).max() < 0.01 < np.abs(plain - delta).max()
     assert (w[bad] == 0).all() and (w[np.setdiff1d(np.arange(60), bad)] > 0).all()
     assert scale == pytest.approx(0.01 * 1.4826, rel=0.6)
