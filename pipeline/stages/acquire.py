@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 from pipeline import paths
 from pipeline.camera import StereoRig
-from pipeline.config import DatasetConfig, Params
+from pipeline.config import NO_AUGMENTATION, DatasetConfig, Params
 from pipeline.geometry import displacement_to_pose, move_between, pose_to_displacement, random_displacements
 from pipeline.perturbations.augment import AugmentedScene, augmented_scene, draw_plan
 from pipeline.perturbations.scene import PerturbedScene, pushed_starts, scene_for, summary
@@ -85,7 +85,8 @@ def acquire(params: Params, dataset: str, out: Path | None = None, progress: boo
         "dataset": dataset,
         "scene": ds.scene,
         "params": {
-            "dataset": ds.model_dump(mode="json"),
+            # (an unaugmented recording stays as it was before augmentations: the fixtures' bytes)
+            "dataset": ds.model_dump(mode="json", exclude={"augment"} if ds.augment == NO_AUGMENTATION else None),
             "scene": params.scene(ds.scene).model_dump(mode="json"),
             "camera": params.camera.model_dump(mode="json"),
             "sensor": params.sensor.model_dump(mode="json"),
