@@ -9,11 +9,13 @@ the same whatever the worker count.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import signal
 import sys
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -88,12 +90,55 @@ def start_server(preload: list[str]) -> None:
     multiprocessing.forkserver.ensure_running()
 
 
+class _Pool(ProcessPoolExecutor):
+    """A ProcessPoolExecutor that starts its workers with Ctrl-C and SIGTERM held back, and
+    whose ``with`` block, left by an exception (an error, Ctrl-C, SIGTERM), drops the tasks
+    not yet started (it waits for the running ones only).
+
+    A signal that unwound the stage while the pool started a worker (between the fork
+    server's fork and the pool's record of the pid) would leave a worker the pool does not
+    know of, half started (a traceback on stderr): it takes a stop sentinel meant for a
+    known worker, and the pool's shutdown would wait forever for that one.
+    """
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any:
+        # submit starts a worker while the pool has fewer than it may
+        with _signals_held():
+            return super().submit(fn, *args, **kwargs)
+
+    def __exit__(self, exc_type: Any, exc_val: Any, exc_tb: Any) -> Any:
+        self.shutdown(wait=True, cancel_futures=exc_type is not None)
+        return False
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM that arrive in the block are acted on at its end (on the main thread;
+    elsewhere Python runs no handler anyway)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    before = {sig: signal.signal(sig, lambda signum, _frame: held.append(signum)) for sig in _HELD}
+    try:
+        yield
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, signal.SIG_DFL if handler is None else handler)
+        for signum in held:
+            signal.raise_signal(signum)  # its own handler now runs (raises) here
+
+
+_HELD = (signal.SIGINT, signal.SIGTERM)
+
+
 def process_pool(
     workers: int, preload: list[str], initializer: Callable[..., None] | None = None, initargs: tuple[Any, ...] = ()
 ) -> ProcessPoolExecutor:
     """A pool of ``workers`` processes; ``preload``: the modules its fork server imports once
-    (unless :func:`start_server` started it already)."""
+    (unless :func:`start_server` started it already). Left by an exception, it drops the
+    tasks not yet started."""
     ctx = _context(preload)
-    return ProcessPoolExecutor(
+    return _Pool(
         max_workers=workers, mp_context=ctx, initializer=_start_worker, initargs=(os.getpid(), initializer, initargs)
     )
