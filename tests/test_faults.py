@@ -954,11 +954,8 @@ def tmp(tmp_path):
     shutil.rmtree(folder, ignore_errors=True)
 
 
-def _project(root: Path, trained: Path, table1_trials: int | None = None) -> None:
-    d = tiny_params_dict()
-    if table1_trials is not None:
-        d["experiments"]["table1"]["trials"] = table1_trials
-    write_params(d, root / "params.yaml")
+def _project(root: Path, trained: Path) -> None:
+    write_params(tiny_params_dict(), root / "params.yaml")
     for part in ("recordings", "data"):
         shutil.copytree(trained / part, root / part, dirs_exist_ok=True)
 
@@ -972,6 +969,17 @@ def _wait_for(predicate, proc: subprocess.Popen, timeout: float = 120) -> None:
     while not predicate():
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
         time.sleep(0.05)
+
+
+def _grandchildren(pid: int) -> list[int]:
+    """The processes whose parent's parent is ``pid`` (a stage's pool workers: its fork server's children)."""
+    parents = {}
+    for d in os.listdir("/proc"):
+        try:
+            parents[int(d)] = int(Path(f"/proc/{d}/stat").read_text().rsplit(")", 1)[1].split()[1])
+        except (ValueError, OSError):  # not a process, or gone meanwhile
+            continue
+    return [p for p, parent in parents.items() if parents.get(parent) == pid]
 
 
 @slow
@@ -990,16 +998,22 @@ def test_a_clean_train_leaves_nothing_in_the_temp_dir(tmp_path, tmp, trained_poi
 def test_a_killed_stage_leaves_nothing_after_the_next_run(tmp_path, tmp, trained_points4, stage, sig):
     root = tmp_path / "p"
     root.mkdir()
-    # enough trials that the signal lands mid-stage on a fast machine too (a signal once the
-    # interpreter is finalising finds Python's handlers gone: the process dies of it, silently)
-    _project(root, trained_points4, table1_trials=40 if stage[0] == "evaluate" else None)
+    _project(root, trained_points4)
     before = _outputs(root)
     proc = _start(root, tmp, *stage)
-    # the stage runs (it holds its lock), its fork server's pymp-* folder in the run's directory
+    # the stage is in its loop: it holds its lock, its fork server's pymp-* folder is in the
+    # run's directory and its pool's workers run
     lock = root / f".pipeline/locks/{stage[0]}@{stage[1]}.lock"
-    _wait_for(lambda: lock.exists() and any(tmp.glob("pipeline-*/pymp-*")), proc)
-    time.sleep(1.0)
-    proc.send_signal(sig)
+    _wait_for(lambda: lock.exists() and any(tmp.glob("pipeline-*/pymp-*")) and _grandchildren(proc.pid), proc)
+    # Held (SIGSTOP) while the signal is sent, it cannot finish first, however fast the machine
+    # (a signal once the interpreter is finalising finds Python's handlers gone: the process
+    # dies of it, silently); the signal lands as it resumes.
+    proc.send_signal(signal.SIGSTOP)
+    try:
+        assert lock.exists() and proc.poll() is None, "the stage ended before it was held"
+        proc.send_signal(sig)
+    finally:
+        proc.send_signal(signal.SIGCONT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode != 0
     if sig != signal.SIGKILL:
