@@ -47,3 +47,35 @@ def test_a_server_started_early_is_the_one_pools_use_with_its_preload():
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "True"
+
+
+# Ctrl-C as the pool starts a worker: after the fork server's fork, before the pool records
+# the pid (the moment a user's Ctrl-C can land in; here every time).
+INTERRUPTED_START = """
+import multiprocessing.context, signal
+from pipeline.parallel import process_pool
+
+start = multiprocessing.context.ForkServerProcess.start
+
+def start_then_ctrl_c(self):
+    start(self)
+    multiprocessing.context.ForkServerProcess.start = start  # once
+    signal.raise_signal(signal.SIGINT)
+
+multiprocessing.context.ForkServerProcess.start = start_then_ctrl_c
+try:
+    with process_pool(2, []) as pool:
+        list(pool.map(abs, range(-6, 0)))
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+
+
+def test_ctrl_c_while_a_pool_starts_a_worker_is_acted_on_once_it_has_started():
+    # before, the worker the pool did not know of failed with a traceback here; in a stage
+    # (test_faults' killed stages) it could take a known worker's stop sentinel instead, and
+    # the pool's shutdown waited forever
+    done = subprocess.run(
+        [sys.executable, "-c", INTERRUPTED_START], capture_output=True, text=True, cwd=ROOT, timeout=30
+    )
+    assert (done.returncode, done.stdout.strip(), done.stderr) == (0, "interrupted", "")
