@@ -806,24 +806,8 @@ class Params:
     def perturbation_for(self, section: str, name: str) -> PerturbationConfig:
         """The perturbation of ``<section>.<name>`` (a dataset or an experiment), checked against its scene."""
         entry = self.datasets[name] if section == "datasets" else self.all_experiments()[name]
-        where = f"{section}.{name}.perturbation"
         p = self.perturbation(entry.perturbation)
-        kind = self.scene(entry.scene).kind
-        problems: list[str] = []
-        if p.defects is not None:
-            missing = [d for d in p.defects.items if d not in defect_kinds(kind)]
-            if missing:
-                problems.append(
-                    f"{where}: perturbations.{entry.perturbation}.defects.items: the {kind} scene has no "
-                    f"{', '.join(missing)} (its defects: {', '.join(defect_kinds(kind)) or 'none'})"
-                )
-        if p.lighting is not None and not lit(kind):
-            problems.append(
-                f"{where}: perturbations.{entry.perturbation}.lighting: the {kind} scene has no relief "
-                f"to light (its dots shine by themselves)"
-            )
-        if problems:
-            raise ParamsError(_one_line([f"{self.path}: {q}" for q in problems]))
+        self._check_scene_takes(p, entry.scene, f"{section}.{name}.perturbation", f"perturbations.{entry.perturbation}")
         return p
 
     def augmentation(self, name: str) -> AugmentationConfig:
@@ -832,22 +816,27 @@ class Params:
     def augmentation_for(self, dataset: str) -> AugmentationConfig:
         """The augmentation of ``datasets.<dataset>``, checked against its scene."""
         d = self.datasets[dataset]
-        where = f"datasets.{dataset}.augment"
         a = self.augmentation(d.augment)
-        kind = self.scene(d.scene).kind
+        self._check_scene_takes(a, d.scene, f"datasets.{dataset}.augment", f"augmentations.{d.augment}")
+        return a
+
+    def _check_scene_takes(self, p: PerturbationConfig | AugmentationConfig, scene: str, where: str, key: str) -> None:
+        """Refuse defects the scene has not, or a light on a scene without relief (``key`` names ``p``)."""
+        kind = self.scene(scene).kind
         problems: list[str] = []
-        if a.defects is not None:
-            missing = [k for k in a.defects.items if k not in defect_kinds(kind)]
+        if p.defects is not None:
+            missing = [d for d in p.defects.items if d not in defect_kinds(kind)]
             if missing:
                 problems.append(
-                    f"{where}: augmentations.{d.augment}.defects.items: the {kind} scene has no "
+                    f"{where}: {key}.defects.items: the {kind} scene has no "
                     f"{', '.join(missing)} (its defects: {', '.join(defect_kinds(kind)) or 'none'})"
                 )
-        if a.lighting is not None and not lit(kind):
-            problems.append(f"{where}: augmentations.{d.augment}.lighting: the {kind} scene has no relief to light")
+        if p.lighting is not None and not lit(kind):
+            problems.append(
+                f"{where}: {key}.lighting: the {kind} scene has no relief to light (its dots shine by themselves)"
+            )
         if problems:
             raise ParamsError(_one_line([f"{self.path}: {q}" for q in problems]))
-        return a
 
     def bound(self, name: str) -> BoundConfig:
         return _lookup(self.bounds, name, "bounds")

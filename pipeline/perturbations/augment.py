@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field
 
 from pipeline.camera import StereoRig
 from pipeline.perturbations.defects import DefectKind, DefectsConfig
@@ -39,30 +39,29 @@ from pipeline.settings import MAX_SEED, Section
 MAX_SPANS = 16  # intervals a span list may give
 
 
+def _ordered(interval: list[float]) -> list[float]:
+    lo, hi = interval
+    if lo > hi:
+        raise ValueError(f"interval [{lo:g}, {hi:g}] has lo > hi")
+    return interval
+
+
 _PAIR = Field(min_length=2, max_length=2)  # one interval [lo, hi]
+_ORDERED = AfterValidator(_ordered)
 
 # the spans of each drawn value: within the bounds of the perturbation it is drawn for
-Fraction = Annotated[list[Annotated[float, Field(gt=0, le=0.95)]], _PAIR]  # of the object's image
-DistanceMm = Annotated[list[Annotated[float, Field(gt=10, le=10_000)]], _PAIR]
-Grey = Annotated[list[Annotated[float, Field(ge=0, le=255)]], _PAIR]
-ScratchLengthMm = Annotated[list[Annotated[float, Field(gt=0, le=500)]], _PAIR]
-ScratchWidthMm = Annotated[list[Annotated[float, Field(gt=0, le=20)]], _PAIR]
-ChipMm = Annotated[list[Annotated[float, Field(gt=0, le=100)]], _PAIR]
-StainDiameterMm = Annotated[list[Annotated[float, Field(gt=0, le=500)]], _PAIR]
-StainContrast = Annotated[list[Annotated[float, Field(gt=0, le=1)]], _PAIR]
-AzimuthDeg = Annotated[list[Annotated[float, Field(ge=-180, le=180)]], _PAIR]
-ElevationDeg = Annotated[list[Annotated[float, Field(ge=5, le=90)]], _PAIR]
-Ambient = Annotated[list[Annotated[float, Field(ge=0, le=2)]], _PAIR]
-Diffuse = Annotated[list[Annotated[float, Field(ge=0, le=4)]], _PAIR]
-
-
-def _checked_spans(spans: list[list[float]], name: str) -> list[list[float]]:
-    if not spans:
-        raise ValueError(f"{name}: give at least one interval [lo, hi]")
-    for lo, hi in spans:
-        if lo > hi:
-            raise ValueError(f"{name}: interval [{lo:g}, {hi:g}] has lo > hi")
-    return spans
+Fraction = Annotated[list[Annotated[float, Field(gt=0, le=0.95)]], _PAIR, _ORDERED]  # of the object's image
+DistanceMm = Annotated[list[Annotated[float, Field(gt=10, le=10_000)]], _PAIR, _ORDERED]
+Grey = Annotated[list[Annotated[float, Field(ge=0, le=255)]], _PAIR, _ORDERED]
+ScratchLengthMm = Annotated[list[Annotated[float, Field(gt=0, le=500)]], _PAIR, _ORDERED]
+ScratchWidthMm = Annotated[list[Annotated[float, Field(gt=0, le=20)]], _PAIR, _ORDERED]
+ChipMm = Annotated[list[Annotated[float, Field(gt=0, le=100)]], _PAIR, _ORDERED]
+StainDiameterMm = Annotated[list[Annotated[float, Field(gt=0, le=500)]], _PAIR, _ORDERED]
+StainContrast = Annotated[list[Annotated[float, Field(gt=0, le=1)]], _PAIR, _ORDERED]
+AzimuthDeg = Annotated[list[Annotated[float, Field(ge=-180, le=180)]], _PAIR, _ORDERED]
+ElevationDeg = Annotated[list[Annotated[float, Field(ge=5, le=90)]], _PAIR, _ORDERED]
+Ambient = Annotated[list[Annotated[float, Field(ge=0, le=2)]], _PAIR, _ORDERED]
+Diffuse = Annotated[list[Annotated[float, Field(ge=0, le=4)]], _PAIR, _ORDERED]
 
 
 def draw_from(rng: np.random.Generator, spans: list[list[float]]) -> float:
@@ -85,12 +84,6 @@ class OccluderDraws(_Component):
     distance_mm: list[DistanceMm] = Field(min_length=1, max_length=MAX_SPANS)  # from the reference pose
     grey: list[Grey] = Field(min_length=1, max_length=MAX_SPANS)
 
-    @model_validator(mode="after")
-    def _spans(self) -> OccluderDraws:
-        for name in ("fraction", "distance_mm", "grey"):
-            _checked_spans(getattr(self, name), name)
-        return self
-
 
 class DefectDraws(_Component):
     draws: int = Field(ge=1, le=64)  # flawed parts in the pool
@@ -101,12 +94,6 @@ class DefectDraws(_Component):
     stain_diameter_mm: list[StainDiameterMm] = Field(min_length=1, max_length=MAX_SPANS)
     stain_contrast: list[StainContrast] = Field(min_length=1, max_length=MAX_SPANS)
 
-    @model_validator(mode="after")
-    def _spans(self) -> DefectDraws:
-        for name in ("scratch_length_mm", "scratch_width_mm", "chip_mm", "stain_diameter_mm", "stain_contrast"):
-            _checked_spans(getattr(self, name), name)
-        return self
-
 
 class LightDraws(_Component):
     azimuth_deg: list[AzimuthDeg] = Field(min_length=1, max_length=MAX_SPANS)
@@ -114,20 +101,9 @@ class LightDraws(_Component):
     ambient: list[Ambient] = Field(min_length=1, max_length=MAX_SPANS)
     diffuse: list[Diffuse] = Field(min_length=1, max_length=MAX_SPANS)
 
-    @model_validator(mode="after")
-    def _spans(self) -> LightDraws:
-        for name in ("azimuth_deg", "elevation_deg", "ambient", "diffuse"):
-            _checked_spans(getattr(self, name), name)
-        return self
-
 
 class StartDraws(_Component):
     outside_fraction: list[Fraction] = Field(min_length=1, max_length=MAX_SPANS)
-
-    @model_validator(mode="after")
-    def _spans(self) -> StartDraws:
-        _checked_spans(self.outside_fraction, "outside_fraction")
-        return self
 
 
 class AugmentationConfig(Section):

@@ -95,3 +95,25 @@ def test_no_augmented_sample_is_drawn_under_what_an_entry_tests(dataset):
     # and the seeds the augmentation draws from are none of the tested components'
     seeds = {c.seed for p in tested for c in (p.occluder, p.defects, p.lighting, p.start) if c is not None}
     assert cfg.seed not in seeds
+
+
+def _span_fields() -> list[tuple[str, str]]:
+    """Every (component, field) of ``AugmentationConfig`` that holds a span list."""
+    cfg = PARAMS.augmentation("robust_valve").model_dump()
+    return [
+        (component, name)
+        for component, fields in cfg.items()
+        if isinstance(fields, dict)
+        for name, value in fields.items()
+        if isinstance(value, list) and value and isinstance(value[0], list)
+    ]
+
+
+@pytest.mark.parametrize(("component", "name"), _span_fields())
+def test_every_span_refuses_a_reversed_interval(component, name):
+    cfg = PARAMS.augmentation("robust_valve").model_dump()
+    lo, hi = cfg[component][name][0]
+    assert lo < hi
+    cfg[component][name] = [[hi, lo]]
+    with pytest.raises(ValueError, match=rf"{component}\.{name}\.0\n.*has lo > hi"):
+        AugmentationConfig.model_validate(cfg)

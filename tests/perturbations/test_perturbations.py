@@ -287,6 +287,17 @@ def test_perturbation_references_are_checked():
     d["perturbations"]["occluded"]["occluder"]["fraction"] = 1.5
     with pytest.raises(ParamsError, match=r"perturbations\.occluded\.occluder\.fraction"):
         parse_params(d)
+    # a dataset's augmentation is checked against its scene the same way
+    d = default_params_dict()
+    d["datasets"]["valve_robust"]["augment"] = "robust_cylinder_head"
+    with pytest.raises(
+        ParamsError, match=r"datasets\.valve_robust\.augment: .* the valve scene has no missing_bolt_hole"
+    ):
+        parse_params(d)
+    d = default_params_dict()
+    d["datasets"]["points4"]["augment"] = "robust_valve"
+    with pytest.raises(ParamsError, match=r"robust_valve\.lighting: the points4 scene has no relief to light"):
+        parse_params(d)
 
 
 def test_nothing_to_perturb_is_the_plain_scene():
