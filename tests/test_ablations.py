@@ -230,13 +230,16 @@ def test_over_at_ratio_compares_a_far_start_with_the_near_baseline():
 
 def test_converged_of_those_that_started_and_no_start():
     m = Measurement(evaluate=_eval(converged=0.6), train=None)
-    m.evaluate["ratios"]["1"].update(converged_fraction_of_started=0.75)
+    m.evaluate["ratios"]["1"].update(converged_fraction_of_started=0.75, arrived_fraction=0.55)
     m.evaluate["ratios"]["1"]["outcomes"]["no_start"] = 20
     got = {
         k: evaluate_condition(Condition(metric=k, of=["v"]), {"v": m}).pairs[0].value
-        for k in ("converged", "converged_started", "no_start")
+        for k in ("converged", "arrived", "converged_started", "no_start")
     }
-    assert got == {"converged": 0.6, "converged_started": 0.75, "no_start": 0.2}
+    assert got == {"converged": 0.6, "arrived": 0.55, "converged_started": 0.75, "no_start": 0.2}
+    # metrics from before ground truth was kept: not measured, not a guess
+    del m.evaluate["ratios"]["1"]["arrived_fraction"]
+    assert evaluate_condition(Condition(metric="arrived", of=["v"]), {"v": m}).pairs[0].value is None
 
 
 def test_ratio_rule_agrees_and_disagrees_from_the_figures():
@@ -546,8 +549,8 @@ def test_a_robustness_plot_takes_its_x_from_the_occluded_fraction(tmp_path):
     results = {"a": {BASELINE: base, "occ20": occ}}
     pts = _series_points(plan.definitions.plots["occ"], {"baseline": 0.0, "occ20": 0.2}, results["a"])
     assert pts == [
-        (0.0, {"final_t_mm": 1.0, "converged": (1.0, 1.0)}),
-        (0.21, {"final_t_mm": 2.0, "converged": (0.5, 0.8)}),
+        (0.0, {"final_t_mm": 1.0, "converged": (1.0, 1.0, None)}),
+        (0.21, {"final_t_mm": 2.0, "converged": (0.5, 0.8, None)}),
     ]
     (out,) = write_plots(plan, results, {"table3_valve": "valve"}, tmp_path)
     assert out.name == "ablations_occ.png"

@@ -42,6 +42,7 @@ Metric = Literal[
     "rotation_deg",  # the same over rx, ry, rz (table 1's 3D R error)
     "image_px",  # final image error (table 1's 2D error)
     "converged",  # fraction of trials converged, of all
+    "arrived",  # fraction of trials whose final pose is within the arrival tolerance (ground truth)
     "converged_started",  # fraction converged of the trials that could start (no_start left out)
     "no_start",  # fraction of trials that could not start (no view, no measurement at the start pose)
     "final_t_mm",  # RMS over the converged trials of the final translation's length (mm): offset and spread

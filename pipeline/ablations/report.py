@@ -24,6 +24,7 @@ LABELS = {
     "rotation_deg": "R error",
     "image_px": "2D error",
     "converged": "converged",
+    "arrived": "arrived",
     "converged_started": "converged of those that started",
     "no_start": "could not start",
     "final_t_mm": "final T RMS",
@@ -32,7 +33,7 @@ LABELS = {
     "test_rms": "test RMS",
 }
 UNITS = {"translation_mm": " mm", "rotation_deg": "°", "image_px": " px", "final_t_mm": " mm", "final_r_deg": "°"}
-FRACTIONS = ("converged", "converged_started", "no_start")
+FRACTIONS = ("converged", "arrived", "converged_started", "no_start")
 
 AXES_WORDS = {"mean": " (mean over axes)", "min": " (best axis)", "max": " (worst axis)", "median": " (median axis)"}
 
@@ -105,20 +106,21 @@ def _variant_row(name: str, overrides: str, m: Measurement | None, base: Measure
     at = _display_ratio(m)
     label = f"`{name}`" + (f" (start range ×{at})" if at not in (None, "1") else "")
     if at is None:
-        return f"| {label} | {overrides} | " + " | ".join(["not measured"] + ["–"] * 11) + " |"
+        return f"| {label} | {overrides} | " + " | ".join(["not measured"] + ["–"] * 12) + " |"
     stds = axes_figure("axis_std", m, at)
     base_stds = axes_figure("axis_std", base, at) if _display_ratio(base) == at else None
     cells = [_num(stds[a]) if stds else "–" for a in AXES[:3]] + [_num(stds[a], 3) if stds else "–" for a in AXES[3:]]
     rel = "–"
     if isinstance(stds, dict) and isinstance(base_stds, dict) and name != BASELINE:
         rel = f"{sum(stds[a] / base_stds[a] if base_stds[a] else 1.0 for a in AXES) / 6:.2f}"
-    conv = scalar_figure("converged", m, at)
+    conv, arrived = scalar_figure("converged", m, at), scalar_figure("arrived", m, at)
     cells += [
         rel,
         _num(scalar_figure("translation_mm", m, at)),
         _num(scalar_figure("rotation_deg", m, at), 3),
         _num(scalar_figure("test_rms", m, at), 4),
         "–" if conv is None else f"{conv:.0%}",
+        "–" if arrived is None else f"{arrived:.0%}",
         _num(scalar_figure("moves", m, at), 1),
     ]
     return f"| {label} | {overrides} | " + " | ".join(cells) + " |"
@@ -193,8 +195,8 @@ def _details(a_name: str, ab: Ablation, plan: Plan, res: dict[str, Measurement |
     out += [
         "",
         "| variant | overrides | std Tx (mm) | Ty | Tz | std Rx (deg) | Ry | Rz | std / baseline | "
-        "T error (mm) | R error (deg) | test RMS | converged | moves |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "T error (mm) | R error (deg) | test RMS | converged | arrived | moves |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     base = res.get(BASELINE)
     out.append(_variant_row(BASELINE, "(params.yaml)", base, base))
@@ -213,12 +215,12 @@ PANEL_TITLES = {
     "test_rms": "network test RMS (standardised)",
     "final_t_mm": "final translation error, RMS (mm)",
     "final_r_deg": "final rotation error, RMS (deg)",
-    "converged": "converged: all trials (solid), those started (dashed)",
+    "converged": "converged: all (solid), of started (dashed);\narrived (dotted, ground truth)",
 }
 
 
-def panel_value(panel: str, m: Measurement | None) -> float | tuple[float | None, float | None] | None:
-    """One panel's figure of a variant (``converged``: of all and of those that started)."""
+def panel_value(panel: str, m: Measurement | None) -> float | tuple[float | None, ...] | None:
+    """One panel's figure of a variant (``converged``: of all, of those that started, and arrived)."""
     if panel in ("axis_std_t", "axis_std_r"):
         stds = axes_figure("axis_std", m)
         if not isinstance(stds, dict):
@@ -226,7 +228,7 @@ def panel_value(panel: str, m: Measurement | None) -> float | tuple[float | None
         axes = AXES[:3] if panel == "axis_std_t" else AXES[3:]
         return sum(stds[a] for a in axes) / 3
     if panel == "converged":
-        return scalar_figure("converged", m), scalar_figure("converged_started", m)
+        return scalar_figure("converged", m), scalar_figure("converged_started", m), scalar_figure("arrived", m)
     return scalar_figure(panel, m)
 
 
@@ -280,7 +282,7 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
             unplotted[panel].update(x for x, v in pts if v[panel] is None)
         for ax, panel in zip(axes, plot.panels):
             if panel == "converged":
-                for j, style in ((0, "-"), (1, "--")):
+                for j, style in ((0, "-"), (1, "--"), (2, ":")):
                     p = [(x, v[panel][j]) for x, v in pts if v[panel] is not None and v[panel][j] is not None]
                     if p:
                         ax.plot(

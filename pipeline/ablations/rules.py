@@ -91,6 +91,8 @@ def figure(metric: str, m: Measurement | None, at_ratio: str = "1", paper: Paper
         return _num(r["image_error_px"]["mean"])
     if metric == "converged":
         return _num(r["converged_fraction"])
+    if metric == "arrived":  # ground truth beside the outcome label
+        return _num(r.get("arrived_fraction"))
     if metric == "converged_started":
         return _num(r.get("converged_fraction_of_started", r["converged_fraction"]))
     if metric == "no_start":
