@@ -135,3 +135,37 @@ def test_end_group_kills_what_ignores_sigterm_after_the_grace_and_leaves_the_lea
     assert _running_members(leader.pid) == []
     assert os.waitid(os.P_PID, leader.pid, os.WEXITED | os.WNOWAIT | os.WNOHANG) is not None  # not reaped
     assert leader.wait() == 0
+
+
+def test_a_process_is_its_pid_and_start_time():
+    me = os.getpid()
+    start = guard.started_at(me)
+    assert start is not None and guard.alive(me, start) and guard.alive(me)
+    assert not guard.alive(me, start + 1)  # another process that got this pid later
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    assert guard.started_at(gone.pid) is None and not guard.alive(gone.pid)
+    zombie = subprocess.Popen(["true"])
+    os.waitid(os.P_PID, zombie.pid, os.WEXITED | os.WNOWAIT)  # exited, not reaped
+    assert not guard.alive(zombie.pid)
+    zombie.wait()
+
+
+def test_a_sweep_clone_is_removed_once_its_worker_is_gone_even_if_its_pid_is_reused(tmp_path):
+    import socket
+
+    from pipeline.ablations import task
+
+    me, start, host = os.getpid(), guard.started_at(os.getpid()), socket.gethostname()
+    owners = {
+        "mine": f"{host} {me} {start}",
+        "reused": f"{host} {me} {start - 1}",  # this pid, but the worker that made the clone started earlier
+        "legacy": f"{host} {me}",  # no start time recorded: the pid alone
+        "elsewhere": f"{host}-other {me} 1",  # another host's: not this host's to judge
+    }
+    for name, owner in owners.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / f"{name}{task.OWNER}").write_text(owner)
+    task._remove_orphans(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_dir()) == ["elsewhere", "legacy", "mine"]
+    assert not (tmp_path / f"reused{task.OWNER}").exists()

@@ -21,28 +21,37 @@ import threading
 import time
 
 
-def _alive(pid: int) -> bool:
+def started_at(pid: int) -> int | None:
+    """When process ``pid`` started (clock ticks after boot, /proc's field 22); None when it is
+    gone, a zombie, or there is no /proc. With its pid it names one process: pids are reused."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except (OSError, ValueError):
+        return None
+    return None if fields[0] in ("Z", "X") else int(fields[19])
+
+
+def alive(pid: int, start: int | None = None) -> bool:
+    """Whether process ``pid`` lives (not a zombie) and, given ``start`` (:func:`started_at`), is
+    still the process that started then, not a later one that got its pid."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
-        return True
-    return os.getppid() == pid or _not_zombie(pid)
-
-
-def _not_zombie(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
-    except OSError:
-        return True
+        pass
+    if not os.path.isdir("/proc"):
+        return True  # no way to tell a zombie or a reused pid: alive, which at worst keeps a clone
+    now = started_at(pid)
+    return now is not None and (start is None or now == start)
 
 
 def main(argv: list[str]) -> int:
     worker = int(argv[0])
     clean = argv[argv.index("--clean") + 1] if "--clean" in argv[: argv.index("--")] else None
     command = argv[argv.index("--") + 1 :]
+    worker_start = started_at(worker)  # the worker is this guard's parent, alive now
     orphaned = threading.Event()
     child = subprocess.Popen(command, start_new_session=True)
     # The group's number is COMMAND's pid, and it stays the group's only while COMMAND is not
@@ -79,7 +88,7 @@ def main(argv: list[str]) -> int:
 
     def watch() -> None:
         while not _exited(child.pid):
-            if not _alive(worker):
+            if not alive(worker, worker_start):
                 orphaned.set()
                 end()
                 return
@@ -91,7 +100,7 @@ def main(argv: list[str]) -> int:
     with signalling:
         reaping.set()
     code = child.wait()
-    if orphaned.is_set() and clean and not _alive(worker):
+    if orphaned.is_set() and clean and not alive(worker, worker_start):
         import shutil
 
         shutil.rmtree(clean, ignore_errors=True)

@@ -33,6 +33,8 @@ from typing import Any
 
 import yaml
 
+from pipeline.ablations import guard
+
 LOG_LINES = 25
 REMOTE_NAME = "sweeps"
 
@@ -83,8 +85,7 @@ def _env(clone: Path) -> dict[str, str]:
 def _guarded(args: list[str], clone: Path | None) -> list[str]:
     """``args`` run under :mod:`pipeline.ablations.guard`: ended, with its children, if this worker
     dies (and then ``clone`` removed)."""
-    from pipeline.ablations import guard  # run as a file: the clone's PYTHONPATH need not reach this one
-
+    # guard runs as a file: the clone's PYTHONPATH need not reach this one
     return [sys.executable, guard.__file__, str(os.getpid()), *(["--clean", str(clone)] if clone else []), "--", *args]
 
 
@@ -107,7 +108,7 @@ def tail(log: list[str], lines: int = LOG_LINES) -> str:
     return "\n".join(kept[-lines:])
 
 
-OWNER = ".sweep-owner"  # beside each clone <dir>: <dir>.sweep-owner, "<host> <pid>" of the worker that made it
+OWNER = ".sweep-owner"  # beside each clone <dir>: <dir>.sweep-owner, "<host> <pid> <start>" of the worker that made it
 
 
 def _remove_orphans(root: Path) -> None:
@@ -118,18 +119,13 @@ def _remove_orphans(root: Path) -> None:
     for owner in root.glob(f"*{OWNER}"):
         d = owner.with_name(owner.name.removesuffix(OWNER))
         try:
-            host, pid = owner.read_text().split()
+            host, pid, *start = owner.read_text().split()
+            worker, started = int(pid), (int(start[0]) if start else None)
         except (OSError, ValueError):
             continue
         if host != socket.gethostname():
             continue
-        try:
-            os.kill(int(pid), 0)
-            alive = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-        except ProcessLookupError:
-            alive = False
-        except OSError:
-            alive = True
+        alive = guard.alive(worker, started)
         if not alive:
             _remove(d)
 
@@ -146,7 +142,9 @@ def _clone(spec: TaskSpec, base_lock: str | None, log: list[str]) -> Path:
     root.mkdir(parents=True, exist_ok=True)
     _remove_orphans(root)
     clone = Path(tempfile.mkdtemp(prefix=f"{spec.key[:60]}-", dir=root))
-    (clone.parent / f"{clone.name}{OWNER}").write_text(f"{socket.gethostname()} {os.getpid()}")
+    me, started = os.getpid(), guard.started_at(os.getpid())
+    owner = f"{socket.gethostname()} {me}" + ("" if started is None else f" {started}")
+    (clone.parent / f"{clone.name}{OWNER}").write_text(owner)
     try:
         _checkout(spec, base_lock, clone, root, log)
     except BaseException:
