@@ -2359,6 +2359,56 @@ ablations:
     why: >-
       The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
 
+  seeds_table3_valve_robust:
+    section: "issue 29"
+    claim: >-
+      A robust positioner's figure describes the method, not one trained network: retrained from
+      other seeds (the coarse networks' initial weights; the acquisition, its augmentation draws,
+      the windows law built from it, and the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_valve_robust
+    variants:
+      train_seeds: [models.valve_moments_robust.seed=145]
+      data_seeds: [datasets.valve_robust.seed=141, augmentations.robust_valve.seed=143, two_stage_experiments.table3_valve_robust.seed=110]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: arrived, of: [baseline, train_seeds, data_seeds]}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds], axes: max}
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every coarse network of the ensemble from other initial weights and batches;
+      data_seeds: another acquisition and other augmentation draws (so other windows and other
+      light variants for the fine stage) and other trial starts, with seeds no tested
+      perturbation uses. Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
+
+  seeds_table3_cylinder_head_robust:
+    section: "issue 29"
+    claim: >-
+      A robust positioner's figure describes the method, not one trained network: retrained from
+      other seeds (the coarse networks' initial weights; the acquisition, its augmentation draws,
+      the windows law built from it, and the trials), no axis's final RMS moves by more than 1.5 ×.
+    experiment: table3_cylinder_head_robust
+    variants:
+      train_seeds: [models.cylinder_head_moments_robust.seed=148]
+      data_seeds: [datasets.cylinder_head_robust.seed=142, augmentations.robust_cylinder_head.seed=144, two_stage_experiments.table3_cylinder_head_robust.seed=111]
+    agree_if:
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: max, at_most: 1.5}
+      - {metric: axis_rms, of: [train_seeds, data_seeds], over: baseline, axes: min, at_least: 0.667}
+      - {metric: converged, of: [train_seeds, data_seeds], at_least: 0.95}
+    also_show:
+      - {metric: arrived, of: [baseline, train_seeds, data_seeds]}
+      - {metric: paper_rms, of: [baseline, train_seeds, data_seeds], axes: max}
+      - {metric: final_t_mm, of: [baseline, train_seeds, data_seeds]}
+      - {metric: final_r_deg, of: [baseline, train_seeds, data_seeds]}
+    why: >-
+      train_seeds: every coarse network of the ensemble from other initial weights and batches;
+      data_seeds: another acquisition and other augmentation draws (so other windows and other
+      light variants for the fine stage) and other trial starts, with seeds no tested
+      perturbation uses. Each axis's RMS (offset and spread) within 1.5 × of the default seeds', either way.
+
 plots:
   training_set:
     title: Final error against training-set size (one 10 000-pose acquisition per scene)
