@@ -808,6 +808,7 @@ servo:                       # every experiment's servo defaults; an experiment'
   min_agreement: null        # ... and where this share of a windows law's windows agree, else "changed" (null: no check)
   min_global_match: null     # ... and where this share of those found again over the whole image, else "aliased" (null: no check)
   global_match_px: 2.0       # ... within this of where the law's local search found them (either axis)
+  max_drift_t: null          # ... and where the law's estimates since the rule fired do not keep pointing one way, else "unsettled" (null: no check)
   max_step_mm: 400.0         # safety limits of one commanded step
   max_step_deg: 45.0
 
@@ -1210,8 +1211,10 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       max_moves: 30
       run_to_max_moves: true
       settle_gain: 1.0
+      settle_schedule: harmonic  # the final pose the running average of the windows' estimates (docs/robustness.md)
       min_agreement: 0.4
       min_global_match: 0.85   # a false fixed point a period of the part away: 35–73 % found again there (docs/robustness.md)
+      max_drift_t: 5.0       # still moving when it ended: a weak direction read several times too small (docs/robustness.md)
   table4_robust:
     model: cylinder_head_moments_robust
     fine_model: cylinder_head_windows
@@ -1232,8 +1235,10 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       max_moves: 30
       run_to_max_moves: true
       settle_gain: 1.0
+      settle_schedule: harmonic  # the final pose the running average of the windows' estimates (docs/robustness.md)
       min_agreement: 0.4
       min_global_match: 0.85   # a false fixed point a period of the part away: 35–73 % found again there (docs/robustness.md)
+      max_drift_t: 5.0       # still moving when it ended: a weak direction read several times too small (docs/robustness.md)
 
 convergence_domains:         # the domain stage → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
   points4:                   # the network, point IBVS, PnP PBVS and the network then PBVS, from the same starts

@@ -41,7 +41,7 @@ import polars as pl
 from scipy.spatial.transform import Rotation
 
 from pipeline.geometry import AXES
-from pipeline.servo.outcome import NO_START, OUTCOMES
+from pipeline.servo.outcome import NO_START, OUTCOMES, SETTLED_OUTCOMES
 
 
 def _mean_std(x: np.ndarray) -> dict[str, Any]:
@@ -156,9 +156,6 @@ def summary(stats: dict[str, Any]) -> dict[str, Any]:
     if "arrived_fraction" in stats:
         out["arrived"] = stats["arrived_fraction"]
     return out
-
-
-SETTLED_OUTCOMES = ("converged", "extrapolated", "uncertain", "stalled", "changed", "aliased")
 
 
 def stopped_at(trials: pl.DataFrame, budget: int | None, at_convergence: bool = False) -> pl.DataFrame | None:

@@ -508,6 +508,7 @@ def test_diverging_trials_are_recorded_and_the_experiment_goes_on(project_with_m
         "stalled": 0,
         "changed": 0,
         "aliased": 0,
+        "unsettled": 0,
         "max_moves": 0,
         "diverged": 0,
         "no_start": 0,

@@ -39,6 +39,7 @@ def test_no_start_is_counted_apart_and_both_fractions_are_given():
         "stalled": 0,
         "changed": 0,
         "aliased": 0,
+        "unsettled": 0,
         "max_moves": 0,
         "diverged": 1,
         "no_start": 2,

@@ -46,8 +46,8 @@ class Step:
     spread: np.ndarray | None = None  # the positioner's own uncertainty per axis, if it has one
     image_error_name: str = "image_error_px"  # the trials table's column for image_error
     cost: float | None = None  # the law's own cost (Measurement.cost), if it has one
-    # the outcome the settled checks give at this image (converged, extrapolated, uncertain,
-    # stalled, changed, aliased), whether or not the rule fired: what the trial would end as, were it stopped here
+    # the outcome the settled checks give at this image (converged, extrapolated, uncertain, stalled,
+    # changed, aliased, unsettled), whether or not the rule fired: what the trial would end as, were it stopped here
     verdict: str | None = None
 
 
@@ -163,7 +163,7 @@ def run_trial(
         handed = ready(frame) if ready is not None and frame is not None else None
         change = rule.change(meas.mean_offset)
         settled = rule.update(meas.mean_offset, meas.cost)
-        checks = _checks(positioner, meas, command, cfg)
+        checks = _checks(positioner, meas, command, cfg, _since_settled(result, move, settled, command))
         step = Step(
             move,
             positioner.stage,
@@ -241,21 +241,42 @@ class Checks:
     residual_q99: float | None
     agreement: float | None = None
     global_match: float | None = None
+    drift: tuple[float, int] | None = None  # the estimates' t statistic since the rule fired, and its axis
 
     def outcome(self, cfg: ServoConfig, settled: str) -> tuple[str, str]:
         return outcome.settled_outcome(
-            cfg, self.input_distance_q99, settled, self.spread_q99, self.residual_q99, self.agreement, self.global_match
+            cfg,
+            self.input_distance_q99,
+            settled,
+            self.spread_q99,
+            self.residual_q99,
+            self.agreement,
+            self.global_match,
+            self.drift,
         )
 
 
-def _checks(positioner: Controller, meas: Measurement, command: Command, cfg: ServoConfig) -> Checks:
+def _checks(
+    positioner: Controller, meas: Measurement, command: Command, cfg: ServoConfig, since_settled: list[np.ndarray]
+) -> Checks:
     return Checks(
         positioner.input_distance_q99(meas),
         positioner.spread_q99(command),
         positioner.residual_q99(meas),
         _agreement(positioner, meas),
         _global_match(positioner, meas, cfg),
+        outcome.drift_t(since_settled) if cfg.max_drift_t is not None else None,
     )
+
+
+def _since_settled(result: TrialResult, move: int, settled: str | None, command: Command) -> list[np.ndarray]:
+    """The stage's estimates at the images since its rule first fired, this one's included
+    (none before it fires)."""
+    first = result.settled_move if result.settled_move is not None else (move if settled else None)
+    if first is None:
+        return []
+    earlier = [s.estimate for s in result.steps if s.move >= first and s.estimate is not None]
+    return [*earlier, command.vector]
 
 
 def _global_match(positioner: Controller, meas: Measurement, cfg: ServoConfig) -> float | None:
@@ -355,7 +376,8 @@ def run_stages(
 
     ``hand_over="converged"``: a stage hands over when it converged or reached its move limit;
     one that ended in any other outcome ends the trial. ``"settled"``: it also hands over where
-    its rule fired but its checks failed (extrapolated, uncertain, stalled, changed, aliased): the next law
+    its rule fired but its checks failed (extrapolated, uncertain, stalled, changed, aliased,
+    unsettled): the next law
     starts from there and its own checks judge the end. A stage that diverged or could not
     start ends the trial either way. Each step carries its stage; the result's status and
     settled move are the last stage's, and ``switch_move`` is the move at which it took over.
@@ -385,7 +407,7 @@ def run_stages(
             return result
         ending: tuple[str, ...] = (outcome.DIVERGED, outcome.NO_START)
         if hand_over == "converged":
-            ending += (outcome.EXTRAPOLATED, outcome.UNCERTAIN, outcome.STALLED, outcome.CHANGED, outcome.ALIASED)
+            ending += tuple(o for o in outcome.SETTLED_OUTCOMES if o != outcome.CONVERGED)
         if part.status in ending:
             result.status, result.reason = part.status, f"{positioner.stage} stage: {part.reason}"
             result.switch_move = part.movements

@@ -15,6 +15,9 @@
 - ``aliased``: the rule fired and enough features agree, but too few of those that agree have
   their best match over the whole image where the law found them: the law locked onto a repeat
   of the part's pattern (a period away), not the reference;
+- ``unsettled``: the rule fired and the trial ran on, but the law's estimates since then keep
+  pointing one way (their mean many standard errors from zero on some axis): the pose was
+  still moving, toward the reference or away from it, when the trial ended;
 - ``max_moves``: the rule never fired;
 - ``diverged``: the object was lost, the estimate was not finite, a step exceeded the safety
   limits, the image error grew past ``divergence_factor`` × its initial value, or the robot
@@ -27,6 +30,9 @@
 from __future__ import annotations
 
 import math
+
+import numpy as np
+from scipy import stats
 
 from pipeline.servo.settings import ServoConfig
 
@@ -41,7 +47,13 @@ CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, MAX_MOVES, DIVERGED = (
 NO_START = "no_start"
 CHANGED = "changed"
 ALIASED = "aliased"
-OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, CHANGED, ALIASED, MAX_MOVES, DIVERGED, NO_START)
+UNSETTLED = "unsettled"
+OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, CHANGED, ALIASED, UNSETTLED, MAX_MOVES, DIVERGED, NO_START)
+# The outcomes of a trial whose rule fired: converged, or a check that failed there.
+SETTLED_OUTCOMES = (CONVERGED, EXTRAPOLATED, UNCERTAIN, STALLED, CHANGED, ALIASED, UNSETTLED)
+# The estimates since the rule fired that the drift check needs: fewer say nothing.
+MIN_DRIFT_ESTIMATES = 5
+AXES = ("tx", "ty", "tz", "rx", "ry", "rz")
 
 
 def growth_reason(
@@ -64,6 +76,7 @@ def settled_outcome(
     residual_q99: float | None = None,
     agreement: float | None = None,
     global_match: float | None = None,
+    drift: tuple[float, int] | None = None,
 ) -> tuple[str, str]:
     """A settled trial's outcome: converged, unless the network's input is off its training data
     or its networks disagree.
@@ -74,7 +87,8 @@ def settled_outcome(
     ``residual_q99`` an analytic law's image residual over its 99th percentile at the
     reference; ``agreement`` the share of its reference features still seen alike and agreeing;
     ``global_match`` the share of those whose best match over the whole image is where they
-    were found.
+    were found; ``drift`` the largest one-sample t statistic of the law's estimates since
+    the rule fired, and its axis (0–5, :func:`drift_t`).
     """
     limit = cfg.max_input_distance_q99
     if limit is not None and input_distance_q99 is not None and input_distance_q99 > limit:
@@ -108,7 +122,30 @@ def settled_outcome(
             f"when searched over the whole image (at least {limit:.0%}): the law locked onto a "
             f"repeat of the part's pattern; {settled}"
         )
+    limit = cfg.max_drift_t
+    if limit is not None and drift is not None and drift[0] > limit:
+        return UNSETTLED, (
+            f"settled, but the law's estimates since then keep pointing one way: their mean on "
+            f"{AXES[drift[1]]} is {drift[0]:.1f} standard errors from zero (at most {limit:g}); "
+            f"the pose was still moving; {settled}"
+        )
     return CONVERGED, settled
+
+
+def drift_t(estimates) -> tuple[float, int] | None:
+    """The largest |t| of a one-sample t test that the estimates' mean is zero, axis by axis,
+    and its axis, over ``estimates`` (K, 6), the law's estimates at the images since its rule
+    fired; None for fewer than :data:`MIN_DRIFT_ESTIMATES`. An axis whose estimates do not vary
+    counts as 0 if they are all zero, else as an infinite t."""
+    e = np.asarray(estimates, dtype=np.float64)
+    if len(e) < MIN_DRIFT_ESTIMATES:
+        return None
+    varies = np.ptp(e, axis=0) > 0
+    t = np.where(np.all(e == 0, axis=0), 0.0, np.inf)  # the axes whose estimates do not vary
+    if varies.any():
+        t[varies] = np.abs(stats.ttest_1samp(e[:, varies], 0.0, axis=0).statistic)
+    axis = int(np.argmax(t))
+    return float(t[axis]), axis
 
 
 def finite(values) -> bool:

@@ -68,5 +68,12 @@ class ServoConfig(Section):
     # a repeat of the part's pattern, not the reference. null: no check.
     min_global_match: float | None = Field(None, gt=0, le=1)
     global_match_px: float = Field(2.0, gt=0, le=64)
+    # A settled trial that runs on (run_to_max_moves) is "unsettled", not converged, when the
+    # law's estimates since its rule fired keep pointing one way: on some axis their mean is
+    # more than this many standard errors from zero (a one-sample t statistic over at least
+    # MIN_DRIFT_ESTIMATES of them). The pose was still moving when the trial ended, as where a
+    # law reads a weakly seen direction's error several times too small and its gain decays
+    # (settle_schedule harmonic) before it gets there. null: no check.
+    max_drift_t: float | None = Field(None, gt=0, le=1e6)
     max_step_mm: float = Field(400.0, gt=0, le=10_000)  # a commanded step beyond these is refused
     max_step_deg: float = Field(45.0, gt=0, le=180)

@@ -302,3 +302,44 @@ def test_hand_over_settled_lets_the_fine_stage_take_over_where_the_coarse_one_ex
     assert ends["converged"].status == "extrapolated" and {s.stage for s in ends["converged"].steps} == {"coarse"}
     assert ends["settled"].status == "converged" and ends["settled"].steps[-1].stage == "fine"
     assert "coarse stage settled extrapolated" in ends["settled"].reason
+
+
+class _UnderReads:
+    """A positioner that reads its error ``share`` of its size: a weakly seen direction."""
+
+    def __init__(self, inner, share: float) -> None:
+        self.inner, self.share = inner, share
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def command(self, measurement):
+        from dataclasses import replace
+
+        c = self.inner.command(measurement)
+        return replace(c, vector=self.share * np.asarray(c.vector))
+
+
+def test_a_trial_whose_estimates_keep_pointing_one_way_after_it_settled_is_unsettled(positioner):
+    """The rule fires early (a coarse threshold), the harmonic schedule then shrinks the gain, and
+    a law that reads a fifth of its error is still far off at the move limit: its estimates since
+    the rule fired all point one way, so the trial is unsettled, not converged."""
+    params, pos = positioner
+    cfg = {
+        "stop_threshold": 5.0,
+        "run_to_max_moves": True,
+        "max_moves": 20,
+        "settle_schedule": "harmonic",
+        "max_input_distance_q99": None,
+        "max_spread_q99": None,
+    }
+    ends = {}
+    for limit in (None, 5.0):
+        robot = build_robot(
+            RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
+        )
+        place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
+        ends[limit] = run_trial(robot, _UnderReads(pos, 0.2), ServoConfig(max_drift_t=limit, **cfg), 750.0)
+    assert ends[None].status == "converged" and np.abs(ends[None].final_error[:3]).max() > 3.0  # a false claim
+    assert ends[5.0].status == "unsettled", ends[5.0].reason
+    assert "standard errors from zero" in ends[5.0].reason and ends[5.0].steps[-1].verdict == "unsettled"

@@ -53,3 +53,26 @@ def test_a_settled_trial_whose_agreeing_features_match_elsewhere_over_the_image_
     # too few agree: changed comes first
     assert outcome.settled_outcome(cfg, None, "r", agreement=0.2, global_match=0.1)[0] == outcome.CHANGED
     assert outcome.settled_outcome(ServoConfig(), None, "r", agreement=0.6, global_match=0.0)[0] == outcome.CONVERGED
+
+
+def test_estimates_that_keep_pointing_one_way_since_the_rule_fired_leave_a_trial_unsettled():
+    rng = np.random.default_rng(3)
+    noise = rng.normal(0.0, 0.1, (25, 6))
+    drifting = noise.copy()
+    drifting[:, 4] += 0.15  # a steady 0.15 on ry under noise of 0.1: t ≈ 0.15 / (0.1 / √25) = 7.5
+    t, axis = outcome.drift_t(drifting)
+    assert axis == 4 and t > 5
+    cfg = ServoConfig(max_drift_t=4.0)
+    status, reason = outcome.settled_outcome(cfg, None, "r", drift=(t, axis))
+    assert status == outcome.UNSETTLED and "on ry" in reason and reason.endswith("; r")
+    # zero-mean noise passes; off by default; fewer than MIN_DRIFT_ESTIMATES say nothing
+    assert outcome.settled_outcome(cfg, None, "r", drift=outcome.drift_t(noise))[0] == outcome.CONVERGED
+    assert outcome.settled_outcome(ServoConfig(), None, "r", drift=(50.0, 0))[0] == outcome.CONVERGED
+    assert outcome.drift_t(drifting[: outcome.MIN_DRIFT_ESTIMATES - 1]) is None
+
+
+def test_estimates_that_do_not_vary_drift_only_if_they_are_not_zero():
+    assert outcome.drift_t(np.zeros((6, 6))) == (0.0, 0)
+    steady = np.zeros((6, 6))
+    steady[:, 2] = 0.3
+    assert outcome.drift_t(steady) == (float("inf"), 2)

@@ -67,6 +67,7 @@ REASONS = {  # what the servo says of each (pipeline/servo/outcome.py, loop.py)
     outcome.STALLED: "settled far from the reference image: its residual is 9.30 × its q99 at the reference",
     outcome.CHANGED: "settled where 15% of the reference's features are seen alike and agree (at least 40%)",
     outcome.ALIASED: "settled where 60% of the features that agree are found there again (at least 85%)",
+    outcome.UNSETTLED: "settled, but the law's estimates since then keep pointing one way: 9.1 standard errors on ry",
     outcome.MAX_MOVES: "the stopping rule did not fire within 10 moves",
     outcome.DIVERGED: "image error grew to 80.0 px from 10.0 px",
     outcome.NO_START: "no view at the start pose: object out of view",
