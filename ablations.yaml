@@ -2000,22 +2000,24 @@ ablations:
       plate_a: [two_stage_experiments.table3_valve_robust.perturbation=heldout_plate_a]
       plate_b: [two_stage_experiments.table3_valve_robust.perturbation=heldout_plate_b]
       plate_c: [two_stage_experiments.table3_valve_robust.perturbation=heldout_plate_c]
+      plate_d: [two_stage_experiments.table3_valve_robust.perturbation=heldout_plate_d]
+      plate_e: [two_stage_experiments.table3_valve_robust.perturbation=heldout_plate_e]
       flawed: [two_stage_experiments.table3_valve_robust.perturbation=defects_valve]
       other_flaws: [two_stage_experiments.table3_valve_robust.perturbation=heldout_defects_valve]
       moved_light: [datasets.valve_robust.perturbation=light_train, two_stage_experiments.table3_valve_robust.perturbation=light_moved]
       other_light: [datasets.valve_robust.perturbation=light_train, two_stage_experiments.table3_valve_robust.perturbation=heldout_light]
     agree_if:
-      - {metric: converged, of: [plate_a, plate_b, plate_c, other_flaws, other_light], at_least: 0.9}
-      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
-      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: converged, of: [plate_a, plate_b, plate_c, plate_d, plate_e, other_flaws, other_light], at_least: 0.9}
+      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c, plate_d, plate_e], over: occ30, at_most: 1.5}
+      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c, plate_d, plate_e], over: occ30, at_most: 1.5}
       - {metric: final_t_mm, of: other_flaws, over: flawed, at_most: 1.5}
       - {metric: final_r_deg, of: other_flaws, over: flawed, at_most: 1.5}
       - {metric: final_t_mm, of: other_light, over: moved_light, at_most: 1.5}
       - {metric: final_r_deg, of: other_light, over: moved_light, at_most: 1.5}
     also_show:
-      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, flawed, other_flaws, moved_light, other_light], over: baseline}
+      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, plate_d, plate_e, flawed, other_flaws, moved_light, other_light], over: baseline}
     why: >-
-      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
+      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°; plates d and e (a disc over 20 %, 280 mm away, grey 110; a square over 30 %, 320 mm away, grey 70), defined after plate b had shown the bias that a lost window's neighbours carry, and run only with its mend. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
   light_direction_cylinder_head_robust:
     section: "6"
     claim: >-
@@ -2171,22 +2173,24 @@ ablations:
       plate_a: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_plate_a]
       plate_b: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_plate_b]
       plate_c: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_plate_c]
+      plate_d: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_plate_d]
+      plate_e: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_plate_e]
       flawed: [two_stage_experiments.table3_cylinder_head_robust.perturbation=defects_cylinder_head]
       other_flaws: [two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_defects_cylinder_head]
       moved_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table3_cylinder_head_robust.perturbation=light_moved]
       other_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table3_cylinder_head_robust.perturbation=heldout_light]
     agree_if:
-      - {metric: converged, of: [plate_a, plate_b, plate_c, other_flaws, other_light], at_least: 0.9}
-      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
-      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: converged, of: [plate_a, plate_b, plate_c, plate_d, plate_e, other_flaws, other_light], at_least: 0.9}
+      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c, plate_d, plate_e], over: occ30, at_most: 1.5}
+      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c, plate_d, plate_e], over: occ30, at_most: 1.5}
       - {metric: final_t_mm, of: other_flaws, over: flawed, at_most: 1.5}
       - {metric: final_r_deg, of: other_flaws, over: flawed, at_most: 1.5}
       - {metric: final_t_mm, of: other_light, over: moved_light, at_most: 1.5}
       - {metric: final_r_deg, of: other_light, over: moved_light, at_most: 1.5}
     also_show:
-      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, flawed, other_flaws, moved_light, other_light], over: baseline}
+      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, plate_d, plate_e, flawed, other_flaws, moved_light, other_light], over: baseline}
     why: >-
-      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
+      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°; plates d and e (a disc over 20 %, 280 mm away, grey 110; a square over 30 %, 320 mm away, grey 70), defined after plate b had shown the bias that a lost window's neighbours carry, and run only with its mend. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
   light_direction_table4_robust:
     section: "6"
     claim: >-
@@ -2342,22 +2346,24 @@ ablations:
       plate_a: [two_stage_experiments.table4_robust.perturbation=heldout_plate_a]
       plate_b: [two_stage_experiments.table4_robust.perturbation=heldout_plate_b]
       plate_c: [two_stage_experiments.table4_robust.perturbation=heldout_plate_c]
+      plate_d: [two_stage_experiments.table4_robust.perturbation=heldout_plate_d]
+      plate_e: [two_stage_experiments.table4_robust.perturbation=heldout_plate_e]
       flawed: [two_stage_experiments.table4_robust.perturbation=defects_cylinder_head]
       other_flaws: [two_stage_experiments.table4_robust.perturbation=heldout_defects_cylinder_head]
       moved_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table4_robust.perturbation=light_moved]
       other_light: [datasets.cylinder_head_robust.perturbation=light_train, two_stage_experiments.table4_robust.perturbation=heldout_light]
     agree_if:
-      - {metric: converged, of: [plate_a, plate_b, plate_c, other_flaws, other_light], at_least: 0.9}
-      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
-      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c], over: occ30, at_most: 1.5}
+      - {metric: converged, of: [plate_a, plate_b, plate_c, plate_d, plate_e, other_flaws, other_light], at_least: 0.9}
+      - {metric: final_t_mm, of: [plate_a, plate_b, plate_c, plate_d, plate_e], over: occ30, at_most: 1.5}
+      - {metric: final_r_deg, of: [plate_a, plate_b, plate_c, plate_d, plate_e], over: occ30, at_most: 1.5}
       - {metric: final_t_mm, of: other_flaws, over: flawed, at_most: 1.5}
       - {metric: final_r_deg, of: other_flaws, over: flawed, at_most: 1.5}
       - {metric: final_t_mm, of: other_light, over: moved_light, at_most: 1.5}
       - {metric: final_r_deg, of: other_light, over: moved_light, at_most: 1.5}
     also_show:
-      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, flawed, other_flaws, moved_light, other_light], over: baseline}
+      - {metric: final_t_mm, of: [occ30, plate_a, plate_b, plate_c, plate_d, plate_e, flawed, other_flaws, moved_light, other_light], over: baseline}
     why: >-
-      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
+      The perturbations heldout_* of params.yaml, defined before any was run: a square plate from another seed, a smaller disc 310 mm away of grey 80, a larger square of grey 100; the flaws from seeds 71 and 72; a light at azimuth -60°, elevation 55°; plates d and e (a disc over 20 %, 280 mm away, grey 110; a square over 30 %, 320 mm away, grey 70), defined after plate b had shown the bias that a lost window's neighbours carry, and run only with its mend. Each against the entry it varies (occ30, flawed, moved_light, the same variants as the entries').
 
   seeds_table3_valve_robust:
     section: "issue 29"

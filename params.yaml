@@ -379,6 +379,32 @@ perturbations:               # the simulator's perturbations (pipeline/perturbat
     defects: null
     lighting: null
     start: null
+  heldout_plate_d:           # issue 29, held out again: defined after plate b showed the bias the
+    occluder:                # windows' neighbours carry (docs/robustness.md), run once with the fix
+      seed: 64
+      fraction: 0.2
+      shape: disc
+      distance_mm: 280.0
+      grey: 110.0
+      motion: fixed
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
+  heldout_plate_e:
+    occluder:
+      seed: 65
+      fraction: 0.3
+      shape: square
+      distance_mm: 320.0
+      grey: 70.0
+      motion: fixed
+      move_start_s: 1.0
+      move_duration_s: 2.0
+    defects: null
+    lighting: null
+    start: null
   heldout_defects_valve:
     occluder: null
     defects:
@@ -761,6 +787,7 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     min_scale_px: 0.1
     highpass_px: 3.0         # a smooth change of the background (a stain) moves no edge
     appearance_scale: 6.0
+    outlier_margin_px: 16.0  # a window's width: the windows overlapping a lost or disagreeing one, near the end
     depth: stereo
     interaction: mean
     light_variants: 10
@@ -780,6 +807,7 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     min_scale_px: 0.1
     highpass_px: 3.0
     appearance_scale: 6.0
+    outlier_margin_px: 16.0  # a window's width: the windows overlapping a lost or disagreeing one, near the end
     depth: stereo
     interaction: mean
     light_variants: 10

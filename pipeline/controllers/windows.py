@@ -28,8 +28,13 @@ least squares ``δ = argmin Σ_j ρ(‖e_j − L_j δ‖ / σ)``: Huber's ρ fir
 the plain least squares), then Tukey's biweight (c = 4.6851), the scale σ the median
 absolute residual × 1.4826 (ViSP's ``vpRobust``), at least ``min_scale_px``. The command is
 the velocity screw ``−δ`` (λ = 1, the loop's gain scales it). A window of weight zero is an
-outlier; ``agreement`` is the share of the reference windows that are found and inliers, so
-the outcome can say that the scene no longer looks like the reference
+outlier. Near the law's fixed point (the inliers' mean offset within ``NEAR_FIXED_POINT_PX``),
+the found windows within ``outlier_margin_px`` of a lost or outlying one are left out and the
+screw fitted again: an occluder's edge reaches into its neighbours through the high-pass
+filter and their own extent, and shifts their matches by a fraction of a pixel each, which a
+weakly seen direction turns into a biased end (if too few are left to fix six axes, they
+stay). ``agreement`` is the share of the reference windows that are found and inliers, so the
+outcome can say that the scene no longer looks like the reference
 (``servo.min_agreement``, outcome ``changed``). ``global_match`` is the share of those whose
 best match over the whole image is where the local search found them (:mod:`.global_match`),
 so the outcome can say that the law locked onto a repeat of the part's pattern
@@ -38,6 +43,7 @@ so the outcome can say that the law locked onto a repeat of the part's pattern
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Literal
@@ -77,6 +83,10 @@ AGREE_SCALES = 5.0  # a window agrees within this × min_scale_px of the fitted 
 MIN_DISSIMILARITY = 0.002  # the least 1 − peak a window's appearance scale rests on
 # the depths a window's disparity is searched between, × the scene's depth there
 STEREO_NEAR, STEREO_FAR = 0.75, 1.25
+# the inliers' mean offset (px) within which the law leaves out the neighbours of lost and
+# disagreeing windows (outlier_margin_px): their bias is sub-pixel, and farther out every
+# window counts for the fit's rank (without them a plate's edge leaves too few to fix six axes)
+NEAR_FIXED_POINT_PX = 1.0
 MAX_REFERENCE_SHIFT_PX = 0.2  # a window matched farther than this from its place in another reference is left out
 
 
@@ -102,6 +112,11 @@ class WindowsModelConfig(Section):
     # (or × the lower quartile of all found windows', if larger: a change every window sees) has
     # no weight, by Tukey's biweight of the ratio (0: the windows' looks do not weigh)
     appearance_scale: float = Field(6.0, ge=0, le=1000)
+    # a found window whose centre lies within this (px, either axis, same camera) of a window
+    # that is lost (searched, no match) or disagrees gets no weight once the law is within
+    # NEAR_FIXED_POINT_PX of its fixed point: the high-pass filter and the window's own extent
+    # carry an occluder's edge into it, a sub-pixel bias the M-estimator does not see (0: off)
+    outlier_margin_px: float = Field(0.0, ge=0, le=256)
     # where L is taken: at the desired features, or the mean of the current and the desired
     # (Chaumette & Hutchinson 2006, IV-A.2), the depths the desired ones either way
     interaction: Literal["desired", "mean"] = "desired"
@@ -601,12 +616,22 @@ class RobustWindows:
         if self.cfg.interaction == "mean":  # ½ (L(s) + L(s*)), the depths the desired ones
             interaction = 0.5 * (interaction + self._interaction(pts, ok))
         delta, w, scale, residual = robust_screw(offsets, interaction, self.cfg.min_scale_px, looks)
+        dist = np.linalg.norm(offsets, axis=1)
+        if self.cfg.outlier_margin_px > 0 and float((w * dist).sum() / w.sum()) <= NEAR_FIXED_POINT_PX:
+            bad = np.isfinite(pk) & ~ok  # searched and not found: under a plate, changed
+            bad[np.flatnonzero(ok)[w == 0]] = True  # found, but disagreeing with the others' motion
+            near = self.near(bad, self.cfg.outlier_margin_px)[ok] & (w > 0)
+            if near.any():
+                # too few left without them to fix six axes: the first fit stands
+                with contextlib.suppress(DescriptorError):
+                    delta, w, scale, residual = robust_screw(
+                        offsets, interaction, self.cfg.min_scale_px, np.where(near, 0.0, looks)
+                    )
         weights = np.zeros(len(ok))
         weights[ok] = w
         agree = np.zeros(len(ok), dtype=bool)
         agree[ok] = (w > 0) & (residual <= AGREE_SCALES * self.cfg.min_scale_px)
         total = float(w.sum())
-        dist = np.linalg.norm(offsets, axis=1)
         return Measurement(
             feature_error=np.where(ok[:, None], pts - self._reference_px, np.nan).ravel(),
             image_error=float((w * dist).sum() / total),
@@ -627,6 +652,21 @@ class RobustWindows:
                 "images": images,  # as matched: the global-match check searches them again
             },
         )
+
+    def near(self, bad: np.ndarray, margin_px: float) -> np.ndarray:
+        """Which windows (N,) (all cameras' stacked) have their centre within ``margin_px`` (either
+        axis) of a ``bad`` (N,) window's of their camera, at the reference; the bad ones are not
+        counted."""
+        out = np.zeros(len(bad), dtype=bool)
+        start = 0
+        for c in self.cameras:
+            n = len(self._windows[c].depths_mm)
+            centres, b = self._windows[c].desired_px, bad[start : start + n]
+            if b.any():
+                d = np.abs(centres[:, None, :] - centres[None, b, :]).max(axis=2)
+                out[start : start + n] = (d <= margin_px).any(axis=1) & ~b
+            start += n
+        return out
 
     def _interaction(self, points_px: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """The windows' interaction matrices (N, 2, 6) (rig frame, px per mm and per rad) at the

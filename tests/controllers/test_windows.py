@@ -9,6 +9,7 @@ import pytest
 from pipeline.camera import CameraConfig, SensorModel, StereoRig
 from pipeline.controllers.windows import (
     MIN_DISSIMILARITY,
+    NEAR_FIXED_POINT_PX,
     RobustWindows,
     WindowsModelConfig,
     appearance_weights,
@@ -20,7 +21,7 @@ from pipeline.perturbations import OccluderConfig, PerturbationConfig
 from pipeline.perturbations.scene import perturbed_scene
 from pipeline.robots.sim import SimRobot
 from pipeline.scenes.cylinder_head import CylinderHead, CylinderHeadScene
-from pipeline.servo.loop import run_trial
+from pipeline.servo.loop import place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
 
 RIG = StereoRig.from_config(CameraConfig())
@@ -161,3 +162,39 @@ def test_the_law_locked_a_period_of_the_part_away_ends_aliased_not_converged(law
     result = run_trial(robot, law, cfg, CENTER_MM)
     assert result.status == "aliased" and "repeat of the part's pattern" in result.reason
     assert abs(pose_to_displacement(robot.true_pose, CENTER_MM)[0] - 100.0) < 2.0
+
+
+def test_near_the_end_the_windows_overlapping_a_lost_one_get_no_weight(law, scene):
+    """Under a plate, the windows beside those it hides are left out near the fixed point (a
+    sub-pixel bias each), and only those; far from it (over a pixel) every window counts."""
+    plate = OccluderConfig(
+        seed=31,
+        fraction=0.3,
+        shape="disc",
+        distance_mm=300.0,
+        grey=90.0,
+        motion="fixed",
+        move_start_s=1,
+        move_duration_s=2,
+    )
+    occluded = perturbed_scene(
+        SCENE_CFG, PerturbationConfig(occluder=plate, defects=None, lighting=None, start=None), RIG, "t"
+    )
+    margin = RobustWindows(law._windows, RIG, law.depth_maps_mm, _cfg(outlier_margin_px=16.0), stage="fine")
+    near_end = np.array([0.05, -0.03, 0.04, 0.01, -0.01, 0.01])
+    far = np.array([6.0, -5.0, 4.0, 2.0, -1.5, 1.0])
+    for start in (near_end, far):
+        robot = SimRobot(occluded, RIG, QUIET, 0.0, 0.0, seed=3)
+        place_robot(robot, start, CENTER_MM)
+        frame = robot.capture()
+        plain, masked = law.measure(frame), margin.measure(frame)
+        weights, found = plain.details["weights"], plain.details["found"]
+        bad = ~found | (weights == 0)  # every window is searched this near the reference
+        near = margin.near(bad, 16.0) & (weights > 0)
+        assert near.any() and (weights > 0).sum() > near.sum() + 6
+        if start is near_end:
+            assert plain.mean_offset < NEAR_FIXED_POINT_PX
+            assert np.array_equal(masked.details["weights"] == 0, bad | near)
+        else:
+            assert plain.mean_offset > NEAR_FIXED_POINT_PX
+            assert np.array_equal(masked.details["weights"], weights)
