@@ -35,6 +35,23 @@ def _cfg(**kw) -> WindowsModelConfig:
     return WindowsModelConfig(**{**base, **kw})
 
 
+def _plated_scene():
+    """The cylinder head with a disc fixed 300 mm from the camera over 30 % of its image."""
+    plate = OccluderConfig(
+        seed=31,
+        fraction=0.3,
+        shape="disc",
+        distance_mm=300.0,
+        grey=90.0,
+        motion="fixed",
+        move_start_s=1,
+        move_duration_s=2,
+    )
+    return perturbed_scene(
+        SCENE_CFG, PerturbationConfig(occluder=plate, defects=None, lighting=None, start=None), RIG, "t"
+    )
+
+
 @pytest.fixture(scope="module")
 def scene():
     return CylinderHead(SCENE_CFG)
@@ -107,19 +124,7 @@ def test_the_law_brings_the_rig_back_to_the_reference(law, scene):
 
 
 def test_a_plate_over_a_third_of_the_view_does_not_move_the_end(law, scene):
-    plate = OccluderConfig(
-        seed=31,
-        fraction=0.3,
-        shape="disc",
-        distance_mm=300.0,
-        grey=90.0,
-        motion="fixed",
-        move_start_s=1,
-        move_duration_s=2,
-    )
-    occluded = perturbed_scene(
-        SCENE_CFG, PerturbationConfig(occluder=plate, defects=None, lighting=None, start=None), RIG, "t"
-    )
+    occluded = _plated_scene()
     result, final, agreement = _servo(law, occluded, np.array([3.0, -2.0, 2.5, 1.5, -1.0, 1.2]))
     assert result.status == "converged"
     assert np.abs(final[:3]).max() < 0.15 and np.abs(final[3:]).max() < 0.08
@@ -167,19 +172,7 @@ def test_the_law_locked_a_period_of_the_part_away_ends_aliased_not_converged(law
 def test_near_the_end_the_windows_overlapping_a_lost_one_get_no_weight(law, scene):
     """Under a plate, the windows beside those it hides are left out near the fixed point (a
     sub-pixel bias each), and only those; far from it (over a pixel) every window counts."""
-    plate = OccluderConfig(
-        seed=31,
-        fraction=0.3,
-        shape="disc",
-        distance_mm=300.0,
-        grey=90.0,
-        motion="fixed",
-        move_start_s=1,
-        move_duration_s=2,
-    )
-    occluded = perturbed_scene(
-        SCENE_CFG, PerturbationConfig(occluder=plate, defects=None, lighting=None, start=None), RIG, "t"
-    )
+    occluded = _plated_scene()
     margin = RobustWindows(law._windows, RIG, law.depth_maps_mm, _cfg(outlier_margin_px=16.0), stage="fine")
     near_end = np.array([0.05, -0.03, 0.04, 0.01, -0.01, 0.01])
     far = np.array([6.0, -5.0, 4.0, 2.0, -1.5, 1.0])
