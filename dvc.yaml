@@ -23,6 +23,8 @@ stages:
       deps:
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/ablations/__init__.py
+        - pipeline/ablations/guard.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -76,6 +78,8 @@ stages:
         - "recordings/acquire/${key}.mcap"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/ablations/__init__.py
+        - pipeline/ablations/guard.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -119,6 +123,8 @@ stages:
         - "${item.path}"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/ablations/__init__.py
+        - pipeline/ablations/guard.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -167,6 +173,8 @@ stages:
         - "recordings/acquire/${key}.mcap"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/ablations/__init__.py
+        - pipeline/ablations/guard.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -210,6 +218,8 @@ stages:
         - "data/features/${item.dataset}"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/ablations/__init__.py
+        - pipeline/ablations/guard.py
         - pipeline/boundary.py
         - pipeline/camera.py
         - pipeline/cli.py
@@ -268,6 +278,8 @@ stages:
       - recordings/acquire/cylinder_head_robust.mcap
       - pipeline/__init__.py
       - pipeline/__main__.py
+      - pipeline/ablations/__init__.py
+      - pipeline/ablations/guard.py
       - pipeline/boundary.py
       - pipeline/camera.py
       - pipeline/cli.py
@@ -359,6 +371,8 @@ stages:
         - "data/models/${item.model}.json"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/ablations/__init__.py
+        - pipeline/ablations/guard.py
         - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
@@ -437,6 +451,8 @@ stages:
         - "data/models/${item.fine_model}.json"
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/ablations/__init__.py
+        - pipeline/ablations/guard.py
         - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
@@ -515,6 +531,8 @@ stages:
         - data/models
         - pipeline/__init__.py
         - pipeline/__main__.py
+        - pipeline/ablations/__init__.py
+        - pipeline/ablations/guard.py
         - pipeline/arrival.py
         - pipeline/boundary.py
         - pipeline/camera.py
@@ -574,6 +592,8 @@ stages:
     deps:
       - pipeline/__init__.py
       - pipeline/__main__.py
+      - pipeline/ablations/__init__.py
+      - pipeline/ablations/guard.py
       - pipeline/boundary.py
       - pipeline/bounds.py
       - pipeline/camera.py
@@ -627,6 +647,8 @@ stages:
       - data/models
       - pipeline/__init__.py
       - pipeline/__main__.py
+      - pipeline/ablations/__init__.py
+      - pipeline/ablations/guard.py
       - pipeline/arrival.py
       - pipeline/boundary.py
       - pipeline/camera.py
@@ -692,6 +714,8 @@ stages:
       - data/metrics/domain
       - pipeline/__init__.py
       - pipeline/__main__.py
+      - pipeline/ablations/__init__.py
+      - pipeline/ablations/guard.py
       - pipeline/boundary.py
       - pipeline/camera.py
       - pipeline/cli.py

@@ -31,6 +31,7 @@ from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
+from pipeline.ablations import guard
 from pipeline.errors import BusyError, OutputError
 
 RUN_PREFIX = "pipeline-"
@@ -45,22 +46,9 @@ _RUN_ID = re.compile(r"^(\d+)-(\d+)$")
 def _start_ticks(pid: int) -> int | None:
     """When process ``pid`` started (clock ticks since boot), or None if there is no such process
     (or it is a zombie: killed, not yet reaped). 0 where /proc is missing (then a pid is all we know)."""
-    try:
-        with open(f"/proc/{pid}/stat", "rb") as f:
-            fields = f.read().rsplit(b")", 1)[1].split()
-    except FileNotFoundError:
-        return None
-    except OSError:
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return None
-        except PermissionError:
-            pass
-        return 0
-    if fields[0] in (b"Z", b"X"):
-        return None
-    return int(fields[19])  # field 22 of stat; the two before the split are pid and (comm)
+    if os.path.isdir("/proc"):
+        return guard.started_at(pid)
+    return 0 if guard.alive(pid) else None
 
 
 _OWN_ID: str | None = None

@@ -33,8 +33,9 @@ the found windows within ``outlier_margin_px`` of a lost or outlying one are lef
 screw fitted again: an occluder's edge reaches into its neighbours through the high-pass
 filter and their own extent, and shifts their matches by a fraction of a pixel each, which a
 weakly seen direction turns into a biased end (if too few are left to fix six axes, they
-stay). ``agreement`` is the share of the reference windows that are found and inliers, so the
-outcome can say that the scene no longer looks like the reference
+stay). ``agreement`` is the share of the reference windows that are found and inliers (the
+neighbours left out count if the fit explains them: they agree, only to a fraction of a pixel
+less), so the outcome can say that the scene no longer looks like the reference
 (``servo.min_agreement``, outcome ``changed``). ``global_match`` is the share of those whose
 best match over the whole image is where the local search found them (:mod:`.global_match`),
 so the outcome can say that the law locked onto a repeat of the part's pattern
@@ -617,11 +618,13 @@ class RobustWindows:
             interaction = 0.5 * (interaction + self._interaction(pts, ok))
         delta, w, scale, residual = robust_screw(offsets, interaction, self.cfg.min_scale_px, looks)
         dist = np.linalg.norm(offsets, axis=1)
+        left_out = np.zeros(len(w), dtype=bool)
         if self.cfg.outlier_margin_px > 0 and float((w * dist).sum() / w.sum()) <= NEAR_FIXED_POINT_PX:
             bad = np.isfinite(pk) & ~ok  # searched and not found: under a plate, changed
             bad[np.flatnonzero(ok)[w == 0]] = True  # found, but disagreeing with the others' motion
             near = self.near(bad, self.cfg.outlier_margin_px)[ok] & (w > 0)
             if near.any():
+                left_out = near
                 # too few left without them to fix six axes: the first fit stands
                 with contextlib.suppress(DescriptorError):
                     delta, w, scale, residual = robust_screw(
@@ -630,7 +633,8 @@ class RobustWindows:
         weights = np.zeros(len(ok))
         weights[ok] = w
         agree = np.zeros(len(ok), dtype=bool)
-        agree[ok] = (w > 0) & (residual <= AGREE_SCALES * self.cfg.min_scale_px)
+        # a neighbour left out for its sub-pixel bias still agrees if the fit explains it
+        agree[ok] = ((w > 0) | left_out) & (residual <= AGREE_SCALES * self.cfg.min_scale_px)
         total = float(w.sum())
         return Measurement(
             feature_error=np.where(ok[:, None], pts - self._reference_px, np.nan).ravel(),

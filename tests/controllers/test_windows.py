@@ -188,6 +188,9 @@ def test_near_the_end_the_windows_overlapping_a_lost_one_get_no_weight(law, scen
         if start is near_end:
             assert plain.mean_offset < NEAR_FIXED_POINT_PX
             assert np.array_equal(masked.details["weights"] == 0, bad | near)
+            # the neighbours left out still agree: the share is the plain fit's, not less
+            assert margin.agreement(masked) >= law.agreement(plain) - 0.01
+            assert masked.details["agree"][near].all()
         else:
             assert plain.mean_offset > NEAR_FIXED_POINT_PX
             assert np.array_equal(masked.details["weights"], weights)
