@@ -266,11 +266,12 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
     import matplotlib.pyplot as plt
 
     n = len(plot.panels)
-    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 3.8), constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 4.6), constrained_layout=True, squeeze=False)
     axes = axes[0]
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     every_x: set[float] = set()  # each measured point's x, whether or not a panel has a figure there
-    unplotted: dict[str, set[float]] = {panel: set() for panel in plot.panels}
+    # per panel, each series' x without a figure there (a std or RMS needs converged trials)
+    unplotted: dict[str, dict[str, set[float]]] = {panel: {} for panel in plot.panels}
     for k, (a_name, xs) in enumerate(plot.series.items()):
         ab = plan.definitions.ablations[a_name]
         pts = _series_points(plot, xs, results.get(a_name, {}))
@@ -279,7 +280,9 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
         base_x = _x_of(plot, xs[BASELINE], results.get(a_name, {}).get(BASELINE)) if BASELINE in xs else None
         every_x.update(x for x, _ in pts)
         for panel in plot.panels:
-            unplotted[panel].update(x for x, v in pts if v[panel] is None)
+            missing = {x for x, v in pts if v[panel] is None}
+            if missing:
+                unplotted[panel][ab.experiment] = missing
         for ax, panel in zip(axes, plot.panels):
             if panel == "converged":
                 for j, style in ((0, "-"), (1, "--"), (2, ":")):
@@ -307,11 +310,14 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
             pad = 0.05 * (hi - lo)
             ax.set_xlim(lo - pad, hi + pad)
         if unplotted[panel] and panel != "converged":  # a std or RMS needs converged trials
-            shown = sorted({round(x, 2) for x in unplotted[panel]})
+            lines = [
+                f"{name}: " + ", ".join(f"{x:g}" for x in sorted({round(x, 2) for x in xs}))
+                for name, xs in unplotted[panel].items()
+            ]
             ax.text(
                 0.5,
                 0.5,
-                "no converged trial at\n" + ", ".join(f"{x:g}" for x in shown),
+                "no converged trial\n" + "\n".join(lines),
                 transform=ax.transAxes,
                 ha="center",
                 va="center",
@@ -326,9 +332,10 @@ def plot_figure(plot: Plot, plan: Plan, results: dict[str, dict[str, Measurement
             ticks = sorted({float(x) for s in plot.series.values() for x in s.values()})
             ax.set_xticks(ticks, [f"{x:g}" for x in ticks], fontsize=8)
             ax.minorticks_off()
-    fig.supxlabel(plot.x_label, fontsize=10)
-    if axes[0].get_legend_handles_labels()[0]:
-        axes[0].legend(fontsize=8)
+    axes[n // 2].set_xlabel(plot.x_label, fontsize=10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:  # below the panels: inside one it hides points and the panels' notes
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4), fontsize=8)
     fig.suptitle(
         plot.title + (" (circled: the default params)" if any(BASELINE in s for s in plot.series.values()) else ""),
         fontsize=11,
