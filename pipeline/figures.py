@@ -74,7 +74,10 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
     place_robot(robot, first_trial.displacement, s.center_mm)
     result = run_stages(robot, positioners, s.configs, s.center_mm, hand_over=s.hand_over)
     pos = positioners[-1]  # a two-stage trial shows its fine stage, from hand-over to the end
-    steps = [s for s in result.steps if s.stage == pos.stage]
+    # a step without a view (a refused command ends a trial there) has no frame to show
+    steps = [s for s in result.steps if s.stage == pos.stage and s.frame is not None]
+    if not steps:
+        raise PipelineError(f"figures {experiment}: the first trial's {pos.stage} stage captured no frame")
     first, last = steps[0], steps[-1]
     reference_images = loaded[-1].reference_images
     rows = []
@@ -84,8 +87,8 @@ def trial_figure(params: Params, experiment: str) -> np.ndarray:
         panels = [ref]
         start_label = "initial" if fine_model is None else f"fine stage, move {first.move}"
         for step, label in ((first, start_label), (last, f"after {last.move} moves")):
-            # type: ignore: a last step without a view has no frame (the figure then fails here)
-            p = _panel(step.frame.images[cam], label)  # type: ignore[union-attr]
+            assert step.frame is not None  # kept above
+            p = _panel(step.frame.images[cam], label)
             _draw(p, pos.reference_marks(cam), RED)
             if step.measurement is not None:
                 _draw(p, pos.marks(step.measurement, cam), GREEN)
