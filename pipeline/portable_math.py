@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-# _ARRAYS: a frompyfunc ufunc gives a Python float for 0-d input (no .astype); callers pass arrays.
+# A frompyfunc ufunc gives an object array, or a Python float for 0-d input: np.asarray takes both.
 _EXP = np.frompyfunc(math.exp, 1, 1)
 _LOG10 = np.frompyfunc(math.log10, 1, 1)
 _ATAN2 = np.frompyfunc(math.atan2, 2, 1)
@@ -28,15 +28,14 @@ _ATAN2 = np.frompyfunc(math.atan2, 2, 1)
 
 def exp(x: ArrayLike) -> np.ndarray:
     """``e**x`` elementwise, float64 of the shape of ``x``; OverflowError above x ≈ 709.78."""
-    return _EXP(np.asarray(x, dtype=np.float64)).astype(np.float64)  # type: ignore[union-attr]  # see _ARRAYS
+    return np.asarray(_EXP(np.asarray(x, dtype=np.float64)), dtype=np.float64)
 
 
 def log10(x: ArrayLike) -> np.ndarray:
     """``log10(x)`` elementwise for ``x > 0`` (float64 of the shape of ``x``); raises ValueError otherwise."""
-    return _LOG10(np.asarray(x, dtype=np.float64)).astype(np.float64)  # type: ignore[union-attr]  # see _ARRAYS
+    return np.asarray(_LOG10(np.asarray(x, dtype=np.float64)), dtype=np.float64)
 
 
 def atan2(y: ArrayLike, x: ArrayLike) -> np.ndarray:
     """The angle (rad, in [-π, π]) of each point ``(x, y)``, elementwise (broadcast)."""
-    angles = _ATAN2(np.asarray(y, dtype=np.float64), np.asarray(x, dtype=np.float64))
-    return angles.astype(np.float64)  # type: ignore[union-attr]  # see _ARRAYS
+    return np.asarray(_ATAN2(np.asarray(y, dtype=np.float64), np.asarray(x, dtype=np.float64)), dtype=np.float64)

@@ -74,6 +74,13 @@ def test_the_functions_are_the_c_librarys():
     assert portable_math.atan2(y, x).tolist() == [math.atan2(b, a) for a, b in zip(x.tolist(), y.tolist())]
     assert portable_math.exp(np.zeros((2, 3))).shape == (2, 3)
     assert portable_math.atan2(np.ones((4, 1)), np.ones(3)).shape == (4, 3)  # broadcast
+    # a scalar gives a 0-d float64 array, as numpy's ufuncs give a float64 scalar
+    for out, want in (
+        (portable_math.exp(1.5), math.exp(1.5)),
+        (portable_math.log10(2.0), math.log10(2.0)),
+        (portable_math.atan2(1.0, -2.0), math.atan2(1.0, -2.0)),
+    ):
+        assert out.dtype == np.float64 and out.shape == () and float(out) == want
 
 
 def test_the_bits_of_numpy_without_its_avx512_kernels(without_avx512):

@@ -23,6 +23,7 @@ is turned by ``yaw_deg`` about the table normal.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -205,68 +206,21 @@ class Valve:
             raise ParamsError(
                 f"defects.items: the valve has no {', '.join(sorted(unknown))} (its defects: {', '.join(DEFECT_KINDS)})"
             )
-        rng = np.random.default_rng(defects.seed) if defects is not None else None
-        s = cfg.scale
-        body_r, pipe_r = s * cfg.body_diameter_mm / 2, s * cfg.pipe_diameter_mm / 2
-        pipe_h, half_len = s * cfg.pipe_height_mm, s * cfg.pipe_length_mm / 2
-        nut_r, nut_len = s * cfg.nut_diameter_mm / 2, s * cfg.nut_length_mm
-        stem_r, wheel_h = s * cfg.stem_diameter_mm / 2, s * cfg.wheel_height_mm
-        wheel_r, rim_r = s * cfg.wheel_diameter_mm / 2, s * cfg.wheel_rim_mm / 2
-        bonnet_r = 0.55 * body_r
-        bonnet_top = pipe_h + 1.6 * body_r
-
-        def p(x, y, h):  # object frame (x, y, height) → list for numpy
-            return np.array([x, y, h], float)
-
-        parts: list[tuple[np.ndarray, float]] = [
-            (sphere(p(0, 0, pipe_h), body_r), cfg.object_grey),
-            (
-                cylinder(p(-half_len + nut_len, 0, pipe_h), p(half_len - nut_len, 0, pipe_h), pipe_r),
-                cfg.object_grey + 8,
-            ),
-            (cylinder(p(-half_len, 0, pipe_h), p(-half_len + nut_len, 0, pipe_h), nut_r, n=6), cfg.object_grey + 16),
-            (cylinder(p(half_len - nut_len, 0, pipe_h), p(half_len, 0, pipe_h), nut_r, n=6), cfg.object_grey + 16),
-            (cylinder(p(0, 0, pipe_h), p(0, 0, bonnet_top), bonnet_r), cfg.object_grey - 4),
-            (cylinder(p(0, 0, bonnet_top), p(0, 0, wheel_h + 6 * s), stem_r), cfg.object_grey + 20),
-            (cylinder(p(0, 0, wheel_h - 6 * s), p(0, 0, wheel_h + 6 * s), 2.0 * stem_r), cfg.object_grey + 24),
-        ]
-        if cfg.drain_plug:
-            parts.append(
-                (cylinder(p(0, 0, 0.6 * pipe_h), p(0, body_r + 18 * s, 0.6 * pipe_h), 9 * s, n=6), cfg.object_grey + 12)
-            )
-        # The defects draw from their seed in a fixed order (each kind always draws, so one
-        # kind's flaw does not move when another is added or removed).
-        missing_spoke = int(rng.integers(max(cfg.spokes, 1))) if rng is not None else -1
-        chip_start = float(rng.uniform(0.0, 2 * np.pi)) if rng is not None else 0.0
-        scratch_azimuth = float(rng.uniform(0.0, 2 * np.pi)) if rng is not None else 0.0
-        stain_xy = (rng.uniform(-1.0, 1.0, 2) * 150.0) if rng is not None else np.zeros(2)
-        for k in range(cfg.spokes):
-            if "missing_spoke" in kinds and k == missing_spoke:
-                continue
-            a = 2 * np.pi * k / cfg.spokes + np.pi / 4
-            parts.append(
-                (
-                    cylinder(p(0, 0, wheel_h), p(wheel_r * np.cos(a), wheel_r * np.sin(a), wheel_h), 0.7 * rim_r, n=8),
-                    cfg.object_grey + 4,
-                )
-            )
-        segments = 18
-        arcs = [(2 * np.pi * k / segments, 2 * np.pi * (k + 1) / segments) for k in range(segments)]
-        if "chipped_rim" in kinds:  # the rim's arc from chip_start, chip_mm long, is gone
-            assert defects is not None  # kinds come from defects
-            arcs = _without_arc(arcs, chip_start, defects.chip_mm / wheel_r)
-        for a0, a1 in arcs:
-            a, b = wheel_r * np.array([np.cos(a0), np.sin(a0)]), wheel_r * np.array([np.cos(a1), np.sin(a1)])
-            parts.append((cylinder(p(a[0], a[1], wheel_h), p(b[0], b[1], wheel_h), rim_r, n=8), cfg.object_grey - 8))
+        flaws = _FlawDraws.drawn(defects, cfg.spokes)
+        parts = _body_parts(cfg) + _wheel_parts(cfg, kinds, flaws, defects)
         if "scratch" in kinds:  # bright metal through the paint, along a parallel of the body's upper half
-            assert defects is not None
+            assert defects is not None  # kinds come from defects
+            body_r, pipe_h = cfg.scale * cfg.body_diameter_mm / 2, cfg.scale * cfg.pipe_height_mm
             parts += [
                 (strip, min(cfg.object_grey + 90, 255.0))
                 for strip in _scratch_strips(
-                    p(0, 0, pipe_h), body_r, scratch_azimuth, defects.scratch_length_mm, defects.scratch_width_mm
+                    np.array([0, 0, pipe_h], float),
+                    body_r,
+                    flaws.scratch_azimuth,
+                    defects.scratch_length_mm,
+                    defects.scratch_width_mm,
                 )
             ]
-
         # Place on the table: turn by yaw, then height h above the table → depth distance - h.
         c, s_ = np.cos(np.radians(cfg.yaw_deg)), np.sin(np.radians(cfg.yaw_deg))
         yaw = np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]])
@@ -276,22 +230,9 @@ class Valve:
             return np.stack([q[:, 0], q[:, 1], cfg.distance_mm - q[:, 2]], axis=1)
 
         placed = tuple(Part(place(pts), float(np.clip(shade, 0, 255))) for pts, shade in parts)
-
-        # The back-lit table: bright centre, smooth fall-off, faint diffuser grain.
-        n = int(2 * TABLE_HALF_MM / TABLE_MM_PER_PX)
-        xy = (np.arange(n) + 0.5) * TABLE_MM_PER_PX - TABLE_HALF_MM
-        r2 = (xy[None, :] ** 2 + xy[:, None] ** 2) / 300.0**2
-        grain = smooth_noise(np.random.default_rng(cfg.table_seed), (n, n), (1.5, 6.0), (0.5, 1.0))
-        table = cfg.table_grey * (1.0 - cfg.backlight_falloff * r2) * (1.0 + 0.01 * grain)
-        if "stain" in kinds:  # dirt on the diffuser, near the valve: less of the back light comes through
-            assert defects is not None
-            x0, y0 = (yaw[:2, :2] @ stain_xy).tolist()
-            sigma = defects.stain_diameter_mm / 4.0  # the blot's half-darkening diameter is about its size
-            blot = portable_math.exp(-((xy[None, :] - x0) ** 2 + (xy[:, None] - y0) ** 2) / (2.0 * sigma**2))
-            table = table * (1.0 - defects.stain_contrast * blot)
-        table = np.clip(table, 0, 255).astype(np.float32)
+        stain = (yaw[:2, :2] @ flaws.stain_xy, defects) if "stain" in kinds and defects is not None else None
         origin = np.array([-TABLE_HALF_MM, -TABLE_HALF_MM, cfg.distance_mm])
-        return Valve(placed, table, origin, cfg.coverage_supersample)
+        return Valve(placed, _table(cfg, stain), origin, cfg.coverage_supersample)
 
     def keypoints_mm(self) -> None:
         return None
@@ -404,3 +345,97 @@ class Valve:
     def object_mask(self, camera: PinholeCamera, camera_pose: Pose) -> np.ndarray:
         """Pixels (bool (H, W)) whose centre shows the valve, not the table: the object's image."""
         return np.isfinite(self.parts_depth_mm(camera, camera_pose)[0])
+
+
+@dataclass(frozen=True)
+class _FlawDraws:
+    """What the defects draw from their seed, in a fixed order: each kind always draws, so one
+    kind's flaw does not move when another is added or removed."""
+
+    missing_spoke: int = -1
+    chip_start: float = 0.0
+    scratch_azimuth: float = 0.0
+    stain_xy: np.ndarray = field(default_factory=lambda: np.zeros(2))  # mm, on the table before the yaw
+
+    @staticmethod
+    def drawn(defects: DefectsConfig | None, spokes: int) -> _FlawDraws:
+        if defects is None:
+            return _FlawDraws()
+        rng = np.random.default_rng(defects.seed)
+        return _FlawDraws(
+            missing_spoke=int(rng.integers(max(spokes, 1))),
+            chip_start=float(rng.uniform(0.0, 2 * np.pi)),
+            scratch_azimuth=float(rng.uniform(0.0, 2 * np.pi)),
+            stain_xy=rng.uniform(-1.0, 1.0, 2) * 150.0,
+        )
+
+
+def _p(x: float, y: float, h: float) -> np.ndarray:
+    """A point of the object frame (x, y, height), mm."""
+    return np.array([x, y, h], float)
+
+
+def _body_parts(cfg: ValveScene) -> list[tuple[np.ndarray, float]]:
+    """The globe body, the pipe and its nuts, the bonnet, the stem and the hub (and the drain
+    plug): each part's points (object frame, mm) and grey."""
+    s = cfg.scale
+    body_r, pipe_r = s * cfg.body_diameter_mm / 2, s * cfg.pipe_diameter_mm / 2
+    pipe_h, half_len = s * cfg.pipe_height_mm, s * cfg.pipe_length_mm / 2
+    nut_r, nut_len = s * cfg.nut_diameter_mm / 2, s * cfg.nut_length_mm
+    stem_r, wheel_h = s * cfg.stem_diameter_mm / 2, s * cfg.wheel_height_mm
+    bonnet_r = 0.55 * body_r
+    bonnet_top = pipe_h + 1.6 * body_r
+    g = cfg.object_grey
+    parts: list[tuple[np.ndarray, float]] = [
+        (sphere(_p(0, 0, pipe_h), body_r), g),
+        (cylinder(_p(-half_len + nut_len, 0, pipe_h), _p(half_len - nut_len, 0, pipe_h), pipe_r), g + 8),
+        (cylinder(_p(-half_len, 0, pipe_h), _p(-half_len + nut_len, 0, pipe_h), nut_r, n=6), g + 16),
+        (cylinder(_p(half_len - nut_len, 0, pipe_h), _p(half_len, 0, pipe_h), nut_r, n=6), g + 16),
+        (cylinder(_p(0, 0, pipe_h), _p(0, 0, bonnet_top), bonnet_r), g - 4),
+        (cylinder(_p(0, 0, bonnet_top), _p(0, 0, wheel_h + 6 * s), stem_r), g + 20),
+        (cylinder(_p(0, 0, wheel_h - 6 * s), _p(0, 0, wheel_h + 6 * s), 2.0 * stem_r), g + 24),
+    ]
+    if cfg.drain_plug:
+        parts.append((cylinder(_p(0, 0, 0.6 * pipe_h), _p(0, body_r + 18 * s, 0.6 * pipe_h), 9 * s, n=6), g + 12))
+    return parts
+
+
+def _wheel_parts(
+    cfg: ValveScene, kinds: Collection[str], flaws: _FlawDraws, defects: DefectsConfig | None
+) -> list[tuple[np.ndarray, float]]:
+    """The hand wheel's spokes and rim segments (a missing spoke, a chipped rim if flawed)."""
+    s = cfg.scale
+    wheel_h, wheel_r, rim_r = s * cfg.wheel_height_mm, s * cfg.wheel_diameter_mm / 2, s * cfg.wheel_rim_mm / 2
+    parts: list[tuple[np.ndarray, float]] = []
+    for k in range(cfg.spokes):
+        if "missing_spoke" in kinds and k == flaws.missing_spoke:
+            continue
+        a = 2 * np.pi * k / cfg.spokes + np.pi / 4
+        spoke = cylinder(_p(0, 0, wheel_h), _p(wheel_r * np.cos(a), wheel_r * np.sin(a), wheel_h), 0.7 * rim_r, n=8)
+        parts.append((spoke, cfg.object_grey + 4))
+    segments = 18
+    arcs = [(2 * np.pi * k / segments, 2 * np.pi * (k + 1) / segments) for k in range(segments)]
+    if "chipped_rim" in kinds:  # the rim's arc from chip_start, chip_mm long, is gone
+        assert defects is not None  # kinds come from defects
+        arcs = _without_arc(arcs, flaws.chip_start, defects.chip_mm / wheel_r)
+    for a0, a1 in arcs:
+        a, b = wheel_r * np.array([np.cos(a0), np.sin(a0)]), wheel_r * np.array([np.cos(a1), np.sin(a1)])
+        parts.append((cylinder(_p(a[0], a[1], wheel_h), _p(b[0], b[1], wheel_h), rim_r, n=8), cfg.object_grey - 8))
+    return parts
+
+
+def _table(cfg: ValveScene, stain: tuple[np.ndarray, DefectsConfig] | None) -> np.ndarray:
+    """The back-lit table's radiance (float32 (n, n), TABLE_MM_PER_PX a texel): bright centre,
+    smooth fall-off, faint diffuser grain; ``stain``: a blot's centre (mm, table frame) and its
+    defects, dirt on the diffuser that lets less of the back light through."""
+    n = int(2 * TABLE_HALF_MM / TABLE_MM_PER_PX)
+    xy = (np.arange(n) + 0.5) * TABLE_MM_PER_PX - TABLE_HALF_MM
+    r2 = (xy[None, :] ** 2 + xy[:, None] ** 2) / 300.0**2
+    grain = smooth_noise(np.random.default_rng(cfg.table_seed), (n, n), (1.5, 6.0), (0.5, 1.0))
+    table = cfg.table_grey * (1.0 - cfg.backlight_falloff * r2) * (1.0 + 0.01 * grain)
+    if stain is not None:
+        (x0, y0), defects = stain[0].tolist(), stain[1]
+        sigma = defects.stain_diameter_mm / 4.0  # the blot's half-darkening diameter is about its size
+        blot = portable_math.exp(-((xy[None, :] - x0) ** 2 + (xy[:, None] - y0) ** 2) / (2.0 * sigma**2))
+        table = table * (1.0 - defects.stain_contrast * blot)
+    return np.clip(table, 0, 255).astype(np.float32)
