@@ -837,6 +837,7 @@ servo:                       # every experiment's servo defaults; an experiment'
   min_global_match: null     # ... and where this share of those found again over the whole image, else "aliased" (null: no check)
   global_match_px: 2.0       # ... within this of where the law's local search found them (either axis)
   max_drift_t: null          # ... and where the law's estimates since the rule fired do not keep pointing one way, else "unsettled" (null: no check)
+  max_end_image_error: null  # ... and where the law's image error is at most this (its unit), else "unsettled" (null: no check)
   max_step_mm: 400.0         # safety limits of one commanded step
   max_step_deg: 45.0
 
@@ -1219,6 +1220,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       settle_gain: 1.3
       min_agreement: 0.4
       min_global_match: 0.85   # a false fixed point a period of the part away: 35–73 % found again there (docs/robustness.md)
+      max_end_image_error: 0.5  # px: its arrived trials end within 0.15 px (docs/robustness.md)
   table3_cylinder_head_robust:
     model: cylinder_head_moments_robust
     fine_model: cylinder_head_windows
@@ -1243,6 +1245,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       min_agreement: 0.4
       min_global_match: 0.85   # a false fixed point a period of the part away: 35–73 % found again there (docs/robustness.md)
       max_drift_t: 5.0       # still moving when it ended: a weak direction read several times too small (docs/robustness.md)
+      max_end_image_error: 0.5  # px: its arrived trials end within 0.07 px (docs/robustness.md)
   table4_robust:
     model: cylinder_head_moments_robust
     fine_model: cylinder_head_windows
@@ -1267,6 +1270,7 @@ two_stage_experiments:       # evaluate_two_stage@<experiment>: coarse network, 
       min_agreement: 0.4
       min_global_match: 0.85   # a false fixed point a period of the part away: 35–73 % found again there (docs/robustness.md)
       max_drift_t: 5.0       # still moving when it ended: a weak direction read several times too small (docs/robustness.md)
+      max_end_image_error: 0.5  # px: its arrived trials end within 0.07 px (docs/robustness.md)
 
 convergence_domains:         # the domain stage → data/metrics/domain/<name>.json (docs/images/convergence_domain_<name>.png)
   points4:                   # the network, point IBVS, PnP PBVS and the network then PBVS, from the same starts

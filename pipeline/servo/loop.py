@@ -242,6 +242,7 @@ class Checks:
     agreement: float | None = None
     global_match: float | None = None
     drift: tuple[float, int] | None = None  # the estimates' t statistic since the rule fired, and its axis
+    image_error: tuple[float, str] | None = None  # the law's image error here, and its unit
 
     def outcome(self, cfg: ServoConfig, settled: str) -> tuple[str, str]:
         return outcome.settled_outcome(
@@ -253,6 +254,7 @@ class Checks:
             self.agreement,
             self.global_match,
             self.drift,
+            self.image_error,
         )
 
 
@@ -266,6 +268,7 @@ def _checks(
         _agreement(positioner, meas),
         _global_match(positioner, meas, cfg),
         outcome.drift_t(since_settled) if cfg.max_drift_t is not None else None,
+        (meas.image_error, meas.image_error_unit) if cfg.max_end_image_error is not None else None,
     )
 
 

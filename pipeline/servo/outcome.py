@@ -16,8 +16,9 @@
   their best match over the whole image where the law found them: the law locked onto a repeat
   of the part's pattern (a period away), not the reference;
 - ``unsettled``: the rule fired and the trial ran on, but the law's estimates since then keep
-  pointing one way (their mean many standard errors from zero on some axis): the pose was
-  still moving, toward the reference or away from it, when the trial ended;
+  pointing one way (their mean many standard errors from zero on some axis), or its image
+  error at the end is far above the law's noise: the pose was still moving, toward the
+  reference or away from it, when the trial ended;
 - ``max_moves``: the rule never fired;
 - ``diverged``: the object was lost, the estimate was not finite, a step exceeded the safety
   limits, the image error grew past ``divergence_factor`` × its initial value, or the robot
@@ -77,6 +78,7 @@ def settled_outcome(
     agreement: float | None = None,
     global_match: float | None = None,
     drift: tuple[float, int] | None = None,
+    image_error: tuple[float, str] | None = None,
 ) -> tuple[str, str]:
     """A settled trial's outcome: converged, unless the network's input is off its training data
     or its networks disagree.
@@ -88,7 +90,8 @@ def settled_outcome(
     reference; ``agreement`` the share of its reference features still seen alike and agreeing;
     ``global_match`` the share of those whose best match over the whole image is where they
     were found; ``drift`` the largest one-sample t statistic of the law's estimates since
-    the rule fired, and its axis (0–5, :func:`drift_t`).
+    the rule fired, and its axis (0–5, :func:`drift_t`); ``image_error`` the law's image
+    error at this image and its unit.
     """
     limit = cfg.max_input_distance_q99
     if limit is not None and input_distance_q99 is not None and input_distance_q99 > limit:
@@ -128,6 +131,12 @@ def settled_outcome(
             f"settled, but the law's estimates since then keep pointing one way: their mean on "
             f"{AXES[drift[1]]} is {drift[0]:.1f} standard errors from zero (at most {limit:g}); "
             f"the pose was still moving; {settled}"
+        )
+    limit = cfg.max_end_image_error
+    if limit is not None and image_error is not None and image_error[0] > limit:
+        return UNSETTLED, (
+            f"settled, but its image error here is {image_error[0]:.2f} {image_error[1]} (at most "
+            f"{limit:g}): not at the law's fixed point; {settled}"
         )
     return CONVERGED, settled
 

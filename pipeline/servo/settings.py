@@ -75,5 +75,10 @@ class ServoConfig(Section):
     # law reads a weakly seen direction's error several times too small and its gain decays
     # (settle_schedule harmonic) before it gets there. null: no check.
     max_drift_t: float | None = Field(None, gt=0, le=1e6)
+    # A settled trial is also "unsettled" when its image error at the image it is judged at is
+    # more than this (the law's unit: px for a windows law): the rule fired at a stall on the
+    # way, and the trial is not at the law's fixed point whatever its estimates since then
+    # average to (as ViSP's servo loops stop on ‖e‖ < ε). null: no check.
+    max_end_image_error: float | None = Field(None, gt=0, le=1e6)
     max_step_mm: float = Field(400.0, gt=0, le=10_000)  # a commanded step beyond these is refused
     max_step_deg: float = Field(45.0, gt=0, le=180)

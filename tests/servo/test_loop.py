@@ -343,3 +343,26 @@ def test_a_trial_whose_estimates_keep_pointing_one_way_after_it_settled_is_unset
     assert ends[None].status == "converged" and np.abs(ends[None].final_error[:3]).max() > 3.0  # a false claim
     assert ends[5.0].status == "unsettled", ends[5.0].reason
     assert "standard errors from zero" in ends[5.0].reason and ends[5.0].steps[-1].verdict == "unsettled"
+
+
+def test_a_trial_judged_far_from_its_laws_fixed_point_is_unsettled(positioner):
+    """As above, the rule fires early and the law reads a fifth of its error: at the move limit
+    its image error is still far above the noise, so the end check calls it unsettled."""
+    params, pos = positioner
+    cfg = {
+        "stop_threshold": 5.0,
+        "run_to_max_moves": True,
+        "max_moves": 20,
+        "settle_schedule": "harmonic",
+        "max_input_distance_q99": None,
+        "max_spread_q99": None,
+    }
+    ends = {}
+    for limit in (None, 1.0):
+        robot = build_robot(
+            RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
+        )
+        place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
+        ends[limit] = run_trial(robot, _UnderReads(pos, 0.2), ServoConfig(max_end_image_error=limit, **cfg), 750.0)
+    assert ends[None].status == "converged" and ends[None].steps[-1].measurement.image_error > 1.0
+    assert ends[1.0].status == "unsettled" and "not at the law's fixed point" in ends[1.0].reason

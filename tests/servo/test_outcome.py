@@ -71,6 +71,14 @@ def test_estimates_that_keep_pointing_one_way_since_the_rule_fired_leave_a_trial
     assert outcome.drift_t(drifting[: outcome.MIN_DRIFT_ESTIMATES - 1]) is None
 
 
+def test_a_trial_judged_far_from_its_laws_fixed_point_is_unsettled():
+    cfg = ServoConfig(max_end_image_error=0.5)
+    status, reason = outcome.settled_outcome(cfg, None, "r", image_error=(2.33, "px"))
+    assert status == outcome.UNSETTLED and "2.33 px (at most 0.5)" in reason and reason.endswith("; r")
+    assert outcome.settled_outcome(cfg, None, "r", image_error=(0.12, "px"))[0] == outcome.CONVERGED
+    assert outcome.settled_outcome(ServoConfig(), None, "r", image_error=(50.0, "px"))[0] == outcome.CONVERGED
+
+
 def test_estimates_that_do_not_vary_drift_only_if_they_are_not_zero():
     assert outcome.drift_t(np.zeros((6, 6))) == (0.0, 0)
     steady = np.zeros((6, 6))
