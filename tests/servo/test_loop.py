@@ -8,7 +8,7 @@ from pipeline.config import parse_params
 from pipeline.controllers.neural import NeuralPositioner
 from pipeline.model import PoseRegressor
 from pipeline.robots.backends import RobotSettings, build_robot
-from pipeline.servo.loop import place_robot, run_trial
+from pipeline.servo.loop import TrialResult, place_robot, run_trial
 from pipeline.servo.settings import ServoConfig
 
 
@@ -320,11 +320,9 @@ class _UnderReads:
         return replace(c, vector=self.share * np.asarray(c.vector))
 
 
-def test_a_trial_whose_estimates_keep_pointing_one_way_after_it_settled_is_unsettled(positioner):
-    """The rule fires early (a coarse threshold), the harmonic schedule then shrinks the gain, and
-    a law that reads a fifth of its error is still far off at the move limit: its estimates since
-    the rule fired all point one way, so the trial is unsettled, not converged."""
-    params, pos = positioner
+def _under_read_end(params, pos, **servo) -> TrialResult:
+    """A trial whose rule fires early (a coarse threshold), after which the harmonic schedule
+    shrinks the gain, by a law that reads a fifth of its error."""
     cfg = {
         "stop_threshold": 5.0,
         "run_to_max_moves": True,
@@ -333,36 +331,28 @@ def test_a_trial_whose_estimates_keep_pointing_one_way_after_it_settled_is_unset
         "max_input_distance_q99": None,
         "max_spread_q99": None,
     }
-    ends = {}
-    for limit in (None, 5.0):
-        robot = build_robot(
-            RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
-        )
-        place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
-        ends[limit] = run_trial(robot, _UnderReads(pos, 0.2), ServoConfig(max_drift_t=limit, **cfg), 750.0)
+    robot = build_robot(
+        RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
+    )
+    place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
+    return run_trial(robot, _UnderReads(pos, 0.2), ServoConfig(**cfg, **servo), 750.0)
+
+
+def test_a_trial_whose_estimates_keep_pointing_one_way_after_it_settled_is_unsettled(positioner):
+    """The rule fires early (a coarse threshold), the harmonic schedule then shrinks the gain, and
+    a law that reads a fifth of its error is still far off at the move limit: its estimates since
+    the rule fired all point one way, so the trial is unsettled, not converged."""
+    params, pos = positioner
+    ends = {limit: _under_read_end(params, pos, max_drift_t=limit) for limit in (None, 5.0)}
     assert ends[None].status == "converged" and np.abs(ends[None].final_error[:3]).max() > 3.0  # a false claim
     assert ends[5.0].status == "unsettled", ends[5.0].reason
     assert "standard errors from zero" in ends[5.0].reason and ends[5.0].steps[-1].verdict == "unsettled"
 
 
 def test_a_trial_judged_far_from_its_laws_fixed_point_is_unsettled(positioner):
-    """As above, the rule fires early and the law reads a fifth of its error: at the move limit
-    its image error is still far above the noise, so the end check calls it unsettled."""
+    """As above: at the move limit its image error is still far above the noise, so the end
+    check calls it unsettled."""
     params, pos = positioner
-    cfg = {
-        "stop_threshold": 5.0,
-        "run_to_max_moves": True,
-        "max_moves": 20,
-        "settle_schedule": "harmonic",
-        "max_input_distance_q99": None,
-        "max_spread_q99": None,
-    }
-    ends = {}
-    for limit in (None, 1.0):
-        robot = build_robot(
-            RobotSettings(params.robot, params.camera, params.sensor), 11, scene_settings=params.scene("points4")
-        )
-        place_robot(robot, np.array([30.0, -25.0, 40.0, 2.0, -2.5, 1.5]), 750.0)
-        ends[limit] = run_trial(robot, _UnderReads(pos, 0.2), ServoConfig(max_end_image_error=limit, **cfg), 750.0)
+    ends = {limit: _under_read_end(params, pos, max_end_image_error=limit) for limit in (None, 1.0)}
     assert ends[None].status == "converged" and ends[None].steps[-1].measurement.image_error > 1.0
     assert ends[1.0].status == "unsettled" and "not at the law's fixed point" in ends[1.0].reason
