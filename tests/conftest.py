@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -19,6 +20,12 @@ import pipeline  # noqa: F401  (before numpy: it pins the BLAS kernels, pipeline
 from pipeline.config import Params, parse_params
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# A shell's background job (`bash .ci/run &`, nohup) starts with SIGINT ignored, and an ignored
+# signal stays ignored across exec: the Ctrl-C tests' stages would never see it. Give this
+# process (and so every child it starts) the interactive default a user's terminal has.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 settings.register_profile(
     "ci",
