@@ -776,13 +776,13 @@ analytic_models:             # the build stage → data/models/<model>.* (every 
     controller: windows
     dataset: valve_robust    # its reference frame and captures, the lights its augmentation draws
     cameras: [left, right]
-    windows: 48              # a camera, at most
+    windows: 128             # a camera, at most: a plate hides half, and each window's error averages out over the rest
     window_px: 16
     search_px: 48
     grid_step_px: 4
-    min_texture_grey: 6.0
-    max_similarity: 0.9
-    min_spacing_px: 6
+    min_texture_grey: 4.0    # the valve's faint texture: 6 grey levels and 0.9 left 46 + 48 windows
+    max_similarity: 0.95
+    min_spacing_px: 4        # one grid step: neighbours overlap by three quarters
     min_correlation: 0.7
     min_scale_px: 0.1
     highpass_px: 3.0         # a smooth change of the background (a stain) moves no edge
